@@ -1,0 +1,1 @@
+//! Backends: the robots a schedule can drive, the Rapier simulator and the ROS 2 bridge.

@@ -1,0 +1,31 @@
+//! Command-line front end: one file per `imp` subcommand, dispatched from here.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "imp",
+    version,
+    about = "Script compositional impedance behaviours and run them on a robot"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {}
+
+/// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match cli.command {}
+}

@@ -1,0 +1,1 @@
+//! Compiling: a checked script becomes an immutable schedule of phases, elements and actions that keeps its spans.

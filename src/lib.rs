@@ -1,0 +1,17 @@
+//! imp: a language and runtime for scripting compositional impedance behaviours on torque-controlled robots.
+//!
+//! The pipeline is laid out as folders: [`syntax`] (text → AST) → [`check`] (lints and
+//! diagnostics) → [`compile`] (checked AST → immutable schedule) → [`control`] (impedance
+//! elements composed by superposition) → [`runtime`] (the tick loop) → [`backends`] (the Rapier
+//! simulator and the ROS 2 bridge). [`model`] holds the robot model shared by all of them.
+
+pub mod backends;
+pub mod check;
+pub mod cli;
+pub mod compile;
+pub mod control;
+pub mod diagnostics;
+pub mod model;
+pub mod runtime;
+pub mod span;
+pub mod syntax;

@@ -1,0 +1,1 @@
+//! Runtime: the fixed-rate tick loop that reads state, advances the schedule, computes torques and writes them to a backend.

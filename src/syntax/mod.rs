@@ -1,0 +1,1 @@
+//! Parsing: `.imp` text to a typed AST whose nodes carry spans. Parsing never fails; errors become diagnostics.
