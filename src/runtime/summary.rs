@@ -1,0 +1,189 @@
+//! The run summary (`summary.json`): timing, phases, per-phase probe statistics and safety events.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Running mean, min and max of one probe in one phase. Updating allocates nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunningStats {
+    pub count: u64,
+    pub sum: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Default for RunningStats {
+    fn default() -> Self {
+        RunningStats {
+            count: 0,
+            sum: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl RunningStats {
+    pub fn push(&mut self, v: f64) {
+        if !v.is_finite() {
+            return;
+        }
+        self.count += 1;
+        self.sum += v;
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+    }
+
+    pub fn mean(&self) -> Option<f64> {
+        (self.count > 0).then(|| self.sum / self.count as f64)
+    }
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PhaseSpan {
+    pub name: String,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ProbePhaseStats {
+    pub mean: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq, Default)]
+pub struct ProbeSummary {
+    pub per_phase: BTreeMap<String, ProbePhaseStats>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq, Default)]
+pub struct Safety {
+    pub saturation_events: u64,
+    pub safe_stop: bool,
+    /// Why the run stopped early, naming the element and script line where one is to blame.
+    pub reason: Option<String>,
+}
+
+/// Figures only a real-robot bridge has.
+#[derive(Clone, Debug, Serialize, PartialEq, Default)]
+pub struct BridgeStats {
+    pub state_age_median_ms: f64,
+    pub state_age_p99_ms: f64,
+    pub loop_overruns: u64,
+    pub watchdog_trips: u64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq, Default)]
+pub struct Summary {
+    pub script: String,
+    pub backend: String,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub ticks: u64,
+    pub rate_hz: f64,
+    pub phases: Vec<PhaseSpan>,
+    pub probes: BTreeMap<String, ProbeSummary>,
+    pub safety: Safety,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bridge: Option<BridgeStats>,
+}
+
+/// A probes × phases table of running statistics, allocated once before the loop.
+#[derive(Clone, Debug)]
+pub struct ProbeTable {
+    num_phases: usize,
+    cells: Vec<RunningStats>,
+}
+
+impl ProbeTable {
+    pub fn new(num_probes: usize, num_phases: usize) -> Self {
+        ProbeTable {
+            num_phases,
+            cells: vec![RunningStats::default(); num_probes * num_phases],
+        }
+    }
+
+    pub fn push(&mut self, probe: usize, phase: usize, v: f64) {
+        if let Some(c) = self.cells.get_mut(probe * self.num_phases + phase) {
+            c.push(v);
+        }
+    }
+
+    pub fn get(&self, probe: usize, phase: usize) -> Option<&RunningStats> {
+        self.cells.get(probe * self.num_phases + phase)
+    }
+
+    /// The `probes` object of the summary; phases without samples are left out.
+    pub fn to_summary(
+        &self,
+        probe_names: &[String],
+        phase_names: &[String],
+    ) -> BTreeMap<String, ProbeSummary> {
+        let mut out = BTreeMap::new();
+        for (pi, pname) in probe_names.iter().enumerate() {
+            let mut ps = ProbeSummary::default();
+            for (phi, phname) in phase_names.iter().enumerate() {
+                if let Some(st) = self.get(pi, phi)
+                    && let Some(mean) = st.mean()
+                {
+                    ps.per_phase.insert(
+                        phname.clone(),
+                        ProbePhaseStats {
+                            mean,
+                            min: st.min,
+                            max: st.max,
+                        },
+                    );
+                }
+            }
+            out.insert(pname.clone(), ps);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probe_table_keeps_phases_apart_and_skips_non_finite() {
+        let mut t = ProbeTable::new(1, 2);
+        t.push(0, 0, 1.0);
+        t.push(0, 0, 3.0);
+        t.push(0, 1, -2.0);
+        t.push(0, 1, f64::NAN);
+        let s = t.to_summary(&["f".into()], &["a".into(), "b".into()]);
+        let a = &s["f"].per_phase["a"];
+        assert_eq!((a.mean, a.min, a.max), (2.0, 1.0, 3.0));
+        let b = &s["f"].per_phase["b"];
+        assert_eq!((b.mean, b.min, b.max), (-2.0, -2.0, -2.0));
+    }
+
+    #[test]
+    fn summary_json_has_the_documented_fields() {
+        let s = Summary {
+            backend: "sim".into(),
+            ..Summary::default()
+        };
+        let j = serde_json::to_value(&s).unwrap();
+        for k in [
+            "backend",
+            "sim_time_s",
+            "wall_time_s",
+            "ticks",
+            "phases",
+            "probes",
+            "safety",
+        ] {
+            assert!(j.get(k).is_some(), "missing {k}");
+        }
+        for k in ["saturation_events", "safe_stop", "reason"] {
+            assert!(j["safety"].get(k).is_some(), "missing safety.{k}");
+        }
+        assert!(j.get("bridge").is_none());
+    }
+}
