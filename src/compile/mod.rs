@@ -1,1 +1,3 @@
 //! Compiling: a checked script becomes an immutable schedule of phases, elements and actions that keeps its spans.
+
+pub mod trajectory;
