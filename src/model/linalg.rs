@@ -1,0 +1,1 @@
+//! Dense linear algebra the controllers need: pseudo-inverse, condition number, endpoint inertia.
