@@ -133,8 +133,14 @@ fn parse_error(src: &Arc<SourceFile>, e: &urdf_rs::UrdfError) -> Diagnostic {
         "imp::urdf-parse",
         format!("`{}` is not a valid URDF: {msg}", src.name),
     );
-    // Messages carry either a line/column position or the offending value.
-    if let Some(off) = position_in_message(&msg, text) {
+    // urdf-rs messages rarely carry positions, so locate the problem in the text directly.
+    if let Some((span, what)) = locate_xml_problem(text) {
+        d = d.with_label(span, what);
+    } else if msg.contains("float") {
+        if let Some(span) = find_bad_number(text) {
+            d = d.with_label(span, "not a number");
+        }
+    } else if let Some(off) = position_in_message(&msg, text) {
         d = d.with_label(Span::from_range(off..(off + 1).min(text.len())), "here");
     } else if let Some(span) = quoted_value_span(&msg, text) {
         d = d.with_label(span, "this value");
@@ -152,6 +158,112 @@ fn parse_error(src: &Arc<SourceFile>, e: &urdf_rs::UrdfError) -> Diagnostic {
         "check that the file is well-formed XML with a single <robot> element"
     };
     d.with_help(help).with_source(src.clone())
+}
+
+/// Finds the first tag-nesting problem: a closing tag that does not match, or an unclosed tag.
+fn locate_xml_problem(text: &str) -> Option<(Span, String)> {
+    let mut stack: Vec<(&str, usize, usize)> = Vec::new();
+    let mut i = 0;
+    while let Some(rel) = text[i..].find('<') {
+        let start = i + rel;
+        let rest = &text[start..];
+        if rest.starts_with("<!--") {
+            i = start + rest.find("-->").map_or(rest.len(), |e| e + 3);
+            continue;
+        }
+        if rest.starts_with("<?") || rest.starts_with("<!") {
+            i = start + rest.find('>').map_or(rest.len(), |e| e + 1);
+            continue;
+        }
+        let Some(e) = rest.find('>') else {
+            return Some((
+                Span::from_range(start..text.len()),
+                "this tag is never closed with `>`".into(),
+            ));
+        };
+        let end = start + e + 1;
+        let inner = &text[start + 1..end - 1];
+        i = end;
+        if let Some(name) = inner.strip_prefix('/') {
+            let name = name.trim();
+            match stack.pop() {
+                Some((open, _, _)) if open == name => {}
+                Some((open, _, _)) => {
+                    return Some((
+                        Span::from_range(start..end),
+                        format!("`</{name}>` closes `<{open}>`"),
+                    ));
+                }
+                None => {
+                    return Some((
+                        Span::from_range(start..end),
+                        format!("`</{name}>` has no opening tag"),
+                    ));
+                }
+            }
+        } else if !inner.ends_with('/') {
+            let name = inner
+                .split(|c: char| c.is_whitespace())
+                .next()
+                .unwrap_or("");
+            stack.push((name, start, end));
+        }
+    }
+    stack.pop().map(|(name, s, e)| {
+        (
+            Span::from_range(s..e),
+            format!("`<{name}>` is never closed"),
+        )
+    })
+}
+
+/// Finds the first numeric attribute whose value is not a list of numbers.
+fn find_bad_number(text: &str) -> Option<Span> {
+    const NUMERIC: [&str; 22] = [
+        "xyz",
+        "rpy",
+        "lower",
+        "upper",
+        "effort",
+        "velocity",
+        "value",
+        "ixx",
+        "ixy",
+        "ixz",
+        "iyy",
+        "iyz",
+        "izz",
+        "damping",
+        "friction",
+        "multiplier",
+        "offset",
+        "size",
+        "radius",
+        "length",
+        "rising",
+        "falling",
+    ];
+    let mut best: Option<Span> = None;
+    for attr in NUMERIC {
+        for q in ['"', '\''] {
+            let pat = format!(" {attr}={q}");
+            let mut from = 0;
+            while let Some(rel) = text[from..].find(&pat) {
+                let vs = from + rel + pat.len();
+                let Some(ve) = text[vs..].find(q).map(|e| vs + e) else {
+                    break;
+                };
+                from = ve;
+                let ok = text[vs..ve]
+                    .split_whitespace()
+                    .all(|t| t.parse::<f64>().is_ok());
+                if !ok && best.is_none_or(|b| (vs as u32) < b.start) {
+                    best = Some(Span::from_range(vs..ve));
+                }
+            }
+        }
+    }
+    best
 }
 
 fn position_in_message(msg: &str, text: &str) -> Option<usize> {

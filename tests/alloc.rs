@@ -1,0 +1,119 @@
+//! A counting global allocator proves that the per-tick model computations (FK, Jacobians,
+//! CRBA, RNEA, gravity, pseudo-inverse, endpoint inertia) allocate nothing after `Data::new`.
+
+mod model_support;
+
+use imp::model::linalg::{
+    TaskWorkspace, calc_condition_number, calc_endpoint_mass_matrix, calc_pinv,
+};
+use imp::model::{
+    Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose, calc_coriolis,
+    calc_forward_kinematics, calc_frame_jacobian, calc_gravity, calc_mass_matrix, calc_rnea,
+};
+use nalgebra::DMatrix;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Counts allocations made by `f` on this thread.
+fn count_allocs(f: impl FnOnce()) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn counter_sees_allocations() {
+    let n = count_allocs(|| {
+        let v: Vec<f64> = vec![1.0; 100];
+        std::hint::black_box(v);
+    });
+    assert!(n >= 1, "the counting allocator must see a Vec allocation");
+}
+
+#[test]
+fn model_tick_allocates_nothing() {
+    let model = Model::from_urdf_file(&model_support::baxter_urdf()).unwrap();
+    let chain = model.chain("torso", "left_hand").unwrap();
+    let frame = model.find_frame("right_gripper").unwrap();
+    let mut data = Data::new(&model);
+    let nd = model.num_dofs();
+    let mut j_full = DMatrix::zeros(6, nd);
+    let mut j_chain = DMatrix::zeros(6, chain.num_dofs());
+    let mut j_pinv = DMatrix::zeros(chain.num_dofs(), 6);
+    let mut m_chain = DMatrix::zeros(chain.num_dofs(), chain.num_dofs());
+    let mut m_x = DMatrix::zeros(6, 6);
+    let mut ws = TaskWorkspace::new(chain.num_dofs(), 6);
+    let ir = [0.6, 0.6, 0.6, 0.6, 0.044, 0.044, 0.044];
+    let mut q = vec![0.0; nd];
+    let v = vec![0.3; nd];
+    let a = vec![-0.2; nd];
+    let mut tick = |k: usize, q: &mut Vec<f64>| {
+        for (i, qi) in q.iter_mut().enumerate() {
+            *qi = 0.3 * ((k + i) as f64 * 0.7).sin();
+        }
+        calc_forward_kinematics(&model, &mut data, q);
+        calc_frame_jacobian(
+            &model,
+            &data,
+            frame,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j_full,
+        );
+        calc_frame_jacobian(&model, &data, frame, ReferenceFrame::Local, &mut j_full);
+        calc_chain_jacobian(
+            &model,
+            &data,
+            &chain,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j_chain,
+        );
+        std::hint::black_box(calc_chain_pose(&data, &chain));
+        calc_mass_matrix(&model, &mut data);
+        chain.gather_matrix(&data.mass_matrix, &mut m_chain);
+        calc_endpoint_mass_matrix(&m_chain, Some(&ir), &j_chain, &mut ws, &mut m_x).unwrap();
+        calc_pinv(&j_chain, None, &mut j_pinv);
+        std::hint::black_box(calc_condition_number(&j_chain));
+        calc_rnea(&model, &mut data, &v, &a);
+        calc_coriolis(&model, &mut data, &v);
+        calc_gravity(&model, &mut data);
+    };
+    tick(0, &mut q); // warm-up outside the count
+    let n = count_allocs(|| {
+        for k in 1..200 {
+            tick(k, &mut q);
+        }
+    });
+    assert_eq!(n, 0, "the model tick allocated {n} times in 199 ticks");
+}
