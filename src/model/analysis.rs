@@ -1,1 +1,385 @@
-//! Task-space analysis at one pose: net stiffness, damping and endpoint inertia (thesis Eqns 4.2-4.7).
+//! Task-space analysis at one pose (what `imp analyze` prints): pose, Jacobian, condition
+//! number, joint mass matrix, net endpoint stiffness and damping (thesis Eqns 2.10/4.2, 4.4) and
+//! endpoint inertia without and with reflected motor inertias (Eqns 4.5, 4.7).
+//!
+//! Conventions: the configuration is zero except for the listed joints; the Jacobian is the
+//! tip's motion relative to the base frame, in base axes, at the tip origin (LOCAL_WORLD_ALIGNED
+//! when the base is the root), one column per listed joint, always 6 rows. The task-space
+//! matrices use the rows picked by the task axes. `cond_jacobian` is the 2-norm condition number
+//! of those task rows. Absent gains are zero: without `kq` the joint-stiffness term
+//! `(J Kq⁻¹ Jᵀ)⁻¹` is zero (no joint spring), likewise for damping, and without reflected
+//! inertias `m_x_total` equals `m_x`.
+
+use super::linalg::{SingularError, TaskWorkspace, calc_condition_number, calc_task_inverse};
+use super::{
+    Data, Model, ReferenceFrame, calc_forward_kinematics, calc_frame_jacobian, calc_mass_matrix,
+};
+use crate::diagnostics::Diagnostic;
+use nalgebra::{DMatrix, IsometryMatrix3, UnitQuaternion};
+
+/// One operational-space coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TaskAxis {
+    X,
+    Y,
+    Z,
+    Rx,
+    Ry,
+    Rz,
+}
+
+impl TaskAxis {
+    pub const ALL: [TaskAxis; 6] = [
+        TaskAxis::X,
+        TaskAxis::Y,
+        TaskAxis::Z,
+        TaskAxis::Rx,
+        TaskAxis::Ry,
+        TaskAxis::Rz,
+    ];
+
+    /// Row of the 6-D Jacobian `[linear; angular]`.
+    pub fn row(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        ["x", "y", "z", "rx", "ry", "rz"][self as usize]
+    }
+
+    pub fn parse(s: &str) -> Option<TaskAxis> {
+        TaskAxis::ALL.into_iter().find(|a| a.name() == s)
+    }
+
+    /// Parses a comma-separated subset such as `x,y,rz` (order kept, no repeats).
+    pub fn parse_list(s: &str) -> Result<Vec<TaskAxis>, Diagnostic> {
+        let mut out = Vec::new();
+        for tok in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+            let Some(a) = TaskAxis::parse(tok) else {
+                return Err(Diagnostic::error(
+                    "imp::analyze-bad-task",
+                    format!("unknown task axis `{tok}`"),
+                )
+                .with_help("task axes are a comma-separated subset of x,y,z,rx,ry,rz"));
+            };
+            if out.contains(&a) {
+                return Err(Diagnostic::error(
+                    "imp::analyze-bad-task",
+                    format!("task axis `{tok}` is given twice"),
+                )
+                .with_help("list each axis once"));
+            }
+            out.push(a);
+        }
+        if out.is_empty() {
+            return Err(
+                Diagnostic::error("imp::analyze-bad-task", "the task has no axes")
+                    .with_help("give a subset of x,y,z,rx,ry,rz"),
+            );
+        }
+        Ok(out)
+    }
+}
+
+/// What to analyse. Gains are diagonal: one value per task axis (`kx`, `bx`) or per listed joint.
+#[derive(Clone, Debug, Default)]
+pub struct AnalysisRequest {
+    pub tip: String,
+    /// The frame the pose and Jacobian are relative to; the root link when `None`.
+    pub base: Option<String>,
+    pub joints: Vec<String>,
+    pub q: Vec<f64>,
+    pub kx: Option<Vec<f64>>,
+    pub bx: Option<Vec<f64>>,
+    pub kq: Option<Vec<f64>>,
+    pub bq: Option<Vec<f64>>,
+    /// Add the URDF `<dynamics damping>` of the listed joints to `bq` (B_f, Eqn 4.3).
+    pub joint_friction_from_urdf: bool,
+    pub reflected_inertia: Option<Vec<f64>>,
+    /// Task axes; all six when empty.
+    pub task: Vec<TaskAxis>,
+}
+
+/// The result; a matrix that needed a singular inverse is `None` with a warning saying why.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    pub x: [f64; 3],
+    pub quat_xyzw: [f64; 4],
+    /// 6×n, rows `[linear; angular]`.
+    pub jacobian: DMatrix<f64>,
+    pub cond_jacobian: Option<f64>,
+    pub mass_matrix_joint: DMatrix<f64>,
+    pub k_net: Option<DMatrix<f64>>,
+    pub b_net: Option<DMatrix<f64>>,
+    pub m_x: Option<DMatrix<f64>>,
+    pub m_x_total: Option<DMatrix<f64>>,
+    pub task: Vec<TaskAxis>,
+    pub joints: Vec<String>,
+    pub warnings: Vec<Diagnostic>,
+}
+
+fn count_error(what: &str, got: usize, want: usize, per: &str) -> Diagnostic {
+    Diagnostic::error(
+        "imp::analyze-count",
+        format!("{what} has {got} values but there are {want} {per}"),
+    )
+    .with_help(format!(
+        "give exactly one value per {}",
+        per.trim_end_matches('s')
+    ))
+}
+
+fn check_len(what: &str, v: &Option<Vec<f64>>, want: usize, per: &str) -> Result<(), Diagnostic> {
+    match v {
+        Some(v) if v.len() != want => Err(count_error(what, v.len(), want, per)),
+        _ => Ok(()),
+    }
+}
+
+fn diag(v: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(v))
+}
+
+/// The pose of `tip` relative to `base` and the 6×num_dofs relative Jacobian in base axes at the
+/// tip origin, after forward kinematics.
+pub fn relative_jacobian(
+    model: &Model,
+    data: &Data,
+    base: super::FrameId,
+    tip: super::FrameId,
+) -> (IsometryMatrix3<f64>, DMatrix<f64>) {
+    let nd = model.num_dofs();
+    let mut jt = DMatrix::zeros(6, nd);
+    let mut jb = DMatrix::zeros(6, nd);
+    calc_frame_jacobian(model, data, tip, ReferenceFrame::LocalWorldAligned, &mut jt);
+    calc_frame_jacobian(
+        model,
+        data,
+        base,
+        ReferenceFrame::LocalWorldAligned,
+        &mut jb,
+    );
+    let pb = data.frame_placement(base);
+    let pt = data.frame_placement(tip);
+    let rbt = pb.rotation.matrix().transpose();
+    let d = pt.translation.vector - pb.translation.vector;
+    let mut out = DMatrix::zeros(6, nd);
+    for c in 0..nd {
+        let vb = jb.fixed_view::<3, 1>(0, c).into_owned();
+        let wb = jb.fixed_view::<3, 1>(3, c).into_owned();
+        let vt = jt.fixed_view::<3, 1>(0, c).into_owned();
+        let wt = jt.fixed_view::<3, 1>(3, c).into_owned();
+        let lin = rbt * (vt - vb - wb.cross(&d));
+        let ang = rbt * (wt - wb);
+        out.fixed_view_mut::<3, 1>(0, c).copy_from(&lin);
+        out.fixed_view_mut::<3, 1>(3, c).copy_from(&ang);
+    }
+    (pb.inv_mul(pt), out)
+}
+
+/// Quaternion `[x, y, z, w]` of a rotation, with `w ≥ 0`.
+pub fn quat_xyzw(r: &nalgebra::Rotation3<f64>) -> [f64; 4] {
+    let q = UnitQuaternion::from_rotation_matrix(r);
+    let c = q.coords;
+    let s = if c.w < 0.0 { -1.0 } else { 1.0 };
+    [s * c.x, s * c.y, s * c.z, s * c.w]
+}
+
+/// Runs the analysis. Errors (unknown frame or joint, wrong counts) are `Err`; singular
+/// matrices are `None` fields with a warning each.
+pub fn analyze(model: &Model, req: &AnalysisRequest) -> Result<Analysis, Diagnostic> {
+    let tip = model.find_frame(&req.tip)?;
+    let base = match &req.base {
+        Some(b) => model.find_frame(b)?,
+        None => super::FrameId(0),
+    };
+    if req.joints.is_empty() {
+        return Err(Diagnostic::error("imp::analyze-count", "no joints given")
+            .with_help("list the chain's joints with --joints j1,...,jn"));
+    }
+    let mut dofs = Vec::with_capacity(req.joints.len());
+    for j in &req.joints {
+        let d = model.find_dof(j)?;
+        if dofs.contains(&d) {
+            return Err(Diagnostic::error(
+                "imp::analyze-duplicate-joint",
+                format!("joint `{j}` is listed twice"),
+            )
+            .with_help("list each joint once"));
+        }
+        dofs.push(d);
+    }
+    let n = dofs.len();
+    let task = if req.task.is_empty() {
+        TaskAxis::ALL.to_vec()
+    } else {
+        req.task.clone()
+    };
+    let m = task.len();
+    if req.q.len() != n {
+        return Err(count_error("--q", req.q.len(), n, "joints"));
+    }
+    check_len("--kx", &req.kx, m, "task axes")?;
+    check_len("--bx", &req.bx, m, "task axes")?;
+    check_len("--kq", &req.kq, n, "joints")?;
+    check_len("--bq", &req.bq, n, "joints")?;
+    check_len("--reflected-inertia", &req.reflected_inertia, n, "joints")?;
+    for (name, v) in [
+        ("--q", Some(&req.q)),
+        ("--kx", req.kx.as_ref()),
+        ("--bx", req.bx.as_ref()),
+        ("--kq", req.kq.as_ref()),
+        ("--bq", req.bq.as_ref()),
+        ("--reflected-inertia", req.reflected_inertia.as_ref()),
+    ] {
+        if let Some(v) = v
+            && v.iter().any(|x| !x.is_finite())
+        {
+            return Err(Diagnostic::error(
+                "imp::analyze-bad-number",
+                format!("{name} has a value that is not a finite number"),
+            )
+            .with_help("give plain decimal numbers"));
+        }
+    }
+
+    let mut data = Data::new(model);
+    let mut q = vec![0.0; model.num_dofs()];
+    for (&d, &v) in dofs.iter().zip(&req.q) {
+        q[d] = v;
+    }
+    calc_forward_kinematics(model, &mut data, &q);
+    let (pose, jfull) = relative_jacobian(model, &data, base, tip);
+    let jacobian = DMatrix::from_fn(6, n, |r, c| jfull[(r, dofs[c])]);
+    let jtask = DMatrix::from_fn(m, n, |r, c| jacobian[(task[r].row(), c)]);
+    calc_mass_matrix(model, &mut data);
+    let mass = DMatrix::from_fn(n, n, |r, c| data.mass_matrix[(dofs[r], dofs[c])]);
+
+    let mut warnings = Vec::new();
+    let mut warn = |field: &str, why: String| {
+        warnings.push(
+            Diagnostic::warning("imp::analyze-singular", format!("`{field}` is null: {why}"))
+                .with_help(
+                    "move away from the singular pose, pick fewer --task axes, or check the gains",
+                ),
+        );
+    };
+    let cond = calc_condition_number(&jtask);
+    let cond_jacobian = if cond.is_finite() {
+        Some(cond)
+    } else {
+        warn(
+            "cond_jacobian",
+            "the task Jacobian loses rank at this pose (a singular value is zero)".into(),
+        );
+        None
+    };
+
+    let mut ws = TaskWorkspace::new(n, m);
+    let mut reflected =
+        |a: &DMatrix<f64>, add: Option<&[f64]>| -> Result<DMatrix<f64>, SingularError> {
+            let mut out = DMatrix::zeros(m, m);
+            calc_task_inverse(a, add, &jtask, &mut ws, &mut out)?;
+            Ok(out)
+        };
+    let why = |e: SingularError, what: &str| format!("{what}: {e}");
+
+    let kx = diag(&req.kx.clone().unwrap_or_else(|| vec![0.0; m]));
+    let k_net = match &req.kq {
+        None => Some(kx.clone()),
+        Some(kq) => match reflected(&diag(kq), None) {
+            Ok(t) => Some(&kx + t),
+            Err(e) => {
+                warn(
+                    "k_net",
+                    why(e, "(J Kq⁻¹ Jᵀ)⁻¹ needs Kq and J Kq⁻¹ Jᵀ invertible"),
+                );
+                None
+            }
+        },
+    };
+    let bx = diag(&req.bx.clone().unwrap_or_else(|| vec![0.0; m]));
+    let bf: Vec<f64> = if req.joint_friction_from_urdf {
+        dofs.iter().map(|&d| model.dof_limits(d).damping).collect()
+    } else {
+        vec![0.0; n]
+    };
+    let b_net = if req.bq.is_none() && !req.joint_friction_from_urdf {
+        Some(bx.clone())
+    } else {
+        let bq = req.bq.clone().unwrap_or_else(|| vec![0.0; n]);
+        let total: Vec<f64> = bq.iter().zip(&bf).map(|(a, b)| a + b).collect();
+        match reflected(&diag(&total), None) {
+            Ok(t) => Some(&bx + t),
+            Err(e) => {
+                warn(
+                    "b_net",
+                    why(
+                        e,
+                        "(J (Bq + Bf)⁻¹ Jᵀ)⁻¹ needs Bq + Bf and J (Bq + Bf)⁻¹ Jᵀ invertible",
+                    ),
+                );
+                None
+            }
+        }
+    };
+    let m_x = match reflected(&mass, None) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            warn("m_x", why(e, "(J M⁻¹ Jᵀ)⁻¹ needs J M⁻¹ Jᵀ invertible"));
+            None
+        }
+    };
+    let m_x_total = match reflected(&mass, req.reflected_inertia.as_deref()) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            warn(
+                "m_x_total",
+                why(e, "(J (M + I_r)⁻¹ Jᵀ)⁻¹ needs J (M + I_r)⁻¹ Jᵀ invertible"),
+            );
+            None
+        }
+    };
+    let t = pose.translation.vector;
+    Ok(Analysis {
+        x: [t.x, t.y, t.z],
+        quat_xyzw: quat_xyzw(&pose.rotation),
+        jacobian,
+        cond_jacobian,
+        mass_matrix_joint: mass,
+        k_net,
+        b_net,
+        m_x,
+        m_x_total,
+        task,
+        joints: req.joints.clone(),
+        warnings,
+    })
+}
+
+fn rows(m: &DMatrix<f64>) -> serde_json::Value {
+    serde_json::Value::Array(
+        (0..m.nrows())
+            .map(|r| serde_json::json!((0..m.ncols()).map(|c| m[(r, c)]).collect::<Vec<_>>()))
+            .collect(),
+    )
+}
+
+impl Analysis {
+    /// The JSON object of `imp analyze --format json`: exactly the documented fields, matrices
+    /// as arrays of rows, `null` where singular.
+    pub fn to_json(&self) -> serde_json::Value {
+        let opt = |m: &Option<DMatrix<f64>>| m.as_ref().map_or(serde_json::Value::Null, rows);
+        serde_json::json!({
+            "x": self.x,
+            "quat_xyzw": self.quat_xyzw,
+            "jacobian": rows(&self.jacobian),
+            "cond_jacobian": self.cond_jacobian,
+            "mass_matrix_joint": rows(&self.mass_matrix_joint),
+            "k_net": opt(&self.k_net),
+            "b_net": opt(&self.b_net),
+            "m_x": opt(&self.m_x),
+            "m_x_total": opt(&self.m_x_total),
+        })
+    }
+}

@@ -1,0 +1,378 @@
+//! `imp analyze` through the real binary: the thesis's Baxter numbers (Table 4.3-4.5 expected
+//! values), the Table 4.1 endpoint frame, planar task subsets, singular fields and bad arguments.
+
+mod model_support;
+
+use model_support::*;
+use std::process::Command;
+
+const LEFT: &str = "left_s0,left_s1,left_e0,left_e1,left_w0,left_w1,left_w2";
+const RIGHT: &str = "right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2";
+/// Table 4.2 nominal angles, left arm (signs per the ± / ∓ rows) and right arm.
+const Q_LEFT: &str = "-0.0820,0.2963,-1.3254,1.7641,0.4177,-1.1360,-1.7603";
+const Q_RIGHT: &str = "0.0820,0.2963,1.3254,1.7641,-0.4177,-1.1360,1.7603";
+/// Eqns 4.11, 4.14, 4.15, 4.16, 4.6.
+const KX: &str = "500,500,500,5,5,5";
+const KQ: &str = "0.005,12,5,0.005,0.005,0.005,0.005";
+const BX: &str = "20,30,20,0.3,0.5,0.8";
+const BQ: &str = "0.01,0.01,0.01,0.01,0.01,0.01,0.01";
+const IR: &str = "0.60,0.60,0.60,0.60,0.044,0.044,0.044";
+
+fn imp(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(args)
+        .output()
+        .expect("run imp")
+}
+
+fn json(args: &[&str]) -> (serde_json::Value, String) {
+    let mut a = args.to_vec();
+    a.extend(["--format", "json"]);
+    let out = imp(&a);
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "imp {a:?} failed: {stderr}");
+    (
+        serde_json::from_slice(&out.stdout).expect("one JSON object"),
+        stderr,
+    )
+}
+
+fn thesis_args<'a>(urdf: &'a str, tip: &'a str, joints: &'a str, q: &'a str) -> Vec<&'a str> {
+    vec![
+        "analyze",
+        "--urdf",
+        urdf,
+        "--tip",
+        tip,
+        "--joints",
+        joints,
+        "--q",
+        q,
+        "--kx",
+        KX,
+        "--kq",
+        KQ,
+        "--bx",
+        BX,
+        "--bq",
+        BQ,
+        "--joint-friction-from-urdf",
+        "--reflected-inertia",
+        IR,
+    ]
+}
+
+fn upper_left(v: &serde_json::Value, field: &str) -> f64 {
+    v[field][0][0]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{field} is {}", v[field]))
+}
+
+/// The thesis reports k_x = 504.0 N/m, b_x = 31.4 Ns/m, m_x,URDF = 4.40 kg and m_x = 11.53 kg
+/// (Tables 4.3-4.5). At the nominal angles the right arm reproduces all four to the digits
+/// printed (tolerance: half a unit in the last printed digit). The left arm of the same URDF is
+/// not an exact mirror of the right (inertias and mounts differ slightly): its stiffness and
+/// damping agree to the printed digits and its inertias to within 1%.
+#[test]
+fn thesis_expected_impedance_at_nominal_pose() {
+    let urdf = baxter_urdf();
+    let urdf = urdf.to_str().unwrap();
+    let (r, stderr) = json(&thesis_args(urdf, "right_hand", RIGHT, Q_RIGHT));
+    assert!(stderr.is_empty(), "no warnings expected: {stderr}");
+    let (k, b, mu, m) = (
+        upper_left(&r, "k_net"),
+        upper_left(&r, "b_net"),
+        upper_left(&r, "m_x"),
+        upper_left(&r, "m_x_total"),
+    );
+    eprintln!(
+        "right arm: k_x {k:.4}  b_x {b:.4}  m_x,URDF {mu:.4}  m_x {m:.4}  cond {}",
+        r["cond_jacobian"]
+    );
+    assert!((k - 504.0).abs() <= 0.05, "k_x {k}");
+    assert!((b - 31.4).abs() <= 0.05, "b_x {b}");
+    assert!((mu - 4.40).abs() <= 0.005, "m_x,URDF {mu}");
+    assert!((m - 11.53).abs() <= 0.005, "m_x {m}");
+
+    let (l, _) = json(&thesis_args(urdf, "left_hand", LEFT, Q_LEFT));
+    let (k, b, mu, m) = (
+        upper_left(&l, "k_net"),
+        upper_left(&l, "b_net"),
+        upper_left(&l, "m_x"),
+        upper_left(&l, "m_x_total"),
+    );
+    eprintln!(
+        "left arm:  k_x {k:.4}  b_x {b:.4}  m_x,URDF {mu:.4}  m_x {m:.4}  cond {}",
+        l["cond_jacobian"]
+    );
+    assert!((k - 504.0).abs() <= 0.05, "k_x {k}");
+    assert!((b - 31.4).abs() <= 0.05, "b_x {b}");
+    assert!((mu - 4.40).abs() / 4.40 < 0.01, "m_x,URDF {mu}");
+    assert!((m - 11.53).abs() / 11.53 < 0.01, "m_x {m}");
+    // Matrices have the documented shapes and exactly the documented fields.
+    let obj = l.as_object().unwrap();
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "b_net",
+            "cond_jacobian",
+            "jacobian",
+            "k_net",
+            "m_x",
+            "m_x_total",
+            "mass_matrix_joint",
+            "quat_xyzw",
+            "x"
+        ]
+    );
+    assert_eq!(l["jacobian"].as_array().unwrap().len(), 6);
+    assert_eq!(l["jacobian"][0].as_array().unwrap().len(), 7);
+    assert_eq!(l["mass_matrix_joint"].as_array().unwrap().len(), 7);
+}
+
+/// Table 4.1's endpoint (0.80, ±0.135, 0.211), quaternion [√2/2, 0, √2/2, 0] (xyzw), is the
+/// `*_hand` frame at the Table 4.2 nominal angles; `*_gripper` sits 2.5 cm further along x.
+#[test]
+fn table_4_1_endpoint_is_the_hand_frame() {
+    let urdf = baxter_urdf();
+    let urdf = urdf.to_str().unwrap();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    for (tip, joints, q, sign) in [
+        ("left_hand", LEFT, Q_LEFT, 1.0),
+        ("right_hand", RIGHT, Q_RIGHT, -1.0),
+    ] {
+        let (v, _) = json(&[
+            "analyze", "--urdf", urdf, "--tip", tip, "--joints", joints, "--q", q,
+        ]);
+        let x = vec(&v["x"]);
+        let quat = vec(&v["quat_xyzw"]);
+        eprintln!("{tip}: x {x:?} quat_xyzw {quat:?}");
+        assert!((x[0] - 0.80).abs() < 0.005, "{tip} x {x:?}");
+        assert!((x[1] - sign * 0.135).abs() < 0.005, "{tip} y {x:?}");
+        assert!((x[2] - 0.211).abs() < 0.005, "{tip} z {x:?}");
+        let dot = (quat[0] * h + quat[2] * h).abs();
+        assert!(
+            dot > 0.9999,
+            "{tip} orientation {quat:?} is not [√2/2,0,√2/2,0] (|dot| {dot})"
+        );
+        let gripper = tip.replace("hand", "gripper");
+        let (g, _) = json(&[
+            "analyze", "--urdf", urdf, "--tip", &gripper, "--joints", joints, "--q", q,
+        ]);
+        let gx = vec(&g["x"]);
+        assert!((gx[0] - x[0] - 0.025).abs() < 1e-3, "{gripper} {gx:?}");
+    }
+}
+
+#[test]
+fn planar_arm_task_subset_and_singular_six_d() {
+    let urdf = planar_urdf(3);
+    let urdf = urdf.to_str().unwrap();
+    let base = [
+        "analyze",
+        "--urdf",
+        urdf,
+        "--tip",
+        "tip",
+        "--joints",
+        "j1,j2,j3",
+        "--q",
+        "0.3,-0.5,0.9",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["--task", "x,y,rz", "--kx", "100,100,1", "--kq", "2,2,2"]);
+    let (v, stderr) = json(&a);
+    assert!(stderr.is_empty(), "{stderr}");
+    assert_eq!(v["k_net"].as_array().unwrap().len(), 3);
+    assert_eq!(v["m_x"].as_array().unwrap().len(), 3);
+    // 3-link planar arm with 3 task axes: square J, so (J Kq⁻¹ Jᵀ)⁻¹ = J⁻ᵀ Kq J⁻¹.
+    let x = vec(&v["x"]);
+    let (c1, c12, c123) = (0.3f64.cos(), (-0.2f64).cos(), 0.7f64.cos());
+    assert!((x[0] - (c1 + c12 + c123)).abs() < 1e-12);
+    assert!(v["cond_jacobian"].as_f64().unwrap() > 1.0);
+    // In 6-D the planar arm's task matrices are singular: null fields, warnings, success.
+    let (v, stderr) = json(&base);
+    for f in ["m_x", "m_x_total"] {
+        assert!(v[f].is_null(), "{f} should be null");
+        assert!(stderr.contains(&format!("`{f}` is null")), "{stderr}");
+    }
+    // J is 6×3 of full column rank, so its condition number (over min(m, n) singular values) exists.
+    assert!(v["cond_jacobian"].as_f64().unwrap().is_finite());
+    assert!(v["mass_matrix_joint"].is_array());
+    // Human output is a table naming the fields.
+    let out = imp(&base);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for f in [
+        "x ",
+        "quat_xyzw",
+        "jacobian",
+        "cond_jacobian",
+        "mass_matrix_joint",
+        "k_net",
+        "b_net",
+        "m_x ",
+        "m_x_total",
+    ] {
+        assert!(text.contains(f), "human output lacks {f}:\n{text}");
+    }
+    assert!(String::from_utf8_lossy(&out.stderr).contains("imp::analyze-singular"));
+}
+
+#[test]
+fn singular_pose_gives_null_with_reason() {
+    // A stretched-out planar arm is singular in x,y,rz.
+    let urdf = planar_urdf(3);
+    let (v, stderr) = json(&[
+        "analyze",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "tip",
+        "--joints",
+        "j1,j2,j3",
+        "--q",
+        "0,0,0",
+        "--task",
+        "x,y,rz",
+        "--kq",
+        "1,1,1",
+    ]);
+    assert!(v["m_x"].is_null() && v["k_net"].is_null(), "{v}");
+    assert!(
+        stderr.contains("`k_net` is null") && stderr.contains("singular"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn package_uri_and_base_frame() {
+    let urdf = "package://baxter_description/urdf/baxter.urdf";
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args([
+            "analyze",
+            "--urdf",
+            urdf,
+            "--tip",
+            "left_hand",
+            "--base",
+            "left_arm_mount",
+            "--joints",
+            LEFT,
+            "--q",
+            Q_LEFT,
+            "--format",
+            "json",
+        ])
+        .env("ROS_PACKAGE_PATH", shared_robots())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Relative to the arm mount the pose differs from the torso-relative one.
+    assert!(vec(&v["x"])[0] < 0.8);
+}
+
+#[test]
+fn bad_arguments_are_clear_errors() {
+    let urdf = baxter_urdf();
+    let urdf = urdf.to_str().unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--tip", "left_hnd", "--joints", LEFT, "--q", Q_LEFT],
+            "imp::unknown-frame",
+        ),
+        (
+            &[
+                "--tip",
+                "left_hand",
+                "--joints",
+                "left_s0,left_s9",
+                "--q",
+                "0,0",
+            ],
+            "imp::unknown-joint",
+        ),
+        (
+            &["--tip", "left_hand", "--joints", LEFT, "--q", "0,0"],
+            "imp::analyze-count",
+        ),
+        (
+            &[
+                "--tip",
+                "left_hand",
+                "--joints",
+                LEFT,
+                "--q",
+                Q_LEFT,
+                "--kx",
+                "1,2",
+            ],
+            "imp::analyze-count",
+        ),
+        (
+            &[
+                "--tip",
+                "left_hand",
+                "--joints",
+                LEFT,
+                "--q",
+                Q_LEFT,
+                "--kq",
+                "1",
+            ],
+            "imp::analyze-count",
+        ),
+        (
+            &[
+                "--tip",
+                "left_hand",
+                "--joints",
+                LEFT,
+                "--q",
+                Q_LEFT,
+                "--task",
+                "x,w",
+            ],
+            "imp::analyze-bad-task",
+        ),
+        (
+            &[
+                "--tip",
+                "left_hand",
+                "--joints",
+                LEFT,
+                "--q",
+                "a,b,c,d,e,f,g",
+            ],
+            "imp::analyze-bad-number",
+        ),
+    ];
+    for (extra, code) in cases {
+        let mut a = vec!["analyze", "--urdf", urdf];
+        a.extend_from_slice(extra);
+        let out = imp(&a);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{a:?}: {stderr}");
+        assert!(stderr.contains(code), "{a:?}: expected {code} in {stderr}");
+    }
+    let out = imp(&[
+        "analyze",
+        "--urdf",
+        "/no/such.urdf",
+        "--tip",
+        "t",
+        "--joints",
+        "j",
+        "--q",
+        "0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("imp::urdf-not-found"));
+}
