@@ -1,1 +1,30 @@
 //! Control: the impedance element library, composed by superposition (thesis Eqn 2.3), with saturation and nullspace terms.
+//!
+//! Elements compute joint torques from a frame pose, its 6×n LOCAL_WORLD_ALIGNED Jacobian
+//! (rows `[v; ω]`, columns = the chain's joints) and the chain's q, q̇. Their configuration is
+//! fixed when the [`Controller`] is built; their parameters live in [`ControlData::params`] and
+//! may change every tick (interpolation is the caller's job).
+
+pub mod controller;
+pub mod elements;
+pub mod error;
+pub mod fixed;
+pub mod nullspace;
+pub mod saturation;
+
+pub use controller::{
+    ChainDynamics, ChainSpec, ControlData, Controller, ControllerSpec, ElementKind, ElementParams,
+    ElementSpec, FrameSpec, FrameState, SaturationCounts, TickReport,
+};
+pub use elements::{
+    CartesianParams, CartesianSpringDamper, DampingRef, ElementOutcome, FieldParams, FieldShape,
+    InertiaInputs, InertiaShaping, InertiaShapingParams, JointParams, JointSpringDamper, TaskAxes,
+    TwoFrameParams, TwoFrameSpring, UnilateralField, calc_orientation_error, calc_pose_error,
+};
+pub use error::ControlError;
+pub use fixed::MAX_FIXED_DOF;
+pub use nullspace::{
+    ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceDecomposition, NullspaceProjection,
+    PinvThreshold, SingularFill,
+};
+pub use saturation::{Clamp3, RateLimit, TorqueClamp, WrenchLimit};
