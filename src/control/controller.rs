@@ -8,7 +8,7 @@ use super::elements::{
 use super::error::{ControlError, check_len};
 use super::nullspace::{ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceProjection};
 use super::saturation::{RateLimit, TorqueClamp, WrenchLimit};
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector3, Vector6};
 
 /// A serial chain of the robot: which entries of the robot's torque (and q, q̇) vectors its
 /// joints are, in Jacobian-column order.
@@ -140,7 +140,7 @@ pub struct Controller {
 pub struct FrameState {
     pub pose: Isometry3<f64>,
     /// 6×n LOCAL_WORLD_ALIGNED Jacobian (rows `[v; ω]`), columns = the chain's DOFs.
-    pub jacobian: Matrix6xX<f64>,
+    pub jacobian: DMatrix<f64>,
     /// `J̇ q̇` (only inertia shaping reads it).
     pub jdot_qdot: Vector6<f64>,
     /// Measured external wrench at the frame (only inertia shaping reads it).
@@ -364,7 +364,7 @@ impl Controller {
                 .iter()
                 .map(|f| FrameState {
                     pose: Isometry3::identity(),
-                    jacobian: Matrix6xX::zeros(s.chains[f.chain].dofs.len()),
+                    jacobian: DMatrix::zeros(6, s.chains[f.chain].dofs.len()),
                     jdot_qdot: Vector6::zeros(),
                     wrench_ext: Vector6::zeros(),
                 })
@@ -417,6 +417,11 @@ impl Controller {
         check_len("chain dynamics", s.chains.len(), data.dynamics.len())?;
         check_len("element parameters", s.elements.len(), data.params.len())?;
         for (f, fs) in s.frames.iter().zip(&data.frames) {
+            check_len(
+                &format!("Jacobian rows of frame `{}`", f.name),
+                6,
+                fs.jacobian.nrows(),
+            )?;
             check_len(
                 &format!("Jacobian columns of frame `{}`", f.name),
                 s.chains[f.chain].dofs.len(),
@@ -494,7 +499,7 @@ impl Controller {
 
         let frame_twist = |f: usize| -> Vector6<f64> {
             calc_twist(
-                &frames[f].jacobian,
+                &frames[f].jacobian.fixed_rows::<6>(0),
                 chain_qdot[s.frames[f].chain].as_slice(),
             )
         };
@@ -567,7 +572,7 @@ impl Controller {
                     let out = &mut scratch.as_mut_slice()[..n];
                     outcome = element.calc_torques(
                         p,
-                        &frames[*frame].jacobian,
+                        &frames[*frame].jacobian.fixed_rows::<6>(0),
                         chain_q[chain].as_slice(),
                         chain_qdot[chain].as_slice(),
                         out,
@@ -587,7 +592,7 @@ impl Controller {
                     let out = &mut scratch.as_mut_slice()[..n];
                     outcome = element.calc_torques(
                         p,
-                        &frames[*frame].jacobian,
+                        &frames[*frame].jacobian.fixed_rows::<6>(0),
                         chain_q[chain].as_slice(),
                         chain_qdot[chain].as_slice(),
                         out,
@@ -615,7 +620,7 @@ impl Controller {
                     outcome = element.calc_torques(
                         p,
                         &fs.pose,
-                        &fs.jacobian,
+                        &fs.jacobian.fixed_rows::<6>(0),
                         chain_qdot[chain].as_slice(),
                         &inputs,
                         out,
@@ -647,7 +652,11 @@ impl Controller {
                 counts.frame[fi] += 1;
                 report.num_clamped += 1;
             }
-            add_jacobian_transpose(&frames[fi].jacobian, w, chain_tau[f.chain].as_mut_slice());
+            add_jacobian_transpose(
+                &frames[fi].jacobian.fixed_rows::<6>(0),
+                w,
+                chain_tau[f.chain].as_mut_slice(),
+            );
         }
 
         // Scatter into the robot vector (chains may share joints: contributions add).

@@ -10,6 +10,7 @@ pub mod elements;
 pub mod error;
 pub mod fixed;
 pub mod nullspace;
+pub mod robot;
 pub mod saturation;
 
 pub use controller::{
@@ -27,4 +28,5 @@ pub use nullspace::{
     ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceDecomposition, NullspaceProjection,
     PinvThreshold, SingularFill,
 };
+pub use robot::{RobotBinding, chain_spec};
 pub use saturation::{Clamp3, RateLimit, TorqueClamp, WrenchLimit};

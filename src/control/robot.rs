@@ -1,0 +1,127 @@
+//! Binding a controller to a robot `Model`: builds chain specs from model chains and fills each tick's frame poses, LOCAL_WORLD_ALIGNED chain Jacobians and chain dynamics from the model's `Data`, without allocating.
+
+use super::controller::{ChainSpec, ControlData, ControllerSpec};
+use super::error::ControlError;
+use crate::model::{
+    Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose,
+    calc_forward_kinematics, calc_mass_matrix, calc_rnea,
+};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+/// A controller chain over the joints of a model chain.
+pub fn chain_spec(name: &str, chain: &Chain) -> ChainSpec {
+    ChainSpec {
+        name: name.to_string(),
+        dofs: chain.dofs().to_vec(),
+    }
+}
+
+/// The model chains behind a controller's frame slots: frame slot `i` is the tip of
+/// `frame_chains[i]`, whose joints must be the joints of the slot's controller chain. All
+/// chains share one base frame, so poses and Jacobians are in one coordinate system.
+#[derive(Clone, Debug)]
+pub struct RobotBinding {
+    frame_chains: Vec<Chain>,
+    /// One model chain per controller chain (for the dynamics).
+    chains: Vec<Chain>,
+    zeros: Vec<f64>,
+}
+
+impl RobotBinding {
+    /// `chains[c]` is the model chain of controller chain `c`; `frame_chains[f]` ends at frame slot `f`.
+    pub fn new(
+        model: &Model,
+        spec: &ControllerSpec,
+        chains: Vec<Chain>,
+        frame_chains: Vec<Chain>,
+    ) -> Result<Self, ControlError> {
+        if spec.num_dof != model.num_dofs() {
+            return Err(ControlError::SizeMismatch {
+                what: "controller degrees of freedom vs the model's".into(),
+                expected: model.num_dofs(),
+                got: spec.num_dof,
+            });
+        }
+        if chains.len() != spec.chains.len() {
+            return Err(ControlError::SizeMismatch {
+                what: "model chains".into(),
+                expected: spec.chains.len(),
+                got: chains.len(),
+            });
+        }
+        if frame_chains.len() != spec.frames.len() {
+            return Err(ControlError::SizeMismatch {
+                what: "frame chains".into(),
+                expected: spec.frames.len(),
+                got: frame_chains.len(),
+            });
+        }
+        for (ci, (c, s)) in chains.iter().zip(&spec.chains).enumerate() {
+            if c.dofs() != s.dofs.as_slice() {
+                return Err(ControlError::BadDof {
+                    chain: ci,
+                    dof: c.dofs().first().copied().unwrap_or(0),
+                    num_dof: model.num_dofs(),
+                });
+            }
+        }
+        let base = chains.first().map(|c| c.base());
+        for (fc, f) in frame_chains.iter().zip(&spec.frames) {
+            if fc.dofs() != spec.chains[f.chain].dofs.as_slice() {
+                return Err(ControlError::SizeMismatch {
+                    what: format!("joints of the model chain behind frame `{}`", f.name),
+                    expected: spec.chains[f.chain].dofs.len(),
+                    got: fc.num_dofs(),
+                });
+            }
+            if Some(fc.base()) != base {
+                return Err(ControlError::BadIndex {
+                    what: format!(
+                        "base frame of the chain behind frame `{}` (all chains need one base)",
+                        f.name
+                    ),
+                    index: fc.base().0,
+                    count: model.frames().len(),
+                });
+            }
+        }
+        Ok(RobotBinding {
+            frame_chains,
+            chains,
+            zeros: vec![0.0; model.num_dofs()],
+        })
+    }
+
+    /// Forward kinematics at `cdata.q`, then every frame slot's pose (in the shared base frame)
+    /// and its LOCAL_WORLD_ALIGNED chain Jacobian.
+    pub fn calc_frames(&self, model: &Model, mdata: &mut Data, cdata: &mut ControlData) {
+        calc_forward_kinematics(model, mdata, cdata.q.as_slice());
+        for (fc, fs) in self.frame_chains.iter().zip(cdata.frames.iter_mut()) {
+            let pose = calc_chain_pose(mdata, fc);
+            fs.pose = Isometry3::from_parts(
+                Translation3::from(pose.translation.vector),
+                UnitQuaternion::from_rotation_matrix(&pose.rotation),
+            );
+            calc_chain_jacobian(
+                model,
+                mdata,
+                fc,
+                ReferenceFrame::LocalWorldAligned,
+                &mut fs.jacobian,
+            );
+        }
+    }
+
+    /// The chain blocks of the mass matrix and of `C q̇ + g` (for inertia shaping). Call after
+    /// [`RobotBinding::calc_frames`].
+    pub fn calc_dynamics(&self, model: &Model, mdata: &mut Data, cdata: &mut ControlData) {
+        calc_mass_matrix(model, mdata);
+        for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
+            c.gather_matrix(&mdata.mass_matrix, &mut d.mass_matrix);
+        }
+        calc_rnea(model, mdata, cdata.qdot.as_slice(), &self.zeros);
+        for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
+            c.gather(mdata.tau.as_slice(), d.bias.as_mut_slice());
+        }
+    }
+}
