@@ -1,0 +1,783 @@
+//! The Rapier simulator backend: a torque-driven URDF robot (one multibody) with scene objects, a deformable cloth, grippers, disturbances and force probes. Knows nothing about scripts.
+//!
+//! All of the public API is f64, nalgebra and slices; Rapier's f32 glam types stay inside this
+//! module. Joint values are exchanged in a caller-chosen joint order ([`SimWorld::set_joint_order`]).
+
+mod cloth;
+mod convert;
+mod robot;
+mod scene;
+
+pub use cloth::{ClothSpec, LinkKind};
+pub use scene::{BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, shoeshine_scene};
+
+use cloth::Cloth;
+use convert::{pose_to_na, vec_from_arr, vec_from_na, vec_to_na};
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::prelude::{ImpulseJointHandle, PhysicsWorld, RigidBodyHandle, SphericalJointBuilder};
+use robot::LoadedRobot;
+use scene::SceneObject;
+use std::hash::{Hash, Hasher};
+use std::path::Path;
+
+/// What can go wrong in the simulator. Every variant has a stable code ([`SimError::code`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("cannot read `{path}`: {message}")]
+    Io { path: String, message: String },
+    #[error("invalid URDF: {0}")]
+    BadUrdf(String),
+    #[error("unknown joint `{0}`")]
+    UnknownJoint(String),
+    #[error("joint `{0}` is listed twice")]
+    DuplicateJoint(String),
+    #[error("unknown frame `{0}`")]
+    UnknownFrame(String),
+    #[error("unknown scene object `{0}`")]
+    UnknownObject(String),
+    #[error("expected {expected} values, got {got}")]
+    WrongLength { expected: usize, got: usize },
+    #[error("{what} is not finite ({value})")]
+    NotFinite { what: String, value: f64 },
+    #[error("invalid setting: {0}")]
+    BadConfig(String),
+    #[error("the simulation diverged: {0}")]
+    Diverged(String),
+}
+
+impl SimError {
+    /// A stable code such as `imp::sim::unknown-joint`.
+    pub fn code(&self) -> &'static str {
+        match self {
+            SimError::Io { .. } => "imp::sim::io",
+            SimError::BadUrdf(_) => "imp::sim::bad-urdf",
+            SimError::UnknownJoint(_) => "imp::sim::unknown-joint",
+            SimError::DuplicateJoint(_) => "imp::sim::duplicate-joint",
+            SimError::UnknownFrame(_) => "imp::sim::unknown-frame",
+            SimError::UnknownObject(_) => "imp::sim::unknown-object",
+            SimError::WrongLength { .. } => "imp::sim::wrong-length",
+            SimError::NotFinite { .. } => "imp::sim::not-finite",
+            SimError::BadConfig(_) => "imp::sim::bad-config",
+            SimError::Diverged(_) => "imp::sim::diverged",
+        }
+    }
+
+    /// The shared diagnostic form, with a help line where one helps.
+    pub fn to_diagnostic(&self) -> crate::diagnostics::Diagnostic {
+        let d = crate::diagnostics::Diagnostic::error(self.code(), self.to_string());
+        match self {
+            SimError::UnknownJoint(_) => d.with_help("see SimWorld::joint_names for the joints"),
+            SimError::UnknownFrame(_) => {
+                d.with_help("any URDF link name is a frame; see SimWorld::frame_names")
+            }
+            SimError::Io { .. } => d.with_help("check the path to the URDF file"),
+            _ => d,
+        }
+    }
+}
+
+/// The reflected motor inertias of Baxter's arm joints (thesis Eqn 4.6), s0..w2, in kg·m².
+pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
+    ("s0", 0.60),
+    ("s1", 0.60),
+    ("e0", 0.60),
+    ("e1", 0.60),
+    ("w0", 0.044),
+    ("w1", 0.044),
+    ("w2", 0.044),
+];
+
+/// Simulator settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Fixed timestep in seconds.
+    pub dt: f64,
+    /// Gravity for scene objects (the robot's bodies have gravity scale 0: it compensates
+    /// gravity itself).
+    pub gravity: [f64; 3],
+    /// Reflected motor inertia per joint name, added to the mass-matrix diagonal.
+    pub armature: Vec<(String, f64)>,
+    /// Damping for joints without `<dynamics damping>`.
+    pub default_damping: f64,
+    /// Overrides every joint's URDF damping when set.
+    pub damping_override: Option<f64>,
+    pub num_solver_iterations: usize,
+    pub num_internal_pgs_iterations: usize,
+    /// Seeds the small jitter of cloth particle positions; same seed, same trajectory.
+    pub seed: u64,
+    /// A gripped cloth particle tears free above this grip force (N).
+    pub grip_tear_force: f64,
+    /// A closed gripper grasps cloth particles within this distance of its frame (m).
+    pub grasp_radius: f64,
+}
+
+impl Default for SimConfig {
+    /// 1 ms steps, Baxter armature on both arms, 8 internal PGS iterations.
+    fn default() -> Self {
+        SimConfig {
+            dt: 1e-3,
+            gravity: [0.0, 0.0, -9.81],
+            armature: baxter_armature(),
+            default_damping: 0.0,
+            damping_override: None,
+            num_solver_iterations: 1,
+            num_internal_pgs_iterations: 8,
+            seed: 0,
+            grip_tear_force: 60.0,
+            grasp_radius: 0.03,
+        }
+    }
+}
+
+/// Baxter's armature for both arms, `left_s0`..`right_w2`.
+pub fn baxter_armature() -> Vec<(String, f64)> {
+    ["left", "right"]
+        .iter()
+        .flat_map(|side| {
+            BAXTER_ARMATURE
+                .iter()
+                .map(move |(j, a)| (format!("{side}_{j}"), *a))
+        })
+        .collect()
+}
+
+impl SimConfig {
+    /// The same settings with the reflected motor inertias switched off.
+    pub fn without_armature(mut self) -> Self {
+        self.armature.clear();
+        self
+    }
+
+    fn validate(&self) -> Result<(), SimError> {
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
+            return Err(SimError::BadConfig(format!(
+                "dt must be in (0, 0.1] s, got {}",
+                self.dt
+            )));
+        }
+        if self.gravity.iter().any(|g| !g.is_finite()) {
+            return Err(SimError::BadConfig("gravity must be finite".into()));
+        }
+        for (name, a) in &self.armature {
+            if !(a.is_finite() && *a >= 0.0) {
+                return Err(SimError::BadConfig(format!(
+                    "armature of `{name}` must be finite and ≥ 0"
+                )));
+            }
+        }
+        let d = [Some(self.default_damping), self.damping_override];
+        if d.iter().flatten().any(|d| !(d.is_finite() && *d >= 0.0)) {
+            return Err(SimError::BadConfig("damping must be finite and ≥ 0".into()));
+        }
+        if self.num_solver_iterations == 0 || self.num_internal_pgs_iterations == 0 {
+            return Err(SimError::BadConfig("solver iterations must be ≥ 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// A scripted disturbance (see [`SimWorld::disturb`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Disturbance {
+    /// Push the link carrying `frame` at the frame origin with a world-frame force (N) for
+    /// `duration` seconds.
+    Push {
+        frame: String,
+        force: [f64; 3],
+        duration: f64,
+    },
+    /// Let go of whatever the gripper at `frame` holds (it stays open until closed again).
+    Release { gripper: String },
+    /// Remove a scene object by name.
+    Remove { object: String },
+}
+
+struct ActivePush {
+    body: RigidBodyHandle,
+    offset: Isometry3<f64>,
+    force: Vector3<f64>,
+    remaining: f64,
+}
+
+/// A gripper at a robot frame, holding cloth particles by point-to-point joints.
+struct Gripper {
+    frame: String,
+    closed: bool,
+    /// (cloth object, particle index, joint)
+    held: Vec<(ObjectId, usize, ImpulseJointHandle)>,
+}
+
+/// The simulated world: robot, scene objects, cloth, grippers.
+pub struct SimWorld {
+    world: PhysicsWorld,
+    robot: LoadedRobot,
+    config: SimConfig,
+    joint_names: Vec<String>,
+    /// Caller order → index into `robot.joints`.
+    order: Vec<usize>,
+    /// Commanded torque per robot joint (robot order).
+    tau: Vec<f64>,
+    /// Scratch generalized vector (Rapier DOF order), reused.
+    scratch: Vec<f32>,
+    objects: Vec<Option<SceneObject>>,
+    cloths: Vec<(ObjectId, Cloth)>,
+    grippers: Vec<Gripper>,
+    pushes: Vec<ActivePush>,
+    time: f64,
+    num_steps: u64,
+    num_torn: usize,
+}
+
+impl SimWorld {
+    /// Loads the robot from a URDF file; the root link is fixed to the world.
+    pub fn load(urdf: &Path, config: SimConfig) -> Result<SimWorld, SimError> {
+        config.validate()?;
+        let robot_desc = robot::read_urdf(urdf)?;
+        let mut world = PhysicsWorld::new();
+        world.gravity = vec_from_arr(config.gravity);
+        world.integration_parameters.dt = config.dt as f32;
+        world.integration_parameters.num_solver_iterations = config.num_solver_iterations;
+        world.integration_parameters.num_internal_pgs_iterations =
+            config.num_internal_pgs_iterations;
+        let robot = robot::insert_robot(
+            &robot_desc,
+            config.default_damping,
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+        )?;
+        let joint_names: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
+        let mut sim = SimWorld {
+            order: (0..joint_names.len()).collect(),
+            tau: vec![0.0; joint_names.len()],
+            scratch: Vec::new(),
+            world,
+            robot,
+            config,
+            joint_names,
+            objects: Vec::new(),
+            cloths: Vec::new(),
+            grippers: Vec::new(),
+            pushes: Vec::new(),
+            time: 0.0,
+            num_steps: 0,
+            num_torn: 0,
+        };
+        sim.apply_joint_parameters()?;
+        Ok(sim)
+    }
+
+    fn apply_joint_parameters(&mut self) -> Result<(), SimError> {
+        let mut armature = vec![0.0; self.robot.joints.len()];
+        for (name, a) in &self.config.armature {
+            let k = self.joint_index(name)?;
+            armature[k] = *a;
+        }
+        let Some(mb) = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.robot.multibody)
+        else {
+            return Err(SimError::BadUrdf("robot multibody missing".into()));
+        };
+        for (k, j) in self.robot.joints.iter().enumerate() {
+            let d = self.config.damping_override.unwrap_or(j.damping);
+            if j.dof < mb.damping().len() {
+                mb.damping_mut()[j.dof] = d as f32;
+                mb.armature_mut()[j.dof] = armature[k] as f32;
+            }
+        }
+        self.scratch = vec![0.0; mb.ndofs()];
+        Ok(())
+    }
+
+    fn joint_index(&self, name: &str) -> Result<usize, SimError> {
+        self.joint_names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| SimError::UnknownJoint(name.to_string()))
+    }
+
+    /// The moving joints, in URDF order.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Every URDF link name (each is a frame for [`Self::frame_pose`]).
+    pub fn frame_names(&self) -> &[String] {
+        &self.robot.frame_names
+    }
+
+    /// The joint damping (N·m·s/rad) and armature (kg·m²) in use, in the caller's joint order.
+    pub fn joint_damping_armature(&self) -> (Vec<f64>, Vec<f64>) {
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody(self.robot.multibody);
+        self.order
+            .iter()
+            .map(|&k| {
+                let dof = self.robot.joints[k].dof;
+                mb.map(|mb| (mb.damping()[dof] as f64, mb.armature()[dof] as f64))
+                    .unwrap_or((0.0, 0.0))
+            })
+            .unzip()
+    }
+
+    /// Sets the joint order used by [`Self::read_state`], [`Self::set_state`] and
+    /// [`Self::set_torques`]. Joints left out are passive (zero torque).
+    pub fn set_joint_order<S: AsRef<str>>(&mut self, names: &[S]) -> Result<(), SimError> {
+        let mut order = Vec::with_capacity(names.len());
+        for n in names {
+            let k = self.joint_index(n.as_ref())?;
+            if order.contains(&k) {
+                return Err(SimError::DuplicateJoint(n.as_ref().to_string()));
+            }
+            order.push(k);
+        }
+        self.order = order;
+        for t in &mut self.tau {
+            *t = 0.0;
+        }
+        Ok(())
+    }
+
+    /// Number of joints in the caller's order.
+    pub fn num_joints(&self) -> usize {
+        self.order.len()
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    /// Simulated time since loading (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn num_steps(&self) -> u64 {
+        self.num_steps
+    }
+
+    fn check_len(&self, got: usize) -> Result<(), SimError> {
+        if got != self.order.len() {
+            return Err(SimError::WrongLength {
+                expected: self.order.len(),
+                got,
+            });
+        }
+        Ok(())
+    }
+
+    /// Joint positions (rad) and velocities (rad/s) in the caller's order.
+    pub fn read_state(&self, q: &mut [f64], qd: &mut [f64]) -> Result<(), SimError> {
+        self.check_len(q.len())?;
+        self.check_len(qd.len())?;
+        let Some(mb) = self
+            .world
+            .multibody_joints
+            .get_multibody(self.robot.multibody)
+        else {
+            return Err(SimError::Diverged("robot multibody missing".into()));
+        };
+        let v = mb.generalized_velocity();
+        for (slot, &k) in self.order.iter().enumerate() {
+            let j = &self.robot.joints[k];
+            q[slot] = mb
+                .link(j.link_id)
+                .map(|l| l.joint().coords()[3] as f64)
+                .unwrap_or(f64::NAN);
+            qd[slot] = v[j.dof] as f64;
+        }
+        Ok(())
+    }
+
+    /// Teleports the robot to joint positions `q` with velocities `qd` (caller's order; joints
+    /// left out keep their values).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
+        self.check_len(q.len())?;
+        self.check_len(qd.len())?;
+        for (slot, (a, b)) in q.iter().zip(qd).enumerate() {
+            for (what, v) in [("q", a), ("qd", b)] {
+                if !v.is_finite() {
+                    return Err(SimError::NotFinite {
+                        what: format!("{what} of `{}`", self.joint_names[self.order[slot]]),
+                        value: *v,
+                    });
+                }
+            }
+        }
+        let Some(mb) = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.robot.multibody)
+        else {
+            return Err(SimError::Diverged("robot multibody missing".into()));
+        };
+        self.scratch.iter_mut().for_each(|x| *x = 0.0);
+        for (slot, &k) in self.order.iter().enumerate() {
+            let j = &self.robot.joints[k];
+            let current = mb
+                .link(j.link_id)
+                .map(|l| l.joint().coords()[3] as f64)
+                .unwrap_or(0.0);
+            self.scratch[j.dof] = (q[slot] - current) as f32;
+        }
+        mb.apply_displacements(&self.scratch);
+        {
+            let mut v = mb.generalized_velocity_mut();
+            for (slot, &k) in self.order.iter().enumerate() {
+                v[self.robot.joints[k].dof] = qd[slot] as f32;
+            }
+        }
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        Ok(())
+    }
+
+    /// Sets the joint torques (N·m, caller's order) applied from the next step on.
+    pub fn set_torques(&mut self, tau: &[f64]) -> Result<(), SimError> {
+        self.check_len(tau.len())?;
+        if let Some((slot, t)) = tau.iter().enumerate().find(|(_, t)| !t.is_finite()) {
+            return Err(SimError::NotFinite {
+                what: format!("torque of `{}`", self.joint_names[self.order[slot]]),
+                value: *t,
+            });
+        }
+        for (slot, &k) in self.order.iter().enumerate() {
+            self.tau[k] = tau[slot];
+        }
+        Ok(())
+    }
+
+    /// World pose of any URDF link frame.
+    pub fn frame_pose(&self, name: &str) -> Result<Isometry3<f64>, SimError> {
+        let f = self
+            .robot
+            .frames
+            .get(name)
+            .ok_or_else(|| SimError::UnknownFrame(name.to_string()))?;
+        let rb = self
+            .world
+            .bodies
+            .get(f.body)
+            .ok_or_else(|| SimError::UnknownFrame(name.to_string()))?;
+        Ok(pose_to_na(rb.position()) * f.offset)
+    }
+
+    /// Advances the simulation by one timestep.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.config.dt;
+        for h in &self.robot.bodies {
+            if let Some(rb) = self.world.bodies.get_mut(*h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+        // Joint torques: equal and opposite about the joint axis on child and parent.
+        for (k, j) in self.robot.joints.iter().enumerate() {
+            let t = self.tau[k];
+            if t == 0.0 {
+                continue;
+            }
+            let Some(child) = self.world.bodies.get(j.child) else {
+                continue;
+            };
+            let axis = pose_to_na(child.position()).rotation * j.axis;
+            let torque = vec_from_na(&(axis * t));
+            if let Some(rb) = self.world.bodies.get_mut(j.child) {
+                rb.add_torque(torque, true);
+            }
+            if let Some(rb) = self.world.bodies.get_mut(j.parent) {
+                rb.add_torque(-torque, true);
+            }
+        }
+        for p in &mut self.pushes {
+            if p.remaining <= 0.0 {
+                continue;
+            }
+            if let Some(rb) = self.world.bodies.get_mut(p.body) {
+                let point = pose_to_na(rb.position()) * p.offset.translation.vector;
+                rb.add_force_at_point(vec_from_na(&p.force), vec_from_na(&point.xyz()), true);
+            }
+            p.remaining -= dt;
+        }
+        self.pushes.retain(|p| p.remaining > 0.0);
+        for (_, cloth) in &mut self.cloths {
+            for h in &cloth.particles {
+                if let Some(rb) = self.world.bodies.get_mut(*h) {
+                    rb.reset_forces(false);
+                }
+            }
+            cloth.apply_link_forces(&mut self.world.bodies);
+        }
+        self.world.step();
+        self.time += dt;
+        self.num_steps += 1;
+        self.tear_overloaded_grips();
+        self.check_finite()
+    }
+
+    fn check_finite(&self) -> Result<(), SimError> {
+        if let Some(mb) = self
+            .world
+            .multibody_joints
+            .get_multibody(self.robot.multibody)
+            && let Some(v) = mb.generalized_velocity().iter().find(|v| !v.is_finite())
+        {
+            return Err(SimError::Diverged(format!(
+                "robot joint velocity became {v} at t = {:.3} s",
+                self.time
+            )));
+        }
+        for (_, cloth) in &self.cloths {
+            for h in &cloth.particles {
+                if let Some(rb) = self.world.bodies.get(*h)
+                    && !rb.translation().is_finite()
+                {
+                    return Err(SimError::Diverged(format!(
+                        "cloth `{}` became non-finite at t = {:.3} s",
+                        cloth.spec.name, self.time
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A hash of the full simulated state (robot, objects, cloth) as exact bits.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let mut bodies: Vec<_> = self.world.bodies.iter().collect();
+        bodies.sort_by_key(|(handle, _)| handle.into_raw_parts());
+        for (handle, rb) in bodies {
+            handle.into_raw_parts().hash(&mut h);
+            let p = rb.position();
+            for x in [
+                p.translation.x,
+                p.translation.y,
+                p.translation.z,
+                p.rotation.x,
+                p.rotation.y,
+                p.rotation.z,
+                p.rotation.w,
+            ] {
+                x.to_bits().hash(&mut h);
+            }
+            let v = rb.linvel();
+            let w = rb.angvel();
+            for x in [v.x, v.y, v.z, w.x, w.y, w.z] {
+                x.to_bits().hash(&mut h);
+            }
+        }
+        h.finish()
+    }
+
+    /// Applies a disturbance now.
+    pub fn disturb(&mut self, d: &Disturbance) -> Result<(), SimError> {
+        match d {
+            Disturbance::Push {
+                frame,
+                force,
+                duration,
+            } => {
+                let f = self
+                    .robot
+                    .frames
+                    .get(frame)
+                    .copied()
+                    .ok_or_else(|| SimError::UnknownFrame(frame.clone()))?;
+                if force.iter().any(|x| !x.is_finite()) || !duration.is_finite() {
+                    return Err(SimError::NotFinite {
+                        what: "push force or duration".into(),
+                        value: f64::NAN,
+                    });
+                }
+                self.pushes.push(ActivePush {
+                    body: f.body,
+                    offset: f.offset,
+                    force: Vector3::from(*force),
+                    remaining: duration.max(0.0),
+                });
+                Ok(())
+            }
+            Disturbance::Release { gripper } => self.set_gripper(gripper, false).map(|_| ()),
+            Disturbance::Remove { object } => {
+                let id = self.object_id(object)?;
+                self.remove_object(id)
+            }
+        }
+    }
+
+    /// Closes (`true`) or opens a gripper at a robot frame. Closing grasps every cloth
+    /// particle within the grasp radius of the frame origin; returns how many are held.
+    pub fn set_gripper(&mut self, frame: &str, closed: bool) -> Result<usize, SimError> {
+        let f = self
+            .robot
+            .frames
+            .get(frame)
+            .copied()
+            .ok_or_else(|| SimError::UnknownFrame(frame.to_string()))?;
+        let gi = match self.grippers.iter().position(|g| g.frame == frame) {
+            Some(i) => i,
+            None => {
+                self.grippers.push(Gripper {
+                    frame: frame.to_string(),
+                    closed: false,
+                    held: Vec::new(),
+                });
+                self.grippers.len() - 1
+            }
+        };
+        if !closed {
+            let held = std::mem::take(&mut self.grippers[gi].held);
+            for (_, _, j) in held {
+                self.world.impulse_joints.remove(j, true);
+            }
+            self.grippers[gi].closed = false;
+            return Ok(0);
+        }
+        if self.grippers[gi].closed {
+            return Ok(self.grippers[gi].held.len());
+        }
+        self.grippers[gi].closed = true;
+        let Some(body) = self.world.bodies.get(f.body) else {
+            return Err(SimError::UnknownFrame(frame.to_string()));
+        };
+        let body_pose = pose_to_na(body.position());
+        let grip_point = body_pose * f.offset * Point3::origin();
+        let radius = self.config.grasp_radius;
+        let mut to_hold = Vec::new();
+        for (id, cloth) in &self.cloths {
+            for (k, h) in cloth.particles.iter().enumerate() {
+                let Some(rb) = self.world.bodies.get(*h) else {
+                    continue;
+                };
+                let p = Point3::from(vec_to_na(rb.translation()));
+                if (p - grip_point).norm() <= radius {
+                    to_hold.push((*id, k, *h, body_pose.inverse() * p));
+                }
+            }
+        }
+        for (id, k, h, local) in to_hold {
+            let joint = SphericalJointBuilder::new()
+                .local_anchor1(vec_from_na(&local.coords))
+                .local_anchor2(rapier3d::math::Vector::ZERO)
+                .contacts_enabled(false);
+            let j = self.world.impulse_joints.insert(f.body, h, joint, true);
+            self.grippers[gi].held.push((id, k, j));
+        }
+        Ok(self.grippers[gi].held.len())
+    }
+
+    /// Cloth particles currently held by the gripper at `frame`.
+    pub fn num_held(&self, frame: &str) -> usize {
+        self.grippers
+            .iter()
+            .find(|g| g.frame == frame)
+            .map(|g| g.held.len())
+            .unwrap_or(0)
+    }
+
+    /// The force (N, world frame) the gripper at `frame` exerts on what it holds, from the
+    /// last step's joint impulses. Zero when it holds nothing.
+    pub fn grip_force_vector(&self, frame: &str) -> Vector3<f64> {
+        let Some(g) = self.grippers.iter().find(|g| g.frame == frame) else {
+            return Vector3::zeros();
+        };
+        let mut total = Vector3::zeros();
+        for (_, _, j) in &g.held {
+            total += self.joint_force(*j);
+        }
+        total
+    }
+
+    /// Magnitude of [`Self::grip_force_vector`].
+    pub fn grip_force(&self, frame: &str) -> f64 {
+        self.grip_force_vector(frame).norm()
+    }
+
+    /// Force applied on body 2 by an impulse joint during the last step, world frame.
+    fn joint_force(&self, j: ImpulseJointHandle) -> Vector3<f64> {
+        let Some(joint) = self.world.impulse_joints.get(j) else {
+            return Vector3::zeros();
+        };
+        let Some(rb1) = self.world.bodies.get(joint.body1()) else {
+            return Vector3::zeros();
+        };
+        let frame1 = pose_to_na(rb1.position()) * pose_to_na(&joint.data.local_frame1);
+        let imp = Vector3::new(
+            joint.impulses[0] as f64,
+            joint.impulses[1] as f64,
+            joint.impulses[2] as f64,
+        );
+        frame1.rotation * imp / self.config.dt
+    }
+
+    fn tear_overloaded_grips(&mut self) {
+        let limit = self.config.grip_tear_force;
+        let mut torn = Vec::new();
+        for (gi, g) in self.grippers.iter().enumerate() {
+            for (hi, (_, _, j)) in g.held.iter().enumerate() {
+                if self.joint_force(*j).norm() > limit {
+                    torn.push((gi, hi));
+                }
+            }
+        }
+        for (gi, hi) in torn.into_iter().rev() {
+            let (_, _, j) = self.grippers[gi].held.remove(hi);
+            self.world.impulse_joints.remove(j, true);
+            self.num_torn += 1;
+        }
+    }
+
+    /// How many gripped particles have torn free of a gripper so far.
+    pub fn num_torn_grips(&self) -> usize {
+        self.num_torn
+    }
+
+    /// The pull (N) of the cloth along the line between two grippers: the mean of the forces
+    /// on both grippers projected on the hand-to-hand line, positive when taut.
+    pub fn cloth_tension(&self, gripper_a: &str, gripper_b: &str) -> Result<f64, SimError> {
+        let pa = self.frame_pose(gripper_a)?.translation.vector;
+        let pb = self.frame_pose(gripper_b)?.translation.vector;
+        let d = pb - pa;
+        if d.norm() < 1e-9 {
+            return Ok(0.0);
+        }
+        let u = d / d.norm();
+        // The grippers pull the cloth outward when it is taut: gripper a pulls along -u.
+        let fa = self.grip_force_vector(gripper_a);
+        let fb = self.grip_force_vector(gripper_b);
+        Ok(0.5 * (-fa.dot(&u) + fb.dot(&u)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_validation_rejects_bad_values() {
+        let c = SimConfig {
+            dt: f64::NAN,
+            ..SimConfig::default()
+        };
+        assert_eq!(c.validate().unwrap_err().code(), "imp::sim::bad-config");
+        let c = SimConfig {
+            num_internal_pgs_iterations: 0,
+            ..SimConfig::default()
+        };
+        assert!(c.validate().is_err());
+        assert!(SimConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn baxter_armature_lists_both_arms() {
+        let a = baxter_armature();
+        assert_eq!(a.len(), 14);
+        assert!(a.contains(&("right_w2".to_string(), 0.044)));
+        assert!(a.contains(&("left_e1".to_string(), 0.60)));
+    }
+}

@@ -1,0 +1,555 @@
+//! Scene objects as plain f64 specs (table, shoe, bolted bar, cloth), their insertion and removal, and the contact-force and chain-closure probes.
+
+use super::cloth::{Cloth, ClothSpec};
+use super::convert::{pose_from_na, pose_to_na, vec_from_na, vec_to_na};
+use super::{SimError, SimWorld};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rapier3d::prelude::{
+    ColliderBuilder, ColliderHandle, FixedJointBuilder, Group, ImpulseJointHandle,
+    InteractionGroups, InteractionTestMode, MassProperties, RigidBodyBuilder, RigidBodyHandle,
+};
+
+/// Collision group of cloth particles (they collide with scene objects, not with each other).
+const CLOTH_GROUP: Group = Group::GROUP_1;
+/// Collision group of rigid scene objects.
+const SCENE_GROUP: Group = Group::GROUP_2;
+
+/// Index of a scene object in a [`SimWorld`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ObjectId(pub usize);
+
+/// A collision shape, in the object's frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShapeSpec {
+    Box {
+        half_extents: [f64; 3],
+    },
+    /// A capsule along the local x axis.
+    Capsule {
+        half_length: f64,
+        radius: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+}
+
+/// A rigid scene object: a table (fixed box) or a shoe-sized shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidSpec {
+    pub name: String,
+    pub shape: ShapeSpec,
+    pub pose: Isometry3<f64>,
+    /// `None`: fixed in the world.
+    pub mass: Option<f64>,
+    pub friction: f64,
+}
+
+impl RigidSpec {
+    /// A fixed table whose top surface is centred at `top_centre`.
+    pub fn table(top_centre: [f64; 3], half_extents: [f64; 3]) -> RigidSpec {
+        RigidSpec {
+            name: "table".into(),
+            shape: ShapeSpec::Box { half_extents },
+            pose: Isometry3::translation(
+                top_centre[0],
+                top_centre[1],
+                top_centre[2] - half_extents[2],
+            ),
+            mass: None,
+            friction: 0.8,
+        }
+    }
+
+    /// A shoe-sized block (0.28 × 0.10 × 0.10 m, 0.6 kg) standing on a surface at `floor_z`,
+    /// its long side along x, centred at (x, y).
+    pub fn shoe(x: f64, y: f64, floor_z: f64) -> RigidSpec {
+        RigidSpec {
+            name: "shoe".into(),
+            shape: ShapeSpec::Box {
+                half_extents: [0.14, 0.05, 0.05],
+            },
+            pose: Isometry3::translation(x, y, floor_z + 0.05),
+            mass: Some(0.6),
+            friction: 0.8,
+        }
+    }
+}
+
+/// A rigid bar bolted between two robot frames (it closes a kinematic chain).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarSpec {
+    pub name: String,
+    pub frame_a: String,
+    pub frame_b: String,
+    pub mass: f64,
+    pub radius: f64,
+}
+
+impl Default for BarSpec {
+    /// The 0.265 kg bar between Baxter's hands.
+    fn default() -> Self {
+        BarSpec {
+            name: "bar".into(),
+            frame_a: "left_hand".into(),
+            frame_b: "right_hand".into(),
+            mass: 0.265,
+            radius: 0.015,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ObjectKind {
+    Rigid,
+    Bar,
+    Cloth,
+}
+
+pub(crate) struct SceneObject {
+    pub name: String,
+    pub kind: ObjectKind,
+    pub bodies: Vec<RigidBodyHandle>,
+    pub colliders: Vec<ColliderHandle>,
+    pub joints: Vec<ImpulseJointHandle>,
+}
+
+fn shape_collider(shape: &ShapeSpec) -> Result<ColliderBuilder, SimError> {
+    let ok = |v: f64| v.is_finite() && v > 0.0;
+    match *shape {
+        ShapeSpec::Box { half_extents: h } if h.iter().all(|v| ok(*v)) => Ok(
+            ColliderBuilder::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+        ),
+        ShapeSpec::Capsule {
+            half_length,
+            radius,
+        } if ok(half_length) && ok(radius) => Ok(ColliderBuilder::capsule_x(
+            half_length as f32,
+            radius as f32,
+        )),
+        ShapeSpec::Sphere { radius } if ok(radius) => Ok(ColliderBuilder::ball(radius as f32)),
+        _ => Err(SimError::BadConfig(format!(
+            "shape sizes must be finite and positive: {shape:?}"
+        ))),
+    }
+}
+
+fn pose_is_finite(p: &Isometry3<f64>) -> bool {
+    p.translation.vector.iter().all(|v| v.is_finite())
+        && p.rotation.coords.iter().all(|v| v.is_finite())
+}
+
+impl SimWorld {
+    fn check_new_name(&self, name: &str) -> Result<(), SimError> {
+        if self.objects.iter().flatten().any(|o| o.name == name) {
+            return Err(SimError::BadConfig(format!(
+                "a scene object named `{name}` already exists"
+            )));
+        }
+        Ok(())
+    }
+
+    fn push_object(&mut self, object: SceneObject) -> ObjectId {
+        self.objects.push(Some(object));
+        ObjectId(self.objects.len() - 1)
+    }
+
+    fn next_id(&self) -> ObjectId {
+        ObjectId(self.objects.len())
+    }
+
+    /// Adds a rigid object (table, shoe...).
+    pub fn add_rigid(&mut self, spec: &RigidSpec) -> Result<ObjectId, SimError> {
+        self.check_new_name(&spec.name)?;
+        if !(pose_is_finite(&spec.pose) && spec.friction.is_finite() && spec.friction >= 0.0) {
+            return Err(SimError::BadConfig(format!(
+                "object `{}` has a non-finite pose or a bad friction",
+                spec.name
+            )));
+        }
+        let builder = match spec.mass {
+            None => RigidBodyBuilder::fixed(),
+            Some(m) if m.is_finite() && m > 0.0 => RigidBodyBuilder::dynamic().can_sleep(false),
+            Some(m) => {
+                return Err(SimError::BadConfig(format!(
+                    "object `{}` has mass {m}; it must be positive",
+                    spec.name
+                )));
+            }
+        };
+        let id = self.next_id();
+        let body = self
+            .world
+            .bodies
+            .insert(builder.pose(pose_from_na(&spec.pose)));
+        let mut collider = shape_collider(&spec.shape)?
+            .friction(spec.friction as f32)
+            .collision_groups(InteractionGroups::new(
+                SCENE_GROUP,
+                Group::ALL,
+                InteractionTestMode::And,
+            ))
+            .user_data(id.0 as u128 + 1);
+        if let Some(m) = spec.mass {
+            collider = collider.mass(m as f32);
+        }
+        let c = self
+            .world
+            .colliders
+            .insert_with_parent(collider, body, &mut self.world.bodies);
+        Ok(self.push_object(SceneObject {
+            name: spec.name.clone(),
+            kind: ObjectKind::Rigid,
+            bodies: vec![body],
+            colliders: vec![c],
+            joints: vec![],
+        }))
+    }
+
+    /// Bolts a bar between two robot frames at their current poses (fixed joints at both ends).
+    pub fn add_bar(&mut self, spec: &BarSpec) -> Result<ObjectId, SimError> {
+        self.check_new_name(&spec.name)?;
+        if !(spec.mass.is_finite()
+            && spec.mass > 0.0
+            && spec.radius.is_finite()
+            && spec.radius > 0.0)
+        {
+            return Err(SimError::BadConfig(
+                "bar mass and radius must be positive".into(),
+            ));
+        }
+        let fa = *self
+            .robot
+            .frames
+            .get(&spec.frame_a)
+            .ok_or_else(|| SimError::UnknownFrame(spec.frame_a.clone()))?;
+        let fb = *self
+            .robot
+            .frames
+            .get(&spec.frame_b)
+            .ok_or_else(|| SimError::UnknownFrame(spec.frame_b.clone()))?;
+        let pa = self.frame_pose(&spec.frame_a)?;
+        let pb = self.frame_pose(&spec.frame_b)?;
+        let d = pb.translation.vector - pa.translation.vector;
+        let length = d.norm();
+        if length < 1e-6 {
+            return Err(SimError::BadConfig("the bar's two frames coincide".into()));
+        }
+        // Bar frame: x along the bar, centred between the frames.
+        let rot = UnitQuaternion::rotation_between(&Vector3::x(), &d).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        });
+        let centre = (pa.translation.vector + pb.translation.vector) * 0.5;
+        let bar_pose = Isometry3::from_parts(Translation3::from(centre), rot);
+        let (m, r, l) = (spec.mass, spec.radius, length);
+        let ix = 0.5 * m * r * r;
+        let iyz = m * (3.0 * r * r + l * l) / 12.0;
+        let body = self.world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .can_sleep(false)
+                .pose(pose_from_na(&bar_pose))
+                .additional_mass_properties(MassProperties::new(
+                    rapier3d::math::Vector::ZERO,
+                    m as f32,
+                    rapier3d::math::Vector::new(ix as f32, iyz as f32, iyz as f32),
+                )),
+        );
+        let mut joints = Vec::new();
+        for (f, p) in [(fa, pa), (fb, pb)] {
+            let link_pose = self
+                .world
+                .bodies
+                .get(f.body)
+                .map(|rb| pose_to_na(rb.position()))
+                .ok_or_else(|| SimError::UnknownFrame(spec.frame_a.clone()))?;
+            let frame1 = link_pose.inverse() * p;
+            let frame2 = bar_pose.inverse() * p;
+            let joint = FixedJointBuilder::new()
+                .local_frame1(pose_from_na(&frame1))
+                .local_frame2(pose_from_na(&frame2))
+                .contacts_enabled(false);
+            joints.push(self.world.impulse_joints.insert(f.body, body, joint, true));
+        }
+        Ok(self.push_object(SceneObject {
+            name: spec.name.clone(),
+            kind: ObjectKind::Bar,
+            bodies: vec![body],
+            colliders: vec![],
+            joints,
+        }))
+    }
+
+    /// The worst chain-closure error of a bolted object's joints: (position error in m,
+    /// orientation error in rad).
+    pub fn closure_error(&self, id: ObjectId) -> Result<(f64, f64), SimError> {
+        let o = self.object(id)?;
+        let mut worst = (0.0f64, 0.0f64);
+        for j in &o.joints {
+            let Some(joint) = self.world.impulse_joints.get(*j) else {
+                continue;
+            };
+            let (Some(b1), Some(b2)) = (
+                self.world.bodies.get(joint.body1()),
+                self.world.bodies.get(joint.body2()),
+            ) else {
+                continue;
+            };
+            let w1 = pose_to_na(b1.position()) * pose_to_na(&joint.data.local_frame1);
+            let w2 = pose_to_na(b2.position()) * pose_to_na(&joint.data.local_frame2);
+            let lin = (w1.translation.vector - w2.translation.vector).norm();
+            let ang = w1.rotation.angle_to(&w2.rotation);
+            worst = (worst.0.max(lin), worst.1.max(ang));
+        }
+        Ok(worst)
+    }
+
+    /// Adds a cloth (particles jittered by the config seed, up to 0.1 mm out of plane).
+    pub fn add_cloth(&mut self, spec: &ClothSpec) -> Result<ObjectId, SimError> {
+        self.check_new_name(&spec.name)?;
+        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
+        let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        if spec.num_u < 2
+            || spec.num_v < 2
+            || spec.num_u * spec.num_v > 20_000
+            || !spec.spacing.iter().all(|s| finite_pos(*s))
+            || !finite_pos(spec.mass)
+            || !finite_pos(spec.particle_radius)
+            || ![
+                spec.stretch_stiffness,
+                spec.shear_stiffness,
+                spec.bend_stiffness,
+                spec.damping,
+                spec.friction,
+            ]
+            .iter()
+            .all(|v| finite_nonneg(*v))
+            || spec
+                .tear_stretch
+                .is_some_and(|t| !(t.is_finite() && t > 1.0))
+            || !pose_is_finite(&spec.pose)
+        {
+            return Err(SimError::BadConfig(format!(
+                "cloth `{}`: sizes, mass and radius must be positive, gains finite and ≥ 0, \
+                 tear stretch > 1, at least 2 × 2 particles",
+                spec.name
+            )));
+        }
+        let id = self.next_id();
+        let n = spec.num_u * spec.num_v;
+        let particle_mass = spec.mass / n as f64;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(self.config.seed ^ (id.0 as u64) << 32);
+        let mut particles = Vec::with_capacity(n);
+        let mut colliders = Vec::with_capacity(n);
+        for i in 0..spec.num_u {
+            for j in 0..spec.num_v {
+                let mut local = Cloth::rest_point(spec, i, j);
+                local.z += rng.random_range(-1e-4..1e-4);
+                let p: Point3<f64> = spec.pose * local;
+                let body = self.world.bodies.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(vec_from_na(&p.coords))
+                        .lock_rotations()
+                        .can_sleep(false),
+                );
+                let c = self.world.colliders.insert_with_parent(
+                    ColliderBuilder::ball(spec.particle_radius as f32)
+                        .mass(particle_mass as f32)
+                        .friction(spec.friction as f32)
+                        .collision_groups(InteractionGroups::new(
+                            CLOTH_GROUP,
+                            SCENE_GROUP,
+                            InteractionTestMode::And,
+                        ))
+                        .user_data(id.0 as u128 + 1),
+                    body,
+                    &mut self.world.bodies,
+                );
+                particles.push(body);
+                colliders.push(c);
+            }
+        }
+        self.cloths
+            .push((id, Cloth::new(spec.clone(), particles.clone())));
+        Ok(self.push_object(SceneObject {
+            name: spec.name.clone(),
+            kind: ObjectKind::Cloth,
+            bodies: particles,
+            colliders,
+            joints: vec![],
+        }))
+    }
+
+    fn object(&self, id: ObjectId) -> Result<&SceneObject, SimError> {
+        self.objects
+            .get(id.0)
+            .and_then(|o| o.as_ref())
+            .ok_or_else(|| SimError::UnknownObject(format!("#{}", id.0)))
+    }
+
+    /// The id of a scene object by name.
+    pub fn object_id(&self, name: &str) -> Result<ObjectId, SimError> {
+        self.objects
+            .iter()
+            .position(|o| o.as_ref().is_some_and(|o| o.name == name))
+            .map(ObjectId)
+            .ok_or_else(|| SimError::UnknownObject(name.to_string()))
+    }
+
+    /// Names of the scene objects present now.
+    pub fn object_names(&self) -> Vec<String> {
+        self.objects
+            .iter()
+            .flatten()
+            .map(|o| o.name.clone())
+            .collect()
+    }
+
+    /// World pose of a rigid object or bar (the first body of the object; for a cloth, its
+    /// first particle).
+    pub fn object_pose(&self, id: ObjectId) -> Result<Isometry3<f64>, SimError> {
+        let o = self.object(id)?;
+        o.bodies
+            .first()
+            .and_then(|b| self.world.bodies.get(*b))
+            .map(|rb| pose_to_na(rb.position()))
+            .ok_or_else(|| SimError::UnknownObject(o.name.clone()))
+    }
+
+    /// Positions of a cloth's particles, row-major (`i * num_v + j`).
+    pub fn cloth_points(&self, id: ObjectId, out: &mut Vec<Point3<f64>>) -> Result<(), SimError> {
+        let (_, cloth) = self
+            .cloths
+            .iter()
+            .find(|(cid, _)| *cid == id)
+            .ok_or_else(|| SimError::UnknownObject(format!("#{} (not a cloth)", id.0)))?;
+        out.clear();
+        out.extend(cloth.particles.iter().map(|h| {
+            self.world
+                .bodies
+                .get(*h)
+                .map(|rb| Point3::from(vec_to_na(rb.translation())))
+                .unwrap_or(Point3::new(f64::NAN, f64::NAN, f64::NAN))
+        }));
+        Ok(())
+    }
+
+    /// (number of links, number broken) of one kind in a cloth.
+    pub fn cloth_links(
+        &self,
+        id: ObjectId,
+        kind: super::LinkKind,
+    ) -> Result<(usize, usize), SimError> {
+        self.cloths
+            .iter()
+            .find(|(cid, _)| *cid == id)
+            .map(|(_, c)| c.count_links(kind))
+            .ok_or_else(|| SimError::UnknownObject(format!("#{} (not a cloth)", id.0)))
+    }
+
+    /// Number of broken cloth links.
+    pub fn cloth_num_broken_links(&self, id: ObjectId) -> Result<usize, SimError> {
+        self.cloths
+            .iter()
+            .find(|(cid, _)| *cid == id)
+            .map(|(_, c)| c.num_broken())
+            .ok_or_else(|| SimError::UnknownObject(format!("#{} (not a cloth)", id.0)))
+    }
+
+    /// Removes a scene object (its bodies, colliders and joints; grippers let go of it).
+    pub fn remove_object(&mut self, id: ObjectId) -> Result<(), SimError> {
+        self.object(id)?;
+        let Some(object) = self.objects.get_mut(id.0).and_then(|o| o.take()) else {
+            return Err(SimError::UnknownObject(format!("#{}", id.0)));
+        };
+        for g in &mut self.grippers {
+            let mut kept = Vec::with_capacity(g.held.len());
+            for (oid, k, j) in g.held.drain(..) {
+                if oid == id {
+                    self.world.impulse_joints.remove(j, true);
+                } else {
+                    kept.push((oid, k, j));
+                }
+            }
+            g.held = kept;
+        }
+        self.cloths.retain(|(cid, _)| *cid != id);
+        for j in object.joints {
+            self.world.impulse_joints.remove(j, true);
+        }
+        for b in object.bodies {
+            self.world.remove_body_with_colliders(b, true);
+        }
+        let _ = object.kind;
+        Ok(())
+    }
+
+    /// Total normal contact force (N) between two scene objects during the last step.
+    pub fn contact_normal_force(&self, a: ObjectId, b: ObjectId) -> Result<f64, SimError> {
+        let oa = self.object(a)?;
+        let ob = self.object(b)?;
+        let (small, other) = if oa.colliders.len() <= ob.colliders.len() {
+            (oa, b)
+        } else {
+            (ob, a)
+        };
+        let want = other.0 as u128 + 1;
+        let mut impulse = 0.0f64;
+        for c in &small.colliders {
+            for pair in self.world.narrow_phase.contact_pairs_with(*c) {
+                let o = if pair.collider1 == *c {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if self
+                    .world
+                    .colliders
+                    .get(o)
+                    .is_some_and(|co| co.user_data == want)
+                {
+                    impulse += pair.total_impulse_magnitude() as f64;
+                }
+            }
+        }
+        Ok(impulse / self.config.dt)
+    }
+}
+
+/// Ids of the objects of [`shoeshine_scene`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShoeshineIds {
+    pub table: ObjectId,
+    pub shoe: ObjectId,
+    pub cloth: ObjectId,
+}
+
+/// The shoeshine scene in front of Baxter (base frame: x forward, z up): a table whose top is
+/// at `table_top_z`, a shoe on it at (`shoe_x`, 0), and a 24 × 8 cloth lying flat on the table
+/// between the robot and the shoe, its long side along y.
+pub fn shoeshine_scene(
+    sim: &mut SimWorld,
+    table_top_z: f64,
+    shoe_x: f64,
+) -> Result<ShoeshineIds, SimError> {
+    let table = sim.add_rigid(&RigidSpec::table(
+        [shoe_x, 0.0, table_top_z],
+        [0.4, 0.6, 0.02],
+    ))?;
+    let shoe = sim.add_rigid(&RigidSpec::shoe(shoe_x, 0.0, table_top_z))?;
+    let mut cloth = ClothSpec::default();
+    let length = (cloth.num_u - 1) as f64 * cloth.spacing[0];
+    let width = (cloth.num_v - 1) as f64 * cloth.spacing[1];
+    // Cloth x (num_u) along world y, cloth y along world -x: rotate by +90° about z.
+    cloth.pose = Isometry3::from_parts(
+        Translation3::new(
+            shoe_x - 0.12,
+            -length / 2.0,
+            table_top_z + cloth.particle_radius + 1e-3,
+        ),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    let _ = width;
+    let cloth = sim.add_cloth(&cloth)?;
+    Ok(ShoeshineIds { table, shoe, cloth })
+}
