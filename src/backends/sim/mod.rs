@@ -712,7 +712,8 @@ impl SimWorld {
             joint.impulses[1] as f64,
             joint.impulses[2] as f64,
         );
-        frame1.rotation * imp / self.config.dt
+        // Rapier's joint impulses act on body 1; body 2 gets the opposite.
+        -(frame1.rotation * imp) / self.config.dt
     }
 
     fn tear_overloaded_grips(&mut self) {

@@ -1,0 +1,466 @@
+//! Simulator scene objects: the bolted bar's chain closure, the cloth (grasp, release, tear, contact and grip probes), disturbances and object removal.
+#![cfg(feature = "sim")]
+
+use imp::backends::sim::{
+    BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, SimConfig, SimWorld, shoeshine_scene,
+};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+const BAXTER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/robots/baxter/baxter.urdf"
+);
+
+/// The thesis's nominal joint angles (Table 4.2), for a joint name.
+fn nominal(name: &str) -> f64 {
+    let right = name.starts_with("right");
+    let mirror = if right { 1.0 } else { -1.0 };
+    match &name[name.len().saturating_sub(2)..] {
+        "s0" => 0.0820 * mirror,
+        "s1" => 0.2963,
+        "e0" => 1.3254 * mirror,
+        "e1" => 1.7641,
+        "w0" => -0.4177 * mirror,
+        "w1" => -1.1360,
+        "w2" => 1.7603 * mirror,
+        _ => 0.0,
+    }
+}
+
+/// A Baxter at the nominal pose with a joint PD hold around a moving target.
+struct Rig {
+    sim: SimWorld,
+    q0: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl Rig {
+    fn new(config: SimConfig) -> Rig {
+        let mut sim = SimWorld::load(Path::new(BAXTER), config).unwrap();
+        let q0: Vec<f64> = sim.joint_names().iter().map(|n| nominal(n)).collect();
+        let n = q0.len();
+        sim.set_state(&q0, &vec![0.0; n]).unwrap();
+        Rig {
+            sim,
+            q0,
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            tau: vec![0.0; n],
+        }
+    }
+
+    /// One step of PD hold towards q0 + offset(name).
+    fn step_pd(&mut self, offset: impl Fn(&str, f64) -> f64) {
+        self.sim.read_state(&mut self.q, &mut self.qd).unwrap();
+        let t = self.sim.time();
+        for k in 0..self.q.len() {
+            let name = &self.sim.joint_names()[k];
+            let target = self.q0[k] + offset(name, t);
+            self.tau[k] = 80.0 * (target - self.q[k]) - 8.0 * self.qd[k];
+        }
+        self.sim.set_torques(&self.tau).unwrap();
+        self.sim.step().unwrap();
+    }
+
+    fn run(&mut self, seconds: f64, offset: impl Fn(&str, f64) -> f64 + Copy) {
+        let steps = (seconds / self.sim.dt()).round() as usize;
+        for _ in 0..steps {
+            self.step_pd(offset);
+        }
+    }
+}
+
+fn hold(_: &str, _: f64) -> f64 {
+    0.0
+}
+
+/// Both shoulders pitch together (a motion the bar allows) at 0.5 Hz.
+fn nod(name: &str, t: f64) -> f64 {
+    if name.ends_with("s1") {
+        0.15 * (std::f64::consts::TAU * 0.5 * t).sin()
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn nominal_pose_puts_the_endpoints_where_the_thesis_says() {
+    let rig = Rig::new(SimConfig::default());
+    for (frame, y) in [("left_gripper", 0.135), ("right_gripper", -0.135)] {
+        let p = rig.sim.frame_pose(frame).unwrap().translation.vector;
+        assert!(
+            (p - Vector3::new(0.80, y, 0.211)).norm() < 0.03,
+            "{frame} at {p:?}"
+        );
+    }
+}
+
+fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
+    let mut rig = Rig::new(SimConfig {
+        num_solver_iterations: solver_iterations,
+        num_internal_pgs_iterations: pgs_iterations,
+        ..SimConfig::default()
+    });
+    let bar = rig.sim.add_bar(&BarSpec::default()).unwrap();
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..4000 {
+        rig.step_pd(nod);
+        let (lin, ang) = rig.sim.closure_error(bar).unwrap();
+        worst = (worst.0.max(lin), worst.1.max(ang));
+    }
+    worst
+}
+
+#[test]
+fn bolted_bar_keeps_the_chain_closed_under_motion() {
+    let (lin, ang) = closure_run(1, 8);
+    eprintln!("bar closure with 8 internal PGS iterations: {lin:.2e} m, {ang:.2e} rad");
+    let (lin_d, ang_d) = closure_run(4, 1);
+    eprintln!("bar closure with Rapier's default iterations: {lin_d:.2e} m, {ang_d:.2e} rad");
+    let (lin1, ang1) = closure_run(1, 1);
+    eprintln!("bar closure with a single iteration: {lin1:.2e} m, {ang1:.2e} rad");
+    assert!(
+        lin1 > 3.0 * lin,
+        "the closure error depends on the solver iterations"
+    );
+    assert!(lin < 2e-3, "closure position error {lin} m");
+    assert!(ang < 2e-2, "closure orientation error {ang} rad");
+}
+
+/// A cloth hanging below the left gripper, corner row near the gripper.
+fn hanging_cloth(rig: &mut Rig, tear_stretch: Option<f64>) -> imp::backends::sim::ObjectId {
+    let g = rig
+        .sim
+        .frame_pose("left_gripper")
+        .unwrap()
+        .translation
+        .vector;
+    let spec = ClothSpec {
+        num_u: 12,
+        num_v: 6,
+        // Vertical sheet: cloth x along world -z, y along world y, top row at the gripper.
+        pose: Isometry3::from_parts(
+            Translation3::new(g.x, g.y - 0.05, g.z),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2),
+        ),
+        tear_stretch,
+        ..ClothSpec::default()
+    };
+    rig.sim.add_cloth(&spec).unwrap()
+}
+
+fn cloth_mean_z(sim: &SimWorld, id: imp::backends::sim::ObjectId) -> f64 {
+    let mut pts = Vec::new();
+    sim.cloth_points(id, &mut pts).unwrap();
+    pts.iter().map(|p| p.z).sum::<f64>() / pts.len() as f64
+}
+
+#[test]
+fn gripper_holds_the_cloth_weight_and_release_drops_it() {
+    let mut rig = Rig::new(SimConfig::default());
+    let cloth = hanging_cloth(&mut rig, None);
+    let held = rig.sim.set_gripper("left_gripper", true).unwrap();
+    assert!(held >= 2, "held {held} particles");
+    // An open gripper elsewhere holds nothing.
+    assert_eq!(rig.sim.set_gripper("right_gripper", true).unwrap(), 0);
+    rig.run(2.0, hold);
+    let weight = ClothSpec::default().mass * 9.81;
+    let mut sum = Vector3::zeros();
+    let n = 500;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        sum += rig.sim.grip_force_vector("left_gripper");
+    }
+    let mean = sum / n as f64;
+    eprintln!("mean grip force {mean:?} vs weight {weight}");
+    // The gripper carries the cloth: the force it applies is upward and equals the weight.
+    assert!((mean.z - weight).abs() < 0.15 * weight, "{mean:?}");
+    assert!(mean.xy().norm() < 0.2 * weight);
+    assert!((rig.sim.grip_force("left_gripper") - weight).abs() < 0.5 * weight);
+    let z_held = cloth_mean_z(&rig.sim, cloth);
+    rig.sim
+        .disturb(&Disturbance::Release {
+            gripper: "left_gripper".into(),
+        })
+        .unwrap();
+    assert_eq!(rig.sim.num_held("left_gripper"), 0);
+    rig.run(0.3, hold);
+    let z_dropped = cloth_mean_z(&rig.sim, cloth);
+    // Free fall for 0.3 s: about 0.44 m.
+    assert!(z_held - z_dropped > 0.3, "{z_held} -> {z_dropped}");
+    assert_eq!(rig.sim.grip_force("left_gripper"), 0.0);
+}
+
+#[test]
+fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
+    let mut rig = Rig::new(SimConfig {
+        grip_tear_force: 0.3,
+        ..SimConfig::default()
+    });
+    let cloth = hanging_cloth(&mut rig, Some(1.5));
+    let held = rig.sim.set_gripper("left_gripper", true).unwrap();
+    assert!(held >= 2);
+    rig.run(1.5, hold);
+    assert!(rig.sim.num_torn_grips() >= 1, "some grip tore free");
+    assert!(rig.sim.num_held("left_gripper") < held);
+    // Yank a cloth with weak links: a fast push on the arm while the cloth is held.
+    let mut rig = Rig::new(SimConfig::default());
+    let cloth2 = hanging_cloth(&mut rig, Some(1.3));
+    rig.sim.set_gripper("left_gripper", true).unwrap();
+    rig.sim
+        .disturb(&Disturbance::Push {
+            frame: "left_wrist".into(),
+            force: [0.0, 0.0, 400.0],
+            duration: 0.1,
+        })
+        .unwrap();
+    rig.run(1.0, hold);
+    let (num, broken) = rig.sim.cloth_links(cloth2, LinkKind::Structural).unwrap();
+    eprintln!("broken structural links: {broken}/{num}");
+    assert!(broken > 0);
+    let mut pts = Vec::new();
+    rig.sim.cloth_points(cloth2, &mut pts).unwrap();
+    assert!(pts.iter().all(|p| p.coords.iter().all(|v| v.is_finite())));
+    let _ = cloth;
+}
+
+#[test]
+fn cloth_on_the_shoe_presses_with_part_of_its_weight() {
+    let mut rig = Rig::new(SimConfig::default());
+    let table_z = 0.0;
+    let table = rig
+        .sim
+        .add_rigid(&RigidSpec::table([0.8, 0.0, table_z], [0.3, 0.4, 0.02]))
+        .unwrap();
+    let mut shoe = RigidSpec::shoe(0.8, 0.0, table_z);
+    shoe.mass = None;
+    let shoe = rig.sim.add_rigid(&shoe).unwrap();
+    // A flat cloth 2 cm above the shoe top, wider than the shoe: it drapes over it.
+    let spec = ClothSpec {
+        // Long side across the shoe (along y), draping down both sides onto the table.
+        pose: Isometry3::from_parts(
+            Translation3::new(0.8 + 0.07, -0.23, table_z + 0.10 + 0.02),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        ),
+        ..ClothSpec::default()
+    };
+    let cloth = rig.sim.add_cloth(&spec).unwrap();
+    assert!(rig.sim.contact_normal_force(cloth, shoe).unwrap() == 0.0);
+    rig.run(2.0, hold);
+    let (mut on_shoe, mut on_table) = (0.0, 0.0);
+    let n = 500;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        on_shoe += rig.sim.contact_normal_force(cloth, shoe).unwrap() / n as f64;
+        on_table += rig.sim.contact_normal_force(cloth, table).unwrap() / n as f64;
+    }
+    let weight = spec.mass * 9.81;
+    eprintln!("cloth on shoe {on_shoe:.3} N, on table {on_table:.3} N, weight {weight:.3} N");
+    assert!(on_shoe > 0.1 * weight && on_shoe < weight);
+    assert!(on_table > 0.1 * weight);
+    assert!((on_shoe + on_table - weight).abs() < 0.15 * weight);
+    assert_eq!(
+        rig.sim.contact_normal_force(cloth, cloth).unwrap(),
+        0.0,
+        "particles do not collide with each other"
+    );
+}
+
+#[test]
+fn two_grippers_stretch_the_cloth_and_tension_is_positive() {
+    let mut rig = Rig::new(SimConfig::default());
+    let l = rig
+        .sim
+        .frame_pose("left_gripper")
+        .unwrap()
+        .translation
+        .vector;
+    let r = rig
+        .sim
+        .frame_pose("right_gripper")
+        .unwrap()
+        .translation
+        .vector;
+    // Cloth strip along y from the right gripper to the left one, slightly slack.
+    let spec = ClothSpec {
+        num_u: 16,
+        num_v: 3,
+        spacing: [(l.y - r.y) / 15.0, 0.02],
+        pose: Isometry3::from_parts(
+            Translation3::new(r.x + 0.02, r.y, r.z),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        ),
+        ..ClothSpec::default()
+    };
+    rig.sim.add_cloth(&spec).unwrap();
+    assert!(rig.sim.set_gripper("left_gripper", true).unwrap() > 0);
+    assert!(rig.sim.set_gripper("right_gripper", true).unwrap() > 0);
+    rig.run(0.5, hold);
+    let slack = rig
+        .sim
+        .cloth_tension("left_gripper", "right_gripper")
+        .unwrap();
+    // Pull the hands apart by rolling the shoulders outward.
+    let apart = |name: &str, t: f64| {
+        let s = (t - 0.5).clamp(0.0, 1.0);
+        if name == "left_s0" {
+            0.15 * s
+        } else if name == "right_s0" {
+            -0.15 * s
+        } else {
+            0.0
+        }
+    };
+    rig.run(1.5, apart);
+    let mut taut = 0.0;
+    for _ in 0..200 {
+        rig.step_pd(apart);
+        taut += rig
+            .sim
+            .cloth_tension("left_gripper", "right_gripper")
+            .unwrap()
+            / 200.0;
+    }
+    eprintln!("tension slack {slack:.3} N, taut {taut:.3} N");
+    assert!(taut > 1.0, "taut cloth tension {taut}");
+    assert!(taut > slack + 0.5);
+}
+
+#[test]
+fn push_disturbance_moves_the_arm_and_it_returns() {
+    let mut rig = Rig::new(SimConfig::default());
+    let start = rig
+        .sim
+        .frame_pose("left_gripper")
+        .unwrap()
+        .translation
+        .vector;
+    rig.sim
+        .disturb(&Disturbance::Push {
+            frame: "left_wrist".into(),
+            force: [0.0, 50.0, 0.0],
+            duration: 0.3,
+        })
+        .unwrap();
+    let mut peak = 0.0f64;
+    for _ in 0..300 {
+        rig.step_pd(hold);
+        let p = rig
+            .sim
+            .frame_pose("left_gripper")
+            .unwrap()
+            .translation
+            .vector;
+        peak = peak.max((p - start).norm());
+    }
+    rig.run(3.0, hold);
+    let end = rig
+        .sim
+        .frame_pose("left_gripper")
+        .unwrap()
+        .translation
+        .vector;
+    eprintln!(
+        "push: peak displacement {peak:.4} m, final {:.5} m",
+        (end - start).norm()
+    );
+    assert!(peak > 0.01, "the push moved the hand ({peak} m)");
+    assert!((end - start).norm() < 0.2 * peak, "the hand came back");
+    assert!(
+        rig.sim
+            .disturb(&Disturbance::Push {
+                frame: "nope".into(),
+                force: [0.0; 3],
+                duration: 0.1
+            })
+            .is_err()
+    );
+}
+
+#[test]
+fn removing_the_shoe_leaves_a_working_scene() {
+    let mut rig = Rig::new(SimConfig::default());
+    let ids = shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    rig.run(0.3, hold);
+    assert!(rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() > 0.0);
+    rig.sim
+        .disturb(&Disturbance::Remove {
+            object: "shoe".into(),
+        })
+        .unwrap();
+    assert!(rig.sim.object_id("shoe").is_err());
+    assert_eq!(
+        rig.sim
+            .contact_normal_force(ids.cloth, ids.shoe)
+            .unwrap_err()
+            .code(),
+        "imp::sim::unknown-object"
+    );
+    assert!(rig.sim.remove_object(ids.shoe).is_err());
+    assert!(
+        rig.sim
+            .disturb(&Disturbance::Remove {
+                object: "shoe".into()
+            })
+            .is_err()
+    );
+    rig.run(0.3, hold);
+    assert_eq!(rig.sim.object_names(), vec!["table", "cloth"]);
+    // Removing a held cloth releases the gripper.
+    rig.sim.remove_object(ids.cloth).unwrap();
+    rig.run(0.1, hold);
+}
+
+#[test]
+fn bad_scene_specs_are_errors() {
+    let mut rig = Rig::new(SimConfig::default());
+    let mut spec = ClothSpec::default();
+    spec.mass = -1.0;
+    assert_eq!(
+        rig.sim.add_cloth(&spec).unwrap_err().code(),
+        "imp::sim::bad-config"
+    );
+    spec = ClothSpec {
+        num_u: 1,
+        ..ClothSpec::default()
+    };
+    assert!(rig.sim.add_cloth(&spec).is_err());
+    let mut shoe = RigidSpec::shoe(0.8, 0.0, 0.0);
+    shoe.mass = Some(f64::NAN);
+    assert!(rig.sim.add_rigid(&shoe).is_err());
+    let bar = BarSpec {
+        frame_a: "nope".into(),
+        ..BarSpec::default()
+    };
+    assert_eq!(
+        rig.sim.add_bar(&bar).unwrap_err().code(),
+        "imp::sim::unknown-frame"
+    );
+    rig.sim.add_rigid(&RigidSpec::shoe(0.8, 0.0, 0.0)).unwrap();
+    assert!(
+        rig.sim.add_rigid(&RigidSpec::shoe(0.8, 0.0, 0.0)).is_err(),
+        "duplicate name"
+    );
+    assert!(rig.sim.set_gripper("nope", true).is_err());
+    let _ = Point3::<f64>::origin();
+}
+
+fn shoeshine_hash(seed: u64) -> u64 {
+    let mut rig = Rig::new(SimConfig {
+        seed,
+        ..SimConfig::default()
+    });
+    shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    rig.run(0.3, nod);
+    rig.sim.state_hash()
+}
+
+#[test]
+fn shoeshine_scene_is_deterministic_for_a_seed() {
+    let a = shoeshine_hash(3);
+    assert_eq!(a, shoeshine_hash(3));
+    assert_ne!(a, shoeshine_hash(4), "the seed changes the cloth jitter");
+}
