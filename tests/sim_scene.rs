@@ -417,8 +417,10 @@ fn removing_the_shoe_leaves_a_working_scene() {
 #[test]
 fn bad_scene_specs_are_errors() {
     let mut rig = Rig::new(SimConfig::default());
-    let mut spec = ClothSpec::default();
-    spec.mass = -1.0;
+    let mut spec = ClothSpec {
+        mass: -1.0,
+        ..ClothSpec::default()
+    };
     assert_eq!(
         rig.sim.add_cloth(&spec).unwrap_err().code(),
         "imp::sim::bad-config"
