@@ -1,1 +1,4 @@
 //! Backends: the robots a schedule can drive, the Rapier simulator and the ROS 2 bridge.
+
+#[cfg(feature = "ros2")]
+pub mod ros2;

@@ -1,0 +1,562 @@
+//! The bridge itself: a ROS 2 node that reads joint states and publishes limited torque
+//! commands, stepping the watchdog once per control tick.
+
+use super::config::{BridgeConfig, CommandMapping};
+use super::limits::{LimitReport, calc_limited_torque};
+use super::msg::{
+    Float64MultiArray, JointCommand, JointState, MultiArrayDimension, MultiArrayLayout, RosMessage,
+    system_now_nanos,
+};
+use super::state::{JointSample, JointStateMapper};
+use super::stats::BridgeStats;
+use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
+use crate::diagnostics::Diagnostic;
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription, WriteError,
+};
+use std::net::{IpAddr, Ipv4Addr};
+use std::time::{Duration, Instant};
+
+/// Diagnostic code for DDS set-up failures.
+pub const DDS_SETUP: &str = "imp::ros2-dds-setup";
+/// Diagnostic code for a command that could not be published.
+pub const PUBLISH_FAILED: &str = "imp::ros2-publish";
+/// Diagnostic code for a torque vector of the wrong length.
+pub const BAD_COMMAND: &str = "imp::ros2-bad-command";
+
+/// QoS of every bridge endpoint: Reliable, KeepLast(`depth`), volatile, and writers that fail
+/// at once instead of blocking when the send window is full.
+pub fn bridge_qos(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast {
+            depth: depth.max(1),
+        })
+}
+
+/// Creates a DDS context on `domain_id`; with `loopback_only` it only uses and advertises
+/// 127.0.0.1.
+pub fn create_context(domain_id: u16, loopback_only: bool) -> Result<Context, Diagnostic> {
+    let mut builder = DomainParticipantBuilder::new(domain_id);
+    if loopback_only {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let participant = builder.build().map_err(|e| {
+        Diagnostic::error(
+            DDS_SETUP,
+            format!("cannot join DDS domain {domain_id}: {e}"),
+        )
+        .with_help("check ROS_DOMAIN_ID and that UDP ports 7400+ are free on this host")
+    })?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create the ROS 2 context: {e}")))
+}
+
+/// Creates a node with no rosout and no parameter services (nothing that needs a spinner).
+pub fn create_node(context: &Context, name: &str) -> Result<Node, Diagnostic> {
+    let node_name = NodeName::new("/", name).map_err(|e| {
+        Diagnostic::error(
+            DDS_SETUP,
+            format!("`{name}` is not a ROS 2 node name: {e:?}"),
+        )
+        .with_help("node names use letters, digits and single underscores")
+    })?;
+    context
+        .new_node(
+            node_name,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create node `{name}`: {e:?}")))
+}
+
+fn topic_name(topic: &str) -> Result<Name, Diagnostic> {
+    Name::parse(topic).map_err(|e| {
+        Diagnostic::error(
+            DDS_SETUP,
+            format!("`{topic}` is not a ROS 2 topic name: {e:?}"),
+        )
+        .with_help("topic names look like `/joint_states` or `/robot/limb/left/joint_command`")
+    })
+}
+
+/// A publisher on `topic` with [`bridge_qos`].
+pub fn create_publisher<M: RosMessage>(
+    node: &mut Node,
+    topic: &str,
+    depth: usize,
+) -> Result<Publisher<M>, Diagnostic> {
+    let qos = bridge_qos(depth);
+    let t = node
+        .create_topic(&topic_name(topic)?, M::type_name(), &qos)
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+    node.create_publisher(&t, Some(qos))
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot publish on `{topic}`: {e}")))
+}
+
+/// A subscription on `topic` with [`bridge_qos`].
+pub fn create_subscription<M: RosMessage + 'static>(
+    node: &mut Node,
+    topic: &str,
+    depth: usize,
+) -> Result<Subscription<M>, Diagnostic> {
+    let qos = bridge_qos(depth);
+    let t = node
+        .create_topic(&topic_name(topic)?, M::type_name(), &qos)
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+    node.create_subscription(&t, Some(qos))
+        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot subscribe to `{topic}`: {e}")))
+}
+
+/// One command writer with the model indices of its joints and a reusable message.
+struct CommandOut<M: RosMessage> {
+    topic: String,
+    publisher: Publisher<M>,
+    indices: Vec<usize>,
+    /// Taken by `publish` and given back on `WouldBlock`.
+    message: Option<M>,
+}
+
+enum Commands {
+    Effort(Box<CommandOut<Float64MultiArray>>),
+    Baxter(Vec<CommandOut<JointCommand>>),
+}
+
+/// What [`Bridge::read_state`] found this tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateRead {
+    /// A new, valid state that is not stale was accepted this tick.
+    pub fresh: bool,
+    /// Messages taken from DDS this tick (the newest is used, the others are superseded).
+    pub num_taken: usize,
+    /// Age of the accepted state (system clock − header stamp), when `fresh`.
+    pub age: Option<Duration>,
+    /// The watchdog after this tick.
+    pub watchdog: WatchdogStatus,
+}
+
+/// What [`Bridge::send_torque`] published.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SendReport {
+    /// The safe torque was sent instead of the controller's.
+    pub safe: bool,
+    /// Every writer accepted its sample (false when a send window was full).
+    pub published: bool,
+    pub limits: LimitReport,
+}
+
+/// The ROS 2 bridge: state in, torque out, with the watchdog and limits in between.
+///
+/// Call [`Bridge::read_state`] then [`Bridge::send_torque`] once per control tick.
+pub struct Bridge {
+    config: BridgeConfig,
+    node: Node,
+    // Keeps the DDS participant alive as long as the bridge.
+    _context: Context,
+    states: Subscription<JointState>,
+    commands: Commands,
+    grippers: Vec<(String, Publisher<Float64MultiArray>)>,
+    mapper: JointStateMapper,
+    sample: JointSample,
+    /// Decoding target; swapped with `sample` when a state is accepted.
+    scratch: JointSample,
+    has_sample: bool,
+    watchdog: Watchdog,
+    origin: Instant,
+    tau_prev: Vec<f64>,
+    tau_safe: Vec<f64>,
+    tau_out: Vec<f64>,
+    stats: BridgeStats,
+}
+
+impl Bridge {
+    /// Joins the DDS domain and creates the state reader and command writers.
+    pub fn new(config: BridgeConfig) -> Result<Bridge, Diagnostic> {
+        config.validate()?;
+        let domain_id = config.resolve_domain_id()?;
+        let context = create_context(domain_id, config.loopback_only)?;
+        let mut node = create_node(&context, &config.node_name)?;
+        let depth = config.history_depth;
+        let states = create_subscription::<JointState>(&mut node, &config.state_topic, depth)?;
+        let index_of = |names: &[String]| -> Vec<usize> {
+            names
+                .iter()
+                .filter_map(|n| config.joint_names.iter().position(|j| j == n))
+                .collect()
+        };
+        let commands = match &config.commands {
+            CommandMapping::EffortController { topic, joint_order } => {
+                let indices = index_of(joint_order);
+                let message = effort_message(joint_order.len());
+                Commands::Effort(Box::new(CommandOut {
+                    topic: topic.clone(),
+                    publisher: create_publisher(&mut node, topic, depth)?,
+                    indices,
+                    message: Some(message),
+                }))
+            }
+            CommandMapping::Baxter { limbs } => {
+                let mut outs = Vec::with_capacity(limbs.len());
+                for limb in limbs {
+                    outs.push(CommandOut {
+                        topic: limb.topic.clone(),
+                        publisher: create_publisher(&mut node, &limb.topic, depth)?,
+                        indices: index_of(&limb.joints),
+                        message: Some(JointCommand {
+                            mode: JointCommand::TORQUE_MODE,
+                            command: vec![0.0; limb.joints.len()],
+                            names: limb.joints.clone(),
+                        }),
+                    });
+                }
+                Commands::Baxter(outs)
+            }
+        };
+        let mut grippers = Vec::with_capacity(config.gripper_topics.len());
+        for topic in &config.gripper_topics {
+            grippers.push((topic.clone(), create_publisher(&mut node, topic, depth)?));
+        }
+        let n = config.joint_names.len();
+        let origin = Instant::now();
+        Ok(Bridge {
+            mapper: JointStateMapper::new(
+                config.joint_names.clone(),
+                config.ignored_joints.clone(),
+            ),
+            sample: JointSample::zeros(n),
+            scratch: JointSample::zeros(n),
+            has_sample: false,
+            watchdog: Watchdog::new(config.watchdog, 0),
+            origin,
+            tau_prev: vec![0.0; n],
+            tau_safe: vec![0.0; n],
+            tau_out: vec![0.0; n],
+            stats: BridgeStats::default(),
+            config,
+            node,
+            _context: context,
+            states,
+            commands,
+            grippers,
+        })
+    }
+
+    pub fn config(&self) -> &BridgeConfig {
+        &self.config
+    }
+
+    pub fn num_joints(&self) -> usize {
+        self.config.joint_names.len()
+    }
+
+    /// Nanoseconds on the bridge's monotonic clock (the watchdog's clock).
+    pub fn now_ns(&self) -> u64 {
+        self.origin.elapsed().as_nanos().min(u64::MAX as u128) as u64
+    }
+
+    /// Whether a peer publishes states and every command topic has a subscriber (as far as
+    /// DDS discovery knows).
+    pub fn peers_matched(&self) -> bool {
+        let has_sub = |topic: &str| self.node.subscription_count(topic) > 0;
+        self.node.publisher_count(&self.config.state_topic) > 0
+            && match &self.commands {
+                Commands::Effort(c) => has_sub(&c.topic),
+                Commands::Baxter(limbs) => limbs.iter().all(|c| has_sub(&c.topic)),
+            }
+    }
+
+    /// Waits up to `timeout` for [`Bridge::peers_matched`]; returns whether it happened.
+    /// Meant for start-up, before the control loop; re-arms the watchdog afterwards.
+    pub fn wait_for_peers(&mut self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let matched = loop {
+            if self.peers_matched() {
+                break true;
+            }
+            if Instant::now() >= deadline {
+                break false;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let now = self.now_ns();
+        self.watchdog.reset(now);
+        matched
+    }
+
+    /// Takes every state DDS has delivered, keeps the newest, and steps the watchdog, at the
+    /// current time.
+    pub fn read_state(&mut self) -> Result<StateRead, Diagnostic> {
+        let now = self.now_ns();
+        self.read_state_at(now, system_now_nanos())
+    }
+
+    /// [`Bridge::read_state`] at monotonic time `now_ns` and wall-clock time `wall_ns`
+    /// (nanoseconds since the Unix epoch, the clock of header stamps). The watchdog is stepped
+    /// also when the newest state is malformed; that state counts as not fresh.
+    pub fn read_state_at(&mut self, now_ns: u64, wall_ns: i64) -> Result<StateRead, Diagnostic> {
+        let mut newest: Option<JointState> = None;
+        let mut num_taken = 0usize;
+        let mut take_error = None;
+        loop {
+            match self.states.take() {
+                Ok(Some((msg, _info))) => {
+                    num_taken += 1;
+                    match &newest {
+                        Some(prev) if prev.header.stamp > msg.header.stamp => {}
+                        _ => newest = Some(msg),
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    take_error = Some(e);
+                    break;
+                }
+            }
+        }
+        self.stats.num_states_received += num_taken as u64;
+        self.stats.num_states_superseded += num_taken.saturating_sub(1) as u64;
+        let mut fresh = false;
+        let mut age = None;
+        let mut error = take_error.map(|e| {
+            self.stats.num_states_invalid += 1;
+            Diagnostic::error(
+                super::state::BAD_JOINT_STATE,
+                format!(
+                    "cannot decode a JointState on `{}`: {e}",
+                    self.config.state_topic
+                ),
+            )
+            .with_help("the publisher's message type must be sensor_msgs/msg/JointState")
+        });
+        if let Some(msg) = newest {
+            match self.mapper.calc_sample(&msg, &mut self.scratch) {
+                Ok(()) => {
+                    let a = Duration::from_nanos(
+                        wall_ns.saturating_sub(self.scratch.stamp_ns).max(0) as u64,
+                    );
+                    if self.config.max_state_age.is_some_and(|max| a > max) {
+                        self.stats.num_states_stale += 1;
+                    } else {
+                        std::mem::swap(&mut self.sample, &mut self.scratch);
+                        self.has_sample = true;
+                        self.stats.state_age.record(a);
+                        fresh = true;
+                        age = Some(a);
+                    }
+                }
+                Err(e) => {
+                    self.stats.num_states_invalid += 1;
+                    error = Some(e.to_diagnostic(&self.config.state_topic));
+                }
+            }
+        }
+        let was_safe = self.watchdog.is_safe();
+        let watchdog = self.watchdog.on_tick(now_ns, fresh);
+        if !was_safe && self.watchdog.is_safe() {
+            self.stats.num_watchdog_trips += 1;
+        }
+        match error {
+            Some(d) => Err(d),
+            None => Ok(StateRead {
+                fresh,
+                num_taken,
+                age,
+                watchdog,
+            }),
+        }
+    }
+
+    /// The newest accepted state, in model joint order (`None` before the first one). Stale
+    /// and malformed states never replace it.
+    pub fn state(&self) -> Option<&JointSample> {
+        self.has_sample.then_some(&self.sample)
+    }
+
+    /// Publishes `desired` (model joint order) after the watchdog and limits: while the
+    /// watchdog is latched the safe torque replaces it; then torque and rate limits apply.
+    /// A full send window is counted, not waited on.
+    pub fn send_torque(&mut self, desired: &[f64]) -> Result<SendReport, Diagnostic> {
+        let n = self.num_joints();
+        if desired.len() != n {
+            return Err(Diagnostic::error(
+                BAD_COMMAND,
+                format!("{} torques given for {n} joints", desired.len()),
+            )
+            .with_help("give one torque per model joint, in the model's joint order"));
+        }
+        let safe = self.watchdog.is_safe();
+        let input: &[f64] = if safe {
+            let qd: &[f64] = if self.has_sample {
+                &self.sample.qd
+            } else {
+                &[]
+            };
+            calc_safe_torque(&self.config.safe_mode, qd, &mut self.tau_safe);
+            &self.tau_safe
+        } else {
+            desired
+        };
+        let dt = self.config.control_period.as_secs_f64();
+        let limits = calc_limited_torque(
+            &self.config.limits,
+            &self.tau_prev,
+            input,
+            dt,
+            &mut self.tau_out,
+        );
+        let tau = &self.tau_out;
+        let mut all_ok = true;
+        match &mut self.commands {
+            Commands::Effort(out) => {
+                let ok = publish_with(out, &mut self.stats, |m, indices| {
+                    for (slot, &i) in m.data.iter_mut().zip(indices) {
+                        *slot = tau[i];
+                    }
+                })?;
+                all_ok &= ok;
+            }
+            Commands::Baxter(limbs) => {
+                for out in limbs.iter_mut() {
+                    let ok = publish_with(out, &mut self.stats, |m, indices| {
+                        for (slot, &i) in m.command.iter_mut().zip(indices) {
+                            *slot = tau[i];
+                        }
+                    })?;
+                    all_ok &= ok;
+                }
+            }
+        }
+        if all_ok {
+            self.tau_prev.copy_from_slice(&self.tau_out);
+        }
+        Ok(SendReport {
+            safe,
+            published: all_ok,
+            limits,
+        })
+    }
+
+    /// The torque of the last [`Bridge::send_torque`] call, after the safe state and limits.
+    pub fn last_torque(&self) -> &[f64] {
+        &self.tau_out
+    }
+
+    /// Commands gripper `index` to `position` (one value on its configured topic).
+    pub fn send_gripper(&mut self, index: usize, position: f64) -> Result<bool, Diagnostic> {
+        let Some((topic, publisher)) = self.grippers.get(index) else {
+            return Err(Diagnostic::error(
+                BAD_COMMAND,
+                format!(
+                    "gripper {index} has no command topic ({} configured)",
+                    self.grippers.len()
+                ),
+            )
+            .with_help("configure one gripper command topic per gripper"));
+        };
+        if !position.is_finite() {
+            return Err(Diagnostic::error(
+                BAD_COMMAND,
+                format!("gripper {index} position is {position}"),
+            ));
+        }
+        let msg = Float64MultiArray {
+            layout: MultiArrayLayout::default(),
+            data: vec![position],
+        };
+        match publisher.publish(msg) {
+            Ok(()) => Ok(true),
+            Err(WriteError::WouldBlock { .. }) => {
+                self.stats.num_publish_would_block += 1;
+                Ok(false)
+            }
+            Err(e) => Err(Diagnostic::error(
+                PUBLISH_FAILED,
+                format!("cannot publish on `{topic}`: {e}"),
+            )),
+        }
+    }
+
+    pub fn watchdog(&self) -> &Watchdog {
+        &self.watchdog
+    }
+
+    /// Latches the safe state now (a malformed state, an operator stop, …).
+    pub fn trip_watchdog(&mut self) {
+        if !self.watchdog.is_safe() {
+            self.stats.num_watchdog_trips += 1;
+        }
+        let now = self.now_ns();
+        self.watchdog.trip_now(now);
+    }
+
+    /// Clears the latch for a new run. DDS events never call this.
+    pub fn reset_watchdog(&mut self) {
+        let now = self.now_ns();
+        self.watchdog.reset(now);
+    }
+
+    /// Counts a control tick that took longer than its period.
+    pub fn record_overrun(&mut self) {
+        self.stats.num_loop_overruns += 1;
+    }
+
+    pub fn stats(&self) -> &BridgeStats {
+        &self.stats
+    }
+}
+
+/// Fills the writer's message with `fill` and publishes it; `Ok(false)` when the send window
+/// was full (the message is kept for the next tick).
+fn publish_with<M: RosMessage + Clone>(
+    out: &mut CommandOut<M>,
+    stats: &mut BridgeStats,
+    fill: impl FnOnce(&mut M, &[usize]),
+) -> Result<bool, Diagnostic> {
+    let Some(mut msg) = out.message.take() else {
+        return Err(Diagnostic::error(
+            PUBLISH_FAILED,
+            format!("no command buffer for `{}`", out.topic),
+        ));
+    };
+    fill(&mut msg, &out.indices);
+    // ros2-client's publish takes the message by value; keep a copy for the next tick.
+    let keep = msg.clone();
+    match out.publisher.publish(msg) {
+        Ok(()) => {
+            out.message = Some(keep);
+            stats.num_commands_published += 1;
+            Ok(true)
+        }
+        Err(WriteError::WouldBlock { data }) => {
+            out.message = Some(data);
+            stats.num_publish_would_block += 1;
+            Ok(false)
+        }
+        Err(e) => {
+            out.message = Some(keep);
+            Err(Diagnostic::error(
+                PUBLISH_FAILED,
+                format!("cannot publish on `{}`: {e}", out.topic),
+            )
+            .with_help("the DDS writer failed; the robot keeps its last command"))
+        }
+    }
+}
+
+fn effort_message(num_joints: usize) -> Float64MultiArray {
+    Float64MultiArray {
+        layout: MultiArrayLayout {
+            dim: vec![MultiArrayDimension {
+                label: "joints".into(),
+                size: num_joints as u32,
+                stride: num_joints as u32,
+            }],
+            data_offset: 0,
+        },
+        data: vec![0.0; num_joints],
+    }
+}

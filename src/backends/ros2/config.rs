@@ -1,0 +1,250 @@
+//! Configuration of the ROS 2 bridge: DDS domain, topics, command mapping, safety limits.
+
+use super::limits::TorqueLimits;
+use super::watchdog::{SafeMode, WatchdogConfig};
+use crate::diagnostics::Diagnostic;
+use std::time::Duration;
+
+/// Diagnostic code for a bridge configuration that cannot work.
+pub const BAD_CONFIG: &str = "imp::ros2-bad-config";
+
+/// How joint torques leave the bridge.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CommandMapping {
+    /// ros2_control's forward effort controller: one `std_msgs/Float64MultiArray` on `topic`
+    /// with the torques of `joint_order` (names of model joints), in that order.
+    EffortController {
+        topic: String,
+        joint_order: Vec<String>,
+    },
+    /// Baxter through ros1_bridge: one `baxter_core_msgs/JointCommand` (mode 3, TORQUE_MODE)
+    /// per limb.
+    Baxter { limbs: Vec<BaxterLimb> },
+}
+
+impl CommandMapping {
+    /// The forward effort controller on `/effort_controller/commands`.
+    pub fn effort_controller(joint_order: Vec<String>) -> CommandMapping {
+        CommandMapping::EffortController {
+            topic: "/effort_controller/commands".into(),
+            joint_order,
+        }
+    }
+
+    /// Baxter limbs `(side, joints)`, each on `/robot/limb/<side>/joint_command`.
+    pub fn baxter(limbs: Vec<(String, Vec<String>)>) -> CommandMapping {
+        CommandMapping::Baxter {
+            limbs: limbs
+                .into_iter()
+                .map(|(side, joints)| BaxterLimb::new(side, joints))
+                .collect(),
+        }
+    }
+}
+
+/// One Baxter limb: its side (`left`/`right`), command topic and joint names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaxterLimb {
+    pub side: String,
+    pub topic: String,
+    pub joints: Vec<String>,
+}
+
+impl BaxterLimb {
+    pub fn new(side: impl Into<String>, joints: Vec<String>) -> BaxterLimb {
+        let side = side.into();
+        BaxterLimb {
+            topic: format!("/robot/limb/{side}/joint_command"),
+            side,
+            joints,
+        }
+    }
+}
+
+/// Everything the bridge needs to come up.
+#[derive(Clone, Debug)]
+pub struct BridgeConfig {
+    /// DDS domain; `None` takes `ROS_DOMAIN_ID` (or 0 when unset).
+    pub domain_id: Option<u16>,
+    /// Bind DDS to 127.0.0.1 only (discovery, multicast and advertised locators).
+    pub loopback_only: bool,
+    /// The node's name, in namespace `/`.
+    pub node_name: String,
+    /// The model's joints, in the order states are delivered to and torques taken from the
+    /// controller.
+    pub joint_names: Vec<String>,
+    /// Joints that may appear in a JointState and are skipped.
+    pub ignored_joints: Vec<String>,
+    /// `sensor_msgs/JointState` topic.
+    pub state_topic: String,
+    pub commands: CommandMapping,
+    /// Gripper command topics (`std_msgs/Float64MultiArray` with one position value each),
+    /// indexed by gripper number.
+    pub gripper_topics: Vec<String>,
+    /// States older than this (system clock − header stamp) are rejected; `None` disables.
+    pub max_state_age: Option<Duration>,
+    pub watchdog: WatchdogConfig,
+    pub safe_mode: SafeMode,
+    /// Limits in `joint_names` order.
+    pub limits: TorqueLimits,
+    /// The control period, used as `dt` of the torque-rate limit.
+    pub control_period: Duration,
+    /// KeepLast depth of the state reader and the command writers.
+    pub history_depth: usize,
+}
+
+impl BridgeConfig {
+    /// Defaults for `joint_names` driven by the forward effort controller at 1 kHz: topics
+    /// `/joint_states` and `/effort_controller/commands`, 20 ms watchdog, zero-torque safe
+    /// state, no torque limits, states older than 20 ms rejected, DDS on all interfaces.
+    pub fn new(joint_names: Vec<String>) -> BridgeConfig {
+        let n = joint_names.len();
+        BridgeConfig {
+            domain_id: None,
+            loopback_only: false,
+            node_name: "imp_bridge".into(),
+            commands: CommandMapping::effort_controller(joint_names.clone()),
+            joint_names,
+            ignored_joints: Vec::new(),
+            state_topic: "/joint_states".into(),
+            gripper_topics: Vec::new(),
+            max_state_age: Some(Duration::from_millis(20)),
+            watchdog: WatchdogConfig::default(),
+            safe_mode: SafeMode::Zero,
+            limits: TorqueLimits::unlimited(n),
+            control_period: Duration::from_millis(1),
+            history_depth: 10,
+        }
+    }
+
+    /// The domain to join: the configured one, else `ROS_DOMAIN_ID`, else 0.
+    pub fn resolve_domain_id(&self) -> Result<u16, Diagnostic> {
+        calc_domain_id(
+            self.domain_id,
+            std::env::var("ROS_DOMAIN_ID").ok().as_deref(),
+        )
+    }
+
+    /// Checks that the mapping and limits fit the joints.
+    pub fn validate(&self) -> Result<(), Diagnostic> {
+        let n = self.joint_names.len();
+        let bad = |msg: String, help: &str| Err(Diagnostic::error(BAD_CONFIG, msg).with_help(help));
+        if n == 0 {
+            return bad(
+                "the ROS 2 bridge has no joints to drive".into(),
+                "give the model's joint names",
+            );
+        }
+        if self.limits.max_torque.len() != n || self.limits.max_rate.len() != n {
+            return bad(
+                format!(
+                    "torque limits are given for {} / {} joints but the model has {n}",
+                    self.limits.max_torque.len(),
+                    self.limits.max_rate.len()
+                ),
+                "give one torque limit and one rate limit per joint",
+            );
+        }
+        if let SafeMode::Damping(b) = &self.safe_mode
+            && b.len() != n
+        {
+            return bad(
+                format!("the damping hold has {} gains for {n} joints", b.len()),
+                "give one damping gain per joint",
+            );
+        }
+        if self.watchdog.timeout.is_zero() {
+            return bad(
+                "the watchdog timeout is zero".into(),
+                "use a timeout of a few control periods, e.g. 20 ms at 1 kHz",
+            );
+        }
+        let check_joints = |names: &[String], what: &str| -> Result<(), Diagnostic> {
+            for name in names {
+                if !self.joint_names.contains(name) {
+                    return Err(Diagnostic::error(
+                        BAD_CONFIG,
+                        format!("{what} names joint `{name}`, which the model does not have"),
+                    )
+                    .with_help("command mappings may only name the model's joints"));
+                }
+            }
+            Ok(())
+        };
+        match &self.commands {
+            CommandMapping::EffortController { joint_order, .. } => {
+                check_joints(joint_order, "the effort controller's joint order")?
+            }
+            CommandMapping::Baxter { limbs } => {
+                for limb in limbs {
+                    check_joints(&limb.joints, &format!("Baxter limb `{}`", limb.side))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The domain id from the configuration or the `ROS_DOMAIN_ID` value, checked to be a valid
+/// DDS domain (0..=232).
+pub fn calc_domain_id(configured: Option<u16>, env: Option<&str>) -> Result<u16, Diagnostic> {
+    let (id, from) = match (configured, env.map(str::trim).filter(|s| !s.is_empty())) {
+        (Some(id), _) => (id, "the configured domain id"),
+        (None, Some(text)) => match text.parse::<u16>() {
+            Ok(id) => (id, "ROS_DOMAIN_ID"),
+            Err(_) => {
+                return Err(Diagnostic::error(
+                    BAD_CONFIG,
+                    format!("ROS_DOMAIN_ID is `{text}`, not a number"),
+                )
+                .with_help("set ROS_DOMAIN_ID to a domain between 0 and 232, or unset it"));
+            }
+        },
+        (None, None) => (0, "the default"),
+    };
+    if id > 232 {
+        return Err(Diagnostic::error(
+            BAD_CONFIG,
+            format!("DDS domain {id} (from {from}) is above 232"),
+        )
+        .with_help("ROS 2 domain ids run from 0 to 232"));
+    }
+    Ok(id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn domain_id_precedence_and_errors() {
+        assert_eq!(calc_domain_id(Some(7), Some("3")).ok(), Some(7));
+        assert_eq!(calc_domain_id(None, Some(" 3 ")).ok(), Some(3));
+        assert_eq!(calc_domain_id(None, None).ok(), Some(0));
+        assert_eq!(calc_domain_id(None, Some("")).ok(), Some(0));
+        assert_eq!(
+            calc_domain_id(None, Some("x")).map_err(|d| d.code),
+            Err(BAD_CONFIG.into())
+        );
+        assert!(calc_domain_id(Some(300), None).is_err());
+    }
+
+    #[test]
+    fn validate_catches_unknown_mapping_joints() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let mut cfg = BridgeConfig::new(names.clone());
+        assert!(cfg.validate().is_ok());
+        cfg.commands = CommandMapping::baxter(vec![("left".into(), vec!["a".into(), "z".into()])]);
+        let d = cfg.validate().expect_err("z is unknown");
+        assert!(d.message.contains("`z`"));
+        cfg.commands = CommandMapping::effort_controller(names);
+        cfg.safe_mode = SafeMode::Damping(vec![1.0]);
+        assert!(cfg.validate().is_err());
+    }
+
+    #[test]
+    fn baxter_topics() {
+        let limb = BaxterLimb::new("right", vec![]);
+        assert_eq!(limb.topic, "/robot/limb/right/joint_command");
+    }
+}
