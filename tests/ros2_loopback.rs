@@ -1,0 +1,307 @@
+//! Rust↔Rust over real DDS on loopback: the bridge against a robot peer built on ros2-client,
+//! for both command mappings, with no loss at 1 kHz, and the watchdog over a silent peer.
+
+mod ros2_support;
+
+use imp::backends::ros2::bridge::{
+    create_context, create_node, create_publisher, create_subscription,
+};
+use imp::backends::ros2::msg::{Float64MultiArray, Header, JointCommand, JointState, Time};
+use imp::backends::ros2::{Bridge, BridgeConfig, CommandMapping, WatchdogStatus};
+use ros2_client::{Node, Publisher, Subscription};
+use ros2_support::{joint_names, reexec_in_netns, sleep_until, wait_until};
+use std::time::{Duration, Instant};
+
+const N: usize = 7;
+const NUM_MSGS: usize = 400;
+const PERIOD: Duration = Duration::from_millis(1);
+
+struct Robot {
+    node: Node,
+    states: Publisher<JointState>,
+    _ctx: ros2_client::Context,
+}
+
+impl Robot {
+    fn new(domain: u16) -> Robot {
+        let ctx = create_context(domain, true).expect("robot context");
+        let mut node = create_node(&ctx, "fake_robot").expect("robot node");
+        let states = create_publisher(&mut node, "/joint_states", 10).expect("state publisher");
+        Robot {
+            node,
+            states,
+            _ctx: ctx,
+        }
+    }
+
+    /// A state whose joints are listed in reverse order, positions `k + i/10`.
+    fn state(names: &[String], k: usize) -> JointState {
+        let rev: Vec<usize> = (0..names.len()).rev().collect();
+        JointState {
+            header: Header {
+                stamp: Time::now(),
+                frame_id: String::new(),
+            },
+            name: rev.iter().map(|&i| names[i].clone()).collect(),
+            position: rev.iter().map(|&i| k as f64 + i as f64 / 10.0).collect(),
+            velocity: rev.iter().map(|&i| -(i as f64)).collect(),
+            effort: vec![],
+        }
+    }
+}
+
+fn bridge_config(domain: u16, names: &[String]) -> BridgeConfig {
+    let mut cfg = BridgeConfig::new(names.to_vec());
+    cfg.domain_id = Some(domain);
+    cfg.loopback_only = true;
+    // Commands in a different order from the model to exercise the mapping.
+    let mut order = names.to_vec();
+    order.rotate_left(2);
+    cfg.commands = CommandMapping::effort_controller(order);
+    cfg
+}
+
+/// Runs `NUM_MSGS` ticks at 1 kHz: the robot publishes a state and the bridge reads it and
+/// sends torque `k + i/100` for joint `i`; then drains what is still in flight (the watchdog
+/// trips then, as states stop). Returns the watchdog trips while the ticks ran.
+fn run_ticks(
+    bridge: &mut Bridge,
+    robot: &Robot,
+    names: &[String],
+    mut poll_robot: impl FnMut(),
+) -> u64 {
+    let start = Instant::now();
+    let mut tau = vec![0.0; N];
+    for k in 0..NUM_MSGS {
+        robot
+            .states
+            .publish(Robot::state(names, k))
+            .expect("robot publish");
+        bridge.read_state().expect("valid states");
+        for (i, t) in tau.iter_mut().enumerate() {
+            *t = k as f64 + i as f64 / 100.0;
+        }
+        let rep = bridge.send_torque(&tau).expect("send torque");
+        assert!(!rep.safe, "watchdog tripped at tick {k}");
+        poll_robot();
+        if sleep_until(start + PERIOD * (k as u32 + 1)) {
+            bridge.record_overrun();
+        }
+    }
+    let num_trips = bridge.stats().num_watchdog_trips;
+    // Let the last samples arrive.
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(300) {
+        let _ = bridge.read_state();
+        poll_robot();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    num_trips
+}
+
+#[test]
+fn effort_controller_round_trip_loses_nothing_at_1khz() {
+    if reexec_in_netns(
+        "effort_controller_round_trip_loses_nothing_at_1khz",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 11;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let cmd_sub: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/effort_controller/commands", 10)
+            .expect("command subscription");
+    let mut bridge = Bridge::new(bridge_config(domain, &names)).expect("bridge");
+    assert!(
+        bridge.wait_for_peers(Duration::from_secs(15)),
+        "bridge and robot did not discover each other"
+    );
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+            && robot.node.publisher_count("/effort_controller/commands") > 0
+    }));
+    let mut received: Vec<Float64MultiArray> = Vec::new();
+    let num_trips = run_ticks(&mut bridge, &robot, &names, || {
+        while let Ok(Some((m, _))) = cmd_sub.take() {
+            received.push(m);
+        }
+    });
+
+    let stats = bridge.stats();
+    eprintln!("{}", stats.summary_lines().join("\n"));
+    assert_eq!(stats.num_states_received, NUM_MSGS as u64, "states lost");
+    assert_eq!(stats.num_states_invalid, 0);
+    assert_eq!(stats.num_publish_would_block, 0);
+    assert_eq!(num_trips, 0, "watchdog tripped while states flowed");
+    assert_eq!(received.len(), NUM_MSGS, "commands lost");
+    // The newest state is the last one, mapped back into model order.
+    let s = bridge.state().expect("a state");
+    for i in 0..N {
+        assert_eq!(s.q[i], (NUM_MSGS - 1) as f64 + i as f64 / 10.0);
+        assert_eq!(s.qd[i], -(i as f64));
+    }
+    // Commands come in order, in the configured joint order (model order rotated by 2).
+    for (k, m) in received.iter().enumerate() {
+        assert_eq!(m.data.len(), N);
+        for (slot, v) in m.data.iter().enumerate() {
+            let joint = (slot + 2) % N;
+            assert_eq!(
+                *v,
+                k as f64 + joint as f64 / 100.0,
+                "command {k} slot {slot}"
+            );
+        }
+        assert_eq!(m.layout.dim[0].size, N as u32);
+    }
+}
+
+#[test]
+fn baxter_limbs_get_torque_mode_commands_by_name() {
+    if reexec_in_netns(
+        "baxter_limbs_get_torque_mode_commands_by_name",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 12;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let left: Subscription<JointCommand> =
+        create_subscription(&mut robot.node, "/robot/limb/left/joint_command", 10).expect("left");
+    let right: Subscription<JointCommand> =
+        create_subscription(&mut robot.node, "/robot/limb/right/joint_command", 10).expect("right");
+    let mut cfg = bridge_config(domain, &names);
+    let left_joints = vec!["j4".to_string(), "j0".to_string(), "j2".to_string()];
+    let right_joints = vec!["j1".to_string(), "j6".to_string()];
+    cfg.commands = CommandMapping::baxter(vec![
+        ("left".into(), left_joints.clone()),
+        ("right".into(), right_joints.clone()),
+    ]);
+    let mut bridge = Bridge::new(cfg).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(15)));
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+            && robot.node.publisher_count("/robot/limb/left/joint_command") > 0
+            && robot
+                .node
+                .publisher_count("/robot/limb/right/joint_command")
+                > 0
+    }));
+    let mut got_left = Vec::new();
+    let mut got_right = Vec::new();
+    let num_trips = run_ticks(&mut bridge, &robot, &names, || {
+        while let Ok(Some((m, _))) = left.take() {
+            got_left.push(m);
+        }
+        while let Ok(Some((m, _))) = right.take() {
+            got_right.push(m);
+        }
+    });
+    assert_eq!(num_trips, 0, "watchdog tripped while states flowed");
+    assert_eq!(bridge.stats().num_publish_would_block, 0);
+    assert_eq!(got_left.len(), NUM_MSGS, "left commands lost");
+    assert_eq!(got_right.len(), NUM_MSGS, "right commands lost");
+    for (side, got, joints) in [
+        ("left", &got_left, &left_joints),
+        ("right", &got_right, &right_joints),
+    ] {
+        for (k, m) in got.iter().enumerate() {
+            assert_eq!(m.mode, JointCommand::TORQUE_MODE, "{side}");
+            assert_eq!(&m.names, joints, "{side}");
+            for (name, v) in m.names.iter().zip(&m.command) {
+                let i: usize = name[1..].parse().expect("jN");
+                assert_eq!(*v, k as f64 + i as f64 / 100.0, "{side} {name} at {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched() {
+    if reexec_in_netns(
+        "silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 13;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let cmd_sub: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/effort_controller/commands", 10)
+            .expect("command subscription");
+    let mut bridge = Bridge::new(bridge_config(domain, &names)).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(15)));
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+    }));
+    let timeout = bridge.watchdog().config().timeout;
+    let tau = vec![5.0; N];
+    let start = Instant::now();
+    let mut last_fresh: Option<Instant> = None;
+    let mut stopped_at: Option<Instant> = None;
+    let mut tripped_at: Option<Instant> = None;
+    let mut num_safe_after_resume = 0;
+    let mut last_cmd = None;
+    // 200 ticks with states, 100 silent ticks, 200 ticks with states again.
+    for k in 0..500u32 {
+        let publishing = !(200..300).contains(&k);
+        if k == 200 {
+            stopped_at = Some(Instant::now());
+        }
+        if publishing {
+            robot
+                .states
+                .publish(Robot::state(&names, k as usize))
+                .expect("robot publish");
+        }
+        let read = bridge.read_state().expect("valid");
+        if read.fresh && tripped_at.is_none() {
+            last_fresh = Some(Instant::now());
+        }
+        if read.watchdog != WatchdogStatus::Ok && tripped_at.is_none() {
+            tripped_at = Some(Instant::now());
+            assert!(k >= 200, "tripped while states were flowing (tick {k})");
+        }
+        let rep = bridge.send_torque(&tau).expect("send");
+        if k >= 350 {
+            assert!(rep.safe, "watchdog cleared by resumed states at tick {k}");
+            num_safe_after_resume += 1;
+        }
+        while let Ok(Some((m, _))) = cmd_sub.take() {
+            last_cmd = Some(m);
+        }
+        sleep_until(start + PERIOD * (k + 1));
+    }
+    assert!(
+        tripped_at.is_some(),
+        "the watchdog must trip when states stop"
+    );
+    assert!(last_fresh.is_some(), "states before the silence");
+    // On the bridge's own control clock: from the last fresh state to the latch.
+    let wd = bridge.watchdog();
+    let silence = Duration::from_nanos(wd.tripped_at_ns().expect("tripped") - wd.last_fresh_ns());
+    eprintln!("watchdog tripped {silence:?} after the last fresh state (timeout {timeout:?})");
+    assert!(
+        silence >= timeout,
+        "tripped after {silence:?}, before the timeout"
+    );
+    // In real time, from the robot's first missing state to the latch.
+    let delay = tripped_at.expect("tripped") - stopped_at.expect("stopped");
+    eprintln!("watchdog latched {delay:?} after the robot went silent");
+    assert!(
+        delay <= 2 * timeout,
+        "latched {delay:?} after the silence, later than 2x the timeout"
+    );
+    assert_eq!(num_safe_after_resume, 150);
+    assert_eq!(bridge.stats().num_watchdog_trips, 1);
+    assert!(bridge.watchdog().is_safe());
+    // The robot saw zero torque (the default safe state) once latched.
+    std::thread::sleep(Duration::from_millis(100));
+    while let Ok(Some((m, _))) = cmd_sub.take() {
+        last_cmd = Some(m);
+    }
+    assert_eq!(last_cmd.expect("commands").data, vec![0.0; N]);
+}

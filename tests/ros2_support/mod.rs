@@ -1,0 +1,118 @@
+//! Shared helpers of the ROS 2 network tests: run a test inside its own network namespace
+//! (`unshare -n`, loopback only), bounded in time, and a small robot peer built on ros2-client.
+#![allow(dead_code)]
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHILD_ENV: &str = "IMP_ROS2_NETNS_CHILD";
+
+/// Whether `unshare -n` with `ip link set lo up` works here (root on Linux).
+fn netns_available() -> bool {
+    Command::new("unshare")
+        .args(["-n", "sh", "-c", "ip link set lo up"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false)
+}
+
+/// Runs the calling test (`name`, as given to the test harness) again inside a fresh network
+/// namespace with only `lo` up, killed after `timeout`. Returns `true` in the parent, which must
+/// then return at once (the child's outcome has been asserted); returns `false` in the child,
+/// or when namespaces are unavailable (then the test runs here, DDS bound to 127.0.0.1 by the
+/// bridge's `loopback_only`).
+pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
+    if std::env::var_os(CHILD_ENV).is_some() {
+        return false;
+    }
+    if !netns_available() {
+        eprintln!(
+            "note: `unshare -n` is not available; running `{name}` in this namespace with DDS bound to 127.0.0.1"
+        );
+        return false;
+    }
+    let exe = std::env::current_exe().expect("test executable path");
+    let mut child = Command::new("unshare")
+        .args(["-n", "sh", "-c", "ip link set lo up && exec \"$@\"", "sh"])
+        .arg(exe)
+        .args([name, "--exact", "--nocapture", "--test-threads=1"])
+        .env(CHILD_ENV, "1")
+        .spawn()
+        .expect("spawn the test inside unshare -n");
+    let deadline = Instant::now() + timeout;
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for the namespaced test") {
+            break status;
+        }
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`{name}` did not finish within {timeout:?} inside its network namespace");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(
+        status.success(),
+        "`{name}` failed inside its network namespace: {status}"
+    );
+    true
+}
+
+/// The Python interpreter of the project venv (`$IMP_PYTHON` or `.venv/bin/python`), with
+/// `cyclonedds` importable; panics with the fix when it is missing.
+pub fn python_with_cyclonedds() -> std::path::PathBuf {
+    let py = std::env::var_os("IMP_PYTHON")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python")
+        });
+    let ok = Command::new(&py)
+        .args(["-c", "import cyclonedds.domain, cyclonedds.idl"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    assert!(
+        ok,
+        "{} cannot import cyclonedds: run `bash scripts/setup.sh` to create the project venv",
+        py.display()
+    );
+    py
+}
+
+/// Path of a Python peer under `tests/peers/`.
+pub fn peer_script(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/peers")
+        .join(name)
+}
+
+/// Joint names `j0..j{n-1}`.
+pub fn joint_names(n: usize) -> Vec<String> {
+    (0..n).map(|i| format!("j{i}")).collect()
+}
+
+/// Waits until `cond` holds or `timeout` passes; returns whether it held.
+pub fn wait_until(timeout: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    cond()
+}
+
+/// Sleeps until `deadline` (a 1 kHz loop's next tick); returns whether the tick was late.
+pub fn sleep_until(deadline: Instant) -> bool {
+    let now = Instant::now();
+    if now >= deadline {
+        return true;
+    }
+    std::thread::sleep(deadline - now);
+    false
+}
