@@ -1,0 +1,214 @@
+"""A ROS 2 robot peer written only against Cyclone DDS (PyPI `cyclonedds`), for imp's bridge tests.
+
+Modes:
+  samples                      print one JSON line per sample message: its type and the hex of
+                               Cyclone's serialization (encapsulation header + CDR body)
+  robot --domain D --mapping effort|baxter --count N
+                               play the robot on loopback: publish N JointStates at ~1 kHz on
+                               rt/joint_states, read the commands, and print them as JSON when
+                               the commands have been quiet for a while (bounded by --timeout)
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+LOOPBACK_CONFIG = """<CycloneDDS><Domain id="any">
+  <General>
+    <Interfaces><NetworkInterface name="lo"/></Interfaces>
+    <AllowMulticast>false</AllowMulticast>
+  </General>
+  <Discovery>
+    <Peers><Peer address="127.0.0.1"/></Peers>
+    <ParticipantIndex>auto</ParticipantIndex>
+    <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
+  </Discovery>
+</Domain></CycloneDDS>"""
+
+try:
+    from cyclonedds.core import Qos, Policy
+    from cyclonedds.domain import Domain, DomainParticipant
+    from cyclonedds.idl import IdlStruct
+    from cyclonedds.idl.types import float64, int32, sequence, uint32
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+except ImportError as e:  # fail loudly: the tests must not pass without the peer
+    sys.exit(f"cyclone_peer.py: cannot import cyclonedds ({e}); run `bash scripts/setup.sh`")
+
+
+# ROS 2 types under their DDS names (`pkg::msg::dds_::Type_`).
+@dataclass
+class Time_(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header_(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time_
+    frame_id: str
+
+
+@dataclass
+class JointState_(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
+    header: Header_
+    name: sequence[str]
+    position: sequence[float64]
+    velocity: sequence[float64]
+    effort: sequence[float64]
+
+
+@dataclass
+class MultiArrayDimension_(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayDimension_"):
+    label: str
+    size: uint32
+    stride: uint32
+
+
+@dataclass
+class MultiArrayLayout_(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayLayout_"):
+    dim: sequence[MultiArrayDimension_]
+    data_offset: uint32
+
+
+@dataclass
+class Float64MultiArray_(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiArray_"):
+    layout: MultiArrayLayout_
+    data: sequence[float64]
+
+
+@dataclass
+class JointCommand_(IdlStruct, typename="baxter_core_msgs::msg::dds_::JointCommand_"):
+    mode: int32
+    command: sequence[float64]
+    names: sequence[str]
+
+
+def sample_messages():
+    """Fixed messages; tests/ros2_cdr.rs builds the same ones in Rust."""
+    stamp = Time_(sec=1_700_000_123, nanosec=456_789_000)
+    return [
+        ("Time", stamp),
+        ("Header", Header_(stamp=stamp, frame_id="base")),
+        ("JointState", JointState_(
+            header=Header_(stamp=stamp, frame_id="base"),
+            name=["left_s0", "left_s1", "left_e0"],
+            position=[0.5, -1.25, 3.0],
+            velocity=[0.0, 0.125, -2.5],
+            effort=[1.5, -0.75, 10.0])),
+        ("JointStateNoEffort", JointState_(
+            header=Header_(stamp=Time_(sec=0, nanosec=1), frame_id=""),
+            name=["j"], position=[1e-9], velocity=[-7.0], effort=[])),
+        ("Float64MultiArray", Float64MultiArray_(
+            layout=MultiArrayLayout_(
+                dim=[MultiArrayDimension_(label="joints", size=3, stride=3)], data_offset=0),
+            data=[1.0, -2.0, 0.1])),
+        ("Float64MultiArrayEmpty", Float64MultiArray_(
+            layout=MultiArrayLayout_(dim=[], data_offset=0), data=[])),
+        ("JointCommand", JointCommand_(
+            mode=3, command=[0.25, -4.0, 12.5], names=["right_s0", "right_e1", "right_w2"])),
+    ]
+
+
+def cmd_samples():
+    for name, msg in sample_messages():
+        print(json.dumps({"type": name, "hex": msg.serialize().hex()}))
+
+
+def reliable_qos():
+    return Qos(Policy.Reliability.Reliable(duration(seconds=1)),
+               Policy.History.KeepLast(10),
+               Policy.Durability.Volatile)
+
+
+def cmd_robot(args):
+    domain = Domain(args.domain, LOOPBACK_CONFIG)
+    dp = DomainParticipant(args.domain)
+    qos = reliable_qos()
+    state_topic = Topic(dp, "rt/joint_states", JointState_)
+    writer = DataWriter(dp, state_topic, qos=qos)
+    if args.mapping == "effort":
+        readers = {"effort": DataReader(
+            dp, Topic(dp, "rt/effort_controller/commands", Float64MultiArray_), qos=qos)}
+    else:
+        readers = {side: DataReader(
+            dp, Topic(dp, f"rt/robot/limb/{side}/joint_command", JointCommand_), qos=qos)
+            for side in ("left", "right")}
+    names = [f"j{i}" for i in range(args.joints)]
+    got = {key: [] for key in readers}
+
+    def drain():
+        n = 0
+        for key, reader in readers.items():
+            for msg in reader.take(N=100):
+                n += 1
+                if args.mapping == "effort":
+                    got[key].append({"data": list(msg.data),
+                                     "dim": [[d.label, d.size, d.stride] for d in msg.layout.dim]})
+                else:
+                    got[key].append({"mode": msg.mode, "names": list(msg.names),
+                                     "command": list(msg.command)})
+        return n
+
+    deadline = time.monotonic() + args.timeout
+    while time.monotonic() < deadline:
+        if writer.get_publication_matched_status().current_count > 0 and all(
+                r.get_subscription_matched_status().current_count > 0 for r in readers.values()):
+            break
+        time.sleep(0.01)
+    else:
+        sys.exit("cyclone_peer.py: the bridge was not discovered in time")
+
+    # Joints in reverse order on the wire; position k + i/10, velocity -i, effort 2i.
+    order = list(reversed(range(args.joints)))
+    start = time.monotonic()
+    for k in range(args.count):
+        now = time.time_ns()
+        writer.write(JointState_(
+            header=Header_(stamp=Time_(sec=now // 1_000_000_000, nanosec=now % 1_000_000_000),
+                           frame_id="cyclone"),
+            name=[names[i] for i in order],
+            position=[k + i / 10 for i in order],
+            velocity=[-float(i) for i in order],
+            effort=[2.0 * i for i in order]))
+        drain()
+        next_tick = start + (k + 1) * 1e-3
+        pause = next_tick - time.monotonic()
+        if pause > 0:
+            time.sleep(pause)
+    # Keep reading until the commands have been quiet for `quiet` seconds.
+    last = time.monotonic()
+    while time.monotonic() < deadline and time.monotonic() - last < args.quiet:
+        if drain():
+            last = time.monotonic()
+        time.sleep(0.002)
+    print(json.dumps({"sent": args.count, "commands": got}))
+    sys.stdout.flush()
+    del domain
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    sub = ap.add_subparsers(dest="mode", required=True)
+    sub.add_parser("samples")
+    r = sub.add_parser("robot")
+    r.add_argument("--domain", type=int, required=True)
+    r.add_argument("--mapping", choices=["effort", "baxter"], required=True)
+    r.add_argument("--count", type=int, default=300)
+    r.add_argument("--joints", type=int, default=7)
+    r.add_argument("--timeout", type=float, default=30.0)
+    r.add_argument("--quiet", type=float, default=1.0)
+    args = ap.parse_args()
+    if args.mode == "samples":
+        cmd_samples()
+    else:
+        cmd_robot(args)
+
+
+if __name__ == "__main__":
+    main()
