@@ -120,18 +120,20 @@ def cmd_samples():
         print(json.dumps({"type": name, "hex": msg.serialize().hex()}))
 
 
-def reliable_qos():
+def reliable_qos(depth):
+    """Reliable, KeepLast(depth), volatile: the bridge's QoS. The peer reads with a deep history
+    so that a slow Python loop does not drop commands on its own side."""
     return Qos(Policy.Reliability.Reliable(duration(seconds=1)),
-               Policy.History.KeepLast(10),
+               Policy.History.KeepLast(depth),
                Policy.Durability.Volatile)
 
 
 def cmd_robot(args):
     domain = Domain(args.domain, LOOPBACK_CONFIG)
     dp = DomainParticipant(args.domain)
-    qos = reliable_qos()
     state_topic = Topic(dp, "rt/joint_states", JointState_)
-    writer = DataWriter(dp, state_topic, qos=qos)
+    writer = DataWriter(dp, state_topic, qos=reliable_qos(10))
+    qos = reliable_qos(1000)
     if args.mapping == "effort":
         readers = {"effort": DataReader(
             dp, Topic(dp, "rt/effort_controller/commands", Float64MultiArray_), qos=qos)}

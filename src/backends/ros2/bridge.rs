@@ -139,6 +139,13 @@ pub struct StateRead {
     pub watchdog: WatchdogStatus,
 }
 
+impl StateRead {
+    /// Whether the watchdog is latched after this tick.
+    pub fn watchdog_tripped(&self) -> bool {
+        self.watchdog != WatchdogStatus::Ok
+    }
+}
+
 /// What [`Bridge::send_torque`] published.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SendReport {
@@ -285,6 +292,27 @@ impl Bridge {
         let now = self.now_ns();
         self.watchdog.reset(now);
         matched
+    }
+
+    /// Waits up to `timeout` for the first valid, fresh state (start-up, before the control
+    /// loop), then re-arms the watchdog so the loop starts with a full timeout. Returns whether
+    /// a state came; a malformed state is an error.
+    pub fn wait_for_first_state(&mut self, timeout: Duration) -> Result<bool, Diagnostic> {
+        let deadline = Instant::now() + timeout;
+        let got = loop {
+            // The watchdog is re-armed below, so ticks here do not count against it.
+            self.watchdog.reset(self.now_ns());
+            if self.read_state()?.fresh {
+                break true;
+            }
+            if Instant::now() >= deadline {
+                break false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        let now = self.now_ns();
+        self.watchdog.reset(now);
+        Ok(got)
     }
 
     /// Takes every state DDS has delivered, keeps the newest, and steps the watchdog, at the
