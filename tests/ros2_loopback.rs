@@ -305,3 +305,82 @@ fn silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched()
     }
     assert_eq!(last_cmd.expect("commands").data, vec![0.0; N]);
 }
+
+#[test]
+fn malformed_states_over_dds_are_error_values_and_grippers_publish() {
+    if reexec_in_netns(
+        "malformed_states_over_dds_are_error_values_and_grippers_publish",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 14;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let gripper: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/left_gripper/commands", 10).expect("gripper sub");
+    let _cmds: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/effort_controller/commands", 10).expect("sub");
+    let mut cfg = bridge_config(domain, &names);
+    cfg.gripper_topics = vec!["/left_gripper/commands".into()];
+    cfg.watchdog.timeout = Duration::from_secs(2);
+    let mut bridge = Bridge::new(cfg).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(15)));
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+            && robot.node.publisher_count("/left_gripper/commands") > 0
+    }));
+
+    let good = Robot::state(&names, 1);
+    let mut nan = Robot::state(&names, 2);
+    nan.velocity[3] = f64::NAN;
+    let mut unknown = Robot::state(&names, 3);
+    unknown.name[0] = "elbow_of_another_robot".into();
+    let mut short = Robot::state(&names, 4);
+    short.position.pop();
+    let cases = [
+        (nan, "velocity of `j3` is NaN"),
+        (unknown, "unknown joint `elbow_of_another_robot`"),
+        (short, "6 position values for 7 joint names"),
+    ];
+    robot.states.publish(good).expect("publish");
+    assert!(wait_until(Duration::from_secs(5), || {
+        bridge.read_state().is_ok_and(|r| r.fresh)
+    }));
+    let q_good = bridge.state().expect("good state").q.clone();
+    for (bad, want) in cases {
+        robot.states.publish(bad).expect("publish");
+        let mut err = None;
+        assert!(wait_until(Duration::from_secs(5), || {
+            match bridge.read_state() {
+                Err(d) => {
+                    err = Some(d);
+                    true
+                }
+                Ok(_) => false,
+            }
+        }));
+        let d = err.expect("an error");
+        assert_eq!(d.code, "imp::ros2-bad-joint-state");
+        assert!(d.message.contains(want), "`{}` lacks `{want}`", d.message);
+        assert!(d.help.is_some());
+        // The last good state is kept, and the watchdog goes on.
+        assert_eq!(bridge.state().expect("kept").q, q_good);
+    }
+    assert_eq!(bridge.stats().num_states_invalid, 3);
+
+    assert!(bridge.send_gripper(0, 0.25).expect("gripper"));
+    assert!(bridge.send_gripper(1, 0.25).is_err(), "no second gripper");
+    assert!(bridge.send_gripper(0, f64::NAN).is_err());
+    let mut got = None;
+    assert!(wait_until(Duration::from_secs(5), || {
+        if let Ok(Some((m, _))) = gripper.take() {
+            got = Some(m);
+        }
+        got.is_some()
+    }));
+    assert_eq!(got.expect("gripper command").data, vec![0.25]);
+    // A torque vector of the wrong length is an error value too.
+    let e = bridge.send_torque(&[0.0; 3]).expect_err("wrong length");
+    assert_eq!(e.code, "imp::ros2-bad-command");
+}
