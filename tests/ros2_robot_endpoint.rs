@@ -49,8 +49,8 @@ fn close_the_loop(domain: u16, commands: CommandMapping) {
             num_fresh += 1;
         }
         if let Some(s) = bridge.state() {
-            for i in 0..N {
-                tau[i] = 10.0 * s.q[i] + i as f64;
+            for (i, t) in tau.iter_mut().enumerate() {
+                *t = 10.0 * s.q[i] + i as f64;
             }
             assert_eq!(s.qd, qd);
         }
@@ -71,9 +71,9 @@ fn close_the_loop(domain: u16, commands: CommandMapping) {
     assert_eq!(bridge.stats().num_states_received, 300, "states lost");
     // The robot applies, joint by joint, exactly the last torque the bridge published.
     assert_eq!(robot.torque(), bridge.last_torque());
-    for i in 0..N {
-        assert_eq!(robot.torque()[i], tau[i], "joint {i}");
-        assert!(robot.torque()[i] >= 10.0 * i as f64 + i as f64, "joint {i}");
+    for (i, (&applied, &sent)) in robot.torque().iter().zip(&tau).enumerate() {
+        assert_eq!(applied, sent, "joint {i}");
+        assert!(applied >= 11.0 * i as f64, "joint {i}");
     }
 }
 
