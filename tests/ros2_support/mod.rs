@@ -39,8 +39,15 @@ pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
         .arg(exe)
         .args([name, "--exact", "--nocapture", "--test-threads=1"])
         .env(CHILD_ENV, "1")
+        .stdout(Stdio::piped())
         .spawn()
         .expect("spawn the test inside unshare -n");
+    let mut stdout = child.stdout.take().expect("child stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut stdout, &mut s);
+        s
+    });
     let deadline = Instant::now() + timeout;
     let status = loop {
         if let Some(status) = child.try_wait().expect("wait for the namespaced test") {
@@ -53,9 +60,16 @@ pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
         }
         std::thread::sleep(Duration::from_millis(20));
     };
+    let out = reader.join().unwrap_or_default();
+    print!("{out}");
     assert!(
         status.success(),
         "`{name}` failed inside its network namespace: {status}"
+    );
+    // Guard against a filter that matched nothing (a renamed test would pass vacuously).
+    assert!(
+        out.contains("test result: ok. 1 passed"),
+        "`{name}` did not run inside its network namespace"
     );
     true
 }
