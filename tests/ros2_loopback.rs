@@ -384,3 +384,59 @@ fn malformed_states_over_dds_are_error_values_and_grippers_publish() {
     let e = bridge.send_torque(&[0.0; 3]).expect_err("wrong length");
     assert_eq!(e.code, "imp::ros2-bad-command");
 }
+
+#[test]
+fn a_burst_yields_only_its_newest_state_and_stale_states_are_rejected() {
+    if reexec_in_netns(
+        "a_burst_yields_only_its_newest_state_and_stale_states_are_rejected",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 15;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let _cmds: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/effort_controller/commands", 10).expect("sub");
+    let mut cfg = bridge_config(domain, &names);
+    cfg.watchdog.timeout = Duration::from_secs(5);
+    cfg.max_state_age = Some(Duration::from_millis(50));
+    let mut bridge = Bridge::new(cfg).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(15)));
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+    }));
+    // A burst of 6 states between two ticks: one read takes all, keeps the newest.
+    for k in 10..16 {
+        robot
+            .states
+            .publish(Robot::state(&names, k))
+            .expect("publish");
+    }
+    std::thread::sleep(Duration::from_millis(30));
+    let read = bridge.read_state().expect("valid");
+    assert_eq!(read.num_taken, 6);
+    assert!(read.fresh);
+    assert_eq!(bridge.state().expect("state").q[0], 15.0);
+    assert_eq!(bridge.stats().num_states_superseded, 5);
+
+    // A state stamped 1 s ago is stale: counted, not used, not fresh.
+    let mut old = Robot::state(&names, 99);
+    old.header.stamp = Time::from_nanos(old.header.stamp.to_nanos() - 1_000_000_000);
+    robot.states.publish(old).expect("publish");
+    let mut read = None;
+    assert!(wait_until(Duration::from_secs(5), || {
+        let r = bridge.read_state().expect("valid");
+        let got = r.num_taken > 0;
+        read = Some(r);
+        got
+    }));
+    let read = read.expect("read");
+    assert!(!read.fresh, "a stale state counted as fresh");
+    assert_eq!(bridge.stats().num_states_stale, 1);
+    assert_eq!(
+        bridge.state().expect("state").q[0],
+        15.0,
+        "stale state used"
+    );
+}
