@@ -204,3 +204,87 @@ fn cyclone_robot_and_baxter_joint_commands() {
         }
     }
 }
+
+#[test]
+fn sigkilled_cyclone_peer_latches_the_damping_hold_within_twice_the_watchdog_period() {
+    if reexec_in_netns(
+        "sigkilled_cyclone_peer_latches_the_damping_hold_within_twice_the_watchdog_period",
+        Duration::from_secs(120),
+    ) {
+        return;
+    }
+    let domain = 23;
+    let py = ros2_support::python_with_cyclonedds();
+    let mut peer = Command::new(py)
+        .arg(ros2_support::peer_script("cyclone_peer.py"))
+        .args([
+            "robot",
+            "--domain",
+            &domain.to_string(),
+            "--mapping",
+            "effort",
+        ])
+        .args([
+            "--count",
+            "60000",
+            "--joints",
+            &N.to_string(),
+            "--timeout",
+            "60",
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("start the Cyclone peer");
+    let mut cfg = config(domain, CommandMapping::effort_controller(joint_names(N)));
+    // 50 ms rather than 20 ms: a Python peer must not trip it by its own hiccups before the kill.
+    cfg.watchdog.timeout = Duration::from_millis(50);
+    cfg.max_state_age = Some(Duration::from_millis(50));
+    let damping: Vec<f64> = (0..N).map(|i| 0.5 + i as f64).collect();
+    cfg.safe_mode = imp::backends::ros2::SafeMode::Damping(damping.clone());
+    let timeout = cfg.watchdog.timeout;
+    let mut bridge = Bridge::new(cfg).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(30)));
+    assert!(
+        bridge
+            .wait_for_first_state(Duration::from_secs(30))
+            .expect("valid")
+    );
+    let start = Instant::now();
+    let tau = vec![3.0; N];
+    let mut killed_at = None;
+    let mut tripped_at = None;
+    let mut ticks = 0u64;
+    while start.elapsed() < Duration::from_secs(5) {
+        let read = bridge.read_state().expect("valid states");
+        if read.watchdog_tripped() && tripped_at.is_none() {
+            tripped_at = Some(Instant::now());
+            assert!(
+                killed_at.is_some(),
+                "watchdog tripped before the peer was killed"
+            );
+        }
+        let rep = bridge.send_torque(&tau).expect("send");
+        assert_eq!(rep.safe, tripped_at.is_some());
+        ticks += 1;
+        if ticks == 500 {
+            peer.kill().expect("SIGKILL the peer");
+            killed_at = Some(Instant::now());
+        }
+        if tripped_at.is_some_and(|t| t.elapsed() > Duration::from_millis(100)) {
+            break;
+        }
+        sleep_until(start + Duration::from_millis(ticks));
+    }
+    let _ = peer.wait();
+    let delay = tripped_at.expect("the watchdog must trip") - killed_at.expect("killed");
+    eprintln!("safe state {delay:?} after SIGKILL (watchdog period {timeout:?})");
+    assert!(delay <= 2 * timeout, "safe state {delay:?} after SIGKILL");
+    assert_eq!(bridge.stats().num_watchdog_trips, 1);
+    // Damping-only hold from the last state (velocity of joint i is -i): tau_i = B_i * i.
+    let want: Vec<f64> = damping
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b * i as f64)
+        .collect();
+    assert_eq!(bridge.last_torque(), want.as_slice());
+}
