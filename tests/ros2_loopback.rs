@@ -298,6 +298,19 @@ fn silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched()
     assert_eq!(num_safe_after_resume, 150);
     assert_eq!(bridge.stats().num_watchdog_trips, 1);
     assert!(bridge.watchdog().is_safe());
+    let d = bridge.trip_diagnostic().expect("a trip message");
+    assert_eq!(d.code, "imp::ros2-watchdog");
+    assert!(
+        d.message
+            .contains("no fresh joint state on `/joint_states`"),
+        "{}",
+        d.message
+    );
+    assert!(
+        d.render(100).contains("stopped publishing"),
+        "{}",
+        d.render(100)
+    );
     // The robot saw zero torque (the default safe state) once latched.
     std::thread::sleep(Duration::from_millis(100));
     while let Ok(Some((m, _))) = cmd_sub.take() {

@@ -23,6 +23,8 @@ use std::time::{Duration, Instant};
 pub const DDS_SETUP: &str = "imp::ros2-dds-setup";
 /// Diagnostic code for a command that could not be published.
 pub const PUBLISH_FAILED: &str = "imp::ros2-publish";
+/// Diagnostic code of the message that explains a watchdog trip.
+pub const WATCHDOG_TRIPPED: &str = "imp::ros2-watchdog";
 /// Diagnostic code for a torque vector of the wrong length.
 pub const BAD_COMMAND: &str = "imp::ros2-bad-command";
 
@@ -366,7 +368,8 @@ impl Bridge {
                     let a = Duration::from_nanos(
                         wall_ns.saturating_sub(self.scratch.stamp_ns).max(0) as u64,
                     );
-                    if self.config.max_state_age.is_some_and(|max| a > max) {
+                    let older = self.has_sample && self.scratch.stamp_ns < self.sample.stamp_ns;
+                    if older || self.config.max_state_age.is_some_and(|max| a > max) {
                         self.stats.num_states_stale += 1;
                     } else {
                         std::mem::swap(&mut self.sample, &mut self.scratch);
@@ -510,6 +513,44 @@ impl Bridge {
 
     pub fn watchdog(&self) -> &Watchdog {
         &self.watchdog
+    }
+
+    /// Why the watchdog is latched, as an error to stop the run with (`None` while it is not).
+    pub fn trip_diagnostic(&self) -> Option<Diagnostic> {
+        let at = self.watchdog.tripped_at_ns()?;
+        let silence = Duration::from_nanos(at.saturating_sub(self.watchdog.last_fresh_ns()));
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let s = &self.stats;
+        let (message, help) = if s.num_states_received == 0 {
+            (
+                format!(
+                    "no joint state arrived on `{}` within {:.0} ms; the robot is held in the safe state",
+                    self.config.state_topic,
+                    ms(self.config.watchdog.timeout)
+                ),
+                "check that the robot (or `imp sim-serve`) runs on the same ROS_DOMAIN_ID and publishes this topic".to_string(),
+            )
+        } else {
+            (
+                format!(
+                    "no fresh joint state on `{}` for {:.1} ms (watchdog {:.0} ms); the robot is held in the safe state",
+                    self.config.state_topic,
+                    ms(silence),
+                    ms(self.config.watchdog.timeout)
+                ),
+                if s.num_states_stale > 0 {
+                    format!(
+                        "{} states were rejected as stale (header stamp older than the maximum age, or older than the last state): if the robot's clock is not synchronised with this machine, disable the age check",
+                        s.num_states_stale
+                    )
+                } else if s.num_states_invalid > 0 {
+                    format!("{} states were malformed", s.num_states_invalid)
+                } else {
+                    "the robot stopped publishing: check that it is alive; the latch clears only on a new run".to_string()
+                },
+            )
+        };
+        Some(Diagnostic::error(WATCHDOG_TRIPPED, message).with_help(help))
     }
 
     /// Latches the safe state now (a malformed state, an operator stop, …).
