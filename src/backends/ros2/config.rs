@@ -31,6 +31,26 @@ impl CommandMapping {
         }
     }
 
+    /// Baxter limbs from joint names: joints named `left_*` go to the left limb and `right_*`
+    /// to the right one, in the given order; others (head_pan, …) get no command. Limbs with
+    /// no joint are left out.
+    pub fn baxter_from_joint_names(joint_names: &[String]) -> CommandMapping {
+        let limbs = ["left", "right"]
+            .into_iter()
+            .map(|side| {
+                let prefix = format!("{side}_");
+                let joints: Vec<String> = joint_names
+                    .iter()
+                    .filter(|n| n.starts_with(&prefix))
+                    .cloned()
+                    .collect();
+                (side.to_string(), joints)
+            })
+            .filter(|(_, joints)| !joints.is_empty())
+            .collect();
+        CommandMapping::baxter(limbs)
+    }
+
     /// Baxter limbs `(side, joints)`, each on `/robot/limb/<side>/joint_command`.
     pub fn baxter(limbs: Vec<(String, Vec<String>)>) -> CommandMapping {
         CommandMapping::Baxter {
@@ -246,5 +266,24 @@ mod tests {
     fn baxter_topics() {
         let limb = BaxterLimb::new("right", vec![]);
         assert_eq!(limb.topic, "/robot/limb/right/joint_command");
+    }
+
+    #[test]
+    fn baxter_limbs_from_joint_names() {
+        let names: Vec<String> = ["head_pan", "right_s0", "left_s0", "right_w2", "left_e1"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let CommandMapping::Baxter { limbs } = CommandMapping::baxter_from_joint_names(&names)
+        else {
+            panic!("not a Baxter mapping");
+        };
+        assert_eq!(limbs.len(), 2);
+        assert_eq!(limbs[0].side, "left");
+        assert_eq!(limbs[0].joints, ["left_s0", "left_e1"]);
+        assert_eq!(limbs[1].topic, "/robot/limb/right/joint_command");
+        assert_eq!(limbs[1].joints, ["right_s0", "right_w2"]);
+        let only_left = CommandMapping::baxter_from_joint_names(&names[2..3]);
+        assert!(matches!(only_left, CommandMapping::Baxter { limbs } if limbs.len() == 1));
     }
 }
