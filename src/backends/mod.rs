@@ -1,4 +1,6 @@
 //! Backends: the robots a schedule can drive, the Rapier simulator and the ROS 2 bridge.
 
+#[cfg(feature = "ros2")]
+pub mod ros2;
 #[cfg(feature = "sim")]
 pub mod sim;
