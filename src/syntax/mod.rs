@@ -1,1 +1,8 @@
-//! Parsing: `.imp` text to a typed AST whose nodes carry spans. Parsing never fails; errors become diagnostics.
+//! Text → AST: the pest grammar in `grammar/imp.pest`, the recovering parser and the typed syntax tree.
+
+pub mod ast;
+pub mod names;
+pub mod parse;
+
+pub use ast::Ast;
+pub use parse::parse;

@@ -1,0 +1,296 @@
+//! The typed syntax tree of a `.imp` script; every node keeps the span of its text.
+
+use crate::span::Spanned;
+
+/// A name as written, with its span.
+pub type Name = Spanned<String>;
+
+/// A parsed script: its items in source order, plus the `allow(...)` comments found in it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Ast {
+    pub items: Vec<Spanned<Item>>,
+    pub allows: Vec<Allow>,
+}
+
+/// A `# allow(imp::code)` comment: it silences `code` on the next line, or in the whole file
+/// when it comes before the first item.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Allow {
+    pub code: String,
+    /// 1-based line of the comment.
+    pub line: usize,
+    pub file_wide: bool,
+}
+
+/// A top-level item.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Item {
+    Let(LetItem),
+    Robot(RobotItem),
+    Scene(SceneItem),
+    Element(ElementItem),
+    Probe(ProbeItem),
+    Task(TaskItem),
+}
+
+/// `let NAME = EXPR`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LetItem {
+    pub name: Name,
+    pub value: Spanned<Expr>,
+}
+
+/// `robot NAME = urdf(...) { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotItem {
+    pub name: Name,
+    /// Candidate URDF URIs, tried in order.
+    pub sources: Vec<Spanned<String>>,
+    pub arms: Vec<Spanned<ArmDecl>>,
+    pub rates: Vec<Spanned<Expr>>,
+}
+
+/// `arm NAME = chain(BASE -> TIP)`; each end may list alternatives `a | b`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmDecl {
+    pub name: Name,
+    pub base: Vec<Name>,
+    pub tip: Vec<Name>,
+}
+
+/// `scene { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneItem {
+    pub objects: Vec<Spanned<SceneObjectDecl>>,
+}
+
+/// `KIND NAME { PROPERTY VALUE ... }` inside a scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneObjectDecl {
+    pub kind: Name,
+    pub name: Name,
+    pub props: Vec<Property>,
+}
+
+/// `PROPERTY VALUE`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Property {
+    pub name: Name,
+    pub value: Spanned<Expr>,
+}
+
+/// `element NAME = KIND(ARGS) { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementItem {
+    pub name: Name,
+    pub kind: Name,
+    pub args: Vec<Spanned<Expr>>,
+    pub props: Vec<Property>,
+}
+
+/// `probe NAME = EXPR`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeItem {
+    pub name: Name,
+    pub value: Spanned<Expr>,
+}
+
+/// `task NAME { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskItem {
+    pub name: Name,
+    /// Limits that hold for the whole task.
+    pub limits: Vec<Spanned<LimitStmt>>,
+    pub phases: Vec<Spanned<PhaseDecl>>,
+}
+
+/// `phase NAME for .. until .. timeout .. { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseDecl {
+    pub name: Name,
+    pub duration: Vec<Spanned<Expr>>,
+    pub until: Vec<Spanned<Condition>>,
+    pub timeout: Vec<Spanned<Expr>>,
+    pub stmts: Vec<Spanned<Stmt>>,
+}
+
+/// An end condition.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Condition {
+    /// Any of these holds.
+    Any(Vec<Spanned<Condition>>),
+    /// `LHS OP RHS`.
+    Compare {
+        lhs: Spanned<Expr>,
+        op: Spanned<CmpOp>,
+        rhs: Spanned<Expr>,
+    },
+    /// A bare test such as `settled(hold_l)`.
+    Test(Spanned<Expr>),
+}
+
+/// A comparison operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Gt,
+    Ge,
+    Lt,
+    Le,
+}
+
+/// A statement inside a phase.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stmt {
+    Add(Vec<Name>),
+    Remove(Vec<Name>),
+    Retune {
+        targets: Vec<Name>,
+        props: Vec<Property>,
+        over: Option<Spanned<Expr>>,
+    },
+    Move {
+        targets: Vec<Spanned<Expr>>,
+        kind: Spanned<MoveKind>,
+        value: Spanned<Expr>,
+        timing: Option<Spanned<MoveTiming>>,
+        profile: Option<Name>,
+    },
+    Oscillate {
+        targets: Vec<Spanned<Expr>>,
+        amplitude: Spanned<Expr>,
+        frequency: Spanned<Expr>,
+        direction: Spanned<OscDirection>,
+        phase_offset: Option<Spanned<Expr>>,
+        ramp: Option<Spanned<Expr>>,
+    },
+    Grip {
+        arm: Name,
+        close: Spanned<bool>,
+        after: Option<Spanned<Expr>>,
+    },
+    Push {
+        arm: Name,
+        force: Spanned<Expr>,
+        duration: Spanned<Expr>,
+        after: Option<Spanned<Expr>>,
+    },
+    Release {
+        object: Name,
+        arm: Name,
+        after: Option<Spanned<Expr>>,
+    },
+    RemoveObject {
+        object: Name,
+        after: Option<Spanned<Expr>>,
+    },
+    Limit(LimitStmt),
+}
+
+/// `to`, `by` or `through`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MoveKind {
+    To,
+    By,
+    Through,
+}
+
+/// `over D` or `at SPEED`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MoveTiming {
+    Over(Spanned<Expr>),
+    Speed(Spanned<Expr>),
+}
+
+/// `along DIR` or `angle A from AXIS in plane PLANE`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OscDirection {
+    Along(Spanned<Expr>),
+    Angle {
+        angle: Spanned<Expr>,
+        from: Name,
+        plane: Name,
+    },
+}
+
+/// `limit KIND VALUE [on TARGET]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitStmt {
+    pub kind: Name,
+    pub value: Spanned<Expr>,
+    pub on: Option<Spanned<Expr>>,
+}
+
+/// An expression.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Expr {
+    /// A number with an optional unit.
+    Number {
+        value: f64,
+        unit: Option<Spanned<String>>,
+    },
+    /// `[a, b, ...] unit`.
+    Vector {
+        items: Vec<Spanned<Expr>>,
+        unit: Option<Spanned<String>>,
+    },
+    Str(String),
+    Name(String),
+    /// `callee(args)`.
+    Call {
+        callee: Name,
+        args: Vec<Spanned<Expr>>,
+    },
+    /// `base.name` or `base.name(args)`.
+    Member {
+        base: Box<Spanned<Expr>>,
+        name: Name,
+        args: Option<Vec<Spanned<Expr>>>,
+    },
+    Neg(Box<Spanned<Expr>>),
+    Binary {
+        op: BinOp,
+        lhs: Box<Spanned<Expr>>,
+        rhs: Box<Spanned<Expr>>,
+    },
+    /// Stands in for an expression that failed to parse (never produced by a successful parse).
+    Error,
+}
+
+/// An arithmetic operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+impl BinOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinOp::Add => "+",
+            BinOp::Sub => "-",
+            BinOp::Mul => "*",
+            BinOp::Div => "/",
+        }
+    }
+}
+
+impl Expr {
+    /// The dotted path of a name or member chain without calls, such as `hold_l.reference`.
+    pub fn path(&self) -> Option<Vec<&str>> {
+        match self {
+            Expr::Name(n) => Some(vec![n.as_str()]),
+            Expr::Member {
+                base,
+                name,
+                args: None,
+            } => {
+                let mut p = base.node.path()?;
+                p.push(name.node.as_str());
+                Some(p)
+            }
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! Human phrases for grammar rules, used in syntax errors instead of pest rule identifiers.
+
+use super::parse::Rule;
+
+/// The phrase naming what `rule` matches, as in "a unit such as `N/m`". `None` for rules that
+/// never appear alone in an error (whole-file wrappers).
+pub fn rule_phrase(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::EOI => "the end of the input",
+        Rule::WHITESPACE | Rule::COMMENT => return None,
+        Rule::file | Rule::single_item | Rule::item => {
+            "an item such as `let`, `robot`, `scene`, `element`, `probe` or `task`"
+        }
+        Rule::single_phase | Rule::phase => "a phase such as `phase grab for 3 s { ... }`",
+        Rule::single_stmt | Rule::stmt => "a statement such as `add`, `move`, `retune` or `grip`",
+        Rule::keyword => "a keyword",
+        Rule::ident_char => "a letter, digit or `_`",
+        Rule::ident => "a name",
+        Rule::word => "a word",
+        Rule::string | Rule::string_inner => "a quoted string",
+        Rule::name_list => "a list of names such as `hold_l, hold_r`",
+        Rule::let_item => "`let NAME = VALUE`",
+        Rule::robot_item => "`robot NAME = urdf(\"...\") { ... }`",
+        Rule::urdf_source => "`urdf(\"package://...\")`",
+        Rule::robot_entry => "`arm NAME = chain(BASE -> TIP)` or `rate 1 kHz`",
+        Rule::arm_decl => "`arm NAME = chain(BASE -> TIP)`",
+        Rule::frame_alts => "a frame name such as `left_gripper`",
+        Rule::rate_decl => "`rate 1 kHz`",
+        Rule::scene_item => "`scene { ... }`",
+        Rule::scene_object => "a scene object such as `table top { ... }`",
+        Rule::element_item => "`element NAME = KIND(ARM) { ... }`",
+        Rule::body => "a `{ PROPERTY VALUE ... }` block",
+        Rule::property => "a property such as `stiffness 500 N/m`",
+        Rule::probe_item => "`probe NAME = SIGNAL`",
+        Rule::task_item => "`task NAME { ... }`",
+        Rule::task_entry => "`phase` or `limit`",
+        Rule::phase_end => "`for`, `until` or `timeout`",
+        Rule::phase_for => "`for DURATION`",
+        Rule::phase_until => "`until CONDITION`",
+        Rule::phase_timeout => "`timeout DURATION`",
+        Rule::condition | Rule::cond_atom => "a condition such as `shoe_force > 2 N`",
+        Rule::comparison => "a comparison such as `shoe_force > 2 N`",
+        Rule::cmp_op => "a comparison operator (`>`, `<`, `>=` or `<=`)",
+        Rule::add_stmt => "`add ELEMENTS`",
+        Rule::remove_stmt => "`remove ELEMENTS`",
+        Rule::retune_stmt => "`retune ELEMENTS { ... }`",
+        Rule::over_clause => "`over DURATION`",
+        Rule::move_stmt => "`move REFERENCE to|by|through TARGET`",
+        Rule::target_list => "a reference such as `hold_l.reference`",
+        Rule::move_kind => "`to`, `by` or `through`",
+        Rule::move_timing => "`over DURATION` or `at SPEED`",
+        Rule::at_clause => "`at VALUE`",
+        Rule::profile => "`linear` or `min_jerk`",
+        Rule::oscillate_stmt => "`oscillate REFERENCE amplitude A at F along DIRECTION`",
+        Rule::osc_direction => "`along DIRECTION` or `angle A from AXIS in plane PLANE`",
+        Rule::osc_along => "`along DIRECTION`",
+        Rule::osc_angle => "`angle A from AXIS in plane PLANE`",
+        Rule::osc_option => "`phase_offset ANGLE` or `ramp DURATION`",
+        Rule::osc_phase => "`phase_offset ANGLE`",
+        Rule::osc_ramp => "`ramp DURATION`",
+        Rule::grip_stmt => "`grip ARM open|close`",
+        Rule::grip_action => "`open` or `close`",
+        Rule::after_clause => "`after DURATION`",
+        Rule::push_stmt => "`push ARM with FORCE for DURATION`",
+        Rule::release_stmt => "`release OBJECT from ARM`",
+        Rule::remove_object_stmt => "`remove object NAME`",
+        Rule::object_kw => "`object`",
+        Rule::limit_stmt => "`limit KIND VALUE on TARGET`",
+        Rule::expr | Rule::postfix_expr | Rule::primary => "a value",
+        Rule::infix | Rule::add | Rule::sub | Rule::mul | Rule::div => "an operator",
+        Rule::prefix | Rule::neg => "a value",
+        Rule::member => "`.NAME`",
+        Rule::call_args => "`(ARGUMENTS)`",
+        Rule::args => "a list of values",
+        Rule::call => "a call such as `diag(...)`",
+        Rule::quantity => "a number with a unit such as `500 N/m`",
+        Rule::number => "a number",
+        Rule::vector => "a vector such as `[0.8, 0.1, 0.2] m`",
+        Rule::inner_ws => "whitespace",
+        Rule::vector_items => "the entries of a vector",
+        Rule::unit => "a unit such as `N/m`",
+        Rule::unit_op => "`*` or `/` in a unit",
+        Rule::unit_factor | Rule::unit_symbol => "a unit such as `N/m`, `Nm/rad`, `cm` or `deg`",
+    })
+}
+
+/// How to show the text at byte `at` in an error ("`foo`" or "the end of the file"), and its length in bytes.
+pub fn describe_found(src: &str, at: usize) -> (String, usize) {
+    let rest = src.get(at..).unwrap_or("");
+    let Some(c) = rest.chars().next() else {
+        return ("the end of the file".to_string(), 0);
+    };
+    if c.is_ascii_alphanumeric() || c == '_' {
+        let len = rest
+            .find(|ch: char| !(ch.is_ascii_alphanumeric() || ch == '_' || ch == '.'))
+            .unwrap_or(rest.len());
+        return (format!("`{}`", &rest[..len]), len);
+    }
+    match c {
+        '\n' | '\r' => ("the end of the line".to_string(), 0),
+        ' ' | '\t' => ("a space".to_string(), 1),
+        _ => (format!("`{}`", c.escape_default()), c.len_utf8()),
+    }
+}
