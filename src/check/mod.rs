@@ -1,1 +1,178 @@
-//! Checking: name resolution, units and the lint rules, each in its own file under `lints/`.
+//! Checking a script: parse, resolve names, evaluate quantities to SI, load the URDF and run
+//! every lint, returning a typed [`Program`] when there are no errors.
+
+pub mod lints;
+pub mod model_info;
+pub mod program;
+pub mod resolve;
+pub mod units;
+pub mod value;
+
+pub use program::Program;
+
+use crate::diagnostics::{Diagnostic, Severity, SourceFile};
+use crate::model::resolve::PackagePath;
+use crate::span::{Span, line_col};
+use model_info::ModelInfo;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The outcome of checking one script.
+#[derive(Debug)]
+pub struct CheckResult {
+    /// The resolved program; `None` when any error was found.
+    pub program: Option<Program>,
+    /// Every problem found, sorted by position, each carrying the source file.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl CheckResult {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// How to find the robot model while checking.
+#[derive(Clone, Debug, Default)]
+pub struct CheckOptions {
+    /// Name shown in diagnostics (a file path).
+    pub file_name: String,
+    /// Use this URDF instead of the script's candidates (`--urdf`).
+    pub urdf_override: Option<PathBuf>,
+    /// Where `package://` URIs are looked up.
+    pub packages: PackagePath,
+    /// Folder that relative URDF paths are taken from (the script's folder).
+    pub base_dir: Option<PathBuf>,
+}
+
+/// Checks `source` with the URDF search path from the environment.
+pub fn check(source: &str) -> CheckResult {
+    check_with(
+        source,
+        &CheckOptions {
+            file_name: "<input>".into(),
+            packages: PackagePath::from_env(),
+            ..CheckOptions::default()
+        },
+    )
+}
+
+/// Checks the script in `path` (which must already be read into `source`).
+pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> CheckResult {
+    check_with(
+        source,
+        &CheckOptions {
+            file_name: path.display().to_string(),
+            urdf_override,
+            packages: PackagePath::from_env(),
+            base_dir: path.parent().map(Path::to_path_buf),
+        },
+    )
+}
+
+/// Checks `source` with explicit options.
+pub fn check_with(source: &str, opts: &CheckOptions) -> CheckResult {
+    let (ast, mut diags) = crate::syntax::parse(source);
+    let model = load_model(&ast, opts, &mut diags);
+    let mut r = resolve::Resolver::new(model.as_ref());
+    let program = r.program(&ast, source.len());
+    diags.append(&mut r.diags);
+    let cx = lints::LintContext {
+        program: &program,
+        model: model.as_ref(),
+        spans: &r.spans,
+    };
+    lints::run_program_lints(&cx, &mut diags);
+    let src = SourceFile::new(opts.file_name.clone(), source);
+    let mut diags = finish(diags, &ast.allows, &src);
+    diags.sort_by_key(|d| (d.primary_span().map_or(0, |s| s.start), d.code.clone()));
+    let ok = !diags.iter().any(Diagnostic::is_error);
+    CheckResult {
+        program: ok.then_some(program),
+        diagnostics: diags,
+    }
+}
+
+/// Loads the first URDF candidate that resolves, or warns that none did.
+fn load_model(
+    ast: &crate::syntax::Ast,
+    opts: &CheckOptions,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<ModelInfo> {
+    let robot = ast.items.iter().find_map(|i| match &i.node {
+        crate::syntax::ast::Item::Robot(r) => Some(r),
+        _ => None,
+    })?;
+    let span = robot
+        .sources
+        .iter()
+        .map(|s| s.span)
+        .reduce(Span::join)
+        .unwrap_or(robot.name.span);
+    let mut tried = Vec::new();
+    let candidates: Vec<PathBuf> = match &opts.urdf_override {
+        Some(p) => vec![p.clone()],
+        None => robot
+            .sources
+            .iter()
+            .filter_map(
+                |s| match opts.packages.resolve(&s.node, opts.base_dir.as_deref()) {
+                    Ok(p) => Some(p),
+                    Err(e) => {
+                        tried.push(format!("`{}`: {e}", s.node));
+                        None
+                    }
+                },
+            )
+            .collect(),
+    };
+    for path in candidates {
+        match ModelInfo::load(&path) {
+            Ok(m) => return Some(m),
+            Err(e) => tried.push(format!("`{}`: {e}", path.display())),
+        }
+    }
+    let help = match &opts.urdf_override {
+        Some(_) => "check the file given with --urdf".to_string(),
+        None => "set ROS_PACKAGE_PATH or AMENT_PREFIX_PATH so a candidate resolves, or pass the file with --urdf".to_string(),
+    };
+    diags.push(
+        lints::model_not_found::LINT
+            .diag(format!(
+                "robot model not found, so frames, joints and stability are not checked ({})",
+                tried.join("; ")
+            ))
+            .with_label(span, "no candidate could be loaded")
+            .with_help(help),
+    );
+    None
+}
+
+/// Attaches the source, clamps spans into it and drops warnings silenced by `# allow(code)`.
+fn finish(
+    diags: Vec<Diagnostic>,
+    allows: &[crate::syntax::ast::Allow],
+    src: &Arc<SourceFile>,
+) -> Vec<Diagnostic> {
+    diags
+        .into_iter()
+        .filter(|d| {
+            if d.severity == Severity::Error {
+                return true;
+            }
+            let line = d
+                .primary_span()
+                .map(|s| line_col(&src.text, s.start as usize).0);
+            !allows.iter().any(|a| {
+                a.code == d.code
+                    && (a.file_wide || line.is_some_and(|l| a.line + 1 == l || a.line == l))
+            })
+        })
+        .map(|mut d| {
+            for l in &mut d.labels {
+                l.span = l.span.clamp_to(src.text.len());
+            }
+            d.with_source(src.clone())
+        })
+        .collect()
+}

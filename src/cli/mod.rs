@@ -1,5 +1,7 @@
 //! Command-line front end: one file per `imp` subcommand, dispatched from here.
 
+pub mod check;
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -15,7 +17,10 @@ pub struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
-pub enum Command {}
+pub enum Command {
+    /// Lint scripts and report problems.
+    Check(check::CheckArgs),
+}
 
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
 pub fn main() -> ExitCode {
@@ -27,5 +32,7 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    match cli.command {}
+    match cli.command {
+        Command::Check(a) => check::run(&a),
+    }
 }

@@ -139,6 +139,7 @@ pub enum CmpOp {
 }
 
 /// A statement inside a phase.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
     Add(Vec<Name>),

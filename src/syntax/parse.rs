@@ -35,6 +35,17 @@ const STMT_WORDS: &[&str] = &[
 pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut items = Vec::new();
+    if let Some(at) = too_deep(src) {
+        diags.push(
+            Diagnostic::error(
+                SYNTAX_ERROR,
+                format!("brackets are nested more than {MAX_DEPTH} deep"),
+            )
+            .with_label(Span::from_range(at..at + 1), "too deep")
+            .with_help("split the value into `let` constants"),
+        );
+        return (Ast::default(), diags);
+    }
     let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS);
     if let Some(first) = pieces.first() {
         stray_text(
@@ -64,11 +75,9 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
             }
             Err(e) => {
                 let is_task = text.trim_start().starts_with("task");
-                if is_task {
-                    if let Some(task) = recover_task(src, start, end, &mut diags) {
-                        items.push(task);
-                        continue;
-                    }
+                if is_task && let Some(task) = recover_task(src, start, end, &mut diags) {
+                    items.push(task);
+                    continue;
                 }
                 diags.push(syntax_diag(src, start, &e));
             }
@@ -80,6 +89,27 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         .unwrap_or(usize::MAX);
     let allows = find_allows(src, first_item_line);
     (Ast { items, allows }, diags)
+}
+
+/// Deepest bracket nesting the parser accepts (pest recurses once per level).
+pub const MAX_DEPTH: usize = 64;
+
+/// The offset of the first bracket nested deeper than [`MAX_DEPTH`], if any.
+fn too_deep(src: &str) -> Option<usize> {
+    let mut depth = 0usize;
+    for (i, b) in src.bytes().enumerate() {
+        match b {
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Some(i);
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    None
 }
 
 /// Reports non-blank text between `start` and `end` that belongs to no piece.
@@ -351,10 +381,10 @@ fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) -> Diagnost
     let mut expected: Vec<&'static str> = Vec::new();
     if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
         for r in positives {
-            if let Some(p) = rule_phrase(*r) {
-                if !expected.contains(&p) {
-                    expected.push(p);
-                }
+            if let Some(p) = rule_phrase(*r)
+                && !expected.contains(&p)
+            {
+                expected.push(p);
             }
         }
     }

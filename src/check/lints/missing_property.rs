@@ -1,0 +1,25 @@
+//! Lint `imp::missing-property`: a required property that is not given.
+
+use super::Lint;
+#[allow(unused_imports)]
+use crate::diagnostics::Severity;
+
+/// # What it does
+/// Flags an element, scene object or limit that lacks a property it cannot do without, such as a Cartesian element without `stiffness` or a limit without `on`.
+///
+/// # Why is this bad?
+/// There is no sensible default for these values; guessing one would make the robot behave in a way nobody wrote down.
+///
+/// # Example
+/// ```text
+/// element hold = cartesian(left) { damping 10 Ns/m }
+/// ```
+/// Use instead:
+/// ```text
+/// element hold = cartesian(left) { stiffness 300 N/m  damping 10 Ns/m }
+/// ```
+pub const LINT: Lint = Lint {
+    code: "imp::missing-property",
+    severity: Severity::Error,
+    summary: "a required property that is not given",
+};

@@ -1,0 +1,140 @@
+//! The lint registry: one file per rule, each with a stable `imp::<kebab-name>` code and docs.
+
+use super::model_info::ModelInfo;
+use super::program::Program;
+use super::resolve::SpanTable;
+use crate::diagnostics::{Diagnostic, Severity};
+
+pub mod asymmetric_stiffness;
+pub mod duplicate_name;
+pub mod endless_phase;
+pub mod force_condition_without_source;
+pub mod gain_jump;
+pub mod indefinite_stiffness;
+pub mod invalid_value;
+pub mod missing_item;
+pub mod missing_property;
+pub mod model_not_found;
+pub mod near_unstable;
+pub mod negative_damping;
+pub mod oscillation_exceeds_saturation;
+pub mod reference_jump;
+pub mod syntax_error;
+pub mod unit_mismatch;
+pub mod unknown_frame;
+pub mod unknown_name;
+pub mod unknown_property;
+pub mod unreachable_phase;
+pub mod wrong_length;
+
+/// A lint rule: its code, default severity and one-line summary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Lint {
+    pub code: &'static str,
+    pub severity: Severity,
+    pub summary: &'static str,
+}
+
+impl Lint {
+    /// A diagnostic of this lint with `message` (add labels and help to it).
+    pub fn diag(&self, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(self.code, self.severity, message)
+    }
+}
+
+/// Every lint, in the order of docs/lints.md.
+pub const ALL: &[&Lint] = &[
+    &syntax_error::LINT,
+    &unknown_name::LINT,
+    &duplicate_name::LINT,
+    &missing_item::LINT,
+    &missing_property::LINT,
+    &unknown_property::LINT,
+    &invalid_value::LINT,
+    &unit_mismatch::LINT,
+    &wrong_length::LINT,
+    &unknown_frame::LINT,
+    &model_not_found::LINT,
+    &asymmetric_stiffness::LINT,
+    &indefinite_stiffness::LINT,
+    &negative_damping::LINT,
+    &endless_phase::LINT,
+    &unreachable_phase::LINT,
+    &force_condition_without_source::LINT,
+    &oscillation_exceeds_saturation::LINT,
+    &gain_jump::LINT,
+    &reference_jump::LINT,
+    &near_unstable::LINT,
+];
+
+/// What the program-level lints look at.
+pub struct LintContext<'a> {
+    pub program: &'a Program,
+    pub model: Option<&'a ModelInfo>,
+    pub spans: &'a SpanTable,
+}
+
+/// Runs every lint that works on the whole resolved program.
+pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
+    endless_phase::run(cx, out);
+    unreachable_phase::run(cx, out);
+    oscillation_exceeds_saturation::run(cx, out);
+    gain_jump::run(cx, out);
+    reference_jump::run(cx, out);
+    near_unstable::run(cx, out);
+}
+
+/// Which elements are active at the start of each phase (`result[phase][element]`).
+pub fn active_at_phase_start(program: &Program) -> Vec<Vec<bool>> {
+    use super::program::Action;
+    let mut active = vec![false; program.elements.len()];
+    let mut out = Vec::with_capacity(program.task.phases.len());
+    for ph in &program.task.phases {
+        out.push(active.clone());
+        for a in &ph.actions {
+            match &a.node {
+                Action::Add(e) => {
+                    if let Some(x) = active.get_mut(e.0) {
+                        *x = true;
+                    }
+                }
+                Action::Remove(e) => {
+                    if let Some(x) = active.get_mut(e.0) {
+                        *x = false;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_are_unique_kebab_and_documented() {
+        let docs = include_str!("../../../docs/lints.md");
+        let mut seen = std::collections::HashSet::new();
+        for l in ALL {
+            assert!(seen.insert(l.code), "duplicate code {}", l.code);
+            let name = l
+                .code
+                .strip_prefix("imp::")
+                .expect("codes start with imp::");
+            assert!(
+                name.chars().all(|c| c.is_ascii_lowercase() || c == '-'),
+                "{} is not kebab-case",
+                l.code
+            );
+            assert!(
+                docs.contains(&format!("## `{}`", l.code)),
+                "{} has no section in docs/lints.md",
+                l.code
+            );
+        }
+        assert_eq!(ALL.len(), 21);
+    }
+}

@@ -1,0 +1,93 @@
+//! Lint `imp::reference-jump`: a reference that jumps when an element starts or moves.
+
+use super::Lint;
+#[allow(unused_imports)]
+use crate::diagnostics::Severity;
+
+/// # What it does
+/// Flags a `move` with no `over` or `at` on an active element, and an element added with a reference that is not where the arm is (a fixed pose, or an offset from its start or another reference).
+///
+/// # Why is this bad?
+/// A jumping reference is a force step of stiffness × jump; the arm lunges towards the new reference.
+///
+/// # Example
+/// ```text
+/// element push_y = cartesian(left) { stiffness 40 N/m  reference start + [0, 10 cm, 0] }
+/// ...
+/// add push_y
+/// ```
+/// Use instead:
+/// ```text
+/// element push_y = cartesian(left) { stiffness 40 N/m  reference start }
+/// ...
+/// add push_y
+/// move push_y.reference by [0, 10 cm, 0] over 2 s
+/// ```
+pub const LINT: Lint = Lint {
+    code: "imp::reference-jump",
+    severity: Severity::Warning,
+    summary: "a reference that jumps when an element starts or moves",
+};
+
+// ---- checks ----
+
+use super::LintContext;
+use crate::check::program::{Action, ElementKind, RefBase, Timing};
+use crate::diagnostics::Diagnostic;
+
+pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
+    let active = super::active_at_phase_start(cx.program);
+    for (ph, act) in cx.program.task.phases.iter().zip(&active) {
+        for a in &ph.actions {
+            match &a.node {
+                Action::Move { element, motion }
+                    if motion.timing == Timing::Instant
+                        && act.get(element.0).copied().unwrap_or(false) =>
+                {
+                    let name = &cx.program.elements[element.0].name.node;
+                    out.push(
+                        LINT.diag(format!(
+                            "the reference of `{name}` jumps in phase `{}`",
+                            ph.name.node
+                        ))
+                        .with_label(a.span, "no `over` or `at`")
+                        .with_help("add `over DURATION` or `at SPEED` to the move"),
+                    );
+                }
+                Action::Add(element) => {
+                    let Some(el) = cx.program.elements.get(element.0) else {
+                        continue;
+                    };
+                    let ElementKind::Cartesian(c) = &el.kind else {
+                        continue;
+                    };
+                    let why = match &c.reference.base {
+                        RefBase::Fixed(_) => {
+                            Some("its reference is a fixed pose, not where the arm is")
+                        }
+                        RefBase::ObjectPoint { .. } => {
+                            Some("its reference is a point of a scene object")
+                        }
+                        _ if c.reference.offset.norm() > 1e-9 => {
+                            Some("its reference is offset from where it starts")
+                        }
+                        _ => None,
+                    };
+                    if let Some(why) = why {
+                        let mut d = LINT
+                            .diag(format!(
+                                "adding `{}` makes its reference jump",
+                                el.name.node
+                            ))
+                            .with_label(a.span, why);
+                        if let Some(s) = cx.spans.reference.get(&element.0) {
+                            d = d.with_label(*s, "reference defined here");
+                        }
+                        out.push(d.with_help("start from `start` (or the other reference) and `move ... over DURATION` to the target"));
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+}

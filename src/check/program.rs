@@ -1,0 +1,547 @@
+//! The checked program: every name resolved to an index, every quantity evaluated to SI `f64`
+//! (nalgebra vectors and matrices), and a span kept on every item for later diagnostics.
+
+use crate::span::{Span, Spanned};
+use nalgebra::{DMatrix, DVector, Matrix6, UnitQuaternion, Vector3};
+use std::path::PathBuf;
+
+/// Index into [`Robot::arms`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ArmId(pub usize);
+/// Index into [`Program::elements`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ElementId(pub usize);
+/// Index into [`Program::objects`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ObjectId(pub usize);
+/// Index into [`Program::probes`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ProbeId(pub usize);
+
+/// A whole checked script.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Program {
+    pub robot: Robot,
+    pub objects: Vec<SceneObject>,
+    pub elements: Vec<Element>,
+    pub probes: Vec<Probe>,
+    pub task: Task,
+}
+
+/// The robot: where its URDF is, its arms and the control rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    pub name: Spanned<String>,
+    /// Candidate URDF URIs in the order written; the first that resolves is used.
+    pub urdf_candidates: Vec<Spanned<String>>,
+    /// The file that was loaded while checking, if any candidate resolved (or `--urdf` was given).
+    pub urdf_path: Option<PathBuf>,
+    pub arms: Vec<Arm>,
+    /// Control rate in Hz.
+    pub rate_hz: f64,
+    pub rate_span: Span,
+    pub span: Span,
+}
+
+/// A kinematic chain of the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arm {
+    pub name: Spanned<String>,
+    /// Base frame: the first alternative found in the URDF (or the first written, without a model).
+    pub base: Spanned<String>,
+    /// Tip frame, chosen the same way.
+    pub tip: Spanned<String>,
+    /// Every alternative written for the tip, in order (runtime may re-pick on another URDF).
+    pub tip_alternatives: Vec<String>,
+    /// Movable joints from base to tip, from the URDF; empty when no model was loaded.
+    pub joints: Vec<String>,
+    /// Degrees of freedom: `joints.len()`, or 7 (Baxter) when no model was loaded.
+    pub num_dof: usize,
+    pub span: Span,
+}
+
+/// An object of the simulated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneObject {
+    pub name: Spanned<String>,
+    pub kind: ObjectKind,
+    pub span: Span,
+}
+
+/// What a scene object is. Positions are in the robot base frame, in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObjectKind {
+    /// A fixed box: centre `position`, full `size`.
+    Table {
+        position: Vector3<f64>,
+        size: Vector3<f64>,
+    },
+    /// A shoe-like shape resting on `on` (if given) at `position`.
+    Shoe {
+        on: Option<ObjectId>,
+        position: Vector3<f64>,
+        length: f64,
+        width: f64,
+        height: f64,
+    },
+    /// A cloth of `size` (width along y, depth along x) simulated as a `grid` of particles.
+    Cloth {
+        position: Vector3<f64>,
+        size: [f64; 2],
+        grid: [usize; 2],
+        mass: f64,
+    },
+    /// A rigid bar bolting the tips of two arms together.
+    Bar {
+        between: [ArmId; 2],
+        mass: f64,
+        length: f64,
+    },
+}
+
+/// A named impedance element.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    pub name: Spanned<String>,
+    pub kind: ElementKind,
+    /// Output limits of this element alone.
+    pub saturation: Saturation,
+    pub span: Span,
+}
+
+impl Element {
+    /// The arm the element acts on (the first one for a two-frame spring).
+    pub fn arm(&self) -> Option<ArmId> {
+        match &self.kind {
+            ElementKind::Cartesian(c) => Some(c.arm),
+            ElementKind::Joint(j) => Some(j.arm),
+            ElementKind::Spring(s) => Some(s.a.arm),
+            ElementKind::Nullspace(n) => Some(n.arm),
+            ElementKind::Wall(w) => Some(w.arm),
+            ElementKind::Field(f) => Some(f.arm),
+            ElementKind::InertiaShaping(i) => Some(i.arm),
+        }
+    }
+}
+
+/// The kinds of element. (Sizes differ a lot; programs are built once, so no boxing.)
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug, PartialEq)]
+pub enum ElementKind {
+    Cartesian(CartesianSpring),
+    Joint(JointSpring),
+    Spring(FrameSpring),
+    Nullspace(NullspaceSpring),
+    Wall(Wall),
+    Field(Field),
+    InertiaShaping(InertiaShaping),
+}
+
+/// What damping acts against (Eqn 1.6: ground, velocity `ẋ`; Eqn 1.9: the reference, `ẋ − ẋ0`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DampingMode {
+    Ground,
+    Reference,
+}
+
+/// A 6-D spring-damper on an arm's tip; orientation error is taken with quaternions.
+/// Row/column order: x, y, z (N/m, Ns/m), then rotations about x, y, z (Nm/rad, Nms/rad).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CartesianSpring {
+    pub arm: ArmId,
+    pub stiffness: Matrix6<f64>,
+    pub damping: Matrix6<f64>,
+    pub damping_mode: DampingMode,
+    pub reference: PoseRef,
+}
+
+/// A joint-space spring-damper: `τ = K (q0 − q) − B q̇` (or `B (q̇0 − q̇)` against the reference).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSpring {
+    pub arm: ArmId,
+    /// `num_dof × num_dof`.
+    pub stiffness: DMatrix<f64>,
+    pub damping: DMatrix<f64>,
+    pub damping_mode: DampingMode,
+    pub reference: JointRef,
+}
+
+/// A point on an arm: its tip (`left`) or a URDF frame on it (`left.frame("left_hand")`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameRef {
+    pub arm: ArmId,
+    /// `None` means the arm's tip.
+    pub frame: Option<String>,
+}
+
+/// A translational spring between two frames with a rest length: `f = k (|d| − L) d̂ + b ḋ`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameSpring {
+    pub a: FrameRef,
+    pub b: FrameRef,
+    /// N/m.
+    pub stiffness: f64,
+    /// Ns/m.
+    pub damping: f64,
+    /// m.
+    pub rest_length: f64,
+}
+
+/// How a nullspace joint impedance is kept out of the task space.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NullspaceMethod {
+    /// `N = I − Jᵀ J#ᵀ` with a weighted pseudo-inverse (Eqn 6.5); singular values below
+    /// `pinv_threshold` are dropped.
+    Projected {
+        weight: DMatrix<f64>,
+        pinv_threshold: f64,
+    },
+    /// Stiffness filling the kernel of `Jᵀ Kx J` (Eqn 6.21); eigenvalues below `eigen_threshold`
+    /// count as kernel; the term ramps in over `ramp` seconds.
+    ImpedanceBased { eigen_threshold: f64, ramp: f64 },
+}
+
+/// A joint impedance acting only in the nullspace of the arm's task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NullspaceSpring {
+    pub arm: ArmId,
+    pub stiffness: DMatrix<f64>,
+    pub damping: DMatrix<f64>,
+    pub reference: JointRef,
+    pub method: NullspaceMethod,
+}
+
+/// A unilateral virtual wall: pushes the tip back when it crosses the plane through `point`
+/// against `normal` (which points to the free side).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wall {
+    pub arm: ArmId,
+    pub point: Vector3<f64>,
+    pub normal: Vector3<f64>,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+/// A repulsive field around `center`, active inside `radius`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub arm: ArmId,
+    pub center: Vector3<f64>,
+    pub radius: f64,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+/// Inertia shaping with force feedback (Eqn 1.27): the tip should feel `inertia`; the measured
+/// external wrench is fed back with `force_gain`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InertiaShaping {
+    pub arm: ArmId,
+    pub inertia: Matrix6<f64>,
+    pub force_gain: f64,
+}
+
+/// Force and torque limits. `None` means unlimited.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Saturation {
+    pub force: Option<LimitValue>,
+    pub torque: Option<LimitValue>,
+}
+
+/// A limit on a vector: on its norm, or per axis.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LimitValue {
+    Norm(f64),
+    PerAxis(DVector<f64>),
+}
+
+impl LimitValue {
+    /// The smallest bound it puts on any one axis.
+    pub fn min_bound(&self) -> f64 {
+        match self {
+            LimitValue::Norm(v) => *v,
+            LimitValue::PerAxis(v) => v.min(),
+        }
+    }
+}
+
+/// A Cartesian pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pose {
+    pub position: Vector3<f64>,
+    pub orientation: UnitQuaternion<f64>,
+}
+
+/// Where a Cartesian reference starts from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RefBase {
+    /// A fixed pose.
+    Fixed(Pose),
+    /// The tip pose when the element is added.
+    Start,
+    /// Another element's (moving) reference.
+    Element(ElementId),
+    /// A point of a scene object, such as `cloth.corner(0)`, keeping the start orientation.
+    ObjectPoint { object: ObjectId, index: usize },
+}
+
+/// A Cartesian reference: a base plus a translation offset (m, base frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseRef {
+    pub base: RefBase,
+    pub offset: Vector3<f64>,
+}
+
+/// A joint-space reference.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JointRef {
+    /// Joint angles (rad), one per DOF.
+    Fixed(DVector<f64>),
+    /// The joint angles when the element is added.
+    Start,
+}
+
+/// A named signal to record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    pub name: Spanned<String>,
+    pub kind: ProbeKind,
+    pub span: Span,
+}
+
+/// What a probe measures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProbeKind {
+    /// Contact force between two scene objects (simulator), N.
+    ContactForce {
+        a: ObjectId,
+        b: ObjectId,
+        component: ForceComponent,
+    },
+    /// Tension in a cloth (simulator): mean stretch force of its springs, N.
+    ClothTension { cloth: ObjectId },
+    /// Tip displacement along the direction of the arm's active oscillation, m.
+    Stroke { arm: ArmId },
+    /// The external wrench at an arm's tip (estimated from torques on hardware), N.
+    TipForce {
+        arm: ArmId,
+        component: ForceComponent,
+    },
+    /// Tip position, m.
+    TipPosition { arm: ArmId },
+    /// Joint torques commanded on an arm, Nm.
+    JointTorque { arm: ArmId },
+}
+
+/// Which part of a force a probe reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceComponent {
+    /// Along the contact normal (or world z for tip forces).
+    Normal,
+    /// Tangential magnitude.
+    Tangential,
+    /// Full magnitude.
+    Norm,
+}
+
+impl ProbeKind {
+    /// Whether this probe reports a force (so it can end a phase with `until PROBE > F`).
+    pub fn is_force(&self) -> bool {
+        matches!(
+            self,
+            ProbeKind::ContactForce { .. }
+                | ProbeKind::ClothTension { .. }
+                | ProbeKind::TipForce { .. }
+        )
+    }
+}
+
+/// The task: limits that hold throughout, and phases run in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    pub name: Spanned<String>,
+    pub limits: Vec<Spanned<Limit>>,
+    pub phases: Vec<Phase>,
+}
+
+/// A saturation on some output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Limit {
+    pub kind: LimitKind,
+    pub value: LimitValue,
+    pub target: LimitTarget,
+}
+
+/// What is limited.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LimitKind {
+    /// Cartesian force, N.
+    Force,
+    /// Cartesian torque, Nm.
+    Torque,
+    /// Joint torque, Nm (per joint, or norm).
+    JointTorque,
+    /// Rate of change of joint torque, Nm/s.
+    JointTorqueRate,
+    /// Rate of change of the Cartesian force, N/s.
+    ForceRate,
+}
+
+/// Which output a limit applies to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LimitTarget {
+    /// The sum of all Cartesian elements on an arm (`on sum(left)`).
+    Sum(ArmId),
+    /// One element (`on hold_l`).
+    Element(ElementId),
+    /// The arm's joint torque output (`on left`).
+    Arm(ArmId),
+}
+
+/// One phase of the task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phase {
+    pub name: Spanned<String>,
+    /// Fixed duration, s.
+    pub duration: Option<f64>,
+    /// End condition.
+    pub until: Option<Spanned<Condition>>,
+    /// Longest duration, s.
+    pub timeout: Option<f64>,
+    pub actions: Vec<Spanned<Action>>,
+    pub span: Span,
+}
+
+/// A phase-ending condition.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Condition {
+    Any(Vec<Spanned<Condition>>),
+    /// Time since the phase started is at least this, s.
+    Time(f64),
+    /// A probe crosses a threshold (SI).
+    Probe {
+        probe: ProbeId,
+        above: bool,
+        threshold: f64,
+    },
+    /// The tip is within `within` m of the element's reference.
+    Distance {
+        element: ElementId,
+        within: f64,
+    },
+    /// The element's tip speed stayed below `speed` m/s and error below `within` m.
+    Settled {
+        element: ElementId,
+        within: f64,
+        speed: f64,
+    },
+}
+
+/// A statement of a phase, evaluated.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    Add(ElementId),
+    Remove(ElementId),
+    Retune {
+        element: ElementId,
+        gains: Gains,
+        /// Interpolation time, s; `None` means at once.
+        over: Option<f64>,
+    },
+    Move {
+        element: ElementId,
+        motion: Motion,
+    },
+    Oscillate {
+        element: ElementId,
+        oscillation: Oscillation,
+    },
+    Grip {
+        arm: ArmId,
+        close: bool,
+        /// Delay from the phase start, s.
+        after: f64,
+    },
+    /// Simulator only: an external force on the arm's tip.
+    Push {
+        arm: ArmId,
+        force: Vector3<f64>,
+        duration: f64,
+        after: f64,
+    },
+    /// Simulator only: the gripper lets go of the object.
+    Release {
+        object: ObjectId,
+        arm: ArmId,
+        after: f64,
+    },
+    /// Simulator only: the object disappears from the scene.
+    RemoveObject {
+        object: ObjectId,
+        after: f64,
+    },
+    /// A limit that holds from this phase on.
+    Limit(Limit),
+}
+
+/// New gains for a retune; `None` keeps the old value. Sizes match the element kind
+/// (6×6 Cartesian, `num_dof²` joint/nullspace, 1×1 for springs, walls and fields).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Gains {
+    pub stiffness: Option<DMatrix<f64>>,
+    pub damping: Option<DMatrix<f64>>,
+}
+
+/// A reference move.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    pub target: MoveTarget,
+    pub timing: Timing,
+    pub profile: Profile,
+}
+
+/// Where a move goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MoveTarget {
+    /// To a reference (absolute pose, object point, offset from start...).
+    To(PoseRef),
+    /// By a translation from where the reference is, m.
+    By(Vector3<f64>),
+    /// Through absolute positions in order, m.
+    Through(Vec<Vector3<f64>>),
+    /// A joint reference to new angles, rad.
+    Joints(DVector<f64>),
+}
+
+/// How long a move takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Timing {
+    /// Over a duration, s.
+    Over(f64),
+    /// At a speed, m/s (rad/s for joint moves).
+    Speed(f64),
+    /// Jump at once.
+    Instant,
+}
+
+/// The shape of a move in time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Profile {
+    Linear,
+    MinJerk,
+}
+
+/// An oscillation added to a reference: `a · sin(2π f t + φ) · dir`, amplitude ramped in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Oscillation {
+    /// m.
+    pub amplitude: f64,
+    /// Hz.
+    pub frequency: f64,
+    /// Unit vector, base frame.
+    pub direction: Vector3<f64>,
+    /// rad.
+    pub phase_offset: f64,
+    /// s (0 = none).
+    pub ramp: f64,
+}

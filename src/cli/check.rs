@@ -1,0 +1,74 @@
+//! `imp check FILE...`: lint scripts and print diagnostics (miette graphical or JSON).
+
+use crate::check::check_file;
+use crate::diagnostics::{Diagnostic, SourceFile, diagnostics_json};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Output format of `imp check`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    Human,
+    Json,
+}
+
+/// Arguments of `imp check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// Scripts to check.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    pub format: Format,
+    /// Use this URDF file instead of the script's `urdf(...)` candidates.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Width of the human output in columns.
+    #[arg(long, default_value_t = 100)]
+    pub width: usize,
+}
+
+/// Runs `imp check`. Exit code 0: no errors; 1: errors found; 2: a file could not be read.
+pub fn run(args: &CheckArgs) -> ExitCode {
+    let mut all: Vec<Diagnostic> = Vec::new();
+    let mut unreadable = false;
+    for f in &args.files {
+        match std::fs::read_to_string(f) {
+            Ok(text) => {
+                let r = check_file(f, &text, args.urdf.clone());
+                all.extend(r.diagnostics);
+            }
+            Err(e) => {
+                unreadable = true;
+                all.push(
+                    Diagnostic::error(
+                        "imp::unreadable-input",
+                        format!("cannot read `{}`: {e}", f.display()),
+                    )
+                    .with_source(SourceFile::new(f.display().to_string(), "")),
+                );
+            }
+        }
+    }
+    match args.format {
+        Format::Json => println!("{}", diagnostics_json(&all)),
+        Format::Human => {
+            for d in &all {
+                eprint!("{}", d.render(args.width));
+            }
+            let errors = all.iter().filter(|d| d.is_error()).count();
+            let warnings = all.len() - errors;
+            if !all.is_empty() {
+                eprintln!("{errors} error(s), {warnings} warning(s)");
+            }
+        }
+    }
+    if unreadable {
+        ExitCode::from(2)
+    } else if all.iter().any(Diagnostic::is_error) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
