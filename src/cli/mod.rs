@@ -1,6 +1,7 @@
 //! Command-line front end: one file per `imp` subcommand, dispatched from here.
 
 pub mod analyze;
+pub mod check;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,6 +21,8 @@ pub struct Cli {
 pub enum Command {
     /// Pose, Jacobian, net endpoint stiffness, damping and inertia of a robot at one pose.
     Analyze(analyze::AnalyzeArgs),
+    /// Lint scripts and report problems.
+    Check(check::CheckArgs),
 }
 
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
@@ -34,5 +37,6 @@ pub fn main() -> ExitCode {
     };
     match cli.command {
         Command::Analyze(args) => analyze::run(args),
+        Command::Check(a) => check::run(&a),
     }
 }
