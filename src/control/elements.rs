@@ -1,7 +1,7 @@
 //! Impedance elements that act at a frame or in joint space: the Cartesian 6-D spring-damper (quaternion orientation error), the joint spring-damper, a spring between two frames, a unilateral wall or field, and inertia shaping with force feedback.
 
 use super::error::{ControlError, check_len, check_nonneg};
-use super::fixed::{MAX_FIXED_DOF, Mat7, calc_spd_inverse};
+use super::fixed::{MAX_FIXED_DOF, MatN, calc_spd_inverse};
 use super::saturation::{Clamp3, TorqueClamp, WrenchLimit};
 use nalgebra::{
     DMatrix, DVector, Dyn, Isometry3, Matrix, Matrix6, Point3, Storage, U6, UnitQuaternion,
@@ -517,15 +517,15 @@ impl InertiaShaping {
         let mut outcome = ElementOutcome::default();
 
         let shaped = (|| {
-            let mut mq = Mat7::zeros();
+            let mut mq = MatN::zeros();
             for r in 0..n {
                 for c in 0..n {
                     mq[(r, c)] = inputs.mass_matrix[(r, c)];
                 }
             }
             let minv = calc_spd_inverse(&mq, n)?;
-            // Task-masked Jacobian, 6×7.
-            let mut jt = super::fixed::Mat6x7::zeros();
+            // Task-masked Jacobian, 6×N.
+            let mut jt = super::fixed::Mat6xN::zeros();
             for r in 0..6 {
                 if self.task.0[r] {
                     for c in 0..n {

@@ -1,42 +1,25 @@
-//! Fixed-size (stack) linear algebra for chains of up to [`MAX_FIXED_DOF`] joints: padding into 6×7 / 7×7 matrices so SVD, eigen and Cholesky decompositions run without heap allocation, plus MATLAB's default pseudo-inverse threshold.
+//! Fixed-size (stack) linear algebra for chains of up to [`MAX_FIXED_DOF`] joints: padding into 6×N / N×N matrices so SVD, eigen and Cholesky decompositions run without heap allocation (MATLAB's pinv threshold comes from `model::linalg`).
 
-use nalgebra::{Dyn, Matrix, SMatrix, SVD, Storage, SymmetricEigen, U6};
+use crate::model::linalg::matlab_pinv_tolerance;
+use nalgebra::{Const, Dyn, Matrix, SMatrix, SVD, Storage, SymmetricEigen, U6};
 
-/// Largest chain the nullspace and inertia-shaping elements handle (Baxter's arms have 7 joints).
-pub const MAX_FIXED_DOF: usize = 7;
+/// Largest chain the nullspace and inertia-shaping elements handle (the model's fixed-size limit; Baxter's arms have 7 joints).
+pub const MAX_FIXED_DOF: usize = crate::model::linalg::MAX_FIXED_DOFS;
 
-/// A 6×7 matrix: a Jacobian padded with zero columns.
-pub type Mat6x7 = SMatrix<f64, 6, MAX_FIXED_DOF>;
-/// A 7×7 matrix: a joint-space matrix padded to the fixed size.
-pub type Mat7 = SMatrix<f64, MAX_FIXED_DOF, MAX_FIXED_DOF>;
-/// A 7×6 matrix: a padded generalised inverse.
-pub type Mat7x6 = SMatrix<f64, MAX_FIXED_DOF, 6>;
+/// A 6×N matrix: a Jacobian padded with zero columns.
+pub type Mat6xN = SMatrix<f64, 6, MAX_FIXED_DOF>;
+/// An N×N matrix: a joint-space matrix padded to the fixed size.
+pub type MatN = SMatrix<f64, MAX_FIXED_DOF, MAX_FIXED_DOF>;
+/// An N×6 matrix: a padded generalised inverse.
+pub type MatNx6 = SMatrix<f64, MAX_FIXED_DOF, 6>;
 
-/// MATLAB's `eps(x)`: the distance from `|x|` to the next larger double.
-pub fn calc_matlab_eps(x: f64) -> f64 {
-    let x = x.abs();
-    if !x.is_finite() {
-        return f64::NAN;
-    }
-    if x < f64::MIN_POSITIVE {
-        return f64::from_bits(1); // 2^-1074, the smallest subnormal
-    }
-    let exp = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1023;
-    2f64.powi(exp - 52)
-}
-
-/// MATLAB's default `pinv` tolerance `max(m, n) · eps(σ_max)`.
-pub fn calc_matlab_pinv_tol(m: usize, n: usize, sigma_max: f64) -> f64 {
-    m.max(n) as f64 * calc_matlab_eps(sigma_max)
-}
-
-/// Copies the task rows of a 6×n Jacobian into the first rows of a padded 6×7 matrix.
+/// Copies the task rows of a 6×n Jacobian into the first rows of a padded 6×N matrix.
 /// Rows of axes not in the task, and columns beyond `n`, are zero.
 pub fn pad_task_jacobian<S: Storage<f64, U6, Dyn>>(
     j: &Matrix<f64, U6, Dyn, S>,
     axes: &[bool; 6],
-) -> Mat6x7 {
-    let mut out = Mat6x7::zeros();
+) -> Mat6xN {
+    let mut out = Mat6xN::zeros();
     let mut r = 0;
     for (axis, used) in axes.iter().enumerate() {
         if *used {
@@ -49,25 +32,30 @@ pub fn pad_task_jacobian<S: Storage<f64, U6, Dyn>>(
     out
 }
 
-/// A thin SVD of a padded 6×7 matrix, computed on the stack. Returns `None` if the input has
+/// A thin SVD of a padded 6×N matrix, computed on the stack. Returns `None` if the input has
 /// non-finite entries or the iteration does not converge.
-pub fn calc_svd6x7(a: &Mat6x7) -> Option<SVD<f64, U6, nalgebra::U7>> {
+pub fn calc_svd_padded(a: &Mat6xN) -> Option<SVD<f64, U6, Const<MAX_FIXED_DOF>>> {
     if !a.iter().all(|x| x.is_finite()) {
         return None;
     }
     SVD::try_new_unordered(*a, true, true, f64::EPSILON, 10_000)
 }
 
-/// Moore–Penrose pseudo-inverse of a padded 6×7 matrix: singular values `<= tol` count as zero.
+/// Moore–Penrose pseudo-inverse of a padded 6×N matrix: singular values `<= tol` count as zero.
 /// `tol = None` uses MATLAB's default `max(m, n)·eps(σ_max)` with the matrix's real size `m × n`.
-/// Returns the 7×6 inverse and the rank kept.
-pub fn calc_pinv6x7(a: &Mat6x7, m: usize, n: usize, tol: Option<f64>) -> Option<(Mat7x6, usize)> {
-    let svd = calc_svd6x7(a)?;
+/// Returns the N×6 inverse and the rank kept.
+pub fn calc_pinv_padded(
+    a: &Mat6xN,
+    m: usize,
+    n: usize,
+    tol: Option<f64>,
+) -> Option<(MatNx6, usize)> {
+    let svd = calc_svd_padded(a)?;
     let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max);
-    let tol = tol.unwrap_or_else(|| calc_matlab_pinv_tol(m, n, smax));
+    let tol = tol.unwrap_or_else(|| matlab_pinv_tolerance(m, n, smax));
     let u = svd.u.as_ref()?;
     let v_t = svd.v_t.as_ref()?;
-    let mut pinv = Mat7x6::zeros();
+    let mut pinv = MatNx6::zeros();
     let mut rank = 0;
     for (i, s) in svd.singular_values.iter().enumerate() {
         if *s > tol {
@@ -81,15 +69,15 @@ pub fn calc_pinv6x7(a: &Mat6x7, m: usize, n: usize, tol: Option<f64>) -> Option<
     Some((pinv, rank))
 }
 
-/// Eigen-decomposition of a symmetric n×n matrix (n ≤ 7) stored in the top-left of `a`,
+/// Eigen-decomposition of a symmetric n×n matrix (n ≤ N) stored in the top-left of `a`,
 /// on the stack. The padding block is set to −1 on its diagonal and its eigenpairs are
 /// dropped. Returns eigenvalues in ascending order (first `n` entries used) and the matching
 /// eigenvectors as columns (top `n` rows used).
-pub fn calc_sym_eigen(a: &Mat7, n: usize) -> Option<([f64; MAX_FIXED_DOF], Mat7)> {
+pub fn calc_sym_eigen(a: &MatN, n: usize) -> Option<([f64; MAX_FIXED_DOF], MatN)> {
     if n > MAX_FIXED_DOF || !a.iter().all(|x| x.is_finite()) {
         return None;
     }
-    let mut m = Mat7::zeros();
+    let mut m = MatN::zeros();
     for r in 0..n {
         for c in 0..n {
             m[(r, c)] = 0.5 * (a[(r, c)] + a[(c, r)]);
@@ -116,7 +104,7 @@ pub fn calc_sym_eigen(a: &Mat7, n: usize) -> Option<([f64; MAX_FIXED_DOF], Mat7)
     let used = &mut idx[..n];
     used.sort_unstable_by(|a, b| eig.eigenvalues[*a].total_cmp(&eig.eigenvalues[*b]));
     let mut vals = [0.0; MAX_FIXED_DOF];
-    let mut vecs = Mat7::zeros();
+    let mut vecs = MatN::zeros();
     for (k, &i) in used.iter().enumerate() {
         vals[k] = eig.eigenvalues[i];
         for r in 0..n {
@@ -126,20 +114,20 @@ pub fn calc_sym_eigen(a: &Mat7, n: usize) -> Option<([f64; MAX_FIXED_DOF], Mat7)
     Some((vals, vecs))
 }
 
-/// Inverse of a symmetric positive-definite n×n matrix (n ≤ 7) stored in the top-left of `a`,
+/// Inverse of a symmetric positive-definite n×n matrix (n ≤ N) stored in the top-left of `a`,
 /// by Cholesky on the stack. The result's padding block is zero. `None` if not positive definite.
-pub fn calc_spd_inverse(a: &Mat7, n: usize) -> Option<Mat7> {
+pub fn calc_spd_inverse(a: &MatN, n: usize) -> Option<MatN> {
     if n > MAX_FIXED_DOF {
         return None;
     }
-    let mut m = Mat7::identity();
+    let mut m = MatN::identity();
     for r in 0..n {
         for c in 0..n {
             m[(r, c)] = a[(r, c)];
         }
     }
     let inv = nalgebra::Cholesky::new(m)?.inverse();
-    let mut out = Mat7::zeros();
+    let mut out = MatN::zeros();
     for r in 0..n {
         for c in 0..n {
             out[(r, c)] = inv[(r, c)];
@@ -148,10 +136,10 @@ pub fn calc_spd_inverse(a: &Mat7, n: usize) -> Option<Mat7> {
     Some(out)
 }
 
-/// The lower Cholesky factor of a symmetric positive-definite n×n matrix (n ≤ 7) stored in
+/// The lower Cholesky factor of a symmetric positive-definite n×n matrix (n ≤ N) stored in
 /// the top-left of `a`; the padding block is the identity.
-pub fn calc_cholesky_factor(a: &Mat7, n: usize) -> Option<Mat7> {
-    let mut m = Mat7::identity();
+pub fn calc_cholesky_factor(a: &MatN, n: usize) -> Option<MatN> {
+    let mut m = MatN::identity();
     for r in 0..n {
         for c in 0..n {
             m[(r, c)] = a[(r, c)];
@@ -166,15 +154,6 @@ mod tests {
     use nalgebra::{DMatrix, Matrix6xX};
 
     #[test]
-    fn matlab_eps_matches_known_values() {
-        assert_eq!(calc_matlab_eps(1.0), f64::EPSILON);
-        assert_eq!(calc_matlab_eps(5.0), 8.881784197001252e-16);
-        assert_eq!(calc_matlab_eps(-5.0), 8.881784197001252e-16);
-        // The thesis's 3-link threshold 1.33e-15 is 3·eps(σ) for σ in [2, 4).
-        assert!((calc_matlab_pinv_tol(2, 3, 2.5) - 1.3322676295501878e-15).abs() < 1e-30);
-    }
-
-    #[test]
     fn padded_pinv_matches_dynamic_pinv() {
         let j = Matrix6xX::from_fn(3, |r, c| {
             if r < 2 {
@@ -185,7 +164,7 @@ mod tests {
         });
         let axes = [true, true, false, false, false, false];
         let a = pad_task_jacobian(&j, &axes);
-        let (p, rank) = calc_pinv6x7(&a, 2, 3, None).unwrap();
+        let (p, rank) = calc_pinv_padded(&a, 2, 3, None).unwrap();
         assert_eq!(rank, 2);
         let jd = DMatrix::from_fn(2, 3, |r, c| j[(r, c)]);
         let pd = jd.clone().pseudo_inverse(1e-12).unwrap();
@@ -200,7 +179,7 @@ mod tests {
     fn padded_eigen_matches_dynamic_eigen() {
         let b = DMatrix::from_fn(4, 4, |r, c| ((r + 2 * c) as f64).sin());
         let s = &b * b.transpose();
-        let mut a = Mat7::zeros();
+        let mut a = MatN::zeros();
         for r in 0..4 {
             for c in 0..4 {
                 a[(r, c)] = s[(r, c)];
@@ -229,7 +208,7 @@ mod tests {
 
     #[test]
     fn spd_inverse_pads_correctly() {
-        let mut a = Mat7::zeros();
+        let mut a = MatN::zeros();
         a[(0, 0)] = 2.0;
         a[(1, 1)] = 4.0;
         a[(0, 1)] = 1.0;

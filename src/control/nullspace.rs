@@ -3,7 +3,7 @@
 use super::elements::{DampingRef, JointParams, TaskAxes};
 use super::error::{ControlError, check_len, check_nonneg};
 use super::fixed::{
-    MAX_FIXED_DOF, Mat6x7, Mat7, calc_cholesky_factor, calc_pinv6x7, calc_sym_eigen,
+    MAX_FIXED_DOF, Mat6xN, MatN, calc_cholesky_factor, calc_pinv_padded, calc_sym_eigen,
     pad_task_jacobian,
 };
 use super::saturation::TorqueClamp;
@@ -61,7 +61,7 @@ pub struct NullspaceProjection {
     threshold: PinvThreshold,
     damping: DampingRef,
     /// Cholesky factor of W, padded.
-    weight_factor: Mat7,
+    weight_factor: MatN,
     limit: Option<TorqueClamp>,
 }
 
@@ -83,11 +83,11 @@ impl NullspaceProjection {
             l.validate("nullspace torque limit", num_dof)?;
         }
         let weight_factor = match weighting {
-            None => Mat7::identity(),
+            None => MatN::identity(),
             Some(w) => {
                 check_len("weighting rows", num_dof, w.nrows())?;
                 check_len("weighting columns", num_dof, w.ncols())?;
-                let mut m = Mat7::zeros();
+                let mut m = MatN::zeros();
                 for r in 0..num_dof {
                     for c in 0..num_dof {
                         m[(r, c)] = w[(r, c)];
@@ -115,18 +115,18 @@ impl NullspaceProjection {
         self.num_dof
     }
 
-    /// The projector N (padded 7×7, top-left n×n used) and the rank of `J L` kept by the threshold.
+    /// The projector N (padded N×N, top-left n×n used) and the rank of `J L` kept by the threshold.
     /// `None` if the Jacobian has non-finite entries or the SVD fails.
     pub fn calc_projector<S: Storage<f64, U6, Dyn>>(
         &self,
         j: &Matrix<f64, U6, Dyn, S>,
-    ) -> Option<(Mat7, usize)> {
-        let jp: Mat6x7 = pad_task_jacobian(j, &self.task.0);
+    ) -> Option<(MatN, usize)> {
+        let jp: Mat6xN = pad_task_jacobian(j, &self.task.0);
         let a = jp * self.weight_factor;
         let m = self.task.num_axes();
-        let (apinv, rank) = calc_pinv6x7(&a, m, self.num_dof, self.threshold.tol())?;
-        let jsharp = self.weight_factor * apinv; // 7×6
-        let n = Mat7::identity() - jp.transpose() * jsharp.transpose();
+        let (apinv, rank) = calc_pinv_padded(&a, m, self.num_dof, self.threshold.tol())?;
+        let jsharp = self.weight_factor * apinv; // N×6
+        let n = MatN::identity() - jp.transpose() * jsharp.transpose();
         Some((n, rank))
     }
 
@@ -211,7 +211,7 @@ pub struct NullspaceDecomposition {
     /// Eigenvalues of K_θ, ascending (first n used).
     pub eigenvalues: [f64; MAX_FIXED_DOF],
     /// Matching unit eigenvectors as columns (top-left n×n used).
-    pub eigenvectors: Mat7,
+    pub eigenvectors: MatN,
     /// Stiffness substituted along each eigenvector (0 where not).
     pub stiffness: [f64; MAX_FIXED_DOF],
     /// Damping along each eigenvector.
@@ -220,8 +220,8 @@ pub struct NullspaceDecomposition {
 
 impl NullspaceDecomposition {
     /// K_θ,Null = Σ vᵢ kᵢ vᵢᵀ (Eqn 6.20, first sum), padded.
-    pub fn calc_null_stiffness(&self) -> Mat7 {
-        let mut k = Mat7::zeros();
+    pub fn calc_null_stiffness(&self) -> MatN {
+        let mut k = MatN::zeros();
         for i in 0..self.num_dof {
             if self.stiffness[i] != 0.0 {
                 let v = self.eigenvectors.column(i);
@@ -296,13 +296,13 @@ impl ImpedanceNullspace {
         Ok(())
     }
 
-    /// Reflected stiffness `K_θ = Jᵀ K_x J` over the task axes (padded 7×7).
+    /// Reflected stiffness `K_θ = Jᵀ K_x J` over the task axes (padded N×N).
     pub fn calc_reflected_stiffness<S: Storage<f64, U6, Dyn>>(
         &self,
         p: &ImpedanceNullspaceParams,
         j: &Matrix<f64, U6, Dyn, S>,
-    ) -> Mat7 {
-        let mut jm = Mat6x7::zeros();
+    ) -> MatN {
+        let mut jm = Mat6xN::zeros();
         let mut kx = Matrix6::zeros();
         for r in 0..6 {
             if self.task.0[r] {
@@ -571,7 +571,7 @@ mod tests {
         let task = TaskAxes::parse("x,y").unwrap();
         assert!(
             NullspaceProjection::new(
-                8,
+                MAX_FIXED_DOF + 1,
                 task,
                 None,
                 PinvThreshold::MatlabDefault,
