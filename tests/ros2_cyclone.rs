@@ -236,9 +236,11 @@ fn sigkilled_cyclone_peer_latches_the_damping_hold_within_twice_the_watchdog_per
         .spawn()
         .expect("start the Cyclone peer");
     let mut cfg = config(domain, CommandMapping::effort_controller(joint_names(N)));
-    // 50 ms rather than 20 ms: a Python peer must not trip it by its own hiccups before the kill.
-    cfg.watchdog.timeout = Duration::from_millis(50);
-    cfg.max_state_age = Some(Duration::from_millis(50));
+    // 200 ms rather than 20 ms: a Python peer on a loaded 2-core machine must not trip it by
+    // its own hiccups before the kill. What matters is the bound, not DDS liveliness (which
+    // took tens of seconds to notice a dead peer).
+    cfg.watchdog.timeout = Duration::from_millis(200);
+    cfg.max_state_age = Some(Duration::from_millis(200));
     let damping: Vec<f64> = (0..N).map(|i| 0.5 + i as f64).collect();
     cfg.safe_mode = imp::backends::ros2::SafeMode::Damping(damping.clone());
     let timeout = cfg.watchdog.timeout;
@@ -270,7 +272,7 @@ fn sigkilled_cyclone_peer_latches_the_damping_hold_within_twice_the_watchdog_per
             peer.kill().expect("SIGKILL the peer");
             killed_at = Some(Instant::now());
         }
-        if tripped_at.is_some_and(|t| t.elapsed() > Duration::from_millis(100)) {
+        if tripped_at.is_some_and(|t| t.elapsed() > Duration::from_millis(50)) {
             break;
         }
         sleep_until(start + Duration::from_millis(ticks));

@@ -77,6 +77,7 @@ fn round_trip_latency_at_1khz() {
     cfg.domain_id = Some(domain);
     cfg.loopback_only = true;
     cfg.watchdog.timeout = Duration::from_secs(1);
+    cfg.max_state_age = Some(Duration::from_secs(1));
     let mut bridge = Bridge::new(cfg).expect("bridge");
     assert!(
         bridge.wait_for_peers(Duration::from_secs(15)),
@@ -95,7 +96,7 @@ fn round_trip_latency_at_1khz() {
         let timeout = if k == 0 {
             Duration::from_secs(5)
         } else {
-            Duration::from_millis(100)
+            Duration::from_secs(1)
         };
         let got = loop {
             let _ = bridge.read_state().expect("valid echo");

@@ -54,6 +54,10 @@ fn bridge_config(domain: u16, names: &[String]) -> BridgeConfig {
     let mut cfg = BridgeConfig::new(names.to_vec());
     cfg.domain_id = Some(domain);
     cfg.loopback_only = true;
+    // The loss tests must not depend on scheduling on a shared machine: a generous watchdog
+    // and age limit. The watchdog's timing has its own test.
+    cfg.watchdog.timeout = Duration::from_secs(1);
+    cfg.max_state_age = Some(Duration::from_secs(1));
     // Commands in a different order from the model to exercise the mapping.
     let mut order = names.to_vec();
     order.rotate_left(2);
@@ -232,7 +236,12 @@ fn silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched()
     let cmd_sub: Subscription<Float64MultiArray> =
         create_subscription(&mut robot.node, "/effort_controller/commands", 10)
             .expect("command subscription");
-    let mut bridge = Bridge::new(bridge_config(domain, &names)).expect("bridge");
+    let mut cfg = bridge_config(domain, &names);
+    // 50 ms so that a loaded machine does not trip it while states flow (the 20 ms default
+    // is covered by the watchdog's unit tests on a simulated clock).
+    cfg.watchdog.timeout = Duration::from_millis(50);
+    cfg.max_state_age = Some(Duration::from_millis(50));
+    let mut bridge = Bridge::new(cfg).expect("bridge");
     assert!(bridge.wait_for_peers(Duration::from_secs(15)));
     assert!(wait_until(Duration::from_secs(15), || {
         robot.node.subscription_count("/joint_states") > 0

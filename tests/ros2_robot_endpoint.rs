@@ -16,6 +16,9 @@ fn close_the_loop(domain: u16, commands: CommandMapping) {
     cfg.domain_id = Some(domain);
     cfg.loopback_only = true;
     cfg.commands = commands;
+    // Not a timing test: a loaded machine must not trip the watchdog here.
+    cfg.watchdog.timeout = Duration::from_secs(1);
+    cfg.max_state_age = Some(Duration::from_secs(1));
     let mut robot_cfg = cfg.clone();
     robot_cfg.node_name = "served_robot".into();
     let mut robot = RobotEndpoint::new(&robot_cfg).expect("robot endpoint");

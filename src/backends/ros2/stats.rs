@@ -123,6 +123,23 @@ impl Default for BridgeStats {
 }
 
 impl BridgeStats {
+    /// The summary as JSON (durations in milliseconds, `null` when there were no states).
+    pub fn summary_json(&self) -> serde_json::Value {
+        let ms = |d: Option<Duration>| d.map(|d| d.as_secs_f64() * 1e3);
+        serde_json::json!({
+            "state_age_median_ms": ms(self.state_age.median()),
+            "state_age_p99_ms": ms(self.state_age.p99()),
+            "num_states_received": self.num_states_received,
+            "num_states_superseded": self.num_states_superseded,
+            "num_states_stale": self.num_states_stale,
+            "num_states_invalid": self.num_states_invalid,
+            "num_commands_published": self.num_commands_published,
+            "num_publish_would_block": self.num_publish_would_block,
+            "num_loop_overruns": self.num_loop_overruns,
+            "num_watchdog_trips": self.num_watchdog_trips,
+        })
+    }
+
     /// Lines for the run summary.
     pub fn summary_lines(&self) -> Vec<String> {
         let ms = |d: Option<Duration>| {
@@ -168,6 +185,24 @@ mod tests {
         assert_eq!(h.median(), Some(Duration::from_micros(50)));
         assert_eq!(h.p99(), Some(Duration::from_micros(99)));
         assert_eq!(h.num_samples(), 100);
+    }
+
+    #[test]
+    fn summary_reports_ages_and_counters() {
+        let mut s = BridgeStats::default();
+        assert!(s.summary_json()["state_age_median_ms"].is_null());
+        s.state_age.record(Duration::from_micros(250));
+        s.num_watchdog_trips = 1;
+        s.num_loop_overruns = 4;
+        let j = s.summary_json();
+        assert_eq!(j["state_age_median_ms"], 0.25);
+        assert_eq!(j["num_watchdog_trips"], 1);
+        let lines = s.summary_lines().join("\n");
+        assert!(lines.contains("median 0.250 ms"), "{lines}");
+        assert!(
+            lines.contains("loop overruns: 4, watchdog trips: 1"),
+            "{lines}"
+        );
     }
 
     #[test]
