@@ -4,3 +4,5 @@
 pub mod ros2;
 #[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
+pub mod sim_backend;

@@ -2,6 +2,9 @@
 
 pub mod analyze;
 pub mod check;
+pub mod compile;
+pub mod run;
+pub mod script;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +26,10 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Lint scripts and report problems.
     Check(check::CheckArgs),
+    /// Compile a script and print its schedule.
+    Compile(compile::CompileArgs),
+    /// Run a script on the simulator or a robot.
+    Run(run::RunArgs),
 }
 
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
@@ -38,5 +45,7 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Analyze(args) => analyze::run(args),
         Command::Check(a) => check::run(&a),
+        Command::Compile(a) => compile::run(&a),
+        Command::Run(a) => run::run(&a),
     }
 }

@@ -1,3 +1,4 @@
 //! Compiling: a checked script becomes an immutable schedule of phases, elements and actions that keeps its spans.
 
+pub mod schedule;
 pub mod trajectory;

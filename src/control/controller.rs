@@ -194,6 +194,8 @@ pub struct ControlData {
     pub dynamics: Vec<ChainDynamics>,
     /// One per element; update in place to change parameters smoothly.
     pub params: Vec<ElementParams>,
+    /// One per element: whether it takes part this tick (phases add and remove elements).
+    pub active: Vec<bool>,
     /// The composed, saturated robot torque (output).
     pub tau: DVector<f64>,
     /// Last tick's output (for the rate limit).
@@ -377,6 +379,7 @@ impl Controller {
                     bias: DVector::zeros(c.dofs.len()),
                 })
                 .collect(),
+            active: vec![true; params.len()],
             params,
             tau: DVector::zeros(s.num_dof),
             tau_prev: DVector::zeros(s.num_dof),
@@ -477,6 +480,7 @@ impl Controller {
             frames,
             dynamics,
             params,
+            active,
             tau,
             tau_prev,
             frame_wrench,
@@ -510,6 +514,9 @@ impl Controller {
         };
 
         for (index, (e, p)) in s.elements.iter().zip(params.iter()).enumerate() {
+            if !active.get(index).copied().unwrap_or(true) {
+                continue;
+            }
             let mut outcome = ElementOutcome::default();
             let wrong = || ControlError::WrongParams {
                 index,

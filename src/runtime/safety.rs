@@ -73,11 +73,11 @@ impl SafeStop {
         } else {
             1.0
         };
-        for i in 0..tau.len() {
+        for (i, out) in tau.iter_mut().enumerate() {
             let v = qd.get(i).copied().unwrap_or(0.0);
             let v = if v.is_finite() { v } else { 0.0 };
             let hold = -self.hold_damping.get(i).copied().unwrap_or(0.0) * v;
-            tau[i] = (1.0 - alpha) * self.last_good.get(i).copied().unwrap_or(0.0) + alpha * hold;
+            *out = (1.0 - alpha) * self.last_good.get(i).copied().unwrap_or(0.0) + alpha * hold;
         }
     }
 }
@@ -104,7 +104,7 @@ mod tests {
         s.calc_torque(1.0, &qd, &mut tau);
         assert_eq!(tau, [10.0, -4.0]);
         s.calc_torque(1.1, &qd, &mut tau);
-        assert!((tau[0] - (0.5 * 10.0 + 0.5 * -1.0)).abs() < 1e-12);
+        assert!((tau[0] - (0.5 * 10.0 - 0.5)).abs() < 1e-12);
         s.calc_torque(1.3, &qd, &mut tau);
         assert_eq!(tau, [-1.0, 2.0]);
         assert!(!s.finished(1.6));

@@ -1,0 +1,290 @@
+//! The Rapier simulator as a tick-loop backend: builds the script's scene, maps probes and events onto the simulator, and steps it once per tick.
+
+use crate::backends::sim::{
+    BarSpec, ClothSpec, Disturbance, ObjectId as SimObject, RigidSpec, ShapeSpec, SimConfig,
+    SimWorld,
+};
+use crate::check::program::{ForceComponent, ObjectKind, ProbeKind};
+use crate::compile::schedule::{Event, Schedule};
+use crate::diagnostics::Diagnostic;
+use crate::runtime::backend::{Backend, BackendFault};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// A [`SimWorld`] driven by the tick loop.
+pub struct SimBackend {
+    world: SimWorld,
+    /// Script object index → simulator object (None until it exists, or when not simulated).
+    objects: Vec<Option<SimObject>>,
+    /// Tip frame of each arm (grippers and pushes act there).
+    tips: Vec<String>,
+    /// Joint positions the simulation starts from, in the bound joint order.
+    initial_q: Option<Vec<f64>>,
+}
+
+fn fault(e: crate::backends::sim::SimError) -> BackendFault {
+    BackendFault::new(e.code(), e.to_string())
+}
+
+impl SimBackend {
+    /// Loads the robot from `urdf` with `config` (its seed drives the cloth's jitter).
+    pub fn new(urdf: &Path, config: SimConfig) -> Result<Self, Diagnostic> {
+        let world = SimWorld::load(urdf, config).map_err(|e| e.to_diagnostic())?;
+        Ok(SimBackend {
+            world,
+            objects: Vec::new(),
+            tips: Vec::new(),
+            initial_q: None,
+        })
+    }
+
+    /// Starts the robot at these joint positions (bound joint order) instead of all zeros.
+    pub fn with_initial_q(mut self, q: Vec<f64>) -> Self {
+        self.initial_q = Some(q);
+        self
+    }
+
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    pub fn world_mut(&mut self) -> &mut SimWorld {
+        &mut self.world
+    }
+
+    /// The simulator object of script object `index`, if it is in the scene.
+    pub fn object(&self, index: usize) -> Option<SimObject> {
+        self.objects.get(index).copied().flatten()
+    }
+
+    fn build_scene(&mut self, schedule: &Schedule) -> Result<(), Diagnostic> {
+        let src = schedule.source.clone();
+        let at = |span: crate::span::Span, d: Diagnostic| {
+            d.with_label(span, "").with_source(src.clone())
+        };
+        self.objects = vec![None; schedule.objects.len()];
+        // Rigid objects first: a shoe may stand on a table.
+        for (i, obj) in schedule.objects.iter().enumerate() {
+            let name = obj.name.node.clone();
+            let spec = match &obj.kind {
+                ObjectKind::Table { position, size } => Some(RigidSpec {
+                    name,
+                    shape: ShapeSpec::Box {
+                        half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
+                    },
+                    pose: Isometry3::translation(position.x, position.y, position.z),
+                    mass: None,
+                    friction: 0.8,
+                }),
+                ObjectKind::Shoe {
+                    on,
+                    position,
+                    length,
+                    width,
+                    height,
+                } => {
+                    let floor = on
+                        .and_then(|t| schedule.objects.get(t.0))
+                        .and_then(|t| match &t.kind {
+                            ObjectKind::Table { position, size } => Some(position.z + size.z / 2.0),
+                            _ => None,
+                        })
+                        .unwrap_or(position.z);
+                    Some(RigidSpec {
+                        name,
+                        shape: ShapeSpec::Box {
+                            half_extents: [length / 2.0, width / 2.0, height / 2.0],
+                        },
+                        pose: Isometry3::translation(position.x, position.y, floor + height / 2.0),
+                        mass: Some(0.6),
+                        friction: 0.8,
+                    })
+                }
+                _ => None,
+            };
+            if let Some(spec) = spec {
+                let id = self
+                    .world
+                    .add_rigid(&spec)
+                    .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                self.objects[i] = Some(id);
+            }
+        }
+        for (i, obj) in schedule.objects.iter().enumerate() {
+            match &obj.kind {
+                ObjectKind::Cloth {
+                    position,
+                    size,
+                    grid,
+                    mass,
+                } => {
+                    let (w, d) = (size[0], size[1]);
+                    let (nu, nv) = (grid[0].max(2), grid[1].max(2));
+                    let mut spec = ClothSpec {
+                        name: obj.name.node.clone(),
+                        ..ClothSpec::default()
+                    };
+                    spec.num_u = nu;
+                    spec.num_v = nv;
+                    spec.spacing = [w / (nu - 1) as f64, d / (nv - 1) as f64];
+                    spec.mass = *mass;
+                    // Cloth u runs along world +y, cloth v along world −x (a +90° turn about z),
+                    // so the corner particle sits at (x + d/2, y − w/2).
+                    spec.pose = Isometry3::from_parts(
+                        Translation3::new(
+                            position.x + d / 2.0,
+                            position.y - w / 2.0,
+                            position.z + spec.particle_radius + 1e-3,
+                        ),
+                        UnitQuaternion::from_axis_angle(
+                            &Vector3::z_axis(),
+                            std::f64::consts::FRAC_PI_2,
+                        ),
+                    );
+                    let id = self
+                        .world
+                        .add_cloth(&spec)
+                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                    self.objects[i] = Some(id);
+                }
+                ObjectKind::Bar { between, mass, .. } => {
+                    let tip = |a: usize| schedule.arms.get(a).map(|p| p.tip.clone());
+                    let (Some(a), Some(b)) = (tip(between[0].0), tip(between[1].0)) else {
+                        return Err(at(
+                            obj.span,
+                            Diagnostic::error(
+                                "imp::sim::bad-bar",
+                                "the bar joins arms the robot does not have",
+                            ),
+                        ));
+                    };
+                    let spec = BarSpec {
+                        name: obj.name.node.clone(),
+                        frame_a: a,
+                        frame_b: b,
+                        mass: *mass,
+                        ..BarSpec::default()
+                    };
+                    let id = self
+                        .world
+                        .add_bar(&spec)
+                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                    self.objects[i] = Some(id);
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Backend for SimBackend {
+    fn name(&self) -> &'static str {
+        "sim"
+    }
+
+    fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
+        self.world
+            .set_joint_order(joints)
+            .map_err(|e| e.to_diagnostic())?;
+        if let Some(q) = &self.initial_q {
+            let qd = vec![0.0; q.len()];
+            self.world
+                .set_state(q, &qd)
+                .map_err(|e| e.to_diagnostic())?;
+        }
+        self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
+        self.build_scene(schedule)
+    }
+
+    fn time(&self) -> f64 {
+        self.world.time()
+    }
+
+    fn read_state(&mut self, q: &mut [f64], qd: &mut [f64]) -> Result<(), BackendFault> {
+        self.world.read_state(q, qd).map_err(fault)
+    }
+
+    fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
+        for (i, p) in schedule.probes.iter().enumerate() {
+            let v = match &p.kind {
+                ProbeKind::ContactForce { a, b, component } => {
+                    match (self.object(a.0), self.object(b.0)) {
+                        (Some(ia), Some(ib)) => match component {
+                            ForceComponent::Normal | ForceComponent::Norm => {
+                                self.world.contact_normal_force(ia, ib).unwrap_or(f64::NAN)
+                            }
+                            ForceComponent::Tangential => f64::NAN,
+                        },
+                        // A removed object touches nothing.
+                        _ => 0.0,
+                    }
+                }
+                ProbeKind::ClothTension { .. } => match (self.tips.first(), self.tips.get(1)) {
+                    (Some(a), Some(b)) => self.world.cloth_tension(a, b).unwrap_or(f64::NAN),
+                    _ => f64::NAN,
+                },
+                _ => continue,
+            };
+            if let Some(o) = out.get_mut(i) {
+                *o = v;
+            }
+        }
+    }
+
+    fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {
+        let tip = |a: usize| {
+            self.tips.get(a).cloned().ok_or_else(|| {
+                BackendFault::new("imp::sim::unknown-arm", format!("arm {a} does not exist"))
+            })
+        };
+        match event {
+            Event::Grip { arm, close } => {
+                let t = tip(*arm)?;
+                self.world
+                    .set_gripper(&t, *close)
+                    .map(|_| ())
+                    .map_err(fault)
+            }
+            Event::Push {
+                arm,
+                force,
+                duration,
+            } => {
+                let t = tip(*arm)?;
+                self.world
+                    .disturb(&Disturbance::Push {
+                        frame: t,
+                        force: [force.x, force.y, force.z],
+                        duration: *duration,
+                    })
+                    .map_err(fault)
+            }
+            Event::Release { arm, .. } => {
+                let t = tip(*arm)?;
+                self.world
+                    .disturb(&Disturbance::Release { gripper: t })
+                    .map_err(fault)
+            }
+            Event::RemoveObject { object } => {
+                let Some(id) = self.object(*object) else {
+                    return Ok(());
+                };
+                self.world.remove_object(id).map_err(fault)?;
+                if let Some(slot) = self.objects.get_mut(*object) {
+                    *slot = None;
+                }
+                let _ = schedule;
+                Ok(())
+            }
+        }
+    }
+
+    fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault> {
+        self.world.set_torques(tau).map_err(fault)
+    }
+
+    fn advance(&mut self) -> Result<(), BackendFault> {
+        self.world.step().map_err(fault)
+    }
+}

@@ -1,0 +1,60 @@
+//! The interface every robot backend implements for the tick loop: the simulator and the ROS 2 bridge alike.
+
+use crate::compile::schedule::{Event, Schedule};
+use crate::diagnostics::Diagnostic;
+use crate::runtime::summary::BridgeStats;
+
+/// A fault the backend reports during a run; the loop answers it with a safe stop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BackendFault {
+    pub code: &'static str,
+    pub message: String,
+}
+
+impl BackendFault {
+    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+        BackendFault {
+            code,
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for BackendFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} [{}]", self.message, self.code)
+    }
+}
+
+/// A robot the tick loop can drive. The loop owns timing decisions; the backend owns the robot.
+pub trait Backend {
+    /// `sim` or `ros2`.
+    fn name(&self) -> &'static str;
+
+    /// Prepares for `schedule`: `joints` is the order of every q, q̇ and τ vector the loop
+    /// passes (the model's degrees of freedom). Unknown joints or scene objects are errors.
+    fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic>;
+
+    /// Time of the newest state, s since the start of the run.
+    fn time(&self) -> f64;
+
+    /// Writes the newest joint state.
+    fn read_state(&mut self, q: &mut [f64], qd: &mut [f64]) -> Result<(), BackendFault>;
+
+    /// Fills the probes the backend measures (contact forces, cloth tension); leaves the others.
+    fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]);
+
+    /// Carries out a scheduled event (grippers, disturbances).
+    fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault>;
+
+    /// Sends joint torques.
+    fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault>;
+
+    /// Moves on by one tick: the simulator steps, a real robot waits for its next period.
+    fn advance(&mut self) -> Result<(), BackendFault>;
+
+    /// Figures only a bridge to a real robot has.
+    fn bridge_stats(&self) -> Option<BridgeStats> {
+        None
+    }
+}
