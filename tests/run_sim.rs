@@ -1,0 +1,136 @@
+//! `imp run` end to end on the Rapier backend: report files, summary fields, determinism and bad input.
+#![cfg(feature = "sim")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn imp() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    c.env("ROS_PACKAGE_PATH", root().join("../shared/robots"));
+    c.env_remove("AMENT_PREFIX_PATH");
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imp-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run_hello(report: &Path, seed: &str) -> std::process::Output {
+    imp()
+        .args([
+            "run",
+            "tasks/hello.imp",
+            "--quiet",
+            "--max-time",
+            "1.5",
+            "--seed",
+            seed,
+            "--report",
+        ])
+        .arg(report)
+        .current_dir(root())
+        .output()
+        .expect("imp runs")
+}
+
+#[test]
+fn hello_writes_trace_summary_and_plots() {
+    let dir = tmp("hello");
+    let out = run_hello(&dir, "3");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "imp run failed: {stderr}");
+    assert!(stderr.contains("ticks"), "no summary line: {stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["backend"], "sim");
+    assert_eq!(summary["seed"], 3);
+    assert_eq!(summary["safety"]["safe_stop"], false);
+    let ticks = summary["ticks"].as_u64().unwrap();
+    assert!((1400..=1600).contains(&ticks), "ticks {ticks}");
+    assert!(summary["sim_time_s"].as_f64().unwrap() >= 1.49);
+    assert_eq!(summary["phases"][0]["name"], "hold");
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..2], &["t", "phase"]);
+    for col in [
+        "q.left_s0",
+        "qd.left_w2",
+        "tau.left_e1",
+        "left.x",
+        "left.x0.z",
+        "left.cond",
+    ] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.len() >= 140, "{} rows", rows.len());
+    // The hand is held where it started: x stays at x0.
+    let (ix, ix0) = (
+        header.iter().position(|c| *c == "left.x").unwrap(),
+        header.iter().position(|c| *c == "left.x0.x").unwrap(),
+    );
+    for r in &rows {
+        let (x, x0): (f64, f64) = (r[ix].parse().unwrap(), r[ix0].parse().unwrap());
+        assert!((x - x0).abs() < 1e-3, "x {x} drifted from x0 {x0}");
+    }
+    for svg in [
+        "left_x.svg",
+        "left_y.svg",
+        "left_z.svg",
+        "left_torques.svg",
+        "condition.svg",
+    ] {
+        let s = std::fs::read_to_string(dir.join(svg)).unwrap_or_default();
+        assert!(s.contains("<svg"), "{svg} missing");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn same_script_and_seed_give_the_same_trace() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    assert!(run_hello(&a, "7").status.success());
+    assert!(run_hello(&b, "7").status.success());
+    let ta = std::fs::read(a.join("trace.csv")).unwrap();
+    let tb = std::fs::read(b.join("trace.csv")).unwrap();
+    assert!(!ta.is_empty());
+    assert!(ta == tb, "traces differ for the same seed");
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let out = imp()
+        .args(["run", "no/such/file.imp"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("imp::unreadable-input"));
+
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("bad.imp");
+    std::fs::write(&script, "robot r = urdf(\"package://baxter_description/urdf/baxter.urdf\") {\n  arm left = chain(base -> left_gripper)\n}\nelement e = cartesian(left) { stiffness 500 N/m }\ntask t { phase p for 1 s { add nope } }\n").unwrap();
+    let out = imp()
+        .arg("run")
+        .arg(&script)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("nope"),
+        "the error names the unknown element: {stderr}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
