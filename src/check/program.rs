@@ -91,11 +91,13 @@ pub enum ObjectKind {
         grid: [usize; 2],
         mass: f64,
     },
-    /// A rigid bar bolting the tips of two arms together.
+    /// A rigid bar bolting the tips of two arms together, from the start of phase
+    /// `attach_phase` on (index into [`Task::phases`]; `None`: from the start of the task).
     Bar {
         between: [ArmId; 2],
         mass: f64,
         length: f64,
+        attach_phase: Option<usize>,
     },
 }
 
@@ -505,6 +507,8 @@ pub struct Motion {
 pub enum MoveTarget {
     /// To a reference (absolute pose, object point, offset from start...).
     To(PoseRef),
+    /// To a position (m, base frame), keeping the reference's orientation.
+    Position(Vector3<f64>),
     /// By a translation from where the reference is, m.
     By(Vector3<f64>),
     /// Through absolute positions in order, m.

@@ -31,6 +31,8 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Bars bolted from a named phase: (object index, phase name).
+    bar_phases: Vec<(usize, Spanned<String>)>,
 }
 
 fn report(
@@ -53,6 +55,7 @@ impl<'a> Resolver<'a> {
             names: HashMap::new(),
             lets: HashMap::new(),
             dof: Vec::new(),
+            bar_phases: Vec::new(),
         }
     }
 
@@ -213,6 +216,7 @@ impl<'a> Resolver<'a> {
                 probes.push(self.probe(p, item.span, &objects));
             }
         }
+        let mut objects = objects;
         let task = match tasks.first() {
             Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
             None => {
@@ -231,6 +235,28 @@ impl<'a> Resolver<'a> {
                 }
             }
         };
+        for (obj, name) in std::mem::take(&mut self.bar_phases) {
+            match task.phases.iter().position(|ph| ph.name.node == name.node) {
+                Some(i) => {
+                    if let Some(SceneObject {
+                        kind: ObjectKind::Bar { attach_phase, .. },
+                        ..
+                    }) = objects.get_mut(obj)
+                    {
+                        *attach_phase = Some(i);
+                    }
+                }
+                None => {
+                    let d = report(
+                        &lints::unknown_name::LINT,
+                        name.span,
+                        format!("there is no phase `{}`", name.node),
+                        "not a phase of the task",
+                    );
+                    self.push(d);
+                }
+            }
+        }
         Program {
             robot,
             objects,
@@ -573,6 +599,14 @@ impl<'a> Resolver<'a> {
             }
             Expr::Call { callee, args } => self.call(callee, args, e.span),
         }
+    }
+
+    /// Evaluates `e` without keeping its diagnostics (they come again when it is evaluated for real).
+    fn peek(&mut self, e: &Spanned<Expr>) -> Value {
+        let n = self.diags.len();
+        let v = self.eval(e);
+        self.diags.truncate(n);
+        v
     }
 
     fn matrix_rows(&mut self, rows: &[Value], span: Span) -> Value {
@@ -1089,7 +1123,7 @@ impl<'a> Resolver<'a> {
             return *n;
         }
         // No model: take the length of this value.
-        let n = match self.eval(e) {
+        let n = match self.peek(e) {
             Value::Vector(v) => v.len(),
             Value::Matrix(n, _) => n,
             _ => 0,
@@ -1429,7 +1463,23 @@ impl<'a> Resolver<'a> {
                 }
             }
             "bar" => {
-                let p = self.props(&o.props, &["between", "mass", "length"], &owner);
+                let p = self.props(&o.props, &["between", "mass", "length", "from"], &owner);
+                if let Some(x) = p.get("from") {
+                    match &x.value.node {
+                        Expr::Name(n) => self
+                            .bar_phases
+                            .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
+                        _ => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                x.value.span,
+                                "`from` takes the name of a phase",
+                                "not a phase name",
+                            );
+                            self.push(d);
+                        }
+                    }
+                }
                 let mut between = [ArmId(0), ArmId(0)];
                 if let Some(x) = self.require(&p, "between", &owner, o.name.span, "[left, right]") {
                     match self.eval(&x.value) {
@@ -1469,6 +1519,7 @@ impl<'a> Resolver<'a> {
                     between,
                     mass,
                     length,
+                    attach_phase: None,
                 }
             }
             other => {
@@ -1940,7 +1991,7 @@ impl<'a> Resolver<'a> {
         rot: Dim,
         what: &str,
     ) -> Option<DMatrix<f64>> {
-        let n = match self.eval(e) {
+        let n = match self.peek(e) {
             Value::Vector(v) => v.len(),
             Value::Matrix(n, _) => n,
             Value::Num(q) if q.dim == rot => {
@@ -2664,7 +2715,12 @@ impl<'a> Resolver<'a> {
                             .vec3(value, Dim::LENGTH, "move offset")
                             .map(MoveTarget::By),
                         (ast::MoveKind::To, false) => {
-                            self.pose_ref(value, "move target").map(MoveTarget::To)
+                            if matches!(self.peek(value), Value::Vector(_)) {
+                                self.vec3(value, Dim::LENGTH, "move target")
+                                    .map(MoveTarget::Position)
+                            } else {
+                                self.pose_ref(value, "move target").map(MoveTarget::To)
+                            }
                         }
                         (ast::MoveKind::Through, false) => match self.eval(value) {
                             Value::Matrix(3, data) => Some(MoveTarget::Through(
