@@ -216,7 +216,6 @@ impl<'a> Resolver<'a> {
                 probes.push(self.probe(p, item.span, &objects));
             }
         }
-        let mut objects = objects;
         let task = match tasks.first() {
             Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
             None => {
