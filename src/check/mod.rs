@@ -110,14 +110,14 @@ fn load_model(
         .reduce(Span::join)
         .unwrap_or(robot.name.span);
     let mut tried = Vec::new();
-    let candidates: Vec<PathBuf> = match &opts.urdf_override {
-        Some(p) => vec![p.clone()],
+    let candidates: Vec<(PathBuf, String)> = match &opts.urdf_override {
+        Some(p) => vec![(p.clone(), p.display().to_string())],
         None => robot
             .sources
             .iter()
             .filter_map(
                 |s| match opts.packages.resolve(&s.node, opts.base_dir.as_deref()) {
-                    Ok(p) => Some(p),
+                    Ok(p) => Some((p, s.node.clone())),
                     Err(e) => {
                         tried.push(format!("`{}`: {e}", s.node));
                         None
@@ -126,8 +126,8 @@ fn load_model(
             )
             .collect(),
     };
-    for path in candidates {
-        match ModelInfo::load(&path) {
+    for (path, source) in candidates {
+        match ModelInfo::load(&path, &source) {
             Ok(m) => return Some(m),
             Err(e) => tried.push(format!("`{}`: {e}", path.display())),
         }

@@ -26,6 +26,8 @@ pub struct LinkMass {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelInfo {
     pub path: PathBuf,
+    /// How the script named it: the URI that resolved, or the `--urdf` path as given.
+    pub source: String,
     pub links: HashMap<String, LinkMass>,
     pub joints: Vec<JointInfo>,
 }
@@ -41,7 +43,7 @@ pub struct EndpointInertia {
 
 impl ModelInfo {
     /// Reads a URDF file.
-    pub fn load(path: &Path) -> Result<ModelInfo, String> {
+    pub fn load(path: &Path, source: &str) -> Result<ModelInfo, String> {
         let robot = urdf_rs::read_file(path).map_err(|e| e.to_string())?;
         let links = robot
             .links
@@ -69,6 +71,7 @@ impl ModelInfo {
             .collect();
         Ok(ModelInfo {
             path: path.to_path_buf(),
+            source: source.to_string(),
             links,
             joints,
         })

@@ -31,6 +31,8 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Names of items that did not parse: uses of them are not reported.
+    broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
     bar_phases: Vec<(usize, Spanned<String>)>,
 }
@@ -56,6 +58,7 @@ impl<'a> Resolver<'a> {
             lets: HashMap::new(),
             dof: Vec::new(),
             bar_phases: Vec::new(),
+            broken: Vec::new(),
         }
     }
 
@@ -84,6 +87,7 @@ impl<'a> Resolver<'a> {
 
     /// Resolves a whole script.
     pub fn program(&mut self, ast: &ast::Ast, src_len: usize) -> Program {
+        self.broken = ast.broken_names.clone();
         let whole = Span::from_range(0..src_len.min(1));
         // Pass 1: declare every name so that items may refer to later ones.
         let mut robots = Vec::new();
@@ -290,7 +294,7 @@ impl<'a> Resolver<'a> {
             format!(
                 "arm `{arm}`: frame {} is not in the URDF `{}`",
                 names.join(" | "),
-                model.path.display()
+                model.source
             ),
             "no such link",
         );
@@ -387,6 +391,9 @@ impl<'a> Resolver<'a> {
     // ------------------------------------------------------------ evaluation
 
     fn unknown_name(&mut self, name: &str, span: Span) {
+        if self.broken.iter().any(|b| b == name) {
+            return;
+        }
         let candidates: Vec<&str> = self
             .names
             .keys()
@@ -485,8 +492,11 @@ impl<'a> Resolver<'a> {
                     );
                     self.push(d);
                     Value::Bad
-                } else if vals.iter().all(|v| matches!(v, Value::Vector(_))) {
-                    // `[[..], [..]]`: a matrix given row by row.
+                } else if vals
+                    .iter()
+                    .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
+                {
+                    // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
                     self.matrix_rows(&vals, e.span)
                 } else {
                     Value::List(vals)
@@ -596,7 +606,45 @@ impl<'a> Resolver<'a> {
                     }
                 }
             }
-            Expr::Call { callee, args } => self.call(callee, args, e.span),
+            Expr::Call { callee, args, unit } => {
+                let v = self.call(callee, args, e.span);
+                if unit.is_none() || matches!(v, Value::Bad) {
+                    return v;
+                }
+                let (scale, dim) = self.unit_of(unit);
+                let already = match &v {
+                    Value::Num(q) => !q.dim.is_none(),
+                    Value::Vector(x) | Value::Matrix(_, x) => x.iter().any(|q| !q.dim.is_none()),
+                    _ => false,
+                };
+                if already {
+                    let d = report(
+                        &lints::unit_mismatch::LINT,
+                        e.span,
+                        "these values have units of their own and a unit after them",
+                        "unit given twice",
+                    )
+                    .with_help("write the unit once: after the call, or on every entry");
+                    self.push(d);
+                    return Value::Bad;
+                }
+                match value::mul(&v, &Value::Num(Q { v: scale, dim }), false) {
+                    Ok(x) => x,
+                    Err(_) => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            e.span,
+                            format!(
+                                "only numbers, vectors and matrices take a unit, found {}",
+                                v.describe()
+                            ),
+                            "cannot have a unit",
+                        );
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
         }
     }
 
@@ -908,6 +956,8 @@ impl<'a> Resolver<'a> {
         let v = self.eval(e);
         match v {
             Value::Num(q) if q.dim == dim => Some(q.v),
+            // Zero is zero in any unit.
+            Value::Num(q) if q.v == 0.0 && q.dim.is_none() => Some(0.0),
             Value::Num(q) => {
                 self.dim_error(e.span, dim, q.dim, what);
                 None
@@ -2027,7 +2077,7 @@ impl<'a> Resolver<'a> {
                             let d = report(
                                 &lints::unknown_frame::LINT,
                                 span,
-                                format!("frame `{s}` is not in the URDF `{}`", m.path.display()),
+                                format!("frame `{s}` is not in the URDF `{}`", m.source),
                                 "no such link",
                             );
                             self.push(d);
@@ -2093,7 +2143,7 @@ impl<'a> Resolver<'a> {
             _ => (&p.value, None),
         };
         let kind = match &call.node {
-            Expr::Call { callee, args } => match callee.node.as_str() {
+            Expr::Call { callee, args, .. } => match callee.node.as_str() {
                 "contact_force" if args.len() == 2 => {
                     let a = self.object_of(&args[0]);
                     let b = self.object_of(&args[1]);
@@ -2277,12 +2327,13 @@ impl<'a> Resolver<'a> {
         objects: &[SceneObject],
         probes: &[Probe],
     ) -> Phase {
+        // An invalid value still counts as given (the error is reported; lints should not pile on).
         let duration = self
             .once(&ph.duration, "for")
-            .and_then(|e| self.duration(e, "phase duration"));
+            .map(|e| self.duration(e, "phase duration").unwrap_or(0.0));
         let timeout = self
             .once(&ph.timeout, "timeout")
-            .and_then(|e| self.duration(e, "timeout"));
+            .map(|e| self.duration(e, "timeout").unwrap_or(0.0));
         for extra in ph.until.iter().skip(1) {
             let d = report(
                 &lints::duplicate_name::LINT,
@@ -2293,10 +2344,10 @@ impl<'a> Resolver<'a> {
             .with_help("join conditions with `or`");
             self.push(d);
         }
-        let until = ph
-            .until
-            .first()
-            .and_then(|c| self.condition(c, probes).map(|x| Spanned::new(x, c.span)));
+        let until = ph.until.first().map(|c| {
+            let cond = self.condition(c, probes).unwrap_or(Condition::Time(0.0));
+            Spanned::new(cond, c.span)
+        });
         let mut actions = Vec::new();
         for st in &ph.stmts {
             for a in self.stmt(&st.node, st.span, robot, elements, objects) {
@@ -2323,7 +2374,7 @@ impl<'a> Resolver<'a> {
                 Some(Condition::Any(v))
             }
             ast::Condition::Test(e) => match &e.node {
-                Expr::Call { callee, args } if callee.node == "settled" && !args.is_empty() => {
+                Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
                     let el = self.element_expr(&args[0])?;
                     let within = match args.get(1) {
                         Some(a) => self.scalar(a, Dim::LENGTH, "settled tolerance")?,
@@ -2361,7 +2412,9 @@ impl<'a> Resolver<'a> {
                         }
                         Some(Condition::Time(self.duration(rhs, "time")?))
                     }
-                    Expr::Call { callee, args } if callee.node == "distance" && args.len() == 1 => {
+                    Expr::Call { callee, args, .. }
+                        if callee.node == "distance" && args.len() == 1 =>
+                    {
                         let el = self.element_expr(&args[0])?;
                         if above {
                             let d = report(
@@ -2486,7 +2539,7 @@ impl<'a> Resolver<'a> {
             return None;
         };
         let target = match &on.node {
-            Expr::Call { callee, args } if callee.node == "sum" && args.len() == 1 => {
+            Expr::Call { callee, args, .. } if callee.node == "sum" && args.len() == 1 => {
                 LimitTarget::Sum(self.arm_of(&args[0])?)
             }
             _ => match self.eval(on) {
@@ -2721,26 +2774,10 @@ impl<'a> Resolver<'a> {
                                 self.pose_ref(value, "move target").map(MoveTarget::To)
                             }
                         }
-                        (ast::MoveKind::Through, false) => match self.eval(value) {
-                            Value::Matrix(3, data) => Some(MoveTarget::Through(
-                                (0..3)
-                                    .map(|r| Value::as_vec3(&data[r * 3..r * 3 + 3]))
-                                    .collect(),
-                            )),
-                            Value::Vector(v) if v.len() == 3 => {
-                                Some(MoveTarget::Through(vec![Value::as_vec3(&v)]))
-                            }
-                            Value::List(_) | Value::Matrix(..) => self.waypoints(value),
-                            other => {
-                                self.expected(
-                                    value.span,
-                                    "waypoints",
-                                    "a list of positions `[[x, y, z] m, ...]`",
-                                    &other,
-                                );
-                                None
-                            }
-                        },
+                        (ast::MoveKind::Through, false) => {
+                            let v = self.eval(value);
+                            self.waypoints(v, value.span)
+                        }
                         (ast::MoveKind::To, true) => {
                             let n = elements[el.0]
                                 .arm()
@@ -2928,20 +2965,54 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    fn waypoints(&mut self, value: &Spanned<Expr>) -> Option<MoveTarget> {
-        let Expr::Vector { items, unit: None } = &value.node else {
-            let v = self.eval(value);
-            self.expected(
-                value.span,
-                "waypoints",
-                "a list of positions `[[x, y, z] m, ...]`",
-                &v,
-            );
-            return None;
+    fn waypoints(&mut self, v: Value, span: Span) -> Option<MoveTarget> {
+        let rows: Vec<Vec<Q>> = match v {
+            Value::Matrix(n, data) => data.chunks(n.max(1)).map(<[Q]>::to_vec).collect(),
+            Value::List(items) => {
+                let mut rows = Vec::new();
+                for it in items {
+                    match it {
+                        Value::Vector(r) => rows.push(r),
+                        other => {
+                            self.expected(
+                                span,
+                                "waypoints",
+                                "a list of positions `[[x, y, z] m, ...]`",
+                                &other,
+                            );
+                            return None;
+                        }
+                    }
+                }
+                rows
+            }
+            Value::Vector(r) => vec![r],
+            other => {
+                self.expected(
+                    span,
+                    "waypoints",
+                    "a list of positions `[[x, y, z] m, ...]`",
+                    &other,
+                );
+                return None;
+            }
         };
-        let mut pts = Vec::new();
-        for it in items {
-            pts.push(self.vec3(it, Dim::LENGTH, "waypoint")?);
+        let mut pts = Vec::with_capacity(rows.len());
+        for r in rows {
+            if r.len() != 3 {
+                let d = report(
+                    &lints::wrong_length::LINT,
+                    span,
+                    format!("a waypoint has 3 entries (x, y, z), found {}", r.len()),
+                    "not a position",
+                );
+                self.push(d);
+                return None;
+            }
+            if !self.check_entries(span, &r, &|_| Dim::LENGTH, "waypoint") {
+                return None;
+            }
+            pts.push(Value::as_vec3(&r));
         }
         Some(MoveTarget::Through(pts))
     }

@@ -10,6 +10,8 @@ pub type Name = Spanned<String>;
 pub struct Ast {
     pub items: Vec<Spanned<Item>>,
     pub allows: Vec<Allow>,
+    /// Names of items that failed to parse, so that uses of them are not reported again.
+    pub broken_names: Vec<String>,
 }
 
 /// A `# allow(imp::code)` comment: it silences `code` on the next line, or in the whole file
@@ -236,10 +238,11 @@ pub enum Expr {
     },
     Str(String),
     Name(String),
-    /// `callee(args)`.
+    /// `callee(args)`, with an optional unit after it as in `diag(1, 2) N/m`.
     Call {
         callee: Name,
         args: Vec<Spanned<Expr>>,
+        unit: Option<Spanned<String>>,
     },
     /// `base.name` or `base.name(args)`.
     Member {

@@ -35,6 +35,7 @@ const STMT_WORDS: &[&str] = &[
 pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut items = Vec::new();
+    let mut broken_names = Vec::new();
     if let Some(at) = too_deep(src) {
         diags.push(
             Diagnostic::error(
@@ -80,6 +81,13 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
                     continue;
                 }
                 diags.push(syntax_diag(src, start, &e));
+                if let Some(name) = text.split_whitespace().nth(1) {
+                    let name: String = name
+                        .chars()
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                        .collect();
+                    broken_names.push(name);
+                }
             }
         }
     }
@@ -88,7 +96,14 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         .map(|i: &Spanned<Item>| crate::span::line_col(src, i.span.start as usize).0)
         .unwrap_or(usize::MAX);
     let allows = find_allows(src, first_item_line);
-    (Ast { items, allows }, diags)
+    (
+        Ast {
+            items,
+            allows,
+            broken_names,
+        },
+        diags,
+    )
 }
 
 /// Deepest bracket nesting the parser accepts (pest recurses once per level).
@@ -446,9 +461,11 @@ fn pratt() -> PrattParser<Rule> {
 }
 
 impl Builder {
+    /// The span of a pair without the whitespace pest skips before an absent optional part.
     fn span(&self, p: &Pair<Rule>) -> Span {
         let s = p.as_span();
-        Span::from_range(self.base + s.start()..self.base + s.end())
+        let len = p.as_str().trim_end().len();
+        Span::from_range(self.base + s.start()..self.base + s.start() + len)
     }
 
     fn name(&self, p: Pair<Rule>) -> Name {
@@ -1000,7 +1017,8 @@ impl Builder {
                 let mut it = p.into_inner();
                 let callee = self.next_name(&mut it, span);
                 let args = it.next().map(|a| self.call_args(a)).unwrap_or_default();
-                Expr::Call { callee, args }
+                let unit = it.next().map(|u| self.name(u));
+                Expr::Call { callee, args, unit }
             }
             Rule::ident => Expr::Name(p.as_str().to_string()),
             Rule::expr => return self.expr(p),

@@ -59,6 +59,11 @@ fn check_axis(
     } else {
         f64::INFINITY
     };
+    let unit = if axis.starts_with('r') && axis.len() == 2 {
+        "kg·m²"
+    } else {
+        "kg"
+    };
     let head = if s >= 1.0 {
         "is unstable"
     } else {
@@ -66,7 +71,7 @@ fn check_axis(
     };
     out.push(
         LINT.diag(format!("`{name}` {head} at this control rate ({axis})"))
-            .with_label(span, format!("ω·dt = {:.3}, ζ = {zeta:.2}, margin {:.0}% of the limit (endpoint mass ≈ {m:.2})", w * dt, s * 100.0))
+            .with_label(span, format!("ω·dt = {:.3}, ζ = {zeta:.2}, margin {:.0}% of the limit (endpoint inertia ≈ {m:.2} {unit})", w * dt, s * 100.0))
             .with_help("lower the stiffness or damping, or raise the control `rate`; the limit is k·dt² + 2·b·dt < 4·m"),
     );
     true
