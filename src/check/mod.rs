@@ -75,7 +75,7 @@ pub fn check_with(source: &str, opts: &CheckOptions) -> CheckResult {
     let (ast, mut diags) = crate::syntax::parse(source);
     let model = load_model(&ast, opts, &mut diags);
     let mut r = resolve::Resolver::new(model.as_ref());
-    let program = r.program(&ast, source.len());
+    let program = r.program(&ast, source.chars().next().map_or(0, char::len_utf8));
     diags.append(&mut r.diags);
     let cx = lints::LintContext {
         program: &program,
@@ -148,7 +148,8 @@ fn load_model(
     None
 }
 
-/// Attaches the source, clamps spans into it and drops warnings silenced by `# allow(code)`.
+/// Attaches the source and drops warnings silenced by `# allow(code)`. Spans are left as
+/// produced (tests check that they lie inside the file).
 fn finish(
     diags: Vec<Diagnostic>,
     allows: &[crate::syntax::ast::Allow],
@@ -168,11 +169,6 @@ fn finish(
                     && (a.file_wide || line.is_some_and(|l| a.line + 1 == l || a.line == l))
             })
         })
-        .map(|mut d| {
-            for l in &mut d.labels {
-                l.span = l.span.clamp_to(src.text.len());
-            }
-            d.with_source(src.clone())
-        })
+        .map(|d| d.with_source(src.clone()))
         .collect()
 }

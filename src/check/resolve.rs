@@ -86,9 +86,11 @@ impl<'a> Resolver<'a> {
     }
 
     /// Resolves a whole script.
-    pub fn program(&mut self, ast: &ast::Ast, src_len: usize) -> Program {
+    /// Resolves a whole script; `first_char_len` is the byte length of its first character
+    /// (where file-level problems are shown).
+    pub fn program(&mut self, ast: &ast::Ast, first_char_len: usize) -> Program {
         self.broken = ast.broken_names.clone();
-        let whole = Span::from_range(0..src_len.min(1));
+        let whole = Span::from_range(0..first_char_len);
         // Pass 1: declare every name so that items may refer to later ones.
         let mut robots = Vec::new();
         let mut tasks = Vec::new();

@@ -1,0 +1,233 @@
+//! Robustness of parse + check: thousands of deterministic random mutations of the `tasks/`
+//! scripts (truncations, deleted and duplicated lines, swapped tokens, garbage bytes) must never
+//! panic, and every diagnostic must point inside the (mutated) file.
+
+use imp::check::{CheckOptions, check_with};
+use imp::model::resolve::PackagePath;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const MUTATIONS_PER_SCRIPT: usize = 400;
+
+fn scripts() -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = std::fs::read_dir(Path::new(ROOT).join("tasks"))
+        .expect("tasks/")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "imp"))
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).expect("read script");
+            (p.display().to_string(), text)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn floor_boundary(s: &str, mut i: usize) -> usize {
+    i = i.min(s.len());
+    while !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+const GARBAGE: &[&str] = &[
+    "{",
+    "}",
+    "(",
+    ")",
+    "[",
+    "]",
+    ",",
+    "->",
+    "|",
+    "\"",
+    "#",
+    "..",
+    ".",
+    "-",
+    "+",
+    "*",
+    "/",
+    "^",
+    "1e999",
+    "-0",
+    "NaN",
+    "0x1F",
+    "9999999999999999999999",
+    "é",
+    "😀",
+    "\u{0}",
+    "\t",
+    "\r\n",
+    "N/m/",
+    "deg^",
+    "kHz",
+    "phase",
+    "until",
+    "let",
+    "task",
+    "element",
+    "robot",
+    "scene",
+    "add",
+    "move",
+    "over",
+    "at",
+    "m^-",
+    "·",
+    "\u{feff}",
+];
+
+fn mutate(text: &str, rng: &mut StdRng) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    match rng.random_range(0..7) {
+        0 => {
+            let at = floor_boundary(text, rng.random_range(0..=text.len()));
+            text[..at].to_string()
+        }
+        1 if !lines.is_empty() => {
+            let k = rng.random_range(0..lines.len());
+            let mut l = lines.clone();
+            l.remove(k);
+            l.join("\n")
+        }
+        2 if !lines.is_empty() => {
+            let k = rng.random_range(0..lines.len());
+            let mut l = lines.clone();
+            l.insert(k, lines[k]);
+            l.join("\n")
+        }
+        3 => {
+            let mut toks: Vec<&str> = text.split(' ').collect();
+            if toks.len() > 1 {
+                let a = rng.random_range(0..toks.len());
+                let b = rng.random_range(0..toks.len());
+                toks.swap(a, b);
+            }
+            toks.join(" ")
+        }
+        4 => {
+            let at = floor_boundary(text, rng.random_range(0..=text.len()));
+            let g = GARBAGE[rng.random_range(0..GARBAGE.len())];
+            format!("{}{g}{}", &text[..at], &text[at..])
+        }
+        5 => {
+            let a = floor_boundary(text, rng.random_range(0..=text.len()));
+            let b = floor_boundary(text, (a + rng.random_range(0..40)).min(text.len()));
+            format!("{}{}", &text[..a], &text[b..])
+        }
+        _ => {
+            // Several mutations at once.
+            let mut t = text.to_string();
+            for _ in 0..rng.random_range(2..5) {
+                t = mutate_simple(&t, rng);
+            }
+            t
+        }
+    }
+}
+
+fn mutate_simple(text: &str, rng: &mut StdRng) -> String {
+    let at = floor_boundary(text, rng.random_range(0..=text.len()));
+    if rng.random_bool(0.5) {
+        let g = GARBAGE[rng.random_range(0..GARBAGE.len())];
+        format!("{}{g}{}", &text[..at], &text[at..])
+    } else {
+        let b = floor_boundary(text, (at + rng.random_range(0..12)).min(text.len()));
+        format!("{}{}", &text[..at], &text[b..])
+    }
+}
+
+fn assert_spans_inside(name: &str, text: &str, packages: &PackagePath) {
+    let opts = CheckOptions {
+        file_name: name.to_string(),
+        packages: packages.clone(),
+        ..CheckOptions::default()
+    };
+    let result = std::panic::catch_unwind(|| check_with(text, &opts));
+    let r = match result {
+        Ok(r) => r,
+        Err(_) => panic!("check panicked on this input ({name}):\n-----\n{text}\n-----"),
+    };
+    for d in &r.diagnostics {
+        if d.is_error() {
+            assert!(
+                !d.labels.is_empty(),
+                "error without a span: {}\n{text}",
+                d.message
+            );
+        }
+        for l in &d.labels {
+            let (s, e) = (l.span.start as usize, l.span.end as usize);
+            assert!(
+                s <= e && e <= text.len() && text.is_char_boundary(s) && text.is_char_boundary(e),
+                "span {s}..{e} outside the file of {} bytes ({}): {}\n-----\n{text}\n-----",
+                text.len(),
+                d.code,
+                d.message
+            );
+        }
+        // Rendering must not fail either.
+        let _ = d.render(100);
+    }
+}
+
+#[test]
+fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
+    let robots = PackagePath {
+        ros_package_path: vec![PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/robots"
+        ))],
+        ament_prefix_path: Vec::new(),
+    };
+    let no_model = PackagePath::default();
+    let mut rng = StdRng::seed_from_u64(0x1_3a9_2026);
+    let mut count = 0;
+    for (name, text) in scripts() {
+        for i in 0..MUTATIONS_PER_SCRIPT {
+            let m = mutate(&text, &mut rng);
+            // Loading the URDF costs time: use it for one mutation in ten.
+            let packages = if i % 10 == 0 { &robots } else { &no_model };
+            assert_spans_inside(&name, &m, packages);
+            count += 1;
+        }
+    }
+    assert!(count >= 2000, "only {count} mutations ran");
+}
+
+#[test]
+fn issue_2_deep_nesting_is_an_error_not_a_crash() {
+    for open in ["(", "[", "{"] {
+        for depth in [10usize, 63, 64, 65, 500, 5000] {
+            let close = match open {
+                "(" => ")",
+                "[" => "]",
+                _ => "}",
+            };
+            let text = format!("let x = {}1{}\n", open.repeat(depth), close.repeat(depth));
+            assert_spans_inside("deep.imp", &text, &PackagePath::default());
+        }
+    }
+}
+
+#[test]
+fn issue_2_edge_inputs() {
+    for text in [
+        "",
+        "\n",
+        "#",
+        "# allow(",
+        "\"",
+        "robot",
+        "task t {",
+        "let = ",
+        "\u{feff}robot",
+    ] {
+        assert_spans_inside("edge.imp", text, &PackagePath::default());
+    }
+}
