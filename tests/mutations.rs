@@ -186,7 +186,7 @@ fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
         ament_prefix_path: Vec::new(),
     };
     let no_model = PackagePath::default();
-    let mut rng = StdRng::seed_from_u64(0x1_3a9_2026);
+    let mut rng = StdRng::seed_from_u64(0x13a9_2026);
     let mut count = 0;
     for (name, text) in scripts() {
         for i in 0..MUTATIONS_PER_SCRIPT {
