@@ -263,6 +263,16 @@ fn issue_2_imp_check_exit_codes_and_json() {
     }
     assert_eq!(d["file"], "tests/ui/err/unit-mismatch.imp");
     assert!(d["span"]["offset"].is_u64() && d["span"]["length"].is_u64());
+    let (code, _, err) = imp(&[
+        "check",
+        "--urdf",
+        "../shared/robots/baxter/baxter.urdf",
+        "tasks/singularity.imp",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    let (code, _, _) = imp(&["check", "--urdf", "no/such.urdf", "tasks/hello.imp"]);
+    assert_eq!(code, 2);
     let (code, _, _) = imp(&["check", "no/such/file.imp"]);
     assert_eq!(code, 2);
     let (code, _, _) = imp(&["check"]);

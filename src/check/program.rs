@@ -28,6 +28,41 @@ pub struct Program {
     pub task: Task,
 }
 
+impl Program {
+    /// The element called `name`.
+    pub fn element_id(&self, name: &str) -> Option<ElementId> {
+        self.elements
+            .iter()
+            .position(|e| e.name.node == name)
+            .map(ElementId)
+    }
+
+    /// The arm called `name`.
+    pub fn arm_id(&self, name: &str) -> Option<ArmId> {
+        self.robot
+            .arms
+            .iter()
+            .position(|a| a.name.node == name)
+            .map(ArmId)
+    }
+
+    /// The scene object called `name`.
+    pub fn object_id(&self, name: &str) -> Option<ObjectId> {
+        self.objects
+            .iter()
+            .position(|o| o.name.node == name)
+            .map(ObjectId)
+    }
+
+    /// The probe called `name`.
+    pub fn probe_id(&self, name: &str) -> Option<ProbeId> {
+        self.probes
+            .iter()
+            .position(|p| p.name.node == name)
+            .map(ProbeId)
+    }
+}
+
 /// The robot: where its URDF is, its arms and the control rate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Robot {

@@ -650,6 +650,23 @@ impl<'a> Resolver<'a> {
         }
     }
 
+    /// When `e` names a constant, points the diagnostics added since `n0` at its definition too.
+    fn note_origin(&mut self, e: &Spanned<Expr>, n0: usize) {
+        let Expr::Name(n) = &e.node else { return };
+        let Some((_, def)) = self.lets.get(n) else {
+            return;
+        };
+        let def = *def;
+        for d in self.diags.iter_mut().skip(n0) {
+            if d.labels.iter().all(|l| l.span != def) {
+                d.labels.push(crate::diagnostics::Label {
+                    span: def,
+                    message: format!("`{n}` is defined here"),
+                });
+            }
+        }
+    }
+
     /// Evaluates `e` without keeping its diagnostics (they come again when it is evaluated for real).
     fn peek(&mut self, e: &Spanned<Expr>) -> Value {
         let n = self.diags.len();
@@ -953,8 +970,16 @@ impl<'a> Resolver<'a> {
         self.push(d);
     }
 
-    /// A scalar of dimension `dim`, in SI.
+    /// A scalar of dimension `dim`, in SI; errors are reported.
     pub fn scalar(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<f64> {
+        let n0 = self.diags.len();
+        let r = self.scalar_inner(e, dim, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    /// A scalar of dimension `dim`, in SI.
+    fn scalar_inner(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<f64> {
         let v = self.eval(e);
         match v {
             Value::Num(q) if q.dim == dim => Some(q.v),
@@ -988,8 +1013,16 @@ impl<'a> Resolver<'a> {
         true
     }
 
-    /// A 3-vector of dimension `dim`.
+    /// A 3-vector of dimension `dim`; errors are reported.
     pub fn vec3(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<Vector3<f64>> {
+        let n0 = self.diags.len();
+        let r = self.vec3_inner(e, dim, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    /// A 3-vector of dimension `dim`.
+    fn vec3_inner(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<Vector3<f64>> {
         let v = self.eval(e);
         match v {
             Value::Vector(v) if v.len() == 3 => {
@@ -1036,7 +1069,21 @@ impl<'a> Resolver<'a> {
 
     /// A gain matrix of size `n` (a scalar for all axes, a vector for the diagonal, or a full
     /// matrix), with `dims(i)` the unit of diagonal entry `i`.
+    /// A gain matrix of size `n`; see [`Self::gain_inner`].
     fn gain(
+        &mut self,
+        e: &Spanned<Expr>,
+        n: usize,
+        dims: &dyn Fn(usize) -> Dim,
+        what: &str,
+    ) -> Option<DMatrix<f64>> {
+        let n0 = self.diags.len();
+        let r = self.gain_inner(e, n, dims, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    fn gain_inner(
         &mut self,
         e: &Spanned<Expr>,
         n: usize,

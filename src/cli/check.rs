@@ -33,6 +33,10 @@ pub struct CheckArgs {
 pub fn run(args: &CheckArgs) -> ExitCode {
     let mut all: Vec<Diagnostic> = Vec::new();
     let mut unreadable = false;
+    if let Some(u) = args.urdf.as_ref().filter(|u| !u.is_file()) {
+        eprintln!("error: --urdf `{}` is not a readable file", u.display());
+        return ExitCode::from(2);
+    }
     for f in &args.files {
         match std::fs::read_to_string(f) {
             Ok(text) => {
