@@ -67,7 +67,8 @@ fn issue_2_err_fixtures_match_snapshots() {
             .and_then(|s| s.to_str())
             .unwrap_or_default()
             .to_string();
-        let code = format!("imp::{stem}");
+        // `CODE.imp` or `CODE.variant.imp`.
+        let code = format!("imp::{}", stem.split('.').next().unwrap_or_default());
         assert!(
             r.diagnostics.iter().any(|d| d.code == code),
             "{rel} does not produce {code}:\n{}",

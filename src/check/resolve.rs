@@ -9,6 +9,7 @@ use super::value::{self, ArithError, Entity, Q, Value};
 use crate::diagnostics::Diagnostic;
 use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr, Item, Property, Stmt};
+pub use crate::syntax::names::closest;
 use nalgebra::{DMatrix, DVector, Matrix6, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 
@@ -178,6 +179,8 @@ impl<'a> Resolver<'a> {
                 self.lets.insert(l.name.node.clone(), (v, l.name.span));
             }
         }
+        let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
+        let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
         let robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
@@ -188,7 +191,9 @@ impl<'a> Resolver<'a> {
                     "expected a robot in this file",
                 )
                 .with_help("start with `robot NAME = urdf(\"package://...\") { arm left = chain(base -> left_gripper) }`");
-                self.push(d);
+                if !robot_broken {
+                    self.push(d);
+                }
                 Robot {
                     name: Spanned::new(String::new(), NO_SPAN),
                     urdf_candidates: Vec::new(),
@@ -232,7 +237,9 @@ impl<'a> Resolver<'a> {
                     "expected a task in this file",
                 )
                 .with_help("add `task NAME { phase NAME for 5 s { add ELEMENT } }`");
-                self.push(d);
+                if !task_broken {
+                    self.push(d);
+                }
                 Task {
                     name: Spanned::new(String::new(), NO_SPAN),
                     limits: Vec::new(),
@@ -3073,33 +3080,4 @@ fn quote_list(options: &[&str]) -> String {
         .map(|o| format!("`{o}`"))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// The candidate closest to `name` by edit distance, if it is close enough to be a typo.
-pub fn closest<'c>(name: &str, candidates: impl Iterator<Item = &'c str>) -> Option<&'c str> {
-    let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
-        let d = edit_distance(name, c);
-        if d <= (name.len().max(3) / 3).max(1)
-            && best.is_none_or(|(bd, bc)| d < bd || d == bd && c < bc)
-        {
-            best = Some((d, c));
-        }
-    }
-    best.map(|b| b.1)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
-                .min(prev[j + 1] + 1)
-                .min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }

@@ -10,8 +10,10 @@ pub type Name = Spanned<String>;
 pub struct Ast {
     pub items: Vec<Spanned<Item>>,
     pub allows: Vec<Allow>,
-    /// Names of items that failed to parse, so that uses of them are not reported again.
+    /// Names of items (and arms) that failed to parse, so that uses of them are not reported again.
     pub broken_names: Vec<String>,
+    /// Keywords (`robot`, `task`, ...) of items that failed to parse.
+    pub broken_kinds: Vec<String>,
 }
 
 /// A `# allow(imp::code)` comment: it silences `code` on the next line, or in the whole file

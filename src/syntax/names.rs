@@ -102,3 +102,57 @@ pub fn describe_found(src: &str, at: usize) -> (String, usize) {
         _ => (format!("`{}`", c.escape_default()), c.len_utf8()),
     }
 }
+
+/// The candidate closest to `name` by edit distance, if it is close enough to be a typo.
+pub fn closest<'c>(name: &str, candidates: impl Iterator<Item = &'c str>) -> Option<&'c str> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = edit_distance(name, c);
+        if d <= (name.len().max(3) / 3).max(1)
+            && best.is_none_or(|(bd, bc)| d < bd || d == bd && c < bc)
+        {
+            best = Some((d, c));
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// Edit distance counting insertions, deletions, substitutions and swaps of neighbours.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let (n, m) = (a.len(), b.len());
+    let mut d = vec![vec![0usize; m + 1]; n + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=n {
+        for j in 1..=m {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut v = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                v = v.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = v;
+        }
+    }
+    d[n][m]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggests_close_names_only() {
+        let words = ["move", "remove", "retune"];
+        assert_eq!(closest("mvoe", words.iter().copied()), Some("move"));
+        assert_eq!(closest("retun", words.iter().copied()), Some("retune"));
+        assert_eq!(closest("banana", words.iter().copied()), None);
+    }
+}

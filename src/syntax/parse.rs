@@ -36,6 +36,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut items = Vec::new();
     let mut broken_names = Vec::new();
+    let mut broken_kinds = Vec::new();
     if let Some(at) = too_deep(src) {
         diags.push(
             Diagnostic::error(
@@ -47,7 +48,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         );
         return (Ast::default(), diags);
     }
-    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS);
+    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS, ITEM_WORDS);
     if let Some(first) = pieces.first() {
         stray_text(
             src,
@@ -80,13 +81,22 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
                     items.push(task);
                     continue;
                 }
-                diags.push(syntax_diag(src, start, &e));
-                if let Some(name) = text.split_whitespace().nth(1) {
-                    let name: String = name
-                        .chars()
-                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                        .collect();
-                    broken_names.push(name);
+                diags.push(piece_diag(src, start, end, &e));
+                let words: Vec<&str> = text
+                    .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .filter(|w| !w.is_empty())
+                    .collect();
+                if let Some(kind) = words.first() {
+                    broken_kinds.push(kind.to_string());
+                }
+                if let Some(name) = words.get(1) {
+                    broken_names.push(name.to_string());
+                }
+                // Names declared inside the broken item: arms of a robot, objects of a scene.
+                for w in words.windows(2) {
+                    if w[0] == "arm" || matches!(w[0], "table" | "shoe" | "cloth" | "bar") {
+                        broken_names.push(w[1].to_string());
+                    }
                 }
             }
         }
@@ -101,6 +111,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
             items,
             allows,
             broken_names,
+            broken_kinds,
         },
         diags,
     )
@@ -158,8 +169,16 @@ fn stray_text(src: &str, start: usize, end: usize, expected: &str, diags: &mut V
 }
 
 /// Splits `src[start..end]` into pieces that each begin with one of `words` at bracket depth 0
-/// (outside strings and comments). Text before the first word is not part of any piece.
-pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Vec<(usize, usize)> {
+/// (outside strings and comments). A word of `resync` that is the first token on its line also
+/// starts a piece whatever the depth, so an unclosed bracket does not swallow the rest of the
+/// file. Text before the first word is not part of any piece.
+pub fn split_at_words(
+    src: &str,
+    start: usize,
+    end: usize,
+    words: &[&str],
+    resync: &[&str],
+) -> Vec<(usize, usize)> {
     let bytes = src.as_bytes();
     let mut starts = Vec::new();
     let mut depth: i32 = 0;
@@ -190,7 +209,16 @@ pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Ve
                     i += 1;
                 }
                 let prev_ok = s == start || !is_word(bytes[s - 1]) && bytes[s - 1] != b'.';
-                if depth == 0 && prev_ok && words.contains(&&src[s..i]) {
+                let word = &src[s..i];
+                let line_start = src[start..s]
+                    .bytes()
+                    .rev()
+                    .find(|b| *b != b' ' && *b != b'\t')
+                    .is_none_or(|b| b == b'\n');
+                if depth > 0 && line_start && resync.contains(&word) {
+                    depth = 0;
+                }
+                if depth == 0 && prev_ok && words.contains(&word) {
                     starts.push(s);
                 }
                 continue;
@@ -205,6 +233,16 @@ pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Ve
         out.push((s, trim_end(src, s, e)));
     }
     out
+}
+
+/// For recovery: the first `{` at depth 0 of a piece, and its last `}` if the piece ends with one.
+/// Taking the last brace (not the matching one) keeps a missing `{` inside the body from
+/// ending the body early.
+fn outer_braces(src: &str, start: usize, end: usize) -> Option<(usize, Option<usize>)> {
+    let (open, _) = body_braces(src, start, end)?;
+    let last = trim_end(src, start, end);
+    let close = (last > open + 1 && src.as_bytes()[last - 1] == b'}').then(|| last - 1);
+    Some((open, close))
 }
 
 /// The byte index of the first `{` at depth 0 in `src[start..end]`, and of its matching `}`.
@@ -275,7 +313,7 @@ fn recover_task(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<Item>> {
-    let (open, close) = body_braces(src, start, end)?;
+    let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_item, &mut buf, diags)?;
     let b = Builder { base: start };
@@ -294,7 +332,7 @@ fn recover_task(
                 .with_help("add a `}` at the end of the task"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS, &["phase"]);
     stray_text(
         src,
         open + 1,
@@ -315,7 +353,7 @@ fn recover_task(
                         }
                     }
                 }
-                Err(err) => diags.push(syntax_diag(src, s, &err)),
+                Err(err) => diags.push(piece_diag(src, s, e, &err)),
             }
             continue;
         }
@@ -329,7 +367,7 @@ fn recover_task(
                 if let Some(ph) = recover_phase(src, s, e, diags) {
                     task.phases.push(ph);
                 } else {
-                    diags.push(syntax_diag(src, s, &err));
+                    diags.push(piece_diag(src, s, e, &err));
                 }
             }
         }
@@ -346,7 +384,7 @@ fn recover_phase(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<PhaseDecl>> {
-    let (open, close) = body_braces(src, start, end)?;
+    let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_phase, &mut buf, diags)?;
     let mut phase = Builder { base: start }.phase(header);
@@ -358,7 +396,7 @@ fn recover_phase(
                 .with_help("add a `}` at the end of the phase"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS, STMT_WORDS);
     stray_text(
         src,
         open + 1,
@@ -375,7 +413,7 @@ fn recover_phase(
                     phase.node.stmts.push(Spanned::new(b.stmt(st), span));
                 }
             }
-            Err(err) => diags.push(syntax_diag(src, s, &err)),
+            Err(err) => diags.push(piece_diag(src, s, e, &err)),
         }
     }
     phase.span = Span::from_range(start..trim_end(src, start, end));
@@ -384,6 +422,79 @@ fn recover_phase(
 
 fn trim_end(src: &str, start: usize, end: usize) -> usize {
     start + src[start..end].trim_end().len()
+}
+
+/// The diagnostic for a piece `src[start..end]` that failed to parse: an unbalanced bracket if
+/// there is one (pest's message would point far from it), else the pest error.
+fn piece_diag(src: &str, start: usize, end: usize, e: &pest::error::Error<Rule>) -> Diagnostic {
+    bracket_problem(src, start, end).unwrap_or_else(|| syntax_diag(src, start, e))
+}
+
+/// An unclosed or mismatched bracket in `src[start..end]`, outside strings and comments.
+fn bracket_problem(src: &str, start: usize, end: usize) -> Option<Diagnostic> {
+    let bytes = src.as_bytes();
+    let mut stack: Vec<(u8, usize)> = Vec::new();
+    let mut i = start;
+    let closer = |o: u8| match o {
+        b'(' => b')',
+        b'[' => b']',
+        _ => b'}',
+    };
+    while i < end {
+        match bytes[i] {
+            b'#' => {
+                while i < end && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < end && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b @ (b'(' | b'[' | b'{') => stack.push((b, i)),
+            b @ (b')' | b']' | b'}') => match stack.pop() {
+                Some((o, _)) if closer(o) == b => {}
+                Some((o, at)) => {
+                    return Some(
+                        Diagnostic::error(
+                            SYNTAX_ERROR,
+                            format!("this `{}` is never closed", o as char),
+                        )
+                        .with_label(Span::from_range(at..at + 1), "opened here")
+                        .with_label(
+                            Span::from_range(i..i + 1),
+                            format!(
+                                "`{}` found here instead of `{}`",
+                                b as char,
+                                closer(o) as char
+                            ),
+                        )
+                        .with_help(format!("add the missing `{}`", closer(o) as char)),
+                    );
+                }
+                None => {
+                    return Some(
+                        Diagnostic::error(SYNTAX_ERROR, format!("unmatched `{}`", b as char))
+                            .with_label(Span::from_range(i..i + 1), "nothing to close here")
+                            .with_help("remove it, or add the opening bracket"),
+                    );
+                }
+            },
+            _ => {}
+        }
+        i += 1;
+    }
+    stack.pop().map(|(o, at)| {
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("this `{}` is never closed", o as char),
+        )
+        .with_label(Span::from_range(at..at + 1), "opened here")
+        .with_help(format!("add a `{}`", closer(o) as char))
+    })
 }
 
 /// Turns a pest error in a piece starting at `base` into a diagnostic with human rule names.
@@ -404,10 +515,24 @@ fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) -> Diagnost
         }
     }
     let (found, len) = describe_found(src, at);
+    let word = &src[at..at + len];
+    let suggestion = super::names::closest(
+        word,
+        ITEM_WORDS
+            .iter()
+            .chain(STMT_WORDS)
+            .chain(TASK_WORDS)
+            .copied(),
+    )
+    .filter(|s| *s != word);
     if expected == ["the end of the input"] {
+        let help = match suggestion {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => "each item, phase and statement starts with a keyword such as `element`, `phase`, `add` or `move`".to_string(),
+        };
         return Diagnostic::error(SYNTAX_ERROR, format!("unexpected {found}"))
             .with_label(Span::from_range(at..at + len), "not expected here")
-            .with_help("each item, phase and statement starts with a keyword such as `element`, `phase`, `add` or `move`");
+            .with_help(help);
     }
     let want = match expected.len() {
         0 => "something else".to_string(),
@@ -418,8 +543,13 @@ fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) -> Diagnost
             format!("{} or {}", rest.join(", "), last)
         }
     };
-    Diagnostic::error(SYNTAX_ERROR, format!("expected {want}, found {found}"))
-        .with_label(Span::from_range(at..at + len), format!("expected {want}"))
+    let d = Diagnostic::error(SYNTAX_ERROR, format!("expected {want}, found {found}"))
+        .with_label(Span::from_range(at..at + len), format!("expected {want}"));
+    if word == "," {
+        d.with_help("commas only separate list entries and arguments; put properties and statements on their own lines or separate them with spaces")
+    } else {
+        d
+    }
 }
 
 /// Finds `# allow(imp::a, imp::b)` comments. Those before the first item apply to the file.
