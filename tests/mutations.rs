@@ -231,3 +231,24 @@ fn issue_2_edge_inputs() {
         assert_spans_inside("edge.imp", text, &PackagePath::default());
     }
 }
+
+#[test]
+fn issue_2_long_and_deep_expressions_do_not_overflow_the_stack() {
+    let chain = |n: usize| vec!["1 m"; n].join(" + ");
+    let negs = |n: usize| format!("{}1", "- ".repeat(n));
+    let mut inputs = vec![
+        format!("let x = {}\n", chain(10)),
+        format!("let x = {}\n", chain(100_000)),
+        format!("let x = {}\n", negs(100_000)),
+        format!("let x = {}\n", "1 * ".repeat(50_000) + "1"),
+    ];
+    // As deep and as long as allowed at every level.
+    let mut e = chain(30);
+    for _ in 0..31 {
+        e = format!("({e}) + {}", chain(30));
+    }
+    inputs.push(format!("let x = {e}\n"));
+    for text in &inputs {
+        assert_spans_inside("long.imp", text, &PackagePath::default());
+    }
+}

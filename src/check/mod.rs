@@ -70,8 +70,29 @@ pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> 
     )
 }
 
+/// Stack for the checking thread: parsing and evaluation recurse once per nesting level and per
+/// operator, and debug builds use large frames. The limits in `syntax::parse` bound the depth;
+/// this makes sure the bound fits. (Only reserved address space; pages are used as touched.)
+const CHECK_STACK_BYTES: usize = 256 << 20;
+
 /// Checks `source` with explicit options.
 pub fn check_with(source: &str, opts: &CheckOptions) -> CheckResult {
+    std::thread::scope(|s| {
+        match std::thread::Builder::new()
+            .name("imp-check".into())
+            .stack_size(CHECK_STACK_BYTES)
+            .spawn_scoped(s, || check_here(source, opts))
+        {
+            Ok(h) => match h.join() {
+                Ok(r) => r,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            Err(_) => check_here(source, opts),
+        }
+    })
+}
+
+fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
     let (ast, mut diags) = crate::syntax::parse(source);
     let model = load_model(&ast, opts, &mut diags);
     let mut r = resolve::Resolver::new(model.as_ref());

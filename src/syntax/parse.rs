@@ -71,6 +71,10 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         match ImpParser::parse(Rule::single_item, text) {
             Ok(mut pairs) => {
                 if let Some(item) = pairs.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&item, start) {
+                        diags.push(d);
+                        continue;
+                    }
                     let b = Builder { base: start };
                     items.push(b.item(item));
                 }
@@ -118,7 +122,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
 }
 
 /// Deepest bracket nesting the parser accepts (pest recurses once per level).
-pub const MAX_DEPTH: usize = 64;
+pub const MAX_DEPTH: usize = 32;
 
 /// The offset of the first bracket nested deeper than [`MAX_DEPTH`], if any.
 fn too_deep(src: &str) -> Option<usize> {
@@ -136,6 +140,31 @@ fn too_deep(src: &str) -> Option<usize> {
         }
     }
     None
+}
+
+/// Most operands, operators and signs one expression may have: trees are walked recursively
+/// later, so their depth is bounded here (together with [`MAX_DEPTH`]).
+pub const MAX_TERMS: usize = 64;
+
+/// An error if some expression in `p` has more than [`MAX_TERMS`] parts.
+fn oversized(p: &Pair<Rule>, base: usize) -> Option<Diagnostic> {
+    let big = p
+        .clone()
+        .into_inner()
+        .flatten()
+        .find(|q| q.as_rule() == Rule::expr && q.clone().into_inner().count() > MAX_TERMS)?;
+    let s = big.as_span();
+    Some(
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("this expression has more than {MAX_TERMS} parts"),
+        )
+        .with_label(
+            Span::from_range(base + s.start()..base + s.end()),
+            "too long",
+        )
+        .with_help("split it into `let` constants"),
+    )
 }
 
 /// Reports non-blank text between `start` and `end` that belongs to no piece.
@@ -346,6 +375,10 @@ fn recover_task(
             match ImpParser::parse(Rule::single_stmt, text) {
                 Ok(mut p) => {
                     if let Some(stmt) = p.next().and_then(|p| p.into_inner().next()) {
+                        if let Some(d) = oversized(&stmt, s) {
+                            diags.push(d);
+                            continue;
+                        }
                         let b = Builder { base: s };
                         let span = b.span(&stmt);
                         if let Stmt::Limit(l) = b.stmt(stmt) {
@@ -360,6 +393,10 @@ fn recover_task(
         match ImpParser::parse(Rule::single_phase, text) {
             Ok(mut p) => {
                 if let Some(ph) = p.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&ph, s) {
+                        diags.push(d);
+                        continue;
+                    }
                     task.phases.push(Builder { base: s }.phase(ph));
                 }
             }
@@ -387,6 +424,10 @@ fn recover_phase(
     let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_phase, &mut buf, diags)?;
+    if let Some(d) = oversized(&header, start) {
+        diags.push(d);
+        return None;
+    }
     let mut phase = Builder { base: start }.phase(header);
     let body_end = close.unwrap_or(end);
     if close.is_none() {
@@ -408,6 +449,10 @@ fn recover_phase(
         match ImpParser::parse(Rule::single_stmt, &src[s..e]) {
             Ok(mut p) => {
                 if let Some(st) = p.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&st, s) {
+                        diags.push(d);
+                        continue;
+                    }
                     let b = Builder { base: s };
                     let span = b.span(&st);
                     phase.node.stmts.push(Spanned::new(b.stmt(st), span));
