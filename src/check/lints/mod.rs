@@ -10,6 +10,7 @@ pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
 pub mod gain_jump;
+pub mod inactive_element;
 pub mod indefinite_stiffness;
 pub mod invalid_value;
 pub mod missing_item;
@@ -65,6 +66,7 @@ pub const ALL: &[&Lint] = &[
     &gain_jump::LINT,
     &reference_jump::LINT,
     &near_unstable::LINT,
+    &inactive_element::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -82,6 +84,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     gain_jump::run(cx, out);
     reference_jump::run(cx, out);
     near_unstable::run(cx, out);
+    inactive_element::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -135,6 +138,6 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 21);
+        assert_eq!(ALL.len(), 22);
     }
 }
