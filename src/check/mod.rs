@@ -70,12 +70,33 @@ pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> 
     )
 }
 
+/// Stack for the checking thread: parsing and evaluation recurse once per nesting level and per
+/// operator, and debug builds use large frames. The limits in `syntax::parse` bound the depth;
+/// this makes sure the bound fits. (Only reserved address space; pages are used as touched.)
+const CHECK_STACK_BYTES: usize = 256 << 20;
+
 /// Checks `source` with explicit options.
 pub fn check_with(source: &str, opts: &CheckOptions) -> CheckResult {
+    std::thread::scope(|s| {
+        match std::thread::Builder::new()
+            .name("imp-check".into())
+            .stack_size(CHECK_STACK_BYTES)
+            .spawn_scoped(s, || check_here(source, opts))
+        {
+            Ok(h) => match h.join() {
+                Ok(r) => r,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            Err(_) => check_here(source, opts),
+        }
+    })
+}
+
+fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
     let (ast, mut diags) = crate::syntax::parse(source);
     let model = load_model(&ast, opts, &mut diags);
     let mut r = resolve::Resolver::new(model.as_ref());
-    let program = r.program(&ast, source.len());
+    let program = r.program(&ast, source.chars().next().map_or(0, char::len_utf8));
     diags.append(&mut r.diags);
     let cx = lints::LintContext {
         program: &program,
@@ -110,14 +131,14 @@ fn load_model(
         .reduce(Span::join)
         .unwrap_or(robot.name.span);
     let mut tried = Vec::new();
-    let candidates: Vec<PathBuf> = match &opts.urdf_override {
-        Some(p) => vec![p.clone()],
+    let candidates: Vec<(PathBuf, String)> = match &opts.urdf_override {
+        Some(p) => vec![(p.clone(), p.display().to_string())],
         None => robot
             .sources
             .iter()
             .filter_map(
                 |s| match opts.packages.resolve(&s.node, opts.base_dir.as_deref()) {
-                    Ok(p) => Some(p),
+                    Ok(p) => Some((p, s.node.clone())),
                     Err(e) => {
                         tried.push(format!("`{}`: {e}", s.node));
                         None
@@ -126,8 +147,8 @@ fn load_model(
             )
             .collect(),
     };
-    for path in candidates {
-        match ModelInfo::load(&path) {
+    for (path, source) in candidates {
+        match ModelInfo::load(&path, &source) {
             Ok(m) => return Some(m),
             Err(e) => tried.push(format!("`{}`: {e}", path.display())),
         }
@@ -148,7 +169,8 @@ fn load_model(
     None
 }
 
-/// Attaches the source, clamps spans into it and drops warnings silenced by `# allow(code)`.
+/// Attaches the source and drops warnings silenced by `# allow(code)`. Spans are left as
+/// produced (tests check that they lie inside the file).
 fn finish(
     diags: Vec<Diagnostic>,
     allows: &[crate::syntax::ast::Allow],
@@ -168,11 +190,6 @@ fn finish(
                     && (a.file_wide || line.is_some_and(|l| a.line + 1 == l || a.line == l))
             })
         })
-        .map(|mut d| {
-            for l in &mut d.labels {
-                l.span = l.span.clamp_to(src.text.len());
-            }
-            d.with_source(src.clone())
-        })
+        .map(|d| d.with_source(src.clone()))
         .collect()
 }

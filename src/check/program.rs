@@ -28,6 +28,41 @@ pub struct Program {
     pub task: Task,
 }
 
+impl Program {
+    /// The element called `name`.
+    pub fn element_id(&self, name: &str) -> Option<ElementId> {
+        self.elements
+            .iter()
+            .position(|e| e.name.node == name)
+            .map(ElementId)
+    }
+
+    /// The arm called `name`.
+    pub fn arm_id(&self, name: &str) -> Option<ArmId> {
+        self.robot
+            .arms
+            .iter()
+            .position(|a| a.name.node == name)
+            .map(ArmId)
+    }
+
+    /// The scene object called `name`.
+    pub fn object_id(&self, name: &str) -> Option<ObjectId> {
+        self.objects
+            .iter()
+            .position(|o| o.name.node == name)
+            .map(ObjectId)
+    }
+
+    /// The probe called `name`.
+    pub fn probe_id(&self, name: &str) -> Option<ProbeId> {
+        self.probes
+            .iter()
+            .position(|p| p.name.node == name)
+            .map(ProbeId)
+    }
+}
+
 /// The robot: where its URDF is, its arms and the control rate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Robot {
@@ -91,11 +126,13 @@ pub enum ObjectKind {
         grid: [usize; 2],
         mass: f64,
     },
-    /// A rigid bar bolting the tips of two arms together.
+    /// A rigid bar bolting the tips of two arms together, from the start of phase
+    /// `attach_phase` on (index into [`Task::phases`]; `None`: from the start of the task).
     Bar {
         between: [ArmId; 2],
         mass: f64,
         length: f64,
+        attach_phase: Option<usize>,
     },
 }
 
@@ -505,6 +542,8 @@ pub struct Motion {
 pub enum MoveTarget {
     /// To a reference (absolute pose, object point, offset from start...).
     To(PoseRef),
+    /// To a position (m, base frame), keeping the reference's orientation.
+    Position(Vector3<f64>),
     /// By a translation from where the reference is, m.
     By(Vector3<f64>),
     /// Through absolute positions in order, m.

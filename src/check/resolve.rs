@@ -9,6 +9,7 @@ use super::value::{self, ArithError, Entity, Q, Value};
 use crate::diagnostics::Diagnostic;
 use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr, Item, Property, Stmt};
+pub use crate::syntax::names::closest;
 use nalgebra::{DMatrix, DVector, Matrix6, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 
@@ -31,6 +32,10 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Names of items that did not parse: uses of them are not reported.
+    broken: Vec<String>,
+    /// Bars bolted from a named phase: (object index, phase name).
+    bar_phases: Vec<(usize, Spanned<String>)>,
 }
 
 fn report(
@@ -53,6 +58,8 @@ impl<'a> Resolver<'a> {
             names: HashMap::new(),
             lets: HashMap::new(),
             dof: Vec::new(),
+            bar_phases: Vec::new(),
+            broken: Vec::new(),
         }
     }
 
@@ -80,8 +87,11 @@ impl<'a> Resolver<'a> {
     }
 
     /// Resolves a whole script.
-    pub fn program(&mut self, ast: &ast::Ast, src_len: usize) -> Program {
-        let whole = Span::from_range(0..src_len.min(1));
+    /// Resolves a whole script; `first_char_len` is the byte length of its first character
+    /// (where file-level problems are shown).
+    pub fn program(&mut self, ast: &ast::Ast, first_char_len: usize) -> Program {
+        self.broken = ast.broken_names.clone();
+        let whole = Span::from_range(0..first_char_len);
         // Pass 1: declare every name so that items may refer to later ones.
         let mut robots = Vec::new();
         let mut tasks = Vec::new();
@@ -169,6 +179,8 @@ impl<'a> Resolver<'a> {
                 self.lets.insert(l.name.node.clone(), (v, l.name.span));
             }
         }
+        let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
+        let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
         let robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
@@ -179,7 +191,9 @@ impl<'a> Resolver<'a> {
                     "expected a robot in this file",
                 )
                 .with_help("start with `robot NAME = urdf(\"package://...\") { arm left = chain(base -> left_gripper) }`");
-                self.push(d);
+                if !robot_broken {
+                    self.push(d);
+                }
                 Robot {
                     name: Spanned::new(String::new(), NO_SPAN),
                     urdf_candidates: Vec::new(),
@@ -223,7 +237,9 @@ impl<'a> Resolver<'a> {
                     "expected a task in this file",
                 )
                 .with_help("add `task NAME { phase NAME for 5 s { add ELEMENT } }`");
-                self.push(d);
+                if !task_broken {
+                    self.push(d);
+                }
                 Task {
                     name: Spanned::new(String::new(), NO_SPAN),
                     limits: Vec::new(),
@@ -231,6 +247,28 @@ impl<'a> Resolver<'a> {
                 }
             }
         };
+        for (obj, name) in std::mem::take(&mut self.bar_phases) {
+            match task.phases.iter().position(|ph| ph.name.node == name.node) {
+                Some(i) => {
+                    if let Some(SceneObject {
+                        kind: ObjectKind::Bar { attach_phase, .. },
+                        ..
+                    }) = objects.get_mut(obj)
+                    {
+                        *attach_phase = Some(i);
+                    }
+                }
+                None => {
+                    let d = report(
+                        &lints::unknown_name::LINT,
+                        name.span,
+                        format!("there is no phase `{}`", name.node),
+                        "not a phase of the task",
+                    );
+                    self.push(d);
+                }
+            }
+        }
         Program {
             robot,
             objects,
@@ -265,7 +303,7 @@ impl<'a> Resolver<'a> {
             format!(
                 "arm `{arm}`: frame {} is not in the URDF `{}`",
                 names.join(" | "),
-                model.path.display()
+                model.source
             ),
             "no such link",
         );
@@ -362,6 +400,9 @@ impl<'a> Resolver<'a> {
     // ------------------------------------------------------------ evaluation
 
     fn unknown_name(&mut self, name: &str, span: Span) {
+        if self.broken.iter().any(|b| b == name) {
+            return;
+        }
         let candidates: Vec<&str> = self
             .names
             .keys()
@@ -460,8 +501,11 @@ impl<'a> Resolver<'a> {
                     );
                     self.push(d);
                     Value::Bad
-                } else if vals.iter().all(|v| matches!(v, Value::Vector(_))) {
-                    // `[[..], [..]]`: a matrix given row by row.
+                } else if vals
+                    .iter()
+                    .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
+                {
+                    // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
                     self.matrix_rows(&vals, e.span)
                 } else {
                     Value::List(vals)
@@ -571,8 +615,71 @@ impl<'a> Resolver<'a> {
                     }
                 }
             }
-            Expr::Call { callee, args } => self.call(callee, args, e.span),
+            Expr::Call { callee, args, unit } => {
+                let v = self.call(callee, args, e.span);
+                if unit.is_none() || matches!(v, Value::Bad) {
+                    return v;
+                }
+                let (scale, dim) = self.unit_of(unit);
+                let already = match &v {
+                    Value::Num(q) => !q.dim.is_none(),
+                    Value::Vector(x) | Value::Matrix(_, x) => x.iter().any(|q| !q.dim.is_none()),
+                    _ => false,
+                };
+                if already {
+                    let d = report(
+                        &lints::unit_mismatch::LINT,
+                        e.span,
+                        "these values have units of their own and a unit after them",
+                        "unit given twice",
+                    )
+                    .with_help("write the unit once: after the call, or on every entry");
+                    self.push(d);
+                    return Value::Bad;
+                }
+                match value::mul(&v, &Value::Num(Q { v: scale, dim }), false) {
+                    Ok(x) => x,
+                    Err(_) => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            e.span,
+                            format!(
+                                "only numbers, vectors and matrices take a unit, found {}",
+                                v.describe()
+                            ),
+                            "cannot have a unit",
+                        );
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
         }
+    }
+
+    /// When `e` names a constant, points the diagnostics added since `n0` at its definition too.
+    fn note_origin(&mut self, e: &Spanned<Expr>, n0: usize) {
+        let Expr::Name(n) = &e.node else { return };
+        let Some((_, def)) = self.lets.get(n) else {
+            return;
+        };
+        let def = *def;
+        for d in self.diags.iter_mut().skip(n0) {
+            if d.labels.iter().all(|l| l.span != def) {
+                d.labels.push(crate::diagnostics::Label {
+                    span: def,
+                    message: format!("`{n}` is defined here"),
+                });
+            }
+        }
+    }
+
+    /// Evaluates `e` without keeping its diagnostics (they come again when it is evaluated for real).
+    fn peek(&mut self, e: &Spanned<Expr>) -> Value {
+        let n = self.diags.len();
+        let v = self.eval(e);
+        self.diags.truncate(n);
+        v
     }
 
     fn matrix_rows(&mut self, rows: &[Value], span: Span) -> Value {
@@ -870,11 +977,21 @@ impl<'a> Resolver<'a> {
         self.push(d);
     }
 
-    /// A scalar of dimension `dim`, in SI.
+    /// A scalar of dimension `dim`, in SI; errors are reported.
     pub fn scalar(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<f64> {
+        let n0 = self.diags.len();
+        let r = self.scalar_inner(e, dim, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    /// A scalar of dimension `dim`, in SI.
+    fn scalar_inner(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<f64> {
         let v = self.eval(e);
         match v {
             Value::Num(q) if q.dim == dim => Some(q.v),
+            // Zero is zero in any unit.
+            Value::Num(q) if q.v == 0.0 && q.dim.is_none() => Some(0.0),
             Value::Num(q) => {
                 self.dim_error(e.span, dim, q.dim, what);
                 None
@@ -903,8 +1020,16 @@ impl<'a> Resolver<'a> {
         true
     }
 
-    /// A 3-vector of dimension `dim`.
+    /// A 3-vector of dimension `dim`; errors are reported.
     pub fn vec3(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<Vector3<f64>> {
+        let n0 = self.diags.len();
+        let r = self.vec3_inner(e, dim, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    /// A 3-vector of dimension `dim`.
+    fn vec3_inner(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str) -> Option<Vector3<f64>> {
         let v = self.eval(e);
         match v {
             Value::Vector(v) if v.len() == 3 => {
@@ -951,7 +1076,21 @@ impl<'a> Resolver<'a> {
 
     /// A gain matrix of size `n` (a scalar for all axes, a vector for the diagonal, or a full
     /// matrix), with `dims(i)` the unit of diagonal entry `i`.
+    /// A gain matrix of size `n`; see [`Self::gain_inner`].
     fn gain(
+        &mut self,
+        e: &Spanned<Expr>,
+        n: usize,
+        dims: &dyn Fn(usize) -> Dim,
+        what: &str,
+    ) -> Option<DMatrix<f64>> {
+        let n0 = self.diags.len();
+        let r = self.gain_inner(e, n, dims, what);
+        self.note_origin(e, n0);
+        r
+    }
+
+    fn gain_inner(
         &mut self,
         e: &Spanned<Expr>,
         n: usize,
@@ -1089,7 +1228,7 @@ impl<'a> Resolver<'a> {
             return *n;
         }
         // No model: take the length of this value.
-        let n = match self.eval(e) {
+        let n = match self.peek(e) {
             Value::Vector(v) => v.len(),
             Value::Matrix(n, _) => n,
             _ => 0,
@@ -1429,7 +1568,23 @@ impl<'a> Resolver<'a> {
                 }
             }
             "bar" => {
-                let p = self.props(&o.props, &["between", "mass", "length"], &owner);
+                let p = self.props(&o.props, &["between", "mass", "length", "from"], &owner);
+                if let Some(x) = p.get("from") {
+                    match &x.value.node {
+                        Expr::Name(n) => self
+                            .bar_phases
+                            .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
+                        _ => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                x.value.span,
+                                "`from` takes the name of a phase",
+                                "not a phase name",
+                            );
+                            self.push(d);
+                        }
+                    }
+                }
                 let mut between = [ArmId(0), ArmId(0)];
                 if let Some(x) = self.require(&p, "between", &owner, o.name.span, "[left, right]") {
                     match self.eval(&x.value) {
@@ -1469,6 +1624,7 @@ impl<'a> Resolver<'a> {
                     between,
                     mass,
                     length,
+                    attach_phase: None,
                 }
             }
             other => {
@@ -1940,7 +2096,7 @@ impl<'a> Resolver<'a> {
         rot: Dim,
         what: &str,
     ) -> Option<DMatrix<f64>> {
-        let n = match self.eval(e) {
+        let n = match self.peek(e) {
             Value::Vector(v) => v.len(),
             Value::Matrix(n, _) => n,
             Value::Num(q) if q.dim == rot => {
@@ -1977,7 +2133,7 @@ impl<'a> Resolver<'a> {
                             let d = report(
                                 &lints::unknown_frame::LINT,
                                 span,
-                                format!("frame `{s}` is not in the URDF `{}`", m.path.display()),
+                                format!("frame `{s}` is not in the URDF `{}`", m.source),
                                 "no such link",
                             );
                             self.push(d);
@@ -2043,7 +2199,7 @@ impl<'a> Resolver<'a> {
             _ => (&p.value, None),
         };
         let kind = match &call.node {
-            Expr::Call { callee, args } => match callee.node.as_str() {
+            Expr::Call { callee, args, .. } => match callee.node.as_str() {
                 "contact_force" if args.len() == 2 => {
                     let a = self.object_of(&args[0]);
                     let b = self.object_of(&args[1]);
@@ -2227,12 +2383,13 @@ impl<'a> Resolver<'a> {
         objects: &[SceneObject],
         probes: &[Probe],
     ) -> Phase {
+        // An invalid value still counts as given (the error is reported; lints should not pile on).
         let duration = self
             .once(&ph.duration, "for")
-            .and_then(|e| self.duration(e, "phase duration"));
+            .map(|e| self.duration(e, "phase duration").unwrap_or(0.0));
         let timeout = self
             .once(&ph.timeout, "timeout")
-            .and_then(|e| self.duration(e, "timeout"));
+            .map(|e| self.duration(e, "timeout").unwrap_or(0.0));
         for extra in ph.until.iter().skip(1) {
             let d = report(
                 &lints::duplicate_name::LINT,
@@ -2243,10 +2400,10 @@ impl<'a> Resolver<'a> {
             .with_help("join conditions with `or`");
             self.push(d);
         }
-        let until = ph
-            .until
-            .first()
-            .and_then(|c| self.condition(c, probes).map(|x| Spanned::new(x, c.span)));
+        let until = ph.until.first().map(|c| {
+            let cond = self.condition(c, probes).unwrap_or(Condition::Time(0.0));
+            Spanned::new(cond, c.span)
+        });
         let mut actions = Vec::new();
         for st in &ph.stmts {
             for a in self.stmt(&st.node, st.span, robot, elements, objects) {
@@ -2273,7 +2430,7 @@ impl<'a> Resolver<'a> {
                 Some(Condition::Any(v))
             }
             ast::Condition::Test(e) => match &e.node {
-                Expr::Call { callee, args } if callee.node == "settled" && !args.is_empty() => {
+                Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
                     let el = self.element_expr(&args[0])?;
                     let within = match args.get(1) {
                         Some(a) => self.scalar(a, Dim::LENGTH, "settled tolerance")?,
@@ -2311,7 +2468,9 @@ impl<'a> Resolver<'a> {
                         }
                         Some(Condition::Time(self.duration(rhs, "time")?))
                     }
-                    Expr::Call { callee, args } if callee.node == "distance" && args.len() == 1 => {
+                    Expr::Call { callee, args, .. }
+                        if callee.node == "distance" && args.len() == 1 =>
+                    {
                         let el = self.element_expr(&args[0])?;
                         if above {
                             let d = report(
@@ -2436,7 +2595,7 @@ impl<'a> Resolver<'a> {
             return None;
         };
         let target = match &on.node {
-            Expr::Call { callee, args } if callee.node == "sum" && args.len() == 1 => {
+            Expr::Call { callee, args, .. } if callee.node == "sum" && args.len() == 1 => {
                 LimitTarget::Sum(self.arm_of(&args[0])?)
             }
             _ => match self.eval(on) {
@@ -2664,28 +2823,17 @@ impl<'a> Resolver<'a> {
                             .vec3(value, Dim::LENGTH, "move offset")
                             .map(MoveTarget::By),
                         (ast::MoveKind::To, false) => {
-                            self.pose_ref(value, "move target").map(MoveTarget::To)
+                            if matches!(self.peek(value), Value::Vector(_)) {
+                                self.vec3(value, Dim::LENGTH, "move target")
+                                    .map(MoveTarget::Position)
+                            } else {
+                                self.pose_ref(value, "move target").map(MoveTarget::To)
+                            }
                         }
-                        (ast::MoveKind::Through, false) => match self.eval(value) {
-                            Value::Matrix(3, data) => Some(MoveTarget::Through(
-                                (0..3)
-                                    .map(|r| Value::as_vec3(&data[r * 3..r * 3 + 3]))
-                                    .collect(),
-                            )),
-                            Value::Vector(v) if v.len() == 3 => {
-                                Some(MoveTarget::Through(vec![Value::as_vec3(&v)]))
-                            }
-                            Value::List(_) | Value::Matrix(..) => self.waypoints(value),
-                            other => {
-                                self.expected(
-                                    value.span,
-                                    "waypoints",
-                                    "a list of positions `[[x, y, z] m, ...]`",
-                                    &other,
-                                );
-                                None
-                            }
-                        },
+                        (ast::MoveKind::Through, false) => {
+                            let v = self.eval(value);
+                            self.waypoints(v, value.span)
+                        }
                         (ast::MoveKind::To, true) => {
                             let n = elements[el.0]
                                 .arm()
@@ -2873,20 +3021,54 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    fn waypoints(&mut self, value: &Spanned<Expr>) -> Option<MoveTarget> {
-        let Expr::Vector { items, unit: None } = &value.node else {
-            let v = self.eval(value);
-            self.expected(
-                value.span,
-                "waypoints",
-                "a list of positions `[[x, y, z] m, ...]`",
-                &v,
-            );
-            return None;
+    fn waypoints(&mut self, v: Value, span: Span) -> Option<MoveTarget> {
+        let rows: Vec<Vec<Q>> = match v {
+            Value::Matrix(n, data) => data.chunks(n.max(1)).map(<[Q]>::to_vec).collect(),
+            Value::List(items) => {
+                let mut rows = Vec::new();
+                for it in items {
+                    match it {
+                        Value::Vector(r) => rows.push(r),
+                        other => {
+                            self.expected(
+                                span,
+                                "waypoints",
+                                "a list of positions `[[x, y, z] m, ...]`",
+                                &other,
+                            );
+                            return None;
+                        }
+                    }
+                }
+                rows
+            }
+            Value::Vector(r) => vec![r],
+            other => {
+                self.expected(
+                    span,
+                    "waypoints",
+                    "a list of positions `[[x, y, z] m, ...]`",
+                    &other,
+                );
+                return None;
+            }
         };
-        let mut pts = Vec::new();
-        for it in items {
-            pts.push(self.vec3(it, Dim::LENGTH, "waypoint")?);
+        let mut pts = Vec::with_capacity(rows.len());
+        for r in rows {
+            if r.len() != 3 {
+                let d = report(
+                    &lints::wrong_length::LINT,
+                    span,
+                    format!("a waypoint has 3 entries (x, y, z), found {}", r.len()),
+                    "not a position",
+                );
+                self.push(d);
+                return None;
+            }
+            if !self.check_entries(span, &r, &|_| Dim::LENGTH, "waypoint") {
+                return None;
+            }
+            pts.push(Value::as_vec3(&r));
         }
         Some(MoveTarget::Through(pts))
     }
@@ -2898,33 +3080,4 @@ fn quote_list(options: &[&str]) -> String {
         .map(|o| format!("`{o}`"))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// The candidate closest to `name` by edit distance, if it is close enough to be a typo.
-pub fn closest<'c>(name: &str, candidates: impl Iterator<Item = &'c str>) -> Option<&'c str> {
-    let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
-        let d = edit_distance(name, c);
-        if d <= (name.len().max(3) / 3).max(1)
-            && best.is_none_or(|(bd, bc)| d < bd || d == bd && c < bc)
-        {
-            best = Some((d, c));
-        }
-    }
-    best.map(|b| b.1)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
-                .min(prev[j + 1] + 1)
-                .min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }

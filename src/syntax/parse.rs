@@ -35,6 +35,8 @@ const STMT_WORDS: &[&str] = &[
 pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut items = Vec::new();
+    let mut broken_names = Vec::new();
+    let mut broken_kinds = Vec::new();
     if let Some(at) = too_deep(src) {
         diags.push(
             Diagnostic::error(
@@ -46,7 +48,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         );
         return (Ast::default(), diags);
     }
-    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS);
+    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS, ITEM_WORDS);
     if let Some(first) = pieces.first() {
         stray_text(
             src,
@@ -69,6 +71,10 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         match ImpParser::parse(Rule::single_item, text) {
             Ok(mut pairs) => {
                 if let Some(item) = pairs.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&item, start) {
+                        diags.push(d);
+                        continue;
+                    }
                     let b = Builder { base: start };
                     items.push(b.item(item));
                 }
@@ -79,7 +85,23 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
                     items.push(task);
                     continue;
                 }
-                diags.push(syntax_diag(src, start, &e));
+                diags.push(piece_diag(src, start, end, &e));
+                let words: Vec<&str> = text
+                    .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .filter(|w| !w.is_empty())
+                    .collect();
+                if let Some(kind) = words.first() {
+                    broken_kinds.push(kind.to_string());
+                }
+                if let Some(name) = words.get(1) {
+                    broken_names.push(name.to_string());
+                }
+                // Names declared inside the broken item: arms of a robot, objects of a scene.
+                for w in words.windows(2) {
+                    if w[0] == "arm" || matches!(w[0], "table" | "shoe" | "cloth" | "bar") {
+                        broken_names.push(w[1].to_string());
+                    }
+                }
             }
         }
     }
@@ -88,11 +110,19 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         .map(|i: &Spanned<Item>| crate::span::line_col(src, i.span.start as usize).0)
         .unwrap_or(usize::MAX);
     let allows = find_allows(src, first_item_line);
-    (Ast { items, allows }, diags)
+    (
+        Ast {
+            items,
+            allows,
+            broken_names,
+            broken_kinds,
+        },
+        diags,
+    )
 }
 
 /// Deepest bracket nesting the parser accepts (pest recurses once per level).
-pub const MAX_DEPTH: usize = 64;
+pub const MAX_DEPTH: usize = 32;
 
 /// The offset of the first bracket nested deeper than [`MAX_DEPTH`], if any.
 fn too_deep(src: &str) -> Option<usize> {
@@ -110,6 +140,31 @@ fn too_deep(src: &str) -> Option<usize> {
         }
     }
     None
+}
+
+/// Most operands, operators and signs one expression may have: trees are walked recursively
+/// later, so their depth is bounded here (together with [`MAX_DEPTH`]).
+pub const MAX_TERMS: usize = 64;
+
+/// An error if some expression in `p` has more than [`MAX_TERMS`] parts.
+fn oversized(p: &Pair<Rule>, base: usize) -> Option<Diagnostic> {
+    let big = p
+        .clone()
+        .into_inner()
+        .flatten()
+        .find(|q| q.as_rule() == Rule::expr && q.clone().into_inner().count() > MAX_TERMS)?;
+    let s = big.as_span();
+    Some(
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("this expression has more than {MAX_TERMS} parts"),
+        )
+        .with_label(
+            Span::from_range(base + s.start()..base + s.end()),
+            "too long",
+        )
+        .with_help("split it into `let` constants"),
+    )
 }
 
 /// Reports non-blank text between `start` and `end` that belongs to no piece.
@@ -143,8 +198,16 @@ fn stray_text(src: &str, start: usize, end: usize, expected: &str, diags: &mut V
 }
 
 /// Splits `src[start..end]` into pieces that each begin with one of `words` at bracket depth 0
-/// (outside strings and comments). Text before the first word is not part of any piece.
-pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Vec<(usize, usize)> {
+/// (outside strings and comments). A word of `resync` that is the first token on its line also
+/// starts a piece whatever the depth, so an unclosed bracket does not swallow the rest of the
+/// file. Text before the first word is not part of any piece.
+pub fn split_at_words(
+    src: &str,
+    start: usize,
+    end: usize,
+    words: &[&str],
+    resync: &[&str],
+) -> Vec<(usize, usize)> {
     let bytes = src.as_bytes();
     let mut starts = Vec::new();
     let mut depth: i32 = 0;
@@ -175,7 +238,16 @@ pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Ve
                     i += 1;
                 }
                 let prev_ok = s == start || !is_word(bytes[s - 1]) && bytes[s - 1] != b'.';
-                if depth == 0 && prev_ok && words.contains(&&src[s..i]) {
+                let word = &src[s..i];
+                let line_start = src[start..s]
+                    .bytes()
+                    .rev()
+                    .find(|b| *b != b' ' && *b != b'\t')
+                    .is_none_or(|b| b == b'\n');
+                if depth > 0 && line_start && resync.contains(&word) {
+                    depth = 0;
+                }
+                if depth == 0 && prev_ok && words.contains(&word) {
                     starts.push(s);
                 }
                 continue;
@@ -190,6 +262,16 @@ pub fn split_at_words(src: &str, start: usize, end: usize, words: &[&str]) -> Ve
         out.push((s, trim_end(src, s, e)));
     }
     out
+}
+
+/// For recovery: the first `{` at depth 0 of a piece, and its last `}` if the piece ends with one.
+/// Taking the last brace (not the matching one) keeps a missing `{` inside the body from
+/// ending the body early.
+fn outer_braces(src: &str, start: usize, end: usize) -> Option<(usize, Option<usize>)> {
+    let (open, _) = body_braces(src, start, end)?;
+    let last = trim_end(src, start, end);
+    let close = (last > open + 1 && src.as_bytes()[last - 1] == b'}').then(|| last - 1);
+    Some((open, close))
 }
 
 /// The byte index of the first `{` at depth 0 in `src[start..end]`, and of its matching `}`.
@@ -260,7 +342,7 @@ fn recover_task(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<Item>> {
-    let (open, close) = body_braces(src, start, end)?;
+    let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_item, &mut buf, diags)?;
     let b = Builder { base: start };
@@ -279,7 +361,7 @@ fn recover_task(
                 .with_help("add a `}` at the end of the task"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS, &["phase"]);
     stray_text(
         src,
         open + 1,
@@ -293,6 +375,10 @@ fn recover_task(
             match ImpParser::parse(Rule::single_stmt, text) {
                 Ok(mut p) => {
                     if let Some(stmt) = p.next().and_then(|p| p.into_inner().next()) {
+                        if let Some(d) = oversized(&stmt, s) {
+                            diags.push(d);
+                            continue;
+                        }
                         let b = Builder { base: s };
                         let span = b.span(&stmt);
                         if let Stmt::Limit(l) = b.stmt(stmt) {
@@ -300,13 +386,17 @@ fn recover_task(
                         }
                     }
                 }
-                Err(err) => diags.push(syntax_diag(src, s, &err)),
+                Err(err) => diags.push(piece_diag(src, s, e, &err)),
             }
             continue;
         }
         match ImpParser::parse(Rule::single_phase, text) {
             Ok(mut p) => {
                 if let Some(ph) = p.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&ph, s) {
+                        diags.push(d);
+                        continue;
+                    }
                     task.phases.push(Builder { base: s }.phase(ph));
                 }
             }
@@ -314,7 +404,7 @@ fn recover_task(
                 if let Some(ph) = recover_phase(src, s, e, diags) {
                     task.phases.push(ph);
                 } else {
-                    diags.push(syntax_diag(src, s, &err));
+                    diags.push(piece_diag(src, s, e, &err));
                 }
             }
         }
@@ -331,9 +421,13 @@ fn recover_phase(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<PhaseDecl>> {
-    let (open, close) = body_braces(src, start, end)?;
+    let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_phase, &mut buf, diags)?;
+    if let Some(d) = oversized(&header, start) {
+        diags.push(d);
+        return None;
+    }
     let mut phase = Builder { base: start }.phase(header);
     let body_end = close.unwrap_or(end);
     if close.is_none() {
@@ -343,7 +437,7 @@ fn recover_phase(
                 .with_help("add a `}` at the end of the phase"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS, STMT_WORDS);
     stray_text(
         src,
         open + 1,
@@ -355,12 +449,16 @@ fn recover_phase(
         match ImpParser::parse(Rule::single_stmt, &src[s..e]) {
             Ok(mut p) => {
                 if let Some(st) = p.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&st, s) {
+                        diags.push(d);
+                        continue;
+                    }
                     let b = Builder { base: s };
                     let span = b.span(&st);
                     phase.node.stmts.push(Spanned::new(b.stmt(st), span));
                 }
             }
-            Err(err) => diags.push(syntax_diag(src, s, &err)),
+            Err(err) => diags.push(piece_diag(src, s, e, &err)),
         }
     }
     phase.span = Span::from_range(start..trim_end(src, start, end));
@@ -369,6 +467,79 @@ fn recover_phase(
 
 fn trim_end(src: &str, start: usize, end: usize) -> usize {
     start + src[start..end].trim_end().len()
+}
+
+/// The diagnostic for a piece `src[start..end]` that failed to parse: an unbalanced bracket if
+/// there is one (pest's message would point far from it), else the pest error.
+fn piece_diag(src: &str, start: usize, end: usize, e: &pest::error::Error<Rule>) -> Diagnostic {
+    bracket_problem(src, start, end).unwrap_or_else(|| syntax_diag(src, start, e))
+}
+
+/// An unclosed or mismatched bracket in `src[start..end]`, outside strings and comments.
+fn bracket_problem(src: &str, start: usize, end: usize) -> Option<Diagnostic> {
+    let bytes = src.as_bytes();
+    let mut stack: Vec<(u8, usize)> = Vec::new();
+    let mut i = start;
+    let closer = |o: u8| match o {
+        b'(' => b')',
+        b'[' => b']',
+        _ => b'}',
+    };
+    while i < end {
+        match bytes[i] {
+            b'#' => {
+                while i < end && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < end && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b @ (b'(' | b'[' | b'{') => stack.push((b, i)),
+            b @ (b')' | b']' | b'}') => match stack.pop() {
+                Some((o, _)) if closer(o) == b => {}
+                Some((o, at)) => {
+                    return Some(
+                        Diagnostic::error(
+                            SYNTAX_ERROR,
+                            format!("this `{}` is never closed", o as char),
+                        )
+                        .with_label(Span::from_range(at..at + 1), "opened here")
+                        .with_label(
+                            Span::from_range(i..i + 1),
+                            format!(
+                                "`{}` found here instead of `{}`",
+                                b as char,
+                                closer(o) as char
+                            ),
+                        )
+                        .with_help(format!("add the missing `{}`", closer(o) as char)),
+                    );
+                }
+                None => {
+                    return Some(
+                        Diagnostic::error(SYNTAX_ERROR, format!("unmatched `{}`", b as char))
+                            .with_label(Span::from_range(i..i + 1), "nothing to close here")
+                            .with_help("remove it, or add the opening bracket"),
+                    );
+                }
+            },
+            _ => {}
+        }
+        i += 1;
+    }
+    stack.pop().map(|(o, at)| {
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("this `{}` is never closed", o as char),
+        )
+        .with_label(Span::from_range(at..at + 1), "opened here")
+        .with_help(format!("add a `{}`", closer(o) as char))
+    })
 }
 
 /// Turns a pest error in a piece starting at `base` into a diagnostic with human rule names.
@@ -389,10 +560,24 @@ fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) -> Diagnost
         }
     }
     let (found, len) = describe_found(src, at);
+    let word = &src[at..at + len];
+    let suggestion = super::names::closest(
+        word,
+        ITEM_WORDS
+            .iter()
+            .chain(STMT_WORDS)
+            .chain(TASK_WORDS)
+            .copied(),
+    )
+    .filter(|s| *s != word);
     if expected == ["the end of the input"] {
+        let help = match suggestion {
+            Some(s) => format!("did you mean `{s}`?"),
+            None => "each item, phase and statement starts with a keyword such as `element`, `phase`, `add` or `move`".to_string(),
+        };
         return Diagnostic::error(SYNTAX_ERROR, format!("unexpected {found}"))
             .with_label(Span::from_range(at..at + len), "not expected here")
-            .with_help("each item, phase and statement starts with a keyword such as `element`, `phase`, `add` or `move`");
+            .with_help(help);
     }
     let want = match expected.len() {
         0 => "something else".to_string(),
@@ -403,8 +588,13 @@ fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) -> Diagnost
             format!("{} or {}", rest.join(", "), last)
         }
     };
-    Diagnostic::error(SYNTAX_ERROR, format!("expected {want}, found {found}"))
-        .with_label(Span::from_range(at..at + len), format!("expected {want}"))
+    let d = Diagnostic::error(SYNTAX_ERROR, format!("expected {want}, found {found}"))
+        .with_label(Span::from_range(at..at + len), format!("expected {want}"));
+    if word == "," {
+        d.with_help("commas only separate list entries and arguments; put properties and statements on their own lines or separate them with spaces")
+    } else {
+        d
+    }
 }
 
 /// Finds `# allow(imp::a, imp::b)` comments. Those before the first item apply to the file.
@@ -446,9 +636,11 @@ fn pratt() -> PrattParser<Rule> {
 }
 
 impl Builder {
+    /// The span of a pair without the whitespace pest skips before an absent optional part.
     fn span(&self, p: &Pair<Rule>) -> Span {
         let s = p.as_span();
-        Span::from_range(self.base + s.start()..self.base + s.end())
+        let len = p.as_str().trim_end().len();
+        Span::from_range(self.base + s.start()..self.base + s.start() + len)
     }
 
     fn name(&self, p: Pair<Rule>) -> Name {
@@ -1000,7 +1192,8 @@ impl Builder {
                 let mut it = p.into_inner();
                 let callee = self.next_name(&mut it, span);
                 let args = it.next().map(|a| self.call_args(a)).unwrap_or_default();
-                Expr::Call { callee, args }
+                let unit = it.next().map(|u| self.name(u));
+                Expr::Call { callee, args, unit }
             }
             Rule::ident => Expr::Name(p.as_str().to_string()),
             Rule::expr => return self.expr(p),
