@@ -147,34 +147,37 @@ impl SimBackend {
                         .map_err(|e| at(obj.span, e.to_diagnostic()))?;
                     self.objects[i] = Some(id);
                 }
-                ObjectKind::Bar { between, mass, .. } => {
-                    let tip = |a: usize| schedule.arms.get(a).map(|p| p.tip.clone());
-                    let (Some(a), Some(b)) = (tip(between[0].0), tip(between[1].0)) else {
-                        return Err(at(
-                            obj.span,
-                            Diagnostic::error(
-                                "imp::sim::bad-bar",
-                                "the bar joins arms the robot does not have",
-                            ),
-                        ));
-                    };
-                    let spec = BarSpec {
-                        name: obj.name.node.clone(),
-                        frame_a: a,
-                        frame_b: b,
-                        mass: *mass,
-                        ..BarSpec::default()
-                    };
-                    let id = self
-                        .world
-                        .add_bar(&spec)
-                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                // A bar bolted from a later phase joins the scene then.
+                ObjectKind::Bar { attach_phase: Some(p), .. } if *p > 0 => {}
+                ObjectKind::Bar { .. } => {
+                    let id = self.add_bar(schedule, i)?;
                     self.objects[i] = Some(id);
                 }
                 _ => {}
             }
         }
         Ok(())
+    }
+
+    fn add_bar(&mut self, schedule: &Schedule, i: usize) -> Result<SimObject, Diagnostic> {
+        let src = schedule.source.clone();
+        let obj = &schedule.objects[i];
+        let at = |d: Diagnostic| d.with_label(obj.span, "").with_source(src.clone());
+        let ObjectKind::Bar { between, mass, .. } = &obj.kind else {
+            return Err(at(Diagnostic::error("imp::sim::not-a-bar", "only a bar can be bolted on during a run")));
+        };
+        let tip = |a: usize| schedule.arms.get(a).map(|p| p.tip.clone());
+        let (Some(a), Some(b)) = (tip(between[0].0), tip(between[1].0)) else {
+            return Err(at(Diagnostic::error("imp::sim::bad-bar", "the bar joins arms the robot does not have")));
+        };
+        let spec = BarSpec {
+            name: obj.name.node.clone(),
+            frame_a: a,
+            frame_b: b,
+            mass: *mass,
+            ..BarSpec::default()
+        };
+        self.world.add_bar(&spec).map_err(|e| at(e.to_diagnostic()))
     }
 }
 
@@ -265,6 +268,13 @@ impl Backend for SimBackend {
                 self.world
                     .disturb(&Disturbance::Release { gripper: t })
                     .map_err(fault)
+            }
+            Event::Attach { object } => {
+                let id = self.add_bar(schedule, *object).map_err(|d| BackendFault::new("imp::sim::attach", d.message))?;
+                if let Some(slot) = self.objects.get_mut(*object) {
+                    *slot = Some(id);
+                }
+                Ok(())
             }
             Event::RemoveObject { object } => {
                 let Some(id) = self.object(*object) else {

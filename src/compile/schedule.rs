@@ -140,22 +140,18 @@ fn damping_ref(m: DampingMode) -> DampingRef {
     }
 }
 
-/// The named point of a scene object, in the robot base frame: `corner(i)` of a cloth counts
-/// 0 = (near x, +y), 1 = (near x, −y), 2 = (far x, −y), 3 = (far x, +y); a table's top centre is 0.
+/// The named point of a scene object, in the robot base frame. A cloth's `corner(i)` counts
+/// counter-clockwise seen from above from (+x, +y): 0 = (+x, +y), 1 = (−x, +y), 2 = (−x, −y),
+/// 3 = (+x, −y); a table's or shoe's point 0 is the centre of its top.
 pub fn object_point(kind: &ObjectKind, index: usize) -> Option<Vector3<f64>> {
     match kind {
         ObjectKind::Cloth { position, size, .. } => {
             let (w, d) = (size[0] / 2.0, size[1] / 2.0);
-            let c = [(-d, w), (-d, -w), (d, -w), (d, w)];
-            c.get(index)
-                .map(|(dx, dy)| position + Vector3::new(*dx, *dy, 0.0))
+            let c = [(d, w), (-d, w), (-d, -w), (d, -w)];
+            c.get(index).map(|(dx, dy)| position + Vector3::new(*dx, *dy, 0.0))
         }
-        ObjectKind::Table { position, size } if index == 0 => {
-            Some(position + Vector3::new(0.0, 0.0, size.z / 2.0))
-        }
-        ObjectKind::Shoe {
-            position, height, ..
-        } if index == 0 => Some(position + Vector3::new(0.0, 0.0, *height)),
+        ObjectKind::Table { position, size } if index == 0 => Some(position + Vector3::new(0.0, 0.0, size.z / 2.0)),
+        ObjectKind::Shoe { position, height, .. } if index == 0 => Some(position + Vector3::new(0.0, 0.0, *height)),
         _ => None,
     }
 }
@@ -710,7 +706,8 @@ fn reference_order(
 /// A Cartesian reference as it evolves: a move (segment queue) plus oscillations, or following another element.
 #[derive(Clone, Debug)]
 struct PoseTrack {
-    follow: Option<(usize, Vector3<f64>)>,
+    /// The element whose reference this one follows; its segment then moves the offset.
+    follow: Option<usize>,
     segment: Segment,
     segment_start: f64,
     /// Remaining waypoints of a `through` move, with the duration of each leg.
@@ -759,6 +756,10 @@ pub enum Event {
         arm: usize,
     },
     RemoveObject {
+        object: usize,
+    },
+    /// A scene object that joins the scene at the start of a phase (a bar bolted from then on).
+    Attach {
         object: usize,
     },
 }
@@ -1018,15 +1019,17 @@ impl Schedule {
             RefPlan::Pose(pr) => {
                 let (p, o) = self.resolve_pose(sd, cdata, e, pr);
                 let follow = match pr.base {
-                    RefBase::Element(ElementId(f)) => Some((f, pr.offset)),
+                    RefBase::Element(ElementId(f)) => Some(f),
                     _ => None,
                 };
+                // A following reference keeps its offset in the segment.
+                let seg_p = if follow.is_some() { pr.offset } else { p };
                 if let Some(track) = sd.poses[e].as_mut() {
                     track.follow = follow;
                     track.segment = Segment {
-                        from_position: p,
+                        from_position: seg_p,
                         from_orientation: o,
-                        to_position: p,
+                        to_position: seg_p,
                         to_orientation: o,
                         duration: 0.0,
                         profile: TrajProfile::Linear,
@@ -1068,6 +1071,14 @@ impl Schedule {
             sd.finished = true;
             return;
         };
+        for (i, o) in self.objects.iter().enumerate() {
+            if let ObjectKind::Bar { attach_phase: Some(p), .. } = o.kind
+                && p == k
+                && k > 0
+            {
+                sd.pending.push((0.0, Event::Attach { object: i }, false));
+            }
+        }
         for a in &phase.actions {
             match &a.node {
                 Action::Add(ElementId(e)) => self.activate(sd, cdata, *e, t),
@@ -1202,7 +1213,26 @@ impl Schedule {
         let Some(track) = sd.poses[e].as_mut() else {
             return;
         };
-        // A move takes over from following another element.
+        // A relative move of a following reference moves its offset; any other move takes over
+        // from following.
+        if let (Some(_), MoveTarget::By(d)) = (track.follow, &motion.target) {
+            let off = track.segment.eval(t - track.segment_start);
+            let duration = match motion.timing {
+                Timing::Over(d) => d,
+                Timing::Speed(v) => Segment::duration_at_speed(&off.position, &(off.position + d), v, dt),
+                Timing::Instant => 0.0,
+            };
+            track.segment = Segment {
+                from_position: off.position,
+                from_orientation: off.orientation,
+                to_position: off.position + d,
+                to_orientation: off.orientation,
+                duration,
+                profile,
+            };
+            track.segment_start = t;
+            return;
+        }
         track.follow = None;
         let now = track.state;
         let (to_p, to_o, rest): (Vector3<f64>, UnitQuaternion<f64>, &[Vector3<f64>]) =
@@ -1422,14 +1452,13 @@ impl Schedule {
                 }
             }
             // Cartesian references.
-            let leader = match sd.poses[e].as_ref().and_then(|tr| tr.follow) {
-                Some((f, off)) => self.reference_of(sd, f).map(|r| (r, off)),
-                None => None,
-            };
+            let leader = sd.poses[e].as_ref().and_then(|tr| tr.follow).and_then(|f| self.reference_of(sd, f));
             if let Some(track) = sd.poses[e].as_mut() {
-                let mut st = if let Some((r, off)) = leader {
+                let mut st = if let Some(r) = leader {
+                    let off = track.segment.eval(t - track.segment_start);
                     RefState {
-                        position: r.position + off,
+                        position: r.position + off.position,
+                        linear_velocity: r.linear_velocity + off.linear_velocity,
                         ..r
                     }
                 } else {
