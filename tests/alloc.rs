@@ -99,7 +99,7 @@ fn model_tick_allocates_nothing() {
             ReferenceFrame::LocalWorldAligned,
             &mut j_chain,
         );
-        std::hint::black_box(calc_chain_pose(&data, &chain));
+        std::hint::black_box(calc_chain_pose(&model, &data, &chain));
         calc_mass_matrix(&model, &mut data);
         chain.gather_matrix(&data.mass_matrix, &mut m_chain);
         calc_endpoint_mass_matrix(&m_chain, Some(&ir), &j_chain, &mut ws, &mut m_x).unwrap();

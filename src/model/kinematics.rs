@@ -48,6 +48,16 @@ fn check_len(what: &str, got: usize, model: &Model) {
 /// # Panics
 /// If `q` has the wrong length (a programming error, not bad input).
 pub fn calc_forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    calc_joint_kinematics(model, data, q);
+    for (k, f) in model.frames.iter().enumerate() {
+        data.frame_placements[k] = data.body_placements[f.body.0] * f.placement;
+    }
+}
+
+/// Like [`calc_forward_kinematics`] but leaves `data.frame_placements` untouched: it updates only
+/// the body placements and motion subspaces, which is all that Jacobians, [`calc_frame_placement`],
+/// the mass matrix and RNEA need. Cheaper on models with many frames.
+pub fn calc_joint_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     check_len("q", q.len(), model);
     for (i, j) in model.joints.iter().enumerate() {
         let qi = joint_coordinate(j, q);
@@ -89,9 +99,14 @@ pub fn calc_forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
             IsometryMatrix3::from_parts(Translation3::from(t), Rotation3::from_matrix_unchecked(r));
         data.subspaces[i + 1] = s;
     }
-    for (k, f) in model.frames.iter().enumerate() {
-        data.frame_placements[k] = data.body_placements[f.body.0] * f.placement;
-    }
+}
+
+/// Placement of frame `frame` in the root frame from the body placements of the last
+/// [`calc_joint_kinematics`] or [`calc_forward_kinematics`].
+#[inline]
+pub fn calc_frame_placement(model: &Model, data: &Data, frame: FrameId) -> IsometryMatrix3<f64> {
+    let f = &model.frames[frame.0];
+    data.body_placements[f.body.0] * f.placement
 }
 
 fn ensure_shape(out: &mut DMatrix<f64>, rows: usize, cols: usize) {
@@ -127,7 +142,7 @@ fn add_column(
 
 /// The 6×num_dofs Jacobian of `frame` (rows `[linear; angular]`): with
 /// [`ReferenceFrame::LocalWorldAligned`] in root-frame axes at the frame origin, with
-/// [`ReferenceFrame::Local`] in the frame's own axes. Needs [`calc_forward_kinematics`] first.
+/// [`ReferenceFrame::Local`] in the frame's own axes. Needs [`calc_forward_kinematics`] (or [`calc_joint_kinematics`]) first.
 /// `out` is resized only if its shape is wrong.
 pub fn calc_frame_jacobian(
     model: &Model,
@@ -138,7 +153,7 @@ pub fn calc_frame_jacobian(
 ) {
     ensure_shape(out, 6, model.num_dofs());
     let f = &model.frames[frame.0];
-    let pose = &data.frame_placements[frame.0];
+    let pose = calc_frame_placement(model, data, frame);
     let p = pose.translation.vector;
     let rt = pose.rotation.matrix().transpose();
     let rt = (reference == ReferenceFrame::Local).then_some(&rt);
@@ -149,9 +164,14 @@ pub fn calc_frame_jacobian(
     }
 }
 
-/// Pose of the chain's tip in its base frame after [`calc_forward_kinematics`].
-pub fn calc_chain_pose(data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
-    data.frame_placements[chain.base().0].inv_mul(&data.frame_placements[chain.tip().0])
+/// Pose of the chain's tip in its base frame after [`calc_forward_kinematics`] or
+/// [`calc_joint_kinematics`].
+pub fn calc_chain_pose(model: &Model, data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
+    calc_frame_placement(model, data, chain.base()).inv_mul(&calc_frame_placement(
+        model,
+        data,
+        chain.tip(),
+    ))
 }
 
 /// The 6×chain.num_dofs() Jacobian of the chain's tip relative to its base: with
@@ -159,17 +179,17 @@ pub fn calc_chain_pose(data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
 /// [`ReferenceFrame::Local`] in the tip's axes. Column `k` belongs to `chain.dofs()[k]`.
 /// Needs [`calc_forward_kinematics`] first; `out` is resized only if its shape is wrong.
 pub fn calc_chain_jacobian(
-    _model: &Model,
+    model: &Model,
     data: &Data,
     chain: &Chain,
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) {
     ensure_shape(out, 6, chain.num_dofs());
-    let tip = &data.frame_placements[chain.tip().0];
+    let tip = calc_frame_placement(model, data, chain.tip());
     let p = tip.translation.vector;
     let rt = match reference {
-        ReferenceFrame::LocalWorldAligned => data.frame_placements[chain.base().0]
+        ReferenceFrame::LocalWorldAligned => calc_frame_placement(model, data, chain.base())
             .rotation
             .matrix()
             .transpose(),
