@@ -7,8 +7,9 @@ use imp::model::linalg::{
     TaskWorkspace, calc_condition_number, calc_endpoint_mass_matrix, calc_pinv,
 };
 use imp::model::{
-    Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose, calc_coriolis,
-    calc_forward_kinematics, calc_frame_jacobian, calc_gravity, calc_mass_matrix, calc_rnea,
+    Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_placement, calc_chain_pose,
+    calc_coriolis, calc_forward_kinematics, calc_frame_jacobian, calc_gravity, calc_mass_matrix,
+    calc_rnea,
 };
 use nalgebra::DMatrix;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -99,7 +100,8 @@ fn model_tick_allocates_nothing() {
             ReferenceFrame::LocalWorldAligned,
             &mut j_chain,
         );
-        std::hint::black_box(calc_chain_pose(&model, &data, &chain));
+        std::hint::black_box(calc_chain_pose(&data, &chain));
+        std::hint::black_box(calc_chain_placement(&model, &data, &chain));
         calc_mass_matrix(&model, &mut data);
         chain.gather_matrix(&data.mass_matrix, &mut m_chain);
         calc_endpoint_mass_matrix(&m_chain, Some(&ir), &j_chain, &mut ws, &mut m_x).unwrap();

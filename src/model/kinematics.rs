@@ -164,14 +164,17 @@ pub fn calc_frame_jacobian(
     }
 }
 
-/// Pose of the chain's tip in its base frame after [`calc_forward_kinematics`] or
-/// [`calc_joint_kinematics`].
-pub fn calc_chain_pose(model: &Model, data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
-    calc_frame_placement(model, data, chain.base()).inv_mul(&calc_frame_placement(
-        model,
-        data,
-        chain.tip(),
-    ))
+/// Pose of the chain's tip in its base frame from the frame placements of the last
+/// [`calc_forward_kinematics`] (use [`calc_chain_placement`] after [`calc_joint_kinematics`]).
+pub fn calc_chain_pose(data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
+    data.frame_placements[chain.base().0].inv_mul(&data.frame_placements[chain.tip().0])
+}
+
+/// Pose of the chain's tip in its base frame from the body placements of the last
+/// [`calc_joint_kinematics`] or [`calc_forward_kinematics`].
+pub fn calc_chain_placement(model: &Model, data: &Data, chain: &Chain) -> IsometryMatrix3<f64> {
+    let base = calc_frame_placement(model, data, chain.base());
+    base.inv_mul(&calc_frame_placement(model, data, chain.tip()))
 }
 
 /// The 6×chain.num_dofs() Jacobian of the chain's tip relative to its base: with

@@ -30,8 +30,8 @@ pub use chain::Chain;
 pub use data::Data;
 pub use dynamics::{calc_coriolis, calc_gravity, calc_mass_matrix, calc_rnea};
 pub use kinematics::{
-    calc_chain_jacobian, calc_chain_pose, calc_forward_kinematics, calc_frame_jacobian,
-    calc_frame_placement, calc_joint_kinematics,
+    calc_chain_jacobian, calc_chain_placement, calc_chain_pose, calc_forward_kinematics,
+    calc_frame_jacobian, calc_frame_placement, calc_joint_kinematics,
 };
 pub use spatial::Inertia;
 pub use urdf::{LoadOptions, find_element_span};
