@@ -132,6 +132,31 @@ fn baxter_matches_pinocchio_at_50_random_poses() {
     eprintln!("Baxter vs Pinocchio: worst absolute difference {worst:e}");
 }
 
+/// hpp-baxter (prismatic gripper fingers) with its `<mimic>` tags removed, so that both sides
+/// treat the fingers as independent joints (Pinocchio ignores mimic tags by default).
+#[test]
+fn hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
+    let src = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let stripped: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("<mimic"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(stripped.len() < text.len(), "expected mimic tags to strip");
+    let path = std::env::temp_dir().join(format!("imp-hpp-baxter-{}.urdf", std::process::id()));
+    std::fs::write(&path, stripped).unwrap();
+    let frames = [
+        "left_hand_link",
+        "right_gripper",
+        "l_gripper_r_finger",
+        "r_gripper_l_finger",
+    ];
+    let worst = compare(&path, &frames, 20, 0xbeef);
+    std::fs::remove_file(&path).ok();
+    eprintln!("hpp-baxter vs Pinocchio: worst absolute difference {worst:e}");
+}
+
 #[test]
 fn planar_arms_match_pinocchio() {
     for n in [3, 4] {
