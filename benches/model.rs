@@ -61,6 +61,16 @@ fn bench(c: &mut Criterion) {
         })
     });
 
+    c.bench_function("baxter_arm_fk", |b| {
+        b.iter(|| calc_joint_kinematics(&arm, &mut data, black_box(&Q)))
+    });
+    c.bench_function("baxter_arm_crba", |b| {
+        b.iter(|| {
+            calc_mass_matrix(&arm, &mut data);
+            black_box(&data.mass_matrix);
+        })
+    });
+
     let chain = full.chain("torso", "left_hand").unwrap();
     let mut q = vec![0.0; full.num_dofs()];
     for (k, &d) in chain.dofs().iter().enumerate() {

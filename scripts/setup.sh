@@ -14,3 +14,17 @@ if [ ! -f "$stamp" ]; then
         "pin==4.1.0" "cyclonedds==11.0.1" "hpp-baxter==9.0.2" "numpy"
     touch "$stamp"
 fi
+# Eigen headers for the optional C++ Pinocchio timing in tests/peers/pinocchio_bench.py --cpp.
+if [ ! -f "$venv/.imp-setup-eigen-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "cmeel-eigen==3.4.1"
+    touch "$venv/.imp-setup-eigen-v1"
+fi
+# hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH.
+prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"
+if [ -f "$prefix/share/hpp-baxter/urdf/baxter.urdf" ]; then
+    echo "export IMP_PYTHON=$venv/bin/python"
+    echo "export AMENT_PREFIX_PATH=$prefix\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}"
+else
+    echo "setup: hpp-baxter URDF missing under $prefix" >&2
+    exit 1
+fi

@@ -72,8 +72,19 @@ pub fn calc_joint_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         let base_t = pr * xt + pt;
         let (r, t, s) = match &j.kind {
             JointKind::Revolute { axis } => {
-                let r = base_r * axis_rotation(axis, qi);
-                let w = base_r * axis;
+                let (r, w) = if axis.x == 0.0 && axis.y == 0.0 {
+                    // About ±z (most URDF joints): rotate two columns, 12 multiplications.
+                    let (s, c) = (axis.z * qi).sin_cos();
+                    let (c0, c1, c2) = (base_r.column(0), base_r.column(1), base_r.column(2));
+                    let n0 = c0 * c + c1 * s;
+                    let n1 = c1 * c - c0 * s;
+                    (
+                        Matrix3::from_columns(&[n0, n1, c2.into_owned()]),
+                        c2 * axis.z,
+                    )
+                } else {
+                    (base_r * axis_rotation(axis, qi), base_r * axis)
+                };
                 (
                     r,
                     base_t,

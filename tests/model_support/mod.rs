@@ -48,7 +48,7 @@ pub fn python() -> PathBuf {
     p
 }
 
-/// The hpp-baxter URDF installed by scripts/setup.sh.
+/// The cmeel prefix holding the hpp-baxter URDF installed by scripts/setup.sh.
 pub fn hpp_baxter_prefix() -> PathBuf {
     let py = python();
     let venv = py
@@ -56,13 +56,19 @@ pub fn hpp_baxter_prefix() -> PathBuf {
         .and_then(|b| b.parent())
         .map(PathBuf::from)
         .unwrap_or_else(|| crate_dir().join(".venv"));
-    let p = venv.join("lib/python3.11/site-packages/cmeel.prefix");
-    assert!(
-        p.join("share/hpp-baxter/urdf/baxter.urdf").is_file(),
-        "hpp-baxter URDF not found under {}; run `bash scripts/setup.sh`",
-        p.display()
-    );
-    p
+    let lib = venv.join("lib");
+    let found = std::fs::read_dir(&lib).ok().and_then(|entries| {
+        entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .map(|p| p.join("site-packages/cmeel.prefix"))
+            .find(|p| p.join("share/hpp-baxter/urdf/baxter.urdf").is_file())
+    });
+    found.unwrap_or_else(|| {
+        panic!(
+            "hpp-baxter URDF not found under {}/python3.*/site-packages/cmeel.prefix; run `bash scripts/setup.sh`",
+            lib.display()
+        )
+    })
 }
 
 /// Runs `tests/peers/<script>` with `input` as JSON on stdin and parses its JSON output.

@@ -1,9 +1,16 @@
 """Times Pinocchio (Python bindings) on bench (a): FK + frame Jacobian (LOCAL_WORLD_ALIGNED) +
 mass matrix for Baxter's left arm, all other joints locked (the URDF's other joints made fixed).
 
-Usage: python pinocchio_bench.py BAXTER_URDF. Prints JSON with per-call times in microseconds
-for the combined computation and for an empty binding call, to estimate the Python overhead.
+Usage: python pinocchio_bench.py BAXTER_URDF [--cpp]. Prints JSON with per-call times in
+microseconds for the combined computation and for an empty binding call, to estimate the Python
+overhead. With --cpp it also compiles pinocchio_bench.cpp against the wheel's Pinocchio
+(needs g++ and the `cmeel-eigen` headers: `.venv/bin/pip install cmeel-eigen`) and adds the
+C++ times in nanoseconds, on the same model (written out as text).
 """
+import os
+import subprocess
+import sysconfig
+import tempfile
 import json
 import re
 import sys
@@ -56,8 +63,53 @@ def main():
         best = min(timeit.repeat(f, number=n, repeat=5)) / n
         res[name + "_us"] = best * 1e6
     res["nv"] = model.nv
+    if "--cpp" in sys.argv:
+        res.update(cpp_bench(model, q, fid))
     json.dump(res, sys.stdout)
     print()
+
+
+def cpp_bench(model, q, fid):
+    prefix = os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix")
+    tmp = tempfile.mkdtemp(prefix="imp-pinbench-")
+    exe = os.path.join(tmp, "pinbench")
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pinocchio_bench.cpp")
+    lib = os.path.join(prefix, "lib")
+    subprocess.run(
+        ["g++", "-O3", "-DNDEBUG", "-std=c++17", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+         "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+         "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
+         "-I" + os.path.join(prefix, "include"),
+         "-I" + os.path.join(prefix, "include", "eigen3"), src, "-o", exe, "-L" + lib,
+         "-Wl,-rpath," + lib, "-lpinocchio_default"],
+        check=True,
+    )
+    lines = [str(model.njoints - 1)]
+    num = lambda a: " ".join(repr(float(x)) for x in np.asarray(a).ravel())
+    for i in range(1, model.njoints):
+        j = model.joints[i]
+        axis = {"JointModelRZ": [0, 0, 1], "JointModelRY": [0, 1, 0], "JointModelRX": [1, 0, 0]}.get(j.shortname())
+        if axis is None:
+            axis = j.extract().axis
+        m = model.jointPlacements[i]
+        y = model.inertias[i]
+        lines.append(" ".join([model.names[i], str(model.parents[i]), num(axis), num(m.rotation), num(m.translation),
+                               repr(float(y.mass)), num(y.lever), num(y.inertia)]))
+    f = model.frames[fid]
+    lines.append(" ".join([str(f.parentJoint), num(f.placement.rotation), num(f.placement.translation)]))
+    lines.append(num(q))
+    path = os.path.join(tmp, "model.txt")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    out = json.loads(subprocess.run([exe, path], check=True, capture_output=True, text=True).stdout)
+    data = model.createData()
+    M = pin.crba(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacement(model, data, fid)
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    if abs(out["check_m00"] - M[0, 0]) > 1e-9 or abs(out["check_j10"] - J[1, 0]) > 1e-9:
+        raise SystemExit(f"C++ model differs from the Python one: {out} vs {M[0, 0]}, {J[1, 0]}")
+    return out
 
 
 if __name__ == "__main__":
