@@ -186,11 +186,8 @@ fn unknown_parent_names_joint_and_link() {
         "{}",
         d.message
     );
-    assert!(
-        span_text(&d).starts_with("<joint name=\"j\""),
-        "{}",
-        span_text(&d)
-    );
+    assert_eq!(span_text(&d), "<parent link=\"zz\"/>");
+    assert_eq!(d.labels.len(), 2, "the joint is a secondary label");
     eprintln!("{}", d.render(100));
 }
 
@@ -263,4 +260,40 @@ fn unknown_frame_and_joint_suggest_names() {
     assert_eq!(d.code, "imp::unknown-joint");
     let d = model.chain("left_hand", "torso").unwrap_err();
     assert_eq!(d.code, "imp::chain-not-ancestor");
+}
+
+/// Truncated and corrupted copies of a real URDF load or fail with a diagnostic; nothing panics.
+#[test]
+fn corrupted_urdfs_never_panic() {
+    let text = std::fs::read_to_string(baxter_urdf()).unwrap();
+    let mut rng = Rng(0xfeed);
+    let mut errors = 0;
+    for k in 0..60 {
+        let mut bytes = text.clone().into_bytes();
+        let cut = (rng.next_f64() * bytes.len() as f64) as usize;
+        if k % 2 == 0 {
+            bytes.truncate(cut);
+        } else {
+            for _ in 0..5 {
+                let i = (rng.next_f64() * bytes.len() as f64) as usize;
+                bytes[i] = b"<>\"/= x-9.e"[(rng.next_f64() * 11.0) as usize % 11];
+            }
+        }
+        let s = String::from_utf8_lossy(&bytes).to_string();
+        let r = std::panic::catch_unwind(|| Model::from_urdf_str(&s, "corrupt.urdf"));
+        match r {
+            Err(_) => panic!("loading corrupted URDF #{k} panicked"),
+            Ok(Err(d)) => {
+                errors += 1;
+                assert!(d.code.starts_with("imp::urdf-"), "{}", d.code);
+                assert!(d.help.is_some());
+                let _ = d.render(80);
+            }
+            Ok(Ok(_)) => {}
+        }
+    }
+    assert!(
+        errors > 30,
+        "most corrupted files should be rejected ({errors})"
+    );
 }

@@ -102,6 +102,25 @@ pub fn find_element_span(text: &str, tag: &str, name: &str) -> Option<Span> {
     None
 }
 
+/// The first `<tag ... link="link" ...>` after byte `from` (before the next `</joint>`).
+fn element_after(text: &str, from: usize, tag: &str, link: &str) -> Option<Span> {
+    let rest = text.get(from..)?;
+    let limit = rest.find("</joint>").unwrap_or(rest.len());
+    let open = format!("<{tag}");
+    let mut i = 0;
+    while let Some(rel) = rest[i..limit].find(&open) {
+        let start = i + rel;
+        let end = rest[start..]
+            .find('>')
+            .map_or(rest.len(), |e| start + e + 1);
+        if attr_value(&rest[start..end], "link").as_deref() == Some(link) {
+            return Some(Span::from_range(from + start..from + end));
+        }
+        i = start + open.len();
+    }
+    None
+}
+
 /// The value of attribute `attr` in the opening tag text `head`.
 fn attr_value(head: &str, attr: &str) -> Option<String> {
     let mut from = 0;
@@ -438,7 +457,7 @@ impl<'a> Builder<'a> {
             }
             for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
                 if !self.links.contains_key(link.as_str()) {
-                    return Err(self.err(
+                    let mut d = self.err(
                         "imp::urdf-unknown-link",
                         format!("joint `{}` names unknown {role} link `{link}`", j.name),
                         "joint",
@@ -446,7 +465,22 @@ impl<'a> Builder<'a> {
                         &format!(
                             "define <link name=\"{link}\"/> or fix the joint's <{role} link=...>"
                         ),
-                    ));
+                    );
+                    // Point at the <parent>/<child> element itself when it can be found.
+                    if let Some(inner) = d.labels.first().and_then(|l| {
+                        element_after(&self.src.text, l.span.end as usize, role, link)
+                    }) {
+                        let joint = d.labels.remove(0);
+                        d.labels.insert(
+                            0,
+                            crate::diagnostics::Label {
+                                span: inner,
+                                message: format!("no link named `{link}`"),
+                            },
+                        );
+                        d.labels.push(joint);
+                    }
+                    return Err(d);
                 }
             }
             if let Some(prev) = parent_of.insert(j.child.link.as_str(), ji) {
