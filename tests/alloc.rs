@@ -55,7 +55,7 @@ fn count_allocs(f: impl FnOnce()) -> usize {
 }
 
 #[test]
-fn counter_sees_allocations() {
+fn issue_3_counter_sees_allocations() {
     let n = count_allocs(|| {
         let v: Vec<f64> = vec![1.0; 100];
         std::hint::black_box(v);
@@ -64,7 +64,7 @@ fn counter_sees_allocations() {
 }
 
 #[test]
-fn model_tick_allocates_nothing() {
+fn issue_3_model_tick_allocates_nothing() {
     let model = Model::from_urdf_file(&model_support::baxter_urdf()).unwrap();
     let chain = model.chain("torso", "left_hand").unwrap();
     let frame = model.find_frame("right_gripper").unwrap();

@@ -74,7 +74,7 @@ fn upper_left(v: &serde_json::Value, field: &str) -> f64 {
 /// not an exact mirror of the right (inertias and mounts differ slightly): its stiffness and
 /// damping agree to the printed digits and its inertias to within 1%.
 #[test]
-fn thesis_expected_impedance_at_nominal_pose() {
+fn issue_3_thesis_expected_impedance_at_nominal_pose() {
     let urdf = baxter_urdf();
     let urdf = urdf.to_str().unwrap();
     let (r, stderr) = json(&thesis_args(urdf, "right_hand", RIGHT, Q_RIGHT));
@@ -135,7 +135,7 @@ fn thesis_expected_impedance_at_nominal_pose() {
 /// Table 4.1's endpoint (0.80, ±0.135, 0.211), quaternion [√2/2, 0, √2/2, 0] (xyzw), is the
 /// `*_hand` frame at the Table 4.2 nominal angles; `*_gripper` sits 2.5 cm further along x.
 #[test]
-fn table_4_1_endpoint_is_the_hand_frame() {
+fn issue_3_table_4_1_endpoint_is_the_hand_frame() {
     let urdf = baxter_urdf();
     let urdf = urdf.to_str().unwrap();
     let h = std::f64::consts::FRAC_1_SQRT_2;
@@ -167,7 +167,7 @@ fn table_4_1_endpoint_is_the_hand_frame() {
 }
 
 #[test]
-fn planar_arm_task_subset_and_singular_six_d() {
+fn issue_3_planar_arm_task_subset_and_singular_six_d() {
     let urdf = planar_urdf(3);
     let urdf = urdf.to_str().unwrap();
     let base = [
@@ -222,7 +222,7 @@ fn planar_arm_task_subset_and_singular_six_d() {
 }
 
 #[test]
-fn singular_pose_gives_null_with_reason() {
+fn issue_3_singular_pose_gives_null_with_reason() {
     // A stretched-out planar arm is singular in x,y,rz.
     let urdf = planar_urdf(3);
     let (v, stderr) = json(&[
@@ -248,7 +248,7 @@ fn singular_pose_gives_null_with_reason() {
 }
 
 #[test]
-fn package_uri_and_base_frame() {
+fn issue_3_package_uri_and_base_frame() {
     let urdf = "package://baxter_description/urdf/baxter.urdf";
     let out = Command::new(env!("CARGO_BIN_EXE_imp"))
         .args([
@@ -280,7 +280,7 @@ fn package_uri_and_base_frame() {
 }
 
 #[test]
-fn bad_arguments_are_clear_errors() {
+fn issue_3_bad_arguments_are_clear_errors() {
     let urdf = baxter_urdf();
     let urdf = urdf.to_str().unwrap();
     let cases: [(&[&str], &str); 7] = [

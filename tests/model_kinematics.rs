@@ -13,7 +13,7 @@ use model_support::*;
 use nalgebra::{DMatrix, DVector};
 
 #[test]
-fn chain_jacobian_matches_finite_differences() {
+fn issue_3_chain_jacobian_matches_finite_differences() {
     let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
     // A moving base (the upper elbow) to the hand: relative motion in base axes.
     for (base, tip) in [("torso", "left_gripper"), ("left_upper_elbow", "left_hand")] {
@@ -78,7 +78,7 @@ fn chain_jacobian_matches_finite_differences() {
 }
 
 #[test]
-fn rnea_is_mass_matrix_times_a_plus_coriolis_plus_gravity() {
+fn issue_3_rnea_is_mass_matrix_times_a_plus_coriolis_plus_gravity() {
     let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
     let mut data = Data::new(&model);
     let mut rng = Rng(9);
@@ -107,7 +107,7 @@ fn without_mimic(text: &str) -> String {
 }
 
 #[test]
-fn mimic_joints_are_dependent_coordinates() {
+fn issue_3_mimic_joints_are_dependent_coordinates() {
     let path = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
     let text = std::fs::read_to_string(&path).unwrap();
     let dep = Model::from_urdf_str(&text, "hpp-baxter").unwrap();
@@ -176,7 +176,7 @@ fn mimic_joints_are_dependent_coordinates() {
 }
 
 #[test]
-fn planar_arm_closed_form() {
+fn issue_3_planar_arm_closed_form() {
     // Two unit links of 1 kg at mid-length: x = c1 + c12 + c123 and the gravity torque about z is
     // zero because gravity is along -z, parallel to the joint axes.
     let model = Model::from_urdf_file(&planar_urdf(3)).unwrap();

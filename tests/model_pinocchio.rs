@@ -118,7 +118,7 @@ fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
 }
 
 #[test]
-fn baxter_matches_pinocchio_at_50_random_poses() {
+fn issue_3_baxter_matches_pinocchio_at_50_random_poses() {
     let frames = [
         "left_hand",
         "right_hand",
@@ -135,7 +135,7 @@ fn baxter_matches_pinocchio_at_50_random_poses() {
 /// hpp-baxter (prismatic gripper fingers) with its `<mimic>` tags removed, so that both sides
 /// treat the fingers as independent joints (Pinocchio ignores mimic tags by default).
 #[test]
-fn hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
+fn issue_3_hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
     let src = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
     let text = std::fs::read_to_string(&src).unwrap();
     let stripped: String = text
@@ -158,7 +158,7 @@ fn hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
 }
 
 #[test]
-fn planar_arms_match_pinocchio() {
+fn issue_3_planar_arms_match_pinocchio() {
     for n in [3, 4] {
         let worst = compare(&planar_urdf(n), &["tip", "link2"], 20, 7 + n as u64);
         eprintln!("planar{n} vs Pinocchio: worst absolute difference {worst:e}");

@@ -31,7 +31,7 @@ const TWO_LINKS: &str = r#"<robot name="r">
 </robot>"#;
 
 #[test]
-fn baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
+fn issue_3_baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
     let path = baxter_urdf();
     let model = Model::from_urdf_file(&path).unwrap();
     assert_eq!(model.num_dofs(), 15, "{:?}", model.dof_names());
@@ -60,7 +60,7 @@ fn baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
 }
 
 #[test]
-fn package_uri_loads_baxter() {
+fn issue_3_package_uri_loads_baxter() {
     let pp = PackagePath {
         ros_package_path: vec![shared_robots()],
         ament_prefix_path: vec![],
@@ -70,7 +70,7 @@ fn package_uri_loads_baxter() {
 }
 
 #[test]
-fn hpp_baxter_loads_with_mimic_fingers_as_dependent_coordinates() {
+fn issue_3_hpp_baxter_loads_with_mimic_fingers_as_dependent_coordinates() {
     let pp = PackagePath {
         ros_package_path: vec![],
         ament_prefix_path: vec![hpp_baxter_prefix()],
@@ -118,7 +118,7 @@ fn hpp_baxter_loads_with_mimic_fingers_as_dependent_coordinates() {
 }
 
 #[test]
-fn fixed_links_merge_into_their_body() {
+fn issue_3_fixed_links_merge_into_their_body() {
     let text = r#"<robot name="r">
   <link name="a"/>
   <link name="b"><inertial><origin xyz="1 0 0"/><mass value="2"/>
@@ -143,7 +143,7 @@ fn fixed_links_merge_into_their_body() {
 }
 
 #[test]
-fn locking_a_joint_makes_it_fixed() {
+fn issue_3_locking_a_joint_makes_it_fixed() {
     let opts = LoadOptions {
         locked: vec![("j".into(), 0.5)],
         gravity: None,
@@ -158,7 +158,7 @@ fn locking_a_joint_makes_it_fixed() {
 }
 
 #[test]
-fn malformed_xml_is_an_error_with_position() {
+fn issue_3_malformed_xml_is_an_error_with_position() {
     let d = err("<robot name=\"r\">\n  <link name=\"a\">\n</robot>");
     assert_eq!(d.code, "imp::urdf-parse");
     assert!(d.message.contains("bad.urdf"), "{}", d.message);
@@ -170,7 +170,7 @@ fn malformed_xml_is_an_error_with_position() {
 }
 
 #[test]
-fn bad_number_points_at_the_value() {
+fn issue_3_bad_number_points_at_the_value() {
     let d = err(&TWO_LINKS.replace("upper=\"1\"", "upper=\"1.0x\""));
     assert_eq!(d.code, "imp::urdf-parse");
     eprintln!("{}", d.render(100));
@@ -178,7 +178,7 @@ fn bad_number_points_at_the_value() {
 }
 
 #[test]
-fn unknown_parent_names_joint_and_link() {
+fn issue_3_unknown_parent_names_joint_and_link() {
     let d = err(&TWO_LINKS.replace("<parent link=\"a\"/>", "<parent link=\"zz\"/>"));
     assert_eq!(d.code, "imp::urdf-unknown-link");
     assert!(
@@ -192,7 +192,7 @@ fn unknown_parent_names_joint_and_link() {
 }
 
 #[test]
-fn cycle_is_an_error() {
+fn issue_3_cycle_is_an_error() {
     let text = r#"<robot name="r">
   <link name="a"/><link name="b"/>
   <joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
@@ -204,7 +204,7 @@ fn cycle_is_an_error() {
 }
 
 #[test]
-fn two_parents_and_many_roots_are_errors() {
+fn issue_3_two_parents_and_many_roots_are_errors() {
     let text = r#"<robot name="r">
   <link name="a"/><link name="b"/><link name="c"/>
   <joint name="j1" type="fixed"><parent link="a"/><child link="c"/></joint>
@@ -218,7 +218,7 @@ fn two_parents_and_many_roots_are_errors() {
 }
 
 #[test]
-fn other_bad_files() {
+fn issue_3_other_bad_files() {
     assert_eq!(err("<robot name=\"r\"></robot>").code, "imp::urdf-empty");
     let d = err(&TWO_LINKS.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>"));
     assert_eq!(d.code, "imp::urdf-bad-axis");
@@ -237,7 +237,7 @@ fn other_bad_files() {
 }
 
 #[test]
-fn missing_file_is_an_error() {
+fn issue_3_missing_file_is_an_error() {
     let d = Model::from_urdf_file(std::path::Path::new("/no/such/robot.urdf")).unwrap_err();
     assert_eq!(d.code, "imp::urdf-unreadable");
     assert!(d.message.contains("/no/such/robot.urdf"));
@@ -247,7 +247,7 @@ fn missing_file_is_an_error() {
 }
 
 #[test]
-fn unknown_frame_and_joint_suggest_names() {
+fn issue_3_unknown_frame_and_joint_suggest_names() {
     let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
     let d = model.find_frame("left_hnd").unwrap_err();
     assert_eq!(d.code, "imp::unknown-frame");
@@ -264,7 +264,7 @@ fn unknown_frame_and_joint_suggest_names() {
 
 /// Truncated and corrupted copies of a real URDF load or fail with a diagnostic; nothing panics.
 #[test]
-fn corrupted_urdfs_never_panic() {
+fn issue_3_corrupted_urdfs_never_panic() {
     let text = std::fs::read_to_string(baxter_urdf()).unwrap();
     let mut rng = Rng(0xfeed);
     let mut errors = 0;

@@ -345,7 +345,7 @@ mod tests {
     }
 
     #[test]
-    fn eps_matches_matlab() {
+    fn issue_3_eps_matches_matlab() {
         assert_eq!(eps_of(1.0), f64::EPSILON);
         assert_eq!(eps_of(2.0), 2.0 * f64::EPSILON);
         assert_eq!(eps_of(1.5), f64::EPSILON);
@@ -353,7 +353,7 @@ mod tests {
     }
 
     #[test]
-    fn pinv_matches_nalgebra_wide_tall_and_large() {
+    fn issue_3_pinv_matches_nalgebra_wide_tall_and_large() {
         let shapes = [
             (6, 7),
             (3, 4),
@@ -387,7 +387,7 @@ mod tests {
     }
 
     #[test]
-    fn pinv_threshold_drops_small_singular_values() {
+    fn issue_3_pinv_threshold_drops_small_singular_values() {
         // diag(1, 1e-20) padded: default tolerance drops the second value.
         let mut a = DMatrix::zeros(2, 3);
         a[(0, 0)] = 1.0;
@@ -405,7 +405,7 @@ mod tests {
     }
 
     #[test]
-    fn task_inverse_is_endpoint_mass_and_detects_singular() {
+    fn issue_3_task_inverse_is_endpoint_mass_and_detects_singular() {
         let m = DMatrix::from_row_slice(3, 3, &[3.0, 1.0, 0.5, 1.0, 2.0, 0.2, 0.5, 0.2, 1.0]);
         let j = DMatrix::from_row_slice(2, 3, &[1.0, 0.5, 0.0, 0.0, 1.0, 1.0]);
         let mut ws = TaskWorkspace::new(3, 2);
