@@ -109,6 +109,15 @@ fn issue_3_thesis_expected_impedance_at_nominal_pose() {
     assert!((b - 31.4).abs() <= 0.05, "b_x {b}");
     assert!((mu - 4.40).abs() / 4.40 < 0.01, "m_x,URDF {mu}");
     assert!((m - 11.53).abs() / 11.53 < 0.01, "m_x {m}");
+    // Table 4.3: the other two stiffness settings give 404.0 and 304.0 N/m.
+    for (kx, expect) in [("400,400,400,5,5,5", 404.0), ("300,300,300,5,5,5", 304.0)] {
+        let mut a = thesis_args(urdf, "right_hand", RIGHT, Q_RIGHT);
+        let i = a.iter().position(|s| *s == "--kx").unwrap();
+        a[i + 1] = kx;
+        let (v, _) = json(&a);
+        let k = upper_left(&v, "k_net");
+        assert!((k - expect).abs() <= 0.05, "k_x {k} for Kx {kx}");
+    }
     // Matrices have the documented shapes and exactly the documented fields.
     let obj = l.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();

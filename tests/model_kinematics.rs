@@ -77,6 +77,39 @@ fn issue_3_chain_jacobian_matches_finite_differences() {
     }
 }
 
+/// `analysis::relative_jacobian` (tip minus base motion, for any base) agrees with the chain
+/// Jacobian when the base is an ancestor, and is zero for joints off the chain.
+#[test]
+fn issue_3_relative_jacobian_matches_chain_jacobian() {
+    let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
+    let mut data = Data::new(&model);
+    let mut rng = Rng(5);
+    let q: Vec<f64> = (0..model.num_dofs())
+        .map(|_| rng.uniform(-1.0, 1.0))
+        .collect();
+    calc_forward_kinematics(&model, &mut data, &q);
+    let chain = model.chain("left_upper_elbow", "left_hand").unwrap();
+    let (base, tip) = (chain.base(), chain.tip());
+    let (pose, jr) = imp::model::analysis::relative_jacobian(&model, &data, base, tip);
+    assert!(
+        (pose.to_homogeneous() - calc_chain_pose(&data, &chain).to_homogeneous()).amax() < 1e-14
+    );
+    let mut jc = DMatrix::zeros(0, 0);
+    calc_chain_jacobian(
+        &model,
+        &data,
+        &chain,
+        ReferenceFrame::LocalWorldAligned,
+        &mut jc,
+    );
+    for d in 0..model.num_dofs() {
+        match chain.dofs().iter().position(|&c| c == d) {
+            Some(k) => assert!((jr.column(d) - jc.column(k)).amax() < 1e-12, "dof {d}"),
+            None => assert!(jr.column(d).amax() < 1e-12, "dof {d} is off the chain"),
+        }
+    }
+}
+
 #[test]
 fn issue_3_rnea_is_mass_matrix_times_a_plus_coriolis_plus_gravity() {
     let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
