@@ -27,6 +27,11 @@ fn max_diff_mat(a: &DMatrix<f64>, b: &[Vec<f64>]) -> f64 {
 
 /// Compares every quantity at `num` random poses within the joint limits; returns the worst error.
 fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
+    compare_with(urdf, frames, num, seed, false)
+}
+
+/// Like [`compare`]; with `mimic` Pinocchio also treats `<mimic>` joints as dependent coordinates.
+fn compare_with(urdf: &Path, frames: &[&str], num: usize, seed: u64, mimic: bool) -> f64 {
     let model = Model::from_urdf_file(urdf).unwrap();
     let mut data = Data::new(&model);
     let mut rng = Rng(seed);
@@ -51,6 +56,7 @@ fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
         "frames": frames,
         "configs": configs,
         "gravity": [0.0, 0.0, -9.81],
+        "mimic": mimic,
     });
     let out = run_peer("pinocchio_model.py", &req);
     let mut worst: f64 = 0.0;
@@ -155,6 +161,20 @@ fn issue_3_hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
     let worst = compare(&path, &frames, 20, 0xbeef);
     std::fs::remove_file(&path).ok();
     eprintln!("hpp-baxter vs Pinocchio: worst absolute difference {worst:e}");
+}
+
+/// hpp-baxter as is: our mimic fingers (dependent coordinates) against Pinocchio's mimic joints.
+#[test]
+fn issue_3_hpp_baxter_mimic_fingers_match_pinocchio_mimic_joints() {
+    let path = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let frames = [
+        "left_hand_link",
+        "l_gripper_r_finger",
+        "l_gripper_l_finger",
+        "r_gripper_r_finger",
+    ];
+    let worst = compare_with(&path, &frames, 20, 0xabc, true);
+    eprintln!("hpp-baxter (mimic) vs Pinocchio mimic joints: worst absolute difference {worst:e}");
 }
 
 #[test]

@@ -8,7 +8,8 @@
 //! Coordinates: `q`, `v`, `a` and torques have one entry per *independent* degree of freedom
 //! (`model.num_dofs()`). A URDF `<mimic>` joint is a dependent coordinate: its position is
 //! `multiplier * q[master] + offset` and it adds `multiplier` times its motion to the master's
-//! Jacobian column, mass-matrix entries and torque. Continuous joints are revolute joints without
+//! Jacobian column, mass-matrix entries and torque (the same as Pinocchio's mimic joints, which
+//! the tests check). Continuous joints are revolute joints without
 //! limits (one coordinate, unlike Pinocchio's cos/sin pair).
 //!
 //! Per-tick computations take `&Model` and `&mut Data` and allocate nothing once `Data::new`

@@ -2,7 +2,7 @@
 
 Reads one JSON object on stdin:
   {"urdf": PATH, "dof_names": [...], "frames": [...], "configs": [[q in dof_names order], ...],
-   "gravity": [gx, gy, gz]}
+   "gravity": [gx, gy, gz], "mimic": false}
 and prints one JSON object: for every config, the placement (translation, 3x3 rotation) and
 LOCAL_WORLD_ALIGNED and LOCAL frame Jacobians of each frame, the mass matrix (crba) and the
 gravity torques, all with joints in dof_names order.
@@ -16,7 +16,8 @@ import pinocchio as pin
 
 def main():
     req = json.load(sys.stdin)
-    model = pin.buildModelFromUrdf(req["urdf"])
+    # With "mimic": true, <mimic> joints become Pinocchio mimic joints (dependent coordinates).
+    model = pin.buildModelFromUrdf(req["urdf"], mimic=bool(req.get("mimic", False)))
     model.gravity.linear = np.array(req.get("gravity", [0.0, 0.0, -9.81]))
     data = model.createData()
     names = req["dof_names"]
