@@ -25,22 +25,22 @@ pub struct AnalyzeArgs {
     /// Joint positions, one per joint, comma-separated.
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
-    /// Endpoint stiffness diagonal, one value per task axis.
+    /// Endpoint stiffness diagonal K_x, comma-separated, one value per task axis (absent: zero).
     #[arg(long, allow_hyphen_values = true)]
     pub kx: Option<String>,
-    /// Endpoint damping diagonal, one value per task axis.
+    /// Endpoint damping diagonal B_x, comma-separated, one value per task axis (absent: zero).
     #[arg(long, allow_hyphen_values = true)]
     pub bx: Option<String>,
-    /// Joint stiffness diagonal, one value per joint.
+    /// Joint stiffness diagonal K_q, comma-separated, one value per joint (absent: no joint spring).
     #[arg(long, allow_hyphen_values = true)]
     pub kq: Option<String>,
-    /// Joint damping diagonal, one value per joint.
+    /// Joint damping diagonal B_q, comma-separated, one value per joint (absent: zero).
     #[arg(long, allow_hyphen_values = true)]
     pub bq: Option<String>,
     /// Add the URDF's joint damping (<dynamics damping>) to the joint damping as friction B_f.
     #[arg(long)]
     pub joint_friction_from_urdf: bool,
-    /// Reflected motor inertias added to the mass matrix diagonal for m_x_total, one per joint.
+    /// Reflected motor inertias I_r added to the mass matrix diagonal for m_x_total, comma-separated, one per joint (absent: zero).
     #[arg(long, allow_hyphen_values = true)]
     pub reflected_inertia: Option<String>,
     /// Operational-space axes, a subset of x,y,z,rx,ry,rz (default all six).
