@@ -27,7 +27,7 @@ pub mod resolve;
 mod spatial;
 mod urdf;
 
-pub use chain::Chain;
+pub use chain::{Chain, ChainColumn};
 pub use data::Data;
 pub use dynamics::{calc_coriolis, calc_gravity, calc_mass_matrix, calc_rnea};
 pub use kinematics::{
