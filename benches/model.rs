@@ -3,6 +3,10 @@
 //! full 15-DOF Baxter tree. Compare with `tests/peers/pinocchio_bench.py`. Like Pinocchio's
 //! `computeJointJacobians` + `updateFramePlacement` + `crba`, only joint placements and the one
 //! frame are computed (`calc_joint_kinematics`), not all ~70 link frames.
+//!
+//! Rerun: `cargo bench --bench model`, then for Pinocchio on the same arm in the same session
+//! `.venv/bin/python tests/peers/pinocchio_bench.py ../shared/robots/baxter/baxter.urdf --cpp`
+//! (Python-binding times in µs, C++ times in ns).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imp::model::{
