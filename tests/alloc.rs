@@ -7,8 +7,9 @@ use imp::model::linalg::{
     TaskWorkspace, calc_condition_number, calc_endpoint_mass_matrix, calc_pinv,
 };
 use imp::model::{
-    Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose, calc_coriolis,
-    calc_forward_kinematics, calc_frame_jacobian, calc_gravity, calc_mass_matrix, calc_rnea,
+    Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_placement, calc_chain_pose,
+    calc_coriolis, calc_forward_kinematics, calc_frame_jacobian, calc_gravity, calc_mass_matrix,
+    calc_rnea,
 };
 use nalgebra::DMatrix;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -54,7 +55,7 @@ fn count_allocs(f: impl FnOnce()) -> usize {
 }
 
 #[test]
-fn counter_sees_allocations() {
+fn issue_3_counter_sees_allocations() {
     let n = count_allocs(|| {
         let v: Vec<f64> = vec![1.0; 100];
         std::hint::black_box(v);
@@ -63,7 +64,7 @@ fn counter_sees_allocations() {
 }
 
 #[test]
-fn model_tick_allocates_nothing() {
+fn issue_3_model_tick_allocates_nothing() {
     let model = Model::from_urdf_file(&model_support::baxter_urdf()).unwrap();
     let chain = model.chain("torso", "left_hand").unwrap();
     let frame = model.find_frame("right_gripper").unwrap();
@@ -100,6 +101,7 @@ fn model_tick_allocates_nothing() {
             &mut j_chain,
         );
         std::hint::black_box(calc_chain_pose(&data, &chain));
+        std::hint::black_box(calc_chain_placement(&model, &data, &chain));
         calc_mass_matrix(&model, &mut data);
         chain.gather_matrix(&data.mass_matrix, &mut m_chain);
         calc_endpoint_mass_matrix(&m_chain, Some(&ir), &j_chain, &mut ws, &mut m_x).unwrap();

@@ -27,6 +27,11 @@ fn max_diff_mat(a: &DMatrix<f64>, b: &[Vec<f64>]) -> f64 {
 
 /// Compares every quantity at `num` random poses within the joint limits; returns the worst error.
 fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
+    compare_with(urdf, frames, num, seed, false)
+}
+
+/// Like [`compare`]; with `mimic` Pinocchio also treats `<mimic>` joints as dependent coordinates.
+fn compare_with(urdf: &Path, frames: &[&str], num: usize, seed: u64, mimic: bool) -> f64 {
     let model = Model::from_urdf_file(urdf).unwrap();
     let mut data = Data::new(&model);
     let mut rng = Rng(seed);
@@ -51,6 +56,7 @@ fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
         "frames": frames,
         "configs": configs,
         "gravity": [0.0, 0.0, -9.81],
+        "mimic": mimic,
     });
     let out = run_peer("pinocchio_model.py", &req);
     let mut worst: f64 = 0.0;
@@ -118,7 +124,7 @@ fn compare(urdf: &Path, frames: &[&str], num: usize, seed: u64) -> f64 {
 }
 
 #[test]
-fn baxter_matches_pinocchio_at_50_random_poses() {
+fn issue_3_baxter_matches_pinocchio_at_50_random_poses() {
     let frames = [
         "left_hand",
         "right_hand",
@@ -132,8 +138,47 @@ fn baxter_matches_pinocchio_at_50_random_poses() {
     eprintln!("Baxter vs Pinocchio: worst absolute difference {worst:e}");
 }
 
+/// hpp-baxter (prismatic gripper fingers) with its `<mimic>` tags removed, so that both sides
+/// treat the fingers as independent joints (Pinocchio ignores mimic tags by default).
 #[test]
-fn planar_arms_match_pinocchio() {
+fn issue_3_hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
+    let src = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let stripped: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("<mimic"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(stripped.len() < text.len(), "expected mimic tags to strip");
+    let path = std::env::temp_dir().join(format!("imp-hpp-baxter-{}.urdf", std::process::id()));
+    std::fs::write(&path, stripped).unwrap();
+    let frames = [
+        "left_hand_link",
+        "right_gripper",
+        "l_gripper_r_finger",
+        "r_gripper_l_finger",
+    ];
+    let worst = compare(&path, &frames, 20, 0xbeef);
+    std::fs::remove_file(&path).ok();
+    eprintln!("hpp-baxter vs Pinocchio: worst absolute difference {worst:e}");
+}
+
+/// hpp-baxter as is: our mimic fingers (dependent coordinates) against Pinocchio's mimic joints.
+#[test]
+fn issue_3_hpp_baxter_mimic_fingers_match_pinocchio_mimic_joints() {
+    let path = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let frames = [
+        "left_hand_link",
+        "l_gripper_r_finger",
+        "l_gripper_l_finger",
+        "r_gripper_r_finger",
+    ];
+    let worst = compare_with(&path, &frames, 20, 0xabc, true);
+    eprintln!("hpp-baxter (mimic) vs Pinocchio mimic joints: worst absolute difference {worst:e}");
+}
+
+#[test]
+fn issue_3_planar_arms_match_pinocchio() {
     for n in [3, 4] {
         let worst = compare(&planar_urdf(n), &["tip", "link2"], 20, 7 + n as u64);
         eprintln!("planar{n} vs Pinocchio: worst absolute difference {worst:e}");
