@@ -483,24 +483,46 @@ fn bad_configuration_is_rejected_with_codes() {
             &[1.0; 3], &[0.0; 3], &[0.0; 3],
         ))])
         .unwrap();
-    assert!(
-        data.set_params(
-            0,
-            ElementParams::TwoFrame(TwoFrameParams {
-                stiffness: 1.0,
-                damping: 0.0,
-                rest_length: 0.0
-            })
-        )
-        .is_err()
+    let two = ElementParams::TwoFrame(TwoFrameParams {
+        stiffness: 1.0,
+        damping: 0.0,
+        rest_length: 0.0,
+    });
+    let good = ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]));
+    assert_eq!(
+        ctl.set_params(&mut data, 0, two).unwrap_err().code(),
+        "imp::control::wrong-params"
     );
-    assert!(
-        data.set_params(
-            3,
-            ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]))
-        )
-        .is_err()
+    assert_eq!(
+        ctl.set_params(&mut data, 3, good.clone())
+            .unwrap_err()
+            .code(),
+        "imp::control::bad-index"
     );
+    let short = ElementParams::Joint(JointParams::diagonal(&[1.0; 2], &[0.0; 2], &[0.0; 2]));
+    assert!(ctl.set_params(&mut data, 0, short.clone()).is_err());
+    let mut nan = JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]);
+    nan.reference[1] = f64::NAN;
+    assert!(
+        ctl.set_params(&mut data, 0, ElementParams::Joint(nan))
+            .is_err()
+    );
+    ctl.set_params(&mut data, 0, good).unwrap();
+    // Bypassing set_params with a wrong size gives an error from the tick, not a panic.
+    data.params[0] = short;
+    assert_eq!(
+        ctl.calc_torques(&mut data).unwrap_err().code(),
+        "imp::control::size-mismatch"
+    );
+    // So does a Jacobian of the wrong shape.
+    ctl.set_params(
+        &mut data,
+        0,
+        ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3])),
+    )
+    .unwrap();
+    data.frames[0].jacobian = DMatrix::zeros(6, 2);
+    assert!(ctl.calc_torques(&mut data).is_err());
 }
 
 #[test]

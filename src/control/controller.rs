@@ -209,25 +209,6 @@ pub struct ControlData {
 }
 
 impl ControlData {
-    /// Replaces element `index`'s parameters (kind must match).
-    pub fn set_params(&mut self, index: usize, params: ElementParams) -> Result<(), ControlError> {
-        let count = self.params.len();
-        let slot = self.params.get_mut(index).ok_or(ControlError::BadIndex {
-            what: "element".into(),
-            index,
-            count,
-        })?;
-        if std::mem::discriminant(slot) != std::mem::discriminant(&params) {
-            return Err(ControlError::WrongParams {
-                index,
-                expected: slot.kind_name(),
-                got: params.kind_name(),
-            });
-        }
-        *slot = params;
-        Ok(())
-    }
-
     /// Forgets the previous torque (the rate limit then starts from `tau`).
     pub fn reset_rate_limit(&mut self, tau: &[f64]) {
         self.tau_prev.as_mut_slice().copy_from_slice(tau);
@@ -434,41 +415,124 @@ impl Controller {
             check_len("mass matrix columns", n, d.mass_matrix.ncols())?;
             check_len("bias torques", n, d.bias.len())?;
         }
+        for (index, p) in data.params.iter().enumerate() {
+            self.check_params(index, p)?;
+        }
+        Ok(())
+    }
+
+    /// Checks one element's parameters: kind, sizes and values.
+    pub fn check_params(&self, index: usize, p: &ElementParams) -> Result<(), ControlError> {
+        let s = &self.spec;
+        let e = s
+            .elements
+            .get(index)
+            .ok_or_else(|| bad_index("element", index, s.elements.len()))?;
+        let wrong = || ControlError::WrongParams {
+            index,
+            expected: e.kind.kind_name(),
+            got: p.kind_name(),
+        };
+        match (&e.kind, p) {
+            (ElementKind::Cartesian { .. }, ElementParams::Cartesian(p)) => p.validate(),
+            (ElementKind::Joint { chain, .. }, ElementParams::Joint(p)) => {
+                p.validate(s.chains[*chain].dofs.len())
+            }
+            (ElementKind::TwoFrame { .. }, ElementParams::TwoFrame(p)) => p.validate(),
+            (ElementKind::Field { .. }, ElementParams::Field(p)) => p.validate(),
+            (
+                ElementKind::NullspaceProjection { element, .. },
+                ElementParams::NullspaceProjection(p),
+            ) => p.validate(element.num_dof()),
+            (
+                ElementKind::ImpedanceNullspace { element, .. },
+                ElementParams::ImpedanceNullspace(p),
+            ) => element.validate_params(p),
+            (ElementKind::InertiaShaping { .. }, ElementParams::InertiaShaping(p)) => {
+                p.impedance.validate()
+            }
+            _ => Err(wrong()),
+        }
+    }
+
+    /// Replaces element `index`'s parameters after checking kind, sizes and values; on error
+    /// the old parameters stay.
+    pub fn set_params(
+        &self,
+        data: &mut ControlData,
+        index: usize,
+        params: ElementParams,
+    ) -> Result<(), ControlError> {
+        self.check_params(index, &params)?;
+        data.params[index] = params;
+        Ok(())
+    }
+
+    /// The size checks of [`Controller::check_data`], without value checks and allocation-free on success.
+    fn check_tick_sizes(&self, data: &ControlData) -> Result<(), ControlError> {
+        let s = &self.spec;
+        check_len("q", s.num_dof, data.q.len())?;
+        check_len("qdot", s.num_dof, data.qdot.len())?;
+        check_len("tau", s.num_dof, data.tau.len())?;
+        check_len("previous tau", s.num_dof, data.tau_prev.len())?;
+        check_len("frame states", s.frames.len(), data.frames.len())?;
+        check_len("frame wrenches", s.frames.len(), data.frame_wrench.len())?;
+        check_len("chain dynamics", s.chains.len(), data.dynamics.len())?;
+        check_len("element parameters", s.elements.len(), data.params.len())?;
+        for (f, fs) in s.frames.iter().zip(&data.frames) {
+            let n = s.chains[f.chain].dofs.len();
+            check_len("Jacobian rows", 6, fs.jacobian.nrows())?;
+            check_len("Jacobian columns", n, fs.jacobian.ncols())?;
+        }
+        for (c, d) in s.chains.iter().zip(&data.dynamics) {
+            let n = c.dofs.len();
+            check_len("mass matrix rows", n, d.mass_matrix.nrows())?;
+            check_len("mass matrix columns", n, d.mass_matrix.ncols())?;
+            check_len("bias torques", n, d.bias.len())?;
+        }
+        let joint = |p: &JointParams, n: usize| -> Result<(), ControlError> {
+            check_len("joint stiffness rows", n, p.stiffness.nrows())?;
+            check_len("joint stiffness columns", n, p.stiffness.ncols())?;
+            check_len("joint damping rows", n, p.damping.nrows())?;
+            check_len("joint damping columns", n, p.damping.ncols())?;
+            check_len("joint reference", n, p.reference.len())?;
+            check_len("joint reference velocity", n, p.reference_velocity.len())
+        };
         for (index, (e, p)) in s.elements.iter().zip(&data.params).enumerate() {
-            let wrong = || ControlError::WrongParams {
-                index,
-                expected: e.kind.kind_name(),
-                got: p.kind_name(),
-            };
             match (&e.kind, p) {
-                (ElementKind::Cartesian { .. }, ElementParams::Cartesian(p)) => p.validate()?,
                 (ElementKind::Joint { chain, .. }, ElementParams::Joint(p)) => {
-                    p.validate(s.chains[*chain].dofs.len())?
+                    joint(p, s.chains[*chain].dofs.len())?
                 }
-                (ElementKind::TwoFrame { .. }, ElementParams::TwoFrame(p)) => p.validate()?,
-                (ElementKind::Field { .. }, ElementParams::Field(p)) => p.validate()?,
                 (
                     ElementKind::NullspaceProjection { element, .. },
                     ElementParams::NullspaceProjection(p),
-                ) => p.validate(element.num_dof())?,
+                ) => joint(p, element.num_dof())?,
                 (
                     ElementKind::ImpedanceNullspace { element, .. },
                     ElementParams::ImpedanceNullspace(p),
-                ) => element.validate_params(p)?,
-                (ElementKind::InertiaShaping { .. }, ElementParams::InertiaShaping(p)) => {
-                    p.impedance.validate()?
+                ) => check_len("nullspace reference", element.num_dof(), p.reference.len())?,
+                (ElementKind::Cartesian { .. }, ElementParams::Cartesian(_))
+                | (ElementKind::TwoFrame { .. }, ElementParams::TwoFrame(_))
+                | (ElementKind::Field { .. }, ElementParams::Field(_))
+                | (ElementKind::InertiaShaping { .. }, ElementParams::InertiaShaping(_)) => {}
+                _ => {
+                    return Err(ControlError::WrongParams {
+                        index,
+                        expected: e.kind.kind_name(),
+                        got: p.kind_name(),
+                    });
                 }
-                _ => return Err(wrong()),
             }
         }
         Ok(())
     }
 
     /// One control tick: reads `data.q`, `data.qdot`, `data.frames`, `data.dynamics` and
-    /// `data.params`, writes `data.tau`. Allocates nothing. The sizes were checked when the data
-    /// was made; if the caller has since replaced a parameter set with one of the wrong size,
-    /// call [`Controller::check_data`] first (the tick itself only checks kinds).
+    /// `data.params`, writes `data.tau`. Allocates nothing. Sizes and kinds are checked first
+    /// (cheaply, so a parameter set replaced by hand cannot cause a panic); values are checked
+    /// by [`Controller::set_params`] and [`Controller::check_data`].
     pub fn calc_torques(&self, data: &mut ControlData) -> Result<TickReport, ControlError> {
+        self.check_tick_sizes(data)?;
         let s = &self.spec;
         let mut report = TickReport::default();
         let ControlData {
