@@ -189,12 +189,14 @@ fn nullspace_field_and_inertia_ticks_allocate_nothing() {
         }),
     ];
     let mut cdata = controller.make_data(params).unwrap();
+    let mut scratch = binding.make_scratch(&model);
     let mut tick = |cdata: &mut ControlData, theta: f64| {
         let t = theta.to_radians();
         cdata.q[0] = std::f64::consts::FRAC_PI_2 - t;
         cdata.q[1] = t;
         cdata.q[2] = -2.0 * t;
         cdata.qdot.fill(0.01);
+        binding.calc_jdot_qdot(&model, &mut mdata, cdata, &mut scratch);
         binding.calc_frames(&model, &mut mdata, cdata);
         binding.calc_dynamics(&model, &mut mdata, cdata);
         controller.calc_torques(cdata).unwrap()

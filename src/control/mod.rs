@@ -28,5 +28,5 @@ pub use nullspace::{
     ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceDecomposition, NullspaceProjection,
     PinvThreshold, SingularFill,
 };
-pub use robot::{RobotBinding, chain_spec};
+pub use robot::{BindingScratch, RobotBinding, chain_spec};
 pub use saturation::{Clamp3, RateLimit, TorqueClamp, WrenchLimit};

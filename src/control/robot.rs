@@ -6,7 +6,7 @@ use crate::model::{
     Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose,
     calc_forward_kinematics, calc_mass_matrix, calc_rnea,
 };
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
 
 /// A controller chain over the joints of a model chain.
 pub fn chain_spec(name: &str, chain: &Chain) -> ChainSpec {
@@ -14,6 +14,13 @@ pub fn chain_spec(name: &str, chain: &Chain) -> ChainSpec {
         name: name.to_string(),
         dofs: chain.dofs().to_vec(),
     }
+}
+
+/// Buffers for [`RobotBinding::calc_jdot_qdot`], made once by [`RobotBinding::make_scratch`].
+#[derive(Clone, Debug)]
+pub struct BindingScratch {
+    q: DVector<f64>,
+    jacobians: Vec<DMatrix<f64>>,
 }
 
 /// The model chains behind a controller's frame slots: frame slot `i` is the tip of
@@ -122,6 +129,57 @@ impl RobotBinding {
         calc_rnea(model, mdata, cdata.qdot.as_slice(), &self.zeros);
         for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
             c.gather(mdata.tau.as_slice(), d.bias.as_mut_slice());
+        }
+    }
+
+    /// Buffers for [`RobotBinding::calc_jdot_qdot`].
+    pub fn make_scratch(&self, model: &Model) -> BindingScratch {
+        BindingScratch {
+            q: DVector::zeros(model.num_dofs()),
+            jacobians: self
+                .frame_chains
+                .iter()
+                .map(|c| DMatrix::zeros(6, c.num_dofs()))
+                .collect(),
+        }
+    }
+
+    /// `J̇ q̇` of every frame slot (the frame's acceleration at zero joint acceleration), by a
+    /// central difference of `J q̇` along `q ± h q̇`; used by inertia shaping. It runs the forward
+    /// kinematics twice at perturbed positions, so call it *before* [`RobotBinding::calc_frames`].
+    pub fn calc_jdot_qdot(
+        &self,
+        model: &Model,
+        mdata: &mut Data,
+        cdata: &mut ControlData,
+        scratch: &mut BindingScratch,
+    ) {
+        for fs in cdata.frames.iter_mut() {
+            fs.jdot_qdot.fill(0.0);
+        }
+        let vmax = cdata.qdot.amax();
+        if vmax == 0.0 || !vmax.is_finite() {
+            return;
+        }
+        let h = 1e-5 / vmax;
+        for (sign, weight) in [(1.0, 0.5 / h), (-1.0, -0.5 / h)] {
+            for k in 0..scratch.q.len() {
+                scratch.q[k] = cdata.q[k] + sign * h * cdata.qdot[k];
+            }
+            calc_forward_kinematics(model, mdata, scratch.q.as_slice());
+            for ((fc, fs), j) in self
+                .frame_chains
+                .iter()
+                .zip(cdata.frames.iter_mut())
+                .zip(scratch.jacobians.iter_mut())
+            {
+                calc_chain_jacobian(model, mdata, fc, ReferenceFrame::LocalWorldAligned, j);
+                for (c, d) in fc.dofs().iter().enumerate() {
+                    for r in 0..6 {
+                        fs.jdot_qdot[r] += weight * j[(r, c)] * cdata.qdot[*d];
+                    }
+                }
+            }
         }
     }
 }
