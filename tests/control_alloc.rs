@@ -196,9 +196,11 @@ fn nullspace_field_and_inertia_ticks_allocate_nothing() {
         cdata.q[1] = t;
         cdata.q[2] = -2.0 * t;
         cdata.qdot.fill(0.01);
-        binding.calc_jdot_qdot(&model, &mut mdata, cdata, &mut scratch);
-        binding.calc_frames(&model, &mut mdata, cdata);
-        binding.calc_dynamics(&model, &mut mdata, cdata);
+        binding
+            .calc_jdot_qdot(&model, &mut mdata, cdata, &mut scratch)
+            .unwrap();
+        binding.calc_frames(&model, &mut mdata, cdata).unwrap();
+        binding.calc_dynamics(&model, &mut mdata, cdata).unwrap();
         controller.calc_torques(cdata).unwrap()
     };
     tick(&mut cdata, 10.0);

@@ -104,7 +104,9 @@ fn baxter_springs_are_gradients_of_their_potentials() {
         element.limit = None;
     }
     let ctl = Controller::new(spec).unwrap();
-    s.binding.calc_frames(&s.model, &mut s.mdata, &mut s.cdata);
+    s.binding
+        .calc_frames(&s.model, &mut s.mdata, &mut s.cdata)
+        .unwrap();
     ctl.calc_torques(&mut s.cdata).unwrap();
     let tau = s.cdata.tau.clone();
 
@@ -175,7 +177,9 @@ fn jdot_qdot_matches_planar_tip_acceleration() {
     let qd = [0.7, -0.4, 1.5];
     cdata.q.copy_from_slice(&q);
     cdata.qdot.copy_from_slice(&qd);
-    binding.calc_jdot_qdot(&model, &mut mdata, &mut cdata, &mut scratch);
+    binding
+        .calc_jdot_qdot(&model, &mut mdata, &mut cdata, &mut scratch)
+        .unwrap();
     // Tip p = Σ_k (cos φ_k, sin φ_k) with φ_k = q_1 + … + q_k, so at q̈ = 0:
     // p̈ = −Σ_k φ̇_k² (cos φ_k, sin φ_k); the angular acceleration is zero.
     let (mut phi, mut phid) = (0.0, 0.0);
@@ -190,6 +194,22 @@ fn jdot_qdot_matches_planar_tip_acceleration() {
     assert!(jd.fixed_rows::<3>(3).norm() < 1e-6);
     // At rest it is exactly zero.
     cdata.qdot.fill(0.0);
-    binding.calc_jdot_qdot(&model, &mut mdata, &mut cdata, &mut scratch);
+    binding
+        .calc_jdot_qdot(&model, &mut mdata, &mut cdata, &mut scratch)
+        .unwrap();
     assert_eq!(cdata.frames[0].jdot_qdot, Vector6::zeros());
+    // Data that does not fit the model is an error, not a panic inside the model.
+    cdata.q = nalgebra::DVector::zeros(2);
+    assert_eq!(
+        binding
+            .calc_frames(&model, &mut mdata, &mut cdata)
+            .unwrap_err()
+            .code(),
+        "imp::control::size-mismatch"
+    );
+    assert!(
+        binding
+            .calc_dynamics(&model, &mut mdata, &mut cdata)
+            .is_err()
+    );
 }

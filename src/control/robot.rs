@@ -1,10 +1,10 @@
 //! Binding a controller to a robot `Model`: builds chain specs from model chains and fills each tick's frame poses, LOCAL_WORLD_ALIGNED chain Jacobians and chain dynamics from the model's `Data`, without allocating.
 
 use super::controller::{ChainSpec, ControlData, ControllerSpec};
-use super::error::ControlError;
+use super::error::{ControlError, check_len};
 use crate::model::{
-    Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_pose,
-    calc_forward_kinematics, calc_mass_matrix, calc_rnea,
+    Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_placement,
+    calc_joint_kinematics, calc_mass_matrix, calc_rnea,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
 
@@ -99,12 +99,19 @@ impl RobotBinding {
         })
     }
 
-    /// Forward kinematics at `cdata.q`, then every frame slot's pose (in the shared base frame)
-    /// and its LOCAL_WORLD_ALIGNED chain Jacobian.
-    pub fn calc_frames(&self, model: &Model, mdata: &mut Data, cdata: &mut ControlData) {
-        calc_forward_kinematics(model, mdata, cdata.q.as_slice());
+    /// Joint kinematics at `cdata.q`, then every frame slot's pose (in the shared base frame)
+    /// and its LOCAL_WORLD_ALIGNED chain Jacobian. Errors (instead of panicking in the model)
+    /// if `cdata` does not fit the model.
+    pub fn calc_frames(
+        &self,
+        model: &Model,
+        mdata: &mut Data,
+        cdata: &mut ControlData,
+    ) -> Result<(), ControlError> {
+        self.check_sizes(model, cdata)?;
+        calc_joint_kinematics(model, mdata, cdata.q.as_slice());
         for (fc, fs) in self.frame_chains.iter().zip(cdata.frames.iter_mut()) {
-            let pose = calc_chain_pose(mdata, fc);
+            let pose = calc_chain_placement(model, mdata, fc);
             fs.pose = Isometry3::from_parts(
                 Translation3::from(pose.translation.vector),
                 UnitQuaternion::from_rotation_matrix(&pose.rotation),
@@ -117,11 +124,25 @@ impl RobotBinding {
                 &mut fs.jacobian,
             );
         }
+        Ok(())
+    }
+
+    fn check_sizes(&self, model: &Model, cdata: &ControlData) -> Result<(), ControlError> {
+        check_len("q", model.num_dofs(), cdata.q.len())?;
+        check_len("qdot", model.num_dofs(), cdata.qdot.len())?;
+        check_len("frame states", self.frame_chains.len(), cdata.frames.len())?;
+        check_len("chain dynamics", self.chains.len(), cdata.dynamics.len())
     }
 
     /// The chain blocks of the mass matrix and of `C q̇ + g` (for inertia shaping). Call after
     /// [`RobotBinding::calc_frames`].
-    pub fn calc_dynamics(&self, model: &Model, mdata: &mut Data, cdata: &mut ControlData) {
+    pub fn calc_dynamics(
+        &self,
+        model: &Model,
+        mdata: &mut Data,
+        cdata: &mut ControlData,
+    ) -> Result<(), ControlError> {
+        self.check_sizes(model, cdata)?;
         calc_mass_matrix(model, mdata);
         for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
             c.gather_matrix(&mdata.mass_matrix, &mut d.mass_matrix);
@@ -130,6 +151,7 @@ impl RobotBinding {
         for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
             c.gather(mdata.tau.as_slice(), d.bias.as_mut_slice());
         }
+        Ok(())
     }
 
     /// Buffers for [`RobotBinding::calc_jdot_qdot`].
@@ -153,20 +175,22 @@ impl RobotBinding {
         mdata: &mut Data,
         cdata: &mut ControlData,
         scratch: &mut BindingScratch,
-    ) {
+    ) -> Result<(), ControlError> {
+        self.check_sizes(model, cdata)?;
+        check_len("scratch joints", model.num_dofs(), scratch.q.len())?;
         for fs in cdata.frames.iter_mut() {
             fs.jdot_qdot.fill(0.0);
         }
         let vmax = cdata.qdot.amax();
         if vmax == 0.0 || !vmax.is_finite() {
-            return;
+            return Ok(());
         }
         let h = 1e-5 / vmax;
         for (sign, weight) in [(1.0, 0.5 / h), (-1.0, -0.5 / h)] {
             for k in 0..scratch.q.len() {
                 scratch.q[k] = cdata.q[k] + sign * h * cdata.qdot[k];
             }
-            calc_forward_kinematics(model, mdata, scratch.q.as_slice());
+            calc_joint_kinematics(model, mdata, scratch.q.as_slice());
             for ((fc, fs), j) in self
                 .frame_chains
                 .iter()
@@ -181,5 +205,6 @@ impl RobotBinding {
                 }
             }
         }
+        Ok(())
     }
 }

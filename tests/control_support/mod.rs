@@ -168,7 +168,7 @@ pub fn shoeshine() -> Shoeshine {
     let mut cdata = controller.make_data(placeholder).unwrap();
     left.scatter_add(&Q0_LEFT, cdata.q.as_mut_slice());
     right.scatter_add(&Q0_RIGHT, cdata.q.as_mut_slice());
-    binding.calc_frames(&model, &mut mdata, &mut cdata);
+    binding.calc_frames(&model, &mut mdata, &mut cdata).unwrap();
     let (pl, pr) = (cdata.frames[0].pose, cdata.frames[1].pose);
     if let ElementParams::Cartesian(p) = &mut cdata.params[0] {
         p.reference = pl;
@@ -194,7 +194,8 @@ impl Shoeshine {
     /// One full tick: model kinematics for both arms, then the composed torques.
     pub fn tick(&mut self) -> TickReport {
         self.binding
-            .calc_frames(&self.model, &mut self.mdata, &mut self.cdata);
+            .calc_frames(&self.model, &mut self.mdata, &mut self.cdata)
+            .expect("frames");
         self.controller.calc_torques(&mut self.cdata).expect("tick")
     }
 }
