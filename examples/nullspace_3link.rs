@@ -171,6 +171,27 @@ fn run() -> Result<(), String> {
             &series,
             false,
         )?;
+        // The thesis plots only the last degree of θ.
+        let zoom: Vec<Series> = series
+            .iter()
+            .map(|s| Series {
+                name: s.name.clone(),
+                points: s
+                    .points
+                    .iter()
+                    .cloned()
+                    .filter(|(t, _)| *t <= 1.0)
+                    .collect(),
+            })
+            .collect();
+        plot(
+            &out.join(format!("nullspace_3link_{}_last_degree.svg", case.file)),
+            case.title,
+            "theta [deg]",
+            "torque [N m]",
+            &zoom,
+            false,
+        )?;
         // Where does the torque jump? The largest change between neighbouring samples.
         let (mut jump, mut at) = (0.0f64, 0.0f64);
         for w in rows.windows(2) {

@@ -838,6 +838,81 @@ mod tests {
     }
 
     #[test]
+    fn inertia_shaping_bias_term_compensates_exactly_for_a_square_jacobian() {
+        // n = m = 2: Jᵀ M_x J M⁻¹ h = h, so the bias term alone reproduces C q̇ + g; J̇q̇ adds −Jᵀ M_x J̇q̇.
+        let j = planar2_jacobian([0.5, 0.9]);
+        let m = DMatrix::from_row_slice(2, 2, &[2.5, 0.4, 0.4, 0.8]);
+        let task = TaskAxes::parse("x,y").unwrap();
+        let zero_gain = CartesianParams::diagonal([0.0; 6], [0.0; 6], Isometry3::identity());
+        let p = InertiaShapingParams {
+            impedance: zero_gain,
+            desired_inertia: Matrix6::identity(),
+        };
+        let h = [1.3, -0.7];
+        let el = InertiaShaping {
+            task,
+            damping: DampingRef::Ground,
+            use_bias: true,
+            use_jdot: false,
+            limit: None,
+        };
+        let inputs = InertiaInputs {
+            mass_matrix: &m,
+            bias: Some(&h),
+            jdot_qdot: Some(Vector6::new(0.2, -0.1, 0.0, 0.0, 0.0, 0.0)),
+            wrench_ext: Vector6::zeros(),
+        };
+        let mut out = [0.0; 2];
+        let o = el.calc_torques(
+            &p,
+            &Isometry3::identity(),
+            &j,
+            &[0.0, 0.0],
+            &inputs,
+            &mut out,
+        );
+        assert!(!o.degenerate);
+        assert!(
+            (out[0] - h[0]).abs() < 1e-10 && (out[1] - h[1]).abs() < 1e-10,
+            "{out:?}"
+        );
+        // Turning on J̇q̇: τ = h − Jᵀ M_x a with M_x = J⁻ᵀ M J⁻¹, i.e. h − M J⁻¹ a.
+        let el2 = InertiaShaping {
+            use_jdot: true,
+            ..el.clone()
+        };
+        el2.calc_torques(
+            &p,
+            &Isometry3::identity(),
+            &j,
+            &[0.0, 0.0],
+            &inputs,
+            &mut out,
+        );
+        let j2 = nalgebra::Matrix2::new(j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]);
+        let m2 = nalgebra::Matrix2::new(2.5, 0.4, 0.4, 0.8);
+        let corr = m2 * j2.try_inverse().unwrap() * nalgebra::Vector2::new(0.2, -0.1);
+        assert!(
+            (out[0] - (h[0] - corr.x)).abs() < 1e-10 && (out[1] - (h[1] - corr.y)).abs() < 1e-10
+        );
+        // A singular mass matrix falls back to the plain law and says so.
+        let bad = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        let o = el.calc_torques(
+            &p,
+            &Isometry3::identity(),
+            &j,
+            &[0.0, 0.0],
+            &InertiaInputs {
+                mass_matrix: &bad,
+                ..inputs
+            },
+            &mut out,
+        );
+        assert!(o.degenerate);
+        assert_eq!(out, [0.0, 0.0]);
+    }
+
+    #[test]
     fn task_axes_parse() {
         assert_eq!(TaskAxes::parse("x,y,rz").unwrap().num_axes(), 3);
         assert!(TaskAxes::parse("x,w").is_err());
