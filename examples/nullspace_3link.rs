@@ -105,6 +105,20 @@ fn run() -> Result<(), String> {
         "{} samples, theta 10 deg to 0 at {ENCODER_STEP_DEG} deg",
         thetas.len()
     );
+    // MATLAB's default pseudo-inverse threshold at the start and at the singular pose.
+    for theta in [10.0f64, 0.0] {
+        let q: Vec<f64> = [90.0 - theta, theta, -2.0 * theta]
+            .iter()
+            .map(|d| d.to_radians())
+            .collect();
+        let jxy = task_rows(arm.calc_jacobian(&q), &[0, 1]);
+        let mut pinv = nalgebra::DMatrix::zeros(3, 2);
+        let info = imp::model::linalg::calc_pinv(&jxy, None, &mut pinv);
+        println!(
+            "default threshold at theta = {theta} deg: {:.3e} (sigma_max {:.4}, rank {})",
+            info.tolerance, info.sigma_max, info.rank
+        );
+    }
     for case in &cases {
         let mut rows = Vec::new();
         for &theta in &thetas {

@@ -4,6 +4,14 @@
 //! (rows `[v; ω]`, columns = the chain's joints) and the chain's q, q̇. Their configuration is
 //! fixed when the [`Controller`] is built; their parameters live in [`ControlData::params`] and
 //! may change every tick (interpolation is the caller's job).
+//!
+//! A tick with a robot model: set `ControlData::q`/`qdot`, then
+//! [`RobotBinding::calc_jdot_qdot`] (only if inertia shaping uses J̇q̇),
+//! [`RobotBinding::calc_frames`], [`RobotBinding::calc_dynamics`] (only for inertia shaping),
+//! then [`Controller::calc_torques`], which writes `ControlData::tau` and counts saturation
+//! events in `ControlData::counts`. None of these allocate. The nullspace and inertia-shaping
+//! elements decompose padded fixed-size matrices, so they handle chains of at most
+//! [`MAX_FIXED_DOF`] joints (checked when the controller is built).
 
 pub mod controller;
 pub mod elements;
