@@ -523,6 +523,14 @@ fn bad_configuration_is_rejected_with_codes() {
     .unwrap();
     data.frames[0].jacobian = DMatrix::zeros(6, 2);
     assert!(ctl.calc_torques(&mut data).is_err());
+    // A NaN state gives an error and a zero torque, never a NaN torque.
+    data.frames[0].jacobian = DMatrix::zeros(6, 3);
+    data.q[1] = f64::NAN;
+    assert_eq!(
+        ctl.calc_torques(&mut data).unwrap_err().code(),
+        "imp::control::bad-value"
+    );
+    assert!(data.tau.iter().all(|t| *t == 0.0));
 }
 
 #[test]

@@ -731,6 +731,21 @@ impl Controller {
             }
         }
 
+        // A NaN or infinite state or parameter must never reach the robot.
+        if !tau.iter().all(|t| t.is_finite()) {
+            let bad = tau
+                .iter()
+                .copied()
+                .find(|t| !t.is_finite())
+                .unwrap_or(f64::NAN);
+            tau.fill(0.0);
+            return Err(ControlError::BadValue {
+                what: "composed torque (a state, pose or parameter is not finite); output zeroed"
+                    .into(),
+                value: bad,
+            });
+        }
+
         // Robot-level saturation.
         if let Some(l) = &s.torque_limit
             && l.apply(tau.as_mut_slice())
