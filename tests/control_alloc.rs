@@ -47,7 +47,7 @@ fn count_allocs(f: impl FnOnce()) -> usize {
 }
 
 #[test]
-fn counting_allocator_sees_allocations() {
+fn issue_3_counting_allocator_sees_allocations() {
     // The harness itself must be able to fail: a Vec allocation is counted.
     let n = count_allocs(|| {
         let v: Vec<u8> = Vec::with_capacity(std::hint::black_box(16));
@@ -57,7 +57,7 @@ fn counting_allocator_sees_allocations() {
 }
 
 #[test]
-fn shoeshine_tick_allocates_nothing() {
+fn issue_3_shoeshine_tick_allocates_nothing() {
     let mut s = shoeshine();
     s.tick();
     let left = s.left_cartesian;
@@ -85,7 +85,7 @@ fn shoeshine_tick_allocates_nothing() {
 }
 
 #[test]
-fn nullspace_field_and_inertia_ticks_allocate_nothing() {
+fn issue_3_nullspace_field_and_inertia_ticks_allocate_nothing() {
     let (model, chain) = planar(3);
     let mut mdata = imp::model::Data::new(&model);
     let task = TaskAxes::parse("x,y").unwrap();

@@ -17,7 +17,7 @@ fn to_iso(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
 }
 
 #[test]
-fn superposition_equals_sum_of_elements() {
+fn issue_3_superposition_equals_sum_of_elements() {
     let (model, chain) = planar(3);
     let q = [0.4, 0.7, -0.3];
     let qd = [0.2, -0.1, 0.05];
@@ -186,7 +186,7 @@ fn arm_stiffness(j: &DMatrix<f64>, kx: &Matrix2<f64>, kq: &DMatrix<f64>) -> Matr
 }
 
 #[test]
-fn closed_chain_stiffness_is_the_sum_at_the_object() {
+fn issue_3_closed_chain_stiffness_is_the_sum_at_the_object() {
     let (model, chain) = planar(3);
     let base_b = Vector2::new(2.0, 0.0);
     // Arm A and arm B reach the same point p from bases 2 m apart.
@@ -341,7 +341,7 @@ fn closed_chain_stiffness_is_the_sum_at_the_object() {
 }
 
 #[test]
-fn saturation_events_are_counted_and_torques_limited() {
+fn issue_3_saturation_events_are_counted_and_torques_limited() {
     let (model, chain) = planar(3);
     let q = [0.4, 0.7, -0.3];
     let (j, pose) = planar_kinematics(&model, &chain, &q);
@@ -422,7 +422,7 @@ fn saturation_events_are_counted_and_torques_limited() {
 }
 
 #[test]
-fn bad_configuration_is_rejected_with_codes() {
+fn issue_3_bad_configuration_is_rejected_with_codes() {
     let base = ControllerSpec {
         num_dof: 3,
         chains: vec![ChainSpec {
@@ -534,7 +534,7 @@ fn bad_configuration_is_rejected_with_codes() {
 }
 
 #[test]
-fn thesis_identity_on_planar3_urdf() {
+fn issue_3_thesis_identity_on_planar3_urdf() {
     // Ch. 6.2: k = 1, W = I, K_q = I ⇒ K_θ,Null = N K_q away from singularity; and N Jᵀ = 0.
     let (model, chain) = planar(3);
     let task = TaskAxes::parse("x,y").unwrap();

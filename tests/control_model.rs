@@ -25,7 +25,7 @@ fn hands(model: &Model, d: &mut Data, q: &[f64]) -> (Isometry3<f64>, Isometry3<f
 }
 
 #[test]
-fn baxter_springs_are_gradients_of_their_potentials() {
+fn issue_3_baxter_springs_are_gradients_of_their_potentials() {
     let mut s = shoeshine();
     // A pose away from the references: perturb every arm joint.
     for k in 0..s.cdata.q.len() {
@@ -155,7 +155,7 @@ fn baxter_springs_are_gradients_of_their_potentials() {
 }
 
 #[test]
-fn jdot_qdot_matches_planar_tip_acceleration() {
+fn issue_3_jdot_qdot_matches_planar_tip_acceleration() {
     let (model, chain) = planar(3);
     let mut mdata = Data::new(&model);
     let spec = ControllerSpec {

@@ -592,7 +592,7 @@ mod tests {
     }
 
     #[test]
-    fn orientation_error_zero_and_sign_invariant() {
+    fn issue_3_orientation_error_zero_and_sign_invariant() {
         let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
         assert!(calc_orientation_error(&q, &q).norm() < 1e-15);
         let neg = UnitQuaternion::new_unchecked(-q.into_inner());
@@ -606,7 +606,7 @@ mod tests {
     }
 
     #[test]
-    fn orientation_error_is_the_rotation_vector_for_a_known_rotation() {
+    fn issue_3_orientation_error_is_the_rotation_vector_for_a_known_rotation() {
         // Reference rotated 0.3 rad about z from the current orientation, error expressed in base.
         let cur = UnitQuaternion::from_euler_angles(0.0, 0.5, 0.0);
         let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3);
@@ -621,7 +621,7 @@ mod tests {
     }
 
     #[test]
-    fn cartesian_spring_damper_hand_computed() {
+    fn issue_3_cartesian_spring_damper_hand_computed() {
         let el = CartesianSpringDamper::default();
         let reference =
             Isometry3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::identity());
@@ -656,7 +656,7 @@ mod tests {
     }
 
     #[test]
-    fn cartesian_torques_are_jacobian_transpose_of_wrench() {
+    fn issue_3_cartesian_torques_are_jacobian_transpose_of_wrench() {
         let q = [0.3, 0.9];
         let j = planar2_jacobian(q);
         let el = CartesianSpringDamper::default();
@@ -676,7 +676,7 @@ mod tests {
     }
 
     #[test]
-    fn joint_spring_damper_hand_computed() {
+    fn issue_3_joint_spring_damper_hand_computed() {
         let el = JointSpringDamper::default();
         let mut p = JointParams::diagonal(&[2.0, 3.0], &[0.5, 0.25], &[1.0, -1.0]);
         p.stiffness[(0, 1)] = 1.0;
@@ -697,7 +697,7 @@ mod tests {
     }
 
     #[test]
-    fn two_frame_spring_pulls_together_and_pushes_apart() {
+    fn issue_3_two_frame_spring_pulls_together_and_pushes_apart() {
         let el = TwoFrameSpring::default();
         let p = TwoFrameParams {
             stiffness: 40.0,
@@ -732,7 +732,7 @@ mod tests {
     }
 
     #[test]
-    fn wall_is_one_way() {
+    fn issue_3_wall_is_one_way() {
         let el = UnilateralField::default();
         let p = FieldParams {
             shape: FieldShape::Plane {
@@ -772,7 +772,7 @@ mod tests {
     }
 
     #[test]
-    fn inertia_shaping_reduces_to_plain_impedance_when_md_equals_mx() {
+    fn issue_3_inertia_shaping_reduces_to_plain_impedance_when_md_equals_mx() {
         let q = [0.4, 1.2];
         let j = planar2_jacobian(q);
         let m = DMatrix::from_row_slice(2, 2, &[3.0, 0.7, 0.7, 1.0]);
@@ -838,7 +838,7 @@ mod tests {
     }
 
     #[test]
-    fn inertia_shaping_bias_term_compensates_exactly_for_a_square_jacobian() {
+    fn issue_3_inertia_shaping_bias_term_compensates_exactly_for_a_square_jacobian() {
         // n = m = 2: Jᵀ M_x J M⁻¹ h = h, so the bias term alone reproduces C q̇ + g; J̇q̇ adds −Jᵀ M_x J̇q̇.
         let j = planar2_jacobian([0.5, 0.9]);
         let m = DMatrix::from_row_slice(2, 2, &[2.5, 0.4, 0.4, 0.8]);
@@ -913,7 +913,7 @@ mod tests {
     }
 
     #[test]
-    fn task_axes_parse() {
+    fn issue_3_task_axes_parse() {
         assert_eq!(TaskAxes::parse("x,y,rz").unwrap().num_axes(), 3);
         assert!(TaskAxes::parse("x,w").is_err());
         assert!(TaskAxes::parse("").is_err());

@@ -154,7 +154,7 @@ mod tests {
     use nalgebra::{DMatrix, Matrix6xX};
 
     #[test]
-    fn padded_pinv_matches_dynamic_pinv() {
+    fn issue_3_padded_pinv_matches_dynamic_pinv() {
         let j = Matrix6xX::from_fn(3, |r, c| {
             if r < 2 {
                 (r as f64 + 1.0) * (c as f64 - 0.7) + 0.3 * (r * c) as f64
@@ -176,7 +176,7 @@ mod tests {
     }
 
     #[test]
-    fn padded_eigen_matches_dynamic_eigen() {
+    fn issue_3_padded_eigen_matches_dynamic_eigen() {
         let b = DMatrix::from_fn(4, 4, |r, c| ((r + 2 * c) as f64).sin());
         let s = &b * b.transpose();
         let mut a = MatN::zeros();
@@ -207,7 +207,7 @@ mod tests {
     }
 
     #[test]
-    fn spd_inverse_pads_correctly() {
+    fn issue_3_spd_inverse_pads_correctly() {
         let mut a = MatN::zeros();
         a[(0, 0)] = 2.0;
         a[(1, 1)] = 4.0;

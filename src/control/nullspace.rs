@@ -414,7 +414,7 @@ mod tests {
     }
 
     #[test]
-    fn projected_torques_produce_no_endpoint_force() {
+    fn issue_3_projected_torques_produce_no_endpoint_force() {
         let q = [0.3, 0.8, -0.4];
         let j = planar_jacobian(&q);
         let task = TaskAxes::parse("x,y").unwrap();
@@ -455,7 +455,7 @@ mod tests {
     }
 
     #[test]
-    fn thesis_identity_k1_w_identity_kq_identity() {
+    fn issue_3_thesis_identity_k1_w_identity_kq_identity() {
         // Ch. 6.2: with k = 1, W = I, K_q = I, K_θ,Null equals N K_q away from singularity.
         let task = TaskAxes::parse("x,y").unwrap();
         let trad = NullspaceProjection::new(
@@ -498,7 +498,7 @@ mod tests {
     }
 
     #[test]
-    fn singular_fill_and_ramp() {
+    fn issue_3_singular_fill_and_ramp() {
         let f = SingularFill {
             threshold: 3e-4,
             stiffness: 2.0,
@@ -515,7 +515,7 @@ mod tests {
     }
 
     #[test]
-    fn impedance_nullspace_at_singularity_fills_both_directions() {
+    fn issue_3_impedance_nullspace_at_singularity_fills_both_directions() {
         let task = TaskAxes::parse("x,y").unwrap();
         let imp = ImpedanceNullspace::new(3, task, None).unwrap();
         let q = [std::f64::consts::FRAC_PI_2, 0.0, 0.0];
@@ -567,7 +567,7 @@ mod tests {
     }
 
     #[test]
-    fn rejects_bad_configuration() {
+    fn issue_3_rejects_bad_configuration() {
         let task = TaskAxes::parse("x,y").unwrap();
         assert!(
             NullspaceProjection::new(

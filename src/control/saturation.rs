@@ -181,7 +181,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn norm_clamp_keeps_direction() {
+    fn issue_3_norm_clamp_keeps_direction() {
         let mut v = Vector3::new(3.0, 4.0, 0.0);
         assert!(Clamp3::Norm(2.5).apply(&mut v));
         assert!((v - Vector3::new(1.5, 2.0, 0.0)).norm() < 1e-12);
@@ -191,14 +191,14 @@ mod tests {
     }
 
     #[test]
-    fn per_axis_clamp_clips_each_component() {
+    fn issue_3_per_axis_clamp_clips_each_component() {
         let mut v = Vector3::new(3.0, -4.0, 0.5);
         assert!(Clamp3::PerAxis([1.0, 2.0, 1.0]).apply(&mut v));
         assert_eq!(v, Vector3::new(1.0, -2.0, 0.5));
     }
 
     #[test]
-    fn wrench_limit_treats_force_and_torque_apart() {
+    fn issue_3_wrench_limit_treats_force_and_torque_apart() {
         let mut w = Vector6::new(30.0, 40.0, 0.0, 0.1, 0.0, 0.0);
         let lim = WrenchLimit {
             force: Some(Clamp3::Norm(10.0)),
@@ -212,7 +212,7 @@ mod tests {
     }
 
     #[test]
-    fn torque_clamp_and_rate_limit() {
+    fn issue_3_torque_clamp_and_rate_limit() {
         let mut tau = [10.0, -60.0, 3.0];
         assert!(TorqueClamp::PerAxis(vec![50.0, 50.0, 15.0]).apply(&mut tau));
         assert_eq!(tau, [10.0, -50.0, 3.0]);
