@@ -47,7 +47,7 @@ fn count_allocs(f: impl FnOnce()) -> usize {
 }
 
 #[test]
-fn counting_allocator_sees_allocations() {
+fn issue_3_counting_allocator_sees_allocations() {
     // The harness itself must be able to fail: a Vec allocation is counted.
     let n = count_allocs(|| {
         let v: Vec<u8> = Vec::with_capacity(std::hint::black_box(16));
@@ -57,7 +57,7 @@ fn counting_allocator_sees_allocations() {
 }
 
 #[test]
-fn shoeshine_tick_allocates_nothing() {
+fn issue_3_shoeshine_tick_allocates_nothing() {
     let mut s = shoeshine();
     s.tick();
     let left = s.left_cartesian;
@@ -85,7 +85,7 @@ fn shoeshine_tick_allocates_nothing() {
 }
 
 #[test]
-fn nullspace_field_and_inertia_ticks_allocate_nothing() {
+fn issue_3_nullspace_field_and_inertia_ticks_allocate_nothing() {
     let (model, chain) = planar(3);
     let mut mdata = imp::model::Data::new(&model);
     let task = TaskAxes::parse("x,y").unwrap();
@@ -189,14 +189,18 @@ fn nullspace_field_and_inertia_ticks_allocate_nothing() {
         }),
     ];
     let mut cdata = controller.make_data(params).unwrap();
+    let mut scratch = binding.make_scratch(&model);
     let mut tick = |cdata: &mut ControlData, theta: f64| {
         let t = theta.to_radians();
         cdata.q[0] = std::f64::consts::FRAC_PI_2 - t;
         cdata.q[1] = t;
         cdata.q[2] = -2.0 * t;
         cdata.qdot.fill(0.01);
-        binding.calc_frames(&model, &mut mdata, cdata);
-        binding.calc_dynamics(&model, &mut mdata, cdata);
+        binding
+            .calc_jdot_qdot(&model, &mut mdata, cdata, &mut scratch)
+            .unwrap();
+        binding.calc_frames(&model, &mut mdata, cdata).unwrap();
+        binding.calc_dynamics(&model, &mut mdata, cdata).unwrap();
         controller.calc_torques(cdata).unwrap()
     };
     tick(&mut cdata, 10.0);

@@ -17,7 +17,7 @@ fn to_iso(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
 }
 
 #[test]
-fn superposition_equals_sum_of_elements() {
+fn issue_3_superposition_equals_sum_of_elements() {
     let (model, chain) = planar(3);
     let q = [0.4, 0.7, -0.3];
     let qd = [0.2, -0.1, 0.05];
@@ -186,7 +186,7 @@ fn arm_stiffness(j: &DMatrix<f64>, kx: &Matrix2<f64>, kq: &DMatrix<f64>) -> Matr
 }
 
 #[test]
-fn closed_chain_stiffness_is_the_sum_at_the_object() {
+fn issue_3_closed_chain_stiffness_is_the_sum_at_the_object() {
     let (model, chain) = planar(3);
     let base_b = Vector2::new(2.0, 0.0);
     // Arm A and arm B reach the same point p from bases 2 m apart.
@@ -341,7 +341,7 @@ fn closed_chain_stiffness_is_the_sum_at_the_object() {
 }
 
 #[test]
-fn saturation_events_are_counted_and_torques_limited() {
+fn issue_3_saturation_events_are_counted_and_torques_limited() {
     let (model, chain) = planar(3);
     let q = [0.4, 0.7, -0.3];
     let (j, pose) = planar_kinematics(&model, &chain, &q);
@@ -422,7 +422,7 @@ fn saturation_events_are_counted_and_torques_limited() {
 }
 
 #[test]
-fn bad_configuration_is_rejected_with_codes() {
+fn issue_3_bad_configuration_is_rejected_with_codes() {
     let base = ControllerSpec {
         num_dof: 3,
         chains: vec![ChainSpec {
@@ -483,28 +483,58 @@ fn bad_configuration_is_rejected_with_codes() {
             &[1.0; 3], &[0.0; 3], &[0.0; 3],
         ))])
         .unwrap();
-    assert!(
-        data.set_params(
-            0,
-            ElementParams::TwoFrame(TwoFrameParams {
-                stiffness: 1.0,
-                damping: 0.0,
-                rest_length: 0.0
-            })
-        )
-        .is_err()
+    let two = ElementParams::TwoFrame(TwoFrameParams {
+        stiffness: 1.0,
+        damping: 0.0,
+        rest_length: 0.0,
+    });
+    let good = ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]));
+    assert_eq!(
+        ctl.set_params(&mut data, 0, two).unwrap_err().code(),
+        "imp::control::wrong-params"
     );
-    assert!(
-        data.set_params(
-            3,
-            ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]))
-        )
-        .is_err()
+    assert_eq!(
+        ctl.set_params(&mut data, 3, good.clone())
+            .unwrap_err()
+            .code(),
+        "imp::control::bad-index"
     );
+    let short = ElementParams::Joint(JointParams::diagonal(&[1.0; 2], &[0.0; 2], &[0.0; 2]));
+    assert!(ctl.set_params(&mut data, 0, short.clone()).is_err());
+    let mut nan = JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3]);
+    nan.reference[1] = f64::NAN;
+    assert!(
+        ctl.set_params(&mut data, 0, ElementParams::Joint(nan))
+            .is_err()
+    );
+    ctl.set_params(&mut data, 0, good).unwrap();
+    // Bypassing set_params with a wrong size gives an error from the tick, not a panic.
+    data.params[0] = short;
+    assert_eq!(
+        ctl.calc_torques(&mut data).unwrap_err().code(),
+        "imp::control::size-mismatch"
+    );
+    // So does a Jacobian of the wrong shape.
+    ctl.set_params(
+        &mut data,
+        0,
+        ElementParams::Joint(JointParams::diagonal(&[1.0; 3], &[0.0; 3], &[0.0; 3])),
+    )
+    .unwrap();
+    data.frames[0].jacobian = DMatrix::zeros(6, 2);
+    assert!(ctl.calc_torques(&mut data).is_err());
+    // A NaN state gives an error and a zero torque, never a NaN torque.
+    data.frames[0].jacobian = DMatrix::zeros(6, 3);
+    data.q[1] = f64::NAN;
+    assert_eq!(
+        ctl.calc_torques(&mut data).unwrap_err().code(),
+        "imp::control::bad-value"
+    );
+    assert!(data.tau.iter().all(|t| *t == 0.0));
 }
 
 #[test]
-fn thesis_identity_on_planar3_urdf() {
+fn issue_3_thesis_identity_on_planar3_urdf() {
     // Ch. 6.2: k = 1, W = I, K_q = I ⇒ K_θ,Null = N K_q away from singularity; and N Jᵀ = 0.
     let (model, chain) = planar(3);
     let task = TaskAxes::parse("x,y").unwrap();
