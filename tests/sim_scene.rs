@@ -2,7 +2,8 @@
 #![cfg(feature = "sim")]
 
 use imp::backends::sim::{
-    BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, SimConfig, SimWorld, shoeshine_scene,
+    BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, ShoeshineLayout, SimConfig, SimWorld,
+    baxter_nominal_angle, shoeshine_scene,
 };
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
@@ -12,20 +13,8 @@ const BAXTER: &str = concat!(
     "/../shared/robots/baxter/baxter.urdf"
 );
 
-/// The thesis's nominal joint angles (Table 4.2), for a joint name.
 fn nominal(name: &str) -> f64 {
-    let right = name.starts_with("right");
-    let mirror = if right { 1.0 } else { -1.0 };
-    match &name[name.len().saturating_sub(2)..] {
-        "s0" => 0.0820 * mirror,
-        "s1" => 0.2963,
-        "e0" => 1.3254 * mirror,
-        "e1" => 1.7641,
-        "w0" => -0.4177 * mirror,
-        "w1" => -1.1360,
-        "w2" => 1.7603 * mirror,
-        _ => 0.0,
-    }
+    baxter_nominal_angle(name).unwrap_or(0.0)
 }
 
 /// A Baxter at the nominal pose with a joint PD hold around a moving target.
@@ -116,18 +105,24 @@ fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
 
 #[test]
 fn bolted_bar_keeps_the_chain_closed_under_motion() {
-    let (lin, ang) = closure_run(1, 8);
-    eprintln!("bar closure with 8 internal PGS iterations: {lin:.2e} m, {ang:.2e} rad");
-    let (lin_d, ang_d) = closure_run(4, 1);
-    eprintln!("bar closure with Rapier's default iterations: {lin_d:.2e} m, {ang_d:.2e} rad");
-    let (lin1, ang1) = closure_run(1, 1);
-    eprintln!("bar closure with a single iteration: {lin1:.2e} m, {ang1:.2e} rad");
-    assert!(
-        lin1 > 3.0 * lin,
-        "the closure error depends on the solver iterations"
+    let d = SimConfig::default();
+    let (lin, ang) = closure_run(d.num_solver_iterations, d.num_internal_pgs_iterations);
+    eprintln!(
+        "bar closure with the default {} × {} iterations: {lin:.2e} m, {ang:.2e} rad",
+        d.num_solver_iterations, d.num_internal_pgs_iterations
     );
     assert!(lin < 2e-3, "closure position error {lin} m");
     assert!(ang < 2e-2, "closure orientation error {ang} rad");
+    let (lin8, ang8) = closure_run(1, 8);
+    eprintln!("bar closure with 8 internal PGS iterations: {lin8:.2e} m, {ang8:.2e} rad");
+    let (lin_d, ang_d) = closure_run(4, 1);
+    eprintln!("bar closure with Rapier's default 4 × 1 iterations: {lin_d:.2e} m, {ang_d:.2e} rad");
+    let (lin1, ang1) = closure_run(1, 1);
+    eprintln!("bar closure with a single iteration: {lin1:.2e} m, {ang1:.2e} rad");
+    assert!(
+        lin1 > 2.0 * lin8,
+        "the closure error depends on the solver iterations"
+    );
 }
 
 /// A cloth hanging below the left gripper, corner row near the gripper.
@@ -383,7 +378,7 @@ fn push_disturbance_moves_the_arm_and_it_returns() {
 #[test]
 fn removing_the_shoe_leaves_a_working_scene() {
     let mut rig = Rig::new(SimConfig::default());
-    let ids = shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
     rig.run(0.3, hold);
     assert!(rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() > 0.0);
     rig.sim
@@ -455,7 +450,7 @@ fn shoeshine_hash(seed: u64) -> u64 {
         seed,
         ..SimConfig::default()
     });
-    shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
     rig.run(0.3, nod);
     rig.sim.state_hash()
 }

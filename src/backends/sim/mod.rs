@@ -1,4 +1,4 @@
-//! The Rapier simulator backend: a torque-driven URDF robot (one multibody) with scene objects, a deformable cloth, grippers, disturbances and force probes. Knows nothing about scripts.
+//! The Rapier simulator backend: a torque-driven URDF robot (Rapier multibodies, one per chain) with scene objects, a deformable cloth, grippers, disturbances and force probes. Knows nothing about scripts.
 //!
 //! All of the public API is f64, nalgebra and slices; Rapier's f32 glam types stay inside this
 //! module. Joint values are exchanged in a caller-chosen joint order ([`SimWorld::set_joint_order`]).
@@ -9,7 +9,10 @@ mod robot;
 mod scene;
 
 pub use cloth::{ClothSpec, LinkKind};
-pub use scene::{BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, shoeshine_scene};
+pub use scene::{
+    BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout, baxter_nominal_angle,
+    shoeshine_scene,
+};
 
 use cloth::Cloth;
 use convert::{pose_to_na, vec_from_arr, vec_from_na, vec_to_na};
@@ -112,7 +115,8 @@ pub struct SimConfig {
 }
 
 impl Default for SimConfig {
-    /// 1 ms steps, Baxter armature on both arms, 8 internal PGS iterations.
+    /// 1 ms steps, Baxter armature on both arms, one solver iteration with 4 internal PGS
+    /// iterations (enough for the bolted bar, see the closure test).
     fn default() -> Self {
         SimConfig {
             dt: 1e-3,
@@ -121,7 +125,7 @@ impl Default for SimConfig {
             default_damping: 0.0,
             damping_override: None,
             num_solver_iterations: 1,
-            num_internal_pgs_iterations: 8,
+            num_internal_pgs_iterations: 4,
             seed: 0,
             grip_tear_force: 60.0,
             grasp_radius: 0.03,
@@ -217,8 +221,6 @@ pub struct SimWorld {
     order: Vec<usize>,
     /// Commanded torque per robot joint (robot order).
     tau: Vec<f64>,
-    /// Scratch generalized vector (Rapier DOF order), reused.
-    scratch: Vec<f32>,
     objects: Vec<Option<SceneObject>>,
     cloths: Vec<(ObjectId, Cloth)>,
     grippers: Vec<Gripper>,
@@ -250,7 +252,6 @@ impl SimWorld {
         let mut sim = SimWorld {
             order: (0..joint_names.len()).collect(),
             tau: vec![0.0; joint_names.len()],
-            scratch: Vec::new(),
             world,
             robot,
             config,
@@ -273,21 +274,20 @@ impl SimWorld {
             let k = self.joint_index(name)?;
             armature[k] = *a;
         }
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.robot.multibody)
-        else {
-            return Err(SimError::BadUrdf("robot multibody missing".into()));
-        };
-        for (k, j) in self.robot.joints.iter().enumerate() {
-            let d = self.config.damping_override.unwrap_or(j.damping);
-            if j.dof < mb.damping().len() {
-                mb.damping_mut()[j.dof] = d as f32;
-                mb.armature_mut()[j.dof] = armature[k] as f32;
+        for &m in &self.robot.multibodies {
+            let Some(mb) = self.world.multibody_joints.get_multibody_mut(m) else {
+                return Err(SimError::BadUrdf("robot multibody missing".into()));
+            };
+            mb.damping_mut().fill(0.0);
+            mb.armature_mut().fill(0.0);
+            for (k, j) in self.robot.joints.iter().enumerate() {
+                let d = self.config.damping_override.unwrap_or(j.damping);
+                if j.multibody == m && j.dof < mb.damping().len() {
+                    mb.damping_mut()[j.dof] = d as f32;
+                    mb.armature_mut()[j.dof] = armature[k] as f32;
+                }
             }
         }
-        self.scratch = vec![0.0; mb.ndofs()];
         Ok(())
     }
 
@@ -310,15 +310,14 @@ impl SimWorld {
 
     /// The joint damping (N·m·s/rad) and armature (kg·m²) in use, in the caller's joint order.
     pub fn joint_damping_armature(&self) -> (Vec<f64>, Vec<f64>) {
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody);
         self.order
             .iter()
             .map(|&k| {
-                let dof = self.robot.joints[k].dof;
-                mb.map(|mb| (mb.damping()[dof] as f64, mb.armature()[dof] as f64))
+                let j = &self.robot.joints[k];
+                self.world
+                    .multibody_joints
+                    .get_multibody(j.multibody)
+                    .map(|mb| (mb.damping()[j.dof] as f64, mb.armature()[j.dof] as f64))
                     .unwrap_or((0.0, 0.0))
             })
             .unzip()
@@ -374,16 +373,12 @@ impl SimWorld {
     pub fn read_state(&self, q: &mut [f64], qd: &mut [f64]) -> Result<(), SimError> {
         self.check_len(q.len())?;
         self.check_len(qd.len())?;
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody)
-        else {
-            return Err(SimError::Diverged("robot multibody missing".into()));
-        };
-        let v = mb.generalized_velocity();
         for (slot, &k) in self.order.iter().enumerate() {
             let j = &self.robot.joints[k];
+            let Some(mb) = self.world.multibody_joints.get_multibody(j.multibody) else {
+                return Err(SimError::Diverged("robot multibody missing".into()));
+            };
+            let v = mb.generalized_velocity();
             q[slot] = mb
                 .link(j.link_id)
                 .map(|l| l.joint().coords()[3] as f64)
@@ -408,31 +403,35 @@ impl SimWorld {
                 }
             }
         }
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.robot.multibody)
-        else {
-            return Err(SimError::Diverged("robot multibody missing".into()));
-        };
-        self.scratch.iter_mut().for_each(|x| *x = 0.0);
-        for (slot, &k) in self.order.iter().enumerate() {
-            let j = &self.robot.joints[k];
-            let current = mb
-                .link(j.link_id)
-                .map(|l| l.joint().coords()[3] as f64)
-                .unwrap_or(0.0);
-            self.scratch[j.dof] = (q[slot] - current) as f32;
-        }
-        mb.apply_displacements(&self.scratch);
-        {
-            let mut v = mb.generalized_velocity_mut();
+        for &m in &self.robot.multibodies {
+            let Some(mb) = self.world.multibody_joints.get_multibody_mut(m) else {
+                return Err(SimError::Diverged("robot multibody missing".into()));
+            };
+            let mut disp = vec![0.0f32; mb.ndofs()];
             for (slot, &k) in self.order.iter().enumerate() {
-                v[self.robot.joints[k].dof] = qd[slot] as f32;
+                let j = &self.robot.joints[k];
+                if j.multibody != m {
+                    continue;
+                }
+                let current = mb
+                    .link(j.link_id)
+                    .map(|l| l.joint().coords()[3] as f64)
+                    .unwrap_or(0.0);
+                disp[j.dof] = (q[slot] - current) as f32;
             }
+            mb.apply_displacements(&disp);
+            {
+                let mut v = mb.generalized_velocity_mut();
+                for (slot, &k) in self.order.iter().enumerate() {
+                    let j = &self.robot.joints[k];
+                    if j.multibody == m {
+                        v[j.dof] = qd[slot] as f32;
+                    }
+                }
+            }
+            mb.forward_kinematics(&self.world.bodies, false);
+            mb.update_rigid_bodies(&mut self.world.bodies, true);
         }
-        mb.forward_kinematics(&self.world.bodies, false);
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
         Ok(())
     }
 
@@ -520,16 +519,15 @@ impl SimWorld {
     }
 
     fn check_finite(&self) -> Result<(), SimError> {
-        if let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody)
-            && let Some(v) = mb.generalized_velocity().iter().find(|v| !v.is_finite())
-        {
-            return Err(SimError::Diverged(format!(
-                "robot joint velocity became {v} at t = {:.3} s",
-                self.time
-            )));
+        for &m in &self.robot.multibodies {
+            if let Some(mb) = self.world.multibody_joints.get_multibody(m)
+                && let Some(v) = mb.generalized_velocity().iter().find(|v| !v.is_finite())
+            {
+                return Err(SimError::Diverged(format!(
+                    "robot joint velocity became {v} at t = {:.3} s",
+                    self.time
+                )));
+            }
         }
         for (_, cloth) in &self.cloths {
             for h in &cloth.particles {

@@ -1,4 +1,4 @@
-//! Loading a URDF robot into Rapier as one multibody: fixed-joint links merged into their parents (named frames kept), and imp's own joint-name ↔ DOF map.
+//! Loading a URDF robot into Rapier as multibodies (one per chain off the fixed root): fixed-joint links merged into their parents (named frames kept), and imp's own joint-name ↔ DOF map.
 
 use super::SimError;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -19,6 +19,8 @@ pub(crate) struct SimJoint {
     pub parent: RigidBodyHandle,
     /// Joint axis in the child body's frame (which is the URDF child link frame).
     pub axis: Vector3<f64>,
+    /// The multibody (chain) of the joint.
+    pub multibody: MultibodyIndex,
     /// Multibody link id of the child and the index of its DOF in the generalized vectors.
     pub link_id: usize,
     pub dof: usize,
@@ -38,7 +40,7 @@ pub(crate) struct LoadedRobot {
     pub frames: HashMap<String, FrameInfo>,
     pub frame_names: Vec<String>,
     pub bodies: Vec<RigidBodyHandle>,
-    pub multibody: MultibodyIndex,
+    pub multibodies: Vec<MultibodyIndex>,
 }
 
 fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -254,7 +256,7 @@ pub(crate) fn insert_robot(
     colliders: &mut ColliderSet,
     multibodies: &mut MultibodyJointSet,
 ) -> Result<LoadedRobot, SimError> {
-    let (merged, link_frames) = merge_fixed_links(robot)?;
+    let (mut merged, link_frames) = merge_fixed_links(robot)?;
     if merged.joints.is_empty() {
         return Err(SimError::BadUrdf("the robot has no moving joint".into()));
     }
@@ -269,6 +271,7 @@ pub(crate) fn insert_robot(
             }
         }
     }
+    split_fixed_roots(&mut merged);
     let options = UrdfLoaderOptions {
         create_colliders_from_collision_shapes: false,
         create_colliders_from_visual_shapes: false,
@@ -293,33 +296,31 @@ pub(crate) fn insert_robot(
         .zip(&handles.links)
         .map(|(l, h)| (l.name.as_str(), h.body))
         .collect();
-    // Resolve the fixed root now: until then the root counts as a free 6-DOF joint and the
-    // DOF indices are shifted.
-    if let Some(h) = handles.joints.first()
-        && let Some(link) = multibodies.rigid_body_link(h.link2).copied()
-        && let Some(mb) = multibodies.get_multibody_mut(link.multibody)
-    {
-        mb.forward_kinematics(bodies, false);
-        mb.update_rigid_bodies(bodies, true);
+    // The distinct multibodies (one per chain hanging off the fixed root), in joint order.
+    let mut mbs: Vec<MultibodyIndex> = Vec::new();
+    for h in &handles.joints {
+        if let Some(link) = multibodies.rigid_body_link(h.link2)
+            && !mbs.contains(&link.multibody)
+        {
+            mbs.push(link.multibody);
+        }
+    }
+    // Resolve the fixed roots now: until then a root counts as a free 6-DOF joint and the DOF
+    // indices are shifted.
+    for m in &mbs {
+        if let Some(mb) = multibodies.get_multibody_mut(*m) {
+            mb.forward_kinematics(bodies, false);
+            mb.update_rigid_bodies(bodies, true);
+        }
     }
     let mut joints = Vec::new();
-    let mut multibody = None;
     for (joint, h) in merged.joints.iter().zip(&handles.joints) {
         let Some(link) = multibodies.rigid_body_link(h.link2).copied() else {
             return Err(SimError::BadUrdf(format!(
-                "joint `{}` could not be inserted in the multibody",
+                "joint `{}` could not be inserted in a multibody",
                 joint.name
             )));
         };
-        match multibody {
-            None => multibody = Some(link.multibody),
-            Some(m) if m != link.multibody => {
-                return Err(SimError::BadUrdf(
-                    "the robot is not one kinematic tree".into(),
-                ));
-            }
-            _ => {}
-        }
         let Some(mb) = multibodies.get_multibody(link.multibody) else {
             return Err(SimError::BadUrdf(
                 "multibody missing after insertion".into(),
@@ -342,6 +343,7 @@ pub(crate) fn insert_robot(
             child: h.link2,
             parent: h.link1,
             axis,
+            multibody: link.multibody,
             link_id: link.id,
             dof: mb_link.assembly_id(),
             damping: joint
@@ -351,18 +353,18 @@ pub(crate) fn insert_robot(
                 .unwrap_or(default_damping),
         });
     }
-    let Some(multibody) = multibody else {
-        return Err(SimError::BadUrdf("no multibody created".into()));
-    };
-    let ndofs = multibodies
-        .get_multibody(multibody)
-        .map(|mb| mb.ndofs())
-        .unwrap_or(0);
-    if ndofs != joints.len() || joints.iter().any(|j| j.dof >= ndofs) {
-        return Err(SimError::BadUrdf(format!(
-            "the multibody has {ndofs} DOFs for {} moving joints",
-            joints.len()
-        )));
+    for m in &mbs {
+        let ndofs = multibodies
+            .get_multibody(*m)
+            .map(|mb| mb.ndofs())
+            .unwrap_or(0);
+        let mine: Vec<&SimJoint> = joints.iter().filter(|j| j.multibody == *m).collect();
+        if ndofs != mine.len() || mine.iter().any(|j| j.dof >= ndofs) {
+            return Err(SimError::BadUrdf(format!(
+                "a multibody has {ndofs} DOFs for {} moving joints",
+                mine.len()
+            )));
+        }
     }
     let mut frames = HashMap::new();
     let mut frame_names = Vec::new();
@@ -380,23 +382,36 @@ pub(crate) fn insert_robot(
             frame_names.push(link.name.clone());
         }
     }
-    // Set the per-DOF damping; the loader leaves Rapier's default.
-    if let Some(mb) = multibodies.get_multibody_mut(multibody) {
-        let damping = mb.damping_mut();
-        damping.fill(0.0);
-        for j in &joints {
-            if j.dof < damping.len() {
-                damping[j.dof] = j.damping as f32;
-            }
-        }
-    }
     Ok(LoadedRobot {
         joints,
         frames,
         frame_names,
         bodies: handles.links.iter().map(|h| h.body).collect(),
-        multibody,
+        multibodies: mbs,
     })
+}
+
+/// Gives every moving joint attached to a root link its own fixed copy of that root, so that
+/// each chain (each arm, the head) becomes a separate, smaller Rapier multibody. The fixed
+/// root does not move, so the dynamics are unchanged, and the multibody cost (which grows
+/// with links × DOFs²) drops several-fold.
+fn split_fixed_roots(merged: &mut urdf_rs::Robot) {
+    let children: std::collections::HashSet<String> =
+        merged.joints.iter().map(|j| j.child.link.clone()).collect();
+    let mut mounts = Vec::new();
+    for joint in &mut merged.joints {
+        if children.contains(&joint.parent.link) {
+            continue;
+        }
+        let Some(root) = merged.links.iter().find(|l| l.name == joint.parent.link) else {
+            continue;
+        };
+        let mut mount = root.clone();
+        mount.name = format!("{}#mount:{}", root.name, joint.name);
+        joint.parent.link = mount.name.clone();
+        mounts.push(mount);
+    }
+    merged.links.extend(mounts);
 }
 
 #[cfg(test)]

@@ -524,32 +524,104 @@ pub struct ShoeshineIds {
     pub cloth: ObjectId,
 }
 
-/// The shoeshine scene in front of Baxter (base frame: x forward, z up): a table whose top is
-/// at `table_top_z`, a shoe on it at (`shoe_x`, 0), and a 24 × 8 cloth lying flat on the table
-/// between the robot and the shoe, its long side along y.
-pub fn shoeshine_scene(
-    sim: &mut SimWorld,
-    table_top_z: f64,
-    shoe_x: f64,
-) -> Result<ShoeshineIds, SimError> {
-    let table = sim.add_rigid(&RigidSpec::table(
-        [shoe_x, 0.0, table_top_z],
-        [0.4, 0.6, 0.02],
-    ))?;
-    let shoe = sim.add_rigid(&RigidSpec::shoe(shoe_x, 0.0, table_top_z))?;
-    let mut cloth = ClothSpec::default();
-    let length = (cloth.num_u - 1) as f64 * cloth.spacing[0];
-    let width = (cloth.num_v - 1) as f64 * cloth.spacing[1];
-    // Cloth x (num_u) along world y, cloth y along world -x: rotate by +90° about z.
-    cloth.pose = Isometry3::from_parts(
-        Translation3::new(
-            shoe_x - 0.12,
+/// Where the shoeshine scene's objects go (Baxter base frame: x forward, z up).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShoeshineLayout {
+    pub table_top_z: f64,
+    /// Table top centre (x, y) and half extents.
+    pub table_centre: [f64; 2],
+    pub table_half_extents: [f64; 3],
+    /// Shoe centre (x, y) on the table.
+    pub shoe_xy: [f64; 2],
+    /// Fixed shoe (`true`) or a loose one resting on the table.
+    pub shoe_fixed: bool,
+    /// The cloth, with its pose.
+    pub cloth: ClothSpec,
+}
+
+impl Default for ShoeshineLayout {
+    /// The shoe 5 cm below Baxter's nominal endpoints (x = 0.80 m, z = 0.211 m, thesis
+    /// Table 4.1), the 24 × 8 cloth lying flat on the table between the robot and the shoe,
+    /// its long side along y.
+    fn default() -> Self {
+        let table_top_z = 0.211 - 0.05 - 0.10;
+        let mut cloth = ClothSpec::default();
+        let length = (cloth.num_u - 1) as f64 * cloth.spacing[0];
+        cloth.pose = Self::cloth_across_y(
+            0.62,
             -length / 2.0,
             table_top_z + cloth.particle_radius + 1e-3,
-        ),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
-    );
-    let _ = width;
-    let cloth = sim.add_cloth(&cloth)?;
+        );
+        ShoeshineLayout {
+            table_top_z,
+            table_centre: [0.75, 0.0],
+            table_half_extents: [0.35, 0.6, 0.02],
+            shoe_xy: [0.80, 0.0],
+            shoe_fixed: true,
+            cloth,
+        }
+    }
+}
+
+impl ShoeshineLayout {
+    /// A cloth pose with the cloth's x (long side) along world y and its y along world -x,
+    /// first particle at (x, y, z).
+    pub fn cloth_across_y(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        )
+    }
+
+    /// The default layout with the cloth spanning both nominal endpoints (y = ±0.135 m) at
+    /// their height, ready to be gripped over the shoe.
+    pub fn cloth_at_hands() -> Self {
+        let mut layout = Self::default();
+        let c = &layout.cloth;
+        let length = (c.num_u - 1) as f64 * c.spacing[0];
+        let width = (c.num_v - 1) as f64 * c.spacing[1];
+        layout.cloth.pose = Self::cloth_across_y(0.80 + width / 2.0, -length / 2.0, 0.211);
+        layout
+    }
+}
+
+/// Builds the shoeshine scene: a fixed table, a shoe on it and a cloth.
+pub fn shoeshine_scene(
+    sim: &mut SimWorld,
+    layout: &ShoeshineLayout,
+) -> Result<ShoeshineIds, SimError> {
+    let [tx, ty] = layout.table_centre;
+    let table = sim.add_rigid(&RigidSpec::table(
+        [tx, ty, layout.table_top_z],
+        layout.table_half_extents,
+    ))?;
+    let mut shoe = RigidSpec::shoe(layout.shoe_xy[0], layout.shoe_xy[1], layout.table_top_z);
+    if layout.shoe_fixed {
+        shoe.mass = None;
+    }
+    let shoe = sim.add_rigid(&shoe)?;
+    let cloth = sim.add_cloth(&layout.cloth)?;
     Ok(ShoeshineIds { table, shoe, cloth })
+}
+
+/// Baxter's nominal joint angle (thesis Table 4.2) for an arm joint such as `left_e1`.
+pub fn baxter_nominal_angle(joint: &str) -> Option<f64> {
+    let mirror = if joint.starts_with("right_") {
+        1.0
+    } else if joint.starts_with("left_") {
+        -1.0
+    } else {
+        return None;
+    };
+    let suffix = joint.rsplit('_').next()?;
+    Some(match suffix {
+        "s0" => 0.0820 * mirror,
+        "s1" => 0.2963,
+        "e0" => 1.3254 * mirror,
+        "e1" => 1.7641,
+        "w0" => -0.4177 * mirror,
+        "w1" => -1.1360,
+        "w2" => 1.7603 * mirror,
+        _ => return None,
+    })
 }
