@@ -172,8 +172,7 @@ impl Cloth {
         Point3::new(i as f64 * spec.spacing[0], j as f64 * spec.spacing[1], 0.0)
     }
 
-    /// Computes the link forces (f64) and adds them to the particle bodies as user forces (the
-    /// caller has reset the forces). Links stretched past the tear limit break. Returns the
+    /// Computes the link forces (f64) and sets them as the particle bodies' user forces. Links stretched past the tear limit break. Returns the
     /// number of links that broke this step.
     pub fn apply_link_forces(&mut self, bodies: &mut RigidBodySet) -> usize {
         for (k, h) in self.particles.iter().enumerate() {
@@ -184,14 +183,19 @@ impl Cloth {
             self.force[k] = Vector3::zeros();
         }
         let damping = self.spec.damping;
+        let tear = self.spec.tear_stretch;
         let mut num_broken = 0;
-        for link in self.links.iter_mut().filter(|l| !l.broken) {
-            let d = self.pos[link.b] - self.pos[link.a];
-            let len = d.norm();
-            if len <= 1e-12 {
+        for link in self.links.iter_mut() {
+            if link.broken {
                 continue;
             }
-            if let Some(limit) = self.spec.tear_stretch
+            let d = self.pos[link.b] - self.pos[link.a];
+            let len2 = d.norm_squared();
+            if len2 <= 1e-24 {
+                continue;
+            }
+            let len = len2.sqrt();
+            if let Some(limit) = tear
                 && len > limit * link.rest
             {
                 link.broken = true;
@@ -206,6 +210,7 @@ impl Cloth {
         }
         for (k, h) in self.particles.iter().enumerate() {
             if let Some(rb) = bodies.get_mut(*h) {
+                rb.reset_forces(false);
                 rb.add_force(vec_from_na(&self.force[k]), false);
             }
         }

@@ -110,8 +110,11 @@ pub struct SimConfig {
     pub seed: u64,
     /// A gripped cloth particle tears free above this grip force (N).
     pub grip_tear_force: f64,
-    /// A closed gripper grasps cloth particles within this distance of its frame (m).
+    /// A closed gripper grasps cloth particles within this distance of its frame (m)...
     pub grasp_radius: f64,
+    /// ...at most this many, the nearest first (each grasp is a joint on the arm: fewer is
+    /// faster).
+    pub max_grasp_particles: usize,
 }
 
 impl Default for SimConfig {
@@ -129,6 +132,7 @@ impl Default for SimConfig {
             seed: 0,
             grip_tear_force: 60.0,
             grasp_radius: 0.03,
+            max_grasp_particles: 4,
         }
     }
 }
@@ -172,6 +176,14 @@ impl SimConfig {
         let d = [Some(self.default_damping), self.damping_override];
         if d.iter().flatten().any(|d| !(d.is_finite() && *d >= 0.0)) {
             return Err(SimError::BadConfig("damping must be finite and ≥ 0".into()));
+        }
+        if !(self.grasp_radius.is_finite() && self.grasp_radius >= 0.0)
+            || self.grip_tear_force.is_nan()
+            || self.grip_tear_force < 0.0
+        {
+            return Err(SimError::BadConfig(
+                "grasp radius must be finite and ≥ 0, grip tear force ≥ 0 (may be infinite)".into(),
+            ));
         }
         if self.num_solver_iterations == 0 || self.num_internal_pgs_iterations == 0 {
             return Err(SimError::BadConfig("solver iterations must be ≥ 1".into()));
@@ -504,11 +516,6 @@ impl SimWorld {
         }
         self.pushes.retain(|p| p.remaining > 0.0);
         for (_, cloth) in &mut self.cloths {
-            for h in &cloth.particles {
-                if let Some(rb) = self.world.bodies.get_mut(*h) {
-                    rb.reset_forces(false);
-                }
-            }
             cloth.apply_link_forces(&mut self.world.bodies);
         }
         self.world.step();
@@ -653,12 +660,15 @@ impl SimWorld {
                     continue;
                 };
                 let p = Point3::from(vec_to_na(rb.translation()));
-                if (p - grip_point).norm() <= radius {
-                    to_hold.push((*id, k, *h, body_pose.inverse() * p));
+                let distance = (p - grip_point).norm();
+                if distance <= radius {
+                    to_hold.push((distance, *id, k, *h, body_pose.inverse() * p));
                 }
             }
         }
-        for (id, k, h, local) in to_hold {
+        to_hold.sort_by(|a, b| a.0.total_cmp(&b.0));
+        to_hold.truncate(self.config.max_grasp_particles);
+        for (_, id, k, h, local) in to_hold {
             let joint = SphericalJointBuilder::new()
                 .local_anchor1(vec_from_na(&local.coords))
                 .local_anchor2(rapier3d::math::Vector::ZERO)
