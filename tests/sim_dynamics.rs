@@ -331,3 +331,20 @@ fn bad_input_is_an_error_not_a_panic() {
     let diag = sim.frame_pose("x").unwrap_err().to_diagnostic();
     assert!(diag.help.is_some());
 }
+
+#[test]
+fn absurd_torques_end_in_a_divergence_error_not_a_panic() {
+    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let n = sim.num_joints();
+    sim.set_torques(&vec![1e30; n]).unwrap();
+    let mut outcome = Ok(());
+    for _ in 0..50 {
+        outcome = sim.step();
+        if outcome.is_err() {
+            break;
+        }
+    }
+    let e = outcome.unwrap_err();
+    eprintln!("absurd torques: {e}");
+    assert_eq!(e.code(), "imp::sim::diverged", "{e}");
+}

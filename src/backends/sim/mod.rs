@@ -79,6 +79,11 @@ impl SimError {
     }
 }
 
+/// Joint speeds beyond this (rad/s) mean the simulation has blown up.
+pub const DIVERGED_JOINT_SPEED: f32 = 1e4;
+/// Cloth particle speeds beyond this (m/s) mean the simulation has blown up.
+pub const DIVERGED_PARTICLE_SPEED: f32 = 1e3;
+
 /// The reflected motor inertias of Baxter's arm joints (thesis Eqn 4.6), s0..w2, in kg·m².
 pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
     ("s0", 0.60),
@@ -528,10 +533,13 @@ impl SimWorld {
     fn check_finite(&self) -> Result<(), SimError> {
         for &m in &self.robot.multibodies {
             if let Some(mb) = self.world.multibody_joints.get_multibody(m)
-                && let Some(v) = mb.generalized_velocity().iter().find(|v| !v.is_finite())
+                && let Some(v) = mb
+                    .generalized_velocity()
+                    .iter()
+                    .find(|v| !(v.abs() <= DIVERGED_JOINT_SPEED))
             {
                 return Err(SimError::Diverged(format!(
-                    "robot joint velocity became {v} at t = {:.3} s",
+                    "robot joint velocity reached {v} rad/s at t = {:.3} s",
                     self.time
                 )));
             }
@@ -539,7 +547,8 @@ impl SimWorld {
         for (_, cloth) in &self.cloths {
             for h in &cloth.particles {
                 if let Some(rb) = self.world.bodies.get(*h)
-                    && !rb.translation().is_finite()
+                    && !(rb.translation().is_finite()
+                        && rb.linvel().length() <= DIVERGED_PARTICLE_SPEED)
                 {
                     return Err(SimError::Diverged(format!(
                         "cloth `{}` became non-finite at t = {:.3} s",
