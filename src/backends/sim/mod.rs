@@ -536,7 +536,7 @@ impl SimWorld {
                 && let Some(v) = mb
                     .generalized_velocity()
                     .iter()
-                    .find(|v| !(v.abs() <= DIVERGED_JOINT_SPEED))
+                    .find(|v| !v.is_finite() || v.abs() > DIVERGED_JOINT_SPEED)
             {
                 return Err(SimError::Diverged(format!(
                     "robot joint velocity reached {v} rad/s at t = {:.3} s",
@@ -547,8 +547,9 @@ impl SimWorld {
         for (_, cloth) in &self.cloths {
             for h in &cloth.particles {
                 if let Some(rb) = self.world.bodies.get(*h)
-                    && !(rb.translation().is_finite()
-                        && rb.linvel().length() <= DIVERGED_PARTICLE_SPEED)
+                    && (!rb.translation().is_finite()
+                        || !rb.linvel().is_finite()
+                        || rb.linvel().length() > DIVERGED_PARTICLE_SPEED)
                 {
                     return Err(SimError::Diverged(format!(
                         "cloth `{}` became non-finite at t = {:.3} s",
