@@ -461,3 +461,50 @@ fn shoeshine_scene_is_deterministic_for_a_seed() {
     assert_eq!(a, shoeshine_hash(3));
     assert_ne!(a, shoeshine_hash(4), "the seed changes the cloth jitter");
 }
+
+#[test]
+fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
+    let mut rig = Rig::new(SimConfig::default());
+    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::cloth_at_hands()).unwrap();
+    assert!(rig.sim.set_gripper("left_gripper", true).unwrap() > 0);
+    assert!(rig.sim.set_gripper("right_gripper", true).unwrap() > 0);
+    // Lower the hands past the shoe top, then swing both shoulders sideways at 1.25 Hz.
+    let buff = |name: &str, t: f64| {
+        let ramp = (t / 0.5).min(1.0);
+        let s = (std::f64::consts::TAU * 1.25 * t).sin();
+        if name.ends_with("_s1") {
+            0.12 * ramp
+        } else if name.ends_with("_s0") {
+            0.07 * ramp * s
+        } else {
+            0.0
+        }
+    };
+    rig.run(1.0, buff);
+    let (mut force, mut tension) = (0.0, 0.0);
+    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let n = 2000;
+    for _ in 0..n {
+        rig.step_pd(buff);
+        force += rig.sim.contact_normal_force(ids.cloth, ids.shoe).unwrap() / n as f64;
+        tension += rig
+            .sim
+            .cloth_tension("left_gripper", "right_gripper")
+            .unwrap()
+            / n as f64;
+        let l = rig.sim.frame_pose("left_gripper").unwrap().translation.vector;
+        let r = rig.sim.frame_pose("right_gripper").unwrap().translation.vector;
+        let mid = 0.5 * (l.y + r.y);
+        y_min = y_min.min(mid);
+        y_max = y_max.max(mid);
+    }
+    eprintln!(
+        "buffing: mean shoe normal force {force:.2} N, mean tension {tension:.2} N, stroke {:.3} m",
+        y_max - y_min
+    );
+    assert!(force > 0.5, "the cloth presses on the shoe ({force} N)");
+    assert!(tension > 0.0, "the cloth stays taut ({tension} N)");
+    assert!(y_max - y_min > 0.05);
+    assert_eq!(rig.sim.num_torn_grips(), 0);
+    assert_eq!(rig.sim.cloth_num_broken_links(ids.cloth).unwrap(), 0);
+}
