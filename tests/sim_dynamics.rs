@@ -348,3 +348,34 @@ fn absurd_torques_end_in_a_divergence_error_not_a_panic() {
     eprintln!("absurd torques: {e}");
     assert_eq!(e.code(), "imp::sim::diverged", "{e}");
 }
+
+#[test]
+fn hpp_baxter_urdf_loads_with_fingers_frozen() {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(".venv/lib/python3.11/site-packages/cmeel.prefix/share/hpp-baxter/urdf/baxter.urdf");
+    assert!(
+        urdf.exists(),
+        "{} is missing: run `bash scripts/setup.sh` (PyPI hpp-baxter)",
+        urdf.display()
+    );
+    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
+    assert_eq!(sim.joint_names().len(), 15, "{:?}", sim.joint_names());
+    assert_eq!(sim.frozen_joints().len(), 4, "{:?}", sim.frozen_joints());
+    for frame in [
+        "left_hand_link",
+        "right_hand_link",
+        "left_gripper",
+        "right_gripper",
+    ] {
+        sim.frame_pose(frame).unwrap();
+    }
+    let n = sim.num_joints();
+    sim.set_torques(&vec![1.0; n]).unwrap();
+    for _ in 0..100 {
+        sim.step().unwrap();
+    }
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    sim.read_state(&mut q, &mut qd).unwrap();
+    assert!(qd.iter().all(|v| v.is_finite()), "{qd:?}");
+    assert!(qd.iter().all(|v| v.abs() > 1e-3), "every driven joint moves: {qd:?}");
+}

@@ -492,8 +492,18 @@ fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
             .cloth_tension("left_gripper", "right_gripper")
             .unwrap()
             / n as f64;
-        let l = rig.sim.frame_pose("left_gripper").unwrap().translation.vector;
-        let r = rig.sim.frame_pose("right_gripper").unwrap().translation.vector;
+        let l = rig
+            .sim
+            .frame_pose("left_gripper")
+            .unwrap()
+            .translation
+            .vector;
+        let r = rig
+            .sim
+            .frame_pose("right_gripper")
+            .unwrap()
+            .translation
+            .vector;
         let mid = 0.5 * (l.y + r.y);
         y_min = y_min.min(mid);
         y_max = y_max.max(mid);

@@ -320,6 +320,12 @@ impl SimWorld {
         &self.joint_names
     }
 
+    /// Non-fixed URDF joints the simulator freezes at zero (prismatic, planar, floating; e.g.
+    /// gripper fingers, whose grasp is modelled by [`Self::set_gripper`]).
+    pub fn frozen_joints(&self) -> &[String] {
+        &self.robot.frozen
+    }
+
     /// Every URDF link name (each is a frame for [`Self::frame_pose`]).
     pub fn frame_names(&self) -> &[String] {
         &self.robot.frame_names

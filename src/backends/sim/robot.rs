@@ -39,6 +39,8 @@ pub(crate) struct LoadedRobot {
     pub joints: Vec<SimJoint>,
     pub frames: HashMap<String, FrameInfo>,
     pub frame_names: Vec<String>,
+    /// Non-fixed joints the simulator freezes (prismatic, planar, floating).
+    pub frozen: Vec<String>,
     pub bodies: Vec<RigidBodyHandle>,
     pub multibodies: Vec<MultibodyIndex>,
 }
@@ -100,6 +102,15 @@ impl Lump {
     }
 }
 
+/// Whether the simulator moves a joint: revolute and continuous joints move; fixed ones and
+/// the unsupported kinds (prismatic, planar, floating) are frozen at their zero position.
+pub(crate) fn is_moving(joint: &urdf_rs::Joint) -> bool {
+    matches!(
+        joint.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+    )
+}
+
 /// For every original link: the merged link it lives on and its offset there.
 type LinkFrames = HashMap<String, (String, Isometry3<f64>)>;
 
@@ -152,7 +163,7 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
             return Err(SimError::BadUrdf("the joints form a loop".into()));
         }
         let p = match parent_joint[i] {
-            Some(j) if robot.joints[j].joint_type == urdf_rs::JointType::Fixed => {
+            Some(j) if !is_moving(&robot.joints[j]) => {
                 let parent = link_index[robot.joints[j].parent.link.as_str()];
                 let (root, pose) = place(
                     parent,
@@ -218,7 +229,7 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
         merged.links.push(link);
     }
     for joint in &robot.joints {
-        if joint.joint_type == urdf_rs::JointType::Fixed {
+        if !is_moving(joint) {
             continue;
         }
         let parent = link_index[joint.parent.link.as_str()];
@@ -259,17 +270,6 @@ pub(crate) fn insert_robot(
     let (mut merged, link_frames) = merge_fixed_links(robot)?;
     if merged.joints.is_empty() {
         return Err(SimError::BadUrdf("the robot has no moving joint".into()));
-    }
-    for j in &merged.joints {
-        match j.joint_type {
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {}
-            _ => {
-                return Err(SimError::BadUrdf(format!(
-                    "joint `{}` is {:?}; the simulator supports revolute and continuous joints",
-                    j.name, j.joint_type
-                )));
-            }
-        }
     }
     split_fixed_roots(&mut merged);
     let options = UrdfLoaderOptions {
@@ -382,8 +382,15 @@ pub(crate) fn insert_robot(
             frame_names.push(link.name.clone());
         }
     }
+    let frozen = robot
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed && !is_moving(j))
+        .map(|j| j.name.clone())
+        .collect();
     Ok(LoadedRobot {
         joints,
+        frozen,
         frames,
         frame_names,
         bodies: handles.links.iter().map(|h| h.body).collect(),
