@@ -258,6 +258,8 @@ impl SimWorld {
         world.integration_parameters.num_solver_iterations = config.num_solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations =
             config.num_internal_pgs_iterations;
+        // Nothing in the scene moves fast enough to tunnel at 1 kHz: skip the CCD sweep.
+        world.integration_parameters.max_ccd_substeps = 0;
         let robot = robot::insert_robot(
             &robot_desc,
             config.default_damping,
