@@ -377,5 +377,8 @@ fn hpp_baxter_urdf_loads_with_fingers_frozen() {
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     sim.read_state(&mut q, &mut qd).unwrap();
     assert!(qd.iter().all(|v| v.is_finite()), "{qd:?}");
-    assert!(qd.iter().all(|v| v.abs() > 1e-3), "every driven joint moves: {qd:?}");
+    assert!(
+        qd.iter().all(|v| v.abs() > 1e-3),
+        "every driven joint moves: {qd:?}"
+    );
 }

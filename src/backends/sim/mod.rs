@@ -2,6 +2,39 @@
 //!
 //! All of the public API is f64, nalgebra and slices; Rapier's f32 glam types stay inside this
 //! module. Joint values are exchanged in a caller-chosen joint order ([`SimWorld::set_joint_order`]).
+//!
+//! How it is built (findings of the trial in issue 4, checked by `tests/sim_*.rs`):
+//! - The URDF is loaded with `rapier3d-urdf` as multibodies with fixed roots and no self
+//!   contacts. Links reached through fixed joints are merged into their parent first (mass,
+//!   centre of mass and inertia combined), keeping every link name as a frame; each chain off
+//!   the fixed root becomes its own multibody (arms and head), which leaves the dynamics
+//!   unchanged and makes the step much cheaper.
+//! - A joint torque is applied as equal and opposite torques about the joint axis on the child
+//!   and parent bodies; forces are reset every step.
+//! - Joint damping comes from `<dynamics damping>` (the loader ignores it), the thesis's
+//!   reflected motor inertias (Eqn 4.6) are the multibody armature, robot bodies have gravity
+//!   scale 0 (Baxter compensates gravity itself) while scene objects fall.
+//! - The first-step accelerations match Pinocchio to the f32 limit (`tests/sim_dynamics.rs`).
+//!
+//! ```no_run
+//! use imp::backends::sim::{SimConfig, SimWorld};
+//! # fn main() -> Result<(), imp::backends::sim::SimError> {
+//! let mut sim = SimWorld::load("baxter.urdf".as_ref(), SimConfig::default())?;
+//! sim.set_joint_order(&["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"])?;
+//! let (mut q, mut qd, mut tau) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+//! for _ in 0..1000 {
+//!     sim.read_state(&mut q, &mut qd)?;
+//!     for k in 0..7 {
+//!         tau[k] = -20.0 * q[k] - 2.0 * qd[k];
+//!     }
+//!     sim.set_torques(&tau)?;
+//!     sim.step()?;
+//! }
+//! let hand = sim.frame_pose("left_gripper")?;
+//! # let _ = hand;
+//! # Ok(())
+//! # }
+//! ```
 
 mod cloth;
 mod convert;
