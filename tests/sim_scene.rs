@@ -518,3 +518,24 @@ fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
     assert_eq!(rig.sim.num_torn_grips(), 0);
     assert_eq!(rig.sim.cloth_num_broken_links(ids.cloth).unwrap(), 0);
 }
+
+#[test]
+fn cloth_resting_on_the_table_weighs_its_weight() {
+    let mut rig = Rig::new(SimConfig::default());
+    let layout = ShoeshineLayout::default();
+    let ids = shoeshine_scene(&mut rig.sim, &layout).unwrap();
+    rig.run(1.5, hold);
+    let n = 500;
+    let mut on_table = 0.0;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        on_table += rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() / n as f64;
+    }
+    let weight = layout.cloth.mass * 9.81;
+    eprintln!("cloth on the table: {on_table:.4} N, weight {weight:.4} N");
+    assert!((on_table - weight).abs() < 0.05 * weight);
+    assert_eq!(
+        rig.sim.contact_normal_force(ids.cloth, ids.shoe).unwrap(),
+        0.0
+    );
+}
