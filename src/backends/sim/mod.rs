@@ -293,6 +293,10 @@ impl SimWorld {
             config.num_internal_pgs_iterations;
         // Nothing in the scene moves fast enough to tunnel at 1 kHz: skip the CCD sweep.
         world.integration_parameters.max_ccd_substeps = 0;
+        // Contacts are predicted 5 mm ahead instead of Rapier's 2 cm: cloth particles move less
+        // than a millimetre per step, and the cloth hanging near the shoe and table then makes
+        // far fewer speculative contacts (the shoeshine bench runs about twice as fast).
+        world.integration_parameters.normalized_prediction_distance = 0.005;
         let robot = robot::insert_robot(
             &robot_desc,
             config.default_damping,
