@@ -167,26 +167,26 @@ fn gripper_holds_the_cloth_weight_and_release_drops_it() {
     let n = 500;
     for _ in 0..n {
         rig.step_pd(hold);
-        sum += rig.sim.grip_force_vector("left_gripper");
+        sum += rig.sim.grip_force_vector("left_gripper").unwrap();
     }
     let mean = sum / n as f64;
     eprintln!("mean grip force {mean:?} vs weight {weight}");
     // The gripper carries the cloth: the force it applies is upward and equals the weight.
     assert!((mean.z - weight).abs() < 0.15 * weight, "{mean:?}");
     assert!(mean.xy().norm() < 0.2 * weight);
-    assert!((rig.sim.grip_force("left_gripper") - weight).abs() < 0.5 * weight);
+    assert!((rig.sim.grip_force("left_gripper").unwrap() - weight).abs() < 0.5 * weight);
     let z_held = cloth_mean_z(&rig.sim, cloth);
     rig.sim
         .disturb(&Disturbance::Release {
             gripper: "left_gripper".into(),
         })
         .unwrap();
-    assert_eq!(rig.sim.num_held("left_gripper"), 0);
+    assert_eq!(rig.sim.num_held("left_gripper").unwrap(), 0);
     rig.run(0.3, hold);
     let z_dropped = cloth_mean_z(&rig.sim, cloth);
     // Free fall for 0.3 s: about 0.44 m.
     assert!(z_held - z_dropped > 0.3, "{z_held} -> {z_dropped}");
-    assert_eq!(rig.sim.grip_force("left_gripper"), 0.0);
+    assert_eq!(rig.sim.grip_force("left_gripper").unwrap(), 0.0);
 }
 
 #[test]
@@ -200,7 +200,7 @@ fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
     assert!(held >= 2);
     rig.run(1.5, hold);
     assert!(rig.sim.num_torn_grips() >= 1, "some grip tore free");
-    assert!(rig.sim.num_held("left_gripper") < held);
+    assert!(rig.sim.num_held("left_gripper").unwrap() < held);
     // Yank a cloth with weak links: a fast push on the arm while the cloth is held.
     let mut rig = Rig::new(SimConfig::default());
     let cloth2 = hanging_cloth(&mut rig, Some(1.3));
@@ -442,6 +442,9 @@ fn bad_scene_specs_are_errors() {
         "duplicate name"
     );
     assert!(rig.sim.set_gripper("nope", true).is_err());
+    assert!(rig.sim.grip_force("nope").is_err());
+    assert!(rig.sim.num_held("nope").is_err());
+    assert!(rig.sim.cloth_tension("left_gripper", "nope").is_err());
     let _ = Point3::<f64>::origin();
 }
 

@@ -734,31 +734,41 @@ impl SimWorld {
         Ok(self.grippers[gi].held.len())
     }
 
+    fn check_frame(&self, frame: &str) -> Result<(), SimError> {
+        if self.robot.frames.contains_key(frame) {
+            Ok(())
+        } else {
+            Err(SimError::UnknownFrame(frame.to_string()))
+        }
+    }
+
     /// Cloth particles currently held by the gripper at `frame`.
-    pub fn num_held(&self, frame: &str) -> usize {
-        self.grippers
+    pub fn num_held(&self, frame: &str) -> Result<usize, SimError> {
+        self.check_frame(frame)?;
+        Ok(self
+            .grippers
             .iter()
             .find(|g| g.frame == frame)
             .map(|g| g.held.len())
-            .unwrap_or(0)
+            .unwrap_or(0))
     }
 
     /// The force (N, world frame) the gripper at `frame` exerts on what it holds, from the
     /// last step's joint impulses. Zero when it holds nothing.
-    pub fn grip_force_vector(&self, frame: &str) -> Vector3<f64> {
-        let Some(g) = self.grippers.iter().find(|g| g.frame == frame) else {
-            return Vector3::zeros();
-        };
+    pub fn grip_force_vector(&self, frame: &str) -> Result<Vector3<f64>, SimError> {
+        self.check_frame(frame)?;
         let mut total = Vector3::zeros();
-        for (_, _, j) in &g.held {
-            total += self.joint_force(*j);
+        if let Some(g) = self.grippers.iter().find(|g| g.frame == frame) {
+            for (_, _, j) in &g.held {
+                total += self.joint_force(*j);
+            }
         }
-        total
+        Ok(total)
     }
 
     /// Magnitude of [`Self::grip_force_vector`].
-    pub fn grip_force(&self, frame: &str) -> f64 {
-        self.grip_force_vector(frame).norm()
+    pub fn grip_force(&self, frame: &str) -> Result<f64, SimError> {
+        Ok(self.grip_force_vector(frame)?.norm())
     }
 
     /// Force applied on body 2 by an impulse joint during the last step, world frame.
@@ -812,8 +822,8 @@ impl SimWorld {
         }
         let u = d / d.norm();
         // The grippers pull the cloth outward when it is taut: gripper a pulls along -u.
-        let fa = self.grip_force_vector(gripper_a);
-        let fb = self.grip_force_vector(gripper_b);
+        let fa = self.grip_force_vector(gripper_a)?;
+        let fb = self.grip_force_vector(gripper_b)?;
         Ok(0.5 * (-fa.dot(&u) + fb.dot(&u)))
     }
 }
