@@ -542,3 +542,25 @@ fn cloth_resting_on_the_table_weighs_its_weight() {
         0.0
     );
 }
+
+#[test]
+fn a_4_ms_control_period_runs_in_1_ms_substeps_and_still_holds_the_cloth() {
+    let mut rig = Rig::new(SimConfig {
+        dt: 4e-3,
+        ..SimConfig::default()
+    });
+    assert_eq!(rig.sim.substeps(), (4, 1e-3));
+    hanging_cloth(&mut rig, None);
+    assert!(rig.sim.set_gripper("left_gripper", true).unwrap() >= 2);
+    rig.run(2.0, hold);
+    assert_eq!(rig.sim.num_steps(), 500);
+    assert!((rig.sim.time() - 2.0).abs() < 1e-9);
+    let n = 100;
+    let mut z = 0.0;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        z += rig.sim.grip_force_vector("left_gripper").unwrap().z / n as f64;
+    }
+    let weight = ClothSpec::default().mass * 9.81;
+    assert!((z - weight).abs() < 0.15 * weight, "{z} vs {weight}");
+}

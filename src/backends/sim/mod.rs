@@ -131,8 +131,11 @@ pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
 /// Simulator settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
-    /// Fixed timestep in seconds.
+    /// Fixed timestep of [`SimWorld::step`] in seconds (the control period).
     pub dt: f64,
+    /// Longest physics substep (s): a longer `dt` is split into equal substeps, since the
+    /// cloth's springs need steps of about 1 ms.
+    pub max_substep_dt: f64,
     /// Gravity for scene objects (the robot's bodies have gravity scale 0: it compensates
     /// gravity itself).
     pub gravity: [f64; 3],
@@ -161,6 +164,7 @@ impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             dt: 1e-3,
+            max_substep_dt: 1e-3,
             gravity: [0.0, 0.0, -9.81],
             armature: baxter_armature(),
             default_damping: 0.0,
@@ -199,6 +203,18 @@ impl SimConfig {
             return Err(SimError::BadConfig(format!(
                 "dt must be in (0, 0.1] s, got {}",
                 self.dt
+            )));
+        }
+        if !(self.max_substep_dt.is_finite() && self.max_substep_dt > 0.0) {
+            return Err(SimError::BadConfig(format!(
+                "max_substep_dt must be positive, got {}",
+                self.max_substep_dt
+            )));
+        }
+        if self.dt / self.max_substep_dt > 1000.0 {
+            return Err(SimError::BadConfig(format!(
+                "dt / max_substep_dt must be at most 1000, got {}",
+                self.dt / self.max_substep_dt
             )));
         }
         if self.gravity.iter().any(|g| !g.is_finite()) {
@@ -277,6 +293,8 @@ pub struct SimWorld {
     pushes: Vec<ActivePush>,
     time: f64,
     num_steps: u64,
+    num_substeps: usize,
+    substep_dt: f64,
     num_torn: usize,
 }
 
@@ -287,7 +305,9 @@ impl SimWorld {
         let robot_desc = robot::read_urdf(urdf)?;
         let mut world = PhysicsWorld::new();
         world.gravity = vec_from_arr(config.gravity);
-        world.integration_parameters.dt = config.dt as f32;
+        let num_substeps = ((config.dt / config.max_substep_dt) - 1e-9).ceil().max(1.0) as usize;
+        let substep_dt = config.dt / num_substeps as f64;
+        world.integration_parameters.dt = substep_dt as f32;
         world.integration_parameters.num_solver_iterations = config.num_solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations =
             config.num_internal_pgs_iterations;
@@ -318,6 +338,8 @@ impl SimWorld {
             pushes: Vec::new(),
             time: 0.0,
             num_steps: 0,
+            num_substeps,
+            substep_dt,
             num_torn: 0,
         };
         sim.apply_joint_parameters()?;
@@ -419,6 +441,11 @@ impl SimWorld {
 
     pub fn num_steps(&self) -> u64 {
         self.num_steps
+    }
+
+    /// Physics substeps per [`Self::step`] and their length (s).
+    pub fn substeps(&self) -> (usize, f64) {
+        (self.num_substeps, self.substep_dt)
     }
 
     fn check_len(&self, got: usize) -> Result<(), SimError> {
@@ -528,8 +555,20 @@ impl SimWorld {
     }
 
     /// Advances the simulation by one timestep.
+    ///
+    /// A step longer than [`SimConfig::max_substep_dt`] runs as several equal physics substeps
+    /// with the torques held (a zero-order hold, as on the real robot).
     pub fn step(&mut self) -> Result<(), SimError> {
-        let dt = self.config.dt;
+        for _ in 0..self.num_substeps {
+            self.substep()?;
+        }
+        self.time += self.config.dt;
+        self.num_steps += 1;
+        Ok(())
+    }
+
+    fn substep(&mut self) -> Result<(), SimError> {
+        let dt = self.substep_dt;
         for h in &self.robot.bodies {
             if let Some(rb) = self.world.bodies.get_mut(*h) {
                 rb.reset_forces(false);
@@ -569,8 +608,6 @@ impl SimWorld {
             cloth.apply_link_forces(&mut self.world.bodies);
         }
         self.world.step();
-        self.time += dt;
-        self.num_steps += 1;
         self.tear_overloaded_grips();
         self.check_finite()
     }
@@ -786,7 +823,7 @@ impl SimWorld {
             joint.impulses[2] as f64,
         );
         // Rapier's joint impulses act on body 1; body 2 gets the opposite.
-        -(frame1.rotation * imp) / self.config.dt
+        -(frame1.rotation * imp) / self.substep_dt
     }
 
     fn tear_overloaded_grips(&mut self) {

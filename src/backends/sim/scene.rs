@@ -512,7 +512,7 @@ impl SimWorld {
                 }
             }
         }
-        Ok(impulse / self.config.dt)
+        Ok(impulse / self.substep_dt)
     }
 }
 
