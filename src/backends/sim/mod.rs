@@ -885,6 +885,12 @@ mod tests {
     }
 
     #[test]
+    fn the_world_can_move_to_another_thread() {
+        fn is_send<T: Send>() {}
+        is_send::<SimWorld>();
+    }
+
+    #[test]
     fn baxter_armature_lists_both_arms() {
         let a = baxter_armature();
         assert_eq!(a.len(), 14);
