@@ -304,6 +304,28 @@ fn bad_input_is_an_error_not_a_panic() {
     std::fs::write(&bad, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='zz'/></joint></robot>").unwrap();
     let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
     assert_eq!(err.code(), "imp::sim::bad-urdf", "{err}");
+    for (what, text) in [
+        (
+            "self loop",
+            "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='a'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+        ),
+        (
+            "cycle",
+            "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint><joint name='k' type='revolute'><parent link='b'/><child link='a'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+        ),
+        (
+            "duplicate link",
+            "<robot name='x'><link name='a'/><link name='a'/></robot>",
+        ),
+        (
+            "no moving joint",
+            "<robot name='x'><link name='a'/></robot>",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
+        assert_eq!(err.code(), "imp::sim::bad-urdf", "{what}: {err}");
+    }
     std::fs::write(&bad, "not xml at all").unwrap();
     assert!(SimWorld::load(&bad, SimConfig::default()).is_err());
 

@@ -349,7 +349,12 @@ impl SimWorld {
     fn apply_joint_parameters(&mut self) -> Result<(), SimError> {
         let mut armature = vec![0.0; self.robot.joints.len()];
         for (name, a) in &self.config.armature {
-            let k = self.joint_index(name)?;
+            let k = self.joint_index(name).map_err(|_| {
+                SimError::BadConfig(format!(
+                    "the armature names joint `{name}`, which the robot does not have \
+                     (SimConfig::default() carries Baxter's; use without_armature() for other robots)"
+                ))
+            })?;
             armature[k] = *a;
         }
         for &m in &self.robot.multibodies {

@@ -146,6 +146,39 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
         }
         parent_joint[c] = Some(j);
     }
+    let mut names = std::collections::HashSet::new();
+    for l in &robot.links {
+        if !names.insert(l.name.as_str()) {
+            return Err(SimError::BadUrdf(format!(
+                "link `{}` is defined twice",
+                l.name
+            )));
+        }
+    }
+    let mut names = std::collections::HashSet::new();
+    for j in &robot.joints {
+        if !names.insert(j.name.as_str()) {
+            return Err(SimError::BadUrdf(format!(
+                "joint `{}` is defined twice",
+                j.name
+            )));
+        }
+    }
+    // Every chain of parents must end at a root: no cycles.
+    for start in 0..robot.links.len() {
+        let mut link = start;
+        let mut depth = 0;
+        while let Some(j) = parent_joint[link] {
+            link = link_index[robot.joints[j].parent.link.as_str()];
+            depth += 1;
+            if depth > robot.links.len() {
+                return Err(SimError::BadUrdf(format!(
+                    "the joints above link `{}` form a loop",
+                    robot.links[start].name
+                )));
+            }
+        }
+    }
     // For each link: the group root and the pose of the link in the root's frame.
     let mut placement: Vec<Option<(usize, Isometry3<f64>)>> = vec![None; robot.links.len()];
     fn place(
