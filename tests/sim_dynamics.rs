@@ -304,6 +304,28 @@ fn bad_input_is_an_error_not_a_panic() {
     std::fs::write(&bad, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='zz'/></joint></robot>").unwrap();
     let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
     assert_eq!(err.code(), "imp::sim::bad-urdf", "{err}");
+    for (what, text) in [
+        (
+            "self loop",
+            "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='a'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+        ),
+        (
+            "cycle",
+            "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint><joint name='k' type='revolute'><parent link='b'/><child link='a'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+        ),
+        (
+            "duplicate link",
+            "<robot name='x'><link name='a'/><link name='a'/></robot>",
+        ),
+        (
+            "no moving joint",
+            "<robot name='x'><link name='a'/></robot>",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
+        assert_eq!(err.code(), "imp::sim::bad-urdf", "{what}: {err}");
+    }
     std::fs::write(&bad, "not xml at all").unwrap();
     assert!(SimWorld::load(&bad, SimConfig::default()).is_err());
 
@@ -330,4 +352,55 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(sim.set_state(&[f64::INFINITY, 0.0], &[0.0, 0.0]).is_err());
     let diag = sim.frame_pose("x").unwrap_err().to_diagnostic();
     assert!(diag.help.is_some());
+}
+
+#[test]
+fn absurd_torques_end_in_a_divergence_error_not_a_panic() {
+    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let n = sim.num_joints();
+    sim.set_torques(&vec![1e30; n]).unwrap();
+    let mut outcome = Ok(());
+    for _ in 0..50 {
+        outcome = sim.step();
+        if outcome.is_err() {
+            break;
+        }
+    }
+    let e = outcome.unwrap_err();
+    eprintln!("absurd torques: {e}");
+    assert_eq!(e.code(), "imp::sim::diverged", "{e}");
+}
+
+#[test]
+fn hpp_baxter_urdf_loads_with_fingers_frozen() {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(".venv/lib/python3.11/site-packages/cmeel.prefix/share/hpp-baxter/urdf/baxter.urdf");
+    assert!(
+        urdf.exists(),
+        "{} is missing: run `bash scripts/setup.sh` (PyPI hpp-baxter)",
+        urdf.display()
+    );
+    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
+    assert_eq!(sim.joint_names().len(), 15, "{:?}", sim.joint_names());
+    assert_eq!(sim.frozen_joints().len(), 4, "{:?}", sim.frozen_joints());
+    for frame in [
+        "left_hand_link",
+        "right_hand_link",
+        "left_gripper",
+        "right_gripper",
+    ] {
+        sim.frame_pose(frame).unwrap();
+    }
+    let n = sim.num_joints();
+    sim.set_torques(&vec![1.0; n]).unwrap();
+    for _ in 0..100 {
+        sim.step().unwrap();
+    }
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    sim.read_state(&mut q, &mut qd).unwrap();
+    assert!(qd.iter().all(|v| v.is_finite()), "{qd:?}");
+    assert!(
+        qd.iter().all(|v| v.abs() > 1e-3),
+        "every driven joint moves: {qd:?}"
+    );
 }

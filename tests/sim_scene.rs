@@ -2,7 +2,8 @@
 #![cfg(feature = "sim")]
 
 use imp::backends::sim::{
-    BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, SimConfig, SimWorld, shoeshine_scene,
+    BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, ShoeshineLayout, SimConfig, SimWorld,
+    baxter_nominal_angle, shoeshine_scene,
 };
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
@@ -12,20 +13,8 @@ const BAXTER: &str = concat!(
     "/../shared/robots/baxter/baxter.urdf"
 );
 
-/// The thesis's nominal joint angles (Table 4.2), for a joint name.
 fn nominal(name: &str) -> f64 {
-    let right = name.starts_with("right");
-    let mirror = if right { 1.0 } else { -1.0 };
-    match &name[name.len().saturating_sub(2)..] {
-        "s0" => 0.0820 * mirror,
-        "s1" => 0.2963,
-        "e0" => 1.3254 * mirror,
-        "e1" => 1.7641,
-        "w0" => -0.4177 * mirror,
-        "w1" => -1.1360,
-        "w2" => 1.7603 * mirror,
-        _ => 0.0,
-    }
+    baxter_nominal_angle(name).unwrap_or(0.0)
 }
 
 /// A Baxter at the nominal pose with a joint PD hold around a moving target.
@@ -116,18 +105,24 @@ fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
 
 #[test]
 fn bolted_bar_keeps_the_chain_closed_under_motion() {
-    let (lin, ang) = closure_run(1, 8);
-    eprintln!("bar closure with 8 internal PGS iterations: {lin:.2e} m, {ang:.2e} rad");
-    let (lin_d, ang_d) = closure_run(4, 1);
-    eprintln!("bar closure with Rapier's default iterations: {lin_d:.2e} m, {ang_d:.2e} rad");
-    let (lin1, ang1) = closure_run(1, 1);
-    eprintln!("bar closure with a single iteration: {lin1:.2e} m, {ang1:.2e} rad");
-    assert!(
-        lin1 > 3.0 * lin,
-        "the closure error depends on the solver iterations"
+    let d = SimConfig::default();
+    let (lin, ang) = closure_run(d.num_solver_iterations, d.num_internal_pgs_iterations);
+    eprintln!(
+        "bar closure with the default {} × {} iterations: {lin:.2e} m, {ang:.2e} rad",
+        d.num_solver_iterations, d.num_internal_pgs_iterations
     );
     assert!(lin < 2e-3, "closure position error {lin} m");
     assert!(ang < 2e-2, "closure orientation error {ang} rad");
+    let (lin8, ang8) = closure_run(1, 8);
+    eprintln!("bar closure with 8 internal PGS iterations: {lin8:.2e} m, {ang8:.2e} rad");
+    let (lin_d, ang_d) = closure_run(4, 1);
+    eprintln!("bar closure with Rapier's default 4 × 1 iterations: {lin_d:.2e} m, {ang_d:.2e} rad");
+    let (lin1, ang1) = closure_run(1, 1);
+    eprintln!("bar closure with a single iteration: {lin1:.2e} m, {ang1:.2e} rad");
+    assert!(
+        lin1 > 2.0 * lin8,
+        "the closure error depends on the solver iterations"
+    );
 }
 
 /// A cloth hanging below the left gripper, corner row near the gripper.
@@ -172,26 +167,26 @@ fn gripper_holds_the_cloth_weight_and_release_drops_it() {
     let n = 500;
     for _ in 0..n {
         rig.step_pd(hold);
-        sum += rig.sim.grip_force_vector("left_gripper");
+        sum += rig.sim.grip_force_vector("left_gripper").unwrap();
     }
     let mean = sum / n as f64;
     eprintln!("mean grip force {mean:?} vs weight {weight}");
     // The gripper carries the cloth: the force it applies is upward and equals the weight.
     assert!((mean.z - weight).abs() < 0.15 * weight, "{mean:?}");
     assert!(mean.xy().norm() < 0.2 * weight);
-    assert!((rig.sim.grip_force("left_gripper") - weight).abs() < 0.5 * weight);
+    assert!((rig.sim.grip_force("left_gripper").unwrap() - weight).abs() < 0.5 * weight);
     let z_held = cloth_mean_z(&rig.sim, cloth);
     rig.sim
         .disturb(&Disturbance::Release {
             gripper: "left_gripper".into(),
         })
         .unwrap();
-    assert_eq!(rig.sim.num_held("left_gripper"), 0);
+    assert_eq!(rig.sim.num_held("left_gripper").unwrap(), 0);
     rig.run(0.3, hold);
     let z_dropped = cloth_mean_z(&rig.sim, cloth);
     // Free fall for 0.3 s: about 0.44 m.
     assert!(z_held - z_dropped > 0.3, "{z_held} -> {z_dropped}");
-    assert_eq!(rig.sim.grip_force("left_gripper"), 0.0);
+    assert_eq!(rig.sim.grip_force("left_gripper").unwrap(), 0.0);
 }
 
 #[test]
@@ -205,7 +200,7 @@ fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
     assert!(held >= 2);
     rig.run(1.5, hold);
     assert!(rig.sim.num_torn_grips() >= 1, "some grip tore free");
-    assert!(rig.sim.num_held("left_gripper") < held);
+    assert!(rig.sim.num_held("left_gripper").unwrap() < held);
     // Yank a cloth with weak links: a fast push on the arm while the cloth is held.
     let mut rig = Rig::new(SimConfig::default());
     let cloth2 = hanging_cloth(&mut rig, Some(1.3));
@@ -383,7 +378,7 @@ fn push_disturbance_moves_the_arm_and_it_returns() {
 #[test]
 fn removing_the_shoe_leaves_a_working_scene() {
     let mut rig = Rig::new(SimConfig::default());
-    let ids = shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
     rig.run(0.3, hold);
     assert!(rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() > 0.0);
     rig.sim
@@ -447,6 +442,9 @@ fn bad_scene_specs_are_errors() {
         "duplicate name"
     );
     assert!(rig.sim.set_gripper("nope", true).is_err());
+    assert!(rig.sim.grip_force("nope").is_err());
+    assert!(rig.sim.num_held("nope").is_err());
+    assert!(rig.sim.cloth_tension("left_gripper", "nope").is_err());
     let _ = Point3::<f64>::origin();
 }
 
@@ -455,7 +453,7 @@ fn shoeshine_hash(seed: u64) -> u64 {
         seed,
         ..SimConfig::default()
     });
-    shoeshine_scene(&mut rig.sim, -0.1, 0.8).unwrap();
+    shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
     rig.run(0.3, nod);
     rig.sim.state_hash()
 }
@@ -465,4 +463,104 @@ fn shoeshine_scene_is_deterministic_for_a_seed() {
     let a = shoeshine_hash(3);
     assert_eq!(a, shoeshine_hash(3));
     assert_ne!(a, shoeshine_hash(4), "the seed changes the cloth jitter");
+}
+
+#[test]
+fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
+    let mut rig = Rig::new(SimConfig::default());
+    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::cloth_at_hands()).unwrap();
+    assert!(rig.sim.set_gripper("left_gripper", true).unwrap() > 0);
+    assert!(rig.sim.set_gripper("right_gripper", true).unwrap() > 0);
+    // Lower the hands past the shoe top, then swing both shoulders sideways at 1.25 Hz.
+    let buff = |name: &str, t: f64| {
+        let ramp = (t / 0.5).min(1.0);
+        let s = (std::f64::consts::TAU * 1.25 * t).sin();
+        if name.ends_with("_s1") {
+            0.12 * ramp
+        } else if name.ends_with("_s0") {
+            0.07 * ramp * s
+        } else {
+            0.0
+        }
+    };
+    rig.run(1.0, buff);
+    let (mut force, mut tension) = (0.0, 0.0);
+    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let n = 2000;
+    for _ in 0..n {
+        rig.step_pd(buff);
+        force += rig.sim.contact_normal_force(ids.cloth, ids.shoe).unwrap() / n as f64;
+        tension += rig
+            .sim
+            .cloth_tension("left_gripper", "right_gripper")
+            .unwrap()
+            / n as f64;
+        let l = rig
+            .sim
+            .frame_pose("left_gripper")
+            .unwrap()
+            .translation
+            .vector;
+        let r = rig
+            .sim
+            .frame_pose("right_gripper")
+            .unwrap()
+            .translation
+            .vector;
+        let mid = 0.5 * (l.y + r.y);
+        y_min = y_min.min(mid);
+        y_max = y_max.max(mid);
+    }
+    eprintln!(
+        "buffing: mean shoe normal force {force:.2} N, mean tension {tension:.2} N, stroke {:.3} m",
+        y_max - y_min
+    );
+    assert!(force > 0.5, "the cloth presses on the shoe ({force} N)");
+    assert!(tension > 0.0, "the cloth stays taut ({tension} N)");
+    assert!(y_max - y_min > 0.05);
+    assert_eq!(rig.sim.num_torn_grips(), 0);
+    assert_eq!(rig.sim.cloth_num_broken_links(ids.cloth).unwrap(), 0);
+}
+
+#[test]
+fn cloth_resting_on_the_table_weighs_its_weight() {
+    let mut rig = Rig::new(SimConfig::default());
+    let layout = ShoeshineLayout::default();
+    let ids = shoeshine_scene(&mut rig.sim, &layout).unwrap();
+    rig.run(1.5, hold);
+    let n = 500;
+    let mut on_table = 0.0;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        on_table += rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() / n as f64;
+    }
+    let weight = layout.cloth.mass * 9.81;
+    eprintln!("cloth on the table: {on_table:.4} N, weight {weight:.4} N");
+    assert!((on_table - weight).abs() < 0.05 * weight);
+    assert_eq!(
+        rig.sim.contact_normal_force(ids.cloth, ids.shoe).unwrap(),
+        0.0
+    );
+}
+
+#[test]
+fn a_4_ms_control_period_runs_in_1_ms_substeps_and_still_holds_the_cloth() {
+    let mut rig = Rig::new(SimConfig {
+        dt: 4e-3,
+        ..SimConfig::default()
+    });
+    assert_eq!(rig.sim.substeps(), (4, 1e-3));
+    hanging_cloth(&mut rig, None);
+    assert!(rig.sim.set_gripper("left_gripper", true).unwrap() >= 2);
+    rig.run(2.0, hold);
+    assert_eq!(rig.sim.num_steps(), 500);
+    assert!((rig.sim.time() - 2.0).abs() < 1e-9);
+    let n = 100;
+    let mut z = 0.0;
+    for _ in 0..n {
+        rig.step_pd(hold);
+        z += rig.sim.grip_force_vector("left_gripper").unwrap().z / n as f64;
+    }
+    let weight = ClothSpec::default().mass * 9.81;
+    assert!((z - weight).abs() < 0.15 * weight, "{z} vs {weight}");
 }

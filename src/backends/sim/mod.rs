@@ -1,7 +1,40 @@
-//! The Rapier simulator backend: a torque-driven URDF robot (one multibody) with scene objects, a deformable cloth, grippers, disturbances and force probes. Knows nothing about scripts.
+//! The Rapier simulator backend: a torque-driven URDF robot (Rapier multibodies, one per chain) with scene objects, a deformable cloth, grippers, disturbances and force probes. Knows nothing about scripts.
 //!
 //! All of the public API is f64, nalgebra and slices; Rapier's f32 glam types stay inside this
 //! module. Joint values are exchanged in a caller-chosen joint order ([`SimWorld::set_joint_order`]).
+//!
+//! How it is built (findings of the trial in issue 4, checked by `tests/sim_*.rs`):
+//! - The URDF is loaded with `rapier3d-urdf` as multibodies with fixed roots and no self
+//!   contacts. Links reached through fixed joints are merged into their parent first (mass,
+//!   centre of mass and inertia combined), keeping every link name as a frame; each chain off
+//!   the fixed root becomes its own multibody (arms and head), which leaves the dynamics
+//!   unchanged and makes the step much cheaper.
+//! - A joint torque is applied as equal and opposite torques about the joint axis on the child
+//!   and parent bodies; forces are reset every step.
+//! - Joint damping comes from `<dynamics damping>` (the loader ignores it), the thesis's
+//!   reflected motor inertias (Eqn 4.6) are the multibody armature, robot bodies have gravity
+//!   scale 0 (Baxter compensates gravity itself) while scene objects fall.
+//! - The first-step accelerations match Pinocchio to the f32 limit (`tests/sim_dynamics.rs`).
+//!
+//! ```no_run
+//! use imp::backends::sim::{SimConfig, SimWorld};
+//! # fn main() -> Result<(), imp::backends::sim::SimError> {
+//! let mut sim = SimWorld::load("baxter.urdf".as_ref(), SimConfig::default())?;
+//! sim.set_joint_order(&["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"])?;
+//! let (mut q, mut qd, mut tau) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+//! for _ in 0..1000 {
+//!     sim.read_state(&mut q, &mut qd)?;
+//!     for k in 0..7 {
+//!         tau[k] = -20.0 * q[k] - 2.0 * qd[k];
+//!     }
+//!     sim.set_torques(&tau)?;
+//!     sim.step()?;
+//! }
+//! let hand = sim.frame_pose("left_gripper")?;
+//! # let _ = hand;
+//! # Ok(())
+//! # }
+//! ```
 
 mod cloth;
 mod convert;
@@ -9,7 +42,10 @@ mod robot;
 mod scene;
 
 pub use cloth::{ClothSpec, LinkKind};
-pub use scene::{BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, shoeshine_scene};
+pub use scene::{
+    BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout, baxter_nominal_angle,
+    shoeshine_scene,
+};
 
 use cloth::Cloth;
 use convert::{pose_to_na, vec_from_arr, vec_from_na, vec_to_na};
@@ -76,6 +112,11 @@ impl SimError {
     }
 }
 
+/// Joint speeds beyond this (rad/s) mean the simulation has blown up.
+pub const DIVERGED_JOINT_SPEED: f32 = 1e4;
+/// Cloth particle speeds beyond this (m/s) mean the simulation has blown up.
+pub const DIVERGED_PARTICLE_SPEED: f32 = 1e3;
+
 /// The reflected motor inertias of Baxter's arm joints (thesis Eqn 4.6), s0..w2, in kg·m².
 pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
     ("s0", 0.60),
@@ -90,8 +131,11 @@ pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
 /// Simulator settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
-    /// Fixed timestep in seconds.
+    /// Fixed timestep of [`SimWorld::step`] in seconds (the control period).
     pub dt: f64,
+    /// Longest physics substep (s): a longer `dt` is split into equal substeps, since the
+    /// cloth's springs need steps of about 1 ms.
+    pub max_substep_dt: f64,
     /// Gravity for scene objects (the robot's bodies have gravity scale 0: it compensates
     /// gravity itself).
     pub gravity: [f64; 3],
@@ -107,24 +151,30 @@ pub struct SimConfig {
     pub seed: u64,
     /// A gripped cloth particle tears free above this grip force (N).
     pub grip_tear_force: f64,
-    /// A closed gripper grasps cloth particles within this distance of its frame (m).
+    /// A closed gripper grasps cloth particles within this distance of its frame (m)...
     pub grasp_radius: f64,
+    /// ...at most this many, the nearest first (each grasp is a joint on the arm: fewer is
+    /// faster).
+    pub max_grasp_particles: usize,
 }
 
 impl Default for SimConfig {
-    /// 1 ms steps, Baxter armature on both arms, 8 internal PGS iterations.
+    /// 1 ms steps, Baxter armature on both arms, one solver iteration with 4 internal PGS
+    /// iterations (enough for the bolted bar, see the closure test).
     fn default() -> Self {
         SimConfig {
             dt: 1e-3,
+            max_substep_dt: 1e-3,
             gravity: [0.0, 0.0, -9.81],
             armature: baxter_armature(),
             default_damping: 0.0,
             damping_override: None,
             num_solver_iterations: 1,
-            num_internal_pgs_iterations: 8,
+            num_internal_pgs_iterations: 4,
             seed: 0,
             grip_tear_force: 60.0,
             grasp_radius: 0.03,
+            max_grasp_particles: 4,
         }
     }
 }
@@ -155,6 +205,18 @@ impl SimConfig {
                 self.dt
             )));
         }
+        if !(self.max_substep_dt.is_finite() && self.max_substep_dt > 0.0) {
+            return Err(SimError::BadConfig(format!(
+                "max_substep_dt must be positive, got {}",
+                self.max_substep_dt
+            )));
+        }
+        if self.dt / self.max_substep_dt > 1000.0 {
+            return Err(SimError::BadConfig(format!(
+                "dt / max_substep_dt must be at most 1000, got {}",
+                self.dt / self.max_substep_dt
+            )));
+        }
         if self.gravity.iter().any(|g| !g.is_finite()) {
             return Err(SimError::BadConfig("gravity must be finite".into()));
         }
@@ -168,6 +230,14 @@ impl SimConfig {
         let d = [Some(self.default_damping), self.damping_override];
         if d.iter().flatten().any(|d| !(d.is_finite() && *d >= 0.0)) {
             return Err(SimError::BadConfig("damping must be finite and ≥ 0".into()));
+        }
+        if !(self.grasp_radius.is_finite() && self.grasp_radius >= 0.0)
+            || self.grip_tear_force.is_nan()
+            || self.grip_tear_force < 0.0
+        {
+            return Err(SimError::BadConfig(
+                "grasp radius must be finite and ≥ 0, grip tear force ≥ 0 (may be infinite)".into(),
+            ));
         }
         if self.num_solver_iterations == 0 || self.num_internal_pgs_iterations == 0 {
             return Err(SimError::BadConfig("solver iterations must be ≥ 1".into()));
@@ -217,14 +287,14 @@ pub struct SimWorld {
     order: Vec<usize>,
     /// Commanded torque per robot joint (robot order).
     tau: Vec<f64>,
-    /// Scratch generalized vector (Rapier DOF order), reused.
-    scratch: Vec<f32>,
     objects: Vec<Option<SceneObject>>,
     cloths: Vec<(ObjectId, Cloth)>,
     grippers: Vec<Gripper>,
     pushes: Vec<ActivePush>,
     time: f64,
     num_steps: u64,
+    num_substeps: usize,
+    substep_dt: f64,
     num_torn: usize,
 }
 
@@ -235,10 +305,18 @@ impl SimWorld {
         let robot_desc = robot::read_urdf(urdf)?;
         let mut world = PhysicsWorld::new();
         world.gravity = vec_from_arr(config.gravity);
-        world.integration_parameters.dt = config.dt as f32;
+        let num_substeps = ((config.dt / config.max_substep_dt) - 1e-9).ceil().max(1.0) as usize;
+        let substep_dt = config.dt / num_substeps as f64;
+        world.integration_parameters.dt = substep_dt as f32;
         world.integration_parameters.num_solver_iterations = config.num_solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations =
             config.num_internal_pgs_iterations;
+        // Nothing in the scene moves fast enough to tunnel at 1 kHz: skip the CCD sweep.
+        world.integration_parameters.max_ccd_substeps = 0;
+        // Contacts are predicted 5 mm ahead instead of Rapier's 2 cm: cloth particles move less
+        // than a millimetre per step, and the cloth hanging near the shoe and table then makes
+        // far fewer speculative contacts (the shoeshine bench runs about twice as fast).
+        world.integration_parameters.normalized_prediction_distance = 0.005;
         let robot = robot::insert_robot(
             &robot_desc,
             config.default_damping,
@@ -250,7 +328,6 @@ impl SimWorld {
         let mut sim = SimWorld {
             order: (0..joint_names.len()).collect(),
             tau: vec![0.0; joint_names.len()],
-            scratch: Vec::new(),
             world,
             robot,
             config,
@@ -261,6 +338,8 @@ impl SimWorld {
             pushes: Vec::new(),
             time: 0.0,
             num_steps: 0,
+            num_substeps,
+            substep_dt,
             num_torn: 0,
         };
         sim.apply_joint_parameters()?;
@@ -270,24 +349,28 @@ impl SimWorld {
     fn apply_joint_parameters(&mut self) -> Result<(), SimError> {
         let mut armature = vec![0.0; self.robot.joints.len()];
         for (name, a) in &self.config.armature {
-            let k = self.joint_index(name)?;
+            let k = self.joint_index(name).map_err(|_| {
+                SimError::BadConfig(format!(
+                    "the armature names joint `{name}`, which the robot does not have \
+                     (SimConfig::default() carries Baxter's; use without_armature() for other robots)"
+                ))
+            })?;
             armature[k] = *a;
         }
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.robot.multibody)
-        else {
-            return Err(SimError::BadUrdf("robot multibody missing".into()));
-        };
-        for (k, j) in self.robot.joints.iter().enumerate() {
-            let d = self.config.damping_override.unwrap_or(j.damping);
-            if j.dof < mb.damping().len() {
-                mb.damping_mut()[j.dof] = d as f32;
-                mb.armature_mut()[j.dof] = armature[k] as f32;
+        for &m in &self.robot.multibodies {
+            let Some(mb) = self.world.multibody_joints.get_multibody_mut(m) else {
+                return Err(SimError::BadUrdf("robot multibody missing".into()));
+            };
+            mb.damping_mut().fill(0.0);
+            mb.armature_mut().fill(0.0);
+            for (k, j) in self.robot.joints.iter().enumerate() {
+                let d = self.config.damping_override.unwrap_or(j.damping);
+                if j.multibody == m && j.dof < mb.damping().len() {
+                    mb.damping_mut()[j.dof] = d as f32;
+                    mb.armature_mut()[j.dof] = armature[k] as f32;
+                }
             }
         }
-        self.scratch = vec![0.0; mb.ndofs()];
         Ok(())
     }
 
@@ -303,6 +386,12 @@ impl SimWorld {
         &self.joint_names
     }
 
+    /// Non-fixed URDF joints the simulator freezes at zero (prismatic, planar, floating; e.g.
+    /// gripper fingers, whose grasp is modelled by [`Self::set_gripper`]).
+    pub fn frozen_joints(&self) -> &[String] {
+        &self.robot.frozen
+    }
+
     /// Every URDF link name (each is a frame for [`Self::frame_pose`]).
     pub fn frame_names(&self) -> &[String] {
         &self.robot.frame_names
@@ -310,15 +399,14 @@ impl SimWorld {
 
     /// The joint damping (N·m·s/rad) and armature (kg·m²) in use, in the caller's joint order.
     pub fn joint_damping_armature(&self) -> (Vec<f64>, Vec<f64>) {
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody);
         self.order
             .iter()
             .map(|&k| {
-                let dof = self.robot.joints[k].dof;
-                mb.map(|mb| (mb.damping()[dof] as f64, mb.armature()[dof] as f64))
+                let j = &self.robot.joints[k];
+                self.world
+                    .multibody_joints
+                    .get_multibody(j.multibody)
+                    .map(|mb| (mb.damping()[j.dof] as f64, mb.armature()[j.dof] as f64))
                     .unwrap_or((0.0, 0.0))
             })
             .unzip()
@@ -360,6 +448,11 @@ impl SimWorld {
         self.num_steps
     }
 
+    /// Physics substeps per [`Self::step`] and their length (s).
+    pub fn substeps(&self) -> (usize, f64) {
+        (self.num_substeps, self.substep_dt)
+    }
+
     fn check_len(&self, got: usize) -> Result<(), SimError> {
         if got != self.order.len() {
             return Err(SimError::WrongLength {
@@ -374,16 +467,12 @@ impl SimWorld {
     pub fn read_state(&self, q: &mut [f64], qd: &mut [f64]) -> Result<(), SimError> {
         self.check_len(q.len())?;
         self.check_len(qd.len())?;
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody)
-        else {
-            return Err(SimError::Diverged("robot multibody missing".into()));
-        };
-        let v = mb.generalized_velocity();
         for (slot, &k) in self.order.iter().enumerate() {
             let j = &self.robot.joints[k];
+            let Some(mb) = self.world.multibody_joints.get_multibody(j.multibody) else {
+                return Err(SimError::Diverged("robot multibody missing".into()));
+            };
+            let v = mb.generalized_velocity();
             q[slot] = mb
                 .link(j.link_id)
                 .map(|l| l.joint().coords()[3] as f64)
@@ -408,31 +497,35 @@ impl SimWorld {
                 }
             }
         }
-        let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.robot.multibody)
-        else {
-            return Err(SimError::Diverged("robot multibody missing".into()));
-        };
-        self.scratch.iter_mut().for_each(|x| *x = 0.0);
-        for (slot, &k) in self.order.iter().enumerate() {
-            let j = &self.robot.joints[k];
-            let current = mb
-                .link(j.link_id)
-                .map(|l| l.joint().coords()[3] as f64)
-                .unwrap_or(0.0);
-            self.scratch[j.dof] = (q[slot] - current) as f32;
-        }
-        mb.apply_displacements(&self.scratch);
-        {
-            let mut v = mb.generalized_velocity_mut();
+        for &m in &self.robot.multibodies {
+            let Some(mb) = self.world.multibody_joints.get_multibody_mut(m) else {
+                return Err(SimError::Diverged("robot multibody missing".into()));
+            };
+            let mut disp = vec![0.0f32; mb.ndofs()];
             for (slot, &k) in self.order.iter().enumerate() {
-                v[self.robot.joints[k].dof] = qd[slot] as f32;
+                let j = &self.robot.joints[k];
+                if j.multibody != m {
+                    continue;
+                }
+                let current = mb
+                    .link(j.link_id)
+                    .map(|l| l.joint().coords()[3] as f64)
+                    .unwrap_or(0.0);
+                disp[j.dof] = (q[slot] - current) as f32;
             }
+            mb.apply_displacements(&disp);
+            {
+                let mut v = mb.generalized_velocity_mut();
+                for (slot, &k) in self.order.iter().enumerate() {
+                    let j = &self.robot.joints[k];
+                    if j.multibody == m {
+                        v[j.dof] = qd[slot] as f32;
+                    }
+                }
+            }
+            mb.forward_kinematics(&self.world.bodies, false);
+            mb.update_rigid_bodies(&mut self.world.bodies, true);
         }
-        mb.forward_kinematics(&self.world.bodies, false);
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
         Ok(())
     }
 
@@ -467,8 +560,20 @@ impl SimWorld {
     }
 
     /// Advances the simulation by one timestep.
+    ///
+    /// A step longer than [`SimConfig::max_substep_dt`] runs as several equal physics substeps
+    /// with the torques held (a zero-order hold, as on the real robot).
     pub fn step(&mut self) -> Result<(), SimError> {
-        let dt = self.config.dt;
+        for _ in 0..self.num_substeps {
+            self.substep()?;
+        }
+        self.time += self.config.dt;
+        self.num_steps += 1;
+        Ok(())
+    }
+
+    fn substep(&mut self) -> Result<(), SimError> {
+        let dt = self.substep_dt;
         for h in &self.robot.bodies {
             if let Some(rb) = self.world.bodies.get_mut(*h) {
                 rb.reset_forces(false);
@@ -505,36 +610,33 @@ impl SimWorld {
         }
         self.pushes.retain(|p| p.remaining > 0.0);
         for (_, cloth) in &mut self.cloths {
-            for h in &cloth.particles {
-                if let Some(rb) = self.world.bodies.get_mut(*h) {
-                    rb.reset_forces(false);
-                }
-            }
             cloth.apply_link_forces(&mut self.world.bodies);
         }
         self.world.step();
-        self.time += dt;
-        self.num_steps += 1;
         self.tear_overloaded_grips();
         self.check_finite()
     }
 
     fn check_finite(&self) -> Result<(), SimError> {
-        if let Some(mb) = self
-            .world
-            .multibody_joints
-            .get_multibody(self.robot.multibody)
-            && let Some(v) = mb.generalized_velocity().iter().find(|v| !v.is_finite())
-        {
-            return Err(SimError::Diverged(format!(
-                "robot joint velocity became {v} at t = {:.3} s",
-                self.time
-            )));
+        for &m in &self.robot.multibodies {
+            if let Some(mb) = self.world.multibody_joints.get_multibody(m)
+                && let Some(v) = mb
+                    .generalized_velocity()
+                    .iter()
+                    .find(|v| !v.is_finite() || v.abs() > DIVERGED_JOINT_SPEED)
+            {
+                return Err(SimError::Diverged(format!(
+                    "robot joint velocity reached {v} rad/s at t = {:.3} s",
+                    self.time
+                )));
+            }
         }
         for (_, cloth) in &self.cloths {
             for h in &cloth.particles {
                 if let Some(rb) = self.world.bodies.get(*h)
-                    && !rb.translation().is_finite()
+                    && (!rb.translation().is_finite()
+                        || !rb.linvel().is_finite()
+                        || rb.linvel().length() > DIVERGED_PARTICLE_SPEED)
                 {
                     return Err(SimError::Diverged(format!(
                         "cloth `{}` became non-finite at t = {:.3} s",
@@ -655,12 +757,15 @@ impl SimWorld {
                     continue;
                 };
                 let p = Point3::from(vec_to_na(rb.translation()));
-                if (p - grip_point).norm() <= radius {
-                    to_hold.push((*id, k, *h, body_pose.inverse() * p));
+                let distance = (p - grip_point).norm();
+                if distance <= radius {
+                    to_hold.push((distance, *id, k, *h, body_pose.inverse() * p));
                 }
             }
         }
-        for (id, k, h, local) in to_hold {
+        to_hold.sort_by(|a, b| a.0.total_cmp(&b.0));
+        to_hold.truncate(self.config.max_grasp_particles);
+        for (_, id, k, h, local) in to_hold {
             let joint = SphericalJointBuilder::new()
                 .local_anchor1(vec_from_na(&local.coords))
                 .local_anchor2(rapier3d::math::Vector::ZERO)
@@ -671,31 +776,41 @@ impl SimWorld {
         Ok(self.grippers[gi].held.len())
     }
 
+    fn check_frame(&self, frame: &str) -> Result<(), SimError> {
+        if self.robot.frames.contains_key(frame) {
+            Ok(())
+        } else {
+            Err(SimError::UnknownFrame(frame.to_string()))
+        }
+    }
+
     /// Cloth particles currently held by the gripper at `frame`.
-    pub fn num_held(&self, frame: &str) -> usize {
-        self.grippers
+    pub fn num_held(&self, frame: &str) -> Result<usize, SimError> {
+        self.check_frame(frame)?;
+        Ok(self
+            .grippers
             .iter()
             .find(|g| g.frame == frame)
             .map(|g| g.held.len())
-            .unwrap_or(0)
+            .unwrap_or(0))
     }
 
     /// The force (N, world frame) the gripper at `frame` exerts on what it holds, from the
     /// last step's joint impulses. Zero when it holds nothing.
-    pub fn grip_force_vector(&self, frame: &str) -> Vector3<f64> {
-        let Some(g) = self.grippers.iter().find(|g| g.frame == frame) else {
-            return Vector3::zeros();
-        };
+    pub fn grip_force_vector(&self, frame: &str) -> Result<Vector3<f64>, SimError> {
+        self.check_frame(frame)?;
         let mut total = Vector3::zeros();
-        for (_, _, j) in &g.held {
-            total += self.joint_force(*j);
+        if let Some(g) = self.grippers.iter().find(|g| g.frame == frame) {
+            for (_, _, j) in &g.held {
+                total += self.joint_force(*j);
+            }
         }
-        total
+        Ok(total)
     }
 
     /// Magnitude of [`Self::grip_force_vector`].
-    pub fn grip_force(&self, frame: &str) -> f64 {
-        self.grip_force_vector(frame).norm()
+    pub fn grip_force(&self, frame: &str) -> Result<f64, SimError> {
+        Ok(self.grip_force_vector(frame)?.norm())
     }
 
     /// Force applied on body 2 by an impulse joint during the last step, world frame.
@@ -713,7 +828,7 @@ impl SimWorld {
             joint.impulses[2] as f64,
         );
         // Rapier's joint impulses act on body 1; body 2 gets the opposite.
-        -(frame1.rotation * imp) / self.config.dt
+        -(frame1.rotation * imp) / self.substep_dt
     }
 
     fn tear_overloaded_grips(&mut self) {
@@ -749,8 +864,8 @@ impl SimWorld {
         }
         let u = d / d.norm();
         // The grippers pull the cloth outward when it is taut: gripper a pulls along -u.
-        let fa = self.grip_force_vector(gripper_a);
-        let fb = self.grip_force_vector(gripper_b);
+        let fa = self.grip_force_vector(gripper_a)?;
+        let fb = self.grip_force_vector(gripper_b)?;
         Ok(0.5 * (-fa.dot(&u) + fb.dot(&u)))
     }
 }
@@ -772,6 +887,12 @@ mod tests {
         };
         assert!(c.validate().is_err());
         assert!(SimConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn the_world_can_move_to_another_thread() {
+        fn is_send<T: Send>() {}
+        is_send::<SimWorld>();
     }
 
     #[test]

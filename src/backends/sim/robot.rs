@@ -1,4 +1,4 @@
-//! Loading a URDF robot into Rapier as one multibody: fixed-joint links merged into their parents (named frames kept), and imp's own joint-name ↔ DOF map.
+//! Loading a URDF robot into Rapier as multibodies (one per chain off the fixed root): fixed-joint links merged into their parents (named frames kept), and imp's own joint-name ↔ DOF map.
 
 use super::SimError;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -19,6 +19,8 @@ pub(crate) struct SimJoint {
     pub parent: RigidBodyHandle,
     /// Joint axis in the child body's frame (which is the URDF child link frame).
     pub axis: Vector3<f64>,
+    /// The multibody (chain) of the joint.
+    pub multibody: MultibodyIndex,
     /// Multibody link id of the child and the index of its DOF in the generalized vectors.
     pub link_id: usize,
     pub dof: usize,
@@ -37,8 +39,10 @@ pub(crate) struct LoadedRobot {
     pub joints: Vec<SimJoint>,
     pub frames: HashMap<String, FrameInfo>,
     pub frame_names: Vec<String>,
+    /// Non-fixed joints the simulator freezes (prismatic, planar, floating).
+    pub frozen: Vec<String>,
     pub bodies: Vec<RigidBodyHandle>,
-    pub multibody: MultibodyIndex,
+    pub multibodies: Vec<MultibodyIndex>,
 }
 
 fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -98,6 +102,15 @@ impl Lump {
     }
 }
 
+/// Whether the simulator moves a joint: revolute and continuous joints move; fixed ones and
+/// the unsupported kinds (prismatic, planar, floating) are frozen at their zero position.
+pub(crate) fn is_moving(joint: &urdf_rs::Joint) -> bool {
+    matches!(
+        joint.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+    )
+}
+
 /// For every original link: the merged link it lives on and its offset there.
 type LinkFrames = HashMap<String, (String, Isometry3<f64>)>;
 
@@ -133,6 +146,39 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
         }
         parent_joint[c] = Some(j);
     }
+    let mut names = std::collections::HashSet::new();
+    for l in &robot.links {
+        if !names.insert(l.name.as_str()) {
+            return Err(SimError::BadUrdf(format!(
+                "link `{}` is defined twice",
+                l.name
+            )));
+        }
+    }
+    let mut names = std::collections::HashSet::new();
+    for j in &robot.joints {
+        if !names.insert(j.name.as_str()) {
+            return Err(SimError::BadUrdf(format!(
+                "joint `{}` is defined twice",
+                j.name
+            )));
+        }
+    }
+    // Every chain of parents must end at a root: no cycles.
+    for start in 0..robot.links.len() {
+        let mut link = start;
+        let mut depth = 0;
+        while let Some(j) = parent_joint[link] {
+            link = link_index[robot.joints[j].parent.link.as_str()];
+            depth += 1;
+            if depth > robot.links.len() {
+                return Err(SimError::BadUrdf(format!(
+                    "the joints above link `{}` form a loop",
+                    robot.links[start].name
+                )));
+            }
+        }
+    }
     // For each link: the group root and the pose of the link in the root's frame.
     let mut placement: Vec<Option<(usize, Isometry3<f64>)>> = vec![None; robot.links.len()];
     fn place(
@@ -150,7 +196,7 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
             return Err(SimError::BadUrdf("the joints form a loop".into()));
         }
         let p = match parent_joint[i] {
-            Some(j) if robot.joints[j].joint_type == urdf_rs::JointType::Fixed => {
+            Some(j) if !is_moving(&robot.joints[j]) => {
                 let parent = link_index[robot.joints[j].parent.link.as_str()];
                 let (root, pose) = place(
                     parent,
@@ -216,7 +262,7 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
         merged.links.push(link);
     }
     for joint in &robot.joints {
-        if joint.joint_type == urdf_rs::JointType::Fixed {
+        if !is_moving(joint) {
             continue;
         }
         let parent = link_index[joint.parent.link.as_str()];
@@ -254,21 +300,11 @@ pub(crate) fn insert_robot(
     colliders: &mut ColliderSet,
     multibodies: &mut MultibodyJointSet,
 ) -> Result<LoadedRobot, SimError> {
-    let (merged, link_frames) = merge_fixed_links(robot)?;
+    let (mut merged, link_frames) = merge_fixed_links(robot)?;
     if merged.joints.is_empty() {
         return Err(SimError::BadUrdf("the robot has no moving joint".into()));
     }
-    for j in &merged.joints {
-        match j.joint_type {
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {}
-            _ => {
-                return Err(SimError::BadUrdf(format!(
-                    "joint `{}` is {:?}; the simulator supports revolute and continuous joints",
-                    j.name, j.joint_type
-                )));
-            }
-        }
-    }
+    split_fixed_roots(&mut merged);
     let options = UrdfLoaderOptions {
         create_colliders_from_collision_shapes: false,
         create_colliders_from_visual_shapes: false,
@@ -293,33 +329,31 @@ pub(crate) fn insert_robot(
         .zip(&handles.links)
         .map(|(l, h)| (l.name.as_str(), h.body))
         .collect();
-    // Resolve the fixed root now: until then the root counts as a free 6-DOF joint and the
-    // DOF indices are shifted.
-    if let Some(h) = handles.joints.first()
-        && let Some(link) = multibodies.rigid_body_link(h.link2).copied()
-        && let Some(mb) = multibodies.get_multibody_mut(link.multibody)
-    {
-        mb.forward_kinematics(bodies, false);
-        mb.update_rigid_bodies(bodies, true);
+    // The distinct multibodies (one per chain hanging off the fixed root), in joint order.
+    let mut mbs: Vec<MultibodyIndex> = Vec::new();
+    for h in &handles.joints {
+        if let Some(link) = multibodies.rigid_body_link(h.link2)
+            && !mbs.contains(&link.multibody)
+        {
+            mbs.push(link.multibody);
+        }
+    }
+    // Resolve the fixed roots now: until then a root counts as a free 6-DOF joint and the DOF
+    // indices are shifted.
+    for m in &mbs {
+        if let Some(mb) = multibodies.get_multibody_mut(*m) {
+            mb.forward_kinematics(bodies, false);
+            mb.update_rigid_bodies(bodies, true);
+        }
     }
     let mut joints = Vec::new();
-    let mut multibody = None;
     for (joint, h) in merged.joints.iter().zip(&handles.joints) {
         let Some(link) = multibodies.rigid_body_link(h.link2).copied() else {
             return Err(SimError::BadUrdf(format!(
-                "joint `{}` could not be inserted in the multibody",
+                "joint `{}` could not be inserted in a multibody",
                 joint.name
             )));
         };
-        match multibody {
-            None => multibody = Some(link.multibody),
-            Some(m) if m != link.multibody => {
-                return Err(SimError::BadUrdf(
-                    "the robot is not one kinematic tree".into(),
-                ));
-            }
-            _ => {}
-        }
         let Some(mb) = multibodies.get_multibody(link.multibody) else {
             return Err(SimError::BadUrdf(
                 "multibody missing after insertion".into(),
@@ -342,6 +376,7 @@ pub(crate) fn insert_robot(
             child: h.link2,
             parent: h.link1,
             axis,
+            multibody: link.multibody,
             link_id: link.id,
             dof: mb_link.assembly_id(),
             damping: joint
@@ -351,18 +386,18 @@ pub(crate) fn insert_robot(
                 .unwrap_or(default_damping),
         });
     }
-    let Some(multibody) = multibody else {
-        return Err(SimError::BadUrdf("no multibody created".into()));
-    };
-    let ndofs = multibodies
-        .get_multibody(multibody)
-        .map(|mb| mb.ndofs())
-        .unwrap_or(0);
-    if ndofs != joints.len() || joints.iter().any(|j| j.dof >= ndofs) {
-        return Err(SimError::BadUrdf(format!(
-            "the multibody has {ndofs} DOFs for {} moving joints",
-            joints.len()
-        )));
+    for m in &mbs {
+        let ndofs = multibodies
+            .get_multibody(*m)
+            .map(|mb| mb.ndofs())
+            .unwrap_or(0);
+        let mine: Vec<&SimJoint> = joints.iter().filter(|j| j.multibody == *m).collect();
+        if ndofs != mine.len() || mine.iter().any(|j| j.dof >= ndofs) {
+            return Err(SimError::BadUrdf(format!(
+                "a multibody has {ndofs} DOFs for {} moving joints",
+                mine.len()
+            )));
+        }
     }
     let mut frames = HashMap::new();
     let mut frame_names = Vec::new();
@@ -380,23 +415,43 @@ pub(crate) fn insert_robot(
             frame_names.push(link.name.clone());
         }
     }
-    // Set the per-DOF damping; the loader leaves Rapier's default.
-    if let Some(mb) = multibodies.get_multibody_mut(multibody) {
-        let damping = mb.damping_mut();
-        damping.fill(0.0);
-        for j in &joints {
-            if j.dof < damping.len() {
-                damping[j.dof] = j.damping as f32;
-            }
-        }
-    }
+    let frozen = robot
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed && !is_moving(j))
+        .map(|j| j.name.clone())
+        .collect();
     Ok(LoadedRobot {
         joints,
+        frozen,
         frames,
         frame_names,
         bodies: handles.links.iter().map(|h| h.body).collect(),
-        multibody,
+        multibodies: mbs,
     })
+}
+
+/// Gives every moving joint attached to a root link its own fixed copy of that root, so that
+/// each chain (each arm, the head) becomes a separate, smaller Rapier multibody. The fixed
+/// root does not move, so the dynamics are unchanged, and the multibody cost (which grows
+/// with links × DOFs²) drops several-fold.
+fn split_fixed_roots(merged: &mut urdf_rs::Robot) {
+    let children: std::collections::HashSet<String> =
+        merged.joints.iter().map(|j| j.child.link.clone()).collect();
+    let mut mounts = Vec::new();
+    for joint in &mut merged.joints {
+        if children.contains(&joint.parent.link) {
+            continue;
+        }
+        let Some(root) = merged.links.iter().find(|l| l.name == joint.parent.link) else {
+            continue;
+        };
+        let mut mount = root.clone();
+        mount.name = format!("{}#mount:{}", root.name, joint.name);
+        joint.parent.link = mount.name.clone();
+        mounts.push(mount);
+    }
+    merged.links.extend(mounts);
 }
 
 #[cfg(test)]
