@@ -84,7 +84,9 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
         cdata.q[model.dof_index(&format!("left_{j}")).unwrap()] = q_l[i];
         cdata.q[model.dof_index(&format!("right_{j}")).unwrap()] = q_r[i];
     }
-    s.binding.calc_frames(&model, &mut mdata, &mut cdata);
+    s.binding
+        .calc_frames(&model, &mut mdata, &mut cdata)
+        .unwrap();
     s.calc_start(&mut sd, &mut cdata, 0.0);
     let hold_l = s.elements.iter().position(|e| e.name == "hold_l").unwrap();
     let tension_l = s
@@ -101,7 +103,7 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
     let tick = |t: f64, sd: &mut ScheduleData, cdata: &mut ControlData, mdata: &mut Data| {
         let signals = Signals { probes: &probes };
         let started = s.calc_advance(sd, cdata, &signals, t);
-        s.binding.calc_frames(&model, mdata, cdata);
+        s.binding.calc_frames(&model, mdata, cdata).unwrap();
         cdata.active.copy_from_slice(&sd.active);
         s.controller.calc_torques(cdata).unwrap();
         started

@@ -148,7 +148,10 @@ impl SimBackend {
                     self.objects[i] = Some(id);
                 }
                 // A bar bolted from a later phase joins the scene then.
-                ObjectKind::Bar { attach_phase: Some(p), .. } if *p > 0 => {}
+                ObjectKind::Bar {
+                    attach_phase: Some(p),
+                    ..
+                } if *p > 0 => {}
                 ObjectKind::Bar { .. } => {
                     let id = self.add_bar(schedule, i)?;
                     self.objects[i] = Some(id);
@@ -164,11 +167,17 @@ impl SimBackend {
         let obj = &schedule.objects[i];
         let at = |d: Diagnostic| d.with_label(obj.span, "").with_source(src.clone());
         let ObjectKind::Bar { between, mass, .. } = &obj.kind else {
-            return Err(at(Diagnostic::error("imp::sim::not-a-bar", "only a bar can be bolted on during a run")));
+            return Err(at(Diagnostic::error(
+                "imp::sim::not-a-bar",
+                "only a bar can be bolted on during a run",
+            )));
         };
         let tip = |a: usize| schedule.arms.get(a).map(|p| p.tip.clone());
         let (Some(a), Some(b)) = (tip(between[0].0), tip(between[1].0)) else {
-            return Err(at(Diagnostic::error("imp::sim::bad-bar", "the bar joins arms the robot does not have")));
+            return Err(at(Diagnostic::error(
+                "imp::sim::bad-bar",
+                "the bar joins arms the robot does not have",
+            )));
         };
         let spec = BarSpec {
             name: obj.name.node.clone(),
@@ -270,7 +279,9 @@ impl Backend for SimBackend {
                     .map_err(fault)
             }
             Event::Attach { object } => {
-                let id = self.add_bar(schedule, *object).map_err(|d| BackendFault::new("imp::sim::attach", d.message))?;
+                let id = self
+                    .add_bar(schedule, *object)
+                    .map_err(|d| BackendFault::new("imp::sim::attach", d.message))?;
                 if let Some(slot) = self.objects.get_mut(*object) {
                     *slot = Some(id);
                 }

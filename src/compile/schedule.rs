@@ -148,10 +148,15 @@ pub fn object_point(kind: &ObjectKind, index: usize) -> Option<Vector3<f64>> {
         ObjectKind::Cloth { position, size, .. } => {
             let (w, d) = (size[0] / 2.0, size[1] / 2.0);
             let c = [(d, w), (-d, w), (-d, -w), (d, -w)];
-            c.get(index).map(|(dx, dy)| position + Vector3::new(*dx, *dy, 0.0))
+            c.get(index)
+                .map(|(dx, dy)| position + Vector3::new(*dx, *dy, 0.0))
         }
-        ObjectKind::Table { position, size } if index == 0 => Some(position + Vector3::new(0.0, 0.0, size.z / 2.0)),
-        ObjectKind::Shoe { position, height, .. } if index == 0 => Some(position + Vector3::new(0.0, 0.0, *height)),
+        ObjectKind::Table { position, size } if index == 0 => {
+            Some(position + Vector3::new(0.0, 0.0, size.z / 2.0))
+        }
+        ObjectKind::Shoe {
+            position, height, ..
+        } if index == 0 => Some(position + Vector3::new(0.0, 0.0, *height)),
         _ => None,
     }
 }
@@ -1072,7 +1077,10 @@ impl Schedule {
             return;
         };
         for (i, o) in self.objects.iter().enumerate() {
-            if let ObjectKind::Bar { attach_phase: Some(p), .. } = o.kind
+            if let ObjectKind::Bar {
+                attach_phase: Some(p),
+                ..
+            } = o.kind
                 && p == k
                 && k > 0
             {
@@ -1219,7 +1227,9 @@ impl Schedule {
             let off = track.segment.eval(t - track.segment_start);
             let duration = match motion.timing {
                 Timing::Over(d) => d,
-                Timing::Speed(v) => Segment::duration_at_speed(&off.position, &(off.position + d), v, dt),
+                Timing::Speed(v) => {
+                    Segment::duration_at_speed(&off.position, &(off.position + d), v, dt)
+                }
                 Timing::Instant => 0.0,
             };
             track.segment = Segment {
@@ -1239,6 +1249,7 @@ impl Schedule {
             match (&motion.target, target) {
                 (MoveTarget::To(_), Some((p, o))) => (p, o, &[]),
                 (MoveTarget::By(d), _) => (now.position + d, now.orientation, &[]),
+                (MoveTarget::Position(p), _) => (*p, now.orientation, &[]),
                 (MoveTarget::Through(pts), _) if !pts.is_empty() => {
                     (pts[0], now.orientation, &pts[1..])
                 }
@@ -1452,7 +1463,10 @@ impl Schedule {
                 }
             }
             // Cartesian references.
-            let leader = sd.poses[e].as_ref().and_then(|tr| tr.follow).and_then(|f| self.reference_of(sd, f));
+            let leader = sd.poses[e]
+                .as_ref()
+                .and_then(|tr| tr.follow)
+                .and_then(|f| self.reference_of(sd, f));
             if let Some(track) = sd.poses[e].as_mut() {
                 let mut st = if let Some(r) = leader {
                     let off = track.segment.eval(t - track.segment_start);

@@ -212,7 +212,12 @@ pub fn run(
         }
         // 2. Kinematics, probes and the schedule.
         if !safe.is_active() {
-            schedule.binding.calc_frames(model, &mut mdata, &mut cdata);
+            if let Err(e) = schedule.binding.calc_frames(model, &mut mdata, &mut cdata) {
+                stop.get_or_insert(StopCause::Backend {
+                    message: format!("kinematics: {e}"),
+                });
+                safe.trigger(t);
+            }
             backend.calc_probes(schedule, &mut probes);
             calc_runtime_probes(schedule, &sd, &cdata, &mut probes);
             if !started {
