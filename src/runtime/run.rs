@@ -451,6 +451,7 @@ fn fill_row(
         let x = fs.pose.translation.vector;
         row[k..k + 3].copy_from_slice(x.as_slice());
         let x0 = arm_refs[ai]
+            .filter(|&e| sd.active[e])
             .and_then(|e| schedule.reference_of(sd, e))
             .map_or(nalgebra::Vector3::repeat(f64::NAN), |r| r.position);
         row[k + 3..k + 6].copy_from_slice(x0.as_slice());
