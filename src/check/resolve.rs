@@ -32,6 +32,8 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
+    object_kinds: Vec<&'static str>,
     /// Names of items that did not parse: uses of them are not reported.
     broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
@@ -60,6 +62,7 @@ impl<'a> Resolver<'a> {
             dof: Vec::new(),
             bar_phases: Vec::new(),
             broken: Vec::new(),
+            object_kinds: Vec::new(),
         }
     }
 
@@ -214,6 +217,15 @@ impl<'a> Resolver<'a> {
                 }
             }
         }
+        self.object_kinds = objects
+            .iter()
+            .map(|o: &SceneObject| match o.kind {
+                ObjectKind::Table { .. } => "table",
+                ObjectKind::Shoe { .. } => "shoe",
+                ObjectKind::Cloth { .. } => "cloth",
+                ObjectKind::Bar { .. } => "bar",
+            })
+            .collect();
         let mut elements = Vec::new();
         for item in &ast.items {
             if let Item::Element(e) = &item.node {
@@ -588,6 +600,24 @@ impl<'a> Resolver<'a> {
                             .first()
                             .and_then(|x| self.count(x, "a corner index"))
                             .unwrap_or(0);
+                        let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
+                        if kind != "cloth" || idx > 3 || a.len() != 1 {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                if kind == "cloth" {
+                                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
+                                } else {
+                                    format!("only a cloth has corners; this is a {kind}")
+                                },
+                                "no such corner",
+                            )
+                            .with_help(
+                                "cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
                         Value::Ref(PoseRef {
                             base: RefBase::ObjectPoint {
                                 object: ObjectId(*i),

@@ -19,6 +19,7 @@ pub mod model_not_found;
 pub mod near_unstable;
 pub mod negative_damping;
 pub mod oscillation_exceeds_saturation;
+pub mod reference_cycle;
 pub mod reference_jump;
 pub mod syntax_error;
 pub mod unit_mismatch;
@@ -67,6 +68,7 @@ pub const ALL: &[&Lint] = &[
     &reference_jump::LINT,
     &near_unstable::LINT,
     &inactive_element::LINT,
+    &reference_cycle::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -85,6 +87,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     reference_jump::run(cx, out);
     near_unstable::run(cx, out);
     inactive_element::run(cx, out);
+    reference_cycle::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -138,6 +141,26 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 22);
+        assert_eq!(ALL.len(), 23);
+    }
+
+    #[test]
+    fn every_lint_file_has_the_doc_sections() {
+        for l in ALL {
+            let stem = l.code.trim_start_matches("imp::").replace('-', "_");
+            let path = format!("{}/src/check/lints/{stem}.rs", env!("CARGO_MANIFEST_DIR"));
+            let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+            for section in [
+                "/// # What it does",
+                "/// # Why is this bad?",
+                "/// # Example",
+            ] {
+                assert!(text.contains(section), "{path} lacks `{section}`");
+            }
+            assert!(
+                text.contains(&format!("code: \"{}\"", l.code)),
+                "{path} defines another code"
+            );
+        }
     }
 }
