@@ -58,7 +58,14 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     match args.format {
         Format::Json => println!("{}", diagnostics_json(&all)),
         Format::Human => {
+            let mut last_file: Option<&str> = None;
             for d in &all {
+                // miette's report shows line and column only: name the file when it changes.
+                let file = d.source.as_ref().map(|s| s.name.as_str());
+                if args.files.len() > 1 && file != last_file {
+                    eprintln!("--> {}", file.unwrap_or("<input>"));
+                    last_file = file;
+                }
                 eprint!("{}", d.render(args.width));
             }
             let errors = all.iter().filter(|d| d.is_error()).count();
