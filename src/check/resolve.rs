@@ -32,6 +32,8 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Kind word of each element as written (`cartesian`, `joint`...).
+    element_kinds: Vec<String>,
     /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
     object_kinds: Vec<&'static str>,
     /// Names of items that did not parse: uses of them are not reported.
@@ -63,6 +65,7 @@ impl<'a> Resolver<'a> {
             bar_phases: Vec::new(),
             broken: Vec::new(),
             object_kinds: Vec::new(),
+            element_kinds: Vec::new(),
         }
     }
 
@@ -119,6 +122,7 @@ impl<'a> Resolver<'a> {
                 }
                 Item::Element(e) => {
                     self.declare(&e.name, Entity::Element(n_el));
+                    self.element_kinds.push(e.kind.node.clone());
                     n_el += 1;
                 }
                 Item::Probe(p) => {
@@ -591,10 +595,25 @@ impl<'a> Resolver<'a> {
             Expr::Member { base, name, args } => {
                 let b = self.eval(base);
                 match (&b, name.node.as_str(), args) {
-                    (Value::Entity(Entity::Element(i)), "reference", None) => Value::Ref(PoseRef {
-                        base: RefBase::Element(ElementId(*i)),
-                        offset: Vector3::zeros(),
-                    }),
+                    (Value::Entity(Entity::Element(i)), "reference", None) => {
+                        let kind = self.element_kinds.get(*i).map_or("", String::as_str);
+                        if kind != "cartesian" {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                format!(
+                                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
+                                ),
+                                "not a Cartesian reference",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
+                        Value::Ref(PoseRef {
+                            base: RefBase::Element(ElementId(*i)),
+                            offset: Vector3::zeros(),
+                        })
+                    }
                     (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
                         let idx = a
                             .first()
@@ -1031,6 +1050,23 @@ impl<'a> Resolver<'a> {
                 None
             }
         }
+    }
+
+    /// A scalar that must be positive (`strict`) or at least zero.
+    fn at_least(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str, strict: bool) -> Option<f64> {
+        let v = self.scalar(e, dim, what)?;
+        if v > 0.0 || (!strict && v == 0.0) {
+            return Some(v);
+        }
+        let want = if strict { "positive" } else { "zero or more" };
+        let d = report(
+            &lints::invalid_value::LINT,
+            e.span,
+            format!("{what} must be {want}"),
+            format!("not {want}"),
+        );
+        self.push(d);
+        None
     }
 
     fn check_entries(
@@ -1523,7 +1559,7 @@ impl<'a> Resolver<'a> {
                 };
                 let len = |s: &mut Self, key: &str, default: f64| {
                     p.get(key)
-                        .and_then(|x| s.scalar(&x.value, Dim::LENGTH, key))
+                        .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
                         .unwrap_or(default)
                 };
                 ObjectKind::Shoe {
@@ -1588,7 +1624,7 @@ impl<'a> Resolver<'a> {
                 };
                 let mass = p
                     .get("mass")
-                    .and_then(|x| self.scalar(&x.value, Dim::MASS, "cloth mass"))
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "cloth mass", true))
                     .unwrap_or(0.1);
                 ObjectKind::Cloth {
                     position,
@@ -1644,11 +1680,11 @@ impl<'a> Resolver<'a> {
                 }
                 let mass = p
                     .get("mass")
-                    .and_then(|x| self.scalar(&x.value, Dim::MASS, "bar mass"))
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "bar mass", true))
                     .unwrap_or(0.265);
                 let length = p
                     .get("length")
-                    .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "bar length"))
+                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "bar length", true))
                     .unwrap_or(0.27);
                 ObjectKind::Bar {
                     between,
@@ -1866,7 +1902,9 @@ impl<'a> Resolver<'a> {
                         NullspaceMethod::ImpedanceBased {
                             eigen_threshold: p
                                 .get("eigen_threshold")
-                                .and_then(|x| self.scalar(&x.value, Dim::NONE, "eigen_threshold"))
+                                .and_then(|x| {
+                                    self.at_least(&x.value, Dim::NONE, "eigen_threshold", true)
+                                })
                                 .unwrap_or(1e-6),
                             ramp: p
                                 .get("ramp")
@@ -1889,13 +1927,25 @@ impl<'a> Resolver<'a> {
                             .get("weight")
                             .and_then(|x| {
                                 self.gain(&x.value, n, &|_| Dim::NONE, "nullspace weight")
+                                    .inspect(|w| {
+                                        let mut out = Vec::new();
+                                        lints::indefinite_stiffness::check_named(
+                                            w,
+                                            x.value.span,
+                                            "weight",
+                                            &mut out,
+                                        );
+                                        self.diags.extend(out);
+                                    })
                             })
                             .unwrap_or_else(|| DMatrix::identity(n, n));
                         NullspaceMethod::Projected {
                             weight,
                             pinv_threshold: p
                                 .get("pinv_threshold")
-                                .and_then(|x| self.scalar(&x.value, Dim::NONE, "pinv_threshold"))
+                                .and_then(|x| {
+                                    self.at_least(&x.value, Dim::NONE, "pinv_threshold", true)
+                                })
                                 .unwrap_or(1e-3),
                         }
                     };
@@ -1950,7 +2000,7 @@ impl<'a> Resolver<'a> {
                 self.scalar_gains(k, b);
                 let rest = p
                     .get("rest_length")
-                    .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "rest_length"))
+                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "rest_length", false))
                     .unwrap_or(0.0);
                 (
                     ElementKind::Spring(FrameSpring {
@@ -2025,7 +2075,7 @@ impl<'a> Resolver<'a> {
                         .unwrap_or_default();
                     let radius = self
                         .require(&p, "radius", &owner, e.name.span, "10 cm")
-                        .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "field radius"))
+                        .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "field radius", true))
                         .unwrap_or(0.0);
                     (
                         ElementKind::Field(Field {
@@ -2906,8 +2956,8 @@ impl<'a> Resolver<'a> {
                 phase_offset,
                 ramp,
             } => {
-                let a = self.scalar(amplitude, Dim::LENGTH, "amplitude");
-                let f = self.scalar(frequency, Dim::FREQUENCY, "frequency");
+                let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
+                let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
                 let dir = match &direction.node {
                     ast::OscDirection::Along(e) => {
                         self.vec3(e, Dim::NONE, "direction").and_then(|v| {
