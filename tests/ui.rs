@@ -281,3 +281,15 @@ fn issue_2_imp_check_exit_codes_and_json() {
     let (code, _, _) = imp(&["check", "--format", "yaml", "tasks/hello.imp"]);
     assert_eq!(code, 2);
 }
+
+#[test]
+fn issue_2_without_model_the_first_joint_vector_sets_the_dof() {
+    let r = check_path("tasks/shoeshine.imp", PackagePath::default());
+    let p = r.program.expect("program");
+    for arm in &p.robot.arms {
+        assert!(arm.joints.is_empty());
+        assert_eq!(arm.num_dof, 7, "arm {}", arm.name.node);
+    }
+    assert!(p.robot.urdf_path.is_none());
+    assert_eq!(p.robot.urdf_candidates.len(), 2);
+}

@@ -90,7 +90,8 @@ pub struct Arm {
     pub tip_alternatives: Vec<String>,
     /// Movable joints from base to tip, from the URDF; empty when no model was loaded.
     pub joints: Vec<String>,
-    /// Degrees of freedom: `joints.len()`, or 7 (Baxter) when no model was loaded.
+    /// Degrees of freedom: `joints.len()`; without a model, the length of the first joint-space
+    /// vector written for this arm (0 if there is none).
     pub num_dof: usize,
     pub span: Span,
 }

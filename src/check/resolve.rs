@@ -188,7 +188,7 @@ impl<'a> Resolver<'a> {
         }
         let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
         let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
-        let robot = match robots.first() {
+        let mut robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
                 let d = report(
@@ -235,6 +235,11 @@ impl<'a> Resolver<'a> {
             if let Item::Element(e) = &item.node {
                 let idx = elements.len();
                 elements.push(self.element(e, item.span, idx, &robot));
+            }
+        }
+        for (arm, dof) in robot.arms.iter_mut().zip(&self.dof) {
+            if arm.num_dof == 0 {
+                arm.num_dof = dof.unwrap_or(0);
             }
         }
         let mut probes = Vec::new();
