@@ -5,6 +5,7 @@ use imp::check::lints::ALL;
 use imp::check::program::{Action, ElementKind, ObjectKind};
 use imp::check::{CheckOptions, CheckResult, check_with};
 use imp::model::resolve::PackagePath;
+use imp::span::Spanned;
 use std::path::{Path, PathBuf};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -292,4 +293,180 @@ fn issue_2_without_model_the_first_joint_vector_sets_the_dof() {
     }
     assert!(p.robot.urdf_path.is_none());
     assert_eq!(p.robot.urdf_candidates.len(), 2);
+}
+
+#[test]
+fn issue_2_every_construct_is_evaluated_to_si() {
+    use imp::check::program::*;
+    let r = check_path("tests/ui/ok/every-construct.imp", robots());
+    let p = r.program.expect("program");
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let el = |n: &str| &p.elements[p.element_id(n).expect(n).0];
+    // Scene.
+    let bench = &p.objects[p.object_id("bench").expect("bench").0];
+    let shoe = &p.objects[p.object_id("shoe").expect("shoe").0];
+    let ObjectKind::Shoe {
+        on,
+        position,
+        length,
+        ..
+    } = &shoe.kind
+    else {
+        panic!("shoe")
+    };
+    assert_eq!(*on, p.object_id("bench"));
+    assert!(close(position.z, -0.20 + 0.025) && close(*length, 0.28));
+    assert!(matches!(bench.kind, ObjectKind::Table { .. }));
+    let ObjectKind::Cloth { size, grid, .. } =
+        &p.objects[p.object_id("cloth").expect("cloth").0].kind
+    else {
+        panic!("cloth")
+    };
+    assert!(close(size[0], 0.6) && close(size[1], 0.2) && *grid == [24, 8]);
+    let ObjectKind::Bar {
+        between,
+        mass,
+        attach_phase,
+        ..
+    } = &p.objects[p.object_id("link").expect("link").0].kind
+    else {
+        panic!("bar")
+    };
+    assert_eq!(*between, [ArmId(0), ArmId(1)]);
+    assert!(close(*mass, 0.265));
+    let bolted = p.task.phases.iter().position(|ph| ph.name.node == "bolted");
+    assert_eq!(*attach_phase, bolted);
+    // Elements.
+    let ElementKind::Cartesian(h) = &el("hold_l").kind else {
+        panic!()
+    };
+    assert_eq!(h.damping_mode, DampingMode::Reference);
+    assert!(close(h.damping[(5, 5)], 0.8) && close(h.stiffness[(1, 1)], 300.0));
+    assert_eq!(el("hold_l").saturation.force, Some(LimitValue::Norm(60.0)));
+    let ElementKind::Cartesian(hr) = &el("hold_r").kind else {
+        panic!()
+    };
+    assert_eq!(hr.stiffness, h.stiffness);
+    let Some(LimitValue::PerAxis(v)) = &el("firm").saturation.force else {
+        panic!("per axis")
+    };
+    assert_eq!(v.as_slice(), &[30.0, 30.0, 50.0]);
+    let ElementKind::Cartesian(f) = &el("firm").kind else {
+        panic!()
+    };
+    assert!(close(f.stiffness[(0, 1)], 20.0) && close(f.stiffness[(3, 3)], 0.0));
+    let ElementKind::Nullspace(ns) = &el("ns_p").kind else {
+        panic!()
+    };
+    assert_eq!(ns.stiffness.nrows(), 7);
+    assert!(
+        matches!(&ns.method, NullspaceMethod::Projected { pinv_threshold, weight } if close(*pinv_threshold, 1e-3) && weight.nrows() == 7)
+    );
+    let ElementKind::Nullspace(ni) = &el("ns_i").kind else {
+        panic!()
+    };
+    assert!(matches!(ni.method, NullspaceMethod::ImpedanceBased { ramp, .. } if close(ramp, 0.5)));
+    let ElementKind::Spring(s) = &el("hands").kind else {
+        panic!()
+    };
+    assert!(close(s.rest_length, 0.27) && close(s.stiffness, 40.0));
+    assert_eq!(s.b.frame.as_deref(), Some("right_hand"));
+    let ElementKind::Wall(w) = &el("floor").kind else {
+        panic!()
+    };
+    assert!(close(w.normal.z, 1.0) && close(w.point.z, -0.1));
+    let ElementKind::Field(fi) = &el("keep_out").kind else {
+        panic!()
+    };
+    assert!(close(fi.radius, 0.1));
+    let ElementKind::InertiaShaping(i) = &el("light").kind else {
+        panic!()
+    };
+    assert!(close(i.inertia[(3, 3)], 0.05) && close(i.force_gain, 0.5));
+    // Probes.
+    assert!(matches!(
+        p.probes[0].kind,
+        ProbeKind::ContactForce {
+            component: ForceComponent::Normal,
+            ..
+        }
+    ));
+    // Task.
+    assert_eq!(p.task.limits.len(), 3);
+    assert!(
+        matches!(&p.task.limits[1].node, Limit { kind: LimitKind::JointTorque, value: LimitValue::PerAxis(v), target: LimitTarget::Arm(ArmId(0)) } if v.len() == 7)
+    );
+    let phase = |n: &str| p.task.phases.iter().find(|ph| ph.name.node == n).expect(n);
+    let begin = phase("begin");
+    let moves: Vec<&Motion> = begin
+        .actions
+        .iter()
+        .filter_map(|a| match &a.node {
+            Action::Move { motion, .. } => Some(motion),
+            _ => None,
+        })
+        .collect();
+    let MoveTarget::To(PoseRef {
+        base: RefBase::Fixed(home),
+        ..
+    }) = &moves[0].target
+    else {
+        panic!("pose")
+    };
+    let (_, pitch, _) = home.orientation.euler_angles();
+    assert!(close(pitch, std::f64::consts::FRAC_PI_2));
+    assert_eq!(moves[0].profile, Profile::MinJerk);
+    assert!(matches!(moves[1].target, MoveTarget::Position(_)));
+    assert_eq!(moves[1].timing, Timing::Speed(0.05));
+    assert!(matches!(&moves[2].target, MoveTarget::Joints(q) if q.len() == 7));
+    let route = phase("route");
+    let Some(Spanned {
+        node: Condition::Any(c),
+        ..
+    }) = &route.until
+    else {
+        panic!("any")
+    };
+    assert!(
+        matches!(c[0].node, Condition::Settled { within, speed, .. } if close(within, 0.005) && close(speed, 0.01))
+    );
+    assert!(matches!(c[1].node, Condition::Time(t) if close(t, 10.0)));
+    assert_eq!(route.timeout, Some(12.0));
+    assert!(route.actions.iter().any(|a| matches!(&a.node, Action::Move { motion: Motion { target: MoveTarget::Through(pts), .. }, .. } if pts.len() == 2)));
+    assert!(
+        route.actions.iter().any(
+            |a| matches!(a.node, Action::Grip { close: true, after, .. } if close(after, 3.0))
+        )
+    );
+    let reach = phase("reach");
+    assert!(
+        matches!(reach.actions[0].node, Action::Move { motion: Motion { target: MoveTarget::To(PoseRef { base: RefBase::ObjectPoint { index: 1, .. }, offset }), .. }, .. } if close(offset.z, 0.02))
+    );
+    let shake = phase("shake");
+    let osc: Vec<&Oscillation> = shake
+        .actions
+        .iter()
+        .filter_map(|a| match &a.node {
+            Action::Oscillate { oscillation, .. } => Some(oscillation),
+            _ => None,
+        })
+        .collect();
+    assert!(close(osc[0].phase_offset, std::f64::consts::FRAC_PI_2) && close(osc[0].ramp, 1.0));
+    assert!(close(osc[0].direction.norm(), 1.0) && close(osc[0].direction.y, osc[0].direction.z));
+    assert!(shake.actions.iter().any(|a| matches!(a.node, Action::Push { force, duration, .. } if close(force.z, -50.0) && close(duration, 0.3))));
+    assert!(
+        shake
+            .actions
+            .iter()
+            .any(|a| matches!(a.node, Action::Release { .. }))
+    );
+    assert!(
+        shake
+            .actions
+            .iter()
+            .any(|a| matches!(a.node, Action::RemoveObject { after, .. } if close(after, 3.0)))
+    );
+    let press = phase("press");
+    assert!(press.actions.iter().any(|a| matches!(&a.node, Action::Retune { over: Some(t), gains, .. } if close(*t, 1.0) && gains.stiffness.as_ref().is_some_and(|k| close(k[(4, 4)], 8.0)))));
+    assert!(p.robot.rate_hz == 1000.0);
 }
