@@ -366,6 +366,9 @@ impl<'a> Resolver<'a> {
                     }
                 }
             }
+            if let Some(list) = &a.node.joints {
+                joints = self.explicit_joints(list, &joints, &a.node.name.node);
+            }
             // Without a model (or a chain) the first joint vector written sets the DOF.
             self.dof.push((!joints.is_empty()).then_some(joints.len()));
             arms.push(Arm {
@@ -416,6 +419,79 @@ impl<'a> Resolver<'a> {
             rate_span,
             span,
         }
+    }
+
+    /// Checks a written joint list against the chain's movable joints (when the model is loaded).
+    fn explicit_joints(
+        &mut self,
+        list: &[Spanned<String>],
+        chain: &[String],
+        arm: &str,
+    ) -> Vec<String> {
+        if let Some(m) = self.model {
+            for j in list {
+                let problem = if !m.has_joint(&j.node) {
+                    Some(("is not in the URDF", "no such joint"))
+                } else if !chain.is_empty() && !chain.contains(&j.node) {
+                    Some(("is not a movable joint of this chain", "not on the chain"))
+                } else {
+                    None
+                };
+                if let Some((what, label)) = problem {
+                    let mut d = report(
+                        &lints::unknown_frame::LINT,
+                        j.span,
+                        format!("arm `{arm}`: joint `{}` {what}", j.node),
+                        label,
+                    );
+                    if let Some(s) = closest(&j.node, chain.iter().map(String::as_str)) {
+                        d = d.with_help(format!("did you mean `{s}`?"));
+                    } else if !chain.is_empty() {
+                        d = d.with_help(format!("the chain's joints are {}", chain.join(", ")));
+                    }
+                    self.push(d);
+                }
+            }
+        }
+        let missing: Vec<&str> = chain
+            .iter()
+            .filter(|c| !list.iter().any(|j| &j.node == *c))
+            .map(String::as_str)
+            .collect();
+        if !missing.is_empty() && self.model.is_some() {
+            let span = list
+                .iter()
+                .map(|j| j.span)
+                .reduce(Span::join)
+                .unwrap_or(NO_SPAN);
+            let d = report(
+                &lints::invalid_value::LINT,
+                span,
+                format!(
+                    "arm `{arm}`: the joint list leaves out {}",
+                    missing.join(", ")
+                ),
+                "incomplete joint list",
+            )
+            .with_help(
+                "list every movable joint of the chain once, in the order joint vectors use",
+            );
+            self.push(d);
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for j in list {
+            if seen.contains(&j.node.as_str()) {
+                let d = report(
+                    &lints::duplicate_name::LINT,
+                    j.span,
+                    format!("joint `{}` is listed twice", j.node),
+                    "listed again",
+                );
+                self.push(d);
+            }
+            seen.push(&j.node);
+        }
+        list.iter().map(|j| j.node.clone()).collect()
     }
 
     // ------------------------------------------------------------ evaluation

@@ -60,6 +60,8 @@ pub struct ArmDecl {
     pub name: Name,
     pub base: Vec<Name>,
     pub tip: Vec<Name>,
+    /// `joints("...", ...)` if written.
+    pub joints: Option<Vec<Spanned<String>>>,
 }
 
 /// `scene { ... }`.

@@ -25,6 +25,7 @@ pub fn rule_phrase(rule: Rule) -> Option<&'static str> {
         Rule::robot_entry => "`arm NAME = chain(BASE -> TIP)` or `rate 1 kHz`",
         Rule::arm_decl => "`arm NAME = chain(BASE -> TIP)`",
         Rule::frame_alts => "a frame name such as `left_gripper`",
+        Rule::joint_list => "`joints(\"NAME\", ...)`",
         Rule::rate_decl => "`rate 1 kHz`",
         Rule::scene_item => "`scene { ... }`",
         Rule::scene_object => "a scene object such as `table top { ... }`",

@@ -781,9 +781,18 @@ impl Builder {
                             };
                             let base = alts(&mut it);
                             let tip = alts(&mut it);
-                            robot
-                                .arms
-                                .push(Spanned::new(ArmDecl { name, base, tip }, sp));
+                            let joints = it
+                                .next()
+                                .map(|j| j.into_inner().map(|s| self.string(s)).collect());
+                            robot.arms.push(Spanned::new(
+                                ArmDecl {
+                                    name,
+                                    base,
+                                    tip,
+                                    joints,
+                                },
+                                sp,
+                            ));
                         }
                         _ => {
                             let mut it = e.into_inner();
