@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// For each Cartesian spring-damper, estimates the arm's endpoint inertia m from the URDF and checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit.
+/// For each Cartesian spring-damper (and two-frame spring, wall and field), takes a rough endpoint inertia m of the arm from the URDF (see `check::model_info`) and checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit, and says so when the limit is crossed. Joint-space springs are not checked (that needs the joint-space inertia).
 ///
 /// # Why is this bad?
 /// Above the limit the discrete controller adds energy every tick and the arm oscillates with growing amplitude; near it the response rings badly.
