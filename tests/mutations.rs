@@ -9,7 +9,16 @@ use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+/// Mutations per script in CI; `IMP_MUTATIONS=N` and `IMP_MUTATION_SEED=S` run a longer or
+/// different (still reproducible) sweep by hand.
 const MUTATIONS_PER_SCRIPT: usize = 400;
+
+fn env_or(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
 
 fn scripts() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = std::fs::read_dir(Path::new(ROOT).join("tasks"))
@@ -186,10 +195,11 @@ fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
         ament_prefix_path: Vec::new(),
     };
     let no_model = PackagePath::default();
-    let mut rng = StdRng::seed_from_u64(0x13a9_2026);
+    let mut rng = StdRng::seed_from_u64(env_or("IMP_MUTATION_SEED", 0x13a9_2026));
+    let per_script = env_or("IMP_MUTATIONS", MUTATIONS_PER_SCRIPT as u64) as usize;
     let mut count = 0;
     for (name, text) in scripts() {
-        for i in 0..MUTATIONS_PER_SCRIPT {
+        for i in 0..per_script {
             let m = mutate(&text, &mut rng);
             // Loading the URDF costs time: use it for one mutation in ten.
             let packages = if i % 10 == 0 { &robots } else { &no_model };
@@ -197,7 +207,7 @@ fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
             count += 1;
         }
     }
-    assert!(count >= 2000, "only {count} mutations ran");
+    assert!(count >= 6 * per_script, "only {count} mutations ran");
 }
 
 #[test]
