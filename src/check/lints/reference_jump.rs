@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// Flags a `move` with no `over` or `at` on an active element, and an element added with a reference that is not where the arm is (a fixed pose, or an offset from its start or another reference).
+/// Flags a `move` with no `over` or `at` on an active element, an element added with a reference that is not where the arm is (a fixed pose, a scene point, or an offset from its start or another reference), and an oscillation with a phase offset but no `ramp` (it starts away from its centre).
 ///
 /// # Why is this bad?
 /// A jumping reference is a force step of stiffness × jump; the arm lunges towards the new reference.
@@ -52,6 +52,21 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                         ))
                         .with_label(a.span, "no `over` or `at`")
                         .with_help("add `over DURATION` or `at SPEED` to the move"),
+                    );
+                }
+                Action::Oscillate {
+                    element,
+                    oscillation,
+                } if oscillation.ramp == 0.0 && oscillation.phase_offset.sin().abs() > 1e-6 => {
+                    let name = &cx.program.elements[element.0].name.node;
+                    let jump = oscillation.amplitude * oscillation.phase_offset.sin().abs();
+                    out.push(
+                        LINT.diag(format!(
+                            "the oscillation of `{name}` starts {:.1} mm off its centre",
+                            jump * 1000.0
+                        ))
+                        .with_label(a.span, "a phase offset without a ramp jumps at the start")
+                        .with_help("add `ramp DURATION` so the amplitude grows from zero"),
                     );
                 }
                 Action::Add(element) => {
