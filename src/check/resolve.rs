@@ -2592,7 +2592,7 @@ impl<'a> Resolver<'a> {
             }
             ast::Condition::Test(e) => match &e.node {
                 Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
-                    let el = self.element_expr(&args[0])?;
+                    let el = self.cartesian_element(&args[0])?;
                     let within = match args.get(1) {
                         Some(a) => self.scalar(a, Dim::LENGTH, "settled tolerance")?,
                         None => 0.005,
@@ -2632,7 +2632,7 @@ impl<'a> Resolver<'a> {
                     Expr::Call { callee, args, .. }
                         if callee.node == "distance" && args.len() == 1 =>
                     {
-                        let el = self.element_expr(&args[0])?;
+                        let el = self.cartesian_element(&args[0])?;
                         if above {
                             let d = report(
                                 &lints::invalid_value::LINT,
@@ -2705,6 +2705,25 @@ impl<'a> Resolver<'a> {
                 }
             }
         }
+    }
+
+    /// An element that must be Cartesian (its tip distance is measured in metres).
+    fn cartesian_element(&mut self, e: &Spanned<Expr>) -> Option<ElementId> {
+        let el = self.element_expr(e)?;
+        let kind = self.element_kinds.get(el.0).map_or("", String::as_str);
+        if kind == "cartesian" {
+            return Some(el);
+        }
+        let d = report(
+            &lints::invalid_value::LINT,
+            e.span,
+            format!(
+                "`distance` and `settled` measure a Cartesian element's tip; this is a `{kind}` element"
+            ),
+            "not Cartesian",
+        );
+        self.push(d);
+        None
     }
 
     fn element_expr(&mut self, e: &Spanned<Expr>) -> Option<ElementId> {
