@@ -1,6 +1,7 @@
 //! What the checker knows about the robot model: frames, movable joints of each chain, and a
 //! rough endpoint inertia for the discrete-time stability lint.
 
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -11,15 +12,23 @@ pub struct JointInfo {
     pub parent: String,
     pub child: String,
     pub movable: bool,
+    /// Child frame in the parent frame at zero joint position.
+    pub origin: Isometry3<f64>,
+    /// Joint axis in the child frame.
+    pub axis: Vector3<f64>,
 }
 
 /// A link's mass properties.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinkMass {
     /// kg.
     pub mass: f64,
     /// Mean of the principal moments about the link's centre of mass, kg·m².
     pub mean_inertia: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, in the link frame, kg·m².
+    pub inertia: Matrix3<f64>,
 }
 
 /// The parts of a URDF the checker uses.
@@ -50,11 +59,18 @@ impl ModelInfo {
             .iter()
             .map(|l| {
                 let i = &l.inertial.inertia;
+                let frame = iso(&l.inertial.origin);
+                let local = Matrix3::new(
+                    i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+                );
+                let r = frame.rotation.to_rotation_matrix();
                 (
                     l.name.clone(),
                     LinkMass {
                         mass: l.inertial.mass.value,
                         mean_inertia: (i.ixx + i.iyy + i.izz) / 3.0,
+                        com: frame.translation.vector,
+                        inertia: r.matrix() * local * r.matrix().transpose(),
                     },
                 )
             })
@@ -67,6 +83,8 @@ impl ModelInfo {
                 parent: j.parent.link.clone(),
                 child: j.child.link.clone(),
                 movable: !matches!(j.joint_type, urdf_rs::JointType::Fixed),
+                origin: iso(&j.origin),
+                axis: Vector3::from(j.axis.xyz.0),
             })
             .collect();
         Ok(ModelInfo {
@@ -165,6 +183,77 @@ impl ModelInfo {
     }
 }
 
+fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, ya] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
+}
+
+impl ModelInfo {
+    /// A rough inertia about each movable joint of the chain `base → tip`, kg·m².
+    ///
+    /// Also an estimate, from URDF link masses only: the robot is taken at zero joint angles,
+    /// and every link below a joint (including branches such as gripper fingers) contributes
+    /// its inertia about the joint axis (parallel-axis theorem). Reflected motor inertia, which
+    /// is large on Baxter (Eqn 4.6), is not included, so real inertias are higher.
+    pub fn joint_inertias(&self, base: &str, tip: &str) -> Option<Vec<(String, f64)>> {
+        let chain = self.chain(base, tip)?;
+        // World (base) pose of every link below `base`.
+        let mut pose: HashMap<&str, Isometry3<f64>> = HashMap::new();
+        pose.insert(base, Isometry3::identity());
+        let mut stack = vec![base];
+        while let Some(l) = stack.pop() {
+            let parent = pose.get(l).copied().unwrap_or_else(Isometry3::identity);
+            for j in self.joints.iter().filter(|j| j.parent == l) {
+                if pose.contains_key(j.child.as_str()) {
+                    continue;
+                }
+                pose.insert(&j.child, parent * j.origin);
+                stack.push(&j.child);
+            }
+        }
+        let mut out = Vec::new();
+        for j in chain.iter().filter(|j| j.movable) {
+            let frame = pose.get(j.child.as_str())?;
+            let axis = frame.rotation * j.axis.try_normalize(1e-12)?;
+            let at = frame.translation.vector;
+            let mut inertia = 0.0;
+            let mut below = vec![j.child.as_str()];
+            while let Some(l) = below.pop() {
+                if let (Some(m), Some(p)) = (self.links.get(l), pose.get(l)) {
+                    let com = p * nalgebra::Point3::from(m.com);
+                    let r = com.coords - at;
+                    let off_axis = r - axis * axis.dot(&r);
+                    let rot = p.rotation.to_rotation_matrix();
+                    let world_i = rot.matrix() * m.inertia * rot.matrix().transpose();
+                    inertia += m.mass * off_axis.norm_squared() + axis.dot(&(world_i * axis));
+                }
+                below.extend(
+                    self.joints
+                        .iter()
+                        .filter(|x| x.parent == l)
+                        .map(|x| x.child.as_str()),
+                );
+            }
+            out.push((j.name.clone(), inertia.max(1e-4)));
+        }
+        Some(out)
+    }
+}
+
+/// Rough inertia about each joint of an arm (see [`ModelInfo::joint_inertias`]), or `None`
+/// without a model.
+pub fn joint_inertias(
+    model: Option<&ModelInfo>,
+    base: &str,
+    tip: &str,
+) -> Option<Vec<(String, f64)>> {
+    model?.joint_inertias(base, tip)
+}
+
 /// The endpoint inertia used by the stability lint for an arm: from the model when one was
 /// loaded, else `None` (the lint is skipped).
 pub fn endpoint_inertia(
@@ -173,4 +262,45 @@ pub fn endpoint_inertia(
     tip: &str,
 ) -> Option<EndpointInertia> {
     model?.endpoint_inertia(base, tip)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn baxter() -> ModelInfo {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/robots/baxter/baxter.urdf"
+        ));
+        ModelInfo::load(path, "baxter.urdf").expect("Baxter URDF")
+    }
+
+    #[test]
+    fn baxter_chain_has_seven_joints_and_plausible_inertias() {
+        let m = baxter();
+        let joints = m.chain_joints("base", "left_gripper").expect("chain");
+        assert_eq!(
+            joints,
+            [
+                "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"
+            ]
+        );
+        let e = m.endpoint_inertia("base", "left_gripper").expect("inertia");
+        // Same order as the thesis's m_x,URDF = 4.40 kg (Table 4.5).
+        assert!(e.mass > 2.0 && e.mass < 12.0, "{e:?}");
+        let ji = m
+            .joint_inertias("base", "left_gripper")
+            .expect("joint inertias");
+        assert_eq!(ji.len(), 7);
+        // The shoulder carries the whole arm, the last wrist joint only the hand.
+        assert!(ji[1].1 > 1.0, "{ji:?}");
+        assert!(ji[6].1 < 0.1, "{ji:?}");
+        assert!(ji[1].1 > ji[3].1 && ji[3].1 > ji[6].1, "{ji:?}");
+    }
+
+    #[test]
+    fn tip_above_base_is_not_a_chain() {
+        assert!(baxter().chain("left_gripper", "base").is_none());
+    }
 }

@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// For each Cartesian spring-damper (and two-frame spring, wall and field), takes a rough endpoint inertia m of the arm from the URDF (see `check::model_info`) and checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit, and says so when the limit is crossed. Joint-space springs are not checked (that needs the joint-space inertia).
+/// For each spring-damper, takes a rough inertia m from the URDF (see `check::model_info`): the arm's endpoint mass and rotational inertia for Cartesian elements, two-frame springs, walls and fields, and the inertia about each joint for joint-space and nullspace elements. It checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit, and says when the limit is crossed. The estimates use link masses only (no reflected motor inertia), so they err on the side of warning.
 ///
 /// # Why is this bad?
 /// Above the limit the discrete controller adds energy every tick and the arm oscillates with growing amplitude; near it the response rings badly.
@@ -38,9 +38,20 @@ pub fn margin(k: f64, b: f64, m: f64, dt: f64) -> f64 {
     (k * dt * dt + 2.0 * b * dt) / (4.0 * m)
 }
 
+/// A positive number with about three significant digits.
+fn show(v: f64) -> String {
+    if v >= 0.1 {
+        format!("{v:.2}")
+    } else {
+        let digits = (2.0 - v.log10().floor()).clamp(2.0, 9.0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
 fn check_axis(
     name: &str,
     axis: &str,
+    unit: &str,
     (k, b, m): (f64, f64, f64),
     dt: f64,
     span: Span,
@@ -59,11 +70,6 @@ fn check_axis(
     } else {
         f64::INFINITY
     };
-    let unit = if axis.starts_with('r') && axis.len() == 2 {
-        "kg·m²"
-    } else {
-        "kg"
-    };
     let head = if s >= 1.0 {
         "is unstable"
     } else {
@@ -71,10 +77,48 @@ fn check_axis(
     };
     out.push(
         LINT.diag(format!("`{name}` {head} at this control rate ({axis})"))
-            .with_label(span, format!("ω·dt = {:.3}, ζ = {zeta:.2}, margin {:.0}% of the limit (endpoint inertia ≈ {m:.2} {unit})", w * dt, s * 100.0))
+            .with_label(span, format!("ω·dt = {:.3}, ζ = {zeta:.2}, margin {:.0}% of the limit (inertia ≈ {} {unit})", w * dt, s * 100.0, show(m)))
             .with_help("lower the stiffness or damping, or raise the control `rate`; the limit is k·dt² + 2·b·dt < 4·m"),
     );
     true
+}
+
+/// Checks each joint of a joint-space spring-damper against the rough inertia about that joint.
+#[allow(clippy::too_many_arguments)]
+fn check_joints(
+    cx: &LintContext,
+    name: &str,
+    arm: crate::check::program::ArmId,
+    k: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+    dt: f64,
+    span: Span,
+    out: &mut Vec<Diagnostic>,
+) {
+    let Some(a) = cx.program.robot.arms.get(arm.0) else {
+        return;
+    };
+    let Some(inertias) = model_info::joint_inertias(cx.model, &a.base.node, &a.tip.node) else {
+        return;
+    };
+    for (i, joint) in a.joints.iter().enumerate() {
+        let Some((_, m)) = inertias.iter().find(|(n, _)| n == joint) else {
+            continue;
+        };
+        let ki = if i < k.nrows() && i < k.ncols() {
+            k[(i, i)]
+        } else {
+            0.0
+        };
+        let bi = if i < b.nrows() && i < b.ncols() {
+            b[(i, i)]
+        } else {
+            0.0
+        };
+        if check_axis(name, joint, "kg·m²", (ki, bi, *m), dt, span, out) {
+            return;
+        }
+    }
 }
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
@@ -93,7 +137,15 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
         let Some(inr) = inertia_of(arm) else { return };
         for (i, axis) in ["x", "y", "z", "rx", "ry", "rz"].iter().enumerate() {
             let m = if i < 3 { inr.mass } else { inr.rot_inertia };
-            if check_axis(name, axis, (k(i), b(i), m), dt, span, out) {
+            if check_axis(
+                name,
+                axis,
+                if i < 3 { "kg" } else { "kg·m²" },
+                (k(i), b(i), m),
+                dt,
+                span,
+                out,
+            ) {
                 return;
             }
         }
@@ -120,6 +172,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                     check_axis(
                         &el.name.node,
                         "along the spring",
+                        "kg",
                         (s.stiffness, s.damping, inr.mass / 2.0),
                         dt,
                         span,
@@ -132,6 +185,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                     check_axis(
                         &el.name.node,
                         "normal",
+                        "kg",
                         (w.stiffness, w.damping, inr.mass),
                         dt,
                         span,
@@ -144,6 +198,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                     check_axis(
                         &el.name.node,
                         "radial",
+                        "kg",
                         (f.stiffness, f.damping, inr.mass),
                         dt,
                         span,
@@ -151,6 +206,26 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                     );
                 }
             }
+            ElementKind::Joint(j) => check_joints(
+                cx,
+                &el.name.node,
+                j.arm,
+                &j.stiffness,
+                &j.damping,
+                dt,
+                span,
+                out,
+            ),
+            ElementKind::Nullspace(j) => check_joints(
+                cx,
+                &el.name.node,
+                j.arm,
+                &j.stiffness,
+                &j.damping,
+                dt,
+                span,
+                out,
+            ),
             _ => {}
         }
     }
@@ -162,6 +237,23 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
             let Some(el) = p.elements.get(element.0) else {
                 continue;
             };
+            if let ElementKind::Joint(crate::check::program::JointSpring {
+                arm,
+                stiffness,
+                damping,
+                ..
+            })
+            | ElementKind::Nullspace(crate::check::program::NullspaceSpring {
+                arm,
+                stiffness,
+                damping,
+                ..
+            }) = &el.kind
+            {
+                let k = gains.stiffness.as_ref().unwrap_or(stiffness);
+                let b = gains.damping.as_ref().unwrap_or(damping);
+                check_joints(cx, &el.name.node, *arm, k, b, dt, a.span, out);
+            }
             if let ElementKind::Cartesian(c) = &el.kind {
                 let k = gains.stiffness.clone().filter(|k| k.nrows() == 6);
                 let b = gains.damping.clone().filter(|b| b.nrows() == 6);
