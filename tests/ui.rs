@@ -470,3 +470,55 @@ fn issue_2_every_construct_is_evaluated_to_si() {
     assert!(press.actions.iter().any(|a| matches!(&a.node, Action::Retune { over: Some(t), gains, .. } if close(*t, 1.0) && gains.stiffness.as_ref().is_some_and(|k| close(k[(4, 4)], 8.0)))));
     assert!(p.robot.rate_hz == 1000.0);
 }
+
+#[test]
+fn issue_2_frame_alternatives_pick_the_first_present_in_the_urdf() {
+    let dir = std::env::temp_dir().join(format!("imp-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let urdf = dir.join("two_link.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="two_link">
+  <link name="base"/>
+  <link name="upper"><inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="hand_link"><inertial><mass value="1"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+  <joint name="elbow" type="revolute"><parent link="upper"/><child link="hand_link"/><origin xyz="0.5 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+</robot>"#,
+    )
+    .expect("write urdf");
+    let text = "robot r = urdf(\"package://nowhere/r.urdf\") {\n    arm left = chain(base -> left_gripper | hand_link)\n}\n\
+                element posture = joint(left) { stiffness [1, 1] Nm/rad  damping [0.1, 0.1] Nms/rad }\n\
+                task t { phase p for 1 s { add posture } }\n";
+    let r = check_with(
+        text,
+        &CheckOptions {
+            file_name: "alt.imp".into(),
+            urdf_override: Some(urdf.clone()),
+            ..CheckOptions::default()
+        },
+    );
+    assert!(r.diagnostics.is_empty(), "{}", render_all(&r));
+    let p = r.program.expect("program");
+    let arm = &p.robot.arms[0];
+    assert_eq!(arm.tip.node, "hand_link");
+    assert_eq!(arm.tip_alternatives, ["left_gripper", "hand_link"]);
+    assert_eq!(arm.joints, ["shoulder", "elbow"]);
+    assert_eq!(p.robot.urdf_path.as_deref(), Some(urdf.as_path()));
+    // A joint vector of the wrong length for this two-joint arm is an error.
+    let bad = text.replace("[1, 1] Nm/rad", "[1, 1, 1] Nm/rad");
+    let r = check_with(
+        &bad,
+        &CheckOptions {
+            file_name: "alt.imp".into(),
+            urdf_override: Some(urdf),
+            ..CheckOptions::default()
+        },
+    );
+    assert!(
+        r.diagnostics.iter().any(|d| d.code == "imp::wrong-length"),
+        "{}",
+        render_all(&r)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
