@@ -32,6 +32,10 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Kind word of each element as written (`cartesian`, `joint`...).
+    element_kinds: Vec<String>,
+    /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
+    object_kinds: Vec<&'static str>,
     /// Names of items that did not parse: uses of them are not reported.
     broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
@@ -60,6 +64,8 @@ impl<'a> Resolver<'a> {
             dof: Vec::new(),
             bar_phases: Vec::new(),
             broken: Vec::new(),
+            object_kinds: Vec::new(),
+            element_kinds: Vec::new(),
         }
     }
 
@@ -116,6 +122,7 @@ impl<'a> Resolver<'a> {
                 }
                 Item::Element(e) => {
                     self.declare(&e.name, Entity::Element(n_el));
+                    self.element_kinds.push(e.kind.node.clone());
                     n_el += 1;
                 }
                 Item::Probe(p) => {
@@ -181,7 +188,7 @@ impl<'a> Resolver<'a> {
         }
         let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
         let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
-        let robot = match robots.first() {
+        let mut robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
                 let d = report(
@@ -214,11 +221,25 @@ impl<'a> Resolver<'a> {
                 }
             }
         }
+        self.object_kinds = objects
+            .iter()
+            .map(|o: &SceneObject| match o.kind {
+                ObjectKind::Table { .. } => "table",
+                ObjectKind::Shoe { .. } => "shoe",
+                ObjectKind::Cloth { .. } => "cloth",
+                ObjectKind::Bar { .. } => "bar",
+            })
+            .collect();
         let mut elements = Vec::new();
         for item in &ast.items {
             if let Item::Element(e) = &item.node {
                 let idx = elements.len();
                 elements.push(self.element(e, item.span, idx, &robot));
+            }
+        }
+        for (arm, dof) in robot.arms.iter_mut().zip(&self.dof) {
+            if arm.num_dof == 0 {
+                arm.num_dof = dof.unwrap_or(0);
             }
         }
         let mut probes = Vec::new();
@@ -345,6 +366,9 @@ impl<'a> Resolver<'a> {
                     }
                 }
             }
+            if let Some(list) = &a.node.joints {
+                joints = self.explicit_joints(list, &joints, &a.node.name.node);
+            }
             // Without a model (or a chain) the first joint vector written sets the DOF.
             self.dof.push((!joints.is_empty()).then_some(joints.len()));
             arms.push(Arm {
@@ -395,6 +419,79 @@ impl<'a> Resolver<'a> {
             rate_span,
             span,
         }
+    }
+
+    /// Checks a written joint list against the chain's movable joints (when the model is loaded).
+    fn explicit_joints(
+        &mut self,
+        list: &[Spanned<String>],
+        chain: &[String],
+        arm: &str,
+    ) -> Vec<String> {
+        if let Some(m) = self.model {
+            for j in list {
+                let problem = if !m.has_joint(&j.node) {
+                    Some(("is not in the URDF", "no such joint"))
+                } else if !chain.is_empty() && !chain.contains(&j.node) {
+                    Some(("is not a movable joint of this chain", "not on the chain"))
+                } else {
+                    None
+                };
+                if let Some((what, label)) = problem {
+                    let mut d = report(
+                        &lints::unknown_frame::LINT,
+                        j.span,
+                        format!("arm `{arm}`: joint `{}` {what}", j.node),
+                        label,
+                    );
+                    if let Some(s) = closest(&j.node, chain.iter().map(String::as_str)) {
+                        d = d.with_help(format!("did you mean `{s}`?"));
+                    } else if !chain.is_empty() {
+                        d = d.with_help(format!("the chain's joints are {}", chain.join(", ")));
+                    }
+                    self.push(d);
+                }
+            }
+        }
+        let missing: Vec<&str> = chain
+            .iter()
+            .filter(|c| !list.iter().any(|j| &j.node == *c))
+            .map(String::as_str)
+            .collect();
+        if !missing.is_empty() && self.model.is_some() {
+            let span = list
+                .iter()
+                .map(|j| j.span)
+                .reduce(Span::join)
+                .unwrap_or(NO_SPAN);
+            let d = report(
+                &lints::invalid_value::LINT,
+                span,
+                format!(
+                    "arm `{arm}`: the joint list leaves out {}",
+                    missing.join(", ")
+                ),
+                "incomplete joint list",
+            )
+            .with_help(
+                "list every movable joint of the chain once, in the order joint vectors use",
+            );
+            self.push(d);
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for j in list {
+            if seen.contains(&j.node.as_str()) {
+                let d = report(
+                    &lints::duplicate_name::LINT,
+                    j.span,
+                    format!("joint `{}` is listed twice", j.node),
+                    "listed again",
+                );
+                self.push(d);
+            }
+            seen.push(&j.node);
+        }
+        list.iter().map(|j| j.node.clone()).collect()
     }
 
     // ------------------------------------------------------------ evaluation
@@ -579,15 +676,48 @@ impl<'a> Resolver<'a> {
             Expr::Member { base, name, args } => {
                 let b = self.eval(base);
                 match (&b, name.node.as_str(), args) {
-                    (Value::Entity(Entity::Element(i)), "reference", None) => Value::Ref(PoseRef {
-                        base: RefBase::Element(ElementId(*i)),
-                        offset: Vector3::zeros(),
-                    }),
+                    (Value::Entity(Entity::Element(i)), "reference", None) => {
+                        let kind = self.element_kinds.get(*i).map_or("", String::as_str);
+                        if kind != "cartesian" {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                format!(
+                                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
+                                ),
+                                "not a Cartesian reference",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
+                        Value::Ref(PoseRef {
+                            base: RefBase::Element(ElementId(*i)),
+                            offset: Vector3::zeros(),
+                        })
+                    }
                     (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
                         let idx = a
                             .first()
                             .and_then(|x| self.count(x, "a corner index"))
                             .unwrap_or(0);
+                        let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
+                        if kind != "cloth" || idx > 3 || a.len() != 1 {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                if kind == "cloth" {
+                                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
+                                } else {
+                                    format!("only a cloth has corners; this is a {kind}")
+                                },
+                                "no such corner",
+                            )
+                            .with_help(
+                                "cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
                         Value::Ref(PoseRef {
                             base: RefBase::ObjectPoint {
                                 object: ObjectId(*i),
@@ -1001,6 +1131,23 @@ impl<'a> Resolver<'a> {
                 None
             }
         }
+    }
+
+    /// A scalar that must be positive (`strict`) or at least zero.
+    fn at_least(&mut self, e: &Spanned<Expr>, dim: Dim, what: &str, strict: bool) -> Option<f64> {
+        let v = self.scalar(e, dim, what)?;
+        if v > 0.0 || (!strict && v == 0.0) {
+            return Some(v);
+        }
+        let want = if strict { "positive" } else { "zero or more" };
+        let d = report(
+            &lints::invalid_value::LINT,
+            e.span,
+            format!("{what} must be {want}"),
+            format!("not {want}"),
+        );
+        self.push(d);
+        None
     }
 
     fn check_entries(
@@ -1493,7 +1640,7 @@ impl<'a> Resolver<'a> {
                 };
                 let len = |s: &mut Self, key: &str, default: f64| {
                     p.get(key)
-                        .and_then(|x| s.scalar(&x.value, Dim::LENGTH, key))
+                        .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
                         .unwrap_or(default)
                 };
                 ObjectKind::Shoe {
@@ -1558,7 +1705,7 @@ impl<'a> Resolver<'a> {
                 };
                 let mass = p
                     .get("mass")
-                    .and_then(|x| self.scalar(&x.value, Dim::MASS, "cloth mass"))
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "cloth mass", true))
                     .unwrap_or(0.1);
                 ObjectKind::Cloth {
                     position,
@@ -1614,11 +1761,11 @@ impl<'a> Resolver<'a> {
                 }
                 let mass = p
                     .get("mass")
-                    .and_then(|x| self.scalar(&x.value, Dim::MASS, "bar mass"))
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "bar mass", true))
                     .unwrap_or(0.265);
                 let length = p
                     .get("length")
-                    .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "bar length"))
+                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "bar length", true))
                     .unwrap_or(0.27);
                 ObjectKind::Bar {
                     between,
@@ -1836,7 +1983,9 @@ impl<'a> Resolver<'a> {
                         NullspaceMethod::ImpedanceBased {
                             eigen_threshold: p
                                 .get("eigen_threshold")
-                                .and_then(|x| self.scalar(&x.value, Dim::NONE, "eigen_threshold"))
+                                .and_then(|x| {
+                                    self.at_least(&x.value, Dim::NONE, "eigen_threshold", true)
+                                })
                                 .unwrap_or(1e-6),
                             ramp: p
                                 .get("ramp")
@@ -1859,13 +2008,25 @@ impl<'a> Resolver<'a> {
                             .get("weight")
                             .and_then(|x| {
                                 self.gain(&x.value, n, &|_| Dim::NONE, "nullspace weight")
+                                    .inspect(|w| {
+                                        let mut out = Vec::new();
+                                        lints::indefinite_stiffness::check_named(
+                                            w,
+                                            x.value.span,
+                                            "weight",
+                                            &mut out,
+                                        );
+                                        self.diags.extend(out);
+                                    })
                             })
                             .unwrap_or_else(|| DMatrix::identity(n, n));
                         NullspaceMethod::Projected {
                             weight,
                             pinv_threshold: p
                                 .get("pinv_threshold")
-                                .and_then(|x| self.scalar(&x.value, Dim::NONE, "pinv_threshold"))
+                                .and_then(|x| {
+                                    self.at_least(&x.value, Dim::NONE, "pinv_threshold", true)
+                                })
                                 .unwrap_or(1e-3),
                         }
                     };
@@ -1920,7 +2081,7 @@ impl<'a> Resolver<'a> {
                 self.scalar_gains(k, b);
                 let rest = p
                     .get("rest_length")
-                    .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "rest_length"))
+                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "rest_length", false))
                     .unwrap_or(0.0);
                 (
                     ElementKind::Spring(FrameSpring {
@@ -1995,7 +2156,7 @@ impl<'a> Resolver<'a> {
                         .unwrap_or_default();
                     let radius = self
                         .require(&p, "radius", &owner, e.name.span, "10 cm")
-                        .and_then(|x| self.scalar(&x.value, Dim::LENGTH, "field radius"))
+                        .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "field radius", true))
                         .unwrap_or(0.0);
                     (
                         ElementKind::Field(Field {
@@ -2431,7 +2592,7 @@ impl<'a> Resolver<'a> {
             }
             ast::Condition::Test(e) => match &e.node {
                 Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
-                    let el = self.element_expr(&args[0])?;
+                    let el = self.cartesian_element(&args[0])?;
                     let within = match args.get(1) {
                         Some(a) => self.scalar(a, Dim::LENGTH, "settled tolerance")?,
                         None => 0.005,
@@ -2471,7 +2632,7 @@ impl<'a> Resolver<'a> {
                     Expr::Call { callee, args, .. }
                         if callee.node == "distance" && args.len() == 1 =>
                     {
-                        let el = self.element_expr(&args[0])?;
+                        let el = self.cartesian_element(&args[0])?;
                         if above {
                             let d = report(
                                 &lints::invalid_value::LINT,
@@ -2544,6 +2705,25 @@ impl<'a> Resolver<'a> {
                 }
             }
         }
+    }
+
+    /// An element that must be Cartesian (its tip distance is measured in metres).
+    fn cartesian_element(&mut self, e: &Spanned<Expr>) -> Option<ElementId> {
+        let el = self.element_expr(e)?;
+        let kind = self.element_kinds.get(el.0).map_or("", String::as_str);
+        if kind == "cartesian" {
+            return Some(el);
+        }
+        let d = report(
+            &lints::invalid_value::LINT,
+            e.span,
+            format!(
+                "`distance` and `settled` measure a Cartesian element's tip; this is a `{kind}` element"
+            ),
+            "not Cartesian",
+        );
+        self.push(d);
+        None
     }
 
     fn element_expr(&mut self, e: &Spanned<Expr>) -> Option<ElementId> {
@@ -2876,8 +3056,8 @@ impl<'a> Resolver<'a> {
                 phase_offset,
                 ramp,
             } => {
-                let a = self.scalar(amplitude, Dim::LENGTH, "amplitude");
-                let f = self.scalar(frequency, Dim::FREQUENCY, "frequency");
+                let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
+                let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
                 let dir = match &direction.node {
                     ast::OscDirection::Along(e) => {
                         self.vec3(e, Dim::NONE, "direction").and_then(|v| {
