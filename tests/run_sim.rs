@@ -134,3 +134,156 @@ fn bad_inputs_are_clear_errors() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn issue_4_non_finite_torque_safe_stops_and_names_the_element_and_line() {
+    let dir = tmp("nan");
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("nan.imp");
+    // A stiffness at the edge of f64 and a 10 m reference jump overflow to an infinite torque.
+    std::fs::write(
+        &script,
+        r#"robot baxter = urdf("package://baxter_description/urdf/baxter.urdf") {
+    arm left = chain(base -> left_gripper)
+}
+element calm = joint(left) { stiffness 1 Nm/rad  damping 1 Nms/rad  reference start }
+element wild = cartesian(left) {
+    stiffness diag(1e308 N/m, 1e308 N/m, 1e308 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)
+    damping diag(10 Ns/m, 10 Ns/m, 10 Ns/m, 0.3 Nms/rad, 0.3 Nms/rad, 0.3 Nms/rad)
+    reference start
+}
+task t {
+    phase hold for 0.5 s { add calm }
+    phase jump for 1 s { add wild  move wild.reference by [10 m, 0, 0] }
+}
+"#,
+    )
+    .unwrap();
+    let report = dir.join("report");
+    let out = imp()
+        .arg("run")
+        .arg(&script)
+        .args(["--quiet", "--decimate", "1", "--report"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["safety"]["safe_stop"], true);
+    let reason = summary["safety"]["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("`wild`") && reason.contains("nan.imp:5"),
+        "reason must name the element and its line: {reason}"
+    );
+    // Everything up to the fault is in the trace, then the safe stop's rows.
+    let trace = std::fs::read_to_string(report.join("trace.csv")).unwrap();
+    let phases: Vec<&str> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    let first_stop = phases
+        .iter()
+        .position(|p| *p == "safe-stop")
+        .expect("safe-stop rows");
+    assert!(
+        phases[..first_stop]
+            .iter()
+            .filter(|p| **p == "hold")
+            .count()
+            >= 499
+    );
+    assert!(phases[first_stop..].iter().all(|p| *p == "safe-stop"));
+    let header: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let tau_cols: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].starts_with("tau."))
+        .collect();
+    assert!(!tau_cols.is_empty());
+    let taus: Vec<f64> = trace
+        .lines()
+        .skip(1)
+        .flat_map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            tau_cols
+                .iter()
+                .map(|&i| v[i].parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(
+        taus.iter().all(|v| v.is_finite()),
+        "no NaN or Inf reaches the trace's commanded torques"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_4_ctrl_c_stops_safely_and_keeps_the_trace() {
+    let dir = tmp("sigint");
+    let mut child = imp()
+        .args([
+            "run",
+            "tasks/hello.imp",
+            "--quiet",
+            "--realtime",
+            "--decimate",
+            "1",
+            "--report",
+        ])
+        .arg(&dir)
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way, then press Ctrl-C.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    loop {
+        let rows = std::fs::read_to_string(dir.join("trace.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if rows > 1000 {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("Ctrl-C"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["safety"]["safe_stop"], true);
+    assert_eq!(summary["safety"]["reason"], "interrupted by Ctrl-C");
+    let t_end = summary["sim_time_s"].as_f64().unwrap();
+    assert!(t_end < 9.0, "stopped early, at {t_end} s");
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let times: Vec<f64> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        times.windows(2).all(|w| w[1] > w[0]),
+        "trace rows are in time order"
+    );
+    assert!(trace.lines().last().unwrap().contains(",safe-stop,"));
+    // Nothing recorded is lost: one row per tick from the start to the end of the safe stop.
+    assert!(
+        (times.len() as f64 - (t_end * 1000.0 + 1.0)).abs() <= 2.0,
+        "{} rows for {t_end} s",
+        times.len()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

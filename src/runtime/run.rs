@@ -92,36 +92,25 @@ fn arm_reference_elements(schedule: &Schedule) -> Vec<Option<usize>> {
         .collect()
 }
 
-/// What went wrong at which script line: the first active element with non-finite parameters,
+/// What went wrong at which script line: the first active element whose own torques are not
+/// finite (each is evaluated alone on a copy of the tick's data; this runs only on a fault),
 /// else the phase being run.
-fn blame(schedule: &Schedule, active: &[bool], params: &[ElementParams], phase: usize) -> String {
-    let finite = |p: &ElementParams| match p {
-        ElementParams::Cartesian(c) => {
-            c.stiffness
-                .iter()
-                .chain(c.damping.iter())
-                .all(|v| v.is_finite())
-                && c.reference.translation.vector.iter().all(|v| v.is_finite())
-                && c.reference.rotation.coords.iter().all(|v| v.is_finite())
+fn blame(schedule: &Schedule, cdata: &crate::control::ControlData, phase: usize) -> String {
+    for (i, e) in schedule.elements.iter().enumerate() {
+        if !cdata.active[i] {
+            continue;
         }
-        ElementParams::Joint(j) | ElementParams::NullspaceProjection(j) => j
-            .stiffness
-            .iter()
-            .chain(j.damping.iter())
-            .chain(j.reference.iter())
-            .all(|v| v.is_finite()),
-        ElementParams::TwoFrame(t) => {
-            t.stiffness.is_finite() && t.damping.is_finite() && t.rest_length.is_finite()
-        }
-        ElementParams::Field(f) => f.stiffness.is_finite() && f.damping.is_finite(),
-        ElementParams::ImpedanceNullspace(n) => {
-            n.null_stiffness.is_finite() && n.reference.iter().all(|v| v.is_finite())
-        }
-        ElementParams::InertiaShaping(i) => i.desired_inertia.iter().all(|v| v.is_finite()),
-    };
-    for (i, (p, on)) in params.iter().zip(active).enumerate() {
-        if *on && !finite(p) {
-            let e = &schedule.elements[i];
+        let mut alone = cdata.clone();
+        alone
+            .active
+            .iter_mut()
+            .enumerate()
+            .for_each(|(j, a)| *a = j == i);
+        let bad = match schedule.controller.calc_torques(&mut alone) {
+            Ok(_) => first_non_finite(alone.tau.as_slice()).is_some(),
+            Err(_) => true,
+        };
+        if bad {
             return format!("element `{}` ({})", e.name, schedule.locate(e.span));
         }
     }
@@ -265,22 +254,24 @@ pub fn run(
         // 3-4. Composed, saturated torques (or the safe stop's).
         if !safe.is_active() {
             cdata.active.copy_from_slice(&sd.active);
-            match schedule.controller.calc_torques(&mut cdata) {
-                Ok(rep) => saturation_events += u64::from(rep.num_clamped),
-                Err(e) => {
-                    stop.get_or_insert(StopCause::Backend {
-                        message: format!("controller: {e}"),
+            // The controller reports non-finite inputs or outputs as an error (and zeroes its
+            // output); either way the fault is pinned on the element that produced it.
+            let fault = match schedule.controller.calc_torques(&mut cdata) {
+                Ok(rep) => {
+                    saturation_events += u64::from(rep.num_clamped);
+                    first_non_finite(cdata.tau.as_slice())
+                        .map(|_| String::from("a non-finite torque"))
+                }
+                Err(e) => Some(e.to_string()),
+            };
+            match fault {
+                Some(detail) => {
+                    stop.get_or_insert(StopCause::NonFinite {
+                        what: format!("{} ({detail})", blame(schedule, &cdata, sd.phase)),
                     });
                     safe.trigger(t);
                 }
-            }
-            if first_non_finite(cdata.tau.as_slice()).is_some() {
-                stop.get_or_insert(StopCause::NonFinite {
-                    what: blame(schedule, &sd.active, &cdata.params, sd.phase),
-                });
-                safe.trigger(t);
-            } else {
-                safe.record_good(cdata.tau.as_slice());
+                None => safe.record_good(cdata.tau.as_slice()),
             }
         }
         if safe.is_active() {
