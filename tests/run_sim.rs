@@ -223,7 +223,7 @@ task t {
 #[test]
 fn issue_4_ctrl_c_stops_safely_and_keeps_the_trace() {
     let dir = tmp("sigint");
-    let mut child = imp()
+    let child = imp()
         .args([
             "run",
             "tasks/hello.imp",
