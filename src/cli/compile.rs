@@ -24,7 +24,7 @@ pub struct CompileArgs {
 }
 
 pub fn run(args: &CompileArgs) -> ExitCode {
-    let loaded = match script::load(&args.file, args.urdf.clone(), 100) {
+    let loaded = match script::load(&args.file, args.urdf.clone(), None, 100) {
         Ok(l) => l,
         Err(code) => return code,
     };

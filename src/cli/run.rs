@@ -44,10 +44,16 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Control rate in Hz, overriding the script's `rate`.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Simulator: leave out the reflected motor inertias (thesis Eqn 4.6) of Baxter's joints.
+    #[arg(long)]
+    pub no_armature: bool,
 }
 
 pub fn run(args: &RunArgs) -> ExitCode {
-    let loaded = match script::load(&args.file, args.urdf.clone(), 100) {
+    let loaded = match script::load(&args.file, args.urdf.clone(), args.rate, 100) {
         Ok(l) => l,
         Err(code) => return code,
     };
@@ -68,7 +74,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         ..RunOptions::default()
     };
     let result = match args.backend {
-        BackendKind::Sim => run_sim(&loaded, &opts),
+        BackendKind::Sim => run_sim(&loaded, &opts, args.no_armature),
         BackendKind::Ros2 => {
             eprintln!(
                 "error[imp::backend-unavailable]: the ROS 2 backend is not wired into `imp run` yet\n  help: use `--backend sim`"
@@ -128,14 +134,18 @@ pub fn run(args: &RunArgs) -> ExitCode {
 fn run_sim(
     loaded: &script::Loaded,
     opts: &RunOptions,
+    no_armature: bool,
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
     use crate::backends::sim::SimConfig;
     use crate::backends::sim_backend::SimBackend;
-    let config = SimConfig {
+    let mut config = SimConfig {
         dt: loaded.schedule.dt(),
         seed: opts.seed,
         ..SimConfig::default()
     };
+    if no_armature {
+        config = config.without_armature();
+    }
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
     run_loop(&loaded.schedule, &loaded.model, &mut backend, opts)
 }
@@ -144,6 +154,7 @@ fn run_sim(
 fn run_sim(
     _: &script::Loaded,
     _: &RunOptions,
+    _: bool,
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
     Err(crate::diagnostics::Diagnostic::error(
         "imp::backend-unavailable",

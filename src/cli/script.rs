@@ -24,7 +24,12 @@ pub fn print_diagnostics(diags: &[Diagnostic], width: usize) {
 
 /// Reads, checks and compiles `path`. On failure the diagnostics are printed and the exit code
 /// returned: 2 for unreadable input, 1 for errors in the script or its model.
-pub fn load(path: &Path, urdf: Option<PathBuf>, width: usize) -> Result<Loaded, ExitCode> {
+pub fn load(
+    path: &Path,
+    urdf: Option<PathBuf>,
+    rate_hz: Option<f64>,
+    width: usize,
+) -> Result<Loaded, ExitCode> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
@@ -39,12 +44,19 @@ pub fn load(path: &Path, urdf: Option<PathBuf>, width: usize) -> Result<Loaded, 
     };
     let checked = check_file(path, &text, urdf);
     print_diagnostics(&checked.diagnostics, width);
-    let Some(program) = checked
+    let Some(mut program) = checked
         .program
         .filter(|_| !checked.diagnostics.iter().any(Diagnostic::is_error))
     else {
         return Err(ExitCode::from(1));
     };
+    if let Some(rate) = rate_hz {
+        if !(rate.is_finite() && (1.0..=100_000.0).contains(&rate)) {
+            eprintln!("error[imp::bad-rate]: --rate must be between 1 and 100000 Hz, got {rate}");
+            return Err(ExitCode::from(2));
+        }
+        program.robot.rate_hz = rate;
+    }
     let source = SourceFile::new(path.display().to_string(), text);
     let Some(urdf_path) = program.robot.urdf_path.clone() else {
         let d = Diagnostic::error("imp::model-not-found", "none of the robot's URDF candidates could be found")

@@ -218,6 +218,9 @@ pub fn run(
                         start_s: t,
                         end_s: t,
                     });
+                    if let Some(b) = &bar {
+                        b.set_message(p.name.clone());
+                    }
                 }
             } else {
                 let signals = crate::compile::schedule::Signals { probes: &probes };
