@@ -53,7 +53,8 @@ pub struct ElementPlan {
     /// Parameters at the start of the task (references are filled in when it is switched on).
     pub initial: ElementParams,
     pub reference: RefPlan,
-    /// Whether the element is on from the task's start (it is never named by an `add`).
+    /// Whether the element is on from the task's start. Elements are off until a phase `add`s
+    /// them (the checker's `imp::inactive-element` lint follows the same rule).
     pub initially_active: bool,
     /// The Cartesian element whose stiffness an impedance-based nullspace reflects.
     pub task_stiffness_from: Option<usize>,
@@ -263,20 +264,9 @@ impl Schedule {
                 }
             };
 
-        let added: Vec<bool> = {
-            let mut v = vec![false; program.elements.len()];
-            for ph in &program.task.phases {
-                for a in &ph.actions {
-                    if let Action::Add(ElementId(e)) = a.node {
-                        v[e] = true;
-                    }
-                }
-            }
-            v
-        };
         let mut specs = Vec::new();
         let mut plans = Vec::new();
-        for (ei, el) in program.elements.iter().enumerate() {
+        for el in program.elements.iter() {
             let span = el.span;
             let bad = |msg: String| err("imp::compile-element", span, msg, src);
             let n_of = |a: ArmId| arms.get(a.0).map_or(0, |p| p.chain.num_dofs());
@@ -442,7 +432,7 @@ impl Schedule {
                         arm,
                         initial,
                         reference,
-                        initially_active: !added[ei],
+                        initially_active: false,
                         task_stiffness_from: None,
                     });
                 }
