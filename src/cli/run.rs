@@ -1,7 +1,7 @@
 //! `imp run FILE`: compile a script and drive a robot with it, with a progress bar, a short summary and an optional report folder.
 
 use super::script;
-use crate::runtime::run::{RunOptions, run as run_loop};
+use crate::runtime::run::RunOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -147,7 +147,7 @@ fn run_sim(
         config = config.without_armature();
     }
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
-    run_loop(&loaded.schedule, &loaded.model, &mut backend, opts)
+    crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts)
 }
 
 #[cfg(not(feature = "sim"))]
