@@ -287,3 +287,25 @@ fn issue_4_ctrl_c_stops_safely_and_keeps_the_trace() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn issue_4_output_into_a_closed_pipe_does_not_panic() {
+    for args in [
+        &["compile", "tasks/shoeshine.imp"][..],
+        &["check", "--format", "json", "tasks/shoeshine.imp"][..],
+    ] {
+        let mut child = imp()
+            .args(args)
+            .current_dir(root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before anything is written.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_ne!(out.status.code(), Some(101), "{args:?} panicked");
+    }
+}

@@ -20,6 +20,12 @@ pub struct SimBackend {
     tips: Vec<String>,
     /// Joint positions the simulation starts from, in the bound joint order.
     initial_q: Option<Vec<f64>>,
+    /// For each bound joint, its index among the joints the simulator moves (`None`: a joint the
+    /// simulator holds still, such as a gripper finger; it reads as 0 and takes no torque).
+    map: Vec<Option<usize>>,
+    sim_q: Vec<f64>,
+    sim_qd: Vec<f64>,
+    sim_tau: Vec<f64>,
 }
 
 fn fault(e: crate::backends::sim::SimError) -> BackendFault {
@@ -35,6 +41,10 @@ impl SimBackend {
             objects: Vec::new(),
             tips: Vec::new(),
             initial_q: None,
+            map: Vec::new(),
+            sim_q: Vec::new(),
+            sim_qd: Vec::new(),
+            sim_tau: Vec::new(),
         })
     }
 
@@ -196,13 +206,33 @@ impl Backend for SimBackend {
     }
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
+        let frozen = self.world.frozen_joints().to_vec();
+        let moving: Vec<&String> = joints.iter().filter(|j| !frozen.contains(j)).collect();
         self.world
-            .set_joint_order(joints)
+            .set_joint_order(&moving)
             .map_err(|e| e.to_diagnostic())?;
+        let mut k = 0;
+        self.map = joints
+            .iter()
+            .map(|j| {
+                (!frozen.contains(j)).then(|| {
+                    k += 1;
+                    k - 1
+                })
+            })
+            .collect();
+        self.sim_q = vec![0.0; moving.len()];
+        self.sim_qd = vec![0.0; moving.len()];
+        self.sim_tau = vec![0.0; moving.len()];
         if let Some(q) = &self.initial_q {
-            let qd = vec![0.0; q.len()];
+            for (i, m) in self.map.iter().enumerate() {
+                if let (Some(m), Some(v)) = (m, q.get(i)) {
+                    self.sim_q[*m] = *v;
+                }
+            }
+            let qd = vec![0.0; self.sim_q.len()];
             self.world
-                .set_state(q, &qd)
+                .set_state(&self.sim_q, &qd)
                 .map_err(|e| e.to_diagnostic())?;
         }
         self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
@@ -214,7 +244,16 @@ impl Backend for SimBackend {
     }
 
     fn read_state(&mut self, q: &mut [f64], qd: &mut [f64]) -> Result<(), BackendFault> {
-        self.world.read_state(q, qd).map_err(fault)
+        self.world
+            .read_state(&mut self.sim_q, &mut self.sim_qd)
+            .map_err(fault)?;
+        for (i, m) in self.map.iter().enumerate() {
+            let (vq, vqd) = m.map_or((0.0, 0.0), |m| (self.sim_q[m], self.sim_qd[m]));
+            if let (Some(a), Some(b)) = (q.get_mut(i), qd.get_mut(i)) {
+                (*a, *b) = (vq, vqd);
+            }
+        }
+        Ok(())
     }
 
     fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
@@ -302,7 +341,12 @@ impl Backend for SimBackend {
     }
 
     fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault> {
-        self.world.set_torques(tau).map_err(fault)
+        for (i, m) in self.map.iter().enumerate() {
+            if let (Some(m), Some(t)) = (m, tau.get(i)) {
+                self.sim_tau[*m] = *t;
+            }
+        }
+        self.world.set_torques(&self.sim_tau).map_err(fault)
     }
 
     fn advance(&mut self) -> Result<(), BackendFault> {

@@ -129,8 +129,8 @@ pub fn run(args: AnalyzeArgs) -> ExitCode {
         Ok(a) => {
             report(&a.warnings, args.format);
             match args.format {
-                Format::Json => println!("{}", a.to_json()),
-                Format::Human => print!("{}", human(&a)),
+                Format::Json => super::print_stdout(&a.to_json().to_string()),
+                Format::Human => super::print_stdout(human(&a).trim_end_matches('\n')),
             }
             ExitCode::SUCCESS
         }

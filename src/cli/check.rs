@@ -56,7 +56,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         }
     }
     match args.format {
-        Format::Json => println!("{}", diagnostics_json(&all)),
+        Format::Json => super::print_stdout(&diagnostics_json(&all).to_string()),
         Format::Human => {
             let mut last_file: Option<&str> = None;
             for d in &all {

@@ -31,7 +31,7 @@ pub fn run(args: &CompileArgs) -> ExitCode {
     match args.emit {
         Emit::Json => match serde_json::to_string_pretty(&loaded.schedule.to_json(&loaded.model)) {
             Ok(s) => {
-                println!("{s}");
+                super::print_stdout(&s);
                 ExitCode::SUCCESS
             }
             Err(e) => {

@@ -32,6 +32,14 @@ pub enum Command {
     Run(run::RunArgs),
 }
 
+/// Writes `text` and a newline to stdout. A closed pipe (`imp compile x.imp | head`) is not an
+/// error worth a panic: the reader has gone, so the output is dropped.
+pub fn print_stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{text}").and_then(|_| out.flush());
+}
+
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
