@@ -64,10 +64,11 @@ fn config(domain: u16, commands: CommandMapping) -> BridgeConfig {
     cfg.domain_id = Some(domain);
     cfg.loopback_only = true;
     cfg.commands = commands;
-    // A Python peer on a shared machine has hiccups; this test checks decoding and loss, the
-    // watchdog's timing is checked against the Rust peer.
-    cfg.watchdog.timeout = Duration::from_millis(500);
-    cfg.max_state_age = Some(Duration::from_millis(500));
+    // A Python peer on a shared machine has hiccups (a 500 ms stall was seen with both cores
+    // busy compiling); this test checks decoding and loss, the watchdog's timing is checked
+    // against the Rust peer.
+    cfg.watchdog.timeout = Duration::from_millis(2000);
+    cfg.max_state_age = Some(Duration::from_millis(2000));
     cfg
 }
 
