@@ -275,6 +275,19 @@ impl Backend for SimBackend {
                     (Some(a), Some(b)) => self.world.cloth_tension(a, b).unwrap_or(f64::NAN),
                     _ => f64::NAN,
                 },
+                // The simulated arms touch nothing but what their grippers hold, so the external
+                // force at a tip is the grip force (world axes; `normal` is its z component).
+                ProbeKind::TipForce { arm, component } => match self.tips.get(arm.0) {
+                    Some(tip) => match self.world.grip_force_vector(tip) {
+                        Ok(f) => match component {
+                            ForceComponent::Normal => f.z,
+                            ForceComponent::Tangential => f.x.hypot(f.y),
+                            ForceComponent::Norm => f.norm(),
+                        },
+                        Err(_) => f64::NAN,
+                    },
+                    None => f64::NAN,
+                },
                 _ => continue,
             };
             if let Some(o) = out.get_mut(i) {
