@@ -2,6 +2,8 @@
 
 #[cfg(feature = "ros2")]
 pub mod ros2;
+#[cfg(feature = "ros2")]
+pub mod ros2_backend;
 #[cfg(feature = "sim")]
 pub mod sim;
 #[cfg(feature = "sim")]

@@ -44,6 +44,70 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub ros2: Ros2Args,
+    /// `--backend ros2`: watchdog timeout, ms without a fresh state before the latched hold.
+    #[arg(long, default_value_t = 20.0)]
+    pub watchdog_ms: f64,
+    /// `--backend ros2`: states older than this (ms, by header stamp) are rejected; 0 disables.
+    #[arg(long, default_value_t = 20.0)]
+    pub max_state_age_ms: f64,
+    /// `--backend ros2`: gripper command topic (std_msgs/Float64MultiArray, 0 closed, 1 open),
+    /// once per arm in the script's arm order.
+    #[arg(long)]
+    pub gripper_topic: Vec<String>,
+    /// `--backend ros2`: seconds to wait for the robot and its first state.
+    #[arg(long, default_value_t = 10.0)]
+    pub connect_timeout: f64,
+}
+
+/// How torques go out over ROS 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CommandsArg {
+    /// std_msgs/Float64MultiArray to ros2_control's forward effort controller.
+    Effort,
+    /// baxter_core_msgs/JointCommand (TORQUE_MODE) on /robot/limb/<side>/joint_command.
+    Baxter,
+}
+
+/// The ROS 2 connection, shared by `imp run --backend ros2` and `imp sim-serve`. (Scripts do
+/// not carry these settings yet; the command line is the only place to give them.)
+#[derive(clap::Args, Debug, Clone)]
+pub struct Ros2Args {
+    /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    pub domain: Option<u16>,
+    /// Bind DDS to 127.0.0.1 only (discovery and data).
+    #[arg(long)]
+    pub loopback_only: bool,
+    /// Command mapping.
+    #[arg(long, value_enum, default_value_t = CommandsArg::Effort)]
+    pub commands: CommandsArg,
+    /// sensor_msgs/JointState topic.
+    #[arg(long, default_value = "/joint_states")]
+    pub state_topic: String,
+    /// Topic of the forward effort controller (`--commands effort`).
+    #[arg(long, default_value = "/effort_controller/commands")]
+    pub effort_topic: String,
+}
+
+#[cfg(feature = "ros2")]
+impl Ros2Args {
+    /// The backend settings these flags give (other fields at their defaults).
+    pub fn settings(&self) -> crate::backends::ros2_backend::Ros2Settings {
+        use crate::backends::ros2_backend::{CommandKind, Ros2Settings};
+        Ros2Settings {
+            domain_id: self.domain,
+            loopback_only: self.loopback_only,
+            state_topic: self.state_topic.clone(),
+            commands: match self.commands {
+                CommandsArg::Effort => CommandKind::Effort,
+                CommandsArg::Baxter => CommandKind::Baxter,
+            },
+            effort_topic: self.effort_topic.clone(),
+            ..Ros2Settings::default()
+        }
+    }
 }
 
 pub fn run(args: &RunArgs) -> ExitCode {
@@ -69,12 +133,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
     };
     let result = match args.backend {
         BackendKind::Sim => run_sim(&loaded, &opts),
-        BackendKind::Ros2 => {
-            eprintln!(
-                "error[imp::backend-unavailable]: the ROS 2 backend is not wired into `imp run` yet\n  help: use `--backend sim`"
-            );
-            return ExitCode::from(2);
-        }
+        BackendKind::Ros2 => run_ros2(&loaded, &opts, args),
     };
     match result {
         Ok(summary) => {
@@ -150,4 +209,67 @@ fn run_sim(
         "this `imp` was built without the simulator",
     )
     .with_help("rebuild with `--features sim`"))
+}
+
+#[cfg(feature = "ros2")]
+pub(crate) fn bad_flag(flag: &str, v: f64, want: &str) -> crate::diagnostics::Diagnostic {
+    crate::diagnostics::Diagnostic::error(
+        "imp::bad-option",
+        format!("{flag} is {v}, but it must be {want}"),
+    )
+}
+
+#[cfg(feature = "ros2")]
+fn run_ros2(
+    loaded: &script::Loaded,
+    opts: &RunOptions,
+    args: &RunArgs,
+) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
+    use crate::backends::ros2_backend::Ros2Backend;
+    use std::time::Duration;
+    let ms = |flag: &str, v: f64, zero_ok: bool| {
+        if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) && v < 3.6e6 {
+            Ok(Duration::from_secs_f64(v / 1e3))
+        } else {
+            Err(bad_flag(flag, v, "a positive number of milliseconds")
+                .with_help("e.g. --watchdog-ms 20 for a 1 kHz loop"))
+        }
+    };
+    let mut settings = args.ros2.settings();
+    settings.watchdog = ms("--watchdog-ms", args.watchdog_ms, false)?;
+    let age = ms("--max-state-age-ms", args.max_state_age_ms, true)?;
+    settings.max_state_age = (!age.is_zero()).then_some(age);
+    settings.connect_timeout = ms("--connect-timeout", args.connect_timeout * 1e3, false)?;
+    settings.gripper_topics = args.gripper_topic.clone();
+    settings.hold_damping = opts.hold_damping;
+    let mut backend = Ros2Backend::new(settings);
+    let result = run_loop(&loaded.schedule, &loaded.model, &mut backend, opts);
+    if let Err(d) = backend.finish() {
+        script::print_diagnostics(&[d], 100);
+    }
+    if let Some(b) = backend.bridge() {
+        for line in b.stats().summary_lines() {
+            eprintln!("  bridge: {line}");
+        }
+        if let Some(dir) = &opts.report_dir {
+            let json = serde_json::to_string_pretty(&backend.stats_json()).unwrap_or_default();
+            if let Err(e) = std::fs::write(dir.join("bridge.json"), json) {
+                eprintln!("warning: cannot write bridge.json: {e}");
+            }
+        }
+    }
+    result
+}
+
+#[cfg(not(feature = "ros2"))]
+fn run_ros2(
+    _: &script::Loaded,
+    _: &RunOptions,
+    _: &RunArgs,
+) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
+    Err(crate::diagnostics::Diagnostic::error(
+        "imp::backend-unavailable",
+        "this `imp` was built without the ROS 2 bridge",
+    )
+    .with_help("rebuild with `--features ros2`"))
 }

@@ -1,0 +1,355 @@
+//! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
+
+use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
+use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, SafeMode};
+use crate::check::program::ProbeKind;
+use crate::compile::schedule::{Event, Schedule};
+use crate::diagnostics::Diagnostic;
+use crate::runtime::backend::{Backend, BackendFault};
+use crate::runtime::summary::BridgeStats as SummaryBridgeStats;
+use std::borrow::Cow;
+use std::time::{Duration, Instant};
+
+/// Fault code of an event the hardware cannot carry out (pushes, scene removals).
+pub const SIM_ONLY_EVENT: &str = "imp::ros2-sim-only-event";
+/// Fault code of a gripper action without a configured topic.
+pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
+/// Diagnostic code when no robot answers at start-up.
+pub const NO_ROBOT: &str = "imp::ros2-no-robot";
+
+/// Which command mapping the bridge publishes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CommandKind {
+    /// ros2_control's forward effort controller, model joint order.
+    #[default]
+    Effort,
+    /// Baxter `JointCommand` per limb (`left_*` / `right_*` joints).
+    Baxter,
+}
+
+/// Everything about the ROS 2 connection except the joints (those come from the model).
+#[derive(Clone, Debug)]
+pub struct Ros2Settings {
+    /// DDS domain; `None` takes `ROS_DOMAIN_ID` (or 0).
+    pub domain_id: Option<u16>,
+    /// Bind DDS to 127.0.0.1 only.
+    pub loopback_only: bool,
+    pub state_topic: String,
+    pub commands: CommandKind,
+    /// Topic of the effort controller (used with [`CommandKind::Effort`]).
+    pub effort_topic: String,
+    /// Gripper command topics, indexed by arm (the script's arm order).
+    pub gripper_topics: Vec<String>,
+    pub watchdog: Duration,
+    /// States older than this are rejected; `None` disables the check.
+    pub max_state_age: Option<Duration>,
+    /// Damping of the bridge's latched hold, N·m·s/rad per joint (0: zero torque).
+    pub hold_damping: f64,
+    /// How long `bind` waits for the robot to appear and send its first state.
+    pub connect_timeout: Duration,
+    pub node_name: String,
+}
+
+impl Default for Ros2Settings {
+    fn default() -> Self {
+        Ros2Settings {
+            domain_id: None,
+            loopback_only: false,
+            state_topic: "/joint_states".into(),
+            commands: CommandKind::Effort,
+            effort_topic: "/effort_controller/commands".into(),
+            gripper_topics: Vec::new(),
+            watchdog: Duration::from_millis(20),
+            max_state_age: Some(Duration::from_millis(20)),
+            hold_damping: 5.0,
+            connect_timeout: Duration::from_secs(10),
+            node_name: "imp_bridge".into(),
+        }
+    }
+}
+
+impl Ros2Settings {
+    /// The bridge configuration for `joints` (model order) at `period`. `imp sim-serve` builds
+    /// its robot endpoint from the same function, so both sides agree on topics and order.
+    pub fn bridge_config(&self, joints: &[String], period: Duration) -> BridgeConfig {
+        let mut c = BridgeConfig::new(joints.to_vec());
+        c.domain_id = self.domain_id;
+        c.loopback_only = self.loopback_only;
+        c.node_name = self.node_name.clone();
+        c.state_topic = self.state_topic.clone();
+        c.commands = match self.commands {
+            CommandKind::Effort => CommandMapping::EffortController {
+                topic: self.effort_topic.clone(),
+                joint_order: joints.to_vec(),
+            },
+            CommandKind::Baxter => CommandMapping::baxter_from_joint_names(joints),
+        };
+        c.gripper_topics = self.gripper_topics.clone();
+        c.watchdog.timeout = self.watchdog;
+        c.max_state_age = self.max_state_age;
+        c.safe_mode = if self.hold_damping > 0.0 {
+            SafeMode::Damping(vec![self.hold_damping; joints.len()])
+        } else {
+            SafeMode::Zero
+        };
+        c.control_period = period;
+        c
+    }
+}
+
+fn code_of(d: &Diagnostic) -> &'static str {
+    match &d.code {
+        Cow::Borrowed(s) => s,
+        Cow::Owned(_) => "imp::ros2",
+    }
+}
+
+fn fault(d: Diagnostic) -> BackendFault {
+    let message = match &d.help {
+        Some(h) => format!("{} (help: {h})", d.message),
+        None => d.message.clone(),
+    };
+    BackendFault::new(code_of(&d), message)
+}
+
+/// A robot over ROS 2, driven by the tick loop.
+pub struct Ros2Backend {
+    settings: Ros2Settings,
+    bridge: Option<Bridge>,
+    /// Wall clock of tick 0.
+    origin: Instant,
+    /// Deadline of the next tick.
+    next_tick: Instant,
+    period: Duration,
+    /// Time of the current tick, s since tick 0.
+    now: f64,
+    zeros: Vec<f64>,
+}
+
+impl Ros2Backend {
+    /// Nothing joins DDS until [`Backend::bind`].
+    pub fn new(settings: Ros2Settings) -> Self {
+        let now = Instant::now();
+        Ros2Backend {
+            settings,
+            bridge: None,
+            origin: now,
+            next_tick: now,
+            period: Duration::from_millis(1),
+            now: 0.0,
+            zeros: Vec::new(),
+        }
+    }
+
+    pub fn bridge(&self) -> Option<&Bridge> {
+        self.bridge.as_ref()
+    }
+
+    /// All bridge counters as JSON (`null` before `bind`).
+    pub fn stats_json(&self) -> serde_json::Value {
+        self.bridge
+            .as_ref()
+            .map_or(serde_json::Value::Null, |b| b.stats().summary_json())
+    }
+
+    /// Leaves the robot with zero torque commanded (the latched hold if the watchdog tripped),
+    /// so a forward command controller does not keep applying the last controller torque.
+    pub fn finish(&mut self) -> Result<(), Diagnostic> {
+        if let Some(b) = self.bridge.as_mut() {
+            b.send_torque(&self.zeros)?;
+        }
+        Ok(())
+    }
+
+    fn bridge_mut(&mut self) -> Result<&mut Bridge, BackendFault> {
+        self.bridge
+            .as_mut()
+            .ok_or_else(|| BackendFault::new(DDS_SETUP, "the ROS 2 backend was used before bind"))
+    }
+}
+
+impl Backend for Ros2Backend {
+    fn name(&self) -> &'static str {
+        "ros2"
+    }
+
+    fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
+        let period = Duration::from_secs_f64(schedule.dt());
+        let config = self.settings.bridge_config(joints, period);
+        let mut bridge = Bridge::new(config)?;
+        let wait = self.settings.connect_timeout;
+        let topic = self.settings.state_topic.clone();
+        if !bridge.wait_for_peers(wait) {
+            return Err(Diagnostic::error(
+                NO_ROBOT,
+                format!(
+                    "no robot answered within {:.1} s: nobody publishes `{topic}` or reads the commands",
+                    wait.as_secs_f64()
+                ),
+            )
+            .with_help("start the robot (or `imp sim-serve`) on the same DDS domain (--domain / ROS_DOMAIN_ID) and with the same --commands mapping"));
+        }
+        if !bridge.wait_for_first_state(wait)? {
+            return Err(Diagnostic::error(
+                NO_ROBOT,
+                format!(
+                    "the robot was found but sent no fresh joint state on `{topic}` within {:.1} s",
+                    wait.as_secs_f64()
+                ),
+            )
+            .with_help("check the robot's clock (states older than the maximum age are rejected) and that it publishes at its rate"));
+        }
+        self.zeros = vec![0.0; joints.len()];
+        self.period = period;
+        self.origin = Instant::now();
+        self.next_tick = self.origin + period;
+        self.now = 0.0;
+        bridge.reset_watchdog();
+        self.bridge = Some(bridge);
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.now
+    }
+
+    fn read_state(&mut self, q: &mut [f64], qd: &mut [f64]) -> Result<(), BackendFault> {
+        let Some(bridge) = self.bridge.as_mut() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend was used before bind",
+            ));
+        };
+        let read = bridge.read_state().map_err(fault)?;
+        if read.watchdog_tripped() {
+            // Publish the latched hold at once: the loop stops on this fault and sends nothing more.
+            let _ = bridge.send_torque(&self.zeros);
+            let d = bridge.trip_diagnostic().unwrap_or_else(|| {
+                Diagnostic::error(
+                    WATCHDOG_TRIPPED,
+                    "the bridge's watchdog latched the safe state",
+                )
+            });
+            return Err(fault(d));
+        }
+        let Some(s) = bridge.state() else {
+            return Err(BackendFault::new(
+                WATCHDOG_TRIPPED,
+                "no joint state has arrived from the robot",
+            ));
+        };
+        if q.len() != s.q.len() || qd.len() != s.qd.len() {
+            return Err(BackendFault::new(
+                BAD_COMMAND,
+                format!(
+                    "the loop asks for {} joints but the bridge maps {}",
+                    q.len(),
+                    s.q.len()
+                ),
+            ));
+        }
+        q.copy_from_slice(&s.q);
+        qd.copy_from_slice(&s.qd);
+        Ok(())
+    }
+
+    fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
+        // No contact or cloth sensing on hardware; the runtime computes the model-based probes.
+        for (p, o) in schedule.probes.iter().zip(out.iter_mut()) {
+            if matches!(
+                p.kind,
+                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. }
+            ) {
+                *o = f64::NAN;
+            }
+        }
+    }
+
+    fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {
+        let arm_name = |a: usize| {
+            schedule
+                .arms
+                .get(a)
+                .map_or_else(|| format!("#{a}"), |x| x.name.clone())
+        };
+        match event {
+            Event::Grip { arm, close } => {
+                let name = arm_name(*arm);
+                let num = self.settings.gripper_topics.len();
+                if *arm >= num {
+                    return Err(BackendFault::new(
+                        NO_GRIPPER_TOPIC,
+                        format!(
+                            "the script grips with arm `{name}` but no gripper topic is configured for it ({num} given; help: pass --gripper-topic once per arm, in the script's arm order)"
+                        ),
+                    ));
+                }
+                // Position command: 0 closed, 1 open.
+                let position = if *close { 0.0 } else { 1.0 };
+                self.bridge_mut()?
+                    .send_gripper(*arm, position)
+                    .map(|_| ())
+                    .map_err(fault)
+            }
+            Event::Push { arm, .. } => Err(BackendFault::new(
+                SIM_ONLY_EVENT,
+                format!(
+                    "the script pushes arm `{}`, a disturbance only the simulator can apply (help: run it with `--backend sim`, or remove the push for the robot)",
+                    arm_name(*arm)
+                ),
+            )),
+            Event::Release { arm, .. } => Err(BackendFault::new(
+                SIM_ONLY_EVENT,
+                format!(
+                    "the script makes arm `{}` let go of an object, a disturbance only the simulator can apply (help: run it with `--backend sim`)",
+                    arm_name(*arm)
+                ),
+            )),
+            Event::RemoveObject { object } => Err(BackendFault::new(
+                SIM_ONLY_EVENT,
+                format!(
+                    "the script removes scene object `{}`, which only the simulator can do (help: run it with `--backend sim`)",
+                    schedule
+                        .objects
+                        .get(*object)
+                        .map_or("?", |o| o.name.node.as_str())
+                ),
+            )),
+        }
+    }
+
+    fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault> {
+        self.bridge_mut()?
+            .send_torque(tau)
+            .map(|_| ())
+            .map_err(fault)
+    }
+
+    fn advance(&mut self) -> Result<(), BackendFault> {
+        let deadline = self.next_tick;
+        let now = Instant::now();
+        if now > deadline {
+            // Late: count it and start the next period from now instead of bursting to catch up.
+            self.bridge_mut()?.record_overrun();
+            self.next_tick = now + self.period;
+        } else {
+            while Instant::now() < deadline {
+                std::thread::sleep(deadline - Instant::now());
+            }
+            self.next_tick = deadline + self.period;
+        }
+        self.now = self.origin.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn bridge_stats(&self) -> Option<SummaryBridgeStats> {
+        let s = self.bridge.as_ref()?.stats();
+        let ms = |d: Option<Duration>| d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e3);
+        Some(SummaryBridgeStats {
+            state_age_median_ms: ms(s.state_age.median()),
+            state_age_p99_ms: ms(s.state_age.p99()),
+            loop_overruns: s.num_loop_overruns,
+            watchdog_trips: s.num_watchdog_trips,
+        })
+    }
+}

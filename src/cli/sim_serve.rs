@@ -1,0 +1,290 @@
+//! `imp sim-serve`: the Rapier simulator served as a ROS 2 robot, publishing joint states at a fixed rate and applying the torque commands it receives, in real time.
+
+use super::run::Ros2Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `imp sim-serve`.
+#[derive(clap::Args, Debug)]
+pub struct SimServeArgs {
+    /// The robot's URDF file.
+    #[arg(long, conflicts_with = "robot")]
+    pub urdf: Option<PathBuf>,
+    /// A known robot, found through ROS_PACKAGE_PATH / AMENT_PREFIX_PATH.
+    #[arg(long, value_enum)]
+    pub robot: Option<RobotArg>,
+    /// States published (and simulator steps) per second.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    #[command(flatten)]
+    pub ros2: Ros2Args,
+    /// Start configuration, `JOINT=RAD`, repeatable (other joints start at 0, as with
+    /// `imp run --backend sim`).
+    #[arg(long = "initial-q", value_name = "JOINT=RAD")]
+    pub initial_q: Vec<String>,
+    /// Stop after this many seconds (default: until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Write counters (states published, commands applied, overruns) as JSON here on exit.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+}
+
+/// Robots `--robot` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RobotArg {
+    Baxter,
+}
+
+pub fn run(args: &SimServeArgs) -> ExitCode {
+    match serve(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(d) => {
+            super::script::print_diagnostics(&[d], 100);
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(not(all(feature = "sim", feature = "ros2")))]
+fn serve(_: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
+    Err(crate::diagnostics::Diagnostic::error(
+        "imp::backend-unavailable",
+        "`imp sim-serve` needs both the simulator and the ROS 2 bridge",
+    )
+    .with_help("rebuild with `--features sim,ros2`"))
+}
+
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn resolve_robot(args: &SimServeArgs) -> Result<PathBuf, crate::diagnostics::Diagnostic> {
+    use crate::diagnostics::Diagnostic;
+    use crate::model::resolve::PackagePath;
+    if let Some(p) = &args.urdf {
+        return Ok(p.clone());
+    }
+    let uris: &[&str] = match args.robot {
+        Some(RobotArg::Baxter) => &[
+            "package://baxter_description/urdf/baxter.urdf",
+            "package://hpp-baxter/urdf/baxter.urdf",
+        ],
+        None => {
+            return Err(
+                Diagnostic::error("imp::bad-option", "`imp sim-serve` needs a robot")
+                    .with_help("pass --urdf FILE or --robot baxter"),
+            );
+        }
+    };
+    let path = PackagePath::from_env();
+    let mut last = None;
+    for uri in uris {
+        match path.resolve(uri, None) {
+            Ok(p) => return Ok(p),
+            Err(e) => last = Some(e),
+        }
+    }
+    let help = last.map_or_else(String::new, |e| e.help());
+    Err(Diagnostic::error(
+        "imp::model-not-found",
+        format!("no Baxter URDF found (tried {})", uris.join(", ")),
+    )
+    .with_help(help))
+}
+
+/// Parses `JOINT=RAD` items into `q` (order of `joints`).
+#[cfg(all(feature = "sim", feature = "ros2"))]
+pub fn calc_initial_q(
+    items: &[String],
+    joints: &[String],
+    q: &mut [f64],
+) -> Result<(), crate::diagnostics::Diagnostic> {
+    use crate::diagnostics::Diagnostic;
+    for item in items {
+        let bad = |msg: String| {
+            Diagnostic::error("imp::bad-option", msg)
+                .with_help("write --initial-q JOINT=RAD, e.g. --initial-q left_e1=1.2")
+        };
+        let Some((name, value)) = item.split_once('=') else {
+            return Err(bad(format!("`{item}` is not JOINT=RAD")));
+        };
+        let Some(i) = joints.iter().position(|j| j == name.trim()) else {
+            return Err(bad(format!(
+                "`{}` is not a joint of the robot (it has {})",
+                name.trim(),
+                joints.join(", ")
+            )));
+        };
+        match value.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => q[i] = v,
+            _ => {
+                return Err(bad(format!(
+                    "`{}` is not a finite angle in rad",
+                    value.trim()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
+    use crate::backends::ros2::RobotEndpoint;
+    use crate::backends::ros2::msg::Time;
+    use crate::backends::sim::{SimConfig, SimWorld};
+    use crate::model::Model;
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::{Duration, Instant};
+    /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
+    /// simulation slips (time is dropped) rather than running a long burst on stale torques.
+    const MAX_CATCH_UP: u64 = 20;
+
+    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
+        return Err(super::run::bad_flag(
+            "--rate",
+            args.rate,
+            "between 1 and 10000 Hz",
+        ));
+    }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(super::run::bad_flag(
+            "--duration",
+            d,
+            "a positive number of seconds",
+        ));
+    }
+    let urdf = resolve_robot(args)?;
+    let model = Model::from_urdf_file(&urdf)?;
+    let joints: Vec<String> = model.dof_names().to_vec();
+    let n = joints.len();
+    let dt = 1.0 / args.rate;
+    let config = SimConfig {
+        dt,
+        ..SimConfig::default()
+    };
+    let mut world = SimWorld::load(&urdf, config).map_err(|e| e.to_diagnostic())?;
+    world
+        .set_joint_order(&joints)
+        .map_err(|e| e.to_diagnostic())?;
+    let mut q = vec![0.0; n];
+    let mut qd = vec![0.0; n];
+    calc_initial_q(&args.initial_q, &joints, &mut q)?;
+    world.set_state(&q, &qd).map_err(|e| e.to_diagnostic())?;
+
+    let mut settings = args.ros2.settings();
+    settings.node_name = "imp_sim_serve".into();
+    let period = Duration::from_secs_f64(dt);
+    let mut robot = RobotEndpoint::new(&settings.bridge_config(&joints, period))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let flag = stop.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    }
+    eprintln!(
+        "imp sim-serve: {} joints of {} on `{}` at {} Hz, commands {:?}; Ctrl-C stops",
+        n,
+        urdf.display(),
+        settings.state_topic,
+        args.rate,
+        args.ros2.commands
+    );
+    let mut tau = vec![0.0; n];
+    let mut num_steps: u64 = 0;
+    let mut num_states: u64 = 0;
+    let mut num_overruns: u64 = 0;
+    let mut num_slipped_steps: u64 = 0;
+    let mut num_bad_commands: u64 = 0;
+    let started = Instant::now();
+    let mut origin = started;
+    let mut fault = None;
+    while !stop.load(Ordering::Relaxed) {
+        if args
+            .duration
+            .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
+        {
+            break;
+        }
+        if let Err(d) = robot.take_commands() {
+            num_bad_commands += 1;
+            if num_bad_commands == 1 {
+                eprintln!(
+                    "warning: a torque command was rejected (the robot keeps the previous torque):"
+                );
+                super::script::print_diagnostics(&[d], 100);
+            }
+        }
+        tau.copy_from_slice(robot.torque());
+        if let Err(e) = world.set_torques(&tau) {
+            fault = Some(e.to_diagnostic());
+            break;
+        }
+        let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(num_steps + 1);
+        let mut k = due - num_steps;
+        if k > 1 {
+            num_overruns += 1;
+        }
+        if k > MAX_CATCH_UP {
+            let slip = k - MAX_CATCH_UP;
+            num_slipped_steps += slip;
+            origin += Duration::from_secs_f64(slip as f64 * dt);
+            k = MAX_CATCH_UP;
+        }
+        for _ in 0..k {
+            if let Err(e) = world.step() {
+                fault = Some(e.to_diagnostic());
+                break;
+            }
+        }
+        if fault.is_some() {
+            break;
+        }
+        num_steps += k;
+        if let Err(e) = world.read_state(&mut q, &mut qd) {
+            fault = Some(e.to_diagnostic());
+            break;
+        }
+        match robot.publish_state(Time::now(), &q, &qd, &tau) {
+            Ok(true) => num_states += 1,
+            Ok(false) => {}
+            Err(d) => {
+                fault = Some(d);
+                break;
+            }
+        }
+        let next = origin + Duration::from_secs_f64(num_steps as f64 * dt);
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        }
+    }
+    let stats = serde_json::json!({
+        "num_steps": num_steps,
+        "sim_time_s": world.time(),
+        "wall_time_s": started.elapsed().as_secs_f64(),
+        "num_states_published": num_states,
+        "num_state_would_block": robot.num_state_would_block(),
+        "num_commands": robot.num_commands(),
+        "num_bad_commands": num_bad_commands,
+        "num_overruns": num_overruns,
+        "num_slipped_steps": num_slipped_steps,
+    });
+    eprintln!("imp sim-serve: {stats}");
+    if let Some(path) = &args.stats {
+        std::fs::write(
+            path,
+            serde_json::to_string_pretty(&stats).unwrap_or_default(),
+        )
+        .map_err(|e| {
+            crate::diagnostics::Diagnostic::error(
+                "imp::report-io",
+                format!("cannot write `{}`: {e}", path.display()),
+            )
+        })?;
+    }
+    match fault {
+        Some(d) => Err(d),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,365 @@
+//! `imp run --backend ros2` end to end against `imp sim-serve`, over real DDS on loopback inside
+//! a network namespace: the step response matches `--backend sim`, and a SIGKILLed robot trips
+//! the watchdog with a clear message, a non-zero exit and an intact trace.
+#![cfg(all(feature = "sim", feature = "ros2"))]
+
+mod ros2_support;
+
+use ros2_support::{reexec_in_netns, wait_until};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const SCRIPT: &str = "tests/fixtures/ros2_step.imp";
+
+/// Watchdog and maximum state age of these runs. The bridge default (20 ms at 1 kHz) tripped
+/// spuriously on this shared 2-core machine at load ~10, where one process can be descheduled
+/// for tens of ms; 150 ms survives that and still lets the kill test bound the trip time.
+const WATCHDOG_MS: f64 = 150.0;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn imp() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    c.env("ROS_PACKAGE_PATH", root().join("../shared/robots"));
+    c.env_remove("AMENT_PREFIX_PATH");
+    c.env_remove("ROS_DOMAIN_ID");
+    c.current_dir(root());
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imp-ros2-e2e-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Starts `imp sim-serve` for Baxter on `domain` and waits for its ready line.
+fn start_sim_serve(domain: u16, dir: &Path) -> Child {
+    let log = dir.join("sim-serve.log");
+    let child = imp()
+        .args([
+            "sim-serve",
+            "--robot",
+            "baxter",
+            "--loopback-only",
+            "--domain",
+        ])
+        .arg(domain.to_string())
+        .arg("--stats")
+        .arg(dir.join("sim-serve.json"))
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).expect("log file"))
+        .spawn()
+        .expect("start imp sim-serve");
+    let ready = wait_until(Duration::from_secs(30), || {
+        std::fs::read_to_string(&log).is_ok_and(|s| s.contains("Ctrl-C stops"))
+    });
+    assert!(
+        ready,
+        "imp sim-serve did not come up: {}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    child
+}
+
+/// `imp run SCRIPT --backend ros2` on `domain`, as a child process.
+fn start_ros2_run(domain: u16, report: &Path, decimate: &str) -> Child {
+    imp()
+        .args([
+            "run",
+            SCRIPT,
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+        ])
+        .args(["--domain", &domain.to_string(), "--decimate", decimate])
+        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
+        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        .arg("--report")
+        .arg(report)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start imp run --backend ros2")
+}
+
+/// Waits for `child` at most `timeout` (killing it after), returning its output.
+fn wait_bounded(mut child: Child, timeout: Duration, what: &str) -> Output {
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().expect("wait").is_none() {
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output");
+            panic!(
+                "{what} did not finish within {timeout:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// Stops sim-serve with SIGINT (it then writes its counters) and returns them.
+fn stop_sim_serve(child: Child, dir: &Path) -> serde_json::Value {
+    let pid = child.id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status();
+    assert!(sent.is_ok_and(|s| s.success()), "cannot signal sim-serve");
+    let out = wait_bounded(child, Duration::from_secs(20), "imp sim-serve");
+    assert!(out.status.success(), "sim-serve failed: {:?}", out.status);
+    read_json(&dir.join("sim-serve.json"))
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
+/// trace.csv as (header, rows of numbers with the phase column dropped); panics on any row
+/// that does not parse or has the wrong width.
+fn read_trace(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("trace.csv");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("trace header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    assert_eq!(&header[..2], ["t", "phase"]);
+    let mut rows = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(
+            cells.len(),
+            header.len(),
+            "row {i} has the wrong width: {line}"
+        );
+        let row: Vec<f64> = cells
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != 1)
+            .map(|(k, c)| {
+                c.parse::<f64>()
+                    .unwrap_or_else(|_| panic!("row {i} column {k} is not a number: {c}"))
+            })
+            .collect();
+        rows.push(row);
+    }
+    let header = header
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| *k != 1)
+        .map(|(_, h)| h)
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// Linear interpolation of `(t, x)` samples (t increasing) at `t`.
+fn interp(samples: &[(f64, f64)], t: f64) -> f64 {
+    let i = samples.partition_point(|s| s.0 < t);
+    if i == 0 {
+        return samples[0].1;
+    }
+    if i >= samples.len() {
+        return samples[samples.len() - 1].1;
+    }
+    let ((t0, x0), (t1, x1)) = (samples[i - 1], samples[i]);
+    if t1 <= t0 {
+        x1
+    } else {
+        x0 + (x1 - x0) * (t - t0) / (t1 - t0)
+    }
+}
+
+#[test]
+fn issue_6_step_response_through_sim_serve_matches_sim() {
+    if reexec_in_netns(
+        "issue_6_step_response_through_sim_serve_matches_sim",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("step");
+    // The reference: the same script on the built-in simulator.
+    let sim_report = dir.join("sim");
+    let out = imp()
+        .args(["run", SCRIPT, "--quiet", "--decimate", "5", "--report"])
+        .arg(&sim_report)
+        .output()
+        .expect("imp run --backend sim");
+    assert!(
+        out.status.success(),
+        "sim run failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let serve = start_sim_serve(61, &dir);
+    let ros_report = dir.join("ros2");
+    let run = start_ros2_run(61, &ros_report, "5");
+    let out = wait_bounded(run, Duration::from_secs(120), "imp run --backend ros2");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let served = stop_sim_serve(serve, &dir);
+    println!("{stderr}\nsim-serve: {served}");
+    assert!(out.status.success(), "ros2 run failed: {stderr}");
+
+    let summary = read_json(&ros_report.join("summary.json"));
+    assert_eq!(summary["backend"], "ros2");
+    assert_eq!(summary["safety"]["safe_stop"], false, "{summary}");
+    let b = &summary["bridge"];
+    assert_eq!(b["watchdog_trips"], 0, "{summary}");
+    assert!(b["state_age_median_ms"].as_f64().is_some(), "{summary}");
+    // No message lost: every command the bridge published was applied by the robot, none was
+    // refused for a full send window, and every state that arrived was valid and fresh.
+    let bridge = read_json(&ros_report.join("bridge.json"));
+    let published = bridge["num_commands_published"].as_u64().expect("count");
+    assert!(published >= 2000, "{bridge}");
+    assert_eq!(
+        served["num_commands"].as_u64(),
+        Some(published),
+        "{bridge} {served}"
+    );
+    assert_eq!(served["num_bad_commands"], 0);
+    assert_eq!(bridge["num_publish_would_block"], 0, "{bridge}");
+    assert_eq!(bridge["num_states_stale"], 0, "{bridge}");
+    assert_eq!(bridge["num_states_invalid"], 0, "{bridge}");
+    assert!(
+        bridge["num_states_received"].as_u64().unwrap_or(0) >= 2000,
+        "{bridge}"
+    );
+    println!(
+        "README: state age median {} ms, p99 {} ms, loop overruns {} over {} ticks",
+        b["state_age_median_ms"], b["state_age_p99_ms"], b["loop_overruns"], summary["ticks"]
+    );
+
+    // The same step response. Both start at q = 0 at rest; the bridge adds 1-2 ms of loop
+    // latency (sim-serve applies the torque computed from the state it published a tick or
+    // two before), and on this loaded machine a process can stall for up to ~20 ms (sim-serve
+    // then catches up on the last torque). At the response's peak hand speed of ~0.14 m/s,
+    // 20 ms is 2.8 mm, so the traces must agree within 3 mm (6 % of the 5 cm step) everywhere
+    // and within 0.5 mm once settled (the last half second).
+    let (hs, rs) = read_trace(&sim_report.join("trace.csv"));
+    let (hr, rr) = read_trace(&ros_report.join("trace.csv"));
+    let (xs, xr) = (column(&hs, "left.x"), column(&hr, "left.x"));
+    let sim: Vec<(f64, f64)> = rs.iter().map(|r| (r[0], r[xs])).collect();
+    let ros: Vec<(f64, f64)> = rr.iter().map(|r| (r[0], r[xr])).collect();
+    let x_start = sim[0].1;
+    let (t_end, _) = sim[sim.len() - 1];
+    let peak_sim = sim.iter().map(|s| s.1).fold(f64::MIN, f64::max) - x_start;
+    assert!(
+        peak_sim > 0.02,
+        "the step did not move the hand: {peak_sim}"
+    );
+    let mut max_err: f64 = 0.0;
+    let mut max_settled: f64 = 0.0;
+    for &(t, x) in sim
+        .iter()
+        .filter(|s| s.0 <= t_end.min(ros[ros.len() - 1].0))
+    {
+        let e = (interp(&ros, t) - x).abs();
+        max_err = max_err.max(e);
+        if t >= t_end - 0.5 {
+            max_settled = max_settled.max(e);
+        }
+    }
+    println!("step response: max |x_ros2 - x_sim| {max_err:.5} m, settled {max_settled:.5} m");
+    assert!(max_err < 3e-3, "step responses differ by {max_err} m");
+    assert!(
+        max_settled < 5e-4,
+        "settled positions differ by {max_settled} m"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_6_killed_sim_serve_trips_the_watchdog() {
+    if reexec_in_netns(
+        "issue_6_killed_sim_serve_trips_the_watchdog",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("kill");
+    let mut serve = start_sim_serve(62, &dir);
+    let report = dir.join("ros2");
+    let run = start_ros2_run(62, &report, "1");
+    // Kill mid-step (0.8 s into the run, 0.3 s after the step, while the hand still moves).
+    let trace = report.join("trace.csv");
+    let moving = wait_until(Duration::from_secs(60), || {
+        std::fs::read_to_string(&trace).is_ok_and(|s| s.lines().count() > 800)
+    });
+    assert!(moving, "the ros2 run did not get going");
+    serve.kill().expect("SIGKILL sim-serve");
+    let _ = serve.wait();
+    let out = wait_bounded(run, Duration::from_secs(60), "imp run --backend ros2");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    println!("{stderr}");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "non-zero exit expected: {stderr}"
+    );
+    assert!(stderr.contains("error[imp::safe-stop]"), "{stderr}");
+    assert!(stderr.contains("no fresh joint state"), "{stderr}");
+    assert!(stderr.contains("imp::ros2-watchdog"), "{stderr}");
+
+    let summary = read_json(&report.join("summary.json"));
+    assert_eq!(summary["safety"]["safe_stop"], true);
+    assert_eq!(summary["bridge"]["watchdog_trips"], 1, "{summary}");
+    // The trip came within 2x the watchdog period of the last fresh state, i.e. of the kill
+    // (states arrived every millisecond until then). The bridge reports the silence it saw.
+    let reason = summary["safety"]["reason"].as_str().expect("reason");
+    let silence: f64 = reason
+        .split(" for ")
+        .nth(1)
+        .and_then(|s| s.split(" ms").next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no silence in: {reason}"));
+    assert!(
+        (WATCHDOG_MS..=2.0 * WATCHDOG_MS).contains(&silence),
+        "tripped after {silence} ms of silence (watchdog {WATCHDOG_MS} ms)"
+    );
+
+    // The trace up to the stop is intact: every row parses, time increases, and it ends within
+    // two watchdog periods (plus a 50 ms scheduling margin) of the last state that changed q.
+    let (h, rows) = read_trace(&trace);
+    assert!(rows.len() > 800, "{} rows", rows.len());
+    for w in rows.windows(2) {
+        assert!(
+            w[1][0] > w[0][0],
+            "time goes back: {} then {}",
+            w[0][0],
+            w[1][0]
+        );
+    }
+    let q_cols: Vec<usize> = (0..h.len()).filter(|&k| h[k].starts_with("q.")).collect();
+    let last_change = rows
+        .windows(2)
+        .rposition(|w| q_cols.iter().any(|&k| w[1][k] != w[0][k]))
+        .expect("q changed")
+        + 1;
+    let (t_change, t_last) = (rows[last_change][0], rows[rows.len() - 1][0]);
+    println!("last new state at t = {t_change:.3} s, last row at t = {t_last:.3} s");
+    assert!(
+        t_change > 0.7,
+        "the robot stopped before the kill: {t_change}"
+    );
+    assert!(
+        t_last - t_change <= 2.0 * WATCHDOG_MS / 1e3 + 0.05,
+        "the trace ran on for {} s after the last state",
+        t_last - t_change
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
