@@ -37,8 +37,9 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// Starts `imp sim-serve` for Baxter on `domain` and waits for its ready line.
-fn start_sim_serve(domain: u16, dir: &Path) -> Child {
+/// Starts `imp sim-serve` for Baxter on `domain` with `--commands commands` and waits for its
+/// ready line.
+fn start_sim_serve(domain: u16, dir: &Path, commands: &str) -> Child {
     let log = dir.join("sim-serve.log");
     let child = imp()
         .args([
@@ -49,6 +50,7 @@ fn start_sim_serve(domain: u16, dir: &Path) -> Child {
             "--domain",
         ])
         .arg(domain.to_string())
+        .args(["--commands", commands])
         .arg("--stats")
         .arg(dir.join("sim-serve.json"))
         .stdout(Stdio::null())
@@ -67,7 +69,7 @@ fn start_sim_serve(domain: u16, dir: &Path) -> Child {
 }
 
 /// `imp run SCRIPT --backend ros2` on `domain`, as a child process.
-fn start_ros2_run(domain: u16, report: &Path, decimate: &str) -> Child {
+fn start_ros2_run(domain: u16, report: &Path, decimate: &str, commands: &str) -> Child {
     imp()
         .args([
             "run",
@@ -78,6 +80,7 @@ fn start_ros2_run(domain: u16, report: &Path, decimate: &str) -> Child {
             "--loopback-only",
         ])
         .args(["--domain", &domain.to_string(), "--decimate", decimate])
+        .args(["--commands", commands])
         .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
         .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
         .arg("--report")
@@ -193,7 +196,23 @@ fn issue_6_step_response_through_sim_serve_matches_sim() {
     ) {
         return;
     }
-    let dir = tmp("step");
+    step_through_sim_serve(61, "effort");
+}
+
+#[test]
+fn issue_6_baxter_joint_commands_through_sim_serve() {
+    if reexec_in_netns(
+        "issue_6_baxter_joint_commands_through_sim_serve",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    step_through_sim_serve(63, "baxter");
+}
+
+/// Runs the step script on the simulator and through sim-serve with `commands`, and compares.
+fn step_through_sim_serve(domain: u16, commands: &str) {
+    let dir = tmp(&format!("step-{commands}"));
     // The reference: the same script on the built-in simulator.
     let sim_report = dir.join("sim");
     let out = imp()
@@ -206,9 +225,9 @@ fn issue_6_step_response_through_sim_serve_matches_sim() {
         "sim run failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let serve = start_sim_serve(61, &dir);
+    let serve = start_sim_serve(domain, &dir, commands);
     let ros_report = dir.join("ros2");
-    let run = start_ros2_run(61, &ros_report, "5");
+    let run = start_ros2_run(domain, &ros_report, "5", commands);
     let out = wait_bounded(run, Duration::from_secs(120), "imp run --backend ros2");
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     let served = stop_sim_serve(serve, &dir);
@@ -292,9 +311,9 @@ fn issue_6_killed_sim_serve_trips_the_watchdog() {
         return;
     }
     let dir = tmp("kill");
-    let mut serve = start_sim_serve(62, &dir);
+    let mut serve = start_sim_serve(62, &dir, "effort");
     let report = dir.join("ros2");
-    let run = start_ros2_run(62, &report, "1");
+    let run = start_ros2_run(62, &report, "1", "effort");
     // Kill mid-step (0.8 s into the run, 0.3 s after the step, while the hand still moves).
     let trace = report.join("trace.csv");
     let moving = wait_until(Duration::from_secs(60), || {
@@ -362,4 +381,69 @@ fn issue_6_killed_sim_serve_trips_the_watchdog() {
         t_last - t_change
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_6_no_robot_is_a_clear_error() {
+    if reexec_in_netns(
+        "issue_6_no_robot_is_a_clear_error",
+        Duration::from_secs(120),
+    ) {
+        return;
+    }
+    let out = imp()
+        .args([
+            "run",
+            SCRIPT,
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+        ])
+        .args(["--domain", "64", "--connect-timeout", "1"])
+        .output()
+        .expect("imp run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::ros2-no-robot"), "{stderr}");
+    assert!(
+        stderr.contains("imp sim-serve"),
+        "the help names the fix: {stderr}"
+    );
+}
+
+#[test]
+fn issue_6_bad_flags_are_clear_errors() {
+    let out = imp()
+        .args([
+            "run",
+            SCRIPT,
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--watchdog-ms",
+            "0",
+        ])
+        .output()
+        .expect("imp run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--watchdog-ms is 0"), "{stderr}");
+    let out = imp().args(["sim-serve"]).output().expect("imp sim-serve");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--robot baxter"), "{stderr}");
+    let out = imp()
+        .args(["sim-serve", "--robot", "baxter", "--initial-q", "left_e9=1"])
+        .output()
+        .expect("imp sim-serve");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("`left_e9` is not a joint"), "{stderr}");
+    let out = imp()
+        .args(["sim-serve", "--robot", "baxter", "--rate", "0"])
+        .output()
+        .expect("imp sim-serve");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rate is 0"));
 }

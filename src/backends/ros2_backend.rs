@@ -14,6 +14,8 @@ use std::time::{Duration, Instant};
 pub const SIM_ONLY_EVENT: &str = "imp::ros2-sim-only-event";
 /// Fault code of a gripper action without a configured topic.
 pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
+/// How long [`Ros2Backend::finish`] keeps DDS up after the last command.
+pub const FINISH_LINGER: Duration = Duration::from_millis(200);
 /// Diagnostic code when no robot answers at start-up.
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
 
@@ -157,6 +159,10 @@ impl Ros2Backend {
     pub fn finish(&mut self) -> Result<(), Diagnostic> {
         if let Some(b) = self.bridge.as_mut() {
             b.send_torque(&self.zeros)?;
+            // ros2-client exposes no wait for acknowledgements: give the reliable writers a
+            // moment to deliver this last command before the participant goes away (the e2e
+            // test lost the final Baxter command without it).
+            std::thread::sleep(FINISH_LINGER);
         }
         Ok(())
     }
@@ -351,5 +357,72 @@ impl Backend for Ros2Backend {
             loop_overruns: s.num_loop_overruns,
             watchdog_trips: s.num_watchdog_trips,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn bridge_config_maps_flags_onto_both_command_mappings() {
+        let joints = names(&["head_pan", "right_s0", "left_s0", "left_e1"]);
+        let mut s = Ros2Settings {
+            domain_id: Some(7),
+            loopback_only: true,
+            watchdog: Duration::from_millis(150),
+            max_state_age: None,
+            ..Ros2Settings::default()
+        };
+        let c = s.bridge_config(&joints, Duration::from_millis(2));
+        assert!(c.validate().is_ok());
+        assert_eq!(c.domain_id, Some(7));
+        assert!(c.loopback_only);
+        assert_eq!(c.watchdog.timeout, Duration::from_millis(150));
+        assert_eq!(c.max_state_age, None);
+        assert_eq!(c.control_period, Duration::from_millis(2));
+        assert_eq!(c.safe_mode, SafeMode::Damping(vec![5.0; 4]));
+        assert!(matches!(
+            &c.commands,
+            CommandMapping::EffortController { topic, joint_order }
+                if topic == "/effort_controller/commands" && *joint_order == joints
+        ));
+        s.commands = CommandKind::Baxter;
+        s.hold_damping = 0.0;
+        let c = s.bridge_config(&joints, Duration::from_millis(1));
+        assert_eq!(c.safe_mode, SafeMode::Zero);
+        let CommandMapping::Baxter { limbs } = &c.commands else {
+            panic!("not Baxter: {:?}", c.commands);
+        };
+        // head_pan gets no command; each limb carries its joints by name.
+        assert_eq!(limbs.len(), 2);
+        assert_eq!(limbs[0].joints, names(&["left_s0", "left_e1"]));
+        assert_eq!(limbs[1].joints, names(&["right_s0"]));
+    }
+
+    #[test]
+    fn faults_keep_the_code_and_the_help() {
+        let d = Diagnostic::error(WATCHDOG_TRIPPED, "silence").with_help("check the robot");
+        let f = fault(d);
+        assert_eq!(f.code, WATCHDOG_TRIPPED);
+        assert_eq!(f.message, "silence (help: check the robot)");
+    }
+
+    #[test]
+    fn unbound_backend_faults_instead_of_panicking() {
+        let mut b = Ros2Backend::new(Ros2Settings::default());
+        let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);
+        assert_eq!(
+            b.read_state(&mut q, &mut qd).map_err(|f| f.code),
+            Err(DDS_SETUP)
+        );
+        assert!(b.write_torques(&[0.0; 2]).is_err());
+        assert!(b.bridge_stats().is_none());
+        assert!(b.stats_json().is_null());
+        assert!(b.finish().is_ok());
     }
 }

@@ -239,7 +239,15 @@ fn run_ros2(
     settings.watchdog = ms("--watchdog-ms", args.watchdog_ms, false)?;
     let age = ms("--max-state-age-ms", args.max_state_age_ms, true)?;
     settings.max_state_age = (!age.is_zero()).then_some(age);
-    settings.connect_timeout = ms("--connect-timeout", args.connect_timeout * 1e3, false)?;
+    let wait = args.connect_timeout;
+    if !(wait.is_finite() && wait > 0.0 && wait < 3.6e3) {
+        return Err(bad_flag(
+            "--connect-timeout",
+            wait,
+            "a positive number of seconds",
+        ));
+    }
+    settings.connect_timeout = Duration::from_secs_f64(wait);
     settings.gripper_topics = args.gripper_topic.clone();
     settings.hold_damping = opts.hold_damping;
     let mut backend = Ros2Backend::new(settings);
