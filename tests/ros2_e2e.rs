@@ -447,3 +447,61 @@ fn issue_6_bad_flags_are_clear_errors() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--rate is 0"));
 }
+
+/// Plays a robot in this process that publishes `names` (Baxter's joints plus any extra) at
+/// 1 kHz while `imp run` drives it; after 500 commands the first position becomes `last_q0`.
+fn run_against_bad_states(domain: u16, extra: Option<&str>, last_q0: f64) -> String {
+    use imp::backends::ros2::msg::Time;
+    use imp::backends::ros2::{BridgeConfig, RobotEndpoint};
+    let urdf = root().join("../shared/robots/baxter_description/urdf/baxter.urdf");
+    let model = imp::model::Model::from_urdf_file(&urdf).expect("Baxter model");
+    let mut names: Vec<String> = model.dof_names().to_vec();
+    names.extend(extra.map(str::to_string));
+    let mut cfg = BridgeConfig::new(names.clone());
+    cfg.domain_id = Some(domain);
+    cfg.loopback_only = true;
+    cfg.node_name = "bad_robot".into();
+    let mut robot = RobotEndpoint::new(&cfg).expect("robot endpoint");
+    let dir = tmp(&format!("bad-{domain}"));
+    let mut run = start_ros2_run(domain, &dir.join("ros2"), "10", "effort");
+    let n = names.len();
+    let (mut q, qd) = (vec![0.0; n], vec![0.0; n]);
+    let start = Instant::now();
+    let mut k: u64 = 0;
+    while run.try_wait().expect("wait").is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "imp run did not stop"
+        );
+        // Good states until the bridge has sent 0.5 s of commands, then bad ones (every one,
+        // so that a burst cannot supersede the bad state with a good one).
+        let _ = robot.take_commands();
+        if robot.num_commands() >= 500 {
+            q[0] = last_q0;
+        }
+        let _ = robot.publish_state(Time::now(), &q, &qd, &[]);
+        k += 1;
+        ros2_support::sleep_until(start + Duration::from_millis(k));
+    }
+    let out = run.wait_with_output().expect("output");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+    stderr
+}
+
+#[test]
+fn issue_6_nan_or_unknown_joint_in_a_state_is_a_clear_error() {
+    if reexec_in_netns(
+        "issue_6_nan_or_unknown_joint_in_a_state_is_a_clear_error",
+        Duration::from_secs(180),
+    ) {
+        return;
+    }
+    let stderr = run_against_bad_states(65, None, f64::NAN);
+    assert!(stderr.contains("imp::ros2-bad-joint-state"), "{stderr}");
+    assert!(stderr.contains("is NaN"), "{stderr}");
+    assert!(stderr.contains("error[imp::safe-stop]"), "{stderr}");
+    let stderr = run_against_bad_states(66, Some("bogus_joint"), 0.0);
+    assert!(stderr.contains("unknown joint `bogus_joint`"), "{stderr}");
+}
