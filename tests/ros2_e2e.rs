@@ -37,20 +37,15 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// Starts `imp sim-serve` for Baxter on `domain` with `--commands commands` and waits for its
-/// ready line.
-fn start_sim_serve(domain: u16, dir: &Path, commands: &str) -> Child {
+/// Starts `imp sim-serve` on `domain` with `--commands commands` and `robot` (e.g. `--robot
+/// baxter`) and waits for its ready line.
+fn start_sim_serve(domain: u16, dir: &Path, commands: &str, robot: &[&str]) -> Child {
     let log = dir.join("sim-serve.log");
     let child = imp()
-        .args([
-            "sim-serve",
-            "--robot",
-            "baxter",
-            "--loopback-only",
-            "--domain",
-        ])
+        .args(["sim-serve", "--loopback-only", "--domain"])
         .arg(domain.to_string())
         .args(["--commands", commands])
+        .args(robot)
         .arg("--stats")
         .arg(dir.join("sim-serve.json"))
         .stdout(Stdio::null())
@@ -196,7 +191,7 @@ fn issue_6_step_response_through_sim_serve_matches_sim() {
     ) {
         return;
     }
-    step_through_sim_serve(61, "effort");
+    step_through_sim_serve(61, "effort", &["--robot", "baxter"]);
 }
 
 #[test]
@@ -207,11 +202,12 @@ fn issue_6_baxter_joint_commands_through_sim_serve() {
     ) {
         return;
     }
-    step_through_sim_serve(63, "baxter");
+    // sim-serve takes the robot (and scene) from the script here.
+    step_through_sim_serve(63, "baxter", &["--scene", SCRIPT]);
 }
 
 /// Runs the step script on the simulator and through sim-serve with `commands`, and compares.
-fn step_through_sim_serve(domain: u16, commands: &str) {
+fn step_through_sim_serve(domain: u16, commands: &str, robot: &[&str]) {
     let dir = tmp(&format!("step-{commands}"));
     // The reference: the same script on the built-in simulator.
     let sim_report = dir.join("sim");
@@ -225,7 +221,7 @@ fn step_through_sim_serve(domain: u16, commands: &str) {
         "sim run failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let serve = start_sim_serve(domain, &dir, commands);
+    let serve = start_sim_serve(domain, &dir, commands, robot);
     let ros_report = dir.join("ros2");
     let run = start_ros2_run(domain, &ros_report, "5", commands);
     let out = wait_bounded(run, Duration::from_secs(120), "imp run --backend ros2");
@@ -311,7 +307,7 @@ fn issue_6_killed_sim_serve_trips_the_watchdog() {
         return;
     }
     let dir = tmp("kill");
-    let mut serve = start_sim_serve(62, &dir, "effort");
+    let mut serve = start_sim_serve(62, &dir, "effort", &["--robot", "baxter"]);
     let report = dir.join("ros2");
     let run = start_ros2_run(62, &report, "1", "effort");
     // Kill mid-step (0.8 s into the run, 0.3 s after the step, while the hand still moves).

@@ -13,6 +13,10 @@ pub struct SimServeArgs {
     /// A known robot, found through ROS_PACKAGE_PATH / AMENT_PREFIX_PATH.
     #[arg(long, value_enum)]
     pub robot: Option<RobotArg>,
+    /// Serve this script's robot (or --urdf) with its scene objects (tables, shoe, cloth, bar).
+    /// Grippers and scripted disturbances are not served.
+    #[arg(long, conflicts_with = "robot")]
+    pub scene: Option<PathBuf>,
     /// States published (and simulator steps) per second.
     #[arg(long, default_value_t = 1000.0)]
     pub rate: f64,
@@ -130,8 +134,10 @@ pub fn calc_initial_q(
 fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     use crate::backends::ros2::RobotEndpoint;
     use crate::backends::ros2::msg::Time;
-    use crate::backends::sim::{SimConfig, SimWorld};
+    use crate::backends::sim::SimConfig;
+    use crate::backends::sim_backend::SimBackend;
     use crate::model::Model;
+    use crate::runtime::backend::Backend;
     use std::sync::Arc;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::time::{Duration, Instant};
@@ -155,8 +161,29 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             "a positive number of seconds",
         ));
     }
-    let urdf = resolve_robot(args)?;
-    let model = Model::from_urdf_file(&urdf)?;
+    // With a scene the script's robot (or --urdf) and its scene objects are served.
+    let scene = match &args.scene {
+        Some(path) => Some(
+            super::script::load(path, args.urdf.clone(), 100).map_err(|_| {
+                crate::diagnostics::Diagnostic::error(
+                    "imp::bad-scene",
+                    format!(
+                        "the scene script `{}` did not load (see above)",
+                        path.display()
+                    ),
+                )
+            })?,
+        ),
+        None => None,
+    };
+    let (urdf, model) = match scene {
+        Some(ref l) => (l.urdf_path.clone(), l.model.clone()),
+        None => {
+            let urdf = resolve_robot(args)?;
+            let model = Model::from_urdf_file(&urdf)?;
+            (urdf, model)
+        }
+    };
     let joints: Vec<String> = model.dof_names().to_vec();
     let n = joints.len();
     let dt = 1.0 / args.rate;
@@ -164,14 +191,20 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         dt,
         ..SimConfig::default()
     };
-    let mut world = SimWorld::load(&urdf, config).map_err(|e| e.to_diagnostic())?;
-    world
-        .set_joint_order(&joints)
-        .map_err(|e| e.to_diagnostic())?;
     let mut q = vec![0.0; n];
     let mut qd = vec![0.0; n];
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
-    world.set_state(&q, &qd).map_err(|e| e.to_diagnostic())?;
+    let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
+    match &scene {
+        // Sets the joint order and start state, then builds the scene around the robot.
+        Some(l) => sim.bind(&joints, &l.schedule)?,
+        None => {
+            let w = sim.world_mut();
+            w.set_joint_order(&joints).map_err(|e| e.to_diagnostic())?;
+            w.set_state(&q, &qd).map_err(|e| e.to_diagnostic())?;
+        }
+    }
+    let world = sim.world_mut();
 
     let mut settings = args.ros2.settings();
     settings.node_name = "imp_sim_serve".into();
