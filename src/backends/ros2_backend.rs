@@ -335,9 +335,12 @@ impl Backend for Ros2Backend {
         let deadline = self.next_tick;
         let now = Instant::now();
         if now > deadline {
-            // Late: count it and start the next period from now instead of bursting to catch up.
+            // Late: count it and go on at the next tick of the fixed grid (no burst of ticks
+            // to catch up, no drift of the grid).
             self.bridge_mut()?.record_overrun();
-            self.next_tick = now + self.period;
+            let late = (now - deadline).as_secs_f64();
+            let skipped = (late / self.period.as_secs_f64()).floor() + 1.0;
+            self.next_tick = deadline + self.period.mul_f64(skipped);
         } else {
             while Instant::now() < deadline {
                 std::thread::sleep(deadline - Instant::now());
