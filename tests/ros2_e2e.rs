@@ -501,3 +501,76 @@ fn issue_6_nan_or_unknown_joint_in_a_state_is_a_clear_error() {
     let stderr = run_against_bad_states(66, Some("bogus_joint"), 0.0);
     assert!(stderr.contains("unknown joint `bogus_joint`"), "{stderr}");
 }
+
+#[test]
+fn issue_6_grip_actions_go_to_the_gripper_topic() {
+    use imp::backends::ros2::bridge::{create_context, create_node, create_subscription};
+    use imp::backends::ros2::msg::Float64MultiArray;
+    if reexec_in_netns(
+        "issue_6_grip_actions_go_to_the_gripper_topic",
+        Duration::from_secs(180),
+    ) {
+        return;
+    }
+    const GRIP: &str = "tests/fixtures/ros2_grip.imp";
+    const TOPIC: &str = "/robot/end_effector/left_gripper/command";
+    let dir = tmp("grip");
+    let context = create_context(67, true).expect("DDS");
+    let mut node = create_node(&context, "gripper_listener").expect("node");
+    let sub = create_subscription::<Float64MultiArray>(&mut node, TOPIC, 10).expect("sub");
+    let serve = start_sim_serve(67, &dir, "effort", &["--robot", "baxter"]);
+    let grip_run = |extra: &[&str]| {
+        let mut c = imp();
+        c.args([
+            "run",
+            GRIP,
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+        ])
+        .args(["--domain", "67"])
+        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
+        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        .args(extra);
+        c
+    };
+    // Without a gripper topic the first grip stops the run with a clear message.
+    let out = grip_run(&[]).output().expect("imp run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::ros2-no-gripper-topic"), "{stderr}");
+    assert!(stderr.contains("--gripper-topic"), "{stderr}");
+    // With one, close (0) then open (1) arrive on it.
+    let mut run = grip_run(&["--gripper-topic", TOPIC])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("imp run");
+    // Taken while the run goes on: rustdds drops a reader's unread samples once their writer
+    // has left (the bridge's participant ends with `imp run`).
+    let mut got: Vec<Vec<f64>> = Vec::new();
+    let drain = |got: &mut Vec<Vec<f64>>| loop {
+        match sub.take() {
+            Ok(Some((m, _))) => got.push(m.data),
+            Ok(None) => break,
+            Err(e) => panic!("cannot decode a gripper command: {e}"),
+        }
+    };
+    let t0 = Instant::now();
+    while run.try_wait().expect("wait").is_none() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "imp run did not finish"
+        );
+        drain(&mut got);
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    let out = run.wait_with_output().expect("output");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    drain(&mut got);
+    stop_sim_serve(serve, &dir);
+    assert_eq!(got, [vec![0.0], vec![1.0]], "gripper commands");
+    std::fs::remove_dir_all(&dir).ok();
+}
