@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod run;
 pub mod script;
+pub mod sim_serve;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +31,8 @@ pub enum Command {
     Compile(compile::CompileArgs),
     /// Run a script on the simulator or a robot.
     Run(run::RunArgs),
+    /// Serve the Rapier simulator as a ROS 2 robot (joint states out, torque commands in).
+    SimServe(sim_serve::SimServeArgs),
 }
 
 /// Writes `text` and a newline to stdout. A closed pipe (`imp compile x.imp | head`) is not an
@@ -55,5 +58,6 @@ pub fn main() -> ExitCode {
         Command::Check(a) => check::run(&a),
         Command::Compile(a) => compile::run(&a),
         Command::Run(a) => run::run(&a),
+        Command::SimServe(a) => sim_serve::run(&a),
     }
 }
