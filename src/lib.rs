@@ -11,6 +11,7 @@ pub mod cli;
 pub mod compile;
 pub mod control;
 pub mod diagnostics;
+pub mod experiments;
 pub mod model;
 pub mod runtime;
 pub mod span;

@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod run;
 pub mod script;
+pub mod sysid;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +31,8 @@ pub enum Command {
     Compile(compile::CompileArgs),
     /// Run a script on the simulator or a robot.
     Run(run::RunArgs),
+    /// Identify endpoint stiffness, damping and inertia on the simulator (thesis Ch. 4).
+    Sysid(sysid::SysidArgs),
 }
 
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
@@ -47,5 +50,6 @@ pub fn main() -> ExitCode {
         Command::Check(a) => check::run(&a),
         Command::Compile(a) => compile::run(&a),
         Command::Run(a) => run::run(&a),
+        Command::Sysid(a) => sysid::run(&a),
     }
 }

@@ -603,8 +603,9 @@ impl SimWorld {
                 continue;
             }
             if let Some(rb) = self.world.bodies.get_mut(p.body) {
-                let point = pose_to_na(rb.position()) * p.offset.translation.vector;
-                rb.add_force_at_point(vec_from_na(&p.force), vec_from_na(&point.xyz()), true);
+                // The frame origin in the world (an isometry times a point, not a vector).
+                let point = pose_to_na(rb.position()) * p.offset * Point3::origin();
+                rb.add_force_at_point(vec_from_na(&p.force), vec_from_na(&point.coords), true);
             }
             p.remaining -= dt;
         }
