@@ -33,6 +33,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Identify endpoint stiffness, damping and inertia on the simulator (thesis Ch. 4).
     Sysid(sysid::SysidArgs),
+    /// Regenerate docs/reproduction.md: simulated Tables 4.3-4.5 beside the thesis's, and the singularity task.
+    Reproduce(sysid::ReproduceArgs),
 }
 
 /// Parses the command line and runs the subcommand. Exit codes: 0 ok, 1 errors found, 2 bad usage or unreadable input.
@@ -51,5 +53,6 @@ pub fn main() -> ExitCode {
         Command::Compile(a) => compile::run(&a),
         Command::Run(a) => run::run(&a),
         Command::Sysid(a) => sysid::run(&a),
+        Command::Reproduce(a) => sysid::run_reproduce(&a),
     }
 }

@@ -55,3 +55,45 @@ pub fn run(args: &SysidArgs) -> ExitCode {
         }
     }
 }
+
+/// Arguments of `imp reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct ReproduceArgs {
+    /// Folder for reproduction.md; plots and raw data go into its `reproduction/` subfolder.
+    #[arg(long, default_value = "docs")]
+    pub docs: PathBuf,
+    /// The singularity script.
+    #[arg(long, default_value = "tasks/singularity.imp")]
+    pub singularity: PathBuf,
+    /// Use this URDF file instead of the scripts' candidates.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+}
+
+#[cfg(feature = "sim")]
+pub fn run_reproduce(args: &ReproduceArgs) -> ExitCode {
+    use crate::experiments::report::{ReproductionOptions, write_reproduction};
+    let opts = ReproductionOptions {
+        docs_dir: args.docs.clone(),
+        singularity_script: args.singularity.clone(),
+        urdf: args.urdf.clone(),
+    };
+    match write_reproduction(&opts) {
+        Ok(path) => {
+            eprintln!("  wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(d) => {
+            script::print_diagnostics(&[d], 100);
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(not(feature = "sim"))]
+pub fn run_reproduce(_: &ReproduceArgs) -> ExitCode {
+    eprintln!(
+        "error[imp::backend-unavailable]: this `imp` was built without the simulator\n  help: rebuild with `--features sim`"
+    );
+    ExitCode::from(2)
+}

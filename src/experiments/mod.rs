@@ -3,5 +3,7 @@
 
 pub mod fit;
 pub mod plots;
+pub mod report;
+pub mod singularity;
 pub mod sysid;
 pub mod thesis;

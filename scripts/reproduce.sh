@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Regenerates docs/reproduction.md and its plots: the Ch. 6 nullspace figures (examples), then
+# `imp reproduce` (simulated system identification, Tables 4.3-4.5, and the singularity task).
+# Run from anywhere: bash scripts/reproduce.sh
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+source scripts/env.sh
+out=docs/reproduction
+mkdir -p "$out/nullspace"
+cargo build --release --bin imp --example nullspace_4link --example nullspace_3link
+target/release/examples/nullspace_4link "$out/nullspace"
+target/release/examples/nullspace_3link "$out/nullspace"
+target/release/imp reproduce --docs docs

@@ -1,0 +1,137 @@
+//! Manipulation into a singularity (thesis Ch. 5.1): runs `tasks/singularity.imp` and reads
+//! from its trace how far each arm got, how ill-conditioned its Jacobian became, and how far
+//! the joints ended from where they started.
+
+use crate::cli::script;
+use crate::diagnostics::Diagnostic;
+use crate::runtime::run::{RunOptions, run as run_loop};
+use crate::runtime::trace::Trace;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What one leg (single arm or closed chain) of the task did.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LegResult {
+    pub name: String,
+    /// Largest x reached by each arm's hand, and its reference at the turn, m.
+    pub max_x: [f64; 2],
+    pub max_x0: [f64; 2],
+    /// Peak Jacobian condition number of each arm during the leg.
+    pub peak_cond: [f64; 2],
+    /// Largest |q_end − q_start| over each arm's joints, rad.
+    pub joint_error: [f64; 2],
+}
+
+/// Both legs and the run's saturation count.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SingularityResult {
+    pub single: LegResult,
+    pub chain: LegResult,
+    pub saturation_events: u64,
+    pub safe_stop: bool,
+    /// Final joint angles of both arms, for determinism checks.
+    pub final_q: Vec<f64>,
+}
+
+fn err(m: impl Into<String>) -> Diagnostic {
+    Diagnostic::error("imp::singularity", m)
+}
+
+/// Index of the last row of `phase`.
+fn last_row(trace: &Trace, phase: &str) -> Result<usize, Diagnostic> {
+    trace
+        .phase
+        .iter()
+        .rposition(|p| p == phase)
+        .ok_or_else(|| err(format!("the trace has no phase `{phase}`")))
+}
+
+fn col<'a>(trace: &'a Trace, name: &str) -> Result<&'a [f64], Diagnostic> {
+    trace
+        .column(name)
+        .ok_or_else(|| err(format!("the trace has no column `{name}`")))
+}
+
+/// Reads one leg: rows after the end of `start` up to the end of `end`.
+fn calc_leg(trace: &Trace, name: &str, start: &str, end: &str) -> Result<LegResult, Diagnostic> {
+    let (a, b) = (last_row(trace, start)?, last_row(trace, end)?);
+    let mut leg = LegResult {
+        name: name.to_string(),
+        max_x: [0.0; 2],
+        max_x0: [0.0; 2],
+        peak_cond: [0.0; 2],
+        joint_error: [0.0; 2],
+    };
+    for (i, arm) in ["left", "right"].iter().enumerate() {
+        let fold = |v: &[f64]| {
+            v[a..=b]
+                .iter()
+                .cloned()
+                .filter(|x| x.is_finite())
+                .fold(f64::MIN, f64::max)
+        };
+        leg.max_x[i] = fold(col(trace, &format!("{arm}.x"))?);
+        leg.max_x0[i] = fold(col(trace, &format!("{arm}.x0.x"))?);
+        leg.peak_cond[i] = fold(col(trace, &format!("{arm}.cond"))?);
+        let joints: Vec<&String> = trace
+            .columns
+            .iter()
+            .filter(|c| c.starts_with(&format!("q.{arm}_")))
+            .collect();
+        if joints.is_empty() {
+            return Err(err(format!("no joint columns for arm `{arm}`")));
+        }
+        for j in joints {
+            let q = col(trace, j)?;
+            leg.joint_error[i] = leg.joint_error[i].max((q[b] - q[a]).abs());
+        }
+    }
+    Ok(leg)
+}
+
+/// Runs the singularity script at `script_path`, writing its report into `report_dir`.
+#[cfg(feature = "sim")]
+pub fn run_singularity(
+    script_path: &Path,
+    report_dir: &Path,
+    urdf: Option<PathBuf>,
+) -> Result<SingularityResult, Diagnostic> {
+    use crate::backends::sim::SimConfig;
+    use crate::backends::sim_backend::SimBackend;
+    let loaded = script::load(script_path, urdf, 100).map_err(|_| {
+        err(format!(
+            "{} did not compile (see above)",
+            script_path.display()
+        ))
+    })?;
+    let config = SimConfig {
+        dt: loaded.schedule.dt(),
+        ..SimConfig::default()
+    };
+    let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
+    let opts = RunOptions {
+        report_dir: Some(report_dir.to_path_buf()),
+        decimate: 10,
+        ..RunOptions::default()
+    };
+    let summary = run_loop(&loaded.schedule, &loaded.model, &mut backend, &opts)?;
+    let trace = Trace::read(&report_dir.join("trace.csv"))
+        .map_err(|e| err(format!("cannot read the trace back: {e}")))?;
+    let single = calc_leg(&trace, "single arm", "start_pose", "settle")?;
+    let chain = calc_leg(&trace, "closed chain", "bolt", "chain_settle")?;
+    let last = trace.t.len().saturating_sub(1);
+    let final_q = trace
+        .columns
+        .iter()
+        .zip(&trace.values)
+        .filter(|(c, _)| c.starts_with("q."))
+        .map(|(_, v)| v[last])
+        .collect();
+    Ok(SingularityResult {
+        single,
+        chain,
+        saturation_events: summary.safety.saturation_events,
+        safe_stop: summary.safety.safe_stop,
+        final_q,
+    })
+}
