@@ -29,6 +29,9 @@ pub struct HardwareRow {
     pub left: f64,
     pub right: f64,
     pub linkage: f64,
+    /// The errors the thesis prints, percent: left, right, linkage against the expected value,
+    /// linkage against the measured sum (absent in Table 4.3).
+    pub errors: [Option<f64>; 4],
 }
 
 /// Table 4.3 (expected k_x 504.0 / 404.0 / 304.0 N/m): fitted static stiffness, N/m.
@@ -38,18 +41,21 @@ pub const TABLE_4_3: [HardwareRow; 3] = [
         left: 509.4,
         right: 509.0,
         linkage: 996.6,
+        errors: [Some(1.1), Some(0.9), Some(1.1), None],
     },
     HardwareRow {
         nominal: 400.0,
         left: 404.6,
         right: 405.1,
         linkage: 801.1,
+        errors: [Some(0.2), Some(0.3), Some(0.9), None],
     },
     HardwareRow {
         nominal: 300.0,
         left: 303.4,
         right: 308.1,
         linkage: 594.2,
+        errors: [Some(0.2), Some(1.4), Some(2.3), None],
     },
 ];
 /// Table 4.3 expected single-arm stiffness, N/m.
@@ -61,18 +67,21 @@ pub const TABLE_4_4: [HardwareRow; 3] = [
         left: 36.2,
         right: 44.3,
         linkage: 85.6,
+        errors: [Some(15.4), Some(41.1), Some(36.3), Some(6.3)],
     },
     HardwareRow {
         nominal: 400.0,
         left: 36.7,
         right: 49.2,
         linkage: 82.9,
+        errors: [Some(16.9), Some(56.8), Some(32.1), Some(3.6)],
     },
     HardwareRow {
         nominal: 300.0,
         left: 46.1,
         right: 80.4,
         linkage: 96.8,
+        errors: [Some(47.0), Some(156.0), Some(54.1), Some(23.5)],
     },
 ];
 pub const TABLE_4_4_EXPECTED: f64 = 31.4;
@@ -83,18 +92,21 @@ pub const TABLE_4_5: [HardwareRow; 3] = [
         left: 6.89,
         right: 6.40,
         linkage: 18.7,
+        errors: [Some(40.1), Some(44.3), Some(17.6), Some(41.5)],
     },
     HardwareRow {
         nominal: 400.0,
         left: 6.81,
         right: 6.31,
         linkage: 17.9,
+        errors: [Some(40.8), Some(45.1), Some(20.6), Some(38.0)],
     },
     HardwareRow {
         nominal: 300.0,
         left: 6.43,
         right: 4.40,
         linkage: 16.9,
+        errors: [Some(44.1), Some(61.8), Some(25.1), Some(57.1)],
     },
 ];
 pub const TABLE_4_5_EXPECTED_URDF: f64 = 4.40;
