@@ -203,19 +203,29 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
         .iter()
         .filter_map(|c| c.b_error_vs_measured_sum)
         .collect();
+    let arms_more_b = sysid
+        .trials
+        .iter()
+        .filter(|t| t.config != "linkage")
+        .all(|t| t.b_fit.is_some_and(|b| b > t.b_expected));
     let (bmin, bmax) = b_comp
         .iter()
         .fold((f64::INFINITY, 0.0_f64), |(a, b), &v| (a.min(v), b.max(v)));
     let _ = writeln!(
         s,
-        "\nDifference: the simulated single arms read more damping than Eqn 4.4 predicts, and the \
+        "\nDifference: the simulated single arms read {} damping than Eqn 4.4 predicts, and the \
          bolted linkage reads {bmin:.1}–{bmax:.1}% less than the sum of the two arms, where the \
          hardware composed within 7% at 500 and 400 N/m. The step plots show why: a single arm's \
          response is not second order (the 5 cm step also swings the hand a few millimetres in y \
          and drifts the weakly sprung nullspace), so a 1-DOF fit absorbs that energy loss as \
          extra damping; bolting the hands together constrains those motions and leaves a cleaner \
          second-order response. The simulator is linear and frictionless, so unlike the hardware \
-         the fits barely change with the stiffness setting (no breakdown at 300 N/m).\n"
+         the fits barely change with the stiffness setting (no breakdown at 300 N/m).\n",
+        if arms_more_b {
+            "more"
+        } else {
+            "not uniformly more"
+        },
     );
 
     // Table 4.5.
@@ -265,13 +275,44 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
             );
         }
     }
+    // Which way the fits miss, read from the numbers rather than assumed.
+    let arms_m: Vec<&TrialResult> = sysid
+        .trials
+        .iter()
+        .filter(|t| t.config != "linkage" && t.m_fit.is_some())
+        .collect();
+    let arms_below = arms_m.iter().all(|t| t.m_fit.unwrap_or(0.0) < t.m_expected);
+    let arms_near_total = arms_m.iter().all(|t| {
+        let m = t.m_fit.unwrap_or(0.0);
+        (m - t.m_expected).abs() < (m - t.m_expected_urdf_only).abs()
+    });
+    let link_above = sysid
+        .trials
+        .iter()
+        .filter(|t| t.config == "linkage")
+        .all(|t| t.m_fit.is_some_and(|m| m > t.m_expected));
     let _ = writeln!(
         s,
-        "\nThe simulated arm carries the reflected motor inertias as armature, so its fitted mass \
-         lies near m_x of Eqn 4.7 rather than the URDF-only m_x of Eqn 4.5; the hardware's fits fell \
-         between the two, nearer the URDF value. The single-arm fits sit below m_x and the linkage \
-         above 2m_x + m_l, the same distortion of a 1-DOF fit to a coupled response that shows \
-         in the damping, so the inertia does not compose in the fit either.\n"
+        "\nThe simulated arm carries the reflected motor inertias as armature; its fitted mass lies \
+         {} m_x of Eqn 4.7 than the URDF-only m_x of Eqn 4.5, while the hardware's fits fell between \
+         the two, nearer the URDF value. The single-arm fits {} m_x and the linkage fits {} \
+         2m_x + m_l: the 1-DOF fit of a coupled response that distorts the damping distorts the \
+         inertia too, so in simulation the fitted inertia does not compose either.\n",
+        if arms_near_total {
+            "nearer"
+        } else {
+            "further from"
+        },
+        if arms_below {
+            "sit below"
+        } else {
+            "do not all sit below"
+        },
+        if link_above {
+            "sit above"
+        } else {
+            "do not all sit above"
+        },
     );
     for k in thesis::STIFFNESS_SETTINGS {
         let _ = writeln!(s, "![step {k}](reproduction/sysid/step_{k}.svg)");
