@@ -11,6 +11,9 @@ pub mod cli;
 pub mod compile;
 pub mod control;
 pub mod diagnostics;
+/// The thesis's experiments need the simulator.
+#[cfg(feature = "sim")]
+pub mod experiments;
 pub mod model;
 pub mod runtime;
 pub mod span;

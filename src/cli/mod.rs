@@ -6,6 +6,8 @@ pub mod compile;
 pub mod run;
 pub mod script;
 pub mod sim_serve;
+#[cfg(feature = "sim")]
+pub mod sysid;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,6 +35,12 @@ pub enum Command {
     Run(run::RunArgs),
     /// Serve the Rapier simulator as a ROS 2 robot (joint states out, torque commands in).
     SimServe(sim_serve::SimServeArgs),
+    /// Identify endpoint stiffness, damping and inertia on the simulator (thesis Ch. 4).
+    #[cfg(feature = "sim")]
+    Sysid(sysid::SysidArgs),
+    /// Regenerate docs/reproduction.md: simulated Tables 4.3-4.5 beside the thesis's, and the singularity task.
+    #[cfg(feature = "sim")]
+    Reproduce(sysid::ReproduceArgs),
 }
 
 /// Writes `text` and a newline to stdout. A closed pipe (`imp compile x.imp | head`) is not an
@@ -59,5 +67,9 @@ pub fn main() -> ExitCode {
         Command::Compile(a) => compile::run(&a),
         Command::Run(a) => run::run(&a),
         Command::SimServe(a) => sim_serve::run(&a),
+        #[cfg(feature = "sim")]
+        Command::Sysid(a) => sysid::run(&a),
+        #[cfg(feature = "sim")]
+        Command::Reproduce(a) => sysid::run_reproduce(&a),
     }
 }
