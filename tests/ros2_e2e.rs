@@ -65,10 +65,22 @@ fn start_sim_serve(domain: u16, dir: &Path, commands: &str, robot: &[&str]) -> C
 
 /// `imp run SCRIPT --backend ros2` on `domain`, as a child process.
 fn start_ros2_run(domain: u16, report: &Path, decimate: &str, commands: &str) -> Child {
+    start_ros2_run_of(SCRIPT, &[], domain, report, decimate, commands)
+}
+
+/// `imp run SCRIPT --backend ros2` with `extra` arguments (such as `--max-time`).
+fn start_ros2_run_of(
+    script: &str,
+    extra: &[&str],
+    domain: u16,
+    report: &Path,
+    decimate: &str,
+    commands: &str,
+) -> Child {
     imp()
         .args([
             "run",
-            SCRIPT,
+            script,
             "--backend",
             "ros2",
             "--quiet",
@@ -76,6 +88,7 @@ fn start_ros2_run(domain: u16, report: &Path, decimate: &str, commands: &str) ->
         ])
         .args(["--domain", &domain.to_string(), "--decimate", decimate])
         .args(["--commands", commands])
+        .args(extra)
         .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
         .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
         .arg("--report")
@@ -572,5 +585,79 @@ fn issue_6_grip_actions_go_to_the_gripper_topic() {
     drain(&mut got);
     stop_sim_serve(serve, &dir);
     assert_eq!(got, [vec![0.0], vec![1.0]], "gripper commands");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The thesis's step-response script, `tasks/sysid_step.imp`, for its first 11 s: home, start
+/// pose and the first 5 cm step of both hands at 500 N/m (from 8 s). The hands' response to the
+/// step through sim-serve must match the built-in simulator's. Homing swings the arms fast, so
+/// the comparison is of the step itself: x(t) − x(8 s) for each backend.
+#[test]
+fn issue_6_sysid_step_through_sim_serve_matches_sim() {
+    if reexec_in_netns(
+        "issue_6_sysid_step_through_sim_serve_matches_sim",
+        Duration::from_secs(300),
+    ) {
+        return;
+    }
+    const SYSID: &str = "tasks/sysid_step.imp";
+    let extra = ["--max-time", "11"];
+    let dir = tmp("sysid-step");
+    let sim_report = dir.join("sim");
+    let out = imp()
+        .args(["run", SYSID, "--quiet", "--decimate", "5", "--report"])
+        .arg(&sim_report)
+        .args(extra)
+        .output()
+        .expect("imp run --backend sim");
+    assert!(
+        out.status.success(),
+        "sim run failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let serve = start_sim_serve(64, &dir, "effort", &["--robot", "baxter"]);
+    let ros_report = dir.join("ros2");
+    let run = start_ros2_run_of(SYSID, &extra, 64, &ros_report, "5", "effort");
+    let out = wait_bounded(run, Duration::from_secs(180), "imp run --backend ros2");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let served = stop_sim_serve(serve, &dir);
+    println!("{stderr}\nsim-serve: {served}");
+    assert!(out.status.success(), "ros2 run failed: {stderr}");
+    let summary = read_json(&ros_report.join("summary.json"));
+    assert_eq!(summary["safety"]["safe_stop"], false, "{summary}");
+    assert_eq!(summary["bridge"]["watchdog_trips"], 0, "{summary}");
+    let bridge = read_json(&ros_report.join("bridge.json"));
+    let published = bridge["num_commands_published"].as_u64().expect("count");
+    assert_eq!(
+        served["num_commands"].as_u64(),
+        Some(published),
+        "{bridge} {served}"
+    );
+    assert_eq!(bridge["num_publish_would_block"], 0, "{bridge}");
+    let (hs, rs) = read_trace(&sim_report.join("trace.csv"));
+    let (hr, rr) = read_trace(&ros_report.join("trace.csv"));
+    for arm in ["left", "right"] {
+        let col = format!("{arm}.x");
+        let (xs, xr) = (column(&hs, &col), column(&hr, &col));
+        let sim: Vec<(f64, f64)> = rs.iter().map(|r| (r[0], r[xs])).collect();
+        let ros: Vec<(f64, f64)> = rr.iter().map(|r| (r[0], r[xr])).collect();
+        let (s0, r0) = (interp(&sim, 8.0), interp(&ros, 8.0));
+        let t_end = sim[sim.len() - 1].0.min(ros[ros.len() - 1].0);
+        let step_sim = interp(&sim, t_end) - s0;
+        assert!(
+            step_sim > 0.03,
+            "{arm}: the step moved the hand only {step_sim} m"
+        );
+        let mut max_err: f64 = 0.0;
+        for &(t, x) in sim.iter().filter(|s| s.0 >= 8.0 && s.0 <= t_end) {
+            max_err = max_err.max(((interp(&ros, t) - r0) - (x - s0)).abs());
+        }
+        println!("{arm}: step {step_sim:.4} m, max |dx_ros2 - dx_sim| {max_err:.5} m");
+        // As in the short step test: a 20 ms stall at the step's peak speed is about 3 mm.
+        assert!(
+            max_err < 3e-3,
+            "{arm}: step responses differ by {max_err} m"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
