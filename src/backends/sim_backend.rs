@@ -347,7 +347,6 @@ impl Backend for SimBackend {
                 if let Some(slot) = self.objects.get_mut(*object) {
                     *slot = None;
                 }
-                let _ = schedule;
                 Ok(())
             }
         }

@@ -270,6 +270,30 @@ impl Schedule {
             let span = el.span;
             let bad = |msg: String| err("imp::compile-element", span, msg, src);
             let n_of = |a: ArmId| arms.get(a.0).map_or(0, |p| p.chain.num_dofs());
+            // Walls and fields are one unilateral element with a plane or a sphere.
+            let field = |arm: ArmId, shape: FieldShape, stiffness: f64, damping: f64| {
+                el.saturation
+                    .force
+                    .as_ref()
+                    .map(|v| clamp3(v, "force"))
+                    .transpose()
+                    .map_err(bad)
+                    .map(|limit| {
+                        (
+                            CKind::Field {
+                                frame: arms[arm.0].tip_slot,
+                                element: UnilateralField { limit },
+                            },
+                            ElementParams::Field(FieldParams {
+                                shape,
+                                stiffness,
+                                damping,
+                            }),
+                            RefPlan::None,
+                            Some(arm.0),
+                        )
+                    })
+            };
             let lowered: Result<(CKind, ElementParams, RefPlan, Option<usize>), Diagnostic> = match &el.kind {
                 prog::ElementKind::Cartesian(c) => wrench_limit(&el.saturation).map_err(bad).map(|limit| {
                     (
@@ -338,30 +362,18 @@ impl Schedule {
                         _ => Err(bad(format!("element `{}` names a frame the robot does not have", el.name.node))),
                     }
                 }
-                prog::ElementKind::Wall(w) => el.saturation.force.as_ref().map(|v| clamp3(v, "force")).transpose().map_err(bad).map(|limit| {
-                    (
-                        CKind::Field { frame: arms[w.arm.0].tip_slot, element: UnilateralField { limit } },
-                        ElementParams::Field(FieldParams {
-                            shape: FieldShape::Plane { point: Point3::from(w.point), normal: w.normal },
-                            stiffness: w.stiffness,
-                            damping: w.damping,
-                        }),
-                        RefPlan::None,
-                        Some(w.arm.0),
-                    )
-                }),
-                prog::ElementKind::Field(f) => el.saturation.force.as_ref().map(|v| clamp3(v, "force")).transpose().map_err(bad).map(|limit| {
-                    (
-                        CKind::Field { frame: arms[f.arm.0].tip_slot, element: UnilateralField { limit } },
-                        ElementParams::Field(FieldParams {
-                            shape: FieldShape::Sphere { center: Point3::from(f.center), radius: f.radius },
-                            stiffness: f.stiffness,
-                            damping: f.damping,
-                        }),
-                        RefPlan::None,
-                        Some(f.arm.0),
-                    )
-                }),
+                prog::ElementKind::Wall(w) => field(
+                    w.arm,
+                    FieldShape::Plane { point: Point3::from(w.point), normal: w.normal },
+                    w.stiffness,
+                    w.damping,
+                ),
+                prog::ElementKind::Field(f) => field(
+                    f.arm,
+                    FieldShape::Sphere { center: Point3::from(f.center), radius: f.radius },
+                    f.stiffness,
+                    f.damping,
+                ),
                 prog::ElementKind::Nullspace(ns) => {
                     let n = n_of(ns.arm);
                     let limit = match el.saturation.torque.as_ref().map(|v| torque_clamp(v, n)).transpose() {

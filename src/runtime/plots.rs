@@ -62,37 +62,49 @@ pub fn draw(path: &Path, trace: &Trace, phases: &[PhaseSpan], fig: &Figure) -> R
         .x_label_area_size(35)
         .y_label_area_size(70);
     if fig.log_y {
+        let (lo, hi) = (lo.max(1e-12), hi * 1.5);
         let mut chart = builder
-            .build_cartesian_2d(t0..t1, (lo.max(1e-12)..hi * 1.5).log_scale())
+            .build_cartesian_2d(t0..t1, (lo..hi).log_scale())
             .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(fig.y_label)
-            .draw()
-            .map_err(|e| err(&e))?;
-        shade(&mut chart, phases, lo.max(1e-12), hi * 1.5).map_err(|e| err(&e))?;
-        lines(&mut chart, trace, &series, |v| v > 0.0).map_err(|e| err(&e))?;
-        legend(&mut chart).map_err(|e| err(&e))?;
+        fill(&mut chart, fig, trace, phases, &series, lo, hi, |v| v > 0.0).map_err(|e| err(&e))?;
     } else {
+        let (lo, hi) = (lo - pad, hi + pad);
         let mut chart = builder
-            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .build_cartesian_2d(t0..t1, lo..hi)
             .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(fig.y_label)
-            .draw()
-            .map_err(|e| err(&e))?;
-        shade(&mut chart, phases, lo - pad, hi + pad).map_err(|e| err(&e))?;
-        lines(&mut chart, trace, &series, |_| true).map_err(|e| err(&e))?;
-        legend(&mut chart).map_err(|e| err(&e))?;
+        fill(&mut chart, fig, trace, phases, &series, lo, hi, |_| true).map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))
 }
 
 type Chart<'a, 'b, Y> =
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>;
+
+/// Mesh, phase shading, the series and the legend: the same on a linear or a log y axis.
+#[allow(clippy::too_many_arguments)]
+fn fill<'a, 'b: 'a, Y>(
+    chart: &mut Chart<'a, 'b, Y>,
+    fig: &Figure,
+    trace: &Trace,
+    phases: &[PhaseSpan],
+    series: &[(&str, &[f64])],
+    lo: f64,
+    hi: f64,
+    keep: impl Fn(f64) -> bool,
+) -> Result<(), String>
+where
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(fig.y_label)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    shade(chart, phases, lo, hi)?;
+    lines(chart, trace, series, keep)?;
+    legend(chart)
+}
 
 fn shade<Y>(
     chart: &mut Chart<'_, '_, Y>,
