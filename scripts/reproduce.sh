@@ -8,7 +8,9 @@ cd "$root"
 source scripts/env.sh
 out=docs/reproduction
 mkdir -p "$out/nullspace"
-cargo build --release --bin imp --example nullspace_4link --example nullspace_3link
+# The simulator alone: the ROS 2 bridge is not needed here, and leaving it out keeps a cold
+# build short.
+cargo build --release --no-default-features --features sim --bin imp --example nullspace_4link --example nullspace_3link
 target/release/examples/nullspace_4link "$out/nullspace"
 target/release/examples/nullspace_3link "$out/nullspace"
 target/release/imp reproduce --docs docs

@@ -29,4 +29,17 @@ fn issue_5_sysid_rejects_bad_settings() {
     assert!(err.contains("static") && err.contains("step"), "{err}");
     let (code, err) = imp(&["sysid", "--stiffness", "500,abc", "--report", dir]);
     assert_eq!(code, 2, "{err}");
+    for bad in ["0", "-1", "25", "NaN"] {
+        let arg = format!("--step-cm={bad}");
+        let (code, err) = imp(&["sysid", &arg, "--report", dir]);
+        assert_eq!(code, 1, "--step-cm {bad}: {err}");
+        assert!(
+            err.contains("imp::sysid") && err.contains("between 0 and 20 cm"),
+            "{err}"
+        );
+        assert!(err.contains("--step-cm 5"), "{err}");
+    }
+    let (code, err) = imp(&["sysid", "--plant", "wooden", "--report", dir]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("urdf") && err.contains("ideal"), "{err}");
 }

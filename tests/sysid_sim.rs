@@ -3,7 +3,9 @@
 //! stiffness and damping are held to what must hold in simulation.
 #![cfg(feature = "sim")]
 
-use imp::experiments::sysid::{SysidOptions, SysidReport, TrialKind, TrialResult, run_sysid};
+use imp::experiments::sysid::{
+    DEFAULT_STEP, Plant, SysidOptions, SysidReport, TrialKind, TrialResult, run_sysid,
+};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -15,19 +17,38 @@ fn report_dir() -> PathBuf {
 fn report() -> &'static SysidReport {
     static REPORT: OnceLock<SysidReport> = OnceLock::new();
     REPORT.get_or_init(|| {
-        let urdf = PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/robots/baxter/baxter.urdf"
-        ));
         let opts = SysidOptions {
             trials: TrialKind::All,
             stiffness: vec![500.0],
             report_dir: report_dir(),
-            urdf: Some(urdf),
+            urdf: Some(urdf()),
+            step: DEFAULT_STEP,
+            plant: Plant::Urdf,
             verbose: true,
         };
         run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)))
     })
+}
+
+fn urdf() -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/robots/baxter/baxter.urdf"
+    ))
+}
+
+/// The 500 N/m step trials again with a 1 cm step, small enough for the linearised model.
+fn small_step_report() -> SysidReport {
+    let opts = SysidOptions {
+        trials: TrialKind::Step,
+        stiffness: vec![500.0],
+        report_dir: report_dir().join("small"),
+        urdf: Some(urdf()),
+        step: 0.01,
+        plant: Plant::Urdf,
+        verbose: true,
+    };
+    run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)))
 }
 
 fn trial(config: &str) -> &'static TrialResult {
@@ -74,15 +95,95 @@ fn issue_5_linkage_stiffness_within_3_percent_of_arm_sum() {
 }
 
 /// The thesis found the linkage damping within 7% of the sum of the arms' at 500 and 400 N/m.
-/// The simulator does not reproduce this: a single arm's step response is not second order
-/// (the step excites coupled y and wrist motion and a drift in the soft nullspace), so the 1-DOF
-/// fit reads b ≈ 45 N·s/m per arm against ≈ 72 N·s/m bolted, 17–20% apart.
+/// The simulator does not, and neither does the model it simulates: the linearised full model
+/// (`imp::experiments::linear`, checked below against the simulator) predicts the linkage about
+/// 19% below the arms' sum, because a single arm's x step also swings its hand along y and turns
+/// it, dissipating through the URDF's joint damping, and the bolted bar holds those motions.
 #[test]
-#[ignore = "known gap: simulated linkage damping is 17-20% below the arms' sum (see docs/reproduction.md)"]
+#[ignore = "known gap: the simulated (and model-predicted) linkage damping is 17-20% below the arms' sum; see docs/reproduction.md"]
 fn issue_5_linkage_damping_within_7_percent_of_arm_sum() {
     let sum = trial("left").b_fit.unwrap() + trial("right").b_fit.unwrap();
     let b = trial("linkage").b_fit.expect("linkage step fit");
     assert!(rel(b, sum) < 0.07, "linkage b {b} vs sum {sum}");
+}
+
+/// On the links alone (no joint damping, no reflected inertia) only the controller's impedances
+/// act, and they compose: the bolted linkage's damping is within 7% of the two arms' sum at every
+/// stiffness setting, as the thesis found on the hardware at 500 and 400 N/m.
+#[test]
+fn issue_5_linkage_damping_within_7_percent_of_arm_sum_on_the_links_alone() {
+    let opts = SysidOptions {
+        trials: TrialKind::Step,
+        stiffness: vec![500.0, 400.0, 300.0],
+        report_dir: report_dir().join("links_only"),
+        urdf: Some(urdf()),
+        step: DEFAULT_STEP,
+        plant: Plant::Ideal,
+        verbose: true,
+    };
+    let r = run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)));
+    assert_eq!(r.composition.len(), 3);
+    for c in &r.composition {
+        let e = c.b_error_vs_measured_sum.expect("damping composition");
+        eprintln!("{} N/m: linkage b {e:.2}% from the arms' sum", c.stiffness);
+        assert!(e < 7.0, "{c:?}");
+    }
+    // The model predicts it too: without joint losses the linearised arms add up.
+    for row in &r.linear {
+        let p = &row.predictions;
+        assert!(rel(p.linkage.b, p.left.b + p.right.b) < 0.05, "{p:?}");
+        assert_eq!(p.left, p.bare_left);
+    }
+}
+
+/// In its linear range (a 1 cm step) the simulator reads the damping and inertia the linearised
+/// full model predicts, for each arm and for the bolted linkage; at 5 cm it reads a little more.
+#[test]
+fn issue_5_simulated_step_fits_follow_the_linearised_model() {
+    let small = small_step_report();
+    let p = &small.linear[0].predictions;
+    let big = &report().linear[0].predictions;
+    for (config, want, want_big) in [
+        ("left", &p.left, &big.left),
+        ("right", &p.right, &big.right),
+        ("linkage", &p.linkage, &big.linkage),
+    ] {
+        let t = small.trials.iter().find(|t| t.config == config).unwrap();
+        let (b, m) = (t.b_fit.unwrap(), t.m_fit.unwrap());
+        eprintln!(
+            "{config}: 1 cm step b {b:.2} m {m:.3}; linearised b {:.2} m {:.3}",
+            want.b, want.m
+        );
+        assert!(rel(b, want.b) < 0.03, "{config}: b {b} vs model {}", want.b);
+        assert!(rel(m, want.m) < 0.03, "{config}: m {m} vs model {}", want.m);
+        // The prediction does not depend on the step size (it is linear).
+        assert!(rel(want.b, want_big.b) < 1e-3, "{want:?} vs {want_big:?}");
+        let b5 = trial(config).b_fit.unwrap();
+        assert!(b5 > b && rel(b5, want.b) < 0.12, "{config}: 5 cm b {b5}");
+    }
+}
+
+/// The model's account of the gap: the left arm with its hand's y, roll and yaw held (what the
+/// bar holds) reads half the linkage's damping, and without the URDF's joint damping and the
+/// reflected inertias the arms' damping adds up.
+#[test]
+fn issue_5_the_bar_constraint_explains_the_damping_gap() {
+    let p = &report().linear[0].predictions;
+    eprintln!("{p:#?}");
+    assert!(
+        rel(p.left_held.b, 0.5 * p.linkage.b) < 0.03,
+        "held {} vs half the linkage {}",
+        p.left_held.b,
+        0.5 * p.linkage.b
+    );
+    let sum = p.left.b + p.right.b;
+    assert!(rel(p.linkage.b, sum) > 0.1, "{} vs {sum}", p.linkage.b);
+    let bare = p.bare_left.b + p.bare_right.b;
+    assert!(
+        rel(p.bare_linkage.b, bare) < 0.05,
+        "{} vs {bare}",
+        p.bare_linkage.b
+    );
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! `sysid.json` and force–displacement and step-response plots (the work is in `experiments`).
 
 use super::script;
-use crate::experiments::sysid::{SysidOptions, TrialKind, run_sysid};
+use crate::experiments::sysid::{Plant, SysidOptions, TrialKind, run_sysid};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -21,6 +21,14 @@ pub struct SysidArgs {
     /// Use this URDF file instead of the scripts' candidates.
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// Size of the reference step in x0, cm (the thesis's is 5; smaller steps stay closer to
+    /// the linearised model).
+    #[arg(long, default_value_t = 5.0)]
+    pub step_cm: f64,
+    /// The simulated arm: the URDF's links, joint damping and reflected motor inertias, or the
+    /// links alone (only the controller's impedances act).
+    #[arg(long, value_enum, default_value_t = Plant::Urdf)]
+    pub plant: Plant,
 }
 
 pub fn run(args: &SysidArgs) -> ExitCode {
@@ -29,6 +37,8 @@ pub fn run(args: &SysidArgs) -> ExitCode {
         stiffness: args.stiffness.clone(),
         report_dir: args.report.clone(),
         urdf: args.urdf.clone(),
+        step: args.step_cm / 100.0,
+        plant: args.plant,
         verbose: true,
     };
     match run_sysid(&opts) {

@@ -2,6 +2,7 @@
 //! stiffness, damping and inertia (Ch. 4), and the report that sets them beside the hardware.
 
 pub mod fit;
+pub mod linear;
 pub mod plots;
 pub mod report;
 pub mod singularity;

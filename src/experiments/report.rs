@@ -2,11 +2,13 @@
 //! and writes their tables beside the thesis's hardware numbers (Tables 4.3–4.5), with the
 //! plots and the Ch. 6 nullspace figures found in the output folder.
 
+use super::linear::Prediction;
 use super::singularity::SingularityResult;
 #[cfg(feature = "sim")]
 use super::singularity::run_singularity;
+use super::sysid::Plant;
 #[cfg(feature = "sim")]
-use super::sysid::{SysidOptions, TrialKind, run_sysid};
+use super::sysid::{DEFAULT_STEP, SysidOptions, TrialKind, run_sysid};
 use super::sysid::{SysidReport, TrialResult};
 use super::thesis::{self, HardwareRow};
 use crate::diagnostics::Diagnostic;
@@ -20,6 +22,9 @@ pub struct ReproductionOptions {
     pub singularity_script: PathBuf,
     pub urdf: Option<PathBuf>,
 }
+
+/// The small step that checks the simulator against the linearised model, m.
+pub const SMALL_STEP: f64 = 0.01;
 
 fn err(m: impl Into<String>) -> Diagnostic {
     Diagnostic::error("imp::reproduce", m)
@@ -49,6 +54,28 @@ pub fn write_reproduction(opts: &ReproductionOptions) -> Result<PathBuf, Diagnos
         stiffness: thesis::STIFFNESS_SETTINGS.to_vec(),
         report_dir: out.join("sysid"),
         urdf: opts.urdf.clone(),
+        step: DEFAULT_STEP,
+        plant: Plant::Urdf,
+        verbose: true,
+    })?;
+    // The same step trial at 1 cm, where the arm stays in the linearised model's range.
+    let small = run_sysid(&SysidOptions {
+        trials: TrialKind::Step,
+        stiffness: vec![thesis::STIFFNESS_SETTINGS[0]],
+        report_dir: out.join("sysid_1cm"),
+        urdf: opts.urdf.clone(),
+        step: SMALL_STEP,
+        plant: Plant::Urdf,
+        verbose: true,
+    })?;
+    // The same trials on the links alone: what the controller's impedances do by themselves.
+    let ideal = run_sysid(&SysidOptions {
+        trials: TrialKind::All,
+        stiffness: thesis::STIFFNESS_SETTINGS.to_vec(),
+        report_dir: out.join("sysid_links_only"),
+        urdf: opts.urdf.clone(),
+        step: DEFAULT_STEP,
+        plant: Plant::Ideal,
         verbose: true,
     })?;
     let sing = run_singularity(
@@ -56,7 +83,13 @@ pub fn write_reproduction(opts: &ReproductionOptions) -> Result<PathBuf, Diagnos
         &out.join("singularity"),
         opts.urdf.clone(),
     )?;
-    let md = calc_markdown(&sysid, &sing, &out);
+    let runs = Runs {
+        sysid: &sysid,
+        small_step: Some(&small),
+        ideal: Some(&ideal),
+        singularity: &sing,
+    };
+    let md = calc_markdown(&runs, &out);
     let path = opts.docs_dir.join("reproduction.md");
     std::fs::write(&path, md).map_err(|e| err(format!("cannot write {}: {e}", path.display())))?;
     Ok(path)
@@ -68,8 +101,213 @@ fn hardware_errors(hw: &HardwareRow) -> [String; 4] {
         .map(|e| e.map_or("–".to_string(), |v| format!("{v:.1}%")))
 }
 
+/// A table row of the linearised model's fits at stiffness `k` (empty if there are none):
+/// `num_expected` blank expected-value cells, then left, right and linkage of `value`, and the
+/// linkage's error against the arms' sum plus `extra`.
+fn calc_linear_row(
+    sysid: &SysidReport,
+    k: f64,
+    num_expected: usize,
+    value: impl Fn(&Prediction) -> f64,
+    digits: usize,
+    extra: f64,
+) -> String {
+    let Some(row) = sysid.linear.iter().find(|r| r.stiffness == k) else {
+        return String::new();
+    };
+    let p = &row.predictions;
+    let (l, r, b) = (value(&p.left), value(&p.right), value(&p.linkage));
+    format!(
+        "| {k} N/m | linearised model |{} {l:.digits$} | | {r:.digits$} | | {b:.digits$} | | {:.1}% |\n",
+        " |".repeat(num_expected),
+        pct(b, l + r + extra)
+    )
+}
+
+/// Smallest and largest of the values present (NaN, NaN if none).
+fn calc_range(v: impl Iterator<Item = Option<f64>>) -> (f64, f64) {
+    v.flatten()
+        .fold((f64::NAN, f64::NAN), |(lo, hi), x| (x.min(lo), x.max(hi)))
+}
+
+/// What the links alone show: the commanded impedances compose.
+fn calc_links_only_note(ideal: &SysidReport) -> String {
+    let (klo, khi) = calc_range(ideal.composition.iter().map(|c| c.k_error_vs_measured_sum));
+    let (blo, bhi) = calc_range(ideal.composition.iter().map(|c| c.b_error_vs_measured_sum));
+    let within = bhi < 7.0;
+    format!(
+        "The same trials on the links alone (`imp sysid --plant ideal`: no joint damping and no \
+         reflected inertia, so only the controller's impedances act; rows \"links only\" above) \
+         separate the two: the linkage's damping is {blo:.1}–{bhi:.1}% from the two arms' sum \
+         and its stiffness {klo:.2}–{khi:.2}%. {}\n",
+        if within {
+            "Within the thesis's 7%, then: the impedances the controller commands compose in \
+             the closed chain, and what does not compose through a 1-DOF fit is the URDF's joint \
+             damping."
+        } else {
+            "Even on the links alone the damping does not compose within the thesis's 7%."
+        }
+    )
+}
+
+/// Why the simulated damping does not compose, from the linearised model and the 1 cm step
+/// (empty when neither was run).
+fn calc_damping_explanation(sysid: &SysidReport, small: Option<&SysidReport>) -> String {
+    let k = thesis::STIFFNESS_SETTINGS[0];
+    let Some(p) = sysid.linear.iter().find(|r| r.stiffness == k) else {
+        return String::new();
+    };
+    let p = &p.predictions;
+    let arms = p.left.b + p.right.b;
+    let bare_arms = p.bare_left.b + p.bare_right.b;
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "Why: `imp::experiments::linear` linearises the full model at the Table 4.2 pose (each \
+         arm's M + I_r, Jᵀ B_x J + B_q + B_f and Jᵀ K_x J + K_q; bolted, both hands share one \
+         twist at the linkage midpoint), steps it and fits it exactly as the simulated trials \
+         are fitted. At {k} N/m it predicts left {:.1}, right {:.1} and linkage {:.1} N·s/m, \
+         the linkage {:.1}% below the arms' sum, so the shortfall is already in the model, not \
+         in the simulator or the fit.",
+        p.left.b,
+        p.right.b,
+        p.linkage.b,
+        100.0 * (arms - p.linkage.b) / arms
+    );
+    let sim_small = small.and_then(|r| {
+        let get = |c: &str| find(r, k, c).and_then(|t| t.b_fit);
+        Some((get("left")?, get("right")?, get("linkage")?))
+    });
+    if let Some((l, r, b)) = sim_small {
+        let worst = [(l, p.left.b), (r, p.right.b), (b, p.linkage.b)]
+            .iter()
+            .map(|(a, m)| pct(*a, *m))
+            .fold(0.0, f64::max);
+        let _ = write!(
+            s,
+            " A {:.0} cm step in the simulator, small enough for the linearisation, reads left \
+             {l:.1}, right {r:.1} and linkage {b:.1} N·s/m, each within {worst:.1}% of the model \
+             (the 5 cm steps, over which the arm's geometry changes, read a few per cent more).",
+            SMALL_STEP * 100.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        " Where it comes from: the arms move as mirror images, so the bolted bar holds each \
+         hand's motion along y and its turning about x and z. Holding just those three on the \
+         left arm alone, the model reads {:.1} N·s/m against half the linkage's {:.1}. Free, the \
+         x step also swings the hand along y and turns it, and that motion dissipates through \
+         the joint-space damping, mostly the URDF's 0.7 N·m·s/rad (B_q is 0.01), which a 1-DOF \
+         fit along x books as x damping. Without B_f and I_r the model's arms read {:.1} and \
+         {:.1} N·s/m and the linkage {:.1}, {:.1}% from their sum. That the hardware composed \
+         within 7% suggests its joint losses are not the URDF's viscous damping, which the thesis \
+         itself calls at best a rough approximation.",
+        p.left_held.b,
+        0.5 * p.linkage.b,
+        p.bare_left.b,
+        p.bare_right.b,
+        p.bare_linkage.b,
+        pct(p.bare_linkage.b, bare_arms)
+    );
+    s
+}
+
+/// The Table 4.3 row of one simulated report at stiffness `k` (empty if a trial is missing).
+fn calc_k_row(report: &SysidReport, k: f64, label: &str) -> String {
+    if let (Some(l), Some(r), Some(b)) = (
+        find(report, k, "left"),
+        find(report, k, "right"),
+        find(report, k, "linkage"),
+    ) {
+        let cell = |t: &TrialResult| match (t.k_fit, t.k_ci95) {
+            (Some(f), Some([lo, hi])) => format!("{f:.1} ({lo:.1}, {hi:.1})"),
+            _ => "–".into(),
+        };
+        let e = |t: &TrialResult| opt(t.k_fit.map(|f| pct(f, t.k_expected)), 1);
+        let sum = l.k_fit.zip(r.k_fit).map(|(a, c)| a + c);
+        return format!(
+            "| {k} N/m | {label} | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
+            l.k_expected,
+            r.k_expected,
+            cell(l),
+            e(l),
+            cell(r),
+            e(r),
+            cell(b),
+            e(b),
+            opt(b.k_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
+        );
+    }
+    String::new()
+}
+
+/// The Table 4.4 row of one simulated report at stiffness `k` (empty if a trial is missing).
+fn calc_b_row(report: &SysidReport, k: f64, label: &str) -> String {
+    if let (Some(l), Some(r), Some(b)) = (
+        find(report, k, "left"),
+        find(report, k, "right"),
+        find(report, k, "linkage"),
+    ) {
+        let e = |t: &TrialResult| opt(t.b_fit.map(|f| pct(f, t.b_expected)), 1);
+        let sum = l.b_fit.zip(r.b_fit).map(|(a, c)| a + c);
+        return format!(
+            "| {k} N/m | {label} | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
+            l.b_expected,
+            r.b_expected,
+            opt(l.b_fit, 1),
+            e(l),
+            opt(r.b_fit, 1),
+            e(r),
+            opt(b.b_fit, 1),
+            e(b),
+            opt(b.b_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
+        );
+    }
+    String::new()
+}
+
+/// The Table 4.5 row of one simulated report at stiffness `k` (empty if a trial is missing).
+fn calc_m_row(report: &SysidReport, k: f64, label: &str) -> String {
+    let ml = thesis::LINKAGE_MASS;
+    if let (Some(l), Some(r), Some(b)) = (
+        find(report, k, "left"),
+        find(report, k, "right"),
+        find(report, k, "linkage"),
+    ) {
+        let e = |t: &TrialResult| opt(t.m_fit.map(|f| pct(f, t.m_expected)), 1);
+        let sum = l.m_fit.zip(r.m_fit).map(|(a, c)| a + c + ml);
+        return format!(
+            "| {k} N/m | {label} | {:.2} / {:.2} | {:.2} / {:.2} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
+            l.m_expected_urdf_only,
+            r.m_expected_urdf_only,
+            l.m_expected,
+            r.m_expected,
+            opt(l.m_fit, 2),
+            e(l),
+            opt(r.m_fit, 2),
+            e(r),
+            opt(b.m_fit, 2),
+            e(b),
+            opt(b.m_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
+        );
+    }
+    String::new()
+}
+
+/// What the report is written from.
+pub struct Runs<'a> {
+    /// The Ch. 4 trials on the URDF plant.
+    pub sysid: &'a SysidReport,
+    /// The 500 N/m step trials with a 1 cm step.
+    pub small_step: Option<&'a SysidReport>,
+    /// The Ch. 4 trials on the links alone ([`Plant::Ideal`]).
+    pub ideal: Option<&'a SysidReport>,
+    pub singularity: &'a SingularityResult,
+}
+
 /// The markdown text; `out` is the folder the plots are in (links are relative to its parent).
-pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) -> String {
+pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
+    let (sysid, small, sing) = (runs.sysid, runs.small_step, runs.singularity);
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -106,30 +344,9 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
             "| {k} N/m | Baxter (thesis) | {ex:.1} | {:.1} | {} | {:.1} | {} | {:.1} | {} | {} |",
             hw.left, e[0], hw.right, e[1], hw.linkage, e[2], e[3]
         );
-        if let (Some(l), Some(r), Some(b)) = (
-            find(sysid, k, "left"),
-            find(sysid, k, "right"),
-            find(sysid, k, "linkage"),
-        ) {
-            let cell = |t: &TrialResult| match (t.k_fit, t.k_ci95) {
-                (Some(f), Some([lo, hi])) => format!("{f:.1} ({lo:.1}, {hi:.1})"),
-                _ => "–".into(),
-            };
-            let e = |t: &TrialResult| opt(t.k_fit.map(|f| pct(f, t.k_expected)), 1);
-            let sum = l.k_fit.zip(r.k_fit).map(|(a, c)| a + c);
-            let _ = writeln!(
-                s,
-                "| {k} N/m | simulation | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |",
-                l.k_expected,
-                r.k_expected,
-                cell(l),
-                e(l),
-                cell(r),
-                e(r),
-                cell(b),
-                e(b),
-                opt(b.k_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-            );
+        s.push_str(&calc_k_row(sysid, k, "simulation"));
+        if let Some(ideal) = runs.ideal {
+            s.push_str(&calc_k_row(ideal, k, "simulation, links only"));
         }
     }
     let worst_arm = sysid
@@ -176,27 +393,11 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
             "| {k} N/m | Baxter (thesis) | {ex:.1} | {:.1} | {} | {:.1} | {} | {:.1} | {} | {} |",
             hw.left, e[0], hw.right, e[1], hw.linkage, e[2], e[3]
         );
-        if let (Some(l), Some(r), Some(b)) = (
-            find(sysid, k, "left"),
-            find(sysid, k, "right"),
-            find(sysid, k, "linkage"),
-        ) {
-            let e = |t: &TrialResult| opt(t.b_fit.map(|f| pct(f, t.b_expected)), 1);
-            let sum = l.b_fit.zip(r.b_fit).map(|(a, c)| a + c);
-            let _ = writeln!(
-                s,
-                "| {k} N/m | simulation | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |",
-                l.b_expected,
-                r.b_expected,
-                opt(l.b_fit, 1),
-                e(l),
-                opt(r.b_fit, 1),
-                e(r),
-                opt(b.b_fit, 1),
-                e(b),
-                opt(b.b_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-            );
+        s.push_str(&calc_b_row(sysid, k, "simulation"));
+        if let Some(ideal) = runs.ideal {
+            s.push_str(&calc_b_row(ideal, k, "simulation, links only"));
         }
+        s.push_str(&calc_linear_row(sysid, k, 1, |p| p.b, 1, 0.0));
     }
     let b_comp: Vec<f64> = sysid
         .composition
@@ -215,17 +416,26 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
         s,
         "\nDifference: the simulated single arms read {} damping than Eqn 4.4 predicts, and the \
          bolted linkage reads {bmin:.1}–{bmax:.1}% less than the sum of the two arms, where the \
-         hardware composed within 7% at 500 and 400 N/m. The step plots show why: a single arm's \
-         response is not second order (the 5 cm step also swings the hand a few millimetres in y \
-         and drifts the weakly sprung nullspace), so a 1-DOF fit absorbs that energy loss as \
-         extra damping; bolting the hands together constrains those motions and leaves a cleaner \
-         second-order response. The simulator is linear and frictionless, so unlike the hardware \
-         the fits barely change with the stiffness setting (no breakdown at 300 N/m).\n",
+         hardware composed within 7% at 500 and 400 N/m.\n",
         if arms_more_b {
             "more"
         } else {
             "not uniformly more"
         },
+    );
+    let _ = writeln!(s, "{}", calc_damping_explanation(sysid, small));
+    if let Some(ideal) = runs.ideal {
+        let _ = writeln!(s, "{}", calc_links_only_note(ideal));
+        let _ = writeln!(
+            s,
+            "![step {k} links only](reproduction/sysid_links_only/step_{k}.svg)\n",
+            k = thesis::STIFFNESS_SETTINGS[0]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "![step 1 cm](reproduction/sysid_1cm/step_{}.svg)\n",
+        thesis::STIFFNESS_SETTINGS[0]
     );
 
     // Table 4.5.
@@ -251,29 +461,11 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
             e[2],
             e[3]
         );
-        if let (Some(l), Some(r), Some(b)) = (
-            find(sysid, k, "left"),
-            find(sysid, k, "right"),
-            find(sysid, k, "linkage"),
-        ) {
-            let e = |t: &TrialResult| opt(t.m_fit.map(|f| pct(f, t.m_expected)), 1);
-            let sum = l.m_fit.zip(r.m_fit).map(|(a, c)| a + c + ml);
-            let _ = writeln!(
-                s,
-                "| {k} N/m | simulation | {:.2} / {:.2} | {:.2} / {:.2} | {} | {}% | {} | {}% | {} | {}% | {}% |",
-                l.m_expected_urdf_only,
-                r.m_expected_urdf_only,
-                l.m_expected,
-                r.m_expected,
-                opt(l.m_fit, 2),
-                e(l),
-                opt(r.m_fit, 2),
-                e(r),
-                opt(b.m_fit, 2),
-                e(b),
-                opt(b.m_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-            );
+        s.push_str(&calc_m_row(sysid, k, "simulation"));
+        if let Some(ideal) = runs.ideal {
+            s.push_str(&calc_m_row(ideal, k, "simulation, links only"));
         }
+        s.push_str(&calc_linear_row(sysid, k, 2, |p| p.m, 2, ml));
     }
     // Which way the fits miss, read from the numbers rather than assumed.
     let arms_m: Vec<&TrialResult> = sysid
@@ -297,7 +489,7 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
          {} m_x of Eqn 4.7 than the URDF-only m_x of Eqn 4.5, while the hardware's fits fell between \
          the two, nearer the URDF value. The single-arm fits {} m_x and the linkage fits {} \
          2m_x + m_l: the 1-DOF fit of a coupled response that distorts the damping distorts the \
-         inertia too, so in simulation the fitted inertia does not compose either.\n",
+         inertia too, so in simulation the fitted inertia does not compose either.{}\n",
         if arms_near_total {
             "nearer"
         } else {
@@ -313,6 +505,17 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
         } else {
             "do not all sit above"
         },
+        runs.ideal.map_or(String::new(), |ideal| {
+            let (lo, hi) = calc_range(ideal.composition.iter().map(|c| c.m_error_vs_measured_sum));
+            let (hlo, hhi) = calc_range(thesis::TABLE_4_5.iter().map(|r| r.errors[3]));
+            format!(
+                " On the links alone the linkage's fitted inertia is {lo:.1}–{hi:.1}% from the \
+                 arms' sum plus m_l, where the hardware's was {hlo:.1}–{hhi:.1}%: unlike damping, \
+                 the 1-DOF inertia of a coupled arm does not compose even without joint losses, \
+                 which agrees with the thesis's own reading that the off-diagonal terms of M_x \
+                 and the y motion of the single arms distort it."
+            )
+        }),
     );
     for k in thesis::STIFFNESS_SETTINGS {
         let _ = writeln!(s, "![step {k}](reproduction/sysid/step_{k}.svg)");
@@ -323,15 +526,18 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
         s,
         "\n## Manipulation into a singularity (Ch. 5.1)\n\n`tasks/singularity.imp`: from the \
          Table 4.1 pose x0 moves along +x at 0.02 m/s to 17 cm past the workspace edge, pauses 5 s \
-         and comes back, first with the left arm alone and then with the hands bolted by the \
-         linkage (after the arms are brought back to Table 4.2 on stiff joint springs). Joint \
-         error is the largest |q_end − q_start| over an arm's joints across the leg.\n"
+         and comes back: with the left arm alone under the system-identification gains \
+         (4.11–4.16), with the left arm alone under the joint impedance the thesis uses for \
+         free-space motion in Ch. 5.2 (Kq (5.3), Bq (5.4)), and with the hands bolted by the \
+         linkage under the first leg's gains (between legs the arms are brought back to Table 4.2 \
+         on stiff joint springs). Joint error is the largest |q_end − q_start| over an arm's \
+         joints across the leg.\n"
     );
     let _ = writeln!(
         s,
         "| leg | max x left / right [m] | x0 at turn [m] | peak cond(J) left / right | joint error left / right [rad] |\n|---|---|---|---|---|"
     );
-    for leg in [&sing.single, &sing.chain] {
+    for leg in [&sing.single, &sing.single_free, &sing.chain] {
         let _ = writeln!(
             s,
             "| {} | {:.3} / {:.3} | {:.3} | {:.0} / {:.0} | {:.4} / {:.4} |",
@@ -345,36 +551,55 @@ pub fn calc_markdown(sysid: &SysidReport, sing: &SingularityResult, out: &Path) 
             leg.joint_error[1]
         );
     }
-    let single_ok = sing.single.joint_error[0] < 0.05;
-    let chain_ok = sing.chain.joint_error.iter().all(|e| *e < 0.05);
+    let back = |leg: &super::singularity::LegResult| leg.joint_error.iter().all(|e| *e < 0.01);
+    let worst = |leg: &super::singularity::LegResult| leg.joint_error[0].max(leg.joint_error[1]);
     let _ = writeln!(
         s,
         "\nThe hardware's condition number rose from about 8.3 to 278 (left) and 152 (right) in the \
          closed chain; the simulated arms, with no actuator compliance, straighten further and \
-         peak at {:.0} and {:.0}. {} {} The run had {} torque-saturation events{}.\n",
+         peak at {:.0} and {:.0}. {} {} {} The run had {} torque-saturation events{}.\n",
         sing.chain.peak_cond[0],
         sing.chain.peak_cond[1],
-        if chain_ok {
+        if back(&sing.chain) {
             format!(
                 "In the closed chain the joints come back to where they started (largest error {:.4} rad), as on the hardware.",
-                sing.chain.joint_error[0].max(sing.chain.joint_error[1])
+                worst(&sing.chain)
             )
         } else {
-            "In the closed chain the joints did not come back to where they started.".to_string()
+            format!(
+                "In the closed chain the joints did not come back to where they started (largest error {:.4} rad).",
+                worst(&sing.chain)
+            )
         },
-        if single_ok {
+        if back(&sing.single) {
             format!(
-                "The single arm also returns (error {:.4} rad).",
+                "The single arm under (4.14) also returns (error {:.4} rad).",
                 sing.single.joint_error[0]
             )
         } else {
             format!(
-                "The single arm does not: it straightens until the elbow (E1) reaches its lower \
-                 joint limit, and on the way back the Cartesian pull folds the arm about the other \
-                 joints while E1 stays pinned, ending {:.2} rad from q0 with the hand short of x0. \
-                 The weak joint springs of (4.14) (0.005 N·m/rad on E1) cannot pull the elbow off \
-                 the limit; on the hardware the arm never straightened that far.",
+                "The single arm under (4.14) does not: it comes back deterministically, the same \
+                 way on every run, but {:.2} rad from q0. Near the straightened pose the joint \
+                 springs decide which way the arm folds when x0 turns back; (4.14) gives E1 only \
+                 0.005 N·m/rad, and the elbow folds backwards onto its −0.05 rad limit and the \
+                 wrist onto W1's, with the hand short of x0.",
                 sing.single.joint_error[0]
+            )
+        },
+        if back(&sing.single_free) {
+            format!(
+                "Under the free-space joint impedance (5.3–5.4), which gives E1 0.7 N·m/rad, the \
+                 same single arm returns to q0 (error {:.4} rad) and its condition number peaks \
+                 at {:.0}, nearer the hardware's: in simulation the thesis's claim that the \
+                 joint-space impedance brings the joints back holds with (5.3)'s joint stiffness \
+                 and not with (4.14)'s.",
+                sing.single_free.joint_error[0], sing.single_free.peak_cond[0]
+            )
+        } else {
+            format!(
+                "Under the free-space joint impedance (5.3–5.4) the single arm does not return \
+                 either (error {:.4} rad).",
+                sing.single_free.joint_error[0]
             )
         },
         sing.saturation_events,

@@ -1,5 +1,5 @@
 //! Manipulation into a singularity (thesis Ch. 5.1): runs `tasks/singularity.imp` and reads
-//! from its trace how far each arm got, how ill-conditioned its Jacobian became, and how far
+//! from its trace, for each of its three legs, how far each arm got, how ill-conditioned its Jacobian became, and how far
 //! the joints ended from where they started.
 
 use crate::cli::script;
@@ -22,10 +22,14 @@ pub struct LegResult {
     pub joint_error: [f64; 2],
 }
 
-/// Both legs and the run's saturation count.
+/// The three legs and the run's saturation count.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct SingularityResult {
+    /// The left arm alone with the system-identification gains (4.11–4.16).
     pub single: LegResult,
+    /// The left arm alone with the free-space joint impedance of (5.3–5.4).
+    pub single_free: LegResult,
+    /// Both hands bolted by the linkage, gains as in `single`.
     pub chain: LegResult,
     pub saturation_events: u64,
     pub safe_stop: bool,
@@ -117,7 +121,8 @@ pub fn run_singularity(
     let summary = run_loop(&loaded.schedule, &loaded.model, &mut backend, &opts)?;
     let trace = Trace::read(&report_dir.join("trace.csv"))
         .map_err(|e| err(format!("cannot read the trace back: {e}")))?;
-    let single = calc_leg(&trace, "single arm", "start_pose", "settle")?;
+    let single = calc_leg(&trace, "single arm, Kq (4.14)", "start_pose", "settle")?;
+    let single_free = calc_leg(&trace, "single arm, Kq (5.3)", "rest", "free_settle")?;
     let chain = calc_leg(&trace, "closed chain", "bolt", "chain_settle")?;
     let last = trace.t.len().saturating_sub(1);
     let final_q = trace
@@ -129,6 +134,7 @@ pub fn run_singularity(
         .collect();
     Ok(SingularityResult {
         single,
+        single_free,
         chain,
         saturation_events: summary.safety.saturation_events,
         safe_stop: summary.safety.safe_stop,

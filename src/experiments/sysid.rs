@@ -4,6 +4,7 @@
 //! model predicts (Eqns 4.2, 4.4, 4.5, 4.7).
 
 use super::fit::{LineFit, StepFit, calc_line_fit, calc_step_fit, calc_unit_step};
+use super::linear::{Predictions, calc_predictions};
 use super::plots::{Series, draw_xy};
 use super::thesis;
 use crate::cli::script;
@@ -26,6 +27,19 @@ pub enum TrialKind {
     Step,
     /// Both.
     All,
+}
+
+/// What the simulated arm is made of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Plant {
+    /// The URDF's links and viscous joint damping (Eqn 4.3) with the reflected motor inertias of
+    /// Eqn 4.6: the plant the thesis's expected values assume.
+    #[default]
+    Urdf,
+    /// The links alone: no joint damping and no reflected inertia, so only the controller's
+    /// impedances act on them.
+    Ideal,
 }
 
 /// The configurations of Ch. 4: each arm alone, and both hands bolted by the linkage.
@@ -58,6 +72,10 @@ pub struct SysidOptions {
     pub report_dir: PathBuf,
     /// A URDF to use instead of the scripts' candidates.
     pub urdf: Option<PathBuf>,
+    /// Size of the reference step, m (the thesis's is 5 cm, [`DEFAULT_STEP`]).
+    pub step: f64,
+    /// The simulated plant.
+    pub plant: Plant,
     /// Print one line per run.
     pub verbose: bool,
 }
@@ -110,6 +128,17 @@ pub struct Composition {
     pub m_error_vs_expected: Option<f64>,
     pub m_error_vs_expected_urdf_only: Option<f64>,
     pub m_error_vs_measured_sum: Option<f64>,
+    /// What the linearised full model predicts the linkage b reads against the arms' sum.
+    pub b_error_linear_vs_sum: Option<f64>,
+}
+
+/// The linearised full model's reading of the step trials at one stiffness setting (see
+/// [`super::linear`]).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LinearRow {
+    pub stiffness: f64,
+    #[serde(flatten)]
+    pub predictions: Predictions,
 }
 
 /// Everything `imp sysid` writes to `sysid.json`.
@@ -118,6 +147,7 @@ pub struct SysidReport {
     pub trials: Vec<TrialResult>,
     pub details: Vec<TrialDetails>,
     pub composition: Vec<Composition>,
+    pub linear: Vec<LinearRow>,
 }
 
 /// Model predictions for one arm at the Table 4.2 pose, along x.
@@ -136,8 +166,8 @@ const HOLD_S: f64 = 2.0;
 const RAMP_START_S: f64 = 1.0;
 /// Peak displacement the pushes aim for, m (the thesis pushed 5–7 cm).
 const PUSH_DEPTH: f64 = 0.06;
-/// The reference step, m, and how much of the response is fitted, s.
-const STEP: f64 = 0.05;
+/// The thesis's reference step, m, and how much of the response is fitted, s.
+pub const DEFAULT_STEP: f64 = 0.05;
 const STEP_WINDOW_S: f64 = 3.0;
 
 /// Start and end (phase time, s) of the i-th push of the ramp; pushes add up in the simulator,
@@ -178,7 +208,7 @@ fn fmt_list(v: &[f64]) -> String {
 
 /// The script of one run: a `home` phase on stiff joint springs to Table 4.2, the Ch. 4.2
 /// controller at the Table 4.1 pose, the linkage bolted if asked, then the trial.
-pub fn script_text(kind: TrialKind, stiffness: f64, linkage: bool) -> String {
+pub fn script_text(kind: TrialKind, stiffness: f64, linkage: bool, step: f64) -> String {
     let mut s = String::new();
     let k = stiffness;
     let r = thesis::ROT_STIFFNESS;
@@ -266,7 +296,7 @@ task sysid {{
                 s,
                 "    phase settle for 2 s {{ }}\n    phase step for {} s {{\n        move hold_l.reference, hold_r.reference by [{} cm, 0, 0]\n    }}",
                 STEP_WINDOW_S + 1.0,
-                STEP * 100.0
+                step * 100.0
             );
         }
         _ => {
@@ -322,10 +352,14 @@ fn run_script(
         sysid_error(format!("the generated script {} did not compile", path.display()))
             .with_help("the diagnostics above say why; a missing robot model needs ROS_PACKAGE_PATH or AMENT_PREFIX_PATH (see scripts/env.sh)")
     })?;
-    let config = SimConfig {
+    let mut config = SimConfig {
         dt: loaded.schedule.dt(),
         ..SimConfig::default()
     };
+    if opts.plant == Plant::Ideal {
+        config = config.without_armature();
+        config.damping_override = Some(0.0);
+    }
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
     let run_dir = dir.join(name);
     let run_opts = RunOptions {
@@ -375,14 +409,17 @@ fn run_script(_: &SysidOptions, _: &str, _: &str, _: usize) -> Result<RunOutput,
 }
 
 /// k_x (Eqn 4.2), b_x (Eqn 4.4 with URDF friction), m_x with reflected inertia (Eqn 4.7) and
-/// without (Eqn 4.5), along x, for one arm at the Table 4.2 pose.
+/// without (Eqn 4.5), along x, for one arm at the Table 4.2 pose. For the ideal plant b_x has
+/// no friction term and m_x no reflected inertia.
 pub fn calc_expected(
     model: &Model,
     tip: &str,
     joints: &[String],
     q0: &[f64],
     stiffness: f64,
+    plant: Plant,
 ) -> Result<Expected, Diagnostic> {
+    let urdf = plant == Plant::Urdf;
     let r = thesis::ROT_STIFFNESS;
     let req = AnalysisRequest {
         tip: tip.to_string(),
@@ -393,8 +430,8 @@ pub fn calc_expected(
         bx: Some(thesis::BX.to_vec()),
         kq: Some(thesis::KQ.to_vec()),
         bq: Some(thesis::BQ.to_vec()),
-        joint_friction_from_urdf: true,
-        reflected_inertia: Some(thesis::REFLECTED_INERTIA.to_vec()),
+        joint_friction_from_urdf: urdf,
+        reflected_inertia: urdf.then(|| thesis::REFLECTED_INERTIA.to_vec()),
         task: Vec::new(),
     };
     let a = analyze(model, &req)?;
@@ -528,6 +565,7 @@ fn analyse_step(
     run: &RunOutput,
     config: ArmConfig,
     k: f64,
+    step: f64,
     guess: &Expected,
 ) -> Result<StepResult, Diagnostic> {
     let t0 = phase_start(&run.summary, "step")?;
@@ -552,7 +590,7 @@ fn analyse_step(
         .filter(|(tt, _)| **tt >= t0 && **tt - t0 <= STEP_WINDOW_S)
         .map(|(tt, xx)| (tt - t0, xx - x_rest))
         .unzip();
-    let fit = calc_step_fit(k, STEP, &t, &y, guess.b, guess.m_urdf);
+    let fit = calc_step_fit(k, step, &t, &y, guess.b, guess.m_urdf);
     Ok(StepResult { t, y, k, fit })
 }
 
@@ -571,7 +609,15 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
         trials: Vec::new(),
         details: Vec::new(),
         composition: Vec::new(),
+        linear: Vec::new(),
     };
+    if !(opts.step.is_finite() && opts.step > 0.0 && opts.step <= 0.2) {
+        return Err(sysid_error(format!(
+            "the reference step must be between 0 and 20 cm, got {} cm",
+            opts.step * 100.0
+        ))
+        .with_help("the thesis steps x0 by 5 cm (`--step-cm 5`)"));
+    }
     let do_static = matches!(opts.trials, TrialKind::Static | TrialKind::All);
     let do_step = matches!(opts.trials, TrialKind::Step | TrialKind::All);
     for &k in &opts.stiffness {
@@ -593,6 +639,7 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
                     &run.arms[0].1,
                     &thesis::Q0_LEFT,
                     k,
+                    opts.plant,
                 )?,
                 calc_expected(
                     &run.model,
@@ -600,16 +647,23 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
                     &run.arms[1].1,
                     &thesis::Q0_RIGHT,
                     k,
+                    opts.plant,
                 )?,
             ];
             expected = Some(e);
             Ok(e)
         };
         let mut exp = None;
+        let mut linear: Option<Predictions> = None;
         if do_static {
             for linkage in [false, true] {
                 let name = format!("static_{k}_{}", if linkage { "linkage" } else { "arms" });
-                let run = run_script(opts, &name, &script_text(TrialKind::Static, k, linkage), 10)?;
+                let run = run_script(
+                    opts,
+                    &name,
+                    &script_text(TrialKind::Static, k, linkage, opts.step),
+                    10,
+                )?;
                 exp = Some(calc_exp(&run)?);
                 let configs: &[ArmConfig] = if linkage {
                     &[ArmConfig::Linkage]
@@ -635,9 +689,24 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
         if do_step {
             for linkage in [false, true] {
                 let name = format!("step_{k}_{}", if linkage { "linkage" } else { "arms" });
-                let run = run_script(opts, &name, &script_text(TrialKind::Step, k, linkage), 2)?;
+                let run = run_script(
+                    opts,
+                    &name,
+                    &script_text(TrialKind::Step, k, linkage, opts.step),
+                    2,
+                )?;
                 let e = calc_exp(&run)?;
                 exp = Some(e);
+                if linear.is_none() {
+                    linear = Some(calc_predictions(
+                        &run.model,
+                        &run.arms,
+                        k,
+                        opts.step,
+                        STEP_WINDOW_S,
+                        opts.plant == Plant::Urdf,
+                    )?);
+                }
                 let configs: &[ArmConfig] = if linkage {
                     &[ArmConfig::Linkage]
                 } else {
@@ -648,7 +717,7 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
                     let k_fixed = statics[c as usize]
                         .as_ref()
                         .map_or(guess.k, |s| s.fit.slope);
-                    let r = analyse_step(&run, c, k_fixed, &guess)?;
+                    let r = analyse_step(&run, c, k_fixed, opts.step, &guess)?;
                     if opts.verbose {
                         eprintln!(
                             "  step   {k} N/m {:<7}  b {:.2} N·s/m  m {:.3} kg (k fixed at {k_fixed:.1})",
@@ -707,8 +776,29 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
             m_error_vs_expected: pct(bolted.m_fit, Some(bolted.m_expected)),
             m_error_vs_expected_urdf_only: pct(bolted.m_fit, Some(bolted.m_expected_urdf_only)),
             m_error_vs_measured_sum: pct(bolted.m_fit, sum(l.m_fit, r.m_fit).map(|s| s + ml)),
+            b_error_linear_vs_sum: linear.map(|p| {
+                100.0 * (p.linkage.b - p.left.b - p.right.b).abs() / (p.left.b + p.right.b)
+            }),
         });
-        write_plots(&opts.report_dir, k, &statics, &steps)?;
+        if let Some(p) = linear {
+            if opts.verbose {
+                eprintln!(
+                    "  linearised model {k} N/m: b left {:.2} right {:.2} linkage {:.2} (held left arm {:.2}); m left {:.2} right {:.2} linkage {:.2}",
+                    p.left.b,
+                    p.right.b,
+                    p.linkage.b,
+                    p.left_held.b,
+                    p.left.m,
+                    p.right.m,
+                    p.linkage.m
+                );
+            }
+            report.linear.push(LinearRow {
+                stiffness: k,
+                predictions: p,
+            });
+        }
+        write_plots(&opts.report_dir, k, opts.step, &statics, &steps)?;
     }
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| sysid_error(format!("cannot serialise sysid.json: {e}")))?;
@@ -736,6 +826,7 @@ fn config_expected(e: &[Expected; 2], c: ArmConfig) -> Expected {
 fn write_plots(
     dir: &Path,
     k: f64,
+    step: f64,
     statics: &[Option<StaticResult>],
     steps: &[Option<StepResult>],
 ) -> Result<(), Diagnostic> {
@@ -778,7 +869,7 @@ fn write_plots(
             if let Some(f) = s.fit {
                 let fit: Vec<(f64, f64)> =
                     s.t.iter()
-                        .map(|&t| (t, STEP * 100.0 * calc_unit_step(s.k, f.b, f.m, t)))
+                        .map(|&t| (t, step * 100.0 * calc_unit_step(s.k, f.b, f.m, t)))
                         .collect();
                 series.push(Series::line(
                     format!("{} fit: b = {:.1} N·s/m, m = {:.2} kg", c.name(), f.b, f.m),
@@ -790,7 +881,7 @@ fn write_plots(
     if !series.is_empty() {
         draw_xy(
             &dir.join(format!("step_{k}.svg")),
-            &format!("Response to a 5 cm step in x0, Kx = {k} N/m"),
+            &format!("Response to a {} cm step in x0, Kx = {k} N/m", step * 100.0),
             "t [s]",
             "x - x(0) [cm]",
             &series,
