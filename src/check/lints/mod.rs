@@ -27,6 +27,7 @@ pub mod unknown_frame;
 pub mod unknown_name;
 pub mod unknown_property;
 pub mod unreachable_phase;
+pub mod unsupported_limit;
 pub mod wrong_length;
 
 /// A lint rule: its code, default severity and one-line summary.
@@ -69,6 +70,7 @@ pub const ALL: &[&Lint] = &[
     &near_unstable::LINT,
     &inactive_element::LINT,
     &reference_cycle::LINT,
+    &unsupported_limit::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -88,6 +90,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     near_unstable::run(cx, out);
     inactive_element::run(cx, out);
     reference_cycle::run(cx, out);
+    unsupported_limit::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -141,7 +144,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 23);
+        assert_eq!(ALL.len(), 24);
     }
 
     #[test]
