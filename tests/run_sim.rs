@@ -309,3 +309,73 @@ fn issue_4_output_into_a_closed_pipe_does_not_panic() {
         assert_ne!(out.status.code(), Some(101), "{args:?} panicked");
     }
 }
+
+/// A `limit` in a phase holds from that phase on and a later one replaces it: joint torques
+/// that reach tens of N·m in the first phase stay within 5 N·m in the second and within 10 N·m
+/// (and above 5) in the third.
+#[test]
+fn phase_limit_holds_from_its_phase_on() {
+    let dir = tmp("phase-limit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("limits.imp");
+    std::fs::write(
+        &script,
+        r#"
+robot baxter = urdf("package://baxter_description/urdf/baxter.urdf") {
+    arm left = chain(base -> left_gripper)
+    rate 1 kHz
+}
+element posture = joint(left) {
+    stiffness [40, 40, 40, 40, 3, 3, 3] Nm/rad
+    damping [1, 1, 1, 1, 0.1, 0.1, 0.1] Nms/rad
+    reference [-0.5, 0.8, -1.3, 1.8, 0.4, -1.1, -1.8] rad
+}
+task limits {
+    phase free for 0.3 s { add posture }
+    phase tight for 0.3 s { limit joint_torque 5 Nm on left }
+    phase looser for 0.3 s { limit joint_torque 10 Nm on left }
+}
+"#,
+    )
+    .unwrap();
+    let report = dir.join("report");
+    let out = imp()
+        .args(["run", "--quiet", "--report"])
+        .arg(&report)
+        .arg(&script)
+        .output()
+        .expect("imp runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let trace = std::fs::read_to_string(report.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let phase_col = header.iter().position(|h| *h == "phase").unwrap();
+    let tau_cols: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.starts_with("tau.left_"))
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(tau_cols.len(), 7, "{header:?}");
+    let mut peak = std::collections::HashMap::<String, f64>::new();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let m = tau_cols
+            .iter()
+            .map(|&i| f[i].parse::<f64>().unwrap().abs())
+            .fold(0.0, f64::max);
+        let p = peak.entry(f[phase_col].to_string()).or_insert(0.0);
+        *p = p.max(m);
+    }
+    eprintln!("peak |tau| per phase: {peak:?}");
+    assert!(peak["free"] > 20.0, "{peak:?}");
+    assert!(peak["tight"] <= 5.0 + 1e-9, "{peak:?}");
+    assert!(
+        peak["looser"] > 5.0 + 1e-6 && peak["looser"] <= 10.0 + 1e-9,
+        "{peak:?}"
+    );
+}

@@ -105,7 +105,7 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
         let started = s.calc_advance(sd, cdata, &signals, t);
         s.binding.calc_frames(&model, mdata, cdata).unwrap();
         cdata.active.copy_from_slice(&sd.active);
-        s.controller.calc_torques(cdata).unwrap();
+        s.controller(sd.phase).calc_torques(cdata).unwrap();
         started
     };
     // Phase one: the move ends 5 cm lower.

@@ -78,7 +78,11 @@ pub struct Schedule {
     pub task_name: String,
     pub rate_hz: f64,
     pub arms: Vec<ArmPlan>,
-    pub controller: Controller,
+    /// The composed controllers: the task's, then one per phase whose limits change, all of
+    /// the same layout (they differ only in their limits).
+    pub controllers: Vec<Controller>,
+    /// Which of `controllers` runs in each phase.
+    pub phase_controller: Vec<usize>,
     pub binding: RobotBinding,
     pub elements: Vec<ElementPlan>,
     pub phases: Vec<PhasePlan>,
@@ -98,6 +102,117 @@ fn err(
     Diagnostic::error(code, msg)
         .with_label(span, "")
         .with_source(src.clone())
+}
+
+/// The limits in force: frame and element saturations, joint torque and torque-rate limits.
+#[derive(Clone)]
+struct LimitSet {
+    frames: Vec<FrameSpec>,
+    specs: Vec<ElementSpec>,
+    joint_limits: Vec<f64>,
+    rate_limit: Option<RateLimit>,
+}
+
+fn finite_or_none(v: Vec<f64>) -> Option<Vec<f64>> {
+    v.iter().any(|x| x.is_finite()).then_some(v)
+}
+
+impl LimitSet {
+    /// Puts limit `l` in force: it replaces an earlier limit of the same kind on the same
+    /// target; joint torque limits stay within the URDF's `effort`.
+    fn apply(
+        &mut self,
+        l: &prog::Limit,
+        arms: &[ArmPlan],
+        chains: &[ChainSpec],
+        effort: &[f64],
+        dt: f64,
+    ) -> Result<(), String> {
+        let LimitSet {
+            frames,
+            specs,
+            joint_limits,
+            rate_limit,
+        } = self;
+        let per_joint = |a: ArmId, what: &str| -> Result<(Vec<usize>, Vec<f64>), String> {
+            let dofs = arms[a.0].chain.dofs().to_vec();
+            let values = match &l.value {
+                LimitValue::Norm(m) => vec![*m; dofs.len()],
+                LimitValue::PerAxis(v) => v.iter().copied().collect(),
+            };
+            if values.len() != dofs.len() {
+                return Err(format!(
+                    "arm `{}` has {} joints, the {what} gives {}",
+                    arms[a.0].name,
+                    dofs.len(),
+                    values.len()
+                ));
+            }
+            Ok((dofs, values))
+        };
+        match (l.kind, l.target) {
+            (LimitKind::Force | LimitKind::Torque, LimitTarget::Sum(a)) => {
+                let slot = arms[a.0].tip_slot;
+                let force = l.kind == LimitKind::Force;
+                let c = clamp3(&l.value, if force { "force" } else { "torque" })?;
+                let fl = frames[slot].limit.get_or_insert_with(WrenchLimit::default);
+                if force {
+                    fl.force = Some(c)
+                } else {
+                    fl.torque = Some(c)
+                }
+            }
+            (LimitKind::JointTorque, LimitTarget::Arm(a)) => {
+                let (dofs, values) = per_joint(a, "limit")?;
+                for (d, m) in dofs.into_iter().zip(values) {
+                    joint_limits[d] = effort[d].min(m);
+                }
+            }
+            (LimitKind::JointTorqueRate, LimitTarget::Arm(a)) => {
+                let (dofs, values) = per_joint(a, "rate limit")?;
+                let rl = rate_limit
+                    .get_or_insert_with(|| RateLimit::uniform(effort.len(), f64::INFINITY));
+                for (d, m) in dofs.into_iter().zip(values) {
+                    rl.max_step[d] = m * dt;
+                }
+            }
+            (_, LimitTarget::Element(ElementId(e))) => {
+                let Some(spec) = specs.get_mut(e) else {
+                    return Ok(());
+                };
+                match (&mut spec.kind, l.kind) {
+                    (CKind::Cartesian { element, .. }, LimitKind::Force | LimitKind::Torque) => {
+                        let force = l.kind == LimitKind::Force;
+                        let c = clamp3(&l.value, if force { "force" } else { "torque" })?;
+                        let wl = element.limit.get_or_insert_with(WrenchLimit::default);
+                        if force {
+                            wl.force = Some(c)
+                        } else {
+                            wl.torque = Some(c)
+                        }
+                    }
+                    (CKind::TwoFrame { element, .. }, LimitKind::Force) => {
+                        element.limit = Some(clamp3(&l.value, "force")?)
+                    }
+                    (CKind::Field { element, .. }, LimitKind::Force) => {
+                        element.limit = Some(clamp3(&l.value, "force")?)
+                    }
+                    (CKind::Joint { element, chain }, LimitKind::JointTorque) => {
+                        let n = chains[*chain].dofs.len();
+                        element.limit = Some(torque_clamp(&l.value, n)?)
+                    }
+                    _ => {
+                        return Err(format!(
+                            "this limit does not apply to element `{}`",
+                            spec.name
+                        ));
+                    }
+                }
+            }
+            _ => return Err("this kind of limit is not supported on that target yet".into()),
+        }
+        Ok(())
+    }
 }
 
 fn clamp3(v: &LimitValue, what: &str) -> Result<Clamp3, String> {
@@ -467,138 +582,73 @@ impl Schedule {
                 plans[i].task_stiffness_from = from;
             }
         }
-        // Task-wide limits, then the URDF effort limits.
+        // Task-wide limits on top of the URDF effort limits; a limit in a phase holds from that
+        // phase on, each phase with limits getting its own controller (same layout, so the
+        // tick's data fits them all).
         let num_dof = model.num_dofs();
-        let mut joint_limits: Vec<f64> = model.effort_limits();
-        let mut rate_limit: Option<RateLimit> = None;
+        let effort = model.effort_limits();
         let dt = 1.0 / program.robot.rate_hz;
+        let mut limits = LimitSet {
+            frames,
+            specs,
+            joint_limits: effort.clone(),
+            rate_limit: None,
+        };
         for lim in &program.task.limits {
-            let span = lim.span;
-            let l = &lim.node;
-            let problem = |m: String| err("imp::compile-limit", span, m, src);
-            match (l.kind, l.target) {
-                (LimitKind::Force | LimitKind::Torque, LimitTarget::Sum(a)) => {
-                    let slot = arms[a.0].tip_slot;
-                    let what = if l.kind == LimitKind::Force {
-                        "force"
-                    } else {
-                        "torque"
-                    };
-                    match clamp3(&l.value, what) {
-                        Ok(c) => {
-                            let fl = frames[slot].limit.get_or_insert_with(WrenchLimit::default);
-                            if l.kind == LimitKind::Force {
-                                fl.force = Some(c)
-                            } else {
-                                fl.torque = Some(c)
-                            }
-                        }
-                        Err(m) => diags.push(problem(m)),
-                    }
-                }
-                (LimitKind::JointTorque, LimitTarget::Arm(a)) => {
-                    let dofs = arms[a.0].chain.dofs().to_vec();
-                    match &l.value {
-                        LimitValue::Norm(m) => dofs
-                            .iter()
-                            .for_each(|&d| joint_limits[d] = joint_limits[d].min(*m)),
-                        LimitValue::PerAxis(v) if v.len() == dofs.len() => dofs
-                            .iter()
-                            .zip(v.iter())
-                            .for_each(|(&d, m)| joint_limits[d] = joint_limits[d].min(*m)),
-                        LimitValue::PerAxis(v) => diags.push(problem(format!(
-                            "arm `{}` has {} joints, the limit gives {}",
-                            arms[a.0].name,
-                            dofs.len(),
-                            v.len()
-                        ))),
-                    }
-                }
-                (LimitKind::JointTorqueRate, LimitTarget::Arm(a)) => {
-                    let rl = rate_limit
-                        .get_or_insert_with(|| RateLimit::uniform(num_dof, f64::INFINITY));
-                    let dofs = arms[a.0].chain.dofs().to_vec();
-                    let per = match &l.value {
-                        LimitValue::Norm(m) => vec![*m; dofs.len()],
-                        LimitValue::PerAxis(v) => v.iter().copied().collect(),
-                    };
-                    if per.len() != dofs.len() {
-                        diags.push(problem(format!(
-                            "arm `{}` has {} joints, the rate limit gives {}",
-                            arms[a.0].name,
-                            dofs.len(),
-                            per.len()
-                        )));
-                    } else {
-                        dofs.iter()
-                            .zip(per)
-                            .for_each(|(&d, m)| rl.max_step[d] = rl.max_step[d].min(m * dt));
-                    }
-                }
-                (_, LimitTarget::Element(ElementId(e))) => {
-                    let Some(spec) = specs.get_mut(e) else {
-                        continue;
-                    };
-                    let res: Result<(), String> = match (&mut spec.kind, l.kind) {
-                        (
-                            CKind::Cartesian { element, .. },
-                            LimitKind::Force | LimitKind::Torque,
-                        ) => clamp3(&l.value, "force").map(|c| {
-                            let wl = element.limit.get_or_insert_with(WrenchLimit::default);
-                            if l.kind == LimitKind::Force {
-                                wl.force = Some(c)
-                            } else {
-                                wl.torque = Some(c)
-                            }
-                        }),
-                        (CKind::TwoFrame { element, .. }, LimitKind::Force) => {
-                            clamp3(&l.value, "force").map(|c| element.limit = Some(c))
-                        }
-                        (CKind::Field { element, .. }, LimitKind::Force) => {
-                            clamp3(&l.value, "force").map(|c| element.limit = Some(c))
-                        }
-                        (CKind::Joint { element, chain }, LimitKind::JointTorque) => {
-                            let n = chains[*chain].dofs.len();
-                            torque_clamp(&l.value, n).map(|c| element.limit = Some(c))
-                        }
-                        _ => Err(format!(
-                            "this limit does not apply to element `{}`",
-                            spec.name
-                        )),
-                    };
-                    if let Err(m) = res {
-                        diags.push(problem(m));
-                    }
-                }
-                _ => diags.push(problem(
-                    "this kind of limit is not supported on that target yet".into(),
-                )),
+            if let Err(m) = limits.apply(&lim.node, &arms, &chains, &effort, dt) {
+                diags.push(err("imp::compile-limit", lim.span, m, src));
             }
         }
+        let mut phase_limits: Vec<Option<LimitSet>> = Vec::new();
+        let mut current = limits.clone();
         for ph in &program.task.phases {
+            let mut changed = false;
             for a in &ph.actions {
-                if matches!(a.node, Action::Limit(_)) {
-                    diags.push(err("imp::compile-limit", a.span, "limits inside a phase are not supported by the runtime yet; put them at task level", src));
+                if let Action::Limit(l) = &a.node {
+                    changed = true;
+                    if let Err(m) = current.apply(l, &arms, &chains, &effort, dt) {
+                        diags.push(err("imp::compile-limit", a.span, m, src));
+                    }
                 }
             }
+            phase_limits.push(changed.then(|| current.clone()));
         }
         if !diags.is_empty() {
             return Err(diags);
         }
+        let LimitSet {
+            frames,
+            specs,
+            joint_limits,
+            rate_limit,
+        } = limits;
         let spec = ControllerSpec {
             num_dof,
             chains,
             frames,
             elements: specs,
             torque_limit: None,
-            joint_limits: joint_limits
-                .iter()
-                .any(|v| v.is_finite())
-                .then_some(joint_limits),
+            joint_limits: finite_or_none(joint_limits),
             rate_limit,
         };
         let controller = Controller::new(spec.clone())
             .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?;
+        let mut controllers = vec![controller];
+        let mut phase_controller = Vec::with_capacity(phase_limits.len());
+        for set in phase_limits {
+            if let Some(set) = set {
+                let mut s = spec.clone();
+                s.frames = set.frames;
+                s.elements = set.specs;
+                s.joint_limits = finite_or_none(set.joint_limits);
+                s.rate_limit = set.rate_limit;
+                controllers.push(
+                    Controller::new(s)
+                        .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?,
+                );
+            }
+            phase_controller.push(controllers.len() - 1);
+        }
         let binding = RobotBinding::new(model, &spec, model_chains, frame_chains)
             .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?;
         let ref_order = reference_order(program, &plans, src)?;
@@ -622,7 +672,8 @@ impl Schedule {
             task_name: program.task.name.node.clone(),
             rate_hz: program.robot.rate_hz,
             arms,
-            controller,
+            controllers,
+            phase_controller,
             binding,
             elements: plans,
             phases: program
@@ -871,11 +922,21 @@ impl Schedule {
         1.0 / self.rate_hz
     }
 
+    /// The controller that runs in `phase` (past the last phase, the last phase's).
+    pub fn controller(&self, phase: usize) -> &Controller {
+        let i = self
+            .phase_controller
+            .get(phase)
+            .or(self.phase_controller.last())
+            .copied()
+            .unwrap_or(0);
+        &self.controllers[i]
+    }
+
     /// Fresh schedule state and controller data, sized once.
     pub fn make_data(&self) -> Result<(ScheduleData, ControlData), Diagnostic> {
         let params: Vec<ElementParams> = self.elements.iter().map(|e| e.initial.clone()).collect();
-        let cdata = self
-            .controller
+        let cdata = self.controllers[0]
             .make_data(params)
             .map_err(|e| e.to_diagnostic().with_source(self.source.clone()))?;
         let n = self.elements.len();
@@ -1622,7 +1683,7 @@ impl Schedule {
         let elements: Vec<serde_json::Value> = self
             .elements
             .iter()
-            .zip(self.controller.spec().elements.iter())
+            .zip(self.controllers[0].spec().elements.iter())
             .map(|(p, spec)| {
                 let (k, b) = gains_of(&p.initial);
                 json!({
@@ -1637,10 +1698,22 @@ impl Schedule {
                 })
             })
             .collect();
+        let spec = self.controllers[0].spec();
+        let saturation = |spec: &ControllerSpec| {
+            json!({
+                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": format!("{:?}", f.limit)})).collect::<Vec<_>>(),
+                "joint_limits": spec.joint_limits,
+                "rate_limit_per_tick": spec.rate_limit.as_ref().map(|r| r.max_step.clone()),
+            })
+        };
         let phases: Vec<serde_json::Value> = self
             .phases
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(k, p)| {
+                let own = self.phase_controller.get(k).copied().unwrap_or(0);
+                let before = if k == 0 { 0 } else { self.phase_controller[k - 1] };
+                let limits = (own != before).then(|| saturation(self.controllers[own].spec()));
                 json!({
                     "name": p.name,
                     "line": line(p.span),
@@ -1648,10 +1721,10 @@ impl Schedule {
                     "until": p.until.as_ref().map(|c| json!({"line": line(c.span), "condition": format!("{:?}", c.node)})),
                     "timeout_s": p.timeout,
                     "actions": p.actions.iter().map(|a| json!({"line": line(a.span), "action": format!("{:?}", a.node)})).collect::<Vec<_>>(),
+                    "saturation": limits,
                 })
             })
             .collect();
-        let spec = self.controller.spec();
         json!({
             "script": self.source.name,
             "task": self.task_name,
@@ -1665,11 +1738,7 @@ impl Schedule {
                 "joints": a.chain.dof_names(model),
             })).collect::<Vec<_>>(),
             "elements": elements,
-            "saturation": {
-                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": format!("{:?}", f.limit)})).collect::<Vec<_>>(),
-                "joint_limits": spec.joint_limits,
-                "rate_limit_per_tick": spec.rate_limit.as_ref().map(|r| r.max_step.clone()),
-            },
+            "saturation": saturation(spec),
             "phases": phases,
             "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "kind": format!("{:?}", p.kind)})).collect::<Vec<_>>(),
             "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "kind": format!("{:?}", o.kind)})).collect::<Vec<_>>(),

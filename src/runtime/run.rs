@@ -106,7 +106,7 @@ fn blame(schedule: &Schedule, cdata: &crate::control::ControlData, phase: usize)
             .iter_mut()
             .enumerate()
             .for_each(|(j, a)| *a = j == i);
-        let bad = match schedule.controller.calc_torques(&mut alone) {
+        let bad = match schedule.controller(phase).calc_torques(&mut alone) {
             Ok(_) => first_non_finite(alone.tau.as_slice()).is_some(),
             Err(_) => true,
         };
@@ -259,7 +259,7 @@ pub fn run(
             cdata.active.copy_from_slice(&sd.active);
             // The controller reports non-finite inputs or outputs as an error (and zeroes its
             // output); either way the fault is pinned on the element that produced it.
-            let fault = match schedule.controller.calc_torques(&mut cdata) {
+            let fault = match schedule.controller(sd.phase).calc_torques(&mut cdata) {
                 Ok(rep) => {
                     saturation_events += u64::from(rep.num_clamped);
                     first_non_finite(cdata.tau.as_slice())

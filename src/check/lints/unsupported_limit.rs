@@ -5,9 +5,8 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// Flags a `limit` written inside a phase, and a `force_rate` limit anywhere. The language
-/// accepts both, but the controller's limits are fixed when it is built, for the whole task,
-/// and it has no limit on the rate of change of a Cartesian force.
+/// Flags a `force_rate` limit, at task level or in a phase. The language accepts it, but the
+/// controller has no limit on the rate of change of a Cartesian force.
 ///
 /// # Why is this bad?
 /// `imp check` would pass a script that `imp compile` and `imp run` then refuse
@@ -15,17 +14,11 @@ use crate::diagnostics::Severity;
 ///
 /// # Example
 /// ```text
-/// phase press for 5 s {
-///     add hold
-///     limit force 40 N on hold
-/// }
+/// limit force_rate 200 N/s on sum(left)
 /// ```
-/// Use instead (at task level, where limits hold throughout):
+/// Use instead (a rate limit on the arm's joint torques):
 /// ```text
-/// task wipe {
-///     limit force 40 N on hold
-///     phase press for 5 s { add hold }
-/// }
+/// limit joint_torque_rate 500 Nm/s on left
 /// ```
 pub const LINT: Lint = Lint {
     code: "imp::unsupported-limit",
@@ -40,7 +33,7 @@ use crate::check::program::{Action, Limit, LimitKind};
 use crate::diagnostics::Diagnostic;
 use crate::span::Span;
 
-fn check_rate(limit: &Limit, span: Span, out: &mut Vec<Diagnostic>) {
+fn check(limit: &Limit, span: Span, out: &mut Vec<Diagnostic>) {
     if limit.kind == LimitKind::ForceRate {
         out.push(
             LINT.diag("the runtime has no limit on the rate of change of a Cartesian force")
@@ -55,25 +48,11 @@ fn check_rate(limit: &Limit, span: Span, out: &mut Vec<Diagnostic>) {
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let task = &cx.program.task;
     for lim in &task.limits {
-        check_rate(&lim.node, lim.span, out);
+        check(&lim.node, lim.span, out);
     }
-    for ph in &task.phases {
-        for a in &ph.actions {
-            let Action::Limit(limit) = &a.node else {
-                continue;
-            };
-            out.push(
-                LINT.diag(format!(
-                    "limits inside phase `{}` are not supported by the runtime",
-                    ph.name.node
-                ))
-                .with_label(a.span, "a limit in a phase")
-                .with_help(format!(
-                    "move it to the top of task `{}`, where limits hold throughout the task",
-                    task.name.node
-                )),
-            );
-            check_rate(limit, a.span, out);
+    for a in task.phases.iter().flat_map(|ph| &ph.actions) {
+        if let Action::Limit(limit) = &a.node {
+            check(limit, a.span, out);
         }
     }
 }
