@@ -350,25 +350,18 @@ task limits {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let trace = std::fs::read_to_string(report.join("trace.csv")).unwrap();
-    let mut lines = trace.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let phase_col = header.iter().position(|h| *h == "phase").unwrap();
-    let tau_cols: Vec<usize> = header
+    let trace = imp::runtime::trace::Trace::read(&report.join("trace.csv")).unwrap();
+    let tau: Vec<&[f64]> = trace
+        .columns
         .iter()
-        .enumerate()
-        .filter(|(_, h)| h.starts_with("tau.left_"))
-        .map(|(i, _)| i)
+        .filter(|c| c.starts_with("tau.left_"))
+        .map(|c| trace.column(c).unwrap())
         .collect();
-    assert_eq!(tau_cols.len(), 7, "{header:?}");
-    let mut peak = std::collections::HashMap::<String, f64>::new();
-    for line in lines {
-        let f: Vec<&str> = line.split(',').collect();
-        let m = tau_cols
-            .iter()
-            .map(|&i| f[i].parse::<f64>().unwrap().abs())
-            .fold(0.0, f64::max);
-        let p = peak.entry(f[phase_col].to_string()).or_insert(0.0);
+    assert_eq!(tau.len(), 7, "{:?}", trace.columns);
+    let mut peak = std::collections::HashMap::<&str, f64>::new();
+    for (row, phase) in trace.phase.iter().enumerate() {
+        let m = tau.iter().map(|c| c[row].abs()).fold(0.0, f64::max);
+        let p = peak.entry(phase.as_str()).or_insert(0.0);
         *p = p.max(m);
     }
     eprintln!("peak |tau| per phase: {peak:?}");

@@ -17,17 +17,34 @@ fn report_dir() -> PathBuf {
 fn report() -> &'static SysidReport {
     static REPORT: OnceLock<SysidReport> = OnceLock::new();
     REPORT.get_or_init(|| {
-        let opts = SysidOptions {
-            trials: TrialKind::All,
-            stiffness: vec![500.0],
-            report_dir: report_dir(),
-            urdf: Some(urdf()),
-            step: DEFAULT_STEP,
-            plant: Plant::Urdf,
-            verbose: true,
-        };
-        run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)))
+        sysid(
+            TrialKind::All,
+            &[500.0],
+            report_dir(),
+            DEFAULT_STEP,
+            Plant::Urdf,
+        )
     })
+}
+
+/// Runs `imp sysid` on the thesis's Baxter URDF.
+fn sysid(
+    trials: TrialKind,
+    stiffness: &[f64],
+    report_dir: PathBuf,
+    step: f64,
+    plant: Plant,
+) -> SysidReport {
+    let opts = SysidOptions {
+        trials,
+        stiffness: stiffness.to_vec(),
+        report_dir,
+        urdf: Some(urdf()),
+        step,
+        plant,
+        verbose: true,
+    };
+    run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)))
 }
 
 fn urdf() -> PathBuf {
@@ -39,16 +56,13 @@ fn urdf() -> PathBuf {
 
 /// The 500 N/m step trials again with a 1 cm step, small enough for the linearised model.
 fn small_step_report() -> SysidReport {
-    let opts = SysidOptions {
-        trials: TrialKind::Step,
-        stiffness: vec![500.0],
-        report_dir: report_dir().join("small"),
-        urdf: Some(urdf()),
-        step: 0.01,
-        plant: Plant::Urdf,
-        verbose: true,
-    };
-    run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)))
+    sysid(
+        TrialKind::Step,
+        &[500.0],
+        report_dir().join("small"),
+        0.01,
+        Plant::Urdf,
+    )
 }
 
 fn trial(config: &str) -> &'static TrialResult {
@@ -112,16 +126,13 @@ fn issue_5_linkage_damping_within_7_percent_of_arm_sum() {
 /// stiffness setting, as the thesis found on the hardware at 500 and 400 N/m.
 #[test]
 fn issue_5_linkage_damping_within_7_percent_of_arm_sum_on_the_links_alone() {
-    let opts = SysidOptions {
-        trials: TrialKind::Step,
-        stiffness: vec![500.0, 400.0, 300.0],
-        report_dir: report_dir().join("links_only"),
-        urdf: Some(urdf()),
-        step: DEFAULT_STEP,
-        plant: Plant::Ideal,
-        verbose: true,
-    };
-    let r = run_sysid(&opts).unwrap_or_else(|d| panic!("sysid failed: {}", d.render(100)));
+    let r = sysid(
+        TrialKind::Step,
+        &[500.0, 400.0, 300.0],
+        report_dir().join("links_only"),
+        DEFAULT_STEP,
+        Plant::Ideal,
+    );
     assert_eq!(r.composition.len(), 3);
     for c in &r.composition {
         let e = c.b_error_vs_measured_sum.expect("damping composition");

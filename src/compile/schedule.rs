@@ -113,11 +113,37 @@ struct LimitSet {
     rate_limit: Option<RateLimit>,
 }
 
-fn finite_or_none(v: Vec<f64>) -> Option<Vec<f64>> {
-    v.iter().any(|x| x.is_finite()).then_some(v)
+/// Sets the force or torque part (by `l.kind`) of a wrench limit, leaving the other part.
+fn set_wrench_limit(limit: &mut Option<WrenchLimit>, l: &prog::Limit) -> Result<(), String> {
+    let force = l.kind == LimitKind::Force;
+    let c = clamp3(&l.value, if force { "force" } else { "torque" })?;
+    let wl = limit.get_or_insert_with(WrenchLimit::default);
+    if force {
+        wl.force = Some(c)
+    } else {
+        wl.torque = Some(c)
+    }
+    Ok(())
 }
 
 impl LimitSet {
+    /// The controller spec of `chains` with these limits.
+    fn into_spec(self, num_dof: usize, chains: Vec<ChainSpec>) -> ControllerSpec {
+        ControllerSpec {
+            num_dof,
+            chains,
+            frames: self.frames,
+            elements: self.specs,
+            torque_limit: None,
+            joint_limits: self
+                .joint_limits
+                .iter()
+                .any(|v| v.is_finite())
+                .then_some(self.joint_limits),
+            rate_limit: self.rate_limit,
+        }
+    }
+
     /// Puts limit `l` in force: it replaces an earlier limit of the same kind on the same
     /// target; joint torque limits stay within the URDF's `effort`.
     fn apply(
@@ -152,15 +178,7 @@ impl LimitSet {
         };
         match (l.kind, l.target) {
             (LimitKind::Force | LimitKind::Torque, LimitTarget::Sum(a)) => {
-                let slot = arms[a.0].tip_slot;
-                let force = l.kind == LimitKind::Force;
-                let c = clamp3(&l.value, if force { "force" } else { "torque" })?;
-                let fl = frames[slot].limit.get_or_insert_with(WrenchLimit::default);
-                if force {
-                    fl.force = Some(c)
-                } else {
-                    fl.torque = Some(c)
-                }
+                set_wrench_limit(&mut frames[arms[a.0].tip_slot].limit, l)?
             }
             (LimitKind::JointTorque, LimitTarget::Arm(a)) => {
                 let (dofs, values) = per_joint(a, "limit")?;
@@ -182,14 +200,7 @@ impl LimitSet {
                 };
                 match (&mut spec.kind, l.kind) {
                     (CKind::Cartesian { element, .. }, LimitKind::Force | LimitKind::Torque) => {
-                        let force = l.kind == LimitKind::Force;
-                        let c = clamp3(&l.value, if force { "force" } else { "torque" })?;
-                        let wl = element.limit.get_or_insert_with(WrenchLimit::default);
-                        if force {
-                            wl.force = Some(c)
-                        } else {
-                            wl.torque = Some(c)
-                        }
+                        set_wrench_limit(&mut element.limit, l)?
                     }
                     (CKind::TwoFrame { element, .. }, LimitKind::Force) => {
                         element.limit = Some(clamp3(&l.value, "force")?)
@@ -616,36 +627,15 @@ impl Schedule {
         if !diags.is_empty() {
             return Err(diags);
         }
-        let LimitSet {
-            frames,
-            specs,
-            joint_limits,
-            rate_limit,
-        } = limits;
-        let spec = ControllerSpec {
-            num_dof,
-            chains,
-            frames,
-            elements: specs,
-            torque_limit: None,
-            joint_limits: finite_or_none(joint_limits),
-            rate_limit,
+        let build = |spec: ControllerSpec| {
+            Controller::new(spec).map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])
         };
-        let controller = Controller::new(spec.clone())
-            .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?;
-        let mut controllers = vec![controller];
+        let spec = limits.into_spec(num_dof, chains);
+        let mut controllers = vec![build(spec.clone())?];
         let mut phase_controller = Vec::with_capacity(phase_limits.len());
         for set in phase_limits {
             if let Some(set) = set {
-                let mut s = spec.clone();
-                s.frames = set.frames;
-                s.elements = set.specs;
-                s.joint_limits = finite_or_none(set.joint_limits);
-                s.rate_limit = set.rate_limit;
-                controllers.push(
-                    Controller::new(s)
-                        .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?,
-                );
+                controllers.push(build(set.into_spec(num_dof, spec.chains.clone()))?);
             }
             phase_controller.push(controllers.len() - 1);
         }

@@ -12,6 +12,7 @@
 use super::fit::calc_step_fit;
 use super::thesis;
 use crate::diagnostics::Diagnostic;
+use crate::model::analysis::diag;
 use crate::model::{Data, Model};
 use crate::model::{
     ReferenceFrame, calc_forward_kinematics, calc_frame_jacobian, calc_mass_matrix,
@@ -187,23 +188,15 @@ fn arm_model(
     } else {
         thesis::REFLECTED_INERTIA
     };
-    let mass = DMatrix::from_fn(n, n, |r, c| {
-        data.mass_matrix[(dofs[r], dofs[c])] + if r == c { armature[r] } else { 0.0 }
-    });
+    let mass =
+        DMatrix::from_fn(n, n, |r, c| data.mass_matrix[(dofs[r], dofs[c])]) + diag(&armature);
     let r = thesis::ROT_STIFFNESS;
-    let kx = DMatrix::from_diagonal(&DVector::from_column_slice(&[
-        stiffness, stiffness, stiffness, r, r, r,
-    ]));
-    let bx = DMatrix::from_diagonal(&DVector::from_column_slice(&thesis::BX));
+    let kx = diag(&[stiffness, stiffness, stiffness, r, r, r]);
+    let bx = diag(&thesis::BX);
     let jt = jacobian.transpose();
-    let kq = DMatrix::from_diagonal(&DVector::from_column_slice(&thesis::KQ));
-    let bq = DMatrix::from_fn(n, n, |r, c| {
-        if r == c {
-            thesis::BQ[r] + friction[dofs[r]]
-        } else {
-            0.0
-        }
-    });
+    let kq = diag(&thesis::KQ);
+    let bq_total: Vec<f64> = (0..n).map(|i| thesis::BQ[i] + friction[dofs[i]]).collect();
+    let bq = diag(&bq_total);
     let mut dx0 = DVector::zeros(6);
     dx0[0] = 1.0;
     let system = LinearSystem {
@@ -226,8 +219,7 @@ fn calc_twist_transfer(from: &Vector3<f64>, to: &Vector3<f64>) -> DMatrix<f64> {
     let r = to - from;
     let mut x = DMatrix::identity(6, 6);
     // v_to = v_from + ω × r = v_from − [r]× ω
-    let skew = Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0);
-    x.view_mut((0, 3), (3, 3)).copy_from(&(-skew));
+    x.view_mut((0, 3), (3, 3)).copy_from(&(-r.cross_matrix()));
     x
 }
 

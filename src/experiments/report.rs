@@ -49,35 +49,35 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 #[cfg(feature = "sim")]
 pub fn write_reproduction(opts: &ReproductionOptions) -> Result<PathBuf, Diagnostic> {
     let out = opts.docs_dir.join("reproduction");
-    let sysid = run_sysid(&SysidOptions {
-        trials: TrialKind::All,
-        stiffness: thesis::STIFFNESS_SETTINGS.to_vec(),
-        report_dir: out.join("sysid"),
-        urdf: opts.urdf.clone(),
-        step: DEFAULT_STEP,
-        plant: Plant::Urdf,
-        verbose: true,
-    })?;
+    let sysid_run = |trials, stiffness: &[f64], dir: &str, step, plant| {
+        run_sysid(&SysidOptions {
+            trials,
+            stiffness: stiffness.to_vec(),
+            report_dir: out.join(dir),
+            urdf: opts.urdf.clone(),
+            step,
+            plant,
+            verbose: true,
+        })
+    };
+    let all = &thesis::STIFFNESS_SETTINGS;
+    let sysid = sysid_run(TrialKind::All, all, "sysid", DEFAULT_STEP, Plant::Urdf)?;
     // The same step trial at 1 cm, where the arm stays in the linearised model's range.
-    let small = run_sysid(&SysidOptions {
-        trials: TrialKind::Step,
-        stiffness: vec![thesis::STIFFNESS_SETTINGS[0]],
-        report_dir: out.join("sysid_1cm"),
-        urdf: opts.urdf.clone(),
-        step: SMALL_STEP,
-        plant: Plant::Urdf,
-        verbose: true,
-    })?;
+    let small = sysid_run(
+        TrialKind::Step,
+        &all[..1],
+        "sysid_1cm",
+        SMALL_STEP,
+        Plant::Urdf,
+    )?;
     // The same trials on the links alone: what the controller's impedances do by themselves.
-    let ideal = run_sysid(&SysidOptions {
-        trials: TrialKind::All,
-        stiffness: thesis::STIFFNESS_SETTINGS.to_vec(),
-        report_dir: out.join("sysid_links_only"),
-        urdf: opts.urdf.clone(),
-        step: DEFAULT_STEP,
-        plant: Plant::Ideal,
-        verbose: true,
-    })?;
+    let ideal = sysid_run(
+        TrialKind::All,
+        all,
+        "sysid_links_only",
+        DEFAULT_STEP,
+        Plant::Ideal,
+    )?;
     let sing = run_singularity(
         &opts.singularity_script,
         &out.join("singularity"),
@@ -212,86 +212,90 @@ fn calc_damping_explanation(sysid: &SysidReport, small: Option<&SysidReport>) ->
     s
 }
 
-/// The Table 4.3 row of one simulated report at stiffness `k` (empty if a trial is missing).
-fn calc_k_row(report: &SysidReport, k: f64, label: &str) -> String {
-    if let (Some(l), Some(r), Some(b)) = (
+/// One simulated row of Tables 4.3–4.5 at stiffness `k` (empty if a trial is missing): the
+/// expected-value cells, then each configuration's fit (`cell`) and its error against `target`,
+/// and the linkage's error against the arms' sum plus `extra`.
+#[allow(clippy::too_many_arguments)]
+fn calc_fit_row(
+    report: &SysidReport,
+    k: f64,
+    label: &str,
+    expected: impl Fn(&TrialResult, &TrialResult) -> String,
+    fit: impl Fn(&TrialResult) -> Option<f64>,
+    target: impl Fn(&TrialResult) -> f64,
+    cell: impl Fn(&TrialResult) -> String,
+    extra: f64,
+) -> String {
+    let (Some(l), Some(r), Some(b)) = (
         find(report, k, "left"),
         find(report, k, "right"),
         find(report, k, "linkage"),
-    ) {
-        let cell = |t: &TrialResult| match (t.k_fit, t.k_ci95) {
+    ) else {
+        return String::new();
+    };
+    let e = |t: &TrialResult| opt(fit(t).map(|f| pct(f, target(t))), 1);
+    let sum = fit(l).zip(fit(r)).map(|(a, c)| a + c + extra);
+    format!(
+        "| {k} N/m | {label} | {} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
+        expected(l, r),
+        cell(l),
+        e(l),
+        cell(r),
+        e(r),
+        cell(b),
+        e(b),
+        opt(fit(b).zip(sum).map(|(f, s)| pct(f, s)), 1)
+    )
+}
+
+/// The Table 4.3 row: k with its 95% interval.
+fn calc_k_row(report: &SysidReport, k: f64, label: &str) -> String {
+    calc_fit_row(
+        report,
+        k,
+        label,
+        |l, r| format!("{:.1} / {:.1}", l.k_expected, r.k_expected),
+        |t| t.k_fit,
+        |t| t.k_expected,
+        |t| match (t.k_fit, t.k_ci95) {
             (Some(f), Some([lo, hi])) => format!("{f:.1} ({lo:.1}, {hi:.1})"),
             _ => "–".into(),
-        };
-        let e = |t: &TrialResult| opt(t.k_fit.map(|f| pct(f, t.k_expected)), 1);
-        let sum = l.k_fit.zip(r.k_fit).map(|(a, c)| a + c);
-        return format!(
-            "| {k} N/m | {label} | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
-            l.k_expected,
-            r.k_expected,
-            cell(l),
-            e(l),
-            cell(r),
-            e(r),
-            cell(b),
-            e(b),
-            opt(b.k_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-        );
-    }
-    String::new()
+        },
+        0.0,
+    )
 }
 
-/// The Table 4.4 row of one simulated report at stiffness `k` (empty if a trial is missing).
+/// The Table 4.4 row: b.
 fn calc_b_row(report: &SysidReport, k: f64, label: &str) -> String {
-    if let (Some(l), Some(r), Some(b)) = (
-        find(report, k, "left"),
-        find(report, k, "right"),
-        find(report, k, "linkage"),
-    ) {
-        let e = |t: &TrialResult| opt(t.b_fit.map(|f| pct(f, t.b_expected)), 1);
-        let sum = l.b_fit.zip(r.b_fit).map(|(a, c)| a + c);
-        return format!(
-            "| {k} N/m | {label} | {:.1} / {:.1} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
-            l.b_expected,
-            r.b_expected,
-            opt(l.b_fit, 1),
-            e(l),
-            opt(r.b_fit, 1),
-            e(r),
-            opt(b.b_fit, 1),
-            e(b),
-            opt(b.b_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-        );
-    }
-    String::new()
+    calc_fit_row(
+        report,
+        k,
+        label,
+        |l, r| format!("{:.1} / {:.1}", l.b_expected, r.b_expected),
+        |t| t.b_fit,
+        |t| t.b_expected,
+        |t| opt(t.b_fit, 1),
+        0.0,
+    )
 }
 
-/// The Table 4.5 row of one simulated report at stiffness `k` (empty if a trial is missing).
+/// The Table 4.5 row: m, the linkage against the arms' sum plus the linkage's mass.
 fn calc_m_row(report: &SysidReport, k: f64, label: &str) -> String {
-    let ml = thesis::LINKAGE_MASS;
-    if let (Some(l), Some(r), Some(b)) = (
-        find(report, k, "left"),
-        find(report, k, "right"),
-        find(report, k, "linkage"),
-    ) {
-        let e = |t: &TrialResult| opt(t.m_fit.map(|f| pct(f, t.m_expected)), 1);
-        let sum = l.m_fit.zip(r.m_fit).map(|(a, c)| a + c + ml);
-        return format!(
-            "| {k} N/m | {label} | {:.2} / {:.2} | {:.2} / {:.2} | {} | {}% | {} | {}% | {} | {}% | {}% |\n",
-            l.m_expected_urdf_only,
-            r.m_expected_urdf_only,
-            l.m_expected,
-            r.m_expected,
-            opt(l.m_fit, 2),
-            e(l),
-            opt(r.m_fit, 2),
-            e(r),
-            opt(b.m_fit, 2),
-            e(b),
-            opt(b.m_fit.zip(sum).map(|(f, s)| pct(f, s)), 1)
-        );
-    }
-    String::new()
+    calc_fit_row(
+        report,
+        k,
+        label,
+        |l, r| {
+            format!(
+                "{:.2} / {:.2} | {:.2} / {:.2}",
+                l.m_expected_urdf_only, r.m_expected_urdf_only, l.m_expected, r.m_expected
+            )
+        },
+        |t| t.m_fit,
+        |t| t.m_expected,
+        |t| opt(t.m_fit, 2),
+        thesis::LINKAGE_MASS,
+    )
 }
 
 /// What the report is written from.
@@ -399,19 +403,13 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
         }
         s.push_str(&calc_linear_row(sysid, k, 1, |p| p.b, 1, 0.0));
     }
-    let b_comp: Vec<f64> = sysid
-        .composition
-        .iter()
-        .filter_map(|c| c.b_error_vs_measured_sum)
-        .collect();
+
     let arms_more_b = sysid
         .trials
         .iter()
         .filter(|t| t.config != "linkage")
         .all(|t| t.b_fit.is_some_and(|b| b > t.b_expected));
-    let (bmin, bmax) = b_comp
-        .iter()
-        .fold((f64::INFINITY, 0.0_f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let (bmin, bmax) = calc_range(sysid.composition.iter().map(|c| c.b_error_vs_measured_sum));
     let _ = writeln!(
         s,
         "\nDifference: the simulated single arms read {} damping than Eqn 4.4 predicts, and the \

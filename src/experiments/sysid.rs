@@ -776,9 +776,8 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
             m_error_vs_expected: pct(bolted.m_fit, Some(bolted.m_expected)),
             m_error_vs_expected_urdf_only: pct(bolted.m_fit, Some(bolted.m_expected_urdf_only)),
             m_error_vs_measured_sum: pct(bolted.m_fit, sum(l.m_fit, r.m_fit).map(|s| s + ml)),
-            b_error_linear_vs_sum: linear.map(|p| {
-                100.0 * (p.linkage.b - p.left.b - p.right.b).abs() / (p.left.b + p.right.b)
-            }),
+            b_error_linear_vs_sum: linear
+                .and_then(|p| pct(Some(p.linkage.b), Some(p.left.b + p.right.b))),
         });
         if let Some(p) = linear {
             if opts.verbose {

@@ -136,7 +136,8 @@ fn check_len(what: &str, v: &Option<Vec<f64>>, want: usize, per: &str) -> Result
     }
 }
 
-fn diag(v: &[f64]) -> DMatrix<f64> {
+/// A diagonal matrix with `v` on its diagonal.
+pub fn diag(v: &[f64]) -> DMatrix<f64> {
     DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(v))
 }
 
