@@ -5,8 +5,13 @@
 //! frame are computed (`calc_joint_kinematics`), not all ~70 link frames.
 //!
 //! Rerun: `cargo bench --bench model`, then for Pinocchio on the same arm in the same session
-//! `.venv/bin/python tests/peers/pinocchio_bench.py ../shared/robots/baxter/baxter.urdf --cpp`
+//! `.venv/bin/python tests/peers/pinocchio_bench.py BAXTER_URDF --cpp`
+//! on the same file (the thesis's Baxter where `package://baxter_description` resolves, else
+//! hpp-baxter; see `tests/support/robots.rs`).
 //! (Python-binding times in µs, C++ times in ns).
+
+#[path = "../tests/support/robots.rs"]
+mod robots;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imp::model::{
@@ -23,15 +28,7 @@ const ARM: [&str; 7] = [
 const Q: [f64; 7] = [-0.0820, 0.2963, -1.3254, 1.7641, 0.4177, -1.1360, -1.7603];
 
 fn baxter() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    [
-        root.join("../shared/robots"),
-        root.join("../../shared/robots"),
-    ]
-    .into_iter()
-    .map(|p| p.join("baxter/baxter.urdf"))
-    .find(|p| p.is_file())
-    .expect("../shared/robots/baxter/baxter.urdf")
+    robots::baxter_urdf()
 }
 
 fn bench(c: &mut Criterion) {

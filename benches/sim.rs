@@ -1,17 +1,14 @@
 //! Simulator speed: steps per second of the shoeshine scene (both Baxter arms, 24 × 8 cloth held over a shoe on a table) and the sim-time / wall-time ratio.
 
+#[path = "../tests/support/robots.rs"]
+mod robots;
+
 use criterion::Criterion;
 use imp::backends::sim::{
     ShoeshineLayout, SimConfig, SimWorld, baxter_nominal_angle, shoeshine_scene,
 };
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Instant;
-
-const BAXTER: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/robots/baxter/baxter.urdf"
-);
 
 /// Baxter at the nominal pose, grippers closed on a cloth over the shoe, joint PD tracking a
 /// buffing-like motion (hands lowered, shoulders swinging sideways at 1.25 Hz).
@@ -27,7 +24,7 @@ struct Scene {
 
 impl Scene {
     fn new(config: SimConfig, with_cloth: bool) -> Scene {
-        let mut sim = SimWorld::load(Path::new(BAXTER), config).expect("load Baxter");
+        let mut sim = SimWorld::load(&robots::baxter_urdf(), config).expect("load Baxter");
         let names = sim.joint_names().to_vec();
         let q0: Vec<f64> = names
             .iter()
@@ -36,7 +33,11 @@ impl Scene {
         let n = q0.len();
         sim.set_state(&q0, &vec![0.0; n]).expect("set state");
         if with_cloth {
-            shoeshine_scene(&mut sim, &ShoeshineLayout::cloth_at_hands()).expect("scene");
+            shoeshine_scene(
+                &mut sim,
+                &robots::layout_for(&robots::baxter_urdf(), ShoeshineLayout::cloth_at_hands()),
+            )
+            .expect("scene");
             sim.set_gripper("left_gripper", true).expect("grip");
             sim.set_gripper("right_gripper", true).expect("grip");
         }

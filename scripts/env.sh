@@ -1,8 +1,10 @@
 # Sourced by the scripts: where imp finds robot models and the Python test peers.
-# ROS_PACKAGE_PATH gets ../shared/robots when it exists (the thesis's Baxter), and AMENT_PREFIX_PATH
-# gets the hpp-baxter package installed into .venv by scripts/setup.sh (Baxter on fresh machines).
+# ROS_PACKAGE_PATH gets ../shared/robots when it exists (the thesis's Baxter, as the ROS package
+# baxter_description), unless IMP_NO_SHARED=1 asks for a fresh machine's view; AMENT_PREFIX_PATH
+# gets the venv's cmeel prefix from scripts/setup.sh, with hpp-baxter and example-robot-data
+# (Baxter on fresh machines, the Franka Panda, the UR5 and others).
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-if [ -d "$root/../shared/robots" ]; then
+if [ -d "$root/../shared/robots" ] && [ "${IMP_NO_SHARED:-0}" = "0" ]; then
     shared="$(cd "$root/../shared/robots" && pwd)"
     export ROS_PACKAGE_PATH="$shared${ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}"
 fi

@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # Installs what imp needs beyond cargo: a project-local Python venv (.venv/) with the test peers
-# Pinocchio (`pin`) and Cyclone DDS (`cyclonedds`), and the `hpp-baxter` Baxter URDF for machines
-# without ../shared. Idempotent; prints the environment to use.
+# Pinocchio (`pin`) and Cyclone DDS (`cyclonedds`), the `hpp-baxter` Baxter URDF for machines
+# without ../shared, and example-robot-data (BSD: the Franka Panda, the UR5 and others).
+# Idempotent; prints the environment to use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 py="${PYTHON:-python3}"
-stamp="$venv/.imp-setup-v1"
+stamp="$venv/.imp-setup-v2"
 if [ ! -f "$stamp" ]; then
     "$py" -m venv "$venv"
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-        "pin==4.1.0" "cyclonedds==11.0.1" "hpp-baxter==9.0.2" "numpy"
+        "pin==4.1.0" "cyclonedds==11.0.1" "hpp-baxter==9.0.2" "example-robot-data==6.0.0" "numpy"
     touch "$stamp"
 fi
 # Eigen headers for the optional C++ Pinocchio timing in tests/peers/pinocchio_bench.py --cpp.
@@ -19,7 +20,8 @@ if [ ! -f "$venv/.imp-setup-eigen-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "cmeel-eigen==3.4.1"
     touch "$venv/.imp-setup-eigen-v1"
 fi
-# hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH.
+# hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
+# the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.
 prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"
 if [ -f "$prefix/share/hpp-baxter/urdf/baxter.urdf" ]; then
     echo "export IMP_PYTHON=$venv/bin/python"

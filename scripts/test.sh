@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh machine: installs the Python peers, then builds and runs every test.
+# IMP_NO_SHARED=1 hides ../shared/robots (the thesis's Baxter) from the model lookup, as on a
+# fresh machine; the tests whose numbers belong to that exact file are then reported as ignored.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/setup.sh
 source scripts/env.sh
-# A script-checking build without the simulator and the ROS 2 bridge must keep working.
-cargo build --locked --no-default-features --bin imp
+# A script-checking build without the simulator and the ROS 2 bridge must keep working. It is
+# built in the test profile, so that it shares its dependencies with the test build below.
+cargo build --locked --profile test --no-default-features --bin imp
 cargo test --locked --all-targets "$@"

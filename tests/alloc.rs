@@ -27,8 +27,10 @@ fn issue_3_counter_sees_allocations() {
 
 #[test]
 fn issue_3_model_tick_allocates_nothing() {
-    let model = Model::from_urdf_file(&model_support::baxter_urdf()).unwrap();
-    let chain = model.chain("torso", "left_hand").unwrap();
+    let path = model_support::baxter_urdf();
+    let model = Model::from_urdf_file(&path).unwrap();
+    let hand = model_support::robots::baxter_hand(&path, "left");
+    let chain = model.chain("torso", &hand).unwrap();
     let frame = model.find_frame("right_gripper").unwrap();
     let mut data = Data::new(&model);
     let nd = model.num_dofs();

@@ -74,8 +74,9 @@ fn upper_left(v: &serde_json::Value, field: &str) -> f64 {
 /// not an exact mirror of the right (inertias and mounts differ slightly): its stiffness and
 /// damping agree to the printed digits and its inertias to within 1%.
 #[test]
+#[cfg_attr(not(imp_thesis_urdf), ignore = "needs the thesis's Baxter URDF")]
 fn issue_3_thesis_expected_impedance_at_nominal_pose() {
-    let urdf = baxter_urdf();
+    let urdf = thesis_baxter_urdf();
     let urdf = urdf.to_str().unwrap();
     let (r, stderr) = json(&thesis_args(urdf, "right_hand", RIGHT, Q_RIGHT));
     assert!(stderr.is_empty(), "no warnings expected: {stderr}");
@@ -145,12 +146,16 @@ fn issue_3_thesis_expected_impedance_at_nominal_pose() {
 /// `*_hand` frame at the Table 4.2 nominal angles; `*_gripper` sits 2.5 cm further along x.
 #[test]
 fn issue_3_table_4_1_endpoint_is_the_hand_frame() {
-    let urdf = baxter_urdf();
-    let urdf = urdf.to_str().unwrap();
+    let path = baxter_urdf();
+    let urdf = path.to_str().unwrap();
     let h = std::f64::consts::FRAC_1_SQRT_2;
-    for (tip, joints, q, sign) in [
-        ("left_hand", LEFT, Q_LEFT, 1.0),
-        ("right_hand", RIGHT, Q_RIGHT, -1.0),
+    let (left, right) = (
+        robots::baxter_hand(&path, "left"),
+        robots::baxter_hand(&path, "right"),
+    );
+    for (tip, side, joints, q, sign) in [
+        (left.as_str(), "left", LEFT, Q_LEFT, 1.0),
+        (right.as_str(), "right", RIGHT, Q_RIGHT, -1.0),
     ] {
         let (v, _) = json(&[
             "analyze", "--urdf", urdf, "--tip", tip, "--joints", joints, "--q", q,
@@ -166,12 +171,21 @@ fn issue_3_table_4_1_endpoint_is_the_hand_frame() {
             dot > 0.9999,
             "{tip} orientation {quat:?} is not [√2/2,0,√2/2,0] (|dot| {dot})"
         );
-        let gripper = tip.replace("hand", "gripper");
+        // The gripper sits along the hand's z axis, which points along base x here: 2.5 cm in
+        // the thesis's file, at hpp-baxter's finger tips in that file (from the model).
+        let gripper = format!("{side}_gripper");
+        let along = robots::frame_offset(&path, tip, &gripper)
+            .translation
+            .vector
+            .z;
+        if baxter_is_thesis() {
+            assert!((along - 0.025).abs() < 1e-9, "{along}");
+        }
         let (g, _) = json(&[
             "analyze", "--urdf", urdf, "--tip", &gripper, "--joints", joints, "--q", q,
         ]);
         let gx = vec(&g["x"]);
-        assert!((gx[0] - x[0] - 0.025).abs() < 1e-3, "{gripper} {gx:?}");
+        assert!((gx[0] - x[0] - along).abs() < 1e-3, "{gripper} {gx:?}");
     }
 }
 
@@ -258,14 +272,20 @@ fn issue_3_singular_pose_gives_null_with_reason() {
 
 #[test]
 fn issue_3_package_uri_and_base_frame() {
+    // Whichever Baxter the tests have, as a ROS 1 package found through ROS_PACKAGE_PATH.
+    let src = baxter_urdf();
+    let hand = robots::baxter_hand(&src, "left");
+    let root = robots::temp_ros_package("baxter_description", &src);
     let urdf = "package://baxter_description/urdf/baxter.urdf";
     let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .env("ROS_PACKAGE_PATH", &root)
+        .env_remove("AMENT_PREFIX_PATH")
         .args([
             "analyze",
             "--urdf",
             urdf,
             "--tip",
-            "left_hand",
+            &hand,
             "--base",
             "left_arm_mount",
             "--joints",
@@ -275,7 +295,6 @@ fn issue_3_package_uri_and_base_frame() {
             "--format",
             "json",
         ])
-        .env("ROS_PACKAGE_PATH", shared_robots())
         .output()
         .unwrap();
     assert!(
@@ -286,80 +305,46 @@ fn issue_3_package_uri_and_base_frame() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // Relative to the arm mount the pose differs from the torso-relative one.
     assert!(vec(&v["x"])[0] < 0.8);
+    std::fs::remove_dir_all(root).ok();
 }
 
 #[test]
 fn issue_3_bad_arguments_are_clear_errors() {
-    let urdf = baxter_urdf();
-    let urdf = urdf.to_str().unwrap();
+    let path = baxter_urdf();
+    let urdf = path.to_str().unwrap();
+    let hand = robots::baxter_hand(&path, "left");
+    let hand = hand.as_str();
     let cases: [(&[&str], &str); 7] = [
         (
             &["--tip", "left_hnd", "--joints", LEFT, "--q", Q_LEFT],
             "imp::unknown-frame",
         ),
         (
-            &[
-                "--tip",
-                "left_hand",
-                "--joints",
-                "left_s0,left_s9",
-                "--q",
-                "0,0",
-            ],
+            &["--tip", hand, "--joints", "left_s0,left_s9", "--q", "0,0"],
             "imp::unknown-joint",
         ),
         (
-            &["--tip", "left_hand", "--joints", LEFT, "--q", "0,0"],
+            &["--tip", hand, "--joints", LEFT, "--q", "0,0"],
             "imp::analyze-count",
         ),
         (
             &[
-                "--tip",
-                "left_hand",
-                "--joints",
-                LEFT,
-                "--q",
-                Q_LEFT,
-                "--kx",
-                "1,2",
+                "--tip", hand, "--joints", LEFT, "--q", Q_LEFT, "--kx", "1,2",
             ],
             "imp::analyze-count",
         ),
         (
-            &[
-                "--tip",
-                "left_hand",
-                "--joints",
-                LEFT,
-                "--q",
-                Q_LEFT,
-                "--kq",
-                "1",
-            ],
+            &["--tip", hand, "--joints", LEFT, "--q", Q_LEFT, "--kq", "1"],
             "imp::analyze-count",
         ),
         (
             &[
-                "--tip",
-                "left_hand",
-                "--joints",
-                LEFT,
-                "--q",
-                Q_LEFT,
-                "--task",
-                "x,w",
+                "--tip", hand, "--joints", LEFT, "--q", Q_LEFT, "--task", "x,w",
             ],
             "imp::analyze-bad-task",
         ),
         (
-            &[
-                "--tip",
-                "left_hand",
-                "--joints",
-                LEFT,
-                "--q",
-                "a,b,c,d,e,f,g",
-            ],
+            &["--tip", hand, "--joints", LEFT, "--q", "a,b,c,d,e,f,g"],
             "imp::analyze-bad-number",
         ),
     ];
@@ -384,4 +369,87 @@ fn issue_3_bad_arguments_are_clear_errors() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("imp::urdf-not-found"));
+}
+
+/// On whichever Baxter the tests have, `imp analyze`'s endpoint inertias at the Table 4.2
+/// right-arm angles are Pinocchio's on the same file: m_x,URDF = (J M⁻¹ Jᵀ)⁻¹ and
+/// m_x = (J (M + I_r)⁻¹ Jᵀ)⁻¹, with J the hand's LOCAL_WORLD_ALIGNED Jacobian over the arm's
+/// joints and M their block of the mass matrix (every other joint at zero). hpp-baxter's gripper
+/// makes these differ from the thesis's 4.40 and 11.53 kg; the stiffness k_x, which needs only
+/// the arm's kinematics, is the thesis's 504.0 N/m on both.
+#[test]
+fn issue_10_analyze_inertias_match_pinocchio_on_the_loaded_baxter() {
+    use nalgebra::DMatrix;
+    let path = baxter_urdf();
+    let hand = robots::baxter_hand(&path, "right");
+    let (r, stderr) = json(&thesis_args(path.to_str().unwrap(), &hand, RIGHT, Q_RIGHT));
+    assert!(stderr.is_empty(), "no warnings expected: {stderr}");
+    let model = imp::model::Model::from_urdf_file(&path).unwrap();
+    let arm: Vec<usize> = RIGHT
+        .split(',')
+        .map(|n| model.dof_index(n).expect("arm joint"))
+        .collect();
+    let mut q = vec![0.0; model.num_dofs()];
+    for (&d, v) in arm.iter().zip(Q_RIGHT.split(',')) {
+        q[d] = v.parse().unwrap();
+    }
+    let peer = run_peer(
+        "pinocchio_model.py",
+        &serde_json::json!({
+            "urdf": path.to_str().unwrap(), "dof_names": model.dof_names(), "frames": [hand],
+            "configs": [q], "gravity": [0.0, 0.0, -9.81], "mimic": model.has_mimic(),
+        }),
+    );
+    let cfg = &peer["configs"][0];
+    let (m_full, j_full) = (
+        mat(&cfg["mass_matrix"]),
+        mat(&cfg["frames"][hand.as_str()]["jacobian_world"]),
+    );
+    let n = arm.len();
+    let m = DMatrix::from_fn(n, n, |i, k| m_full[arm[i]][arm[k]]);
+    let j = DMatrix::from_fn(6, n, |i, k| j_full[i][arm[k]]);
+    let ir: Vec<f64> = IR.split(',').map(|v| v.parse().unwrap()).collect();
+    let m_r = &m + DMatrix::from_diagonal(&nalgebra::DVector::from_vec(ir));
+    let task = |m: &DMatrix<f64>| {
+        let lambda_inv = &j * m.clone().try_inverse().unwrap() * j.transpose();
+        lambda_inv.try_inverse().unwrap()
+    };
+    for (field, expect) in [("m_x", task(&m)), ("m_x_total", task(&m_r))] {
+        let got = mat(&r[field]);
+        let scale = expect.amax();
+        for i in 0..6 {
+            for k in 0..6 {
+                assert!(
+                    (got[i][k] - expect[(i, k)]).abs() <= 1e-6 * scale,
+                    "{field}[{i}][{k}]: imp {} vs Pinocchio {}",
+                    got[i][k],
+                    expect[(i, k)]
+                );
+            }
+        }
+        eprintln!(
+            "{}: {field}[0][0] = {:.4} kg",
+            robots::rel(&path),
+            expect[(0, 0)]
+        );
+    }
+    let k = upper_left(&r, "k_net");
+    assert!((k - 504.0).abs() <= 0.05, "k_x {k}");
+    let obj = r.as_object().unwrap();
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "b_net",
+            "cond_jacobian",
+            "jacobian",
+            "k_net",
+            "m_x",
+            "m_x_total",
+            "mass_matrix_joint",
+            "quat_xyzw",
+            "x"
+        ]
+    );
 }

@@ -14,9 +14,14 @@ use nalgebra::{DMatrix, DVector};
 
 #[test]
 fn issue_3_chain_jacobian_matches_finite_differences() {
-    let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
+    let path = baxter_urdf();
+    let model = Model::from_urdf_file(&path).unwrap();
+    let hand = robots::baxter_hand(&path, "left");
     // A moving base (the upper elbow) to the hand: relative motion in base axes.
-    for (base, tip) in [("torso", "left_gripper"), ("left_upper_elbow", "left_hand")] {
+    for (base, tip) in [
+        ("torso", "left_gripper"),
+        ("left_upper_elbow", hand.as_str()),
+    ] {
         let chain = model.chain(base, tip).unwrap();
         let mut data = Data::new(&model);
         let mut rng = Rng(42);
@@ -81,14 +86,16 @@ fn issue_3_chain_jacobian_matches_finite_differences() {
 /// Jacobian when the base is an ancestor, and is zero for joints off the chain.
 #[test]
 fn issue_3_relative_jacobian_matches_chain_jacobian() {
-    let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
+    let path = baxter_urdf();
+    let model = Model::from_urdf_file(&path).unwrap();
+    let hand = robots::baxter_hand(&path, "left");
     let mut data = Data::new(&model);
     let mut rng = Rng(5);
     let q: Vec<f64> = (0..model.num_dofs())
         .map(|_| rng.uniform(-1.0, 1.0))
         .collect();
     calc_forward_kinematics(&model, &mut data, &q);
-    let chain = model.chain("left_upper_elbow", "left_hand").unwrap();
+    let chain = model.chain("left_upper_elbow", &hand).unwrap();
     let (base, tip) = (chain.base(), chain.tip());
     let (pose, jr) = imp::model::analysis::relative_jacobian(&model, &data, base, tip);
     assert!(
@@ -141,7 +148,7 @@ fn without_mimic(text: &str) -> String {
 
 #[test]
 fn issue_3_mimic_joints_are_dependent_coordinates() {
-    let path = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let path = hpp_baxter_urdf();
     let text = std::fs::read_to_string(&path).unwrap();
     let dep = Model::from_urdf_str(&text, "hpp-baxter").unwrap();
     let free = Model::from_urdf_str(&without_mimic(&text), "hpp-baxter-free").unwrap();

@@ -125,16 +125,23 @@ fn compare_with(urdf: &Path, frames: &[&str], num: usize, seed: u64, mimic: bool
 
 #[test]
 fn issue_3_baxter_matches_pinocchio_at_50_random_poses() {
+    let path = baxter_urdf();
+    let (left, right) = (
+        robots::baxter_hand(&path, "left"),
+        robots::baxter_hand(&path, "right"),
+    );
     let frames = [
-        "left_hand",
-        "right_hand",
+        left.as_str(),
+        right.as_str(),
         "left_gripper",
         "right_gripper",
         "head",
         "left_lower_elbow",
         "torso",
     ];
-    let worst = compare(&baxter_urdf(), &frames, 50, 0x5eed_ba55);
+    // hpp-baxter's mimic fingers are dependent coordinates on both sides.
+    let mimic = Model::from_urdf_file(&path).unwrap().has_mimic();
+    let worst = compare_with(&path, &frames, 50, 0x5eed_ba55, mimic);
     eprintln!("Baxter vs Pinocchio: worst absolute difference {worst:e}");
 }
 
@@ -142,7 +149,7 @@ fn issue_3_baxter_matches_pinocchio_at_50_random_poses() {
 /// treat the fingers as independent joints (Pinocchio ignores mimic tags by default).
 #[test]
 fn issue_3_hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
-    let src = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let src = hpp_baxter_urdf();
     let text = std::fs::read_to_string(&src).unwrap();
     let stripped: String = text
         .lines()
@@ -166,7 +173,7 @@ fn issue_3_hpp_baxter_with_prismatic_fingers_matches_pinocchio() {
 /// hpp-baxter as is: our mimic fingers (dependent coordinates) against Pinocchio's mimic joints.
 #[test]
 fn issue_3_hpp_baxter_mimic_fingers_match_pinocchio_mimic_joints() {
-    let path = hpp_baxter_prefix().join("share/hpp-baxter/urdf/baxter.urdf");
+    let path = hpp_baxter_urdf();
     let frames = [
         "left_hand_link",
         "l_gripper_r_finger",

@@ -34,9 +34,19 @@ const TWO_LINKS: &str = r#"<robot name="r">
 fn issue_3_baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
     let path = baxter_urdf();
     let model = Model::from_urdf_file(&path).unwrap();
-    assert_eq!(model.num_dofs(), 15, "{:?}", model.dof_names());
     let text = std::fs::read_to_string(&path).unwrap();
     let robot = urdf_rs::read_from_string(&text).unwrap();
+    // Every moving joint without a <mimic> is a degree of freedom: the thesis's file has 15
+    // (head pan, two 7-joint arms); hpp-baxter adds one prismatic finger per gripper.
+    let moving = robot
+        .joints
+        .iter()
+        .filter(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed) && j.mimic.is_none())
+        .count();
+    assert_eq!(model.num_dofs(), moving, "{:?}", model.dof_names());
+    if baxter_is_thesis() {
+        assert_eq!(model.num_dofs(), 15, "{:?}", model.dof_names());
+    }
     assert_eq!(model.frames().len(), robot.links.len());
     for l in &robot.links {
         assert!(
@@ -47,8 +57,14 @@ fn issue_3_baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
     }
     let s0 = model.find_dof("left_s0").unwrap();
     let lim = model.dof_limits(s0);
+    let urdf_s0 = robot.joints.iter().find(|j| j.name == "left_s0").unwrap();
+    assert_eq!(
+        lim.damping,
+        urdf_s0.dynamics.as_ref().map_or(0.0, |d| d.damping)
+    );
+    assert_eq!(lim.effort, urdf_s0.limit.effort);
+    assert_eq!(lim.lower, urdf_s0.limit.lower);
     assert_eq!(lim.damping, 0.7);
-    assert_eq!(lim.effort, 50.0);
     assert_eq!(lim.lower, -1.70167993878);
     let chain = model.chain("torso", "left_gripper").unwrap();
     assert_eq!(
@@ -61,20 +77,23 @@ fn issue_3_baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
 
 #[test]
 fn issue_3_package_uri_loads_baxter() {
+    // Whichever Baxter the tests have, laid out as a ROS 1 package of its own.
+    let src = baxter_urdf();
+    let root = robots::temp_ros_package("baxter_description", &src);
     let pp = PackagePath {
-        ros_package_path: vec![shared_robots()],
+        ros_package_path: vec![root.clone()],
         ament_prefix_path: vec![],
     };
     let model = Model::from_uri("package://baxter_description/urdf/baxter.urdf", &pp).unwrap();
-    assert_eq!(model.num_dofs(), 15);
+    let direct = Model::from_urdf_file(&src).unwrap();
+    assert_eq!(model.num_dofs(), direct.num_dofs());
+    assert!(model.num_dofs() >= 15, "{}", model.num_dofs());
+    std::fs::remove_dir_all(root).ok();
 }
 
 #[test]
 fn issue_3_hpp_baxter_loads_with_mimic_fingers_as_dependent_coordinates() {
-    let pp = PackagePath {
-        ros_package_path: vec![],
-        ament_prefix_path: vec![hpp_baxter_prefix()],
-    };
+    let pp = robots::package_path();
     let model = Model::from_uri("package://hpp-baxter/urdf/baxter.urdf", &pp).unwrap();
     assert!(model.has_mimic());
     for f in [
@@ -248,17 +267,19 @@ fn issue_3_missing_file_is_an_error() {
 
 #[test]
 fn issue_3_unknown_frame_and_joint_suggest_names() {
-    let model = Model::from_urdf_file(&baxter_urdf()).unwrap();
+    let path = baxter_urdf();
+    let model = Model::from_urdf_file(&path).unwrap();
+    let hand = robots::baxter_hand(&path, "left");
     let d = model.find_frame("left_hnd").unwrap_err();
     assert_eq!(d.code, "imp::unknown-frame");
     assert!(
-        d.help.as_deref().unwrap().contains("`left_hand`"),
+        d.help.as_deref().unwrap().contains(&format!("`{hand}`")),
         "{:?}",
         d.help
     );
     let d = model.find_dof("left_s9").unwrap_err();
     assert_eq!(d.code, "imp::unknown-joint");
-    let d = model.chain("left_hand", "torso").unwrap_err();
+    let d = model.chain(&hand, "torso").unwrap_err();
     assert_eq!(d.code, "imp::chain-not-ancestor");
 }
 

@@ -2,11 +2,14 @@
 //! scripts (truncations, deleted and duplicated lines, swapped tokens, garbage bytes) must never
 //! panic, and every diagnostic must point inside the (mutated) file.
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::check::{CheckOptions, check_with};
 use imp::model::resolve::PackagePath;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// Mutations per script in CI; `IMP_MUTATIONS=N` and `IMP_MUTATION_SEED=S` run a longer or
@@ -187,13 +190,7 @@ fn assert_spans_inside(name: &str, text: &str, packages: &PackagePath) {
 
 #[test]
 fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
-    let robots = PackagePath {
-        ros_package_path: vec![PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/robots"
-        ))],
-        ament_prefix_path: Vec::new(),
-    };
+    let packages = robots::package_path();
     let no_model = PackagePath::default();
     let mut rng = StdRng::seed_from_u64(env_or("IMP_MUTATION_SEED", 0x13a9_2026));
     let per_script = env_or("IMP_MUTATIONS", MUTATIONS_PER_SCRIPT as u64) as usize;
@@ -202,7 +199,7 @@ fn issue_2_random_mutations_never_panic_and_spans_stay_inside() {
         for i in 0..per_script {
             let m = mutate(&text, &mut rng);
             // Loading the URDF costs time: use it for one mutation in ten.
-            let packages = if i % 10 == 0 { &robots } else { &no_model };
+            let packages = if i % 10 == 0 { &packages } else { &no_model };
             assert_spans_inside(&name, &m, packages);
             count += 1;
         }

@@ -3,6 +3,9 @@
 //! the watchdog with a clear message, a non-zero exit and an intact trace.
 #![cfg(all(feature = "sim", feature = "ros2"))]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 mod ros2_support;
 
 use ros2_support::{reexec_in_netns, wait_until};
@@ -23,8 +26,7 @@ fn root() -> PathBuf {
 
 fn imp() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    c.env("ROS_PACKAGE_PATH", root().join("../shared/robots"));
-    c.env_remove("AMENT_PREFIX_PATH");
+    robots::apply_env(&mut c);
     c.env_remove("ROS_DOMAIN_ID");
     c.current_dir(root());
     c
@@ -462,7 +464,7 @@ fn issue_6_bad_flags_are_clear_errors() {
 fn run_against_bad_states(domain: u16, extra: Option<&str>, last_q0: f64) -> String {
     use imp::backends::ros2::msg::Time;
     use imp::backends::ros2::{BridgeConfig, RobotEndpoint};
-    let urdf = root().join("../shared/robots/baxter_description/urdf/baxter.urdf");
+    let urdf = robots::baxter_urdf();
     let model = imp::model::Model::from_urdf_file(&urdf).expect("Baxter model");
     let mut names: Vec<String> = model.dof_names().to_vec();
     names.extend(extra.map(str::to_string));

@@ -1,6 +1,9 @@
 //! `imp run` end to end on the Rapier backend: report files, summary fields, determinism and bad input.
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -10,8 +13,7 @@ fn root() -> PathBuf {
 
 fn imp() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    c.env("ROS_PACKAGE_PATH", root().join("../shared/robots"));
-    c.env_remove("AMENT_PREFIX_PATH");
+    robots::apply_env(&mut c);
     c
 }
 
@@ -143,7 +145,7 @@ fn issue_4_non_finite_torque_safe_stops_and_names_the_element_and_line() {
     // A stiffness at the edge of f64 and a 10 m reference jump overflow to an infinite torque.
     std::fs::write(
         &script,
-        r#"robot baxter = urdf("package://baxter_description/urdf/baxter.urdf") {
+        r#"robot baxter = urdf("package://baxter_description/urdf/baxter.urdf", "package://hpp-baxter/urdf/baxter.urdf") {
     arm left = chain(base -> left_gripper)
 }
 element calm = joint(left) { stiffness 1 Nm/rad  damping 1 Nms/rad  reference start }
@@ -321,7 +323,7 @@ fn phase_limit_holds_from_its_phase_on() {
     std::fs::write(
         &script,
         r#"
-robot baxter = urdf("package://baxter_description/urdf/baxter.urdf") {
+robot baxter = urdf("package://baxter_description/urdf/baxter.urdf", "package://hpp-baxter/urdf/baxter.urdf") {
     arm left = chain(base -> left_gripper)
     rate 1 kHz
 }

@@ -2,6 +2,9 @@
 //! references) plus kinematics and the composed controller, checked for behaviour and for zero
 //! heap allocation per tick.
 
+#[path = "support/robots.rs"]
+mod robots;
+
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
 
@@ -9,12 +12,10 @@ use imp::check::{CheckOptions, check_with};
 use imp::compile::schedule::{Schedule, ScheduleData, Signals};
 use imp::control::{ControlData, ElementParams};
 use imp::diagnostics::SourceFile;
-use imp::model::resolve::PackagePath;
 use imp::model::{Data, Model};
-use std::path::PathBuf;
 
 const SCRIPT: &str = r#"
-robot baxter = urdf("package://baxter_description/urdf/baxter.urdf") {
+robot baxter = urdf("package://baxter_description/urdf/baxter.urdf", "package://hpp-baxter/urdf/baxter.urdf") {
     arm left  = chain(base -> left_gripper)
     arm right = chain(base -> right_gripper)
     rate 1 kHz
@@ -43,10 +44,7 @@ task t {
 "#;
 
 fn load() -> (Schedule, Model) {
-    let packages = PackagePath {
-        ros_package_path: vec![PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/robots")],
-        ament_prefix_path: vec![],
-    };
+    let packages = robots::package_path();
     let r = check_with(
         SCRIPT,
         &CheckOptions {

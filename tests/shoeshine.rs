@@ -3,6 +3,9 @@
 //! removed shoe (issue 4).
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -67,7 +70,7 @@ impl Run {
 
 fn run(script: &str, report: &Path) -> Run {
     let _ = std::fs::remove_dir_all(report);
-    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+    let out = robots::apply_env(&mut Command::new(env!("CARGO_BIN_EXE_imp")))
         .args([
             "run",
             script,
@@ -79,8 +82,6 @@ fn run(script: &str, report: &Path) -> Run {
             "--report",
         ])
         .arg(report)
-        .env("ROS_PACKAGE_PATH", root().join("../shared/robots"))
-        .env_remove("AMENT_PREFIX_PATH")
         .current_dir(root())
         .output()
         .expect("imp runs");

@@ -1,14 +1,12 @@
 //! Simulator robot dynamics: first-step accelerations against Pinocchio, determinism, the state API and bad input.
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::backends::sim::{SimConfig, SimWorld};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-
-const BAXTER: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/robots/baxter/baxter.urdf"
-);
 
 fn python() -> PathBuf {
     if let Ok(p) = std::env::var("IMP_PYTHON") {
@@ -107,9 +105,11 @@ fn request(
     tau: &[f64],
 ) -> serde_json::Value {
     let (damping, armature) = sim.joint_damping_armature();
+    // Joints the simulator holds still (hpp-baxter's fingers) are locked in Pinocchio too.
     serde_json::json!({
-        "urdf": BAXTER, "joints": names, "q": q, "qd": qd, "tau": tau,
+        "urdf": robots::baxter_urdf(), "joints": names, "q": q, "qd": qd, "tau": tau,
         "damping": damping, "armature": armature, "dt": sim.dt(),
+        "locked": sim.frozen_joints(),
     })
 }
 
@@ -126,9 +126,13 @@ fn torques(names: &[String]) -> Vec<f64> {
 
 #[test]
 fn first_step_accelerations_match_pinocchio_at_rest() {
-    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
     let names: Vec<String> = sim.joint_names().to_vec();
-    assert_eq!(names.len(), 15, "14 arm joints and head_pan: {names:?}");
+    assert_eq!(
+        names.len(),
+        15,
+        "14 arm joints and head_pan (fingers held): {names:?}"
+    );
     // A caller order different from the URDF order, to exercise the DOF map.
     let mut order = names.clone();
     order.reverse();
@@ -163,8 +167,11 @@ fn first_step_accelerations_match_pinocchio_at_rest() {
 
 #[test]
 fn first_step_accelerations_match_pinocchio_moving_without_armature() {
-    let mut sim =
-        SimWorld::load(Path::new(BAXTER), SimConfig::default().without_armature()).unwrap();
+    let mut sim = SimWorld::load(
+        &robots::baxter_urdf(),
+        SimConfig::default().without_armature(),
+    )
+    .unwrap();
     let names: Vec<String> = sim.joint_names().to_vec();
     let q = test_pose(&names);
     let qd: Vec<f64> = (0..names.len())
@@ -190,7 +197,7 @@ fn first_step_accelerations_match_pinocchio_moving_without_armature() {
 
 #[test]
 fn armature_changes_the_dynamics() {
-    let with = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let with = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
     let (_, a) = with.joint_damping_armature();
     let names = with.joint_names().to_vec();
     let k = names.iter().position(|n| n == "left_s0").unwrap();
@@ -208,7 +215,7 @@ fn trajectory_hash(steps: usize) -> u64 {
         seed: 7,
         ..SimConfig::default()
     };
-    let mut sim = SimWorld::load(Path::new(BAXTER), cfg).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), cfg).unwrap();
     let n = sim.num_joints();
     let names = sim.joint_names().to_vec();
     let target = test_pose(&names);
@@ -236,7 +243,7 @@ fn same_inputs_give_bit_identical_trajectories() {
 
 #[test]
 fn pd_hold_reaches_target_and_zero_torque_keeps_still() {
-    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
     let n = sim.num_joints();
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     // No torque, no gravity on the robot: it stays where it is.
@@ -270,13 +277,17 @@ fn pd_hold_reaches_target_and_zero_torque_keeps_still() {
 
 #[test]
 fn frame_poses_follow_the_joints() {
-    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let urdf = robots::baxter_urdf();
+    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
     assert!(sim.frame_names().iter().any(|f| f == "left_gripper"));
     let before = sim.frame_pose("left_gripper").unwrap();
-    let hand = sim.frame_pose("left_hand").unwrap();
-    // left_endpoint: 2.5 cm along the hand's z axis.
+    let hand_frame = robots::baxter_hand(&urdf, "left");
+    let hand = sim.frame_pose(&hand_frame).unwrap();
+    // left_endpoint: along the hand's z axis (2.5 cm in the thesis's file), as the model has it.
     let offset = hand.inverse() * before;
-    assert!((offset.translation.vector - nalgebra::Vector3::new(0.0, 0.0, 0.025)).norm() < 1e-6);
+    let expect = robots::frame_offset(&urdf, &hand_frame, "left_gripper");
+    assert!(expect.translation.vector.z > 0.02, "{expect:?}");
+    assert!((offset.translation.vector - expect.translation.vector).norm() < 1e-6);
     let names = sim.joint_names().to_vec();
     let mut q = vec![0.0; names.len()];
     q[names.iter().position(|n| n == "left_s0").unwrap()] = 0.5;
@@ -329,7 +340,7 @@ fn bad_input_is_an_error_not_a_panic() {
     std::fs::write(&bad, "not xml at all").unwrap();
     assert!(SimWorld::load(&bad, SimConfig::default()).is_err());
 
-    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
     let err = sim.set_joint_order(&["left_s0", "nope"]).unwrap_err();
     assert_eq!(err.code(), "imp::sim::unknown-joint");
     let err = sim.set_joint_order(&["left_s0", "left_s0"]).unwrap_err();
@@ -356,7 +367,7 @@ fn bad_input_is_an_error_not_a_panic() {
 
 #[test]
 fn absurd_torques_end_in_a_divergence_error_not_a_panic() {
-    let mut sim = SimWorld::load(Path::new(BAXTER), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
     let n = sim.num_joints();
     sim.set_torques(&vec![1e30; n]).unwrap();
     let mut outcome = Ok(());

@@ -1,17 +1,14 @@
 //! Simulator scene objects: the bolted bar's chain closure, the cloth (grasp, release, tear, contact and grip probes), disturbances and object removal.
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::backends::sim::{
     BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, ShoeshineLayout, SimConfig, SimWorld,
     baxter_nominal_angle, shoeshine_scene,
 };
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use std::path::Path;
-
-const BAXTER: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/robots/baxter/baxter.urdf"
-);
 
 fn nominal(name: &str) -> f64 {
     baxter_nominal_angle(name).unwrap_or(0.0)
@@ -28,7 +25,7 @@ struct Rig {
 
 impl Rig {
     fn new(config: SimConfig) -> Rig {
-        let mut sim = SimWorld::load(Path::new(BAXTER), config).unwrap();
+        let mut sim = SimWorld::load(&robots::baxter_urdf(), config).unwrap();
         let q0: Vec<f64> = sim.joint_names().iter().map(|n| nominal(n)).collect();
         let n = q0.len();
         sim.set_state(&q0, &vec![0.0; n]).unwrap();
@@ -78,13 +75,21 @@ fn nod(name: &str, t: f64) -> f64 {
 #[test]
 fn nominal_pose_puts_the_endpoints_where_the_thesis_says() {
     let rig = Rig::new(SimConfig::default());
+    // Table 4.1's endpoint is the hand frame; the gripper sits further along x (2.5 cm in the
+    // thesis's file, at the finger tips in hpp-baxter's).
+    let reach = robots::gripper_extra_reach(&robots::baxter_urdf());
     for (frame, y) in [("left_gripper", 0.135), ("right_gripper", -0.135)] {
         let p = rig.sim.frame_pose(frame).unwrap().translation.vector;
         assert!(
-            (p - Vector3::new(0.80, y, 0.211)).norm() < 0.03,
+            (p - Vector3::new(0.80 + reach, y, 0.211)).norm() < 0.03,
             "{frame} at {p:?}"
         );
     }
+}
+
+/// The default shoeshine layout, placed for this Baxter's grippers.
+fn layout() -> ShoeshineLayout {
+    robots::layout_for(&robots::baxter_urdf(), ShoeshineLayout::default())
 }
 
 fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
@@ -93,7 +98,10 @@ fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
         num_internal_pgs_iterations: pgs_iterations,
         ..SimConfig::default()
     });
-    let bar = rig.sim.add_bar(&BarSpec::default()).unwrap();
+    let bar = rig
+        .sim
+        .add_bar(&robots::bar_for(&robots::baxter_urdf()))
+        .unwrap();
     let mut worst = (0.0f64, 0.0f64);
     for _ in 0..4000 {
         rig.step_pd(nod);
@@ -378,7 +386,7 @@ fn push_disturbance_moves_the_arm_and_it_returns() {
 #[test]
 fn removing_the_shoe_leaves_a_working_scene() {
     let mut rig = Rig::new(SimConfig::default());
-    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
+    let ids = shoeshine_scene(&mut rig.sim, &layout()).unwrap();
     rig.run(0.3, hold);
     assert!(rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() > 0.0);
     rig.sim
@@ -453,7 +461,7 @@ fn shoeshine_hash(seed: u64) -> u64 {
         seed,
         ..SimConfig::default()
     });
-    shoeshine_scene(&mut rig.sim, &ShoeshineLayout::default()).unwrap();
+    shoeshine_scene(&mut rig.sim, &layout()).unwrap();
     rig.run(0.3, nod);
     rig.sim.state_hash()
 }
@@ -468,7 +476,11 @@ fn shoeshine_scene_is_deterministic_for_a_seed() {
 #[test]
 fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
     let mut rig = Rig::new(SimConfig::default());
-    let ids = shoeshine_scene(&mut rig.sim, &ShoeshineLayout::cloth_at_hands()).unwrap();
+    let ids = shoeshine_scene(
+        &mut rig.sim,
+        &robots::layout_for(&robots::baxter_urdf(), ShoeshineLayout::cloth_at_hands()),
+    )
+    .unwrap();
     assert!(rig.sim.set_gripper("left_gripper", true).unwrap() > 0);
     assert!(rig.sim.set_gripper("right_gripper", true).unwrap() > 0);
     // Lower the hands past the shoe top, then swing both shoulders sideways at 1.25 Hz.
@@ -525,7 +537,7 @@ fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
 #[test]
 fn cloth_resting_on_the_table_weighs_its_weight() {
     let mut rig = Rig::new(SimConfig::default());
-    let layout = ShoeshineLayout::default();
+    let layout = layout();
     let ids = shoeshine_scene(&mut rig.sim, &layout).unwrap();
     rig.run(1.5, hold);
     let n = 500;

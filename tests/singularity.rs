@@ -4,12 +4,15 @@
 //! and under the free-space joint impedance the joints come back to where they started.
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::experiments::singularity::{SingularityResult, run_singularity};
 use std::path::PathBuf;
 
 fn run(tag: &str) -> SingularityResult {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let urdf = root.join("../shared/robots/baxter/baxter.urdf");
+    let urdf = robots::baxter_urdf();
     let dir = std::env::temp_dir().join(format!("imp-singularity-{}-{tag}", std::process::id()));
     run_singularity(&root.join("tasks/singularity.imp"), &dir, Some(urdf))
         .unwrap_or_else(|d| panic!("singularity run failed: {}", d.render(100)))

@@ -3,6 +3,9 @@
 //! stiffness and damping are held to what must hold in simulation.
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::experiments::sysid::{
     DEFAULT_STEP, Plant, SysidOptions, SysidReport, TrialKind, TrialResult, run_sysid,
 };
@@ -48,10 +51,7 @@ fn sysid(
 }
 
 fn urdf() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/robots/baxter/baxter.urdf"
-    ))
+    robots::baxter_urdf()
 }
 
 /// The 500 N/m step trials again with a 1 cm step, small enough for the linearised model.

@@ -1,23 +1,20 @@
 //! UI tests of the checker: insta snapshots of every diagnostic rendered for the fixtures in
 //! `tests/ui/err`, clean fixtures in `tests/ui/ok`, the `tasks/` scripts, and `imp check` itself.
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use imp::check::lints::ALL;
 use imp::check::program::{Action, ElementKind, ObjectKind};
 use imp::check::{CheckOptions, CheckResult, check_with};
 use imp::model::resolve::PackagePath;
 use imp::span::Spanned;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-fn robots() -> PackagePath {
-    PackagePath {
-        ros_package_path: vec![PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/robots"
-        ))],
-        ament_prefix_path: Vec::new(),
-    }
+fn packages() -> PackagePath {
+    robots::package_path()
 }
 
 fn check_path(rel: &str, packages: PackagePath) -> CheckResult {
@@ -62,7 +59,7 @@ fn issue_2_err_fixtures_match_snapshots() {
         "expected one err fixture per lint"
     );
     for rel in files {
-        let r = check_path(&rel, robots());
+        let r = check_path(&rel, packages());
         let stem = Path::new(&rel)
             .file_stem()
             .and_then(|s| s.to_str())
@@ -83,9 +80,19 @@ fn issue_2_err_fixtures_match_snapshots() {
                 "{rel}: span {span:?} outside the file"
             );
         }
-        insta::assert_snapshot!(stem, render_all(&r));
+        match robots::baxter_variant().filter(|_| MODEL_DEPENDENT.contains(&stem.as_str())) {
+            Some(variant) => insta::with_settings!({ snapshot_suffix => variant }, {
+                insta::assert_snapshot!(stem, render_all(&r));
+            }),
+            None => insta::assert_snapshot!(stem, render_all(&r)),
+        }
     }
 }
+
+/// Fixtures whose rendered diagnostics depend on the Baxter model loaded (inertia estimates,
+/// frame suggestions): their snapshot is `ui__NAME.snap` for the thesis's URDF and
+/// `ui__NAME@VARIANT.snap` for the Baxter `scripts/setup.sh` installs (`hpp-baxter`).
+const MODEL_DEPENDENT: &[&str] = &["near-unstable", "near-unstable.joint", "unknown-frame"];
 
 #[test]
 fn issue_2_every_lint_has_an_err_fixture() {
@@ -99,7 +106,7 @@ fn issue_2_every_lint_has_an_err_fixture() {
 #[test]
 fn issue_2_ok_fixtures_are_clean() {
     for rel in fixtures("tests/ui/ok") {
-        let r = check_path(&rel, robots());
+        let r = check_path(&rel, packages());
         assert!(r.diagnostics.is_empty(), "{rel}:\n{}", render_all(&r));
         assert!(r.program.is_some(), "{rel}: no program");
     }
@@ -118,7 +125,7 @@ fn issue_2_allow_comment_silences_only_the_named_warning() {
         &without,
         &CheckOptions {
             file_name: "suppressed.imp".into(),
-            packages: robots(),
+            packages: packages(),
             ..CheckOptions::default()
         },
     );
@@ -139,7 +146,7 @@ const TASKS: &[&str] = &[
 #[test]
 fn issue_2_tasks_check_clean() {
     for rel in TASKS {
-        let r = check_path(rel, robots());
+        let r = check_path(rel, packages());
         assert!(r.diagnostics.is_empty(), "{rel}:\n{}", render_all(&r));
         let p = r.program.expect("program");
         assert!(p.robot.urdf_path.is_some(), "{rel}: URDF not loaded");
@@ -164,7 +171,7 @@ fn issue_2_tasks_without_model_only_warn() {
 
 #[test]
 fn issue_2_shoeshine_has_the_thesis_numbers() {
-    let r = check_path("tasks/shoeshine.imp", robots());
+    let r = check_path("tasks/shoeshine.imp", packages());
     let p = r.program.expect("program");
     let el = |n: &str| {
         p.elements
@@ -225,14 +232,9 @@ fn issue_2_shoeshine_has_the_thesis_numbers() {
 }
 
 fn imp(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_imp"))
+    let out = robots::apply_env(&mut std::process::Command::new(env!("CARGO_BIN_EXE_imp")))
         .args(args)
         .current_dir(ROOT)
-        .env(
-            "ROS_PACKAGE_PATH",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/robots"),
-        )
-        .env_remove("AMENT_PREFIX_PATH")
         .output()
         .expect("run imp");
     (
@@ -265,10 +267,11 @@ fn issue_2_imp_check_exit_codes_and_json() {
     }
     assert_eq!(d["file"], "tests/ui/err/unit-mismatch.imp");
     assert!(d["span"]["offset"].is_u64() && d["span"]["length"].is_u64());
+    let baxter = robots::baxter_urdf();
     let (code, _, err) = imp(&[
         "check",
         "--urdf",
-        "../shared/robots/baxter/baxter.urdf",
+        baxter.to_str().expect("UTF-8 path"),
         "tasks/singularity.imp",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -298,7 +301,7 @@ fn issue_2_without_model_the_first_joint_vector_sets_the_dof() {
 #[test]
 fn issue_2_every_construct_is_evaluated_to_si() {
     use imp::check::program::*;
-    let r = check_path("tests/ui/ok/every-construct.imp", robots());
+    let r = check_path("tests/ui/ok/every-construct.imp", packages());
     let p = r.program.expect("program");
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
     let el = |n: &str| &p.elements[p.element_id(n).expect(n).0];
@@ -370,7 +373,7 @@ fn issue_2_every_construct_is_evaluated_to_si() {
         panic!()
     };
     assert!(close(s.rest_length, 0.27) && close(s.stiffness, 40.0));
-    assert_eq!(s.b.frame.as_deref(), Some("right_hand"));
+    assert_eq!(s.b.frame.as_deref(), Some("right_wrist"));
     let ElementKind::Wall(w) = &el("floor").kind else {
         panic!()
     };

@@ -268,12 +268,17 @@ pub fn endpoint_inertia(
 mod tests {
     use super::*;
 
+    /// A Baxter found the way users find it (`scripts/env.sh` sets the search path up).
     fn baxter() -> ModelInfo {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/robots/baxter/baxter.urdf"
-        ));
-        ModelInfo::load(path, "baxter.urdf").expect("Baxter URDF")
+        let pp = crate::model::resolve::PackagePath::from_env();
+        let path = [
+            "package://baxter_description/urdf/baxter.urdf",
+            "package://hpp-baxter/urdf/baxter.urdf",
+        ]
+        .iter()
+        .find_map(|u| pp.resolve(u, None).ok())
+        .expect("no Baxter URDF on ROS_PACKAGE_PATH / AMENT_PREFIX_PATH: run `bash scripts/setup.sh` and `source scripts/env.sh`");
+        ModelInfo::load(&path, "baxter.urdf").expect("Baxter URDF")
     }
 
     #[test]

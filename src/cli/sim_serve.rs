@@ -195,13 +195,22 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     let mut qd = vec![0.0; n];
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
     let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
+    // Joints the simulator holds still (such as hpp-baxter's fingers) are published at zero and
+    // take no torque, as `imp run --backend sim` treats them.
+    let frozen = sim.world_mut().frozen_joints().to_vec();
+    let moving: Vec<usize> = (0..n).filter(|&i| !frozen.contains(&joints[i])).collect();
+    let mut sim_q: Vec<f64> = moving.iter().map(|&i| q[i]).collect();
+    let mut sim_qd = vec![0.0; moving.len()];
+    let mut sim_tau = vec![0.0; moving.len()];
     match &scene {
         // Sets the joint order and start state, then builds the scene around the robot.
         Some(l) => sim.bind(&joints, &l.schedule)?,
         None => {
             let w = sim.world_mut();
-            w.set_joint_order(&joints).map_err(|e| e.to_diagnostic())?;
-            w.set_state(&q, &qd).map_err(|e| e.to_diagnostic())?;
+            let names: Vec<&String> = moving.iter().map(|&i| &joints[i]).collect();
+            w.set_joint_order(&names).map_err(|e| e.to_diagnostic())?;
+            w.set_state(&sim_q, &sim_qd)
+                .map_err(|e| e.to_diagnostic())?;
         }
     }
     let world = sim.world_mut();
@@ -249,7 +258,10 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             }
         }
         tau.copy_from_slice(robot.torque());
-        if let Err(e) = world.set_torques(&tau) {
+        for (t, &i) in sim_tau.iter_mut().zip(&moving) {
+            *t = tau[i];
+        }
+        if let Err(e) = world.set_torques(&sim_tau) {
             fault = Some(e.to_diagnostic());
             break;
         }
@@ -274,9 +286,13 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             break;
         }
         num_steps += k;
-        if let Err(e) = world.read_state(&mut q, &mut qd) {
+        if let Err(e) = world.read_state(&mut sim_q, &mut sim_qd) {
             fault = Some(e.to_diagnostic());
             break;
+        }
+        for (k, &i) in moving.iter().enumerate() {
+            q[i] = sim_q[k];
+            qd[i] = sim_qd[k];
         }
         match robot.publish_state(Time::now(), &q, &qd, &tau) {
             Ok(true) => num_states += 1,

@@ -161,30 +161,40 @@ fn find_ros_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
 mod tests {
     use super::*;
 
-    fn shared_robots() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/robots")
+    /// A ROS 1 package `baxter_description` (nested one folder down, as in a catkin workspace)
+    /// under a fresh temporary root.
+    fn ros_root(tag: &str) -> PathBuf {
+        let root = std::env::temp_dir().join(format!("imp-rospath-{}-{tag}", std::process::id()));
+        let pkg = root.join("src/baxter_description");
+        std::fs::create_dir_all(pkg.join("urdf")).unwrap();
+        std::fs::write(
+            pkg.join("package.xml"),
+            "<package><name>baxter_description</name></package>",
+        )
+        .unwrap();
+        std::fs::write(pkg.join("urdf/baxter.urdf"), "<robot name='baxter'/>").unwrap();
+        root
     }
 
     #[test]
     fn package_uri_resolves_through_ros_package_path() {
+        let root = ros_root("found");
         let pp = PackagePath {
-            ros_package_path: vec![shared_robots()],
+            ros_package_path: vec![root.clone()],
             ament_prefix_path: vec![],
         };
         let p = pp
             .resolve("package://baxter_description/urdf/baxter.urdf", None)
             .unwrap();
-        assert!(
-            p.ends_with("baxter_description/urdf/baxter.urdf"),
-            "{}",
-            p.display()
-        );
+        assert_eq!(p, root.join("src/baxter_description/urdf/baxter.urdf"));
+        std::fs::remove_dir_all(&root).ok();
     }
 
     #[test]
     fn missing_package_names_the_package_and_roots() {
+        let root = ros_root("missing");
         let pp = PackagePath {
-            ros_package_path: vec![shared_robots()],
+            ros_package_path: vec![root.clone()],
             ament_prefix_path: vec![],
         };
         let e = pp
@@ -193,7 +203,12 @@ mod tests {
         assert!(
             matches!(&e, ResolveError::PackageNotFound { package, .. } if package == "no_such_pkg")
         );
-        assert!(e.help().contains("robots"), "{}", e.help());
+        assert!(
+            e.help().contains(&root.display().to_string()),
+            "{}",
+            e.help()
+        );
+        std::fs::remove_dir_all(&root).ok();
     }
 
     #[test]

@@ -1,16 +1,16 @@
 //! Shared builders for the control tests and the tick bench: the Baxter shoeshine composition and planar-arm controllers over the model's test URDFs.
 #![allow(dead_code)]
 
+#[path = "../support/robots.rs"]
+pub mod robots;
+
 use imp::control::*;
 use imp::model::{Data, Model};
 use nalgebra::{DMatrix, Isometry3, Matrix6, Vector6};
 use std::path::PathBuf;
 
 pub fn baxter_path() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/robots/baxter/baxter.urdf"
-    ))
+    robots::baxter_urdf()
 }
 
 pub fn planar_path(n: usize) -> PathBuf {

@@ -2,37 +2,14 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+
+#[path = "../support/robots.rs"]
+pub mod robots;
+#[allow(unused_imports)]
+pub use robots::{
+    baxter_is_thesis, baxter_urdf, crate_dir, hpp_baxter_urdf, planar_urdf, thesis_baxter_urdf,
+};
 use std::process::{Command, Stdio};
-
-pub fn crate_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// `../shared/robots` relative to the crate root (or to the main checkout when this crate is a
-/// worktree under `wt/`). Fails loudly when absent.
-pub fn shared_robots() -> PathBuf {
-    let candidates = [
-        crate_dir().join("../shared/robots"),
-        crate_dir().join("../../shared/robots"),
-    ];
-    for c in &candidates {
-        if c.join("baxter/baxter.urdf").is_file() {
-            return c.clone();
-        }
-    }
-    panic!(
-        "Baxter URDF not found at {:?}; these tests need ../shared/robots next to the crate",
-        candidates
-    );
-}
-
-pub fn baxter_urdf() -> PathBuf {
-    shared_robots().join("baxter/baxter.urdf")
-}
-
-pub fn planar_urdf(n: usize) -> PathBuf {
-    crate_dir().join(format!("tests/models/planar{n}.urdf"))
-}
 
 /// The venv's Python: `$IMP_PYTHON` or `.venv/bin/python`. Panics with setup instructions if missing.
 pub fn python() -> PathBuf {
@@ -46,29 +23,6 @@ pub fn python() -> PathBuf {
         p.display()
     );
     p
-}
-
-/// The cmeel prefix holding the hpp-baxter URDF installed by scripts/setup.sh.
-pub fn hpp_baxter_prefix() -> PathBuf {
-    let py = python();
-    let venv = py
-        .parent()
-        .and_then(|b| b.parent())
-        .map(PathBuf::from)
-        .unwrap_or_else(|| crate_dir().join(".venv"));
-    let lib = venv.join("lib");
-    let found = std::fs::read_dir(&lib).ok().and_then(|entries| {
-        entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .map(|p| p.join("site-packages/cmeel.prefix"))
-            .find(|p| p.join("share/hpp-baxter/urdf/baxter.urdf").is_file())
-    });
-    found.unwrap_or_else(|| {
-        panic!(
-            "hpp-baxter URDF not found under {}/python3.*/site-packages/cmeel.prefix; run `bash scripts/setup.sh`",
-            lib.display()
-        )
-    })
 }
 
 /// Runs `tests/peers/<script>` with `input` as JSON on stdin and parses its JSON output.

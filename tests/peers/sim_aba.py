@@ -1,7 +1,8 @@
 """Reference joint accelerations for the simulator tests, from Pinocchio.
 
 Reads a JSON request on stdin: {"urdf", "joints", "q", "qd", "tau", "damping", "armature", "dt"}
-(all vectors in the order of "joints"). Gravity is zero (the simulated robot compensates it).
+(all vectors in the order of "joints"), and optionally "locked": joints the simulator holds still,
+locked at zero here. Gravity is zero (the simulated robot compensates it).
 Prints {"a_exact": ..., "a_implicit": ..., "a_aba_check": ...}:
   a_exact    = (M + A)^-1 (tau - C(q, qd) qd - D qd)
   a_implicit = (M + A + dt D)^-1 (tau - C(q, qd) qd - D qd)   (damping made implicit, as Rapier does)
@@ -15,6 +16,9 @@ import pinocchio as pin
 
 req = json.load(sys.stdin)
 model = pin.buildModelFromUrdf(req["urdf"])
+locked = [model.getJointId(n) for n in req.get("locked", []) if model.existJointName(n)]
+if locked:
+    model = pin.buildReducedModel(model, locked, pin.neutral(model))
 model.gravity.setZero()
 data = model.createData()
 names = req["joints"]
