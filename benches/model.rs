@@ -50,7 +50,8 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     assert_eq!(arm.num_dofs(), 7);
 
-    let tip = arm.find_frame("left_hand").unwrap();
+    let hand = robots::baxter_hand(&path, "left");
+    let tip = arm.find_frame(&hand).unwrap();
     let mut data = Data::new(&arm);
     let mut j = DMatrix::zeros(6, 7);
     c.bench_function("baxter_arm_fk_jacobian_crba", |b| {
@@ -72,7 +73,7 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let chain = full.chain("torso", "left_hand").unwrap();
+    let chain = full.chain("torso", &hand).unwrap();
     let mut q = vec![0.0; full.num_dofs()];
     for (k, &d) in chain.dofs().iter().enumerate() {
         q[d] = Q[k];

@@ -7,7 +7,9 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/setup.sh
 source scripts/env.sh
-# A script-checking build without the simulator and the ROS 2 bridge must keep working. It is
-# built in the test profile, so that it shares its dependencies with the test build below.
-cargo build --locked --profile test --no-default-features --bin imp
+# A script-checking build without the simulator and the ROS 2 bridge must keep compiling.
+# `cargo check` proves that without generating code: a full no-default-features build cost
+# 6 min 22 s of a 20 min cold run here, since its dependencies (nalgebra, miette, serde_json)
+# unify to other features than the test build's and are compiled twice.
+cargo check --locked --no-default-features --bin imp
 cargo test --locked --all-targets "$@"

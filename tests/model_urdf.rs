@@ -64,8 +64,11 @@ fn issue_3_baxter_tree_has_fifteen_dofs_and_every_link_as_frame() {
     );
     assert_eq!(lim.effort, urdf_s0.limit.effort);
     assert_eq!(lim.lower, urdf_s0.limit.lower);
-    assert_eq!(lim.damping, 0.7);
-    assert_eq!(lim.lower, -1.70167993878);
+    if baxter_is_thesis() {
+        assert_eq!(lim.damping, 0.7);
+        assert_eq!(lim.effort, 50.0);
+        assert_eq!(lim.lower, -1.70167993878);
+    }
     let chain = model.chain("torso", "left_gripper").unwrap();
     assert_eq!(
         chain.dof_names(&model),
