@@ -1,0 +1,533 @@
+//! Evaluating expressions: arithmetic, members, matrix rows and built-in calls.
+
+use super::{Resolver, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::check::units::Dim;
+use crate::check::value::{self, ArithError, Entity, Q, Value};
+use crate::span::{Span, Spanned};
+use crate::syntax::ast::{self, Expr};
+use nalgebra::{UnitQuaternion, Vector3};
+
+impl Resolver<'_> {
+    pub(super) fn arith_error(&mut self, e: ArithError, span: Span, op: &str) {
+        let d = match e {
+            ArithError::Units(a, b) => report(
+                &lints::unit_mismatch::LINT,
+                span,
+                format!("cannot {op} {a} and {b}"),
+                "units differ",
+            )
+            .with_help("both sides must have the same unit"),
+            ArithError::Shapes(a, b) => report(
+                &lints::invalid_value::LINT,
+                span,
+                format!("cannot {op} {a} and {b}"),
+                "these do not combine",
+            ),
+        };
+        self.push(d);
+    }
+
+    /// Evaluates an expression; errors are reported and give [`Value::Bad`].
+    pub fn eval(&mut self, e: &Spanned<Expr>) -> Value {
+        match &e.node {
+            Expr::Error => Value::Bad,
+            Expr::Number { value, unit } => {
+                let (s, dim) = self.unit_of(unit);
+                Value::Num(Q { v: value * s, dim })
+            }
+            Expr::Vector { items, unit } => {
+                let (s, udim) = self.unit_of(unit);
+                let vals: Vec<Value> = items.iter().map(|i| self.eval(i)).collect();
+                if vals.iter().any(|v| matches!(v, Value::Bad)) {
+                    return Value::Bad;
+                }
+                if vals.iter().all(|v| matches!(v, Value::Num(_))) {
+                    let mut out = Vec::with_capacity(vals.len());
+                    for (v, item) in vals.iter().zip(items) {
+                        if let Value::Num(q) = v {
+                            if unit.is_some() && !q.dim.is_none() {
+                                let d = report(
+                                    &lints::unit_mismatch::LINT,
+                                    item.span,
+                                    "this entry has its own unit and the vector has one too",
+                                    "unit given twice",
+                                )
+                                .with_help("write the unit once, after `]`, or on every entry");
+                                self.push(d);
+                                return Value::Bad;
+                            }
+                            out.push(Q {
+                                v: q.v * s,
+                                dim: q.dim.times(udim),
+                            });
+                        }
+                    }
+                    Value::Vector(out)
+                } else if unit.is_some() {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        e.span,
+                        "only a vector of numbers can have a unit",
+                        "not all entries are numbers",
+                    );
+                    self.push(d);
+                    Value::Bad
+                } else if vals
+                    .iter()
+                    .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
+                {
+                    // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
+                    self.matrix_rows(&vals, e.span)
+                } else {
+                    Value::List(vals)
+                }
+            }
+            Expr::Str(s) => Value::Str(s.clone()),
+            Expr::Name(n) => {
+                if let Some((v, _)) = self.lets.get(n) {
+                    return v.clone();
+                }
+                if let Some((ent, _)) = self.names.get(n) {
+                    return Value::Entity(*ent);
+                }
+                if n == "start" {
+                    return Value::Ref(PoseRef {
+                        base: RefBase::Start,
+                        offset: Vector3::zeros(),
+                    });
+                }
+                Value::Word(n.clone())
+            }
+            Expr::Neg(inner) => {
+                let v = self.eval(inner);
+                match value::neg(&v) {
+                    Some(v) => v,
+                    None => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            e.span,
+                            format!("cannot negate {}", v.describe()),
+                            "not a number",
+                        );
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
+            Expr::Binary { op, lhs, rhs } => {
+                let a = self.eval(lhs);
+                let b = self.eval(rhs);
+                if matches!(a, Value::Bad) || matches!(b, Value::Bad) {
+                    return Value::Bad;
+                }
+                for (v, s) in [(&a, lhs.span), (&b, rhs.span)] {
+                    if let Value::Word(w) = v {
+                        let w = w.clone();
+                        self.unknown_name(&w, s);
+                        return Value::Bad;
+                    }
+                }
+                let r = match op {
+                    ast::BinOp::Add => value::add(&a, &b, 1.0),
+                    ast::BinOp::Sub => value::add(&a, &b, -1.0),
+                    ast::BinOp::Mul => value::mul(&a, &b, false),
+                    ast::BinOp::Div => value::mul(&a, &b, true),
+                };
+                match r {
+                    Ok(v) => v,
+                    Err(err) => {
+                        let verb = match op {
+                            ast::BinOp::Add => "add",
+                            ast::BinOp::Sub => "subtract",
+                            ast::BinOp::Mul => "multiply",
+                            ast::BinOp::Div => "divide",
+                        };
+                        self.arith_error(err, e.span, verb);
+                        Value::Bad
+                    }
+                }
+            }
+            Expr::Member { base, name, args } => {
+                let b = self.eval(base);
+                match (&b, name.node.as_str(), args) {
+                    (Value::Entity(Entity::Element(i)), "reference", None) => {
+                        let kind = self.element_kinds.get(*i).map_or("", String::as_str);
+                        if kind != "cartesian" {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                format!(
+                                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
+                                ),
+                                "not a Cartesian reference",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
+                        Value::Ref(PoseRef {
+                            base: RefBase::Element(ElementId(*i)),
+                            offset: Vector3::zeros(),
+                        })
+                    }
+                    (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
+                        let idx = a
+                            .first()
+                            .and_then(|x| self.count(x, "a corner index"))
+                            .unwrap_or(0);
+                        let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
+                        if kind != "cloth" || idx > 3 || a.len() != 1 {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                e.span,
+                                if kind == "cloth" {
+                                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
+                                } else {
+                                    format!("only a cloth has corners; this is a {kind}")
+                                },
+                                "no such corner",
+                            )
+                            .with_help(
+                                "cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
+                        Value::Ref(PoseRef {
+                            base: RefBase::ObjectPoint {
+                                object: ObjectId(*i),
+                                index: idx,
+                            },
+                            offset: Vector3::zeros(),
+                        })
+                    }
+                    (Value::Bad, _, _) => Value::Bad,
+                    (Value::Word(w), _, _) => {
+                        let w = w.clone();
+                        self.unknown_name(&w, base.span);
+                        Value::Bad
+                    }
+                    _ => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            name.span,
+                            format!("{} has no `.{}` here", b.describe(), name.node),
+                            "unknown member",
+                        )
+                        .with_help("elements have `.reference`; cloths have `.corner(N)`");
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
+            Expr::Call { callee, args, unit } => {
+                let v = self.call(callee, args, e.span);
+                if unit.is_none() || matches!(v, Value::Bad) {
+                    return v;
+                }
+                let (scale, dim) = self.unit_of(unit);
+                let already = match &v {
+                    Value::Num(q) => !q.dim.is_none(),
+                    Value::Vector(x) | Value::Matrix(_, x) => x.iter().any(|q| !q.dim.is_none()),
+                    _ => false,
+                };
+                if already {
+                    let d = report(
+                        &lints::unit_mismatch::LINT,
+                        e.span,
+                        "these values have units of their own and a unit after them",
+                        "unit given twice",
+                    )
+                    .with_help("write the unit once: after the call, or on every entry");
+                    self.push(d);
+                    return Value::Bad;
+                }
+                match value::mul(&v, &Value::Num(Q { v: scale, dim }), false) {
+                    Ok(x) => x,
+                    Err(_) => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            e.span,
+                            format!(
+                                "only numbers, vectors and matrices take a unit, found {}",
+                                v.describe()
+                            ),
+                            "cannot have a unit",
+                        );
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
+        }
+    }
+
+    /// When `e` names a constant, points the diagnostics added since `n0` at its definition too.
+    pub(super) fn note_origin(&mut self, e: &Spanned<Expr>, n0: usize) {
+        let Expr::Name(n) = &e.node else { return };
+        let Some((_, def)) = self.lets.get(n) else {
+            return;
+        };
+        let def = *def;
+        for d in self.diags.iter_mut().skip(n0) {
+            if d.labels.iter().all(|l| l.span != def) {
+                d.labels.push(crate::diagnostics::Label {
+                    span: def,
+                    message: format!("`{n}` is defined here"),
+                });
+            }
+        }
+    }
+
+    /// Evaluates `e` without keeping its diagnostics (they come again when it is evaluated for real).
+    pub(super) fn peek(&mut self, e: &Spanned<Expr>) -> Value {
+        let n = self.diags.len();
+        let v = self.eval(e);
+        self.diags.truncate(n);
+        v
+    }
+
+    pub(super) fn matrix_rows(&mut self, rows: &[Value], span: Span) -> Value {
+        let n = rows.len();
+        let mut data = Vec::with_capacity(n * n);
+        for r in rows {
+            if let Value::Vector(v) = r {
+                if v.len() != n {
+                    let d = report(
+                        &lints::wrong_length::LINT,
+                        span,
+                        format!(
+                            "a matrix with {n} rows needs {n} entries in each row, found {}",
+                            v.len()
+                        ),
+                        "not square",
+                    );
+                    self.push(d);
+                    return Value::Bad;
+                }
+                data.extend_from_slice(v);
+            }
+        }
+        Value::Matrix(n, data)
+    }
+
+    pub(super) fn count(&mut self, e: &Spanned<Expr>, what: &str) -> Option<usize> {
+        let v = self.scalar(e, Dim::NONE, what)?;
+        if v >= 0.0 && v.fract() == 0.0 && v < 1e6 {
+            Some(v as usize)
+        } else {
+            let d = report(
+                &lints::invalid_value::LINT,
+                e.span,
+                format!("{what} must be a whole number ≥ 0"),
+                "not a count",
+            );
+            self.push(d);
+            None
+        }
+    }
+
+    pub(super) fn call(&mut self, callee: &ast::Name, args: &[Spanned<Expr>], span: Span) -> Value {
+        match callee.node.as_str() {
+            "diag" => {
+                let mut entries = Vec::new();
+                for a in args {
+                    match self.eval(a) {
+                        Value::Num(q) => entries.push(q),
+                        Value::Vector(v) => entries.extend(v),
+                        Value::Bad => return Value::Bad,
+                        other => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                a.span,
+                                format!(
+                                    "`diag` takes numbers or vectors, found {}",
+                                    other.describe()
+                                ),
+                                "not a number",
+                            );
+                            self.push(d);
+                            return Value::Bad;
+                        }
+                    }
+                }
+                let n = entries.len();
+                let mut data = vec![
+                    Q {
+                        v: 0.0,
+                        dim: Dim::NONE
+                    };
+                    n * n
+                ];
+                for (i, q) in entries.into_iter().enumerate() {
+                    data[i * n + i] = q;
+                }
+                Value::Matrix(n, data)
+            }
+            "matrix" => {
+                let rows: Vec<Value> = args.iter().map(|a| self.eval(a)).collect();
+                if rows.iter().any(|r| matches!(r, Value::Bad)) {
+                    return Value::Bad;
+                }
+                if let Some((r, a)) = rows
+                    .iter()
+                    .zip(args)
+                    .find(|(r, _)| !matches!(r, Value::Vector(_)))
+                {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        a.span,
+                        format!("`matrix` takes one vector per row, found {}", r.describe()),
+                        "not a row",
+                    );
+                    self.push(d);
+                    return Value::Bad;
+                }
+                self.matrix_rows(&rows, span)
+            }
+            "quat_xyzw" => {
+                let v = self.numbers(args, 4, Dim::NONE, "quat_xyzw(x, y, z, w)", span);
+                let Some(v) = v else { return Value::Bad };
+                let q = nalgebra::Quaternion::new(v[3], v[0], v[1], v[2]);
+                if q.norm() < 1e-9 {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        span,
+                        "a rotation quaternion cannot be zero",
+                        "zero quaternion",
+                    );
+                    self.push(d);
+                    return Value::Bad;
+                }
+                Value::Rot(UnitQuaternion::from_quaternion(q))
+            }
+            "rpy" => {
+                let v = self.numbers(args, 3, Dim::ANGLE, "rpy(roll, pitch, yaw)", span);
+                let Some(v) = v else { return Value::Bad };
+                Value::Rot(UnitQuaternion::from_euler_angles(v[0], v[1], v[2]))
+            }
+            "pose" => {
+                if args.len() != 2 {
+                    let d = report(
+                        &lints::wrong_length::LINT,
+                        span,
+                        format!(
+                            "`pose` takes a position and a rotation, found {} arguments",
+                            args.len()
+                        ),
+                        "expected `pose([x, y, z] m, quat_xyzw(..))`",
+                    );
+                    self.push(d);
+                    return Value::Bad;
+                }
+                let p = self.vec3(&args[0], Dim::LENGTH, "a position");
+                let r = match self.eval(&args[1]) {
+                    Value::Rot(r) => Some(r),
+                    Value::Bad => None,
+                    other => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            args[1].span,
+                            format!("expected a rotation, found {}", other.describe()),
+                            "write `quat_xyzw(x, y, z, w)` or `rpy(r, p, y)`",
+                        );
+                        self.push(d);
+                        None
+                    }
+                };
+                match (p, r) {
+                    (Some(position), Some(orientation)) => Value::Pose(Pose {
+                        position,
+                        orientation,
+                    }),
+                    _ => Value::Bad,
+                }
+            }
+            "sqrt" => {
+                let [a] = args else {
+                    let d = report(
+                        &lints::wrong_length::LINT,
+                        span,
+                        "`sqrt` takes one number",
+                        "one argument expected",
+                    );
+                    self.push(d);
+                    return Value::Bad;
+                };
+                match self.eval(a) {
+                    Value::Num(q) if q.dim.is_none() && q.v >= 0.0 => Value::Num(Q {
+                        v: q.v.sqrt(),
+                        dim: Dim::NONE,
+                    }),
+                    Value::Bad => Value::Bad,
+                    other => {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            a.span,
+                            format!(
+                                "`sqrt` takes a plain number ≥ 0, found {}",
+                                other.describe()
+                            ),
+                            "not a plain number",
+                        );
+                        self.push(d);
+                        Value::Bad
+                    }
+                }
+            }
+            "identity" => {
+                let Some(n) = args.first().and_then(|a| self.count(a, "the size")) else {
+                    return Value::Bad;
+                };
+                let mut data = vec![
+                    Q {
+                        v: 0.0,
+                        dim: Dim::NONE
+                    };
+                    n * n
+                ];
+                for i in 0..n {
+                    data[i * n + i].v = 1.0;
+                }
+                Value::Matrix(n, data)
+            }
+            _ => {
+                let d = report(
+                    &lints::unknown_name::LINT,
+                    callee.span,
+                    format!("unknown function `{}`", callee.node),
+                    "not a function",
+                )
+                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_position` and `joint_torque`");
+                self.push(d);
+                Value::Bad
+            }
+        }
+    }
+
+    pub(super) fn numbers(
+        &mut self,
+        args: &[Spanned<Expr>],
+        n: usize,
+        dim: Dim,
+        shape: &str,
+        span: Span,
+    ) -> Option<Vec<f64>> {
+        if args.len() != n {
+            let d = report(
+                &lints::wrong_length::LINT,
+                span,
+                format!("expected {n} arguments, found {}", args.len()),
+                format!("write `{shape}`"),
+            );
+            self.push(d);
+            return None;
+        }
+        let mut out = Vec::with_capacity(n);
+        for a in args {
+            out.push(self.scalar(a, dim, "this argument")?);
+        }
+        Some(out)
+    }
+}

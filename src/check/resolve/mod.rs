@@ -1,0 +1,422 @@
+//! Lowering the AST to a [`Program`]: resolving names, evaluating constants and quantities to
+//! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
+
+use super::lints::{self, Lint};
+use super::model_info::ModelInfo;
+use super::program::*;
+use super::value::{Entity, Value};
+use crate::diagnostics::Diagnostic;
+use crate::span::{Span, Spanned};
+use crate::syntax::ast::{self, Expr, Item};
+pub use crate::syntax::names::closest;
+use std::collections::HashMap;
+
+mod element;
+mod expr;
+mod probe;
+mod quantity;
+mod robot;
+mod scene;
+mod stmt;
+mod task;
+
+/// Side information the lints need that is not part of the program: spans of gain values.
+#[derive(Debug, Default)]
+pub struct SpanTable {
+    /// Span of each element's `stiffness` value.
+    pub stiffness: HashMap<usize, Span>,
+    /// Span of each element's `reference` value.
+    pub reference: HashMap<usize, Span>,
+    /// Span of each element's `max_force` value.
+    pub max_force: HashMap<usize, Span>,
+}
+
+pub struct Resolver<'a> {
+    pub diags: Vec<Diagnostic>,
+    pub spans: SpanTable,
+    model: Option<&'a ModelInfo>,
+    names: HashMap<String, (Entity, Span)>,
+    lets: HashMap<String, (Value, Span)>,
+    /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
+    dof: Vec<Option<usize>>,
+    /// Kind word of each element as written (`cartesian`, `joint`...).
+    element_kinds: Vec<String>,
+    /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
+    object_kinds: Vec<&'static str>,
+    /// Names of items that did not parse: uses of them are not reported.
+    broken: Vec<String>,
+    /// Bars bolted from a named phase: (object index, phase name).
+    bar_phases: Vec<(usize, Spanned<String>)>,
+}
+
+fn report(
+    l: &Lint,
+    span: Span,
+    message: impl Into<String>,
+    label: impl Into<String>,
+) -> Diagnostic {
+    l.diag(message).with_label(span, label)
+}
+
+const NO_SPAN: Span = Span::new(0, 0);
+
+impl<'a> Resolver<'a> {
+    pub fn new(model: Option<&'a ModelInfo>) -> Self {
+        Resolver {
+            diags: Vec::new(),
+            spans: SpanTable::default(),
+            model,
+            names: HashMap::new(),
+            lets: HashMap::new(),
+            dof: Vec::new(),
+            bar_phases: Vec::new(),
+            broken: Vec::new(),
+            object_kinds: Vec::new(),
+            element_kinds: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    fn declare(&mut self, name: &ast::Name, e: Entity) {
+        if name.node.is_empty() {
+            return;
+        }
+        if let Some((_, first)) = self.names.get(&name.node) {
+            let d = report(
+                &lints::duplicate_name::LINT,
+                name.span,
+                format!("the name `{}` is defined twice", name.node),
+                "defined again here",
+            )
+            .with_label(*first, "first defined here")
+            .with_help("give each robot, arm, constant, object, element and probe its own name");
+            self.push(d);
+        } else {
+            self.names.insert(name.node.clone(), (e, name.span));
+        }
+    }
+
+    /// Resolves a whole script.
+    /// Resolves a whole script; `first_char_len` is the byte length of its first character
+    /// (where file-level problems are shown).
+    pub fn program(&mut self, ast: &ast::Ast, first_char_len: usize) -> Program {
+        self.broken = ast.broken_names.clone();
+        let whole = Span::from_range(0..first_char_len);
+        // Pass 1: declare every name so that items may refer to later ones.
+        let mut robots = Vec::new();
+        let mut tasks = Vec::new();
+        let (mut n_arms, mut n_obj, mut n_el, mut n_pr) = (0, 0, 0, 0);
+        for item in &ast.items {
+            match &item.node {
+                Item::Robot(r) => {
+                    robots.push((r, item.span));
+                    self.declare(&r.name, Entity::Robot);
+                    for a in &r.arms {
+                        if robots.len() == 1 {
+                            self.declare(&a.node.name, Entity::Arm(n_arms));
+                            n_arms += 1;
+                        }
+                    }
+                }
+                Item::Scene(s) => {
+                    for o in &s.objects {
+                        self.declare(&o.node.name, Entity::Object(n_obj));
+                        n_obj += 1;
+                    }
+                }
+                Item::Element(e) => {
+                    self.declare(&e.name, Entity::Element(n_el));
+                    self.element_kinds.push(e.kind.node.clone());
+                    n_el += 1;
+                }
+                Item::Probe(p) => {
+                    self.declare(&p.name, Entity::Probe(n_pr));
+                    n_pr += 1;
+                }
+                Item::Task(t) => tasks.push((t, item.span)),
+                Item::Let(_) => {}
+            }
+        }
+        for extra in robots.iter().skip(1) {
+            let d = report(
+                &lints::duplicate_name::LINT,
+                extra.0.name.span,
+                "a script describes one robot",
+                "second robot here",
+            )
+            .with_label(robots[0].0.name.span, "first robot here");
+            self.push(d);
+        }
+        for extra in tasks.iter().skip(1) {
+            let d = report(
+                &lints::duplicate_name::LINT,
+                extra.0.name.span,
+                "a script has one task",
+                "second task here",
+            )
+            .with_label(tasks[0].0.name.span, "first task here")
+            .with_help("put all phases into one task");
+            self.push(d);
+        }
+        // Constants, in order.
+        for item in &ast.items {
+            if let Item::Let(l) = &item.node {
+                if l.name.node.is_empty() {
+                    continue;
+                }
+                let v = self.eval(&l.value);
+                if let Some((_, first)) = self.names.get(&l.name.node) {
+                    let d = report(
+                        &lints::duplicate_name::LINT,
+                        l.name.span,
+                        format!("the name `{}` is defined twice", l.name.node),
+                        "defined again here",
+                    )
+                    .with_label(*first, "first defined here");
+                    self.push(d);
+                    continue;
+                }
+                if let Some((_, first)) = self.lets.get(&l.name.node) {
+                    let d = report(
+                        &lints::duplicate_name::LINT,
+                        l.name.span,
+                        format!("the constant `{}` is defined twice", l.name.node),
+                        "defined again here",
+                    )
+                    .with_label(*first, "first defined here");
+                    self.push(d);
+                    continue;
+                }
+                self.lets.insert(l.name.node.clone(), (v, l.name.span));
+            }
+        }
+        let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
+        let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
+        let mut robot = match robots.first() {
+            Some((r, span)) => self.robot(r, *span),
+            None => {
+                let d = report(
+                    &lints::missing_item::LINT,
+                    whole,
+                    "this script has no `robot`",
+                    "expected a robot in this file",
+                )
+                .with_help("start with `robot NAME = urdf(\"package://...\") { arm left = chain(base -> left_gripper) }`");
+                if !robot_broken {
+                    self.push(d);
+                }
+                Robot {
+                    name: Spanned::new(String::new(), NO_SPAN),
+                    urdf_candidates: Vec::new(),
+                    urdf_path: None,
+                    arms: Vec::new(),
+                    rate_hz: 1000.0,
+                    rate_span: NO_SPAN,
+                    span: NO_SPAN,
+                }
+            }
+        };
+        let mut objects = Vec::new();
+        for item in &ast.items {
+            if let Item::Scene(s) = &item.node {
+                for o in &s.objects {
+                    let obj = self.object(&o.node, o.span, &objects);
+                    objects.push(obj);
+                }
+            }
+        }
+        self.object_kinds = objects
+            .iter()
+            .map(|o: &SceneObject| match o.kind {
+                ObjectKind::Table { .. } => "table",
+                ObjectKind::Shoe { .. } => "shoe",
+                ObjectKind::Cloth { .. } => "cloth",
+                ObjectKind::Bar { .. } => "bar",
+            })
+            .collect();
+        let mut elements = Vec::new();
+        for item in &ast.items {
+            if let Item::Element(e) = &item.node {
+                let idx = elements.len();
+                elements.push(self.element(e, item.span, idx, &robot));
+            }
+        }
+        for (arm, dof) in robot.arms.iter_mut().zip(&self.dof) {
+            if arm.num_dof == 0 {
+                arm.num_dof = dof.unwrap_or(0);
+            }
+        }
+        let mut probes = Vec::new();
+        for item in &ast.items {
+            if let Item::Probe(p) = &item.node {
+                probes.push(self.probe(p, item.span, &objects));
+            }
+        }
+        let task = match tasks.first() {
+            Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
+            None => {
+                let d = report(
+                    &lints::missing_item::LINT,
+                    whole,
+                    "this script has no `task`",
+                    "expected a task in this file",
+                )
+                .with_help("add `task NAME { phase NAME for 5 s { add ELEMENT } }`");
+                if !task_broken {
+                    self.push(d);
+                }
+                Task {
+                    name: Spanned::new(String::new(), NO_SPAN),
+                    limits: Vec::new(),
+                    phases: Vec::new(),
+                }
+            }
+        };
+        for (obj, name) in std::mem::take(&mut self.bar_phases) {
+            match task.phases.iter().position(|ph| ph.name.node == name.node) {
+                Some(i) => {
+                    if let Some(SceneObject {
+                        kind: ObjectKind::Bar { attach_phase, .. },
+                        ..
+                    }) = objects.get_mut(obj)
+                    {
+                        *attach_phase = Some(i);
+                    }
+                }
+                None => {
+                    let d = report(
+                        &lints::unknown_name::LINT,
+                        name.span,
+                        format!("there is no phase `{}`", name.node),
+                        "not a phase of the task",
+                    );
+                    self.push(d);
+                }
+            }
+        }
+        Program {
+            robot,
+            objects,
+            elements,
+            probes,
+            task,
+        }
+    }
+
+    fn unknown_name(&mut self, name: &str, span: Span) {
+        if self.broken.iter().any(|b| b == name) {
+            return;
+        }
+        let candidates: Vec<&str> = self
+            .names
+            .keys()
+            .chain(self.lets.keys())
+            .map(|s| s.as_str())
+            .collect();
+        let mut d = report(
+            &lints::unknown_name::LINT,
+            span,
+            format!("unknown name `{name}`"),
+            "not defined",
+        );
+        if let Some(s) = closest(name, candidates.into_iter()) {
+            d = d.with_help(format!("did you mean `{s}`?"));
+        } else {
+            d = d.with_help("define it with `let`, `element`, `probe`, `arm` or in the `scene`");
+        }
+        self.push(d);
+    }
+
+    fn entity(
+        &mut self,
+        e: &Spanned<Expr>,
+        want: &str,
+        pick: fn(Entity) -> Option<usize>,
+    ) -> Option<usize> {
+        let v = self.eval(e);
+        match v {
+            Value::Entity(ent) => match pick(ent) {
+                Some(i) => Some(i),
+                None => {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        e.span,
+                        format!("expected {want}, found {}", ent.describe()),
+                        format!("not {want}"),
+                    );
+                    self.push(d);
+                    None
+                }
+            },
+            other => {
+                self.expected(e.span, "this", want, &other);
+                None
+            }
+        }
+    }
+
+    fn arm_of(&mut self, e: &Spanned<Expr>) -> Option<ArmId> {
+        self.entity(e, "an arm", |x| match x {
+            Entity::Arm(i) => Some(i),
+            _ => None,
+        })
+        .map(ArmId)
+    }
+
+    fn arm_name(&mut self, n: &ast::Name) -> Option<ArmId> {
+        let e = Spanned::new(Expr::Name(n.node.clone()), n.span);
+        self.arm_of(&e)
+    }
+
+    fn object_name(&mut self, n: &ast::Name) -> Option<ObjectId> {
+        let e = Spanned::new(Expr::Name(n.node.clone()), n.span);
+        self.object_of(&e)
+    }
+
+    fn object_of(&mut self, e: &Spanned<Expr>) -> Option<ObjectId> {
+        self.entity(e, "a scene object", |x| match x {
+            Entity::Object(i) => Some(i),
+            _ => None,
+        })
+        .map(ObjectId)
+    }
+
+    fn element_name(&mut self, n: &ast::Name) -> Option<ElementId> {
+        let e = Spanned::new(Expr::Name(n.node.clone()), n.span);
+        self.entity(&e, "an element", |x| match x {
+            Entity::Element(i) => Some(i),
+            _ => None,
+        })
+        .map(ElementId)
+    }
+
+    /// Degrees of freedom of an arm: from the model, or set by the first joint vector seen.
+    fn arm_dof(&mut self, arm: ArmId, e: &Spanned<Expr>) -> usize {
+        if let Some(Some(n)) = self.dof.get(arm.0) {
+            return *n;
+        }
+        // No model: take the length of this value.
+        let n = match self.peek(e) {
+            Value::Vector(v) => v.len(),
+            Value::Matrix(n, _) => n,
+            _ => 0,
+        };
+        if n > 0
+            && let Some(slot) = self.dof.get_mut(arm.0)
+        {
+            *slot = Some(n);
+        }
+        n
+    }
+}
+
+fn quote_list(options: &[&str]) -> String {
+    options
+        .iter()
+        .map(|o| format!("`{o}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}

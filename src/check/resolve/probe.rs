@@ -1,0 +1,150 @@
+//! Resolving `probe` items.
+
+use super::{Resolver, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::span::Span;
+use crate::syntax::ast::{self, Expr};
+
+impl Resolver<'_> {
+    pub(super) fn probe(
+        &mut self,
+        p: &ast::ProbeItem,
+        span: Span,
+        objects: &[SceneObject],
+    ) -> Probe {
+        let fallback = ProbeKind::TipPosition { arm: ArmId(0) };
+        let (call, component) = match &p.value.node {
+            Expr::Member {
+                base,
+                name,
+                args: None,
+            } => {
+                let c = match name.node.as_str() {
+                    "normal" => Some(ForceComponent::Normal),
+                    "tangential" => Some(ForceComponent::Tangential),
+                    "norm" => Some(ForceComponent::Norm),
+                    _ => None,
+                };
+                if c.is_none() {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        name.span,
+                        format!("unknown force component `.{}`", name.node),
+                        "not a component",
+                    )
+                    .with_help("use `.normal`, `.tangential` or `.norm`");
+                    self.push(d);
+                }
+                (&**base, c)
+            }
+            _ => (&p.value, None),
+        };
+        let kind = match &call.node {
+            Expr::Call { callee, args, .. } => match callee.node.as_str() {
+                "contact_force" if args.len() == 2 => {
+                    let a = self.object_of(&args[0]);
+                    let b = self.object_of(&args[1]);
+                    match (a, b) {
+                        (Some(a), Some(b)) => ProbeKind::ContactForce {
+                            a,
+                            b,
+                            component: component.unwrap_or(ForceComponent::Norm),
+                        },
+                        _ => fallback,
+                    }
+                }
+                "tension" if args.len() == 1 => match self.object_of(&args[0]) {
+                    Some(c) => {
+                        if !matches!(
+                            objects.get(c.0).map(|o| &o.kind),
+                            Some(ObjectKind::Cloth { .. })
+                        ) {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                args[0].span,
+                                "`tension` measures a cloth",
+                                "not a cloth",
+                            );
+                            self.push(d);
+                        }
+                        ProbeKind::ClothTension { cloth: c }
+                    }
+                    None => fallback,
+                },
+                "stroke" | "tip_force" | "tip_position" | "joint_torque" if args.len() == 1 => {
+                    let Some(e0) = args.first().cloned() else {
+                        return Probe {
+                            name: p.name.clone(),
+                            kind: fallback,
+                            span,
+                        };
+                    };
+                    match self.arm_of(&e0) {
+                        Some(arm) => match callee.node.as_str() {
+                            "stroke" => ProbeKind::Stroke { arm },
+                            "tip_force" => ProbeKind::TipForce {
+                                arm,
+                                component: component.unwrap_or(ForceComponent::Norm),
+                            },
+                            "tip_position" => ProbeKind::TipPosition { arm },
+                            _ => ProbeKind::JointTorque { arm },
+                        },
+                        None => fallback,
+                    }
+                }
+                "contact_force" | "tension" | "stroke" | "tip_force" | "tip_position"
+                | "joint_torque" => {
+                    let want = if callee.node == "contact_force" { 2 } else { 1 };
+                    let d = report(
+                        &lints::wrong_length::LINT,
+                        call.span,
+                        format!(
+                            "`{}` takes {want} argument(s), found {}",
+                            callee.node,
+                            args.len()
+                        ),
+                        "wrong number of arguments",
+                    );
+                    self.push(d);
+                    fallback
+                }
+                other => {
+                    let d = report(&lints::unknown_name::LINT, callee.span, format!("unknown probe `{other}`"), "not a probe")
+                            .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`");
+                    self.push(d);
+                    fallback
+                }
+            },
+            _ => {
+                let d = report(
+                    &lints::invalid_value::LINT,
+                    p.value.span,
+                    "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
+                    "not a measurement",
+                );
+                self.push(d);
+                fallback
+            }
+        };
+        if component.is_some()
+            && !matches!(
+                kind,
+                ProbeKind::ContactForce { .. } | ProbeKind::TipForce { .. }
+            )
+        {
+            let d = report(
+                &lints::invalid_value::LINT,
+                p.value.span,
+                "only `contact_force` and `tip_force` have force components",
+                "no components here",
+            );
+            self.push(d);
+        }
+        Probe {
+            name: p.name.clone(),
+            kind,
+            span,
+        }
+    }
+}

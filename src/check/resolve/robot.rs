@@ -1,0 +1,203 @@
+//! Resolving the `robot` item: its arms, their base and tip frames and their joints.
+
+use super::{NO_SPAN, Resolver, closest, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::check::units::Dim;
+use crate::span::{Span, Spanned};
+use crate::syntax::ast;
+
+impl Resolver<'_> {
+    pub(super) fn pick_frame(&mut self, alts: &[ast::Name], arm: &str) -> Spanned<String> {
+        let Some(first) = alts.first() else {
+            return Spanned::new(String::new(), NO_SPAN);
+        };
+        let Some(model) = self.model else {
+            return first.clone();
+        };
+        if let Some(found) = alts.iter().find(|a| model.has_frame(&a.node)) {
+            return found.clone();
+        }
+        let span = alts
+            .iter()
+            .map(|a| a.span)
+            .reduce(Span::join)
+            .unwrap_or(first.span);
+        let names: Vec<String> = alts.iter().map(|a| format!("`{}`", a.node)).collect();
+        let suggestion = closest(&first.node, model.links.keys().map(|s| s.as_str()));
+        let mut d = report(
+            &lints::unknown_frame::LINT,
+            span,
+            format!(
+                "arm `{arm}`: frame {} is not in the URDF `{}`",
+                names.join(" | "),
+                model.source
+            ),
+            "no such link",
+        );
+        d = d.with_help(match suggestion {
+            Some(s) => format!(
+                "did you mean `{s}`? (list alternatives as `a | b` to support several URDFs)"
+            ),
+            None => "list alternatives as `a | b` to support several URDFs".into(),
+        });
+        self.push(d);
+        first.clone()
+    }
+
+    pub(super) fn robot(&mut self, r: &ast::RobotItem, span: Span) -> Robot {
+        let mut arms = Vec::new();
+        for a in &r.arms {
+            let base = self.pick_frame(&a.node.base, &a.node.name.node);
+            let tip = self.pick_frame(&a.node.tip, &a.node.name.node);
+            let mut joints = Vec::new();
+            if let Some(m) = self.model
+                && m.has_frame(&base.node)
+                && m.has_frame(&tip.node)
+            {
+                match m.chain_joints(&base.node, &tip.node) {
+                    Some(j) => joints = j,
+                    None => {
+                        let d = report(
+                            &lints::unknown_frame::LINT,
+                            tip.span,
+                            format!(
+                                "arm `{}`: `{}` does not hang below `{}` in the URDF",
+                                a.node.name.node, tip.node, base.node
+                            ),
+                            "not reachable from the base",
+                        )
+                        .with_label(base.span, "base frame")
+                        .with_help("choose a tip frame below the base in the URDF tree");
+                        self.push(d);
+                    }
+                }
+            }
+            if let Some(list) = &a.node.joints {
+                joints = self.explicit_joints(list, &joints, &a.node.name.node);
+            }
+            // Without a model (or a chain) the first joint vector written sets the DOF.
+            self.dof.push((!joints.is_empty()).then_some(joints.len()));
+            arms.push(Arm {
+                name: a.node.name.clone(),
+                base,
+                tip,
+                tip_alternatives: a.node.tip.iter().map(|t| t.node.clone()).collect(),
+                num_dof: joints.len(),
+                joints,
+                span: a.span,
+            });
+        }
+        let mut rate_hz = 1000.0;
+        let mut rate_span = r.name.span;
+        for (i, rate) in r.rates.iter().enumerate() {
+            if i > 0 {
+                let d = report(
+                    &lints::duplicate_name::LINT,
+                    rate.span,
+                    "the control rate is given twice",
+                    "second rate here",
+                )
+                .with_label(r.rates[0].span, "first rate here");
+                self.push(d);
+                continue;
+            }
+            if let Some(v) = self.scalar(rate, Dim::FREQUENCY, "the control rate") {
+                if v > 0.0 {
+                    rate_hz = v;
+                } else {
+                    let d = report(
+                        &lints::invalid_value::LINT,
+                        rate.span,
+                        "the control rate must be positive",
+                        "not positive",
+                    );
+                    self.push(d);
+                }
+            }
+            rate_span = rate.span;
+        }
+        Robot {
+            name: r.name.clone(),
+            urdf_candidates: r.sources.clone(),
+            urdf_path: self.model.map(|m| m.path.clone()),
+            arms,
+            rate_hz,
+            rate_span,
+            span,
+        }
+    }
+
+    /// Checks a written joint list against the chain's movable joints (when the model is loaded).
+    pub(super) fn explicit_joints(
+        &mut self,
+        list: &[Spanned<String>],
+        chain: &[String],
+        arm: &str,
+    ) -> Vec<String> {
+        if let Some(m) = self.model {
+            for j in list {
+                let problem = if !m.has_joint(&j.node) {
+                    Some(("is not in the URDF", "no such joint"))
+                } else if !chain.is_empty() && !chain.contains(&j.node) {
+                    Some(("is not a movable joint of this chain", "not on the chain"))
+                } else {
+                    None
+                };
+                if let Some((what, label)) = problem {
+                    let mut d = report(
+                        &lints::unknown_frame::LINT,
+                        j.span,
+                        format!("arm `{arm}`: joint `{}` {what}", j.node),
+                        label,
+                    );
+                    if let Some(s) = closest(&j.node, chain.iter().map(String::as_str)) {
+                        d = d.with_help(format!("did you mean `{s}`?"));
+                    } else if !chain.is_empty() {
+                        d = d.with_help(format!("the chain's joints are {}", chain.join(", ")));
+                    }
+                    self.push(d);
+                }
+            }
+        }
+        let missing: Vec<&str> = chain
+            .iter()
+            .filter(|c| !list.iter().any(|j| &j.node == *c))
+            .map(String::as_str)
+            .collect();
+        if !missing.is_empty() && self.model.is_some() {
+            let span = list
+                .iter()
+                .map(|j| j.span)
+                .reduce(Span::join)
+                .unwrap_or(NO_SPAN);
+            let d = report(
+                &lints::invalid_value::LINT,
+                span,
+                format!(
+                    "arm `{arm}`: the joint list leaves out {}",
+                    missing.join(", ")
+                ),
+                "incomplete joint list",
+            )
+            .with_help(
+                "list every movable joint of the chain once, in the order joint vectors use",
+            );
+            self.push(d);
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for j in list {
+            if seen.contains(&j.node.as_str()) {
+                let d = report(
+                    &lints::duplicate_name::LINT,
+                    j.span,
+                    format!("joint `{}` is listed twice", j.node),
+                    "listed again",
+                );
+                self.push(d);
+            }
+            seen.push(&j.node);
+        }
+        list.iter().map(|j| j.node.clone()).collect()
+    }
+}

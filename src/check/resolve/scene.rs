@@ -1,0 +1,219 @@
+//! Resolving the `scene`: objects such as cloth, tables and bars.
+
+use super::{Resolver, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::check::units::Dim;
+use crate::check::value::{Entity, Value};
+use crate::span::{Span, Spanned};
+use crate::syntax::ast::{self, Expr};
+use nalgebra::Vector3;
+
+impl Resolver<'_> {
+    pub(super) fn object(
+        &mut self,
+        o: &ast::SceneObjectDecl,
+        span: Span,
+        prev: &[SceneObject],
+    ) -> SceneObject {
+        let kind_name = o.kind.node.as_str();
+        let owner = format!("{kind_name} `{}`", o.name.node);
+        let kind = match kind_name {
+            "table" => {
+                let p = self.props(&o.props, &["at", "size"], &owner);
+                let position = self
+                    .require(&p, "at", &owner, o.name.span, "[0.75, 0, -0.2] m")
+                    .and_then(|x| self.vec3(&x.value, Dim::LENGTH, "table position"));
+                let size = self
+                    .require(&p, "size", &owner, o.name.span, "[0.6, 1.0, 0.05] m")
+                    .and_then(|x| self.vec3(&x.value, Dim::LENGTH, "table size"));
+                ObjectKind::Table {
+                    position: position.unwrap_or_default(),
+                    size: size.unwrap_or_default(),
+                }
+            }
+            "shoe" => {
+                let p = self.props(&o.props, &["on", "at", "length", "width", "height"], &owner);
+                let on = p.get("on").and_then(|x| self.object_of(&x.value));
+                let top = on.and_then(|ObjectId(i)| match prev.get(i).map(|o| &o.kind) {
+                    Some(ObjectKind::Table { position, size }) => Some(position.z + size.z / 2.0),
+                    _ => None,
+                });
+                let position = match self.require(&p, "at", &owner, o.name.span, "[0.78, 0] m") {
+                    Some(x) => match self.eval(&x.value) {
+                        Value::Vector(v) if v.len() == 2 && top.is_some() => {
+                            if self.check_entries(
+                                x.value.span,
+                                &v,
+                                &|_| Dim::LENGTH,
+                                "shoe position",
+                            ) {
+                                Vector3::new(v[0].v, v[1].v, top.unwrap_or(0.0))
+                            } else {
+                                Vector3::zeros()
+                            }
+                        }
+                        _ => self
+                            .vec3(&x.value, Dim::LENGTH, "shoe position")
+                            .unwrap_or_default(),
+                    },
+                    None => Vector3::zeros(),
+                };
+                let len = |s: &mut Self, key: &str, default: f64| {
+                    p.get(key)
+                        .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
+                        .unwrap_or(default)
+                };
+                ObjectKind::Shoe {
+                    on,
+                    position,
+                    length: len(self, "length", 0.28),
+                    width: len(self, "width", 0.10),
+                    height: len(self, "height", 0.08),
+                }
+            }
+            "cloth" => {
+                let p = self.props(&o.props, &["at", "size", "grid", "mass"], &owner);
+                let position = self
+                    .require(&p, "at", &owner, o.name.span, "[0.7, 0, 0.05] m")
+                    .and_then(|x| self.vec3(&x.value, Dim::LENGTH, "cloth position"))
+                    .unwrap_or_default();
+                let size = self
+                    .require(&p, "size", &owner, o.name.span, "[60, 20] cm")
+                    .and_then(|x| {
+                        self.dvec(&x.value, Dim::LENGTH, "cloth size")
+                            .map(|v| (v, x.value.span))
+                    });
+                let size = match size {
+                    Some((v, _)) if v.len() == 2 => [v[0], v[1]],
+                    Some((v, s)) => {
+                        let d = report(
+                            &lints::wrong_length::LINT,
+                            s,
+                            format!(
+                                "cloth size: expected [width, depth], found {} entries",
+                                v.len()
+                            ),
+                            "expected 2 entries",
+                        );
+                        self.push(d);
+                        [0.0; 2]
+                    }
+                    None => [0.0; 2],
+                };
+                let grid = match p.get("grid") {
+                    Some(x) => match self.dvec(&x.value, Dim::NONE, "cloth grid") {
+                        Some(v)
+                            if v.len() == 2
+                                && v.iter()
+                                    .all(|c| *c >= 2.0 && c.fract() == 0.0 && *c < 1000.0) =>
+                        {
+                            [v[0] as usize, v[1] as usize]
+                        }
+                        Some(_) => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                x.value.span,
+                                "cloth grid: expected two whole numbers ≥ 2, as in `[24, 8]`",
+                                "not a grid",
+                            );
+                            self.push(d);
+                            [2, 2]
+                        }
+                        None => [2, 2],
+                    },
+                    None => [24, 8],
+                };
+                let mass = p
+                    .get("mass")
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "cloth mass", true))
+                    .unwrap_or(0.1);
+                ObjectKind::Cloth {
+                    position,
+                    size,
+                    grid,
+                    mass,
+                }
+            }
+            "bar" => {
+                let p = self.props(&o.props, &["between", "mass", "length", "from"], &owner);
+                if let Some(x) = p.get("from") {
+                    match &x.value.node {
+                        Expr::Name(n) => self
+                            .bar_phases
+                            .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
+                        _ => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                x.value.span,
+                                "`from` takes the name of a phase",
+                                "not a phase name",
+                            );
+                            self.push(d);
+                        }
+                    }
+                }
+                let mut between = [ArmId(0), ArmId(0)];
+                if let Some(x) = self.require(&p, "between", &owner, o.name.span, "[left, right]") {
+                    match self.eval(&x.value) {
+                        Value::List(items) if items.len() == 2 => {
+                            for (k, it) in items.iter().enumerate() {
+                                match it {
+                                    Value::Entity(Entity::Arm(a)) => between[k] = ArmId(*a),
+                                    other => {
+                                        let other = other.clone();
+                                        self.expected(
+                                            x.value.span,
+                                            "a bar joins",
+                                            "two arms",
+                                            &other,
+                                        )
+                                    }
+                                }
+                            }
+                        }
+                        other => self.expected(
+                            x.value.span,
+                            "a bar joins",
+                            "two arms `[left, right]`",
+                            &other,
+                        ),
+                    }
+                }
+                let mass = p
+                    .get("mass")
+                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "bar mass", true))
+                    .unwrap_or(0.265);
+                let length = p
+                    .get("length")
+                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "bar length", true))
+                    .unwrap_or(0.27);
+                ObjectKind::Bar {
+                    between,
+                    mass,
+                    length,
+                    attach_phase: None,
+                }
+            }
+            other => {
+                let d = report(
+                    &lints::unknown_name::LINT,
+                    o.kind.span,
+                    format!("unknown kind of scene object `{other}`"),
+                    "not an object kind",
+                )
+                .with_help("scene objects are `table`, `shoe`, `cloth` and `bar`");
+                self.push(d);
+                ObjectKind::Table {
+                    position: Vector3::zeros(),
+                    size: Vector3::zeros(),
+                }
+            }
+        };
+        SceneObject {
+            name: o.name.clone(),
+            kind,
+            span,
+        }
+    }
+}

@@ -1,0 +1,449 @@
+//! Resolving statements inside phases, and move waypoints.
+
+use super::{Resolver, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::check::units::Dim;
+use crate::check::value::{Q, Value};
+use crate::span::Span;
+use crate::syntax::ast::{self, Stmt};
+use nalgebra::{DMatrix, Vector3};
+
+impl Resolver<'_> {
+    pub(super) fn stmt(
+        &mut self,
+        s: &Stmt,
+        span: Span,
+        robot: &Robot,
+        elements: &[Element],
+        objects: &[SceneObject],
+    ) -> Vec<Action> {
+        let _ = span;
+        match s {
+            Stmt::Add(names) => names
+                .iter()
+                .filter_map(|n| self.element_name(n))
+                .map(Action::Add)
+                .collect(),
+            Stmt::Remove(names) => names
+                .iter()
+                .filter_map(|n| self.element_name(n))
+                .map(Action::Remove)
+                .collect(),
+            Stmt::Retune {
+                targets,
+                props,
+                over,
+            } => {
+                let over = over.as_ref().and_then(|e| self.duration(e, "retune time"));
+                let mut out = Vec::new();
+                for t in targets {
+                    let Some(el) = self.element_name(t) else {
+                        continue;
+                    };
+                    let Some(element) = elements.get(el.0) else {
+                        continue;
+                    };
+                    let owner = format!("retune of `{}`", t.node);
+                    let p = self.props(props, &["stiffness", "damping"], &owner);
+                    let mut gains = Gains::default();
+                    let (ks, bs) = (
+                        p.get("stiffness").map(|x| x.value.span),
+                        p.get("damping").map(|x| x.value.span),
+                    );
+                    match &element.kind {
+                        ElementKind::Cartesian(_) => {
+                            gains.stiffness = p.get("stiffness").and_then(|x| {
+                                self.cart_gain(
+                                    &x.value,
+                                    Dim::LIN_STIFFNESS,
+                                    Dim::ROT_STIFFNESS,
+                                    "stiffness",
+                                )
+                            });
+                            gains.damping = p.get("damping").and_then(|x| {
+                                self.cart_gain(
+                                    &x.value,
+                                    Dim::LIN_DAMPING,
+                                    Dim::ROT_DAMPING,
+                                    "damping",
+                                )
+                            });
+                        }
+                        ElementKind::Joint(j) => {
+                            let n = j.stiffness.nrows();
+                            gains.stiffness = p.get("stiffness").and_then(|x| {
+                                self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
+                            });
+                            gains.damping = p.get("damping").and_then(|x| {
+                                self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
+                            });
+                        }
+                        ElementKind::Nullspace(j) => {
+                            let n = j.stiffness.nrows();
+                            gains.stiffness = p.get("stiffness").and_then(|x| {
+                                self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
+                            });
+                            gains.damping = p.get("damping").and_then(|x| {
+                                self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
+                            });
+                        }
+                        ElementKind::Spring(_) | ElementKind::Wall(_) | ElementKind::Field(_) => {
+                            gains.stiffness = p
+                                .get("stiffness")
+                                .and_then(|x| {
+                                    self.scalar(&x.value, Dim::LIN_STIFFNESS, "stiffness")
+                                })
+                                .map(|v| DMatrix::from_element(1, 1, v));
+                            gains.damping = p
+                                .get("damping")
+                                .and_then(|x| self.scalar(&x.value, Dim::LIN_DAMPING, "damping"))
+                                .map(|v| DMatrix::from_element(1, 1, v));
+                        }
+                        ElementKind::InertiaShaping(_) => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                t.span,
+                                "an inertia element has no stiffness or damping to retune",
+                                "inertia element",
+                            );
+                            self.push(d);
+                        }
+                    }
+                    self.lint_gains(gains.stiffness.as_ref(), ks, gains.damping.as_ref(), bs);
+                    out.push(Action::Retune {
+                        element: el,
+                        gains,
+                        over,
+                    });
+                }
+                out
+            }
+            Stmt::Move {
+                targets,
+                kind,
+                value,
+                timing,
+                profile,
+            } => {
+                let timing = match timing.as_ref().map(|t| &t.node) {
+                    Some(ast::MoveTiming::Over(e)) => {
+                        self.duration(e, "move time").map(Timing::Over)
+                    }
+                    Some(ast::MoveTiming::Speed(e)) => {
+                        let v = self.eval(e);
+                        match v {
+                            Value::Num(q) if q.dim == Dim::SPEED || q.dim == Dim::ANGULAR_SPEED => {
+                                if q.v > 0.0 {
+                                    Some(Timing::Speed(q.v))
+                                } else {
+                                    let d = report(
+                                        &lints::invalid_value::LINT,
+                                        e.span,
+                                        "a speed must be positive",
+                                        "not positive",
+                                    );
+                                    self.push(d);
+                                    None
+                                }
+                            }
+                            Value::Num(q) => {
+                                self.dim_error(e.span, Dim::SPEED, q.dim, "move speed");
+                                None
+                            }
+                            other => {
+                                self.expected(
+                                    e.span,
+                                    "move speed",
+                                    "a speed such as `2 cm/s`",
+                                    &other,
+                                );
+                                None
+                            }
+                        }
+                    }
+                    None => Some(Timing::Instant),
+                }
+                .unwrap_or(Timing::Instant);
+                let profile = match profile.as_ref().map(|p| p.node.as_str()) {
+                    Some("min_jerk") => Profile::MinJerk,
+                    _ => Profile::Linear,
+                };
+                let mut out = Vec::new();
+                for t in targets {
+                    let Some(el) = self.element_expr(t) else {
+                        continue;
+                    };
+                    let is_joint = matches!(
+                        elements.get(el.0).map(|e| &e.kind),
+                        Some(ElementKind::Joint(_) | ElementKind::Nullspace(_))
+                    );
+                    let is_cart = matches!(
+                        elements.get(el.0).map(|e| &e.kind),
+                        Some(ElementKind::Cartesian(_))
+                    );
+                    if !is_joint && !is_cart {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            t.span,
+                            "only Cartesian and joint elements have a reference to move",
+                            "no reference",
+                        );
+                        self.push(d);
+                        continue;
+                    }
+                    let target = match (kind.node, is_joint) {
+                        (ast::MoveKind::By, false) => self
+                            .vec3(value, Dim::LENGTH, "move offset")
+                            .map(MoveTarget::By),
+                        (ast::MoveKind::To, false) => {
+                            if matches!(self.peek(value), Value::Vector(_)) {
+                                self.vec3(value, Dim::LENGTH, "move target")
+                                    .map(MoveTarget::Position)
+                            } else {
+                                self.pose_ref(value, "move target").map(MoveTarget::To)
+                            }
+                        }
+                        (ast::MoveKind::Through, false) => {
+                            let v = self.eval(value);
+                            self.waypoints(v, value.span)
+                        }
+                        (ast::MoveKind::To, true) => {
+                            let n = elements[el.0]
+                                .arm()
+                                .and_then(|a| robot.arms.get(a.0))
+                                .map_or(0, |a| a.num_dof);
+                            match self.joint_ref(value, n, "joint target") {
+                                Some(JointRef::Fixed(q)) => Some(MoveTarget::Joints(q)),
+                                _ => None,
+                            }
+                        }
+                        (_, true) => {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                kind.span,
+                                "joint references move with `to [..] rad`",
+                                "use `to`",
+                            );
+                            self.push(d);
+                            None
+                        }
+                    };
+                    if let Some(target) = target {
+                        out.push(Action::Move {
+                            element: el,
+                            motion: Motion {
+                                target,
+                                timing,
+                                profile,
+                            },
+                        });
+                    }
+                }
+                out
+            }
+            Stmt::Oscillate {
+                targets,
+                amplitude,
+                frequency,
+                direction,
+                phase_offset,
+                ramp,
+            } => {
+                let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
+                let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
+                let dir = match &direction.node {
+                    ast::OscDirection::Along(e) => {
+                        self.vec3(e, Dim::NONE, "direction").and_then(|v| {
+                            if v.norm() < 1e-9 {
+                                let d = report(
+                                    &lints::invalid_value::LINT,
+                                    e.span,
+                                    "an oscillation direction cannot be zero",
+                                    "zero vector",
+                                );
+                                self.push(d);
+                                None
+                            } else {
+                                Some(v.normalize())
+                            }
+                        })
+                    }
+                    ast::OscDirection::Angle { angle, from, plane } => {
+                        let ang = self.scalar(angle, Dim::ANGLE, "angle");
+                        let axis = |c: char| match c {
+                            'x' => Some(Vector3::x()),
+                            'y' => Some(Vector3::y()),
+                            'z' => Some(Vector3::z()),
+                            _ => None,
+                        };
+                        let pl: Vec<char> = plane.node.chars().collect();
+                        let from_c = from.node.chars().next().filter(|_| from.node.len() == 1);
+                        let ok = pl.len() == 2
+                            && pl[0] != pl[1]
+                            && pl.iter().all(|c| axis(*c).is_some())
+                            && from_c.is_some_and(|c| pl.contains(&c));
+                        if !ok {
+                            let d = report(&lints::invalid_value::LINT, from.span.join(plane.span), format!("`from {} in plane {}`: the axis must be one of the plane's two axes", from.node, plane.node), "not a plane and axis")
+                                .with_help("write, for example, `angle 85 deg from y in plane zy`");
+                            self.push(d);
+                            None
+                        } else {
+                            let fc = from_c.unwrap_or('x');
+                            let other = if pl[0] == fc { pl[1] } else { pl[0] };
+                            match (ang, axis(fc), axis(other)) {
+                                (Some(t), Some(u), Some(v)) => Some(u * t.cos() + v * t.sin()),
+                                _ => None,
+                            }
+                        }
+                    }
+                };
+                let phase = phase_offset
+                    .as_ref()
+                    .and_then(|e| self.scalar(e, Dim::ANGLE, "phase_offset"))
+                    .unwrap_or(0.0);
+                let ramp = ramp
+                    .as_ref()
+                    .and_then(|e| self.duration(e, "ramp"))
+                    .unwrap_or(0.0);
+                let mut out = Vec::new();
+                for t in targets {
+                    let Some(el) = self.element_expr(t) else {
+                        continue;
+                    };
+                    if !matches!(
+                        elements.get(el.0).map(|e| &e.kind),
+                        Some(ElementKind::Cartesian(_))
+                    ) {
+                        let d = report(
+                            &lints::invalid_value::LINT,
+                            t.span,
+                            "only a Cartesian element's reference can oscillate",
+                            "not Cartesian",
+                        );
+                        self.push(d);
+                        continue;
+                    }
+                    if let (Some(a), Some(f), Some(d)) = (a, f, dir) {
+                        out.push(Action::Oscillate {
+                            element: el,
+                            oscillation: Oscillation {
+                                amplitude: a,
+                                frequency: f,
+                                direction: d,
+                                phase_offset: phase,
+                                ramp,
+                            },
+                        });
+                    }
+                }
+                out
+            }
+            Stmt::Grip { arm, close, after } => {
+                let after = self.after(after);
+                self.arm_name(arm)
+                    .map(|a| Action::Grip {
+                        arm: a,
+                        close: close.node,
+                        after,
+                    })
+                    .into_iter()
+                    .collect()
+            }
+            Stmt::Push {
+                arm,
+                force,
+                duration,
+                after,
+            } => {
+                let a = self.arm_name(arm);
+                let f = self.vec3(force, Dim::FORCE, "push force");
+                let d = self.duration(duration, "push time");
+                let after = self.after(after);
+                match (a, f, d) {
+                    (Some(arm), Some(force), Some(duration)) => vec![Action::Push {
+                        arm,
+                        force,
+                        duration,
+                        after,
+                    }],
+                    _ => Vec::new(),
+                }
+            }
+            Stmt::Release { object, arm, after } => {
+                let o = self.object_name(object);
+                let a = self.arm_name(arm);
+                let after = self.after(after);
+                match (o, a) {
+                    (Some(object), Some(arm)) => vec![Action::Release { object, arm, after }],
+                    _ => Vec::new(),
+                }
+            }
+            Stmt::RemoveObject { object, after } => {
+                let o = self.object_name(object);
+                let after = self.after(after);
+                let _ = objects;
+                o.map(|object| Action::RemoveObject { object, after })
+                    .into_iter()
+                    .collect()
+            }
+            Stmt::Limit(l) => self
+                .limit(l, robot)
+                .map(Action::Limit)
+                .into_iter()
+                .collect(),
+        }
+    }
+
+    pub(super) fn waypoints(&mut self, v: Value, span: Span) -> Option<MoveTarget> {
+        let rows: Vec<Vec<Q>> = match v {
+            Value::Matrix(n, data) => data.chunks(n.max(1)).map(<[Q]>::to_vec).collect(),
+            Value::List(items) => {
+                let mut rows = Vec::new();
+                for it in items {
+                    match it {
+                        Value::Vector(r) => rows.push(r),
+                        other => {
+                            self.expected(
+                                span,
+                                "waypoints",
+                                "a list of positions `[[x, y, z] m, ...]`",
+                                &other,
+                            );
+                            return None;
+                        }
+                    }
+                }
+                rows
+            }
+            Value::Vector(r) => vec![r],
+            other => {
+                self.expected(
+                    span,
+                    "waypoints",
+                    "a list of positions `[[x, y, z] m, ...]`",
+                    &other,
+                );
+                return None;
+            }
+        };
+        let mut pts = Vec::with_capacity(rows.len());
+        for r in rows {
+            if r.len() != 3 {
+                let d = report(
+                    &lints::wrong_length::LINT,
+                    span,
+                    format!("a waypoint has 3 entries (x, y, z), found {}", r.len()),
+                    "not a position",
+                );
+                self.push(d);
+                return None;
+            }
+            if !self.check_entries(span, &r, &|_| Dim::LENGTH, "waypoint") {
+                return None;
+            }
+            pts.push(Value::as_vec3(&r));
+        }
+        Some(MoveTarget::Through(pts))
+    }
+}

@@ -1,0 +1,374 @@
+//! Resolving the `task`: phases, their conditions, durations and limits.
+
+use super::{Resolver, report};
+use crate::check::lints;
+use crate::check::program::*;
+use crate::check::units::Dim;
+use crate::check::value::{Entity, Value};
+use crate::span::{Span, Spanned};
+use crate::syntax::ast::{self, Expr};
+use nalgebra::DVector;
+use std::collections::HashMap;
+
+impl Resolver<'_> {
+    pub(super) fn limit_value(
+        &mut self,
+        e: &Spanned<Expr>,
+        dim: Dim,
+        what: &str,
+    ) -> Option<LimitValue> {
+        let v = self.eval(e);
+        let lv = match v {
+            Value::Num(q) if q.dim == dim => LimitValue::Norm(q.v),
+            Value::Num(q) => {
+                self.dim_error(e.span, dim, q.dim, what);
+                return None;
+            }
+            Value::Vector(v) => {
+                if !self.check_entries(e.span, &v, &|_| dim, what) {
+                    return None;
+                }
+                LimitValue::PerAxis(DVector::from_iterator(v.len(), v.iter().map(|q| q.v)))
+            }
+            other => {
+                self.expected(e.span, what, &format!("a limit in {dim}"), &other);
+                return None;
+            }
+        };
+        let bad = match &lv {
+            LimitValue::Norm(x) => *x <= 0.0,
+            LimitValue::PerAxis(v) => v.iter().any(|x| *x <= 0.0),
+        };
+        if bad {
+            let d = report(
+                &lints::invalid_value::LINT,
+                e.span,
+                format!("{what} must be positive"),
+                "not positive",
+            );
+            self.push(d);
+            return None;
+        }
+        Some(lv)
+    }
+
+    pub(super) fn task(
+        &mut self,
+        t: &ast::TaskItem,
+        robot: &Robot,
+        elements: &[Element],
+        objects: &[SceneObject],
+        probes: &[Probe],
+    ) -> Task {
+        let limits = t
+            .limits
+            .iter()
+            .filter_map(|l| self.limit(&l.node, robot).map(|x| Spanned::new(x, l.span)))
+            .collect();
+        let mut phases = Vec::new();
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for ph in &t.phases {
+            if let Some(first) = seen.get(ph.node.name.node.as_str()) {
+                let d = report(
+                    &lints::duplicate_name::LINT,
+                    ph.node.name.span,
+                    format!("phase `{}` is defined twice", ph.node.name.node),
+                    "defined again here",
+                )
+                .with_label(*first, "first defined here");
+                self.push(d);
+            } else {
+                seen.insert(&ph.node.name.node, ph.node.name.span);
+            }
+            phases.push(self.phase(&ph.node, ph.span, robot, elements, objects, probes));
+        }
+        Task {
+            name: t.name.clone(),
+            limits,
+            phases,
+        }
+    }
+
+    pub(super) fn duration(&mut self, e: &Spanned<Expr>, what: &str) -> Option<f64> {
+        let v = self.scalar(e, Dim::TIME, what)?;
+        if v < 0.0 || !v.is_finite() {
+            let d = report(
+                &lints::invalid_value::LINT,
+                e.span,
+                format!("{what} cannot be negative"),
+                "negative time",
+            );
+            self.push(d);
+            return None;
+        }
+        Some(v)
+    }
+
+    pub(super) fn once<'e>(
+        &mut self,
+        list: &'e [Spanned<Expr>],
+        what: &str,
+    ) -> Option<&'e Spanned<Expr>> {
+        for extra in list.iter().skip(1) {
+            let d = report(
+                &lints::duplicate_name::LINT,
+                extra.span,
+                format!("`{what}` is given twice"),
+                "given again here",
+            )
+            .with_label(list[0].span, "first given here");
+            self.push(d);
+        }
+        list.first()
+    }
+
+    pub(super) fn phase(
+        &mut self,
+        ph: &ast::PhaseDecl,
+        span: Span,
+        robot: &Robot,
+        elements: &[Element],
+        objects: &[SceneObject],
+        probes: &[Probe],
+    ) -> Phase {
+        // An invalid value still counts as given (the error is reported; lints should not pile on).
+        let duration = self
+            .once(&ph.duration, "for")
+            .map(|e| self.duration(e, "phase duration").unwrap_or(0.0));
+        let timeout = self
+            .once(&ph.timeout, "timeout")
+            .map(|e| self.duration(e, "timeout").unwrap_or(0.0));
+        for extra in ph.until.iter().skip(1) {
+            let d = report(
+                &lints::duplicate_name::LINT,
+                extra.span,
+                "`until` is given twice",
+                "given again here",
+            )
+            .with_help("join conditions with `or`");
+            self.push(d);
+        }
+        let until = ph.until.first().map(|c| {
+            let cond = self.condition(c, probes).unwrap_or(Condition::Time(0.0));
+            Spanned::new(cond, c.span)
+        });
+        let mut actions = Vec::new();
+        for st in &ph.stmts {
+            for a in self.stmt(&st.node, st.span, robot, elements, objects) {
+                actions.push(Spanned::new(a, st.span));
+            }
+        }
+        Phase {
+            name: ph.name.clone(),
+            duration,
+            until,
+            timeout,
+            actions,
+            span,
+        }
+    }
+
+    pub(super) fn condition(
+        &mut self,
+        c: &Spanned<ast::Condition>,
+        probes: &[Probe],
+    ) -> Option<Condition> {
+        match &c.node {
+            ast::Condition::Any(list) => {
+                let v: Vec<_> = list
+                    .iter()
+                    .filter_map(|x| self.condition(x, probes).map(|y| Spanned::new(y, x.span)))
+                    .collect();
+                Some(Condition::Any(v))
+            }
+            ast::Condition::Test(e) => match &e.node {
+                Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
+                    let el = self.cartesian_element(&args[0])?;
+                    let within = match args.get(1) {
+                        Some(a) => self.scalar(a, Dim::LENGTH, "settled tolerance")?,
+                        None => 0.005,
+                    };
+                    let speed = match args.get(2) {
+                        Some(a) => self.scalar(a, Dim::SPEED, "settled speed")?,
+                        None => 0.01,
+                    };
+                    Some(Condition::Settled {
+                        element: el,
+                        within,
+                        speed,
+                    })
+                }
+                _ => {
+                    let d = report(&lints::invalid_value::LINT, e.span, "expected a condition", "not a condition")
+                        .with_help("write `PROBE > 2 N`, `time > 3 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`");
+                    self.push(d);
+                    None
+                }
+            },
+            ast::Condition::Compare { lhs, op, rhs } => {
+                let above = matches!(op.node, ast::CmpOp::Gt | ast::CmpOp::Ge);
+                match &lhs.node {
+                    Expr::Name(n) if n == "time" && !self.names.contains_key(n) => {
+                        if !above {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                op.span,
+                                "time only grows: use `time > T`",
+                                "use `>`",
+                            );
+                            self.push(d);
+                        }
+                        Some(Condition::Time(self.duration(rhs, "time")?))
+                    }
+                    Expr::Call { callee, args, .. }
+                        if callee.node == "distance" && args.len() == 1 =>
+                    {
+                        let el = self.cartesian_element(&args[0])?;
+                        if above {
+                            let d = report(
+                                &lints::invalid_value::LINT,
+                                op.span,
+                                "a distance condition ends the phase when close: use `distance(E) < D`",
+                                "use `<`",
+                            );
+                            self.push(d);
+                        }
+                        Some(Condition::Distance {
+                            element: el,
+                            within: self.scalar(rhs, Dim::LENGTH, "distance")?,
+                        })
+                    }
+                    _ => {
+                        let threshold = self.eval(rhs);
+                        let lv = self.eval(lhs);
+                        let probe = match lv {
+                            Value::Entity(Entity::Probe(i)) => Some(i),
+                            _ => None,
+                        };
+                        let Value::Num(th) = threshold else {
+                            self.expected(rhs.span, "threshold", "a quantity", &threshold);
+                            return None;
+                        };
+                        let Some(pi) = probe.filter(|i| {
+                            probes.get(*i).is_some_and(|p| p.kind.is_force())
+                                || th.dim != Dim::FORCE
+                        }) else {
+                            if th.dim == Dim::FORCE {
+                                let d = report(
+                                    &lints::force_condition_without_source::LINT,
+                                    lhs.span,
+                                    "this phase waits for a force, but nothing here measures one",
+                                    format!("{} is not a force probe", lv.describe()),
+                                )
+                                .with_help("define `probe NAME = contact_force(a, b).normal` (or `tip_force(arm)`) and compare that");
+                                self.push(d);
+                            } else {
+                                self.expected(
+                                    lhs.span,
+                                    "the left side of a condition",
+                                    "`time`, a probe or `distance(ELEMENT)`",
+                                    &lv,
+                                );
+                            }
+                            return None;
+                        };
+                        let probe = probes.get(pi)?;
+                        let want = match probe.kind {
+                            ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
+                            ProbeKind::JointTorque { .. } => Dim::TORQUE,
+                            _ => Dim::FORCE,
+                        };
+                        if th.dim != want {
+                            self.dim_error(
+                                rhs.span,
+                                want,
+                                th.dim,
+                                &format!("threshold for `{}`", probe.name.node),
+                            );
+                            return None;
+                        }
+                        Some(Condition::Probe {
+                            probe: ProbeId(pi),
+                            above,
+                            threshold: th.v,
+                        })
+                    }
+                }
+            }
+        }
+    }
+
+    pub(super) fn after(&mut self, a: &Option<Spanned<Expr>>) -> f64 {
+        a.as_ref()
+            .and_then(|e| self.duration(e, "delay"))
+            .unwrap_or(0.0)
+    }
+
+    pub(super) fn limit(&mut self, l: &ast::LimitStmt, robot: &Robot) -> Option<Limit> {
+        let (kind, dim) = match l.kind.node.as_str() {
+            "force" => (LimitKind::Force, Dim::FORCE),
+            "torque" => (LimitKind::Torque, Dim::TORQUE),
+            "joint_torque" => (LimitKind::JointTorque, Dim::TORQUE),
+            "joint_torque_rate" => (LimitKind::JointTorqueRate, Dim::TORQUE_RATE),
+            "force_rate" => (LimitKind::ForceRate, Dim::FORCE_RATE),
+            other => {
+                let d = report(&lints::unknown_property::LINT, l.kind.span, format!("unknown limit `{other}`"), "not a limit kind")
+                    .with_help("limits are `force`, `torque`, `joint_torque`, `joint_torque_rate` and `force_rate`");
+                self.push(d);
+                return None;
+            }
+        };
+        let value = self.limit_value(&l.value, dim, &format!("{} limit", l.kind.node));
+        let Some(on) = &l.on else {
+            let d = report(
+                &lints::missing_property::LINT,
+                l.kind.span,
+                "a limit needs a target",
+                "limit on what?",
+            )
+            .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`");
+            self.push(d);
+            return None;
+        };
+        let target = match &on.node {
+            Expr::Call { callee, args, .. } if callee.node == "sum" && args.len() == 1 => {
+                LimitTarget::Sum(self.arm_of(&args[0])?)
+            }
+            _ => match self.eval(on) {
+                Value::Entity(Entity::Element(i)) => LimitTarget::Element(ElementId(i)),
+                Value::Entity(Entity::Arm(i)) => LimitTarget::Arm(ArmId(i)),
+                other => {
+                    self.expected(
+                        on.span,
+                        "limit target",
+                        "`sum(ARM)`, an element or an arm",
+                        &other,
+                    );
+                    return None;
+                }
+            },
+        };
+        let value = value?;
+        if let (LimitTarget::Arm(a), LimitValue::PerAxis(v)) = (target, &value) {
+            let n = robot.arms.get(a.0).map_or(0, |x| x.num_dof);
+            if n > 0 && v.len() != n {
+                let d = report(
+                    &lints::wrong_length::LINT,
+                    l.value.span,
+                    format!(
+                        "arm `{}` has {n} joints, found {} limits",
+                        robot.arms[a.0].name.node,
+                        v.len()
+                    ),
+                    format!("{} entries", v.len()),
+                );
+                self.push(d);
+            }
+        }
+        Some(Limit {
+            kind,
+            value,
+            target,
+        })
+    }
+}
