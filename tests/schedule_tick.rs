@@ -6,11 +6,12 @@
 mod counting_alloc;
 
 use imp::check::{CheckOptions, check_with};
-use imp::compile::schedule::{Schedule, ScheduleData, Signals};
+use imp::compile::schedule::Schedule;
 use imp::control::{ControlData, ElementParams};
 use imp::diagnostics::SourceFile;
 use imp::model::resolve::PackagePath;
 use imp::model::{Data, Model};
+use imp::runtime::sequencer::{ScheduleData, Signals};
 use std::path::PathBuf;
 
 const SCRIPT: &str = r#"

@@ -3,9 +3,10 @@
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, SafeMode};
 use crate::check::program::ProbeKind;
-use crate::compile::schedule::{Event, Schedule};
+use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
 use crate::runtime::backend::{Backend, BackendFault};
+use crate::runtime::sequencer::Event;
 use crate::runtime::summary::BridgeStats as SummaryBridgeStats;
 use std::borrow::Cow;
 use std::time::{Duration, Instant};

@@ -5,9 +5,10 @@ use crate::backends::sim::{
     SimWorld,
 };
 use crate::check::program::{ForceComponent, ObjectKind, ProbeKind};
-use crate::compile::schedule::{Event, Schedule};
+use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
 use crate::runtime::backend::{Backend, BackendFault};
+use crate::runtime::sequencer::Event;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 

@@ -1,4 +1,5 @@
 //! Compiling: a checked script becomes an immutable schedule of phases, elements and actions that keeps its spans.
 
+mod json;
 pub mod schedule;
 pub mod trajectory;

@@ -1,7 +1,8 @@
 //! The interface every robot backend implements for the tick loop: the simulator and the ROS 2 bridge alike.
 
-use crate::compile::schedule::{Event, Schedule};
+use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
+use crate::runtime::sequencer::Event;
 use crate::runtime::summary::BridgeStats;
 
 /// A fault the backend reports during a run; the loop answers it with a safe stop.

@@ -4,5 +4,6 @@ pub mod backend;
 pub mod plots;
 pub mod run;
 pub mod safety;
+pub mod sequencer;
 pub mod summary;
 pub mod trace;

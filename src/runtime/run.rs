@@ -223,7 +223,7 @@ pub fn run(
                     }
                 }
             } else {
-                let signals = crate::compile::schedule::Signals { probes: &probes };
+                let signals = crate::runtime::sequencer::Signals { probes: &probes };
                 if let Some(k) = schedule.calc_advance(&mut sd, &mut cdata, &signals, t) {
                     if let Some(last) = phases.last_mut() {
                         last.end_s = t;
@@ -386,7 +386,7 @@ pub fn run(
 /// Probes the runtime computes itself from the model: strokes and commanded torques.
 fn calc_runtime_probes(
     schedule: &Schedule,
-    sd: &crate::compile::schedule::ScheduleData,
+    sd: &crate::runtime::sequencer::ScheduleData,
     cdata: &crate::control::ControlData,
     out: &mut [f64],
 ) {
@@ -430,7 +430,7 @@ fn fill_row(
     schedule: &Schedule,
     model: &Model,
     cdata: &crate::control::ControlData,
-    sd: &crate::compile::schedule::ScheduleData,
+    sd: &crate::runtime::sequencer::ScheduleData,
     arm_refs: &[Option<usize>],
     probes: &[f64],
     row: &mut [f64],

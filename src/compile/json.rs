@@ -1,0 +1,84 @@
+//! The JSON form of a compiled schedule (`imp compile --emit json`).
+
+use super::schedule::Schedule;
+use crate::control::ControllerSpec;
+use crate::model::Model;
+use crate::runtime::sequencer::gains_of;
+use crate::span::Span;
+use nalgebra::DMatrix;
+
+impl Schedule {
+    /// A stable, diff-able JSON form of the schedule: every item with the script line it came from.
+    pub fn to_json(&self, model: &Model) -> serde_json::Value {
+        use serde_json::json;
+        let line = |s: Span| crate::span::line_col(&self.source.text, s.start as usize).0;
+        let mat = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
+            (0..m.nrows())
+                .map(|r| m.row(r).iter().copied().collect())
+                .collect()
+        };
+        let elements: Vec<serde_json::Value> = self
+            .elements
+            .iter()
+            .zip(self.controllers[0].spec().elements.iter())
+            .map(|(p, spec)| {
+                let (k, b) = gains_of(&p.initial);
+                json!({
+                    "name": p.name,
+                    "line": line(p.span),
+                    "kind": spec.kind.kind_name(),
+                    "arm": p.arm.map(|a| self.arms[a].name.clone()),
+                    "initially_active": p.initially_active,
+                    "stiffness": mat(&k),
+                    "damping": mat(&b),
+                    "reference": format!("{:?}", p.reference),
+                })
+            })
+            .collect();
+        let spec = self.controllers[0].spec();
+        let saturation = |spec: &ControllerSpec| {
+            json!({
+                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": format!("{:?}", f.limit)})).collect::<Vec<_>>(),
+                "joint_limits": spec.joint_limits,
+                "rate_limit_per_tick": spec.rate_limit.as_ref().map(|r| r.max_step.clone()),
+            })
+        };
+        let phases: Vec<serde_json::Value> = self
+            .phases
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let own = self.phase_controller.get(k).copied().unwrap_or(0);
+                let before = if k == 0 { 0 } else { self.phase_controller[k - 1] };
+                let limits = (own != before).then(|| saturation(self.controllers[own].spec()));
+                json!({
+                    "name": p.name,
+                    "line": line(p.span),
+                    "duration_s": p.duration,
+                    "until": p.until.as_ref().map(|c| json!({"line": line(c.span), "condition": format!("{:?}", c.node)})),
+                    "timeout_s": p.timeout,
+                    "actions": p.actions.iter().map(|a| json!({"line": line(a.span), "action": format!("{:?}", a.node)})).collect::<Vec<_>>(),
+                    "saturation": limits,
+                })
+            })
+            .collect();
+        json!({
+            "script": self.source.name,
+            "task": self.task_name,
+            "rate_hz": self.rate_hz,
+            "num_dofs": model.num_dofs(),
+            "arms": self.arms.iter().map(|a| json!({
+                "name": a.name,
+                "line": line(a.span),
+                "base": model.frame(a.chain.base()).name,
+                "tip": a.tip,
+                "joints": a.chain.dof_names(model),
+            })).collect::<Vec<_>>(),
+            "elements": elements,
+            "saturation": saturation(spec),
+            "phases": phases,
+            "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "kind": format!("{:?}", p.kind)})).collect::<Vec<_>>(),
+            "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "kind": format!("{:?}", o.kind)})).collect::<Vec<_>>(),
+        })
+    }
+}

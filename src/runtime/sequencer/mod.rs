@@ -1,0 +1,251 @@
+//! The tick-time sequencer of a compiled [`Schedule`]: per-tick state, phase starts and
+//! transitions, moves, oscillations, references, timed events and conditions.
+
+mod conditions;
+mod gains;
+mod moves;
+mod phase;
+mod references;
+
+pub(crate) use gains::gains_of;
+pub use references::object_point;
+
+use crate::check::program::Action;
+use crate::compile::schedule::{RefPlan, Schedule};
+use crate::compile::trajectory::{
+    Oscillation as OscSpec, Profile as TrajProfile, RefState, Segment,
+};
+use crate::control::{ControlData, Controller, ElementParams};
+use crate::diagnostics::Diagnostic;
+use nalgebra::{DMatrix, DVector, Isometry3, UnitQuaternion, Vector3};
+
+/// A Cartesian reference as it evolves: a move (segment queue) plus oscillations, or following another element.
+#[derive(Clone, Debug)]
+struct PoseTrack {
+    /// The element whose reference this one follows; its segment then moves the offset.
+    follow: Option<usize>,
+    segment: Segment,
+    segment_start: f64,
+    /// Remaining waypoints of a `through` move, with the duration of each leg.
+    waypoints: Vec<(Vector3<f64>, f64)>,
+    profile: TrajProfile,
+    oscillations: Vec<(OscSpec, f64)>,
+    state: RefState,
+}
+
+/// A joint reference as it evolves.
+#[derive(Clone, Debug)]
+struct JointTrack {
+    from: DVector<f64>,
+    to: DVector<f64>,
+    start: f64,
+    duration: f64,
+    profile: TrajProfile,
+}
+
+/// A gain change in progress.
+#[derive(Clone, Debug)]
+struct GainRamp {
+    from_k: DMatrix<f64>,
+    from_b: DMatrix<f64>,
+    to_k: DMatrix<f64>,
+    to_b: DMatrix<f64>,
+    start: f64,
+    duration: f64,
+    running: bool,
+}
+
+/// What the schedule wants the runtime to do this tick, besides the torques.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    Grip {
+        arm: usize,
+        close: bool,
+    },
+    Push {
+        arm: usize,
+        force: Vector3<f64>,
+        duration: f64,
+    },
+    Release {
+        object: usize,
+        arm: usize,
+    },
+    RemoveObject {
+        object: usize,
+    },
+    /// A scene object that joins the scene at the start of a phase (a bar bolted from then on).
+    Attach {
+        object: usize,
+    },
+}
+
+/// Per-tick schedule state, allocated once by [`Schedule::make_data`].
+#[derive(Clone, Debug)]
+pub struct ScheduleData {
+    /// Time of the last advance, s.
+    pub now: f64,
+    pub phase: usize,
+    pub phase_start: f64,
+    pub finished: bool,
+    /// The current phase ended by its timeout rather than its condition.
+    pub timed_out: Vec<bool>,
+    pub active: Vec<bool>,
+    poses: Vec<Option<PoseTrack>>,
+    joints: Vec<Option<JointTrack>>,
+    gains: Vec<GainRamp>,
+    /// Timed events of the current phase: (time after phase start, event, fired).
+    pending: Vec<(f64, Event, bool)>,
+    /// Events that became due this tick.
+    pub due: Vec<Event>,
+    settle_since: Vec<Option<f64>>,
+}
+
+/// What the conditions of a phase can read each tick.
+pub struct Signals<'a> {
+    pub probes: &'a [f64],
+}
+
+impl Schedule {
+    pub fn dt(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
+    /// The controller that runs in `phase` (past the last phase, the last phase's).
+    pub fn controller(&self, phase: usize) -> &Controller {
+        let i = self
+            .phase_controller
+            .get(phase)
+            .or(self.phase_controller.last())
+            .copied()
+            .unwrap_or(0);
+        &self.controllers[i]
+    }
+
+    /// Fresh schedule state and controller data, sized once.
+    pub fn make_data(&self) -> Result<(ScheduleData, ControlData), Diagnostic> {
+        let params: Vec<ElementParams> = self.elements.iter().map(|e| e.initial.clone()).collect();
+        let cdata = self.controllers[0]
+            .make_data(params)
+            .map_err(|e| e.to_diagnostic().with_source(self.source.clone()))?;
+        let n = self.elements.len();
+        let max_pending = self
+            .phases
+            .iter()
+            .map(|p| p.actions.len())
+            .max()
+            .unwrap_or(0);
+        let max_osc = self
+            .phases
+            .iter()
+            .map(|p| {
+                p.actions
+                    .iter()
+                    .filter(|a| matches!(a.node, Action::Oscillate { .. }))
+                    .count()
+            })
+            .max()
+            .unwrap_or(0);
+        let rest = RefState::at_rest(Vector3::zeros(), UnitQuaternion::identity());
+        let poses = self
+            .elements
+            .iter()
+            .map(|e| {
+                matches!(e.reference, RefPlan::Pose(_)).then(|| PoseTrack {
+                    follow: None,
+                    segment: Segment {
+                        from_position: Vector3::zeros(),
+                        from_orientation: UnitQuaternion::identity(),
+                        to_position: Vector3::zeros(),
+                        to_orientation: UnitQuaternion::identity(),
+                        duration: 0.0,
+                        profile: TrajProfile::Linear,
+                    },
+                    segment_start: 0.0,
+                    waypoints: Vec::with_capacity(self.max_waypoints),
+                    profile: TrajProfile::Linear,
+                    oscillations: Vec::with_capacity(max_osc.max(1)),
+                    state: rest,
+                })
+            })
+            .collect();
+        let joints = self
+            .elements
+            .iter()
+            .map(|e| {
+                matches!(e.reference, RefPlan::Joint(_)).then(|| {
+                    let n = e.arm.map_or(0, |a| self.arms[a].chain.num_dofs());
+                    JointTrack {
+                        from: DVector::zeros(n),
+                        to: DVector::zeros(n),
+                        start: 0.0,
+                        duration: 0.0,
+                        profile: TrajProfile::Linear,
+                    }
+                })
+            })
+            .collect();
+        let gains = self
+            .elements
+            .iter()
+            .map(|e| {
+                let (k, b) = gains_of(&e.initial);
+                GainRamp {
+                    from_k: k.clone(),
+                    from_b: b.clone(),
+                    to_k: k,
+                    to_b: b,
+                    start: 0.0,
+                    duration: 0.0,
+                    running: false,
+                }
+            })
+            .collect();
+        Ok((
+            ScheduleData {
+                now: 0.0,
+                phase: 0,
+                phase_start: 0.0,
+                finished: self.phases.is_empty(),
+                timed_out: vec![false; self.phases.len()],
+                active: vec![false; n],
+                poses,
+                joints,
+                gains,
+                pending: Vec::with_capacity(max_pending),
+                due: Vec::with_capacity(max_pending),
+                settle_since: vec![None; n],
+            },
+            cdata,
+        ))
+    }
+
+    /// Direction and centre of element `e`'s first running oscillation, if it has one.
+    pub fn oscillation_of(
+        &self,
+        sd: &ScheduleData,
+        e: usize,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let track = sd.poses.get(e)?.as_ref()?;
+        let (osc, t0) = track.oscillations.first()?;
+        let (offset, _) = osc.eval(sd.now - t0);
+        Some((osc.direction, track.state.position - offset))
+    }
+
+    /// The current reference of Cartesian element `e` (its tip pose before it was switched on).
+    pub fn reference_of(&self, sd: &ScheduleData, e: usize) -> Option<RefState> {
+        sd.poses.get(e)?.as_ref().map(|p| p.state)
+    }
+
+    pub(super) fn tip_pose(&self, cdata: &ControlData, e: usize) -> Option<Isometry3<f64>> {
+        let arm = self.elements[e].arm?;
+        Some(cdata.frames[self.arms[arm].tip_slot].pose)
+    }
+
+    /// Distance from element `e`'s tip to its reference, m.
+    pub fn distance(&self, sd: &ScheduleData, cdata: &ControlData, e: usize) -> Option<f64> {
+        let r = self.reference_of(sd, e)?;
+        let tip = self.tip_pose(cdata, e)?;
+        Some((tip.translation.vector - r.position).norm())
+    }
+}

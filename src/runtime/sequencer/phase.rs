@@ -1,0 +1,228 @@
+//! Starting the task and its phases, switching elements on, and advancing to the next phase.
+
+use super::gains::read_gains_into;
+use super::{Event, ScheduleData, Signals};
+use crate::check::program::{Action, ElementId, JointRef, ObjectKind, RefBase};
+use crate::compile::schedule::{RefPlan, Schedule};
+use crate::compile::trajectory::{
+    Oscillation as OscSpec, Profile as TrajProfile, RefState, Segment,
+};
+use crate::control::ControlData;
+
+impl Schedule {
+    /// Switches element `e` on at time `t`, taking its reference from the current state.
+    pub(super) fn activate(&self, sd: &mut ScheduleData, cdata: &ControlData, e: usize, t: f64) {
+        sd.active[e] = true;
+        match &self.elements[e].reference {
+            RefPlan::Pose(pr) => {
+                let (p, o) = self.resolve_pose(sd, cdata, e, pr);
+                let follow = match pr.base {
+                    RefBase::Element(ElementId(f)) => Some(f),
+                    _ => None,
+                };
+                // A following reference keeps its offset in the segment.
+                let seg_p = if follow.is_some() { pr.offset } else { p };
+                if let Some(track) = sd.poses[e].as_mut() {
+                    track.follow = follow;
+                    track.segment = Segment {
+                        from_position: seg_p,
+                        from_orientation: o,
+                        to_position: seg_p,
+                        to_orientation: o,
+                        duration: 0.0,
+                        profile: TrajProfile::Linear,
+                    };
+                    track.segment_start = t;
+                    track.waypoints.clear();
+                    track.oscillations.clear();
+                    track.state = RefState::at_rest(p, o);
+                }
+            }
+            RefPlan::Joint(jr) => {
+                let arm = self.elements[e].arm.unwrap_or(0);
+                if let Some(track) = sd.joints[e].as_mut() {
+                    match jr {
+                        JointRef::Fixed(q0) if q0.len() == track.to.len() => track.to.copy_from(q0),
+                        _ => self.arms[arm]
+                            .chain
+                            .gather(cdata.q.as_slice(), track.to.as_mut_slice()),
+                    }
+                    track.from.copy_from(&track.to);
+                    track.duration = 0.0;
+                }
+            }
+            RefPlan::None => {}
+        }
+    }
+
+    /// Starts phase `k` at time `t`: runs its actions and queues its timed events.
+    pub(super) fn start_phase(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &mut ControlData,
+        k: usize,
+        t: f64,
+    ) {
+        sd.phase = k;
+        sd.phase_start = t;
+        sd.pending.clear();
+        sd.settle_since.iter_mut().for_each(|s| *s = None);
+        // Oscillations belong to the phase that started them.
+        for track in sd.poses.iter_mut().flatten() {
+            track.oscillations.clear();
+        }
+        let Some(phase) = self.phases.get(k) else {
+            sd.finished = true;
+            return;
+        };
+        for (i, o) in self.objects.iter().enumerate() {
+            if let ObjectKind::Bar {
+                attach_phase: Some(p),
+                ..
+            } = o.kind
+                && p == k
+                && k > 0
+            {
+                sd.pending.push((0.0, Event::Attach { object: i }, false));
+            }
+        }
+        for a in &phase.actions {
+            match &a.node {
+                Action::Add(ElementId(e)) => self.activate(sd, cdata, *e, t),
+                Action::Remove(ElementId(e)) => sd.active[*e] = false,
+                Action::Retune {
+                    element: ElementId(e),
+                    gains,
+                    over,
+                } => {
+                    let g = &mut sd.gains[*e];
+                    read_gains_into(&cdata.params[*e], &mut g.from_k, &mut g.from_b);
+                    if let Some(k) = &gains.stiffness
+                        && k.shape() == g.to_k.shape()
+                    {
+                        g.to_k.copy_from(k);
+                    } else {
+                        g.to_k.copy_from(&g.from_k);
+                    }
+                    if let Some(b) = &gains.damping
+                        && b.shape() == g.to_b.shape()
+                    {
+                        g.to_b.copy_from(b);
+                    } else {
+                        g.to_b.copy_from(&g.from_b);
+                    }
+                    g.start = t;
+                    g.duration = over.unwrap_or(0.0);
+                    g.running = true;
+                }
+                Action::Move {
+                    element: ElementId(e),
+                    motion,
+                } => self.start_move(sd, cdata, *e, motion, t),
+                Action::Oscillate {
+                    element: ElementId(e),
+                    oscillation,
+                } => {
+                    if let Some(track) = sd.poses[*e].as_mut() {
+                        track.oscillations.push((
+                            OscSpec {
+                                amplitude: oscillation.amplitude,
+                                frequency_hz: oscillation.frequency,
+                                phase_rad: oscillation.phase_offset,
+                                direction: oscillation.direction,
+                                ramp: oscillation.ramp,
+                            },
+                            t,
+                        ));
+                    }
+                }
+                Action::Grip { arm, close, after } => sd.pending.push((
+                    *after,
+                    Event::Grip {
+                        arm: arm.0,
+                        close: *close,
+                    },
+                    false,
+                )),
+                Action::Push {
+                    arm,
+                    force,
+                    duration,
+                    after,
+                } => sd.pending.push((
+                    *after,
+                    Event::Push {
+                        arm: arm.0,
+                        force: *force,
+                        duration: *duration,
+                    },
+                    false,
+                )),
+                Action::Release { object, arm, after } => sd.pending.push((
+                    *after,
+                    Event::Release {
+                        object: object.0,
+                        arm: arm.0,
+                    },
+                    false,
+                )),
+                Action::RemoveObject { object, after } => {
+                    sd.pending
+                        .push((*after, Event::RemoveObject { object: object.0 }, false))
+                }
+                Action::Limit(_) => {}
+            }
+        }
+    }
+
+    /// Starts the task at time `t`: switches on the elements that are never added and runs phase 0.
+    /// Call after the runtime has filled `cdata.q` and the frames once.
+    pub fn calc_start(&self, sd: &mut ScheduleData, cdata: &mut ControlData, t: f64) {
+        sd.now = t;
+        for e in self.ref_order.iter().copied() {
+            if self.elements[e].initially_active {
+                self.activate(sd, cdata, e, t);
+            }
+        }
+        self.start_phase(sd, cdata, 0, t);
+        self.calc_references(sd, cdata, t);
+    }
+
+    /// Advances the schedule to time `t`: phase transitions, gain ramps, references and timed
+    /// events (left in `sd.due`). Returns the index of a phase that just started, if any.
+    /// Allocates nothing.
+    pub fn calc_advance(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &mut ControlData,
+        signals: &Signals,
+        t: f64,
+    ) -> Option<usize> {
+        sd.due.clear();
+        sd.now = t;
+        if sd.finished {
+            return None;
+        }
+        let mut started = None;
+        if let Some(reason) = self.phase_done(sd, cdata, signals, t) {
+            if reason {
+                sd.timed_out[sd.phase] = true;
+            }
+            let next = sd.phase + 1;
+            self.start_phase(sd, cdata, next, t);
+            if sd.finished {
+                return None;
+            }
+            started = Some(next);
+        }
+        let tp = t - sd.phase_start;
+        for (after, ev, fired) in sd.pending.iter_mut() {
+            if !*fired && tp + 1e-12 >= *after {
+                *fired = true;
+                sd.due.push(*ev);
+            }
+        }
+        self.calc_references(sd, cdata, t);
+        started
+    }
+}
