@@ -3,7 +3,8 @@
 //! The pipeline is laid out as folders: [`syntax`] (text → AST) → [`check`] (lints and
 //! diagnostics) → [`compile`] (checked AST → immutable schedule) → [`control`] (impedance
 //! elements composed by superposition) → [`runtime`] (the tick loop) → [`backends`] (the Rapier
-//! simulator and the ROS 2 bridge). [`model`] holds the robot model shared by all of them.
+//! simulator and the ROS 2 bridge). [`model`] holds the robot model shared by all of them, and [`pipeline`] runs check → model →
+//! compile for the CLI, the experiments and the tests.
 
 pub mod backends;
 pub mod check;
@@ -15,6 +16,7 @@ pub mod diagnostics;
 #[cfg(feature = "sim")]
 pub mod experiments;
 pub mod model;
+pub mod pipeline;
 pub mod runtime;
 pub mod span;
 pub mod syntax;

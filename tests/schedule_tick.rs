@@ -5,12 +5,11 @@
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
 
-use imp::check::{CheckOptions, check_with};
 use imp::compile::schedule::Schedule;
 use imp::control::{ControlData, ElementParams};
-use imp::diagnostics::SourceFile;
 use imp::model::resolve::PackagePath;
 use imp::model::{Data, Model};
+use imp::pipeline::{self, LoadOptions};
 use imp::runtime::sequencer::{ScheduleData, Signals};
 use std::path::PathBuf;
 
@@ -44,30 +43,21 @@ task t {
 "#;
 
 fn load() -> (Schedule, Model) {
-    let packages = PackagePath {
-        ros_package_path: vec![PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/robots")],
-        ament_prefix_path: vec![],
-    };
-    let r = check_with(
-        SCRIPT,
-        &CheckOptions {
-            file_name: "tick.imp".into(),
-            packages,
-            ..CheckOptions::default()
+    let options = LoadOptions {
+        packages: PackagePath {
+            ros_package_path: vec![
+                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/robots"),
+            ],
+            ament_prefix_path: vec![],
         },
-    );
-    let errors: Vec<String> = r
-        .diagnostics
-        .iter()
-        .filter(|d| d.is_error())
-        .map(|d| d.render(100))
-        .collect();
-    assert!(errors.is_empty(), "{}", errors.join("\n"));
-    let program = r.program.expect("program");
-    let model = Model::from_urdf_file(program.robot.urdf_path.as_ref().unwrap()).unwrap();
-    let s = Schedule::compile(&program, &model, SourceFile::new("tick.imp", SCRIPT))
-        .unwrap_or_else(|d| panic!("{:?}", d));
-    (s, model)
+        ..LoadOptions::default()
+    };
+    let loaded = pipeline::load_source("tick.imp", SCRIPT.to_string(), None, &options)
+        .unwrap_or_else(|diags| {
+            let text: Vec<String> = diags.iter().map(|d| d.render(100)).collect();
+            panic!("{}", text.join("\n"))
+        });
+    (loaded.schedule, loaded.model)
 }
 
 #[test]

@@ -2,8 +2,8 @@
 //! from its trace, for each of its three legs, how far each arm got, how ill-conditioned its Jacobian became, and how far
 //! the joints ended from where they started.
 
-use crate::cli::script;
 use crate::diagnostics::Diagnostic;
+use crate::pipeline::{self, LoadOptions};
 use crate::runtime::run::{RunOptions, run as run_loop};
 use crate::runtime::trace::Trace;
 use serde::Serialize;
@@ -102,12 +102,11 @@ pub fn run_singularity(
 ) -> Result<SingularityResult, Diagnostic> {
     use crate::backends::sim::SimConfig;
     use crate::backends::sim_backend::SimBackend;
-    let loaded = script::load(script_path, urdf, None, 100).map_err(|_| {
-        err(format!(
-            "{} did not compile (see above)",
-            script_path.display()
-        ))
-    })?;
+    let options = LoadOptions {
+        urdf,
+        ..LoadOptions::default()
+    };
+    let loaded = pipeline::load(script_path, &options).map_err(pipeline::first_error)?;
     let config = SimConfig {
         dt: loaded.schedule.dt(),
         ..SimConfig::default()

@@ -7,10 +7,10 @@ use super::fit::{LineFit, StepFit, calc_line_fit, calc_step_fit, calc_unit_step}
 use super::linear::{Predictions, calc_predictions};
 use super::plots::{Series, draw_xy};
 use super::thesis;
-use crate::cli::script;
 use crate::diagnostics::Diagnostic;
 use crate::model::Model;
 use crate::model::analysis::{AnalysisRequest, analyze};
+use crate::pipeline::{self, LoadOptions};
 use crate::runtime::run::{RunOptions, run as run_loop};
 use crate::runtime::summary::Summary;
 use crate::runtime::trace::Trace;
@@ -348,10 +348,11 @@ fn run_script(
     let path = dir.join(format!("{name}.imp"));
     std::fs::write(&path, text)
         .map_err(|e| sysid_error(format!("cannot write {}: {e}", path.display())))?;
-    let loaded = script::load(&path, opts.urdf.clone(), None, 100).map_err(|_| {
-        sysid_error(format!("the generated script {} did not compile", path.display()))
-            .with_help("the diagnostics above say why; a missing robot model needs ROS_PACKAGE_PATH or AMENT_PREFIX_PATH (see scripts/env.sh)")
-    })?;
+    let options = LoadOptions {
+        urdf: opts.urdf.clone(),
+        ..LoadOptions::default()
+    };
+    let loaded = pipeline::load(&path, &options).map_err(pipeline::first_error)?;
     let mut config = SimConfig {
         dt: loaded.schedule.dt(),
         ..SimConfig::default()
