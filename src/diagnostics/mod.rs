@@ -1,5 +1,7 @@
 //! Diagnostics shared by every stage: a code, a severity, labelled spans into a source file and a help line, rendered by miette or as JSON.
 
+pub mod codes;
+
 use crate::span::{Span, line_col};
 use std::borrow::Cow;
 use std::fmt;

@@ -1,0 +1,168 @@
+//! Every diagnostic code that is not a lint, with a one-line meaning. The lint codes are in
+//! [`crate::check::lints::ALL`]; together the two lists name every code imp raises, and
+//! `docs/errors.md` (here) or `docs/lints.md` (lints) documents each one (`tests/codes.rs`).
+
+/// A diagnostic code and what it means.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Code {
+    pub code: &'static str,
+    pub meaning: &'static str,
+}
+
+const fn code(code: &'static str, meaning: &'static str) -> Code {
+    Code { code, meaning }
+}
+
+/// Every non-lint code, grouped by the stage that raises it, in the order of docs/errors.md.
+pub const ALL: &[Code] = &[
+    // Input and the command line.
+    code("imp::unreadable-input", "the script file cannot be read"),
+    code("imp::bad-rate", "`--rate` is outside 1 to 100000 Hz"),
+    code(
+        "imp::bad-option",
+        "a command-line option is missing or out of range",
+    ),
+    code(
+        "imp::bad-scene",
+        "the scene script given to `imp sim-serve` did not load",
+    ),
+    code(
+        "imp::backend-unavailable",
+        "the command needs a backend this build leaves out",
+    ),
+    code(
+        "imp::load-failed",
+        "a script did not load and no error says why",
+    ),
+    code("imp::emit", "the compiled schedule cannot be serialised"),
+    code("imp::safe-stop", "a run ended in a safe stop"),
+    // Robot models (URDF).
+    code("imp::urdf-unreadable", "the URDF file cannot be read"),
+    code(
+        "imp::urdf-not-found",
+        "a `package://` or file URI does not resolve to a URDF",
+    ),
+    code(
+        "imp::urdf-parse",
+        "the URDF is not valid XML or not a valid URDF",
+    ),
+    code("imp::urdf-empty", "the URDF has no link"),
+    code("imp::urdf-duplicate-link", "two links share a name"),
+    code("imp::urdf-duplicate-joint", "two joints share a name"),
+    code(
+        "imp::urdf-unknown-link",
+        "a joint names a parent or child link that does not exist",
+    ),
+    code(
+        "imp::urdf-two-parents",
+        "a link is the child of two joints, so the URDF is not a tree",
+    ),
+    code(
+        "imp::urdf-unsupported-joint",
+        "a joint type other than fixed, revolute, continuous or prismatic",
+    ),
+    code(
+        "imp::urdf-bad-number",
+        "a joint origin is not finite or a joint limit is NaN",
+    ),
+    code("imp::urdf-bad-axis", "a joint axis has no direction"),
+    code(
+        "imp::urdf-cycle",
+        "the joints form a cycle, so there is no root link",
+    ),
+    code(
+        "imp::urdf-many-roots",
+        "the links form several separate trees",
+    ),
+    code(
+        "imp::urdf-bad-mimic",
+        "a mimic joint follows an unknown or a fixed joint",
+    ),
+    code(
+        "imp::urdf-bad-inertia",
+        "a link has a negative mass or an invalid inertia",
+    ),
+    code(
+        "imp::unknown-joint",
+        "a joint named by the caller is not in the model",
+    ),
+    code(
+        "imp::chain-not-ancestor",
+        "a chain's base is not on the path from the root to its tip",
+    ),
+    // `imp analyze`.
+    code("imp::analyze-bad-task", "an unknown task axis in `--task`"),
+    code(
+        "imp::analyze-count",
+        "a list of values does not have one entry per joint or axis",
+    ),
+    code("imp::analyze-duplicate-joint", "a joint is listed twice"),
+    code("imp::analyze-bad-number", "a value is not a finite number"),
+    code(
+        "imp::analyze-singular",
+        "a requested quantity is undefined at a singular pose",
+    ),
+    // Compiling a checked script.
+    code(
+        "imp::compile-element",
+        "an element cannot be lowered onto the robot model",
+    ),
+    code(
+        "imp::compile-limit",
+        "a limit cannot be lowered onto the controller",
+    ),
+    // Running and reporting.
+    code("imp::report-io", "a report file cannot be written"),
+    code("imp::report-plot", "a report plot cannot be drawn"),
+    // Experiments.
+    code("imp::sysid", "simulated system identification failed"),
+    code("imp::singularity", "the singularity experiment failed"),
+    code("imp::reproduce", "regenerating docs/reproduction.md failed"),
+    // The ROS 2 bridge.
+    code(
+        "imp::ros2",
+        "a ROS 2 backend fault whose diagnostic carries no fixed code",
+    ),
+    code(
+        "imp::ros2-bad-config",
+        "the bridge configuration is invalid",
+    ),
+    code(
+        "imp::ros2-dds-setup",
+        "DDS participants, topics or endpoints cannot be created",
+    ),
+    code(
+        "imp::ros2-no-robot",
+        "no robot answered, or it sent no fresh joint state, in time",
+    ),
+    code(
+        "imp::ros2-bad-joint-state",
+        "an incoming joint state is malformed or does not match the model",
+    ),
+    code(
+        "imp::ros2-bad-command",
+        "a torque command does not have one entry per bridged joint",
+    ),
+    code(
+        "imp::ros2-bad-torque-command",
+        "the robot endpoint cannot decode or apply a torque command",
+    ),
+    code("imp::ros2-publish", "a command could not be published"),
+    code(
+        "imp::ros2-watchdog",
+        "the bridge's watchdog tripped and held the robot",
+    ),
+    code(
+        "imp::ros2-sim-only-event",
+        "a script event (push, release, remove) that only the simulator can perform",
+    ),
+    code(
+        "imp::ros2-no-gripper-topic",
+        "a grip action without a configured gripper topic",
+    ),
+];
+
+/// The meaning of non-lint `code`, if it is registered.
+pub fn meaning(code: &str) -> Option<&'static str> {
+    ALL.iter().find(|c| c.code == code).map(|c| c.meaning)
+}
