@@ -1,0 +1,232 @@
+//! The parser: splits a script into pieces at item, phase and statement boundaries, parses each
+//! piece with the pest grammar and builds the typed AST, collecting every syntax error.
+
+use super::ast::*;
+use super::names::{describe_found, rule_phrase};
+use crate::diagnostics::Diagnostic;
+use crate::span::{Span, Spanned};
+use pest::Parser as _;
+use pest::iterators::Pair;
+use pest::pratt_parser::{Assoc, Op, PrattParser};
+
+mod build;
+mod recover;
+
+use build::Builder;
+pub use recover::split_at_words;
+use recover::*;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/imp.pest"]
+pub struct ImpParser;
+
+/// Code of every syntax error.
+pub const SYNTAX_ERROR: &str = "imp::syntax-error";
+
+const ITEM_WORDS: &[&str] = &["let", "robot", "scene", "element", "probe", "task"];
+const TASK_WORDS: &[&str] = &["phase", "limit"];
+const STMT_WORDS: &[&str] = &[
+    "add",
+    "remove",
+    "retune",
+    "move",
+    "oscillate",
+    "grip",
+    "push",
+    "release",
+    "limit",
+];
+
+/// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
+/// every item that parsed.
+pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
+    let mut diags = Vec::new();
+    let mut items = Vec::new();
+    let mut broken_names = Vec::new();
+    let mut broken_kinds = Vec::new();
+    if let Some(at) = too_deep(src) {
+        diags.push(
+            Diagnostic::error(
+                SYNTAX_ERROR,
+                format!("brackets are nested more than {MAX_DEPTH} deep"),
+            )
+            .with_label(Span::from_range(at..at + 1), "too deep")
+            .with_help("split the value into `let` constants"),
+        );
+        return (Ast::default(), diags);
+    }
+    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS, ITEM_WORDS);
+    if let Some(first) = pieces.first() {
+        stray_text(
+            src,
+            0,
+            first.0,
+            "an item such as `let`, `robot`, `element` or `task`",
+            &mut diags,
+        );
+    } else {
+        stray_text(
+            src,
+            0,
+            src.len(),
+            "an item such as `let`, `robot`, `element` or `task`",
+            &mut diags,
+        );
+    }
+    for &(start, end) in &pieces {
+        let text = &src[start..end];
+        match ImpParser::parse(Rule::single_item, text) {
+            Ok(mut pairs) => {
+                if let Some(item) = pairs.next().and_then(|p| p.into_inner().next()) {
+                    if let Some(d) = oversized(&item, start) {
+                        diags.push(d);
+                        continue;
+                    }
+                    let b = Builder { base: start };
+                    items.push(b.item(item));
+                }
+            }
+            Err(e) => {
+                let is_task = text.trim_start().starts_with("task");
+                if is_task && let Some(task) = recover_task(src, start, end, &mut diags) {
+                    items.push(task);
+                    continue;
+                }
+                diags.push(piece_diag(src, start, end, &e));
+                let words: Vec<&str> = text
+                    .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .filter(|w| !w.is_empty())
+                    .collect();
+                if let Some(kind) = words.first() {
+                    broken_kinds.push(kind.to_string());
+                }
+                if let Some(name) = words.get(1) {
+                    broken_names.push(name.to_string());
+                }
+                // Names declared inside the broken item: arms of a robot, objects of a scene.
+                for w in words.windows(2) {
+                    if w[0] == "arm" || matches!(w[0], "table" | "shoe" | "cloth" | "bar") {
+                        broken_names.push(w[1].to_string());
+                    }
+                }
+            }
+        }
+    }
+    let first_item_line = items
+        .first()
+        .map(|i: &Spanned<Item>| crate::span::line_col(src, i.span.start as usize).0)
+        .unwrap_or(usize::MAX);
+    let allows = find_allows(src, first_item_line);
+    (
+        Ast {
+            items,
+            allows,
+            broken_names,
+            broken_kinds,
+        },
+        diags,
+    )
+}
+
+/// Deepest bracket nesting the parser accepts (pest recurses once per level).
+pub const MAX_DEPTH: usize = 32;
+
+/// The offset of the first bracket nested deeper than [`MAX_DEPTH`], if any.
+fn too_deep(src: &str) -> Option<usize> {
+    let mut depth = 0usize;
+    for (i, b) in src.bytes().enumerate() {
+        match b {
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Some(i);
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Most operands, operators and signs one expression may have: trees are walked recursively
+/// later, so their depth is bounded here (together with [`MAX_DEPTH`]).
+pub const MAX_TERMS: usize = 64;
+
+/// An error if some expression in `p` has more than [`MAX_TERMS`] parts.
+fn oversized(p: &Pair<Rule>, base: usize) -> Option<Diagnostic> {
+    let big = p
+        .clone()
+        .into_inner()
+        .flatten()
+        .find(|q| q.as_rule() == Rule::expr && q.clone().into_inner().count() > MAX_TERMS)?;
+    let s = big.as_span();
+    Some(
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("this expression has more than {MAX_TERMS} parts"),
+        )
+        .with_label(
+            Span::from_range(base + s.start()..base + s.end()),
+            "too long",
+        )
+        .with_help("split it into `let` constants"),
+    )
+}
+
+/// Finds `# allow(imp::a, imp::b)` comments. Those before the first item apply to the file.
+fn find_allows(src: &str, first_item_line: usize) -> Vec<Allow> {
+    let mut out = Vec::new();
+    for (i, line) in src.lines().enumerate() {
+        let Some(pos) = line.find('#') else { continue };
+        let c = line[pos + 1..].trim();
+        let Some(rest) = c.strip_prefix("allow(") else {
+            continue;
+        };
+        let Some(inner) = rest.split(')').next() else {
+            continue;
+        };
+        for code in inner.split(',') {
+            let code = code.trim();
+            if !code.is_empty() {
+                out.push(Allow {
+                    code: code.to_string(),
+                    line: i + 1,
+                    file_wide: i + 1 < first_item_line,
+                });
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_hello() {
+        let src = include_str!("../../../tasks/hello.imp");
+        let (ast, diags) = parse(src);
+        assert!(diags.is_empty(), "{diags:#?}");
+        assert_eq!(ast.items.len(), 3);
+    }
+
+    #[test]
+    fn reports_errors_in_several_items_and_statements() {
+        let src = "let a = 5 N/\nlet b = 3 m\nelement e = cartesian(left) { stiffness }\n\
+                   task t {\n phase p for 1 s {\n add e\n move e.reference by [0, 1 cm, 0] over\n add b b\n }\n}\n";
+        let (ast, diags) = parse(src);
+        assert_eq!(diags.len(), 4, "{diags:#?}");
+        for d in &diags {
+            assert!(!d.message.contains("Rule"), "{}", d.message);
+            assert!(
+                !d.message.contains('_') || d.message.contains('`'),
+                "{}",
+                d.message
+            );
+        }
+        // `let b` and the task (with its good statement) survive.
+        assert_eq!(ast.items.len(), 2, "{:#?}", ast.items);
+    }
+}
