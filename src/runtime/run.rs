@@ -1,15 +1,19 @@
 //! The tick loop: read state, advance the schedule, compose torques, saturate, write; with a trace, probe statistics, a safe stop on faults and a summary at the end.
 
 use super::backend::Backend;
+use super::columns::Columns;
+pub use super::columns::trace_columns;
 use super::plots::{self, Figure};
 use super::safety::{SafeStop, StopCause, first_non_finite};
 use super::summary::{PhaseSpan, ProbeTable, Safety, Summary};
 use super::trace::{Trace, TraceWriter};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
-use crate::control::ElementParams;
+use crate::control::ControlData;
 use crate::diagnostics::Diagnostic;
-use crate::model::{Data, Model, linalg::calc_condition_number};
+use crate::model::{Data, Model};
+use crate::runtime::sequencer::{ScheduleData, Signals};
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,48 +52,6 @@ impl Default for RunOptions {
             hold_damping: 5.0,
         }
     }
-}
-
-/// Column names of the trace for a schedule, in the order rows are written.
-pub fn trace_columns(schedule: &Schedule, model: &Model) -> Vec<String> {
-    let mut c = Vec::new();
-    for n in model.dof_names() {
-        c.push(format!("q.{n}"));
-    }
-    for n in model.dof_names() {
-        c.push(format!("qd.{n}"));
-    }
-    for n in model.dof_names() {
-        c.push(format!("tau.{n}"));
-    }
-    for a in &schedule.arms {
-        for ax in ["x", "y", "z"] {
-            c.push(format!("{}.{ax}", a.name));
-        }
-        for ax in ["x", "y", "z"] {
-            c.push(format!("{}.x0.{ax}", a.name));
-        }
-        c.push(format!("{}.cond", a.name));
-    }
-    for p in &schedule.probes {
-        c.push(format!("probe.{}", p.name.node));
-    }
-    c
-}
-
-/// The first Cartesian element of each arm: its reference is the arm's x0 in the trace.
-fn arm_reference_elements(schedule: &Schedule) -> Vec<Option<usize>> {
-    schedule
-        .arms
-        .iter()
-        .enumerate()
-        .map(|(ai, _)| {
-            schedule
-                .elements
-                .iter()
-                .position(|e| e.arm == Some(ai) && matches!(e.initial, ElementParams::Cartesian(_)))
-        })
-        .collect()
 }
 
 /// What went wrong at which script line: the first active element whose own torques are not
@@ -132,136 +94,222 @@ pub fn run(
     backend: &mut dyn Backend,
     opts: &RunOptions,
 ) -> Result<Summary, Diagnostic> {
-    let src = schedule.source.clone();
-    let io_err = |what: &str, e: std::io::Error| {
-        Diagnostic::error("imp::report-io", format!("cannot write {what}: {e}"))
-            .with_help("check that the report folder is writable")
-    };
     let joints: Vec<String> = model.dof_names().to_vec();
     backend.bind(&joints, schedule)?;
-    let n = model.num_dofs();
-    let mut mdata = Data::new(model);
-    let (mut sd, mut cdata) = schedule.make_data()?;
-    let columns = trace_columns(schedule, model);
-    let mut row = vec![0.0; columns.len()];
-    let mut probes = vec![f64::NAN; schedule.probes.len()];
-    let mut table = ProbeTable::new(schedule.probes.len(), schedule.phases.len().max(1));
-    let arm_refs = arm_reference_elements(schedule);
-    let mut trace = match &opts.report_dir {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).map_err(|e| io_err("the report folder", e))?;
-            Some(
-                TraceWriter::create(&dir.join("trace.csv"), &columns, 200)
-                    .map_err(|e| io_err("trace.csv", e))?,
-            )
-        }
-        None => None,
-    };
-    let mut safe = SafeStop::new(n, opts.hold_damping, 0.2, 0.5);
-    let mut stop: Option<StopCause> = None;
-    let mut saturation_events: u64 = 0;
-    let mut phases: Vec<PhaseSpan> = Vec::with_capacity(schedule.phases.len());
-    let dt = schedule.dt();
-    let wall0 = Instant::now();
-    let total_hint: f64 = schedule
-        .phases
-        .iter()
-        .map(|p| p.duration.or(p.timeout).unwrap_or(10.0))
-        .sum();
-    let bar = opts.progress.then(|| {
-        let b = indicatif::ProgressBar::new((total_hint.max(dt) * 1000.0) as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} ms  {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    });
-    let mut ticks: u64 = 0;
+    let mut lp = Loop::new(schedule, model, opts, joints)?;
     let mut t;
-    let mut started = false;
     loop {
         t = backend.time();
         // 1. State.
-        if let Err(f) = backend.read_state(cdata.q.as_mut_slice(), cdata.qdot.as_mut_slice()) {
-            stop.get_or_insert(StopCause::Backend {
-                message: f.to_string(),
-            });
-            safe.trigger(t);
+        if lp.read_state(backend, t).is_break() {
             break;
+        }
+        // 2. Kinematics, probes and the schedule: phase transitions and timed events.
+        if !lp.stop.safe.is_active() && lp.advance_schedule(backend, t).is_break() {
+            break;
+        }
+        // 3. Ctrl-C.
+        if opts.interrupt.load(Ordering::Relaxed) && !lp.stop.safe.is_active() {
+            lp.stop.trigger(StopCause::Interrupted, t);
+        }
+        // 4. Composed, saturated torques (or the safe stop's).
+        lp.calc_torques(t);
+        // 5. Write.
+        if lp.write_torques(backend, t).is_break() {
+            break;
+        }
+        // 6. Record: probe statistics, the trace row and the progress bar.
+        lp.record(t)?;
+        // 7. Next tick, unless the run is over.
+        if lp.advance(backend, t).is_break() {
+            break;
+        }
+    }
+    lp.finish(backend, t)
+}
+
+/// The first fault of a run and the safe stop it triggers.
+struct Stop {
+    cause: Option<StopCause>,
+    safe: SafeStop,
+}
+
+impl Stop {
+    /// Records `cause` unless an earlier fault was recorded (the first one is reported).
+    fn record(&mut self, cause: StopCause) {
+        self.cause.get_or_insert(cause);
+    }
+
+    /// Records `cause` and starts the safe stop at `t`.
+    fn trigger(&mut self, cause: StopCause, t: f64) {
+        self.record(cause);
+        self.safe.trigger(t);
+    }
+}
+
+fn io_err(what: &str, e: std::io::Error) -> Diagnostic {
+    Diagnostic::error("imp::report-io", format!("cannot write {what}: {e}"))
+        .with_help("check that the report folder is writable")
+}
+
+/// Everything the tick loop keeps between ticks, allocated once before the first tick.
+struct Loop<'a> {
+    schedule: &'a Schedule,
+    model: &'a Model,
+    opts: &'a RunOptions,
+    joints: Vec<String>,
+    mdata: Data,
+    sd: ScheduleData,
+    cdata: ControlData,
+    columns: Columns,
+    row: Vec<f64>,
+    probes: Vec<f64>,
+    table: ProbeTable,
+    trace: Option<TraceWriter>,
+    stop: Stop,
+    saturation_events: u64,
+    phases: Vec<PhaseSpan>,
+    bar: Option<indicatif::ProgressBar>,
+    wall0: Instant,
+    ticks: u64,
+    started: bool,
+}
+
+impl<'a> Loop<'a> {
+    fn new(
+        schedule: &'a Schedule,
+        model: &'a Model,
+        opts: &'a RunOptions,
+        joints: Vec<String>,
+    ) -> Result<Self, Diagnostic> {
+        let n = model.num_dofs();
+        let mdata = Data::new(model);
+        let (sd, cdata) = schedule.make_data()?;
+        let columns = Columns::new(schedule, model);
+        let row = vec![0.0; columns.names().len()];
+        let probes = vec![f64::NAN; schedule.probes.len()];
+        let table = ProbeTable::new(schedule.probes.len(), schedule.phases.len().max(1));
+        let trace = match &opts.report_dir {
+            Some(dir) => {
+                std::fs::create_dir_all(dir).map_err(|e| io_err("the report folder", e))?;
+                Some(
+                    TraceWriter::create(&dir.join("trace.csv"), columns.names(), 200)
+                        .map_err(|e| io_err("trace.csv", e))?,
+                )
+            }
+            None => None,
+        };
+        let stop = Stop {
+            cause: None,
+            safe: SafeStop::new(n, opts.hold_damping, 0.2, 0.5),
+        };
+        let wall0 = Instant::now();
+        Ok(Loop {
+            schedule,
+            model,
+            opts,
+            joints,
+            mdata,
+            sd,
+            cdata,
+            columns,
+            row,
+            probes,
+            table,
+            trace,
+            stop,
+            saturation_events: 0,
+            phases: Vec::with_capacity(schedule.phases.len()),
+            bar: opts.progress.then(|| progress_bar(schedule)),
+            wall0,
+            ticks: 0,
+            started: false,
+        })
+    }
+
+    /// Step 1: reads the joint state; a backend fault ends the loop, a non-finite state starts
+    /// the safe stop.
+    fn read_state(&mut self, backend: &mut dyn Backend, t: f64) -> ControlFlow<()> {
+        let cdata = &mut self.cdata;
+        if let Err(f) = backend.read_state(cdata.q.as_mut_slice(), cdata.qdot.as_mut_slice()) {
+            let message = f.to_string();
+            self.stop.trigger(StopCause::Backend { message }, t);
+            return ControlFlow::Break(());
         }
         if let Some(i) =
             first_non_finite(cdata.q.as_slice()).or_else(|| first_non_finite(cdata.qdot.as_slice()))
         {
-            stop.get_or_insert(StopCause::NonFinite {
-                what: format!("the measured state of joint `{}`", joints[i]),
-            });
-            safe.trigger(t);
+            let what = format!("the measured state of joint `{}`", self.joints[i]);
+            self.stop.trigger(StopCause::NonFinite { what }, t);
         }
-        // 2. Kinematics, probes and the schedule.
-        if !safe.is_active() {
-            if let Err(e) = schedule.binding.calc_frames(model, &mut mdata, &mut cdata) {
-                stop.get_or_insert(StopCause::Backend {
-                    message: format!("kinematics: {e}"),
-                });
-                safe.trigger(t);
+        ControlFlow::Continue(())
+    }
+
+    /// Step 2: frames, probes, the schedule's start or advance, and its due events. Breaks
+    /// when the last phase has ended.
+    fn advance_schedule(&mut self, backend: &mut dyn Backend, t: f64) -> ControlFlow<()> {
+        let schedule = self.schedule;
+        if let Err(e) = schedule
+            .binding
+            .calc_frames(self.model, &mut self.mdata, &mut self.cdata)
+        {
+            let message = format!("kinematics: {e}");
+            self.stop.trigger(StopCause::Backend { message }, t);
+        }
+        backend.calc_probes(schedule, &mut self.probes);
+        calc_runtime_probes(schedule, &self.sd, &self.cdata, &mut self.probes);
+        if !self.started {
+            schedule.calc_start(&mut self.sd, &mut self.cdata, t);
+            self.started = true;
+            if !schedule.phases.is_empty() {
+                self.start_phase_span(0, t);
             }
-            backend.calc_probes(schedule, &mut probes);
-            calc_runtime_probes(schedule, &sd, &cdata, &mut probes);
-            if !started {
-                schedule.calc_start(&mut sd, &mut cdata, t);
-                started = true;
-                if let Some(p) = schedule.phases.first() {
-                    phases.push(PhaseSpan {
-                        name: p.name.clone(),
-                        start_s: t,
-                        end_s: t,
-                    });
-                    if let Some(b) = &bar {
-                        b.set_message(p.name.clone());
-                    }
+        } else {
+            let signals = Signals {
+                probes: &self.probes,
+            };
+            if let Some(k) = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t) {
+                if let Some(last) = self.phases.last_mut() {
+                    last.end_s = t;
                 }
-            } else {
-                let signals = crate::runtime::sequencer::Signals { probes: &probes };
-                if let Some(k) = schedule.calc_advance(&mut sd, &mut cdata, &signals, t) {
-                    if let Some(last) = phases.last_mut() {
-                        last.end_s = t;
-                    }
-                    phases.push(PhaseSpan {
-                        name: schedule.phases[k].name.clone(),
-                        start_s: t,
-                        end_s: t,
-                    });
-                    if let Some(b) = &bar {
-                        b.set_message(schedule.phases[k].name.clone());
-                    }
-                }
-                if sd.finished {
-                    break;
-                }
+                self.start_phase_span(k, t);
             }
-            for ev in sd.due.iter() {
-                if let Err(f) = backend.apply(schedule, ev) {
-                    stop.get_or_insert(StopCause::Backend {
-                        message: f.to_string(),
-                    });
-                    safe.trigger(t);
-                }
+            if self.sd.finished {
+                return ControlFlow::Break(());
             }
         }
-        if opts.interrupt.load(Ordering::Relaxed) && !safe.is_active() {
-            stop.get_or_insert(StopCause::Interrupted);
-            safe.trigger(t);
+        for ev in self.sd.due.iter() {
+            if let Err(f) = backend.apply(schedule, ev) {
+                let message = f.to_string();
+                self.stop.trigger(StopCause::Backend { message }, t);
+            }
         }
-        // 3-4. Composed, saturated torques (or the safe stop's).
-        if !safe.is_active() {
+        ControlFlow::Continue(())
+    }
+
+    fn start_phase_span(&mut self, k: usize, t: f64) {
+        let name = &self.schedule.phases[k].name;
+        self.phases.push(PhaseSpan {
+            name: name.clone(),
+            start_s: t,
+            end_s: t,
+        });
+        if let Some(b) = &self.bar {
+            b.set_message(name.clone());
+        }
+    }
+
+    /// Step 4: the composed, saturated torques; a fault is pinned on the element that produced
+    /// it and starts the safe stop, whose torques then replace them.
+    fn calc_torques(&mut self, t: f64) {
+        let (schedule, cdata, sd) = (self.schedule, &mut self.cdata, &self.sd);
+        if !self.stop.safe.is_active() {
             cdata.active.copy_from_slice(&sd.active);
             // The controller reports non-finite inputs or outputs as an error (and zeroes its
             // output); either way the fault is pinned on the element that produced it.
-            let fault = match schedule.controller(sd.phase).calc_torques(&mut cdata) {
+            let fault = match schedule.controller(sd.phase).calc_torques(cdata) {
                 Ok(rep) => {
-                    saturation_events += u64::from(rep.num_clamped);
+                    self.saturation_events += u64::from(rep.num_clamped);
                     first_non_finite(cdata.tau.as_slice())
                         .map(|_| String::from("a non-finite torque"))
                 }
@@ -269,38 +317,48 @@ pub fn run(
             };
             match fault {
                 Some(detail) => {
-                    stop.get_or_insert(StopCause::NonFinite {
-                        what: format!("{} ({detail})", blame(schedule, &cdata, sd.phase)),
-                    });
-                    safe.trigger(t);
+                    let what = format!("{} ({detail})", blame(schedule, cdata, sd.phase));
+                    self.stop.trigger(StopCause::NonFinite { what }, t);
                 }
-                None => safe.record_good(cdata.tau.as_slice()),
+                None => self.stop.safe.record_good(cdata.tau.as_slice()),
             }
         }
-        if safe.is_active() {
-            safe.calc_torque(t, cdata.qdot.as_slice(), cdata.tau.as_mut_slice());
+        if self.stop.safe.is_active() {
+            self.stop
+                .safe
+                .calc_torque(t, cdata.qdot.as_slice(), cdata.tau.as_mut_slice());
         }
-        // 5. Write.
-        if let Err(f) = backend.write_torques(cdata.tau.as_slice()) {
-            stop.get_or_insert(StopCause::Backend {
+    }
+
+    /// Step 5: writes the torques; a failed write starts the safe stop, or ends the loop when
+    /// the safe stop is already running.
+    fn write_torques(&mut self, backend: &mut dyn Backend, t: f64) -> ControlFlow<()> {
+        if let Err(f) = backend.write_torques(self.cdata.tau.as_slice()) {
+            self.stop.record(StopCause::Backend {
                 message: f.to_string(),
             });
-            if !safe.is_active() {
-                safe.trigger(t);
+            if !self.stop.safe.is_active() {
+                self.stop.safe.trigger(t);
             } else {
-                break;
+                return ControlFlow::Break(());
             }
         }
-        // Record.
-        let phase_idx = sd.phase.min(schedule.phases.len().saturating_sub(1));
-        for (pi, v) in probes.iter().enumerate() {
-            table.push(pi, phase_idx, *v);
+        ControlFlow::Continue(())
+    }
+
+    /// Step 6: probe statistics, every n-th tick a trace row, and the progress bar.
+    fn record(&mut self, t: f64) -> Result<(), Diagnostic> {
+        let schedule = self.schedule;
+        let phase_idx = self.sd.phase.min(schedule.phases.len().saturating_sub(1));
+        for (pi, v) in self.probes.iter().enumerate() {
+            self.table.push(pi, phase_idx, *v);
         }
-        if ticks.is_multiple_of(opts.decimate.max(1) as u64)
-            && let Some(tr) = trace.as_mut()
+        if self.ticks.is_multiple_of(self.opts.decimate.max(1) as u64)
+            && let Some(tr) = self.trace.as_mut()
         {
-            fill_row(schedule, model, &cdata, &sd, &arm_refs, &probes, &mut row);
-            let phase_name = if safe.is_active() {
+            self.columns
+                .fill_row(schedule, &self.cdata, &self.sd, &self.probes, &mut self.row);
+            let phase_name = if self.stop.safe.is_active() {
                 "safe-stop"
             } else {
                 schedule
@@ -308,79 +366,110 @@ pub fn run(
                     .get(phase_idx)
                     .map_or("", |p| p.name.as_str())
             };
-            if let Err(e) = tr.write_row(t, phase_name, &row) {
-                return Err(io_err("trace.csv", e).with_source(src));
+            if let Err(e) = tr.write_row(t, phase_name, &self.row) {
+                return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
             }
         }
-        ticks += 1;
-        if let Some(b) = &bar
-            && ticks.is_multiple_of(100)
+        self.ticks += 1;
+        if let Some(b) = &self.bar
+            && self.ticks.is_multiple_of(100)
         {
             b.set_position((t * 1000.0) as u64);
         }
-        if safe.finished(t) {
-            break;
+        Ok(())
+    }
+
+    /// Step 7: ends the loop when the safe stop is over, `max_time` is reached or the backend
+    /// cannot advance; else advances the backend (paced to the wall clock when asked).
+    fn advance(&mut self, backend: &mut dyn Backend, t: f64) -> ControlFlow<()> {
+        if self.stop.safe.finished(t) {
+            return ControlFlow::Break(());
         }
-        if let Some(max) = opts.max_time
+        if let Some(max) = self.opts.max_time
             && t >= max
-            && !safe.is_active()
+            && !self.stop.safe.is_active()
         {
-            break;
+            return ControlFlow::Break(());
         }
         if let Err(f) = backend.advance() {
-            stop.get_or_insert(StopCause::Backend {
+            self.stop.record(StopCause::Backend {
                 message: f.to_string(),
             });
-            break;
+            return ControlFlow::Break(());
         }
-        if opts.realtime {
-            let ahead = backend.time() - wall0.elapsed().as_secs_f64();
+        if self.opts.realtime {
+            let ahead = backend.time() - self.wall0.elapsed().as_secs_f64();
             if ahead > 0.0 {
                 std::thread::sleep(std::time::Duration::from_secs_f64(ahead));
             }
         }
+        ControlFlow::Continue(())
     }
-    if let Some(last) = phases.last_mut() {
-        last.end_s = t;
+
+    /// After the last tick at `t`: closes the phases and the trace, and writes the summary and
+    /// the plots.
+    fn finish(mut self, backend: &mut dyn Backend, t: f64) -> Result<Summary, Diagnostic> {
+        let (schedule, opts) = (self.schedule, self.opts);
+        if let Some(last) = self.phases.last_mut() {
+            last.end_s = t;
+        }
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        if let Some(tr) = self.trace.as_mut() {
+            tr.flush().map_err(|e| io_err("trace.csv", e))?;
+        }
+        drop(self.trace.take());
+        let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.name.clone()).collect();
+        let probe_names: Vec<String> = schedule
+            .probes
+            .iter()
+            .map(|p| p.name.node.clone())
+            .collect();
+        let summary = Summary {
+            script: schedule.source.name.clone(),
+            backend: backend.name().to_string(),
+            seed: opts.seed,
+            sim_time_s: t,
+            wall_time_s: self.wall0.elapsed().as_secs_f64(),
+            ticks: self.ticks,
+            rate_hz: schedule.rate_hz,
+            phases: self.phases,
+            probes: self.table.to_summary(&probe_names, &phase_names),
+            safety: Safety {
+                saturation_events: self.saturation_events,
+                safe_stop: self.stop.cause.is_some(),
+                reason: self.stop.cause.as_ref().map(StopCause::describe),
+            },
+            bridge: backend.bridge_stats(),
+        };
+        if let Some(dir) = &opts.report_dir {
+            let json = serde_json::to_string_pretty(&summary)
+                .map_err(|e| io_err("summary.json", std::io::Error::other(e)))?;
+            std::fs::write(dir.join("summary.json"), json)
+                .map_err(|e| io_err("summary.json", e))?;
+            write_plots(schedule, self.model, dir, &summary)
+                .map_err(|e| Diagnostic::error("imp::report-plot", e))?;
+        }
+        Ok(summary)
     }
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    if let Some(tr) = trace.as_mut() {
-        tr.flush().map_err(|e| io_err("trace.csv", e))?;
-    }
-    drop(trace);
-    let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.name.clone()).collect();
-    let probe_names: Vec<String> = schedule
-        .probes
+}
+
+/// A progress bar over the task's expected length (10 s for a phase without a bound).
+fn progress_bar(schedule: &Schedule) -> indicatif::ProgressBar {
+    let total_hint: f64 = schedule
+        .phases
         .iter()
-        .map(|p| p.name.node.clone())
-        .collect();
-    let summary = Summary {
-        script: src.name.clone(),
-        backend: backend.name().to_string(),
-        seed: opts.seed,
-        sim_time_s: t,
-        wall_time_s: wall0.elapsed().as_secs_f64(),
-        ticks,
-        rate_hz: schedule.rate_hz,
-        phases,
-        probes: table.to_summary(&probe_names, &phase_names),
-        safety: Safety {
-            saturation_events,
-            safe_stop: stop.is_some(),
-            reason: stop.as_ref().map(StopCause::describe),
-        },
-        bridge: backend.bridge_stats(),
-    };
-    if let Some(dir) = &opts.report_dir {
-        let json = serde_json::to_string_pretty(&summary)
-            .map_err(|e| io_err("summary.json", std::io::Error::other(e)))?;
-        std::fs::write(dir.join("summary.json"), json).map_err(|e| io_err("summary.json", e))?;
-        write_plots(schedule, model, dir, &summary)
-            .map_err(|e| Diagnostic::error("imp::report-plot", e))?;
-    }
-    Ok(summary)
+        .map(|p| p.duration.or(p.timeout).unwrap_or(10.0))
+        .sum();
+    let b = indicatif::ProgressBar::new((total_hint.max(schedule.dt()) * 1000.0) as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} ms  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b
 }
 
 /// Probes the runtime computes itself from the model: strokes and commanded torques.
@@ -424,35 +513,6 @@ fn calc_runtime_probes(
             _ => {}
         }
     }
-}
-
-fn fill_row(
-    schedule: &Schedule,
-    model: &Model,
-    cdata: &crate::control::ControlData,
-    sd: &crate::runtime::sequencer::ScheduleData,
-    arm_refs: &[Option<usize>],
-    probes: &[f64],
-    row: &mut [f64],
-) {
-    let n = model.num_dofs();
-    row[..n].copy_from_slice(cdata.q.as_slice());
-    row[n..2 * n].copy_from_slice(cdata.qdot.as_slice());
-    row[2 * n..3 * n].copy_from_slice(cdata.tau.as_slice());
-    let mut k = 3 * n;
-    for (ai, a) in schedule.arms.iter().enumerate() {
-        let fs = &cdata.frames[a.tip_slot];
-        let x = fs.pose.translation.vector;
-        row[k..k + 3].copy_from_slice(x.as_slice());
-        let x0 = arm_refs[ai]
-            .filter(|&e| sd.active[e])
-            .and_then(|e| schedule.reference_of(sd, e))
-            .map_or(nalgebra::Vector3::repeat(f64::NAN), |r| r.position);
-        row[k + 3..k + 6].copy_from_slice(x0.as_slice());
-        row[k + 6] = calc_condition_number(&fs.jacobian);
-        k += 7;
-    }
-    row[k..k + probes.len()].copy_from_slice(probes);
 }
 
 /// x0 against x per axis, probes, torques and condition numbers, phases shaded.
