@@ -411,7 +411,25 @@ impl<'a> Builder<'a> {
         Ok(b)
     }
 
+    /// Checks the URDF is a tree imp can load: links, then each joint, one root, locks and mimics.
     fn validate(&mut self) -> Result<(), Diagnostic> {
+        self.validate_links()?;
+        let mut joint_names = HashSet::new();
+        let mut parent_of: HashMap<&'a str, usize> = HashMap::new();
+        for (ji, j) in self.robot.joints.iter().enumerate() {
+            self.validate_joint_links(ji, j, &mut joint_names, &mut parent_of)?;
+            self.validate_joint_values(j)?;
+            self.children
+                .entry(j.parent.link.as_str())
+                .or_default()
+                .push(ji);
+        }
+        self.validate_one_root(&parent_of)?;
+        self.resolve_locks_and_mimics()
+    }
+
+    /// At least one link, unique link names, valid inertials.
+    fn validate_links(&mut self) -> Result<(), Diagnostic> {
         let robot = self.robot;
         if robot.links.is_empty() {
             let mut d = Diagnostic::error(
@@ -443,119 +461,133 @@ impl<'a> Builder<'a> {
             }
             self.check_inertial(l)?;
         }
-        let mut joint_names = HashSet::new();
-        let mut parent_of: HashMap<&str, usize> = HashMap::new();
-        for (ji, j) in robot.joints.iter().enumerate() {
-            if !joint_names.insert(j.name.as_str()) {
-                return Err(self.err(
-                    "imp::urdf-duplicate-joint",
-                    format!("joint `{}` is defined twice", j.name),
+        Ok(())
+    }
+
+    /// A joint's name is unique and its parent and child links exist, the child having no other parent.
+    fn validate_joint_links(
+        &self,
+        ji: usize,
+        j: &'a urdf_rs::Joint,
+        joint_names: &mut HashSet<&'a str>,
+        parent_of: &mut HashMap<&'a str, usize>,
+    ) -> Result<(), Diagnostic> {
+        let robot = self.robot;
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(self.err(
+                "imp::urdf-duplicate-joint",
+                format!("joint `{}` is defined twice", j.name),
+                "joint",
+                &j.name,
+                "give every <joint> a unique name",
+            ));
+        }
+        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !self.links.contains_key(link.as_str()) {
+                let mut d = self.err(
+                    "imp::urdf-unknown-link",
+                    format!("joint `{}` names unknown {role} link `{link}`", j.name),
                     "joint",
                     &j.name,
-                    "give every <joint> a unique name",
+                    &format!("define <link name=\"{link}\"/> or fix the joint's <{role} link=...>"),
+                );
+                // Point at the <parent>/<child> element itself when it can be found.
+                if let Some(inner) = d
+                    .labels
+                    .first()
+                    .and_then(|l| element_after(&self.src.text, l.span.end as usize, role, link))
+                {
+                    let joint = d.labels.remove(0);
+                    d.labels.insert(
+                        0,
+                        crate::diagnostics::Label {
+                            span: inner,
+                            message: format!("no link named `{link}`"),
+                        },
+                    );
+                    d.labels.push(joint);
+                }
+                return Err(d);
+            }
+        }
+        if let Some(prev) = parent_of.insert(j.child.link.as_str(), ji) {
+            return Err(self.err(
+                "imp::urdf-two-parents",
+                format!(
+                    "link `{}` is the child of both `{}` and `{}`; a URDF must be a tree",
+                    j.child.link, robot.joints[prev].name, j.name
+                ),
+                "joint",
+                &j.name,
+                "closed loops are not allowed in URDF; remove one of the joints",
+            ));
+        }
+        Ok(())
+    }
+
+    /// A joint's type is supported and its origin, axis and limits are numbers.
+    fn validate_joint_values(&self, j: &urdf_rs::Joint) -> Result<(), Diagnostic> {
+        match j.joint_type {
+            urdf_rs::JointType::Fixed
+            | urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic => {}
+            ref other => {
+                return Err(self.err(
+                    "imp::urdf-unsupported-joint",
+                    format!("joint `{}` has unsupported type {other:?}", j.name),
+                    "joint",
+                    &j.name,
+                    "imp supports fixed, revolute, continuous and prismatic joints",
                 ));
             }
-            for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-                if !self.links.contains_key(link.as_str()) {
-                    let mut d = self.err(
-                        "imp::urdf-unknown-link",
-                        format!("joint `{}` names unknown {role} link `{link}`", j.name),
-                        "joint",
-                        &j.name,
-                        &format!(
-                            "define <link name=\"{link}\"/> or fix the joint's <{role} link=...>"
-                        ),
-                    );
-                    // Point at the <parent>/<child> element itself when it can be found.
-                    if let Some(inner) = d.labels.first().and_then(|l| {
-                        element_after(&self.src.text, l.span.end as usize, role, link)
-                    }) {
-                        let joint = d.labels.remove(0);
-                        d.labels.insert(
-                            0,
-                            crate::diagnostics::Label {
-                                span: inner,
-                                message: format!("no link named `{link}`"),
-                            },
-                        );
-                        d.labels.push(joint);
-                    }
-                    return Err(d);
-                }
-            }
-            if let Some(prev) = parent_of.insert(j.child.link.as_str(), ji) {
+        }
+        let finite = j
+            .origin
+            .xyz
+            .0
+            .iter()
+            .chain(j.origin.rpy.0.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(self.err(
+                "imp::urdf-bad-number",
+                format!("joint `{}` has a non-finite <origin>", j.name),
+                "joint",
+                &j.name,
+                "origins must be finite numbers",
+            ));
+        }
+        if j.joint_type != urdf_rs::JointType::Fixed {
+            let a = Vector3::from(j.axis.xyz.0);
+            if !a.iter().all(|v| v.is_finite()) || a.norm() <= 1e-12 {
                 return Err(self.err(
-                    "imp::urdf-two-parents",
+                    "imp::urdf-bad-axis",
                     format!(
-                        "link `{}` is the child of both `{}` and `{}`; a URDF must be a tree",
-                        j.child.link, robot.joints[prev].name, j.name
+                        "joint `{}` has axis {:?}, which has no direction",
+                        j.name, j.axis.xyz.0
                     ),
                     "joint",
                     &j.name,
-                    "closed loops are not allowed in URDF; remove one of the joints",
+                    "give the joint a non-zero <axis xyz=\"...\"/>",
                 ));
             }
-            match j.joint_type {
-                urdf_rs::JointType::Fixed
-                | urdf_rs::JointType::Revolute
-                | urdf_rs::JointType::Continuous
-                | urdf_rs::JointType::Prismatic => {}
-                ref other => {
-                    return Err(self.err(
-                        "imp::urdf-unsupported-joint",
-                        format!("joint `{}` has unsupported type {other:?}", j.name),
-                        "joint",
-                        &j.name,
-                        "imp supports fixed, revolute, continuous and prismatic joints",
-                    ));
-                }
-            }
-            let finite = j
-                .origin
-                .xyz
-                .0
-                .iter()
-                .chain(j.origin.rpy.0.iter())
-                .all(|v| v.is_finite());
-            if !finite {
-                return Err(self.err(
-                    "imp::urdf-bad-number",
-                    format!("joint `{}` has a non-finite <origin>", j.name),
-                    "joint",
-                    &j.name,
-                    "origins must be finite numbers",
-                ));
-            }
-            if j.joint_type != urdf_rs::JointType::Fixed {
-                let a = Vector3::from(j.axis.xyz.0);
-                if !a.iter().all(|v| v.is_finite()) || a.norm() <= 1e-12 {
-                    return Err(self.err(
-                        "imp::urdf-bad-axis",
-                        format!(
-                            "joint `{}` has axis {:?}, which has no direction",
-                            j.name, j.axis.xyz.0
-                        ),
-                        "joint",
-                        &j.name,
-                        "give the joint a non-zero <axis xyz=\"...\"/>",
-                    ));
-                }
-            }
-            if j.limit.lower.is_nan() || j.limit.upper.is_nan() || j.limit.effort.is_nan() {
-                return Err(self.err(
-                    "imp::urdf-bad-number",
-                    format!("joint `{}` has a NaN limit", j.name),
-                    "joint",
-                    &j.name,
-                    "limits must be numbers",
-                ));
-            }
-            self.children
-                .entry(j.parent.link.as_str())
-                .or_default()
-                .push(ji);
         }
-        // Exactly one root, and every link reachable from it (a cycle leaves links unreachable).
+        if j.limit.lower.is_nan() || j.limit.upper.is_nan() || j.limit.effort.is_nan() {
+            return Err(self.err(
+                "imp::urdf-bad-number",
+                format!("joint `{}` has a NaN limit", j.name),
+                "joint",
+                &j.name,
+                "limits must be numbers",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Exactly one root, and every link reachable from it (a cycle leaves links unreachable).
+    fn validate_one_root(&self, parent_of: &HashMap<&'a str, usize>) -> Result<(), Diagnostic> {
+        let robot = self.robot;
         let roots: Vec<&str> = robot
             .links
             .iter()
@@ -589,7 +621,12 @@ impl<'a> Builder<'a> {
                 "connect every link to the root with a joint (a fixed joint if it does not move)",
             ));
         }
-        // Locks, including mimic joints that follow a locked joint.
+        Ok(())
+    }
+
+    /// Locks, including mimic joints that follow a locked joint.
+    fn resolve_locks_and_mimics(&mut self) -> Result<(), Diagnostic> {
+        let robot = self.robot;
         let by_name: HashMap<&str, usize> = robot
             .joints
             .iter()
