@@ -133,57 +133,15 @@ pub fn calc_initial_q(
 #[cfg(all(feature = "sim", feature = "ros2"))]
 fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     use crate::backends::ros2::RobotEndpoint;
-    use crate::backends::ros2::msg::Time;
     use crate::backends::sim::SimConfig;
     use crate::backends::sim_backend::SimBackend;
-    use crate::model::Model;
     use crate::runtime::backend::Backend;
     use std::sync::Arc;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::time::{Duration, Instant};
-    /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
-    /// simulation slips (time is dropped) rather than running a long burst on stale torques.
-    const MAX_CATCH_UP: u64 = 20;
 
-    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
-        return Err(super::run::bad_flag(
-            "--rate",
-            args.rate,
-            "between 1 and 10000 Hz",
-        ));
-    }
-    if let Some(d) = args.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(super::run::bad_flag(
-            "--duration",
-            d,
-            "a positive number of seconds",
-        ));
-    }
-    // With a scene the script's robot (or --urdf) and its scene objects are served.
-    let scene = match &args.scene {
-        Some(path) => Some(
-            super::script::load(path, args.urdf.clone(), None, 100).map_err(|_| {
-                crate::diagnostics::Diagnostic::error(
-                    "imp::bad-scene",
-                    format!(
-                        "the scene script `{}` did not load (see above)",
-                        path.display()
-                    ),
-                )
-            })?,
-        ),
-        None => None,
-    };
-    let (urdf, model) = match scene {
-        Some(ref l) => (l.urdf_path.clone(), l.model.clone()),
-        None => {
-            let urdf = resolve_robot(args)?;
-            let model = Model::from_urdf_file(&urdf)?;
-            (urdf, model)
-        }
-    };
+    check_flags(args)?;
+    let (scene, urdf, model) = load_robot(args)?;
     let joints: Vec<String> = model.dof_names().to_vec();
     let n = joints.len();
     let dt = 1.0 / args.rate;
@@ -223,15 +181,112 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         args.rate,
         args.ros2.commands
     );
-    let mut tau = vec![0.0; n];
-    let mut num_steps: u64 = 0;
-    let mut num_states: u64 = 0;
-    let mut num_overruns: u64 = 0;
-    let mut num_slipped_steps: u64 = 0;
-    let mut num_bad_commands: u64 = 0;
     let started = Instant::now();
+    let mut counters = Counters::default();
+    let fault = serve_loop(
+        args,
+        world,
+        &mut robot,
+        &stop,
+        (&mut q, &mut qd),
+        started,
+        &mut counters,
+    );
+    write_stats(args, &counters, world.time(), started, &robot)?;
+    match fault {
+        Some(d) => Err(d),
+        None => Ok(()),
+    }
+}
+
+/// `--rate` and `--duration` are in range.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn check_flags(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
+    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
+        return Err(super::run::bad_flag(
+            "--rate",
+            args.rate,
+            "between 1 and 10000 Hz",
+        ));
+    }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(super::run::bad_flag(
+            "--duration",
+            d,
+            "a positive number of seconds",
+        ));
+    }
+    Ok(())
+}
+
+/// The served robot: with a scene, the script's robot (or --urdf) and its scene objects;
+/// without, the robot of `--urdf` or `--robot`.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn load_robot(
+    args: &SimServeArgs,
+) -> Result<
+    (Option<super::script::Loaded>, PathBuf, crate::model::Model),
+    crate::diagnostics::Diagnostic,
+> {
+    let scene = match &args.scene {
+        Some(path) => Some(
+            super::script::load(path, args.urdf.clone(), None, 100).map_err(|_| {
+                crate::diagnostics::Diagnostic::error(
+                    "imp::bad-scene",
+                    format!(
+                        "the scene script `{}` did not load (see above)",
+                        path.display()
+                    ),
+                )
+            })?,
+        ),
+        None => None,
+    };
+    let (urdf, model) = match scene {
+        Some(ref l) => (l.urdf_path.clone(), l.model.clone()),
+        None => {
+            let urdf = resolve_robot(args)?;
+            let model = crate::model::Model::from_urdf_file(&urdf)?;
+            (urdf, model)
+        }
+    };
+    Ok((scene, urdf, model))
+}
+
+/// What the serving loop counts.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+#[derive(Default)]
+struct Counters {
+    num_steps: u64,
+    num_states: u64,
+    num_overruns: u64,
+    num_slipped_steps: u64,
+    num_bad_commands: u64,
+}
+
+/// Steps the simulator on the wall clock with the latest torque command and publishes its
+/// state, until Ctrl-C, `--duration` or a fault (returned).
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn serve_loop(
+    args: &SimServeArgs,
+    world: &mut crate::backends::sim::SimWorld,
+    robot: &mut crate::backends::ros2::RobotEndpoint,
+    stop: &std::sync::atomic::AtomicBool,
+    (q, qd): (&mut [f64], &mut [f64]),
+    started: std::time::Instant,
+    c: &mut Counters,
+) -> Option<crate::diagnostics::Diagnostic> {
+    use crate::backends::ros2::msg::Time;
+    use std::sync::atomic::Ordering;
+    use std::time::{Duration, Instant};
+    /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
+    /// simulation slips (time is dropped) rather than running a long burst on stale torques.
+    const MAX_CATCH_UP: u64 = 20;
+    let dt = 1.0 / args.rate;
+    let mut tau = vec![0.0; q.len()];
     let mut origin = started;
-    let mut fault = None;
     while !stop.load(Ordering::Relaxed) {
         if args
             .duration
@@ -240,8 +295,8 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             break;
         }
         if let Err(d) = robot.take_commands() {
-            num_bad_commands += 1;
-            if num_bad_commands == 1 {
+            c.num_bad_commands += 1;
+            if c.num_bad_commands == 1 {
                 eprintln!(
                     "warning: a torque command was rejected (the robot keeps the previous torque):"
                 );
@@ -250,58 +305,61 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         }
         tau.copy_from_slice(robot.torque());
         if let Err(e) = world.set_torques(&tau) {
-            fault = Some(e.to_diagnostic());
-            break;
+            return Some(e.to_diagnostic());
         }
-        let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(num_steps + 1);
-        let mut k = due - num_steps;
+        let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(c.num_steps + 1);
+        let mut k = due - c.num_steps;
         if k > 1 {
-            num_overruns += 1;
+            c.num_overruns += 1;
         }
         if k > MAX_CATCH_UP {
             let slip = k - MAX_CATCH_UP;
-            num_slipped_steps += slip;
+            c.num_slipped_steps += slip;
             origin += Duration::from_secs_f64(slip as f64 * dt);
             k = MAX_CATCH_UP;
         }
         for _ in 0..k {
             if let Err(e) = world.step() {
-                fault = Some(e.to_diagnostic());
-                break;
+                return Some(e.to_diagnostic());
             }
         }
-        if fault.is_some() {
-            break;
+        c.num_steps += k;
+        if let Err(e) = world.read_state(q, qd) {
+            return Some(e.to_diagnostic());
         }
-        num_steps += k;
-        if let Err(e) = world.read_state(&mut q, &mut qd) {
-            fault = Some(e.to_diagnostic());
-            break;
-        }
-        match robot.publish_state(Time::now(), &q, &qd, &tau) {
-            Ok(true) => num_states += 1,
+        match robot.publish_state(Time::now(), q, qd, &tau) {
+            Ok(true) => c.num_states += 1,
             Ok(false) => {}
-            Err(d) => {
-                fault = Some(d);
-                break;
-            }
+            Err(d) => return Some(d),
         }
-        let next = origin + Duration::from_secs_f64(num_steps as f64 * dt);
+        let next = origin + Duration::from_secs_f64(c.num_steps as f64 * dt);
         let now = Instant::now();
         if next > now {
             std::thread::sleep(next - now);
         }
     }
+    None
+}
+
+/// Prints the serving statistics and writes them to `--stats` when given.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn write_stats(
+    args: &SimServeArgs,
+    c: &Counters,
+    sim_time_s: f64,
+    started: std::time::Instant,
+    robot: &crate::backends::ros2::RobotEndpoint,
+) -> Result<(), crate::diagnostics::Diagnostic> {
     let stats = serde_json::json!({
-        "num_steps": num_steps,
-        "sim_time_s": world.time(),
+        "num_steps": c.num_steps,
+        "sim_time_s": sim_time_s,
         "wall_time_s": started.elapsed().as_secs_f64(),
-        "num_states_published": num_states,
+        "num_states_published": c.num_states,
         "num_state_would_block": robot.num_state_would_block(),
         "num_commands": robot.num_commands(),
-        "num_bad_commands": num_bad_commands,
-        "num_overruns": num_overruns,
-        "num_slipped_steps": num_slipped_steps,
+        "num_bad_commands": c.num_bad_commands,
+        "num_overruns": c.num_overruns,
+        "num_slipped_steps": c.num_slipped_steps,
     });
     eprintln!("imp sim-serve: {stats}");
     if let Some(path) = &args.stats {
@@ -316,8 +374,5 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             )
         })?;
     }
-    match fault {
-        Some(d) => Err(d),
-        None => Ok(()),
-    }
+    Ok(())
 }
