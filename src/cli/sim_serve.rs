@@ -133,57 +133,15 @@ pub fn calc_initial_q(
 #[cfg(all(feature = "sim", feature = "ros2"))]
 fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     use crate::backends::ros2::RobotEndpoint;
-    use crate::backends::ros2::msg::Time;
     use crate::backends::sim::SimConfig;
     use crate::backends::sim_backend::SimBackend;
-    use crate::model::Model;
     use crate::runtime::backend::Backend;
     use std::sync::Arc;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::time::{Duration, Instant};
-    /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
-    /// simulation slips (time is dropped) rather than running a long burst on stale torques.
-    const MAX_CATCH_UP: u64 = 20;
 
-    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
-        return Err(super::run::bad_flag(
-            "--rate",
-            args.rate,
-            "between 1 and 10000 Hz",
-        ));
-    }
-    if let Some(d) = args.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(super::run::bad_flag(
-            "--duration",
-            d,
-            "a positive number of seconds",
-        ));
-    }
-    // With a scene the script's robot (or --urdf) and its scene objects are served.
-    let scene = match &args.scene {
-        Some(path) => Some(
-            super::script::load(path, args.urdf.clone(), None, 100).map_err(|_| {
-                crate::diagnostics::Diagnostic::error(
-                    "imp::bad-scene",
-                    format!(
-                        "the scene script `{}` did not load (see above)",
-                        path.display()
-                    ),
-                )
-            })?,
-        ),
-        None => None,
-    };
-    let (urdf, model) = match scene {
-        Some(ref l) => (l.urdf_path.clone(), l.model.clone()),
-        None => {
-            let urdf = resolve_robot(args)?;
-            let model = Model::from_urdf_file(&urdf)?;
-            (urdf, model)
-        }
-    };
+    check_flags(args)?;
+    let (scene, urdf, model) = load_robot(args)?;
     let joints: Vec<String> = model.dof_names().to_vec();
     let n = joints.len();
     let dt = 1.0 / args.rate;
@@ -195,21 +153,15 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     let mut qd = vec![0.0; n];
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
     let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
-    // Joints the simulator holds still (such as hpp-baxter's fingers) are published at zero and
-    // take no torque, as `imp run --backend sim` treats them.
-    let frozen = sim.world_mut().frozen_joints().to_vec();
-    let moving: Vec<usize> = (0..n).filter(|&i| !frozen.contains(&joints[i])).collect();
-    let mut sim_q: Vec<f64> = moving.iter().map(|&i| q[i]).collect();
-    let mut sim_qd = vec![0.0; moving.len()];
-    let mut sim_tau = vec![0.0; moving.len()];
+    let mut moving = Moving::new(&joints, sim.world_mut().frozen_joints(), &q);
     match &scene {
         // Sets the joint order and start state, then builds the scene around the robot.
         Some(l) => sim.bind(&joints, &l.schedule)?,
         None => {
             let w = sim.world_mut();
-            let names: Vec<&String> = moving.iter().map(|&i| &joints[i]).collect();
+            let names: Vec<&String> = moving.idx.iter().map(|&i| &joints[i]).collect();
             w.set_joint_order(&names).map_err(|e| e.to_diagnostic())?;
-            w.set_state(&sim_q, &sim_qd)
+            w.set_state(&moving.q, &moving.qd)
                 .map_err(|e| e.to_diagnostic())?;
         }
     }
@@ -232,15 +184,140 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         args.rate,
         args.ros2.commands
     );
-    let mut tau = vec![0.0; n];
-    let mut num_steps: u64 = 0;
-    let mut num_states: u64 = 0;
-    let mut num_overruns: u64 = 0;
-    let mut num_slipped_steps: u64 = 0;
-    let mut num_bad_commands: u64 = 0;
     let started = Instant::now();
+    let mut counters = Counters::default();
+    let fault = serve_loop(
+        args,
+        world,
+        &mut robot,
+        &stop,
+        (&mut q, &mut qd),
+        &mut moving,
+        started,
+        &mut counters,
+    );
+    write_stats(args, &counters, world.time(), started, &robot)?;
+    match fault {
+        Some(d) => Err(d),
+        None => Ok(()),
+    }
+}
+
+/// `--rate` and `--duration` are in range.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn check_flags(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
+    if !(args.rate.is_finite() && (1.0..=10_000.0).contains(&args.rate)) {
+        return Err(super::run::bad_flag(
+            "--rate",
+            args.rate,
+            "between 1 and 10000 Hz",
+        ));
+    }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(super::run::bad_flag(
+            "--duration",
+            d,
+            "a positive number of seconds",
+        ));
+    }
+    Ok(())
+}
+
+/// The served robot: with a scene, the script's robot (or --urdf) and its scene objects;
+/// without, the robot of `--urdf` or `--robot`.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn load_robot(
+    args: &SimServeArgs,
+) -> Result<
+    (Option<super::script::Loaded>, PathBuf, crate::model::Model),
+    crate::diagnostics::Diagnostic,
+> {
+    let scene = match &args.scene {
+        Some(path) => Some(
+            super::script::load(path, args.urdf.clone(), None, 100).map_err(|_| {
+                crate::diagnostics::Diagnostic::error(
+                    "imp::bad-scene",
+                    format!(
+                        "the scene script `{}` did not load (see above)",
+                        path.display()
+                    ),
+                )
+            })?,
+        ),
+        None => None,
+    };
+    let (urdf, model) = match scene {
+        Some(ref l) => (l.urdf_path.clone(), l.model.clone()),
+        None => {
+            let urdf = resolve_robot(args)?;
+            let model = crate::model::Model::from_urdf_file(&urdf)?;
+            (urdf, model)
+        }
+    };
+    Ok((scene, urdf, model))
+}
+
+/// The joints the simulator moves: those it holds still (such as hpp-baxter's fingers) are
+/// published at zero and take no torque, as `imp run --backend sim` treats them.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+struct Moving {
+    /// Index into the published joints of each simulated joint.
+    idx: Vec<usize>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+#[cfg(all(feature = "sim", feature = "ros2"))]
+impl Moving {
+    fn new(joints: &[String], frozen: &[String], q: &[f64]) -> Moving {
+        let idx: Vec<usize> = (0..joints.len())
+            .filter(|&i| !frozen.contains(&joints[i]))
+            .collect();
+        Moving {
+            q: idx.iter().map(|&i| q[i]).collect(),
+            qd: vec![0.0; idx.len()],
+            tau: vec![0.0; idx.len()],
+            idx,
+        }
+    }
+}
+
+/// What the serving loop counts.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+#[derive(Default)]
+struct Counters {
+    num_steps: u64,
+    num_states: u64,
+    num_overruns: u64,
+    num_slipped_steps: u64,
+    num_bad_commands: u64,
+}
+
+/// Steps the simulator on the wall clock with the latest torque command and publishes its
+/// state, until Ctrl-C, `--duration` or a fault (returned).
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn serve_loop(
+    args: &SimServeArgs,
+    world: &mut crate::backends::sim::SimWorld,
+    robot: &mut crate::backends::ros2::RobotEndpoint,
+    stop: &std::sync::atomic::AtomicBool,
+    (q, qd): (&mut [f64], &mut [f64]),
+    m: &mut Moving,
+    started: std::time::Instant,
+    c: &mut Counters,
+) -> Option<crate::diagnostics::Diagnostic> {
+    use crate::backends::ros2::msg::Time;
+    use std::sync::atomic::Ordering;
+    use std::time::{Duration, Instant};
+    /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
+    /// simulation slips (time is dropped) rather than running a long burst on stale torques.
+    const MAX_CATCH_UP: u64 = 20;
+    let dt = 1.0 / args.rate;
+    let mut tau = vec![0.0; q.len()];
     let mut origin = started;
-    let mut fault = None;
     while !stop.load(Ordering::Relaxed) {
         if args
             .duration
@@ -249,8 +326,8 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             break;
         }
         if let Err(d) = robot.take_commands() {
-            num_bad_commands += 1;
-            if num_bad_commands == 1 {
+            c.num_bad_commands += 1;
+            if c.num_bad_commands == 1 {
                 eprintln!(
                     "warning: a torque command was rejected (the robot keeps the previous torque):"
                 );
@@ -258,66 +335,69 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             }
         }
         tau.copy_from_slice(robot.torque());
-        for (t, &i) in sim_tau.iter_mut().zip(&moving) {
+        for (t, &i) in m.tau.iter_mut().zip(&m.idx) {
             *t = tau[i];
         }
-        if let Err(e) = world.set_torques(&sim_tau) {
-            fault = Some(e.to_diagnostic());
-            break;
+        if let Err(e) = world.set_torques(&m.tau) {
+            return Some(e.to_diagnostic());
         }
-        let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(num_steps + 1);
-        let mut k = due - num_steps;
+        let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(c.num_steps + 1);
+        let mut k = due - c.num_steps;
         if k > 1 {
-            num_overruns += 1;
+            c.num_overruns += 1;
         }
         if k > MAX_CATCH_UP {
             let slip = k - MAX_CATCH_UP;
-            num_slipped_steps += slip;
+            c.num_slipped_steps += slip;
             origin += Duration::from_secs_f64(slip as f64 * dt);
             k = MAX_CATCH_UP;
         }
         for _ in 0..k {
             if let Err(e) = world.step() {
-                fault = Some(e.to_diagnostic());
-                break;
+                return Some(e.to_diagnostic());
             }
         }
-        if fault.is_some() {
-            break;
+        c.num_steps += k;
+        if let Err(e) = world.read_state(&mut m.q, &mut m.qd) {
+            return Some(e.to_diagnostic());
         }
-        num_steps += k;
-        if let Err(e) = world.read_state(&mut sim_q, &mut sim_qd) {
-            fault = Some(e.to_diagnostic());
-            break;
+        for (k, &i) in m.idx.iter().enumerate() {
+            q[i] = m.q[k];
+            qd[i] = m.qd[k];
         }
-        for (k, &i) in moving.iter().enumerate() {
-            q[i] = sim_q[k];
-            qd[i] = sim_qd[k];
-        }
-        match robot.publish_state(Time::now(), &q, &qd, &tau) {
-            Ok(true) => num_states += 1,
+        match robot.publish_state(Time::now(), q, qd, &tau) {
+            Ok(true) => c.num_states += 1,
             Ok(false) => {}
-            Err(d) => {
-                fault = Some(d);
-                break;
-            }
+            Err(d) => return Some(d),
         }
-        let next = origin + Duration::from_secs_f64(num_steps as f64 * dt);
+        let next = origin + Duration::from_secs_f64(c.num_steps as f64 * dt);
         let now = Instant::now();
         if next > now {
             std::thread::sleep(next - now);
         }
     }
+    None
+}
+
+/// Prints the serving statistics and writes them to `--stats` when given.
+#[cfg(all(feature = "sim", feature = "ros2"))]
+fn write_stats(
+    args: &SimServeArgs,
+    c: &Counters,
+    sim_time_s: f64,
+    started: std::time::Instant,
+    robot: &crate::backends::ros2::RobotEndpoint,
+) -> Result<(), crate::diagnostics::Diagnostic> {
     let stats = serde_json::json!({
-        "num_steps": num_steps,
-        "sim_time_s": world.time(),
+        "num_steps": c.num_steps,
+        "sim_time_s": sim_time_s,
         "wall_time_s": started.elapsed().as_secs_f64(),
-        "num_states_published": num_states,
+        "num_states_published": c.num_states,
         "num_state_would_block": robot.num_state_would_block(),
         "num_commands": robot.num_commands(),
-        "num_bad_commands": num_bad_commands,
-        "num_overruns": num_overruns,
-        "num_slipped_steps": num_slipped_steps,
+        "num_bad_commands": c.num_bad_commands,
+        "num_overruns": c.num_overruns,
+        "num_slipped_steps": c.num_slipped_steps,
     });
     eprintln!("imp sim-serve: {stats}");
     if let Some(path) = &args.stats {
@@ -332,8 +412,5 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
             )
         })?;
     }
-    match fault {
-        Some(d) => Err(d),
-        None => Ok(()),
-    }
+    Ok(())
 }

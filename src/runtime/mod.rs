@@ -1,8 +1,10 @@
 //! Runtime: the fixed-rate tick loop that reads state, advances the schedule, computes torques and writes them to a backend.
 
 pub mod backend;
+pub mod columns;
 pub mod plots;
 pub mod run;
 pub mod safety;
+pub mod sequencer;
 pub mod summary;
 pub mod trace;
