@@ -525,3 +525,48 @@ fn issue_2_frame_alternatives_pick_the_first_present_in_the_urdf() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A malformed URDF given with `--urdf` is reported as what it is, the URDF loader's parse error
+/// at its line in that file, by `imp check` and `imp run` alike, not as a model not found.
+#[test]
+fn issue_10_malformed_urdf_reports_its_parse_error_with_its_line() {
+    let dir = std::env::temp_dir().join(format!("imp-bad-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(
+        &bad,
+        "<robot name=\"r\">\n  <link name=\"a\"/>\n  <joint name=\"j\" type=\"revolute\">\n    <parent link=\"a\"/><child link=\"b\"/>\n</robot>\n",
+    )
+    .unwrap();
+    let bad = bad.to_str().unwrap();
+    for cmd in [
+        vec!["check", "--urdf", bad, "tasks/hello.imp"],
+        vec!["run", "--urdf", bad, "tasks/hello.imp", "--max-time", "0.1"],
+    ] {
+        let (code, _, err) = imp(&cmd);
+        assert_eq!(code, 1, "{cmd:?}: {err}");
+        assert!(err.contains("imp::urdf-parse"), "{cmd:?}: {err}");
+        assert!(
+            err.contains("5 │ </robot>"),
+            "{cmd:?}: the line is shown: {err}"
+        );
+        assert!(!err.contains("could be found"), "{cmd:?}: {err}");
+        assert!(!err.contains("model-not-found"), "{cmd:?}: {err}");
+    }
+    let (code, out, _) = imp(&[
+        "check",
+        "--format",
+        "json",
+        "--urdf",
+        bad,
+        "tasks/hello.imp",
+    ]);
+    assert_eq!(code, 1);
+    let j: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let d = &j["diagnostics"][0];
+    assert_eq!(d["code"], "imp::urdf-parse");
+    assert_eq!(d["file"], bad);
+    assert_eq!(d["line"], 5);
+    assert!(d["help"].is_string());
+    std::fs::remove_dir_all(&dir).ok();
+}

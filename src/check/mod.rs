@@ -150,6 +150,16 @@ fn load_model(
     for (path, source) in candidates {
         match ModelInfo::load(&path, &source) {
             Ok(m) => return Some(m),
+            // A file that exists but does not load is broken, not missing: report the URDF
+            // loader's own diagnostic (code, line and help in that file) as an error.
+            Err(e) if path.is_file() => match crate::model::Model::from_urdf_file(&path) {
+                Err(mut d) => {
+                    d.severity = crate::diagnostics::Severity::Error;
+                    diags.push(d);
+                    return None;
+                }
+                Ok(_) => tried.push(format!("`{}`: {e}", path.display())),
+            },
             Err(e) => tried.push(format!("`{}`: {e}", path.display())),
         }
     }
@@ -190,6 +200,10 @@ fn finish(
                     && (a.file_wide || line.is_some_and(|l| a.line + 1 == l || a.line == l))
             })
         })
-        .map(|d| d.with_source(src.clone()))
+        // A diagnostic about another file (a broken URDF) keeps that file as its source.
+        .map(|d| match d.source {
+            Some(_) => d,
+            None => d.with_source(src.clone()),
+        })
         .collect()
 }
