@@ -1,14 +1,10 @@
 //! Composition by superposition (Eqn 2.3): an immutable controller holding chains, frame slots and elements, and a preallocated `ControlData` per tick; element wrenches are summed per frame, mapped by `Jᵀ`, joint torques summed per chain and scattered into the robot torque vector, then saturated.
 
-use super::elements::{
-    CartesianParams, CartesianSpringDamper, ElementOutcome, FieldParams, InertiaInputs,
-    InertiaShaping, InertiaShapingParams, JointParams, JointSpringDamper, TwoFrameParams,
-    TwoFrameSpring, UnilateralField, add_jacobian_transpose, calc_twist,
-};
+pub use super::elements::{ElementKind, ElementParams};
+use super::elements::{Layout, Tick, TickInputs, add_jacobian_transpose, bad_index};
 use super::error::{ControlError, check_len};
-use super::nullspace::{ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceProjection};
 use super::saturation::{RateLimit, TorqueClamp, WrenchLimit};
-use nalgebra::{DMatrix, DVector, Isometry3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector6};
 
 /// A serial chain of the robot: which entries of the robot's torque (and q, q̇) vectors its
 /// joints are, in Jacobian-column order.
@@ -27,89 +23,11 @@ pub struct FrameSpec {
     pub limit: Option<WrenchLimit>,
 }
 
-/// One element and where it acts.
-#[allow(clippy::large_enum_variant)] // stored once per element; boxing would only add indirection
-#[derive(Clone, Debug, PartialEq)]
-pub enum ElementKind {
-    Cartesian {
-        frame: usize,
-        element: CartesianSpringDamper,
-    },
-    Joint {
-        chain: usize,
-        element: JointSpringDamper,
-    },
-    TwoFrame {
-        frame_a: usize,
-        frame_b: usize,
-        element: TwoFrameSpring,
-    },
-    Field {
-        frame: usize,
-        element: UnilateralField,
-    },
-    NullspaceProjection {
-        frame: usize,
-        element: NullspaceProjection,
-    },
-    ImpedanceNullspace {
-        frame: usize,
-        element: ImpedanceNullspace,
-    },
-    InertiaShaping {
-        frame: usize,
-        element: InertiaShaping,
-    },
-}
-
-impl ElementKind {
-    /// The kind's name, as used in error messages.
-    pub fn kind_name(&self) -> &'static str {
-        match self {
-            ElementKind::Cartesian { .. } => "cartesian",
-            ElementKind::Joint { .. } => "joint",
-            ElementKind::TwoFrame { .. } => "two-frame",
-            ElementKind::Field { .. } => "field",
-            ElementKind::NullspaceProjection { .. } => "nullspace-projection",
-            ElementKind::ImpedanceNullspace { .. } => "impedance-nullspace",
-            ElementKind::InertiaShaping { .. } => "inertia-shaping",
-        }
-    }
-}
-
 /// A named element.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ElementSpec {
     pub name: String,
     pub kind: ElementKind,
-}
-
-/// Per-tick parameters, one per element, of the matching kind.
-#[allow(clippy::large_enum_variant)] // kept inline so a tick reads them without pointer chasing
-#[derive(Clone, Debug, PartialEq)]
-pub enum ElementParams {
-    Cartesian(CartesianParams),
-    Joint(JointParams),
-    TwoFrame(TwoFrameParams),
-    Field(FieldParams),
-    /// The joint impedance that is projected.
-    NullspaceProjection(JointParams),
-    ImpedanceNullspace(ImpedanceNullspaceParams),
-    InertiaShaping(InertiaShapingParams),
-}
-
-impl ElementParams {
-    pub fn kind_name(&self) -> &'static str {
-        match self {
-            ElementParams::Cartesian(_) => "cartesian",
-            ElementParams::Joint(_) => "joint",
-            ElementParams::TwoFrame(_) => "two-frame",
-            ElementParams::Field(_) => "field",
-            ElementParams::NullspaceProjection(_) => "nullspace-projection",
-            ElementParams::ImpedanceNullspace(_) => "impedance-nullspace",
-            ElementParams::InertiaShaping(_) => "inertia-shaping",
-        }
-    }
 }
 
 /// Everything a controller is built from.
@@ -217,14 +135,6 @@ impl ControlData {
     }
 }
 
-fn bad_index(what: &str, index: usize, count: usize) -> ControlError {
-    ControlError::BadIndex {
-        what: what.to_string(),
-        index,
-        count,
-    }
-}
-
 impl Controller {
     /// Validates the specification: chain DOFs in range and distinct within a chain, element
     /// indices and sizes consistent, limits non-negative.
@@ -242,7 +152,6 @@ impl Controller {
             }
         }
         let num_chains = spec.chains.len();
-        let num_frames = spec.frames.len();
         for f in &spec.frames {
             if f.chain >= num_chains {
                 return Err(bad_index("chain", f.chain, num_chains));
@@ -251,64 +160,12 @@ impl Controller {
                 l.validate()?;
             }
         }
-        let frame_chain_dofs = |f: usize| -> Result<usize, ControlError> {
-            if f >= num_frames {
-                return Err(bad_index("frame", f, num_frames));
-            }
-            Ok(spec.chains[spec.frames[f].chain].dofs.len())
+        let layout = Layout {
+            chains: &spec.chains,
+            frames: &spec.frames,
         };
         for e in &spec.elements {
-            match &e.kind {
-                ElementKind::Cartesian { frame, element } => {
-                    frame_chain_dofs(*frame)?;
-                    if let Some(l) = &element.limit {
-                        l.validate()?;
-                    }
-                }
-                ElementKind::Joint { chain, element } => {
-                    let ch = spec
-                        .chains
-                        .get(*chain)
-                        .ok_or(bad_index("chain", *chain, num_chains))?;
-                    if let Some(l) = &element.limit {
-                        l.validate("joint element torque limit", ch.dofs.len())?;
-                    }
-                }
-                ElementKind::TwoFrame {
-                    frame_a,
-                    frame_b,
-                    element,
-                } => {
-                    frame_chain_dofs(*frame_a)?;
-                    frame_chain_dofs(*frame_b)?;
-                    if let Some(l) = &element.limit {
-                        l.validate("two-frame force limit")?;
-                    }
-                }
-                ElementKind::Field { frame, element } => {
-                    frame_chain_dofs(*frame)?;
-                    if let Some(l) = &element.limit {
-                        l.validate("field force limit")?;
-                    }
-                }
-                ElementKind::NullspaceProjection { frame, element } => {
-                    check_len(
-                        "nullspace projection joints",
-                        frame_chain_dofs(*frame)?,
-                        element.num_dof(),
-                    )?;
-                }
-                ElementKind::ImpedanceNullspace { frame, element } => {
-                    check_len(
-                        "impedance nullspace joints",
-                        frame_chain_dofs(*frame)?,
-                        element.num_dof(),
-                    )?;
-                }
-                ElementKind::InertiaShaping { frame, element } => {
-                    element.validate(frame_chain_dofs(*frame)?)?;
-                }
-            }
+            e.kind.validate(&layout)?;
         }
         if let Some(l) = &spec.torque_limit {
             l.validate("robot torque limit", num_dof)?;
@@ -324,6 +181,13 @@ impl Controller {
             spec,
             max_chain_dof,
         })
+    }
+
+    fn layout(&self) -> Layout<'_> {
+        Layout {
+            chains: &self.spec.chains,
+            frames: &self.spec.frames,
+        }
     }
 
     pub fn spec(&self) -> &ControllerSpec {
@@ -431,31 +295,7 @@ impl Controller {
             .elements
             .get(index)
             .ok_or_else(|| bad_index("element", index, s.elements.len()))?;
-        let wrong = || ControlError::WrongParams {
-            index,
-            expected: e.kind.kind_name(),
-            got: p.kind_name(),
-        };
-        match (&e.kind, p) {
-            (ElementKind::Cartesian { .. }, ElementParams::Cartesian(p)) => p.validate(),
-            (ElementKind::Joint { chain, .. }, ElementParams::Joint(p)) => {
-                p.validate(s.chains[*chain].dofs.len())
-            }
-            (ElementKind::TwoFrame { .. }, ElementParams::TwoFrame(p)) => p.validate(),
-            (ElementKind::Field { .. }, ElementParams::Field(p)) => p.validate(),
-            (
-                ElementKind::NullspaceProjection { element, .. },
-                ElementParams::NullspaceProjection(p),
-            ) => p.validate(element.num_dof()),
-            (
-                ElementKind::ImpedanceNullspace { element, .. },
-                ElementParams::ImpedanceNullspace(p),
-            ) => element.validate_params(p),
-            (ElementKind::InertiaShaping { .. }, ElementParams::InertiaShaping(p)) => {
-                p.impedance.validate()
-            }
-            _ => Err(wrong()),
-        }
+        e.kind.check_params(index, &self.layout(), p)
     }
 
     /// Replaces element `index`'s parameters after checking kind, sizes and values; on error
@@ -493,39 +333,9 @@ impl Controller {
             check_len("mass matrix columns", n, d.mass_matrix.ncols())?;
             check_len("bias torques", n, d.bias.len())?;
         }
-        let joint = |p: &JointParams, n: usize| -> Result<(), ControlError> {
-            check_len("joint stiffness rows", n, p.stiffness.nrows())?;
-            check_len("joint stiffness columns", n, p.stiffness.ncols())?;
-            check_len("joint damping rows", n, p.damping.nrows())?;
-            check_len("joint damping columns", n, p.damping.ncols())?;
-            check_len("joint reference", n, p.reference.len())?;
-            check_len("joint reference velocity", n, p.reference_velocity.len())
-        };
+        let layout = self.layout();
         for (index, (e, p)) in s.elements.iter().zip(&data.params).enumerate() {
-            match (&e.kind, p) {
-                (ElementKind::Joint { chain, .. }, ElementParams::Joint(p)) => {
-                    joint(p, s.chains[*chain].dofs.len())?
-                }
-                (
-                    ElementKind::NullspaceProjection { element, .. },
-                    ElementParams::NullspaceProjection(p),
-                ) => joint(p, element.num_dof())?,
-                (
-                    ElementKind::ImpedanceNullspace { element, .. },
-                    ElementParams::ImpedanceNullspace(p),
-                ) => check_len("nullspace reference", element.num_dof(), p.reference.len())?,
-                (ElementKind::Cartesian { .. }, ElementParams::Cartesian(_))
-                | (ElementKind::TwoFrame { .. }, ElementParams::TwoFrame(_))
-                | (ElementKind::Field { .. }, ElementParams::Field(_))
-                | (ElementKind::InertiaShaping { .. }, ElementParams::InertiaShaping(_)) => {}
-                _ => {
-                    return Err(ControlError::WrongParams {
-                        index,
-                        expected: e.kind.kind_name(),
-                        got: p.kind_name(),
-                    });
-                }
-            }
+            e.kind.check_sizes(index, &layout, p)?;
         }
         Ok(())
     }
@@ -555,7 +365,7 @@ impl Controller {
             scratch,
         } = data;
 
-        // Gather chain states and clear accumulators.
+        // 1. Gather chain states and clear accumulators.
         for (ci, ch) in s.chains.iter().enumerate() {
             for (k, d) in ch.dofs.iter().enumerate() {
                 chain_q[ci][k] = q[*d];
@@ -565,145 +375,24 @@ impl Controller {
         }
         frame_wrench.iter_mut().for_each(|w| *w = Vector6::zeros());
 
-        let frame_twist = |f: usize| -> Vector6<f64> {
-            calc_twist(
-                &frames[f].jacobian.fixed_rows::<6>(0),
-                chain_qdot[s.frames[f].chain].as_slice(),
-            )
+        // 2. Each active element adds its wrench to a frame sum or its torques to a chain.
+        let mut tick = Tick {
+            input: TickInputs {
+                layout: self.layout(),
+                frames,
+                dynamics,
+                chain_q,
+                chain_qdot,
+            },
+            frame_wrench,
+            chain_tau,
+            scratch,
         };
-        let add_lin = |w: &mut Vector6<f64>, f: &Vector3<f64>| {
-            w[0] += f.x;
-            w[1] += f.y;
-            w[2] += f.z;
-        };
-
         for (index, (e, p)) in s.elements.iter().zip(params.iter()).enumerate() {
             if !active.get(index).copied().unwrap_or(true) {
                 continue;
             }
-            let mut outcome = ElementOutcome::default();
-            let wrong = || ControlError::WrongParams {
-                index,
-                expected: e.kind.kind_name(),
-                got: p.kind_name(),
-            };
-            match (&e.kind, p) {
-                (ElementKind::Cartesian { frame, element }, ElementParams::Cartesian(p)) => {
-                    let twist = frame_twist(*frame);
-                    let (w, c) = element.calc_wrench(p, &frames[*frame].pose, &twist);
-                    frame_wrench[*frame] += w;
-                    outcome.clamped = c;
-                }
-                (ElementKind::Joint { chain, element }, ElementParams::Joint(p)) => {
-                    let n = s.chains[*chain].dofs.len();
-                    let out = &mut scratch.as_mut_slice()[..n];
-                    outcome.clamped = element.calc_torques(
-                        p,
-                        chain_q[*chain].as_slice(),
-                        chain_qdot[*chain].as_slice(),
-                        out,
-                    );
-                    chain_tau[*chain]
-                        .as_mut_slice()
-                        .iter_mut()
-                        .zip(out.iter())
-                        .for_each(|(t, o)| *t += *o);
-                }
-                (
-                    ElementKind::TwoFrame {
-                        frame_a,
-                        frame_b,
-                        element,
-                    },
-                    ElementParams::TwoFrame(p),
-                ) => {
-                    let (ta, tb) = (frame_twist(*frame_a), frame_twist(*frame_b));
-                    let pa = frames[*frame_a].pose.translation.vector;
-                    let pb = frames[*frame_b].pose.translation.vector;
-                    let va = ta.fixed_rows::<3>(0).into_owned();
-                    let vb = tb.fixed_rows::<3>(0).into_owned();
-                    let (f, c) = element.calc_force(p, &pa, &va, &pb, &vb);
-                    add_lin(&mut frame_wrench[*frame_a], &f);
-                    add_lin(&mut frame_wrench[*frame_b], &-f);
-                    outcome.clamped = c;
-                }
-                (ElementKind::Field { frame, element }, ElementParams::Field(p)) => {
-                    let t = frame_twist(*frame);
-                    let pos = frames[*frame].pose.translation.vector;
-                    let (f, c) = element.calc_force(p, &pos, &t.fixed_rows::<3>(0).into_owned());
-                    add_lin(&mut frame_wrench[*frame], &f);
-                    outcome.clamped = c;
-                }
-                (
-                    ElementKind::NullspaceProjection { frame, element },
-                    ElementParams::NullspaceProjection(p),
-                ) => {
-                    let chain = s.frames[*frame].chain;
-                    let n = element.num_dof();
-                    let out = &mut scratch.as_mut_slice()[..n];
-                    outcome = element.calc_torques(
-                        p,
-                        &frames[*frame].jacobian.fixed_rows::<6>(0),
-                        chain_q[chain].as_slice(),
-                        chain_qdot[chain].as_slice(),
-                        out,
-                    );
-                    chain_tau[chain]
-                        .as_mut_slice()
-                        .iter_mut()
-                        .zip(out.iter())
-                        .for_each(|(t, o)| *t += *o);
-                }
-                (
-                    ElementKind::ImpedanceNullspace { frame, element },
-                    ElementParams::ImpedanceNullspace(p),
-                ) => {
-                    let chain = s.frames[*frame].chain;
-                    let n = element.num_dof();
-                    let out = &mut scratch.as_mut_slice()[..n];
-                    outcome = element.calc_torques(
-                        p,
-                        &frames[*frame].jacobian.fixed_rows::<6>(0),
-                        chain_q[chain].as_slice(),
-                        chain_qdot[chain].as_slice(),
-                        out,
-                    );
-                    chain_tau[chain]
-                        .as_mut_slice()
-                        .iter_mut()
-                        .zip(out.iter())
-                        .for_each(|(t, o)| *t += *o);
-                }
-                (
-                    ElementKind::InertiaShaping { frame, element },
-                    ElementParams::InertiaShaping(p),
-                ) => {
-                    let chain = s.frames[*frame].chain;
-                    let n = s.chains[chain].dofs.len();
-                    let fs = &frames[*frame];
-                    let inputs = InertiaInputs {
-                        mass_matrix: &dynamics[chain].mass_matrix,
-                        bias: Some(dynamics[chain].bias.as_slice()),
-                        jdot_qdot: Some(fs.jdot_qdot),
-                        wrench_ext: fs.wrench_ext,
-                    };
-                    let out = &mut scratch.as_mut_slice()[..n];
-                    outcome = element.calc_torques(
-                        p,
-                        &fs.pose,
-                        &fs.jacobian.fixed_rows::<6>(0),
-                        chain_qdot[chain].as_slice(),
-                        &inputs,
-                        out,
-                    );
-                    chain_tau[chain]
-                        .as_mut_slice()
-                        .iter_mut()
-                        .zip(out.iter())
-                        .for_each(|(t, o)| *t += *o);
-                }
-                _ => return Err(wrong()),
-            }
+            let outcome = e.kind.apply(index, p, &mut tick)?;
             if outcome.clamped {
                 counts.element[index] += 1;
                 report.num_clamped += 1;
@@ -714,7 +403,7 @@ impl Controller {
             }
         }
 
-        // Sum saturation per frame, then Jᵀ w into the frame's chain.
+        // 3. Saturate each frame's sum, then Jᵀ w into the frame's chain.
         for (fi, f) in s.frames.iter().enumerate() {
             let w = &mut frame_wrench[fi];
             if let Some(l) = &f.limit
@@ -730,7 +419,7 @@ impl Controller {
             );
         }
 
-        // Scatter into the robot vector (chains may share joints: contributions add).
+        // 4. Scatter into the robot vector (chains may share joints: contributions add).
         tau.fill(0.0);
         for (ci, ch) in s.chains.iter().enumerate() {
             for (k, d) in ch.dofs.iter().enumerate() {
@@ -738,7 +427,7 @@ impl Controller {
             }
         }
 
-        // A NaN or infinite state or parameter must never reach the robot.
+        // 5. A NaN or infinite state or parameter must never reach the robot.
         if !tau.iter().all(|t| t.is_finite()) {
             let bad = tau
                 .iter()
@@ -753,7 +442,21 @@ impl Controller {
             });
         }
 
-        // Robot-level saturation.
+        // 6. Robot-level saturation.
+        self.saturate_robot(tau, tau_prev, counts, &mut report);
+        Ok(report)
+    }
+
+    /// The robot torque limit, then the joint torque limits, then the rate limit; remembers the
+    /// result for the next tick's rate limit.
+    fn saturate_robot(
+        &self,
+        tau: &mut DVector<f64>,
+        tau_prev: &mut DVector<f64>,
+        counts: &mut SaturationCounts,
+        report: &mut TickReport,
+    ) {
+        let s = &self.spec;
         if let Some(l) = &s.torque_limit
             && l.apply(tau.as_mut_slice())
         {
@@ -773,6 +476,5 @@ impl Controller {
             report.num_clamped += 1;
         }
         tau_prev.copy_from(tau);
-        Ok(report)
     }
 }

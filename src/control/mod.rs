@@ -17,7 +17,6 @@ pub mod controller;
 pub mod elements;
 pub mod error;
 pub mod fixed;
-pub mod nullspace;
 pub mod robot;
 pub mod saturation;
 
@@ -26,15 +25,13 @@ pub use controller::{
     ElementSpec, FrameSpec, FrameState, SaturationCounts, TickReport,
 };
 pub use elements::{
-    CartesianParams, CartesianSpringDamper, DampingRef, ElementOutcome, FieldParams, FieldShape,
-    InertiaInputs, InertiaShaping, InertiaShapingParams, JointParams, JointSpringDamper, TaskAxes,
-    TwoFrameParams, TwoFrameSpring, UnilateralField, calc_orientation_error, calc_pose_error,
+    CartesianParams, CartesianSpringDamper, DampingRef, ElementLaw, ElementOutcome, FieldParams,
+    FieldShape, Gains, ImpedanceNullspace, ImpedanceNullspaceParams, InertiaInputs, InertiaShaping,
+    InertiaShapingParams, JointParams, JointSpringDamper, KIND_NAMES, NullspaceDecomposition,
+    NullspaceProjection, PinvThreshold, SingularFill, TaskAxes, TwoFrameParams, TwoFrameSpring,
+    UnilateralField, calc_orientation_error, calc_pose_error,
 };
 pub use error::ControlError;
 pub use fixed::MAX_FIXED_DOF;
-pub use nullspace::{
-    ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceDecomposition, NullspaceProjection,
-    PinvThreshold, SingularFill,
-};
 pub use robot::{BindingScratch, RobotBinding, chain_spec};
 pub use saturation::{Clamp3, RateLimit, TorqueClamp, WrenchLimit};

@@ -1,12 +1,12 @@
 //! Nullspace terms for redundant chains: the traditional projection `N = I − Jᵀ J#ᵀ` of a joint impedance (Eqns 6.2, 6.3, 6.5) and the impedance-based nullspace stiffness from the eigenvectors of `K_θ = Jᵀ K_x J` (Eqns 6.14–6.21).
 
-use super::elements::{DampingRef, JointParams, TaskAxes};
-use super::error::{ControlError, check_len, check_nonneg};
-use super::fixed::{
+use super::{DampingRef, ElementLaw, ElementOutcome, JointParams, Layout, TaskAxes, Tick};
+use crate::control::error::{ControlError, check_len, check_nonneg};
+use crate::control::fixed::{
     MAX_FIXED_DOF, Mat6xN, MatN, calc_cholesky_factor, calc_pinv_padded, calc_sym_eigen,
     pad_task_jacobian,
 };
-use super::saturation::TorqueClamp;
+use crate::control::saturation::TorqueClamp;
 use nalgebra::{DMatrix, DVector, Dyn, Matrix, Matrix6, Storage, U6};
 
 /// The zero threshold for singular values in the pseudo-inverse.
@@ -139,8 +139,8 @@ impl NullspaceProjection {
         q: &[f64],
         qdot: &[f64],
         out: &mut [f64],
-    ) -> super::elements::ElementOutcome {
-        let mut outcome = super::elements::ElementOutcome::default();
+    ) -> ElementOutcome {
+        let mut outcome = ElementOutcome::default();
         let n = self.num_dof;
         let mut inner = [0.0; MAX_FIXED_DOF];
         p.calc_torques(self.damping, q, qdot, &mut inner[..n]);
@@ -359,8 +359,8 @@ impl ImpedanceNullspace {
         q: &[f64],
         qdot: &[f64],
         out: &mut [f64],
-    ) -> super::elements::ElementOutcome {
-        let mut outcome = super::elements::ElementOutcome::default();
+    ) -> ElementOutcome {
+        let mut outcome = ElementOutcome::default();
         let n = self.num_dof;
         out.iter_mut().for_each(|o| *o = 0.0);
         match self.calc_decomposition(p, j) {
@@ -387,6 +387,102 @@ impl ImpedanceNullspace {
         outcome
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Both nullspace kinds as elements
+
+/// Runs a nullspace law on the chain of `frame` with that frame's task Jacobian, and adds its
+/// torques into the chain (the one tick body both nullspace kinds share).
+fn apply_nullspace(
+    frame: usize,
+    n: usize,
+    tick: &mut Tick<'_>,
+    law: impl FnOnce(&DMatrix<f64>, &[f64], &[f64], &mut [f64]) -> ElementOutcome,
+) -> ElementOutcome {
+    let chain = tick.input.frame_chain(frame);
+    tick.add_chain_torques(chain, n, |input, out| {
+        law(
+            &input.frames[frame].jacobian,
+            input.chain_q[chain].as_slice(),
+            input.chain_qdot[chain].as_slice(),
+            out,
+        )
+    })
+}
+
+impl ElementLaw for NullspaceProjection {
+    const NAME: &'static str = "nullspace-projection";
+    type At = usize;
+    type Params = JointParams;
+
+    fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
+        check_len(
+            "nullspace projection joints",
+            layout.frame_dofs(frame)?,
+            self.num_dof(),
+        )
+    }
+
+    fn check_params(&self, _: usize, _: &Layout<'_>, p: &JointParams) -> Result<(), ControlError> {
+        p.validate(self.num_dof())
+    }
+
+    fn check_sizes(&self, _: usize, _: &Layout<'_>, p: &JointParams) -> Result<(), ControlError> {
+        p.check_sizes(self.num_dof())
+    }
+
+    fn apply(&self, frame: usize, p: &JointParams, tick: &mut Tick<'_>) -> ElementOutcome {
+        apply_nullspace(frame, self.num_dof(), tick, |j, q, qdot, out| {
+            self.calc_torques(p, &j.fixed_rows::<6>(0), q, qdot, out)
+        })
+    }
+}
+
+impl ElementLaw for ImpedanceNullspace {
+    const NAME: &'static str = "impedance-nullspace";
+    type At = usize;
+    type Params = ImpedanceNullspaceParams;
+
+    fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
+        check_len(
+            "impedance nullspace joints",
+            layout.frame_dofs(frame)?,
+            self.num_dof(),
+        )
+    }
+
+    fn check_params(
+        &self,
+        _: usize,
+        _: &Layout<'_>,
+        p: &ImpedanceNullspaceParams,
+    ) -> Result<(), ControlError> {
+        self.validate_params(p)
+    }
+
+    fn check_sizes(
+        &self,
+        _: usize,
+        _: &Layout<'_>,
+        p: &ImpedanceNullspaceParams,
+    ) -> Result<(), ControlError> {
+        check_len("nullspace reference", self.num_dof(), p.reference.len())
+    }
+
+    fn apply(
+        &self,
+        frame: usize,
+        p: &ImpedanceNullspaceParams,
+        tick: &mut Tick<'_>,
+    ) -> ElementOutcome {
+        apply_nullspace(frame, self.num_dof(), tick, |j, q, qdot, out| {
+            self.calc_torques(p, &j.fixed_rows::<6>(0), q, qdot, out)
+        })
+    }
+}
+
+// The gains a phase change blends are the null stiffness and damping (1×1).
+impl_gains!(scalar ImpedanceNullspaceParams: null_stiffness, null_damping);
 
 #[cfg(test)]
 mod tests {
