@@ -1,4 +1,4 @@
-//! Saturation: norm or per-axis clamps on forces, torques and joint-torque vectors, joint torque limits and a torque-rate limit, each reporting whether it clamped.
+//! Saturation: norm or per-axis clamps on forces, torques and joint-torque vectors, joint torque limits, a torque-rate limit per tick or per second, non-finite handling and the damping-only hold, each reporting whether it clamped. The controller and the ROS 2 bridge share them.
 
 use super::error::{ControlError, check_len, check_nonneg};
 use nalgebra::{Vector3, Vector6};
@@ -136,16 +136,132 @@ impl RateLimit {
     pub fn apply(&self, tau: &mut [f64], prev: &[f64]) -> bool {
         let mut clamped = false;
         for ((t, p), m) in tau.iter_mut().zip(prev).zip(&self.max_step) {
-            let d = *t - *p;
-            if d > *m {
-                *t = *p + *m;
-                clamped = true;
-            } else if d < -*m {
-                *t = *p - *m;
-                clamped = true;
-            }
+            clamped |= limit_step(t, *p, *m);
         }
         clamped
+    }
+}
+
+/// Per-joint limits on commanded torque and on how fast it may change per second (the ROS 2
+/// bridge applies them to every command before it is published).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TorqueLimits {
+    /// Largest |τ| per joint (N·m or N); `f64::INFINITY` means unlimited.
+    pub max_torque: Vec<f64>,
+    /// Largest |dτ/dt| per joint (N·m/s or N/s); `f64::INFINITY` means unlimited.
+    pub max_rate: Vec<f64>,
+}
+
+impl TorqueLimits {
+    /// No limits on `num_joints` joints.
+    pub fn unlimited(num_joints: usize) -> TorqueLimits {
+        TorqueLimits {
+            max_torque: vec![f64::INFINITY; num_joints],
+            max_rate: vec![f64::INFINITY; num_joints],
+        }
+    }
+
+    /// The same torque and rate limit on every joint.
+    pub fn uniform(num_joints: usize, max_torque: f64, max_rate: f64) -> TorqueLimits {
+        TorqueLimits {
+            max_torque: vec![max_torque; num_joints],
+            max_rate: vec![max_rate; num_joints],
+        }
+    }
+
+    pub fn num_joints(&self) -> usize {
+        self.max_torque.len()
+    }
+}
+
+/// What [`calc_limited_torque`] had to change, for the run summary.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LimitReport {
+    /// Joints whose torque was clipped to `max_torque`.
+    pub num_saturated: usize,
+    /// Joints whose change was clipped to `max_rate · dt`.
+    pub num_rate_limited: usize,
+    /// Joints whose desired torque was NaN or infinite (commanded as 0 before the rate limit).
+    pub num_non_finite: usize,
+}
+
+/// Writes into `out` the torque to publish: `desired` clipped to ±`max_torque`, then moved from
+/// `previous` (the last published torque) by at most `max_rate · dt` per joint. A non-finite
+/// desired value is treated as zero. All slices must have `limits.num_joints()` entries; extra
+/// entries in longer slices are ignored. Allocates nothing.
+pub fn calc_limited_torque(
+    limits: &TorqueLimits,
+    previous: &[f64],
+    desired: &[f64],
+    dt: f64,
+    out: &mut [f64],
+) -> LimitReport {
+    let mut report = LimitReport::default();
+    let n = limits
+        .num_joints()
+        .min(previous.len())
+        .min(desired.len())
+        .min(out.len());
+    let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.0 };
+    for i in 0..n {
+        let mut tau = desired[i];
+        if !tau.is_finite() {
+            report.num_non_finite += 1;
+            tau = 0.0;
+        }
+        let max = limits.max_torque[i].abs();
+        if clamp_one(&mut tau, max) {
+            report.num_saturated += 1;
+        }
+        let prev = finite_or_zero(previous[i]);
+        if limit_step(&mut tau, prev, limits.max_rate[i].abs() * dt) {
+            report.num_rate_limited += 1;
+        }
+        // A previous torque outside a (new) limit is pulled back inside.
+        out[i] = tau.clamp(-max, max);
+    }
+    report
+}
+
+/// Writes the damping-only hold `τ = −B·q̇` for joint velocities `qd` into `tau`, one damping
+/// coefficient per joint (N·m·s/rad). A missing or non-finite velocity or coefficient counts as
+/// zero, so the hold never commands a non-finite torque. Allocates nothing.
+pub fn calc_damping_hold(damping: &[f64], qd: &[f64], tau: &mut [f64]) {
+    for (i, t) in tau.iter_mut().enumerate() {
+        let v = finite_or_zero(qd.get(i).copied().unwrap_or(0.0));
+        let b = finite_or_zero(damping.get(i).copied().unwrap_or(0.0));
+        *t = -b * v;
+    }
+}
+
+fn finite_or_zero(x: f64) -> f64 {
+    if x.is_finite() { x } else { 0.0 }
+}
+
+/// Clamps `x` into `[-max, max]`; returns true if it changed.
+fn clamp_one(x: &mut f64, max: f64) -> bool {
+    if *x > max {
+        *x = max;
+        true
+    } else if *x < -max {
+        *x = -max;
+        true
+    } else {
+        false
+    }
+}
+
+/// Moves `x` to within `max_step` of `prev`; returns true if it changed.
+fn limit_step(x: &mut f64, prev: f64, max_step: f64) -> bool {
+    let d = *x - prev;
+    if d > max_step {
+        *x = prev + max_step;
+        true
+    } else if d < -max_step {
+        *x = prev - max_step;
+        true
+    } else {
+        false
     }
 }
 
@@ -165,13 +281,7 @@ pub fn clamp_norm(v: &mut [f64], max: f64) -> bool {
 pub fn clamp_per_axis(v: &mut [f64], max: &[f64]) -> bool {
     let mut clamped = false;
     for (x, m) in v.iter_mut().zip(max) {
-        if *x > *m {
-            *x = *m;
-            clamped = true;
-        } else if *x < -*m {
-            *x = -*m;
-            clamped = true;
-        }
+        clamped |= clamp_one(x, *m);
     }
     clamped
 }
@@ -227,5 +337,52 @@ mod tests {
         );
         assert!(TorqueClamp::Norm(-1.0).validate("limits", 3).is_err());
         assert!(RateLimit::uniform(3, f64::NAN).validate(3).is_err());
+    }
+
+    #[test]
+    fn bridge_limiter_saturates_then_rate_limits() {
+        let limits = TorqueLimits {
+            max_torque: vec![10.0, 10.0, 10.0],
+            max_rate: vec![1000.0, 1000.0, f64::INFINITY],
+        };
+        let prev = [0.0, 9.5, 0.0];
+        let desired = [50.0, 9.0, -50.0];
+        let mut out = [0.0; 3];
+        let r = calc_limited_torque(&limits, &prev, &desired, 0.001, &mut out);
+        assert_eq!(out, [1.0, 9.0, -10.0]);
+        assert_eq!(r.num_saturated, 2);
+        assert_eq!(r.num_rate_limited, 1);
+        assert_eq!(r.num_non_finite, 0);
+    }
+
+    #[test]
+    fn bridge_limiter_non_finite_desired_ramps_towards_zero() {
+        let limits = TorqueLimits::uniform(2, 20.0, 100.0);
+        let prev = [5.0, -5.0];
+        let mut out = [0.0; 2];
+        let r = calc_limited_torque(&limits, &prev, &[f64::NAN, f64::INFINITY], 0.01, &mut out);
+        assert_eq!(out, [4.0, -4.0]);
+        assert_eq!(r.num_non_finite, 2);
+        assert!(out.iter().all(|t| t.is_finite()));
+    }
+
+    #[test]
+    fn bridge_limiter_unlimited_passes_through() {
+        let limits = TorqueLimits::unlimited(2);
+        let mut out = [0.0; 2];
+        let r = calc_limited_torque(&limits, &[0.0, 0.0], &[123.0, -4.0], 0.001, &mut out);
+        assert_eq!(out, [123.0, -4.0]);
+        assert_eq!(r, LimitReport::default());
+    }
+
+    #[test]
+    fn damping_hold_ignores_non_finite_inputs() {
+        let mut out = [9.0; 4];
+        calc_damping_hold(
+            &[2.0, 0.5, 1.0, f64::NAN],
+            &[1.0, -2.0, f64::NAN, 3.0],
+            &mut out,
+        );
+        assert_eq!(out, [-2.0, 1.0, 0.0, 0.0]);
     }
 }

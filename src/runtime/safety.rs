@@ -1,5 +1,7 @@
 //! Safe stopping: on a fault or Ctrl-C the commanded torque ramps from the last good controller output to a damping-only hold.
 
+use crate::control::saturation::calc_damping_hold;
+
 /// Why a run is stopping early.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StopCause {
@@ -73,10 +75,9 @@ impl SafeStop {
         } else {
             1.0
         };
+        calc_damping_hold(&self.hold_damping, qd, tau);
         for (i, out) in tau.iter_mut().enumerate() {
-            let v = qd.get(i).copied().unwrap_or(0.0);
-            let v = if v.is_finite() { v } else { 0.0 };
-            let hold = -self.hold_damping.get(i).copied().unwrap_or(0.0) * v;
+            let hold = *out;
             *out = (1.0 - alpha) * self.last_good.get(i).copied().unwrap_or(0.0) + alpha * hold;
         }
     }

@@ -2,7 +2,6 @@
 //! commands, stepping the watchdog once per control tick.
 
 use super::config::{BridgeConfig, CommandMapping};
-use super::limits::{LimitReport, calc_limited_torque};
 use super::msg::{
     Float64MultiArray, JointCommand, JointState, MultiArrayDimension, MultiArrayLayout, RosMessage,
     system_now_nanos,
@@ -10,6 +9,7 @@ use super::msg::{
 use super::state::{JointSample, JointStateMapper};
 use super::stats::BridgeStats;
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
+use crate::control::saturation::{LimitReport, calc_limited_torque};
 use crate::diagnostics::Diagnostic;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};

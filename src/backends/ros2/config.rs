@@ -1,7 +1,7 @@
 //! Configuration of the ROS 2 bridge: DDS domain, topics, command mapping, safety limits.
 
-use super::limits::TorqueLimits;
 use super::watchdog::{SafeMode, WatchdogConfig};
+use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
 use std::time::Duration;
 

@@ -42,16 +42,15 @@
 
 pub mod bridge;
 pub mod config;
-pub mod limits;
 pub mod msg;
 pub mod robot;
 pub mod state;
 pub mod stats;
 pub mod watchdog;
 
+pub use crate::control::saturation::{LimitReport, TorqueLimits, calc_limited_torque};
 pub use bridge::{Bridge, SendReport, StateRead};
 pub use config::{BaxterLimb, BridgeConfig, CommandMapping};
-pub use limits::{LimitReport, TorqueLimits, calc_limited_torque};
 pub use robot::RobotEndpoint;
 pub use state::{JointSample, JointStateError, JointStateMapper};
 pub use stats::{BridgeStats, DurationHistogram};

@@ -1,6 +1,7 @@
 //! The bridge's watchdog: pure logic, stepped once per control tick, that latches a safe state
 //! when no fresh joint state has arrived for too long.
 
+use crate::control::saturation::calc_damping_hold;
 use std::time::Duration;
 
 /// How long the control loop may go without a fresh state before the watchdog trips.
@@ -137,17 +138,7 @@ pub enum SafeMode {
 pub fn calc_safe_torque(mode: &SafeMode, qd: &[f64], out: &mut [f64]) {
     match mode {
         SafeMode::Zero => out.iter_mut().for_each(|t| *t = 0.0),
-        SafeMode::Damping(b) => {
-            for (i, t) in out.iter_mut().enumerate() {
-                let v = qd.get(i).copied().unwrap_or(0.0);
-                let bi = b.get(i).copied().unwrap_or(0.0);
-                *t = if v.is_finite() && bi.is_finite() {
-                    -bi * v
-                } else {
-                    0.0
-                };
-            }
-        }
+        SafeMode::Damping(b) => calc_damping_hold(b, qd, out),
     }
 }
 
