@@ -6,7 +6,7 @@ use crate::check::program::ProbeKind;
 use crate::compile::schedule::{Event, Schedule};
 use crate::diagnostics::Diagnostic;
 use crate::runtime::backend::{Backend, BackendFault};
-use crate::runtime::summary::BridgeStats as SummaryBridgeStats;
+use crate::runtime::bridge_stats::BridgeStats;
 use std::borrow::Cow;
 use std::time::{Duration, Instant};
 
@@ -353,15 +353,8 @@ impl Backend for Ros2Backend {
         Ok(())
     }
 
-    fn bridge_stats(&self) -> Option<SummaryBridgeStats> {
-        let s = self.bridge.as_ref()?.stats();
-        let ms = |d: Option<Duration>| d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e3);
-        Some(SummaryBridgeStats {
-            state_age_median_ms: ms(s.state_age.median()),
-            state_age_p99_ms: ms(s.state_age.p99()),
-            loop_overruns: s.num_loop_overruns,
-            watchdog_trips: s.num_watchdog_trips,
-        })
+    fn bridge_stats(&self) -> Option<BridgeStats> {
+        Some(self.bridge.as_ref()?.stats().clone())
     }
 }
 

@@ -1,6 +1,7 @@
 //! Runtime: the fixed-rate tick loop that reads state, advances the schedule, computes torques and writes them to a backend.
 
 pub mod backend;
+pub mod bridge_stats;
 pub mod plots;
 pub mod run;
 pub mod safety;

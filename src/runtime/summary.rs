@@ -1,5 +1,6 @@
 //! The run summary (`summary.json`): timing, phases, per-phase probe statistics and safety events.
 
+pub use super::bridge_stats::BridgeStats;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -66,15 +67,6 @@ pub struct Safety {
     pub reason: Option<String>,
 }
 
-/// Figures only a real-robot bridge has.
-#[derive(Clone, Debug, Serialize, PartialEq, Default)]
-pub struct BridgeStats {
-    pub state_age_median_ms: f64,
-    pub state_age_p99_ms: f64,
-    pub loop_overruns: u64,
-    pub watchdog_trips: u64,
-}
-
 #[derive(Clone, Debug, Serialize, PartialEq, Default)]
 pub struct Summary {
     pub script: String,
@@ -87,6 +79,7 @@ pub struct Summary {
     pub phases: Vec<PhaseSpan>,
     pub probes: BTreeMap<String, ProbeSummary>,
     pub safety: Safety,
+    /// Figures only a real-robot bridge has.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bridge: Option<BridgeStats>,
 }

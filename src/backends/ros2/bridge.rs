@@ -7,10 +7,10 @@ use super::msg::{
     system_now_nanos,
 };
 use super::state::{JointSample, JointStateMapper};
-use super::stats::BridgeStats;
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
 use crate::control::saturation::{LimitReport, calc_limited_torque};
 use crate::diagnostics::Diagnostic;
+use crate::runtime::bridge_stats::BridgeStats;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{

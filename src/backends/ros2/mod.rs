@@ -45,15 +45,14 @@ pub mod config;
 pub mod msg;
 pub mod robot;
 pub mod state;
-pub mod stats;
 pub mod watchdog;
 
 pub use crate::control::saturation::{LimitReport, TorqueLimits, calc_limited_torque};
+pub use crate::runtime::bridge_stats::{BridgeStats, DurationHistogram};
 pub use bridge::{Bridge, SendReport, StateRead};
 pub use config::{BaxterLimb, BridgeConfig, CommandMapping};
 pub use robot::RobotEndpoint;
 pub use state::{JointSample, JointStateError, JointStateMapper};
-pub use stats::{BridgeStats, DurationHistogram};
 pub use watchdog::{
     SafeMode, TripCause, Watchdog, WatchdogConfig, WatchdogStatus, calc_safe_torque,
 };

@@ -1,11 +1,13 @@
-//! Run statistics of the bridge: a fixed-size histogram of state ages (median, p99) and counters
-//! for the run summary.
+//! Run statistics of a real-robot bridge: a fixed-size histogram of state ages (median, p99) and
+//! counters. One type serves the bridge (which counts), the run summary (which serialises four
+//! of its figures) and the bridge's own summary lines.
 
+use serde::ser::{Serialize, SerializeStruct, Serializer};
 use std::time::Duration;
 
 /// A histogram of durations with 1 µs bins up to `max`, plus an overflow bin. Allocated once;
 /// recording never allocates.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct DurationHistogram {
     bins: Vec<u64>,
     num_overflow: u64,
@@ -87,7 +89,7 @@ impl DurationHistogram {
 }
 
 /// Counters the bridge keeps for the run summary.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BridgeStats {
     /// Age of each accepted state when the control loop read it (now − header stamp).
     pub state_age: DurationHistogram,
@@ -140,6 +142,11 @@ impl BridgeStats {
         })
     }
 
+    /// Milliseconds of a duration, NaN (serialised as `null`) when there is none.
+    fn ms(d: Option<Duration>) -> f64 {
+        d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e3)
+    }
+
     /// Lines for the run summary.
     pub fn summary_lines(&self) -> Vec<String> {
         let ms = |d: Option<Duration>| {
@@ -169,6 +176,19 @@ impl BridgeStats {
                 self.num_loop_overruns, self.num_watchdog_trips
             ),
         ]
+    }
+}
+
+/// The run summary's `bridge` object: the state-age median and p99 in milliseconds, loop
+/// overruns and watchdog trips.
+impl Serialize for BridgeStats {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut s = serializer.serialize_struct("BridgeStats", 4)?;
+        s.serialize_field("state_age_median_ms", &Self::ms(self.state_age.median()))?;
+        s.serialize_field("state_age_p99_ms", &Self::ms(self.state_age.p99()))?;
+        s.serialize_field("loop_overruns", &self.num_loop_overruns)?;
+        s.serialize_field("watchdog_trips", &self.num_watchdog_trips)?;
+        s.end()
     }
 }
 
@@ -211,5 +231,19 @@ mod tests {
         h.record(Duration::from_millis(5));
         assert_eq!(h.median(), Some(Duration::from_millis(5)));
         assert_eq!(DurationHistogram::new(Duration::from_millis(1)).p99(), None);
+    }
+
+    #[test]
+    fn run_summary_form_has_four_figures() {
+        let mut s = BridgeStats::default();
+        let j = serde_json::to_value(&s).unwrap();
+        assert!(j["state_age_median_ms"].is_null());
+        assert_eq!(j["watchdog_trips"], 0);
+        s.state_age.record(Duration::from_micros(1500));
+        s.num_loop_overruns = 2;
+        let j = serde_json::to_value(&s).unwrap();
+        assert_eq!(j.as_object().unwrap().len(), 4);
+        assert!((j["state_age_median_ms"].as_f64().unwrap() - 1.5).abs() < 2e-3);
+        assert_eq!(j["loop_overruns"], 2);
     }
 }
