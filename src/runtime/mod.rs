@@ -5,5 +5,6 @@ pub mod bridge_stats;
 pub mod plots;
 pub mod run;
 pub mod safety;
+pub mod sequencer;
 pub mod summary;
 pub mod trace;
