@@ -2,8 +2,8 @@
 
 use super::schedule::Schedule;
 use crate::control::ControllerSpec;
+use crate::control::Gains;
 use crate::model::Model;
-use crate::runtime::sequencer::gains_of;
 use crate::span::Span;
 use nalgebra::DMatrix;
 
@@ -22,7 +22,7 @@ impl Schedule {
             .iter()
             .zip(self.controllers[0].spec().elements.iter())
             .map(|(p, spec)| {
-                let (k, b) = gains_of(&p.initial);
+                let (k, b) = p.initial.gains();
                 json!({
                     "name": p.name,
                     "line": line(p.span),

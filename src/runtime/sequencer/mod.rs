@@ -2,12 +2,10 @@
 //! transitions, moves, oscillations, references, timed events and conditions.
 
 mod conditions;
-mod gains;
 mod moves;
 mod phase;
 mod references;
 
-pub(crate) use gains::gains_of;
 pub use references::object_point;
 
 use crate::check::program::Action;
@@ -15,7 +13,7 @@ use crate::compile::schedule::{RefPlan, Schedule};
 use crate::compile::trajectory::{
     Oscillation as OscSpec, Profile as TrajProfile, RefState, Segment,
 };
-use crate::control::{ControlData, Controller, ElementParams};
+use crate::control::{ControlData, Controller, ElementParams, Gains};
 use crate::diagnostics::Diagnostic;
 use nalgebra::{DMatrix, DVector, Isometry3, UnitQuaternion, Vector3};
 
@@ -189,7 +187,7 @@ impl Schedule {
             .elements
             .iter()
             .map(|e| {
-                let (k, b) = gains_of(&e.initial);
+                let (k, b) = e.initial.gains();
                 GainRamp {
                     from_k: k.clone(),
                     from_b: b.clone(),

@@ -1,6 +1,5 @@
 //! Starting the task and its phases, switching elements on, and advancing to the next phase.
 
-use super::gains::read_gains_into;
 use super::{Event, ScheduleData, Signals};
 use crate::check::program::{Action, ElementId, JointRef, ObjectKind, RefBase};
 use crate::compile::schedule::{RefPlan, Schedule};
@@ -8,6 +7,7 @@ use crate::compile::trajectory::{
     Oscillation as OscSpec, Profile as TrajProfile, RefState, Segment,
 };
 use crate::control::ControlData;
+use crate::control::Gains;
 
 impl Schedule {
     /// Switches element `e` on at time `t`, taking its reference from the current state.
@@ -96,7 +96,7 @@ impl Schedule {
                     over,
                 } => {
                     let g = &mut sd.gains[*e];
-                    read_gains_into(&cdata.params[*e], &mut g.from_k, &mut g.from_b);
+                    cdata.params[*e].read_gains_into(&mut g.from_k, &mut g.from_b);
                     if let Some(k) = &gains.stiffness
                         && k.shape() == g.to_k.shape()
                     {

@@ -2,10 +2,10 @@
 //! and gain ramp at a tick, and the named points of scene objects.
 
 use super::ScheduleData;
-use super::gains::write_interpolated;
 use crate::check::program::{ElementId, ObjectKind, PoseRef, RefBase};
 use crate::compile::schedule::Schedule;
 use crate::compile::trajectory::{RefState, Segment};
+use crate::control::Gains;
 use crate::control::{ControlData, ElementParams};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -73,14 +73,7 @@ impl Schedule {
                 } else {
                     1.0
                 };
-                write_interpolated(
-                    &mut cdata.params[e],
-                    &g.from_k,
-                    &g.from_b,
-                    &g.to_k,
-                    &g.to_b,
-                    s,
-                );
+                cdata.params[e].write_interpolated((&g.from_k, &g.from_b), (&g.to_k, &g.to_b), s);
                 if s >= 1.0 {
                     g.running = false;
                 }
