@@ -1,6 +1,7 @@
 //! Checking a script: parse, resolve names, evaluate quantities to SI, load the URDF and run
 //! every lint, returning a typed [`Program`] when there are no errors.
 
+pub mod elements;
 pub mod lints;
 pub mod model_info;
 pub mod program;

@@ -1,8 +1,12 @@
 //! The checked program: every name resolved to an index, every quantity evaluated to SI `f64`
 //! (nalgebra vectors and matrices), and a span kept on every item for later diagnostics.
 
+pub use super::elements::{
+    CartesianSpring, ElementKind, Field, FrameRef, FrameSpring, InertiaShaping, JointSpring,
+    NullspaceMethod, NullspaceSpring, Wall,
+};
 use crate::span::{Span, Spanned};
-use nalgebra::{DMatrix, DVector, Matrix6, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use std::path::PathBuf;
 
 /// Index into [`Robot::arms`].
@@ -150,29 +154,8 @@ pub struct Element {
 impl Element {
     /// The arm the element acts on (the first one for a two-frame spring).
     pub fn arm(&self) -> Option<ArmId> {
-        match &self.kind {
-            ElementKind::Cartesian(c) => Some(c.arm),
-            ElementKind::Joint(j) => Some(j.arm),
-            ElementKind::Spring(s) => Some(s.a.arm),
-            ElementKind::Nullspace(n) => Some(n.arm),
-            ElementKind::Wall(w) => Some(w.arm),
-            ElementKind::Field(f) => Some(f.arm),
-            ElementKind::InertiaShaping(i) => Some(i.arm),
-        }
+        self.kind.arm()
     }
-}
-
-/// The kinds of element. (Sizes differ a lot; programs are built once, so no boxing.)
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug, PartialEq)]
-pub enum ElementKind {
-    Cartesian(CartesianSpring),
-    Joint(JointSpring),
-    Spring(FrameSpring),
-    Nullspace(NullspaceSpring),
-    Wall(Wall),
-    Field(Field),
-    InertiaShaping(InertiaShaping),
 }
 
 /// What damping acts against (Eqn 1.6: ground, velocity `ẋ`; Eqn 1.9: the reference, `ẋ − ẋ0`).
@@ -180,103 +163,6 @@ pub enum ElementKind {
 pub enum DampingMode {
     Ground,
     Reference,
-}
-
-/// A 6-D spring-damper on an arm's tip; orientation error is taken with quaternions.
-/// Row/column order: x, y, z (N/m, Ns/m), then rotations about x, y, z (Nm/rad, Nms/rad).
-#[derive(Clone, Debug, PartialEq)]
-pub struct CartesianSpring {
-    pub arm: ArmId,
-    pub stiffness: Matrix6<f64>,
-    pub damping: Matrix6<f64>,
-    pub damping_mode: DampingMode,
-    pub reference: PoseRef,
-}
-
-/// A joint-space spring-damper: `τ = K (q0 − q) − B q̇` (or `B (q̇0 − q̇)` against the reference).
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointSpring {
-    pub arm: ArmId,
-    /// `num_dof × num_dof`.
-    pub stiffness: DMatrix<f64>,
-    pub damping: DMatrix<f64>,
-    pub damping_mode: DampingMode,
-    pub reference: JointRef,
-}
-
-/// A point on an arm: its tip (`left`) or a URDF frame on it (`left.frame("left_hand")`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrameRef {
-    pub arm: ArmId,
-    /// `None` means the arm's tip.
-    pub frame: Option<String>,
-}
-
-/// A translational spring between two frames with a rest length: `f = k (|d| − L) d̂ + b ḋ`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrameSpring {
-    pub a: FrameRef,
-    pub b: FrameRef,
-    /// N/m.
-    pub stiffness: f64,
-    /// Ns/m.
-    pub damping: f64,
-    /// m.
-    pub rest_length: f64,
-}
-
-/// How a nullspace joint impedance is kept out of the task space.
-#[derive(Clone, Debug, PartialEq)]
-pub enum NullspaceMethod {
-    /// `N = I − Jᵀ J#ᵀ` with a weighted pseudo-inverse (Eqn 6.5); singular values below
-    /// `pinv_threshold` are dropped.
-    Projected {
-        weight: DMatrix<f64>,
-        pinv_threshold: f64,
-    },
-    /// Stiffness filling the kernel of `Jᵀ Kx J` (Eqn 6.21); eigenvalues below `eigen_threshold`
-    /// count as kernel; the term ramps in over `ramp` seconds.
-    ImpedanceBased { eigen_threshold: f64, ramp: f64 },
-}
-
-/// A joint impedance acting only in the nullspace of the arm's task.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NullspaceSpring {
-    pub arm: ArmId,
-    pub stiffness: DMatrix<f64>,
-    pub damping: DMatrix<f64>,
-    pub reference: JointRef,
-    pub method: NullspaceMethod,
-}
-
-/// A unilateral virtual wall: pushes the tip back when it crosses the plane through `point`
-/// against `normal` (which points to the free side).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Wall {
-    pub arm: ArmId,
-    pub point: Vector3<f64>,
-    pub normal: Vector3<f64>,
-    pub stiffness: f64,
-    pub damping: f64,
-}
-
-/// A repulsive field around `center`, active inside `radius`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Field {
-    pub arm: ArmId,
-    pub center: Vector3<f64>,
-    pub radius: f64,
-    pub stiffness: f64,
-    pub damping: f64,
-}
-
-/// Inertia shaping with force feedback (Eqn 1.27): the tip should feel `inertia`; the measured
-/// external wrench is fed back with `force_gain`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct InertiaShaping {
-    pub arm: ArmId,
-    pub inertia: Matrix6<f64>,
-    pub force_gain: f64,
 }
 
 /// Force and torque limits. `None` means unlimited.

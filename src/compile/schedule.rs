@@ -1,20 +1,17 @@
 //! The immutable schedule a checked program compiles to: the composed controller bound to the robot model, per-element initial parameters and references, and the phases with their actions, all keeping their script spans.
 
+use crate::check::elements::lower::{LowerCx, clamp3, torque_clamp};
 use crate::check::program::{
-    self as prog, Action, ArmId, Condition, DampingMode, ElementId, JointRef, LimitKind,
-    LimitTarget, LimitValue, MoveTarget, PoseRef, Program, RefBase,
+    self as prog, Action, ArmId, Condition, ElementId, LimitKind, LimitTarget, LimitValue,
+    MoveTarget, PoseRef, Program, RefBase,
 };
 use crate::control::{
-    CartesianParams, CartesianSpringDamper, ChainSpec, Clamp3, Controller, ControllerSpec,
-    DampingRef, ElementKind as CKind, ElementParams, ElementSpec, FieldParams, FieldShape,
-    FrameSpec, ImpedanceNullspace, ImpedanceNullspaceParams, JointParams, JointSpringDamper,
-    NullspaceProjection, PinvThreshold, RateLimit, RobotBinding, SingularFill, TaskAxes,
-    TorqueClamp, TwoFrameParams, TwoFrameSpring, UnilateralField, WrenchLimit,
+    ChainSpec, Controller, ControllerSpec, ElementKind as CKind, ElementParams, ElementSpec,
+    FrameSpec, RateLimit, RobotBinding, WrenchLimit,
 };
 use crate::diagnostics::{Diagnostic, SourceFile};
 use crate::model::{Chain, Model};
 use crate::span::Span;
-use nalgebra::{DVector, Isometry3, Matrix6, Point3, Vector6};
 use std::sync::Arc;
 
 /// One arm of the schedule: a model chain and the controller chain and frame slot of its tip.
@@ -30,16 +27,7 @@ pub struct ArmPlan {
     pub tip_slot: usize,
 }
 
-/// How an element's reference is produced each tick.
-#[derive(Clone, Debug, PartialEq)]
-pub enum RefPlan {
-    /// A Cartesian reference, set when the element is switched on.
-    Pose(PoseRef),
-    /// A joint reference.
-    Joint(JointRef),
-    /// The element has no reference of its own (springs between frames, walls, fields).
-    None,
-}
+pub use crate::check::elements::lower::RefPlan;
 
 /// One element of the schedule.
 #[derive(Clone, Debug)]
@@ -88,6 +76,72 @@ pub struct Schedule {
     /// Elements in an order where every followed reference comes before its followers.
     pub ref_order: Vec<usize>,
     pub max_waypoints: usize,
+}
+
+/// The compiler's side of lowering an element: arm plans, and the chains and frame slots that
+/// named frames add (each named frame gets its own chain from its arm's base).
+struct Slots<'a> {
+    arms: &'a [ArmPlan],
+    model: &'a Model,
+    chains: &'a mut Vec<ChainSpec>,
+    model_chains: &'a mut Vec<Chain>,
+    frames: &'a mut Vec<FrameSpec>,
+    frame_chains: &'a mut Vec<Chain>,
+    diags: &'a mut Vec<Diagnostic>,
+    span: Span,
+    src: &'a Arc<SourceFile>,
+}
+
+impl LowerCx for Slots<'_> {
+    fn tip_slot(&self, arm: ArmId) -> usize {
+        self.arms.get(arm.0).map_or(0, |a| a.tip_slot)
+    }
+
+    fn chain(&self, arm: ArmId) -> usize {
+        self.arms.get(arm.0).map_or(0, |a| a.control_chain)
+    }
+
+    fn num_dof(&self, arm: ArmId) -> usize {
+        self.arms.get(arm.0).map_or(0, |a| a.chain.num_dofs())
+    }
+
+    fn frame_slot(&mut self, fr: &prog::FrameRef) -> Option<usize> {
+        let arm = self.arms.get(fr.arm.0)?;
+        let Some(name) = &fr.frame else {
+            return Some(arm.tip_slot);
+        };
+        if let Some(i) = self.frames.iter().position(|f| &f.name == name) {
+            return Some(i);
+        }
+        let base = self.model.frame(arm.chain.base()).name.clone();
+        match self.model.chain(&base, name) {
+            Ok(ch) => {
+                self.chains.push(crate::control::chain_spec(name, &ch));
+                self.model_chains.push(ch.clone());
+                self.frame_chains.push(ch);
+                self.frames.push(FrameSpec {
+                    name: name.clone(),
+                    chain: self.chains.len() - 1,
+                    limit: None,
+                });
+                Some(self.frames.len() - 1)
+            }
+            Err(mut d) => {
+                d.labels.push(crate::diagnostics::Label {
+                    span: self.span,
+                    message: String::new(),
+                });
+                d.source = Some(self.src.clone());
+                self.diags.push(d);
+                None
+            }
+        }
+    }
+
+    fn report(&mut self, message: String) {
+        self.diags
+            .push(err("imp::compile-element", self.span, message, self.src));
+    }
 }
 
 fn err(
@@ -223,47 +277,6 @@ impl LimitSet {
     }
 }
 
-fn clamp3(v: &LimitValue, what: &str) -> Result<Clamp3, String> {
-    match v {
-        LimitValue::Norm(n) => Ok(Clamp3::Norm(*n)),
-        LimitValue::PerAxis(a) if a.len() == 3 => Ok(Clamp3::PerAxis([a[0], a[1], a[2]])),
-        LimitValue::PerAxis(a) => Err(format!(
-            "a per-axis {what} limit needs 3 values, got {}",
-            a.len()
-        )),
-    }
-}
-
-fn torque_clamp(v: &LimitValue, n: usize) -> Result<TorqueClamp, String> {
-    match v {
-        LimitValue::Norm(m) => Ok(TorqueClamp::Norm(*m)),
-        LimitValue::PerAxis(a) if a.len() == n => {
-            Ok(TorqueClamp::PerAxis(a.iter().copied().collect()))
-        }
-        LimitValue::PerAxis(a) => Err(format!(
-            "a per-joint torque limit needs {n} values, got {}",
-            a.len()
-        )),
-    }
-}
-
-fn wrench_limit(s: &prog::Saturation) -> Result<Option<WrenchLimit>, String> {
-    if s.force.is_none() && s.torque.is_none() {
-        return Ok(None);
-    }
-    Ok(Some(WrenchLimit {
-        force: s.force.as_ref().map(|v| clamp3(v, "force")).transpose()?,
-        torque: s.torque.as_ref().map(|v| clamp3(v, "torque")).transpose()?,
-    }))
-}
-
-fn damping_ref(m: DampingMode) -> DampingRef {
-    match m {
-        DampingMode::Ground => DampingRef::Ground,
-        DampingMode::Reference => DampingRef::Reference,
-    }
-}
-
 impl Schedule {
     /// Lowers a checked program onto a robot model. Every problem is reported with the span of
     /// the script text that caused it.
@@ -331,226 +344,39 @@ impl Schedule {
             })
             .collect();
         let mut frame_chains: Vec<Chain> = model_chains.clone();
-        // A frame slot for a named frame on an arm: its own chain from the arm's base.
-        let mut frame_slot =
-            |fr: &prog::FrameRef, span: Span, diags: &mut Vec<Diagnostic>| -> Option<usize> {
-                let arm = arms.get(fr.arm.0)?;
-                let Some(name) = &fr.frame else {
-                    return Some(arm.tip_slot);
-                };
-                if let Some(i) = frames.iter().position(|f| &f.name == name) {
-                    return Some(i);
-                }
-                let base = model.frame(arm.chain.base()).name.clone();
-                match model.chain(&base, name) {
-                    Ok(ch) => {
-                        chains.push(crate::control::chain_spec(name, &ch));
-                        model_chains.push(ch.clone());
-                        frame_chains.push(ch);
-                        frames.push(FrameSpec {
-                            name: name.clone(),
-                            chain: chains.len() - 1,
-                            limit: None,
-                        });
-                        Some(frames.len() - 1)
-                    }
-                    Err(mut d) => {
-                        d.labels.push(crate::diagnostics::Label {
-                            span,
-                            message: String::new(),
-                        });
-                        d.source = Some(src.clone());
-                        diags.push(d);
-                        None
-                    }
-                }
-            };
-
         let mut specs = Vec::new();
         let mut plans = Vec::new();
         for el in program.elements.iter() {
             let span = el.span;
-            let bad = |msg: String| err("imp::compile-element", span, msg, src);
-            let n_of = |a: ArmId| arms.get(a.0).map_or(0, |p| p.chain.num_dofs());
-            // Walls and fields are one unilateral element with a plane or a sphere.
-            let field = |arm: ArmId, shape: FieldShape, stiffness: f64, damping: f64| {
-                el.saturation
-                    .force
-                    .as_ref()
-                    .map(|v| clamp3(v, "force"))
-                    .transpose()
-                    .map_err(bad)
-                    .map(|limit| {
-                        (
-                            CKind::Field {
-                                frame: arms[arm.0].tip_slot,
-                                element: UnilateralField { limit },
-                            },
-                            ElementParams::Field(FieldParams {
-                                shape,
-                                stiffness,
-                                damping,
-                            }),
-                            RefPlan::None,
-                            Some(arm.0),
-                        )
-                    })
+            // Each kind lowers itself (check/elements); named frames get their slots here.
+            let mut slots = Slots {
+                arms: &arms,
+                model,
+                chains: &mut chains,
+                model_chains: &mut model_chains,
+                frames: &mut frames,
+                frame_chains: &mut frame_chains,
+                diags: &mut diags,
+                span,
+                src,
             };
-            let lowered: Result<(CKind, ElementParams, RefPlan, Option<usize>), Diagnostic> = match &el.kind {
-                prog::ElementKind::Cartesian(c) => wrench_limit(&el.saturation).map_err(bad).map(|limit| {
-                    (
-                        CKind::Cartesian {
-                            frame: arms[c.arm.0].tip_slot,
-                            element: CartesianSpringDamper { damping: damping_ref(c.damping_mode), limit },
-                        },
-                        ElementParams::Cartesian(CartesianParams {
-                            stiffness: c.stiffness,
-                            damping: c.damping,
-                            reference: Isometry3::identity(),
-                            reference_twist: Vector6::zeros(),
-                        }),
-                        RefPlan::Pose(c.reference.clone()),
-                        Some(c.arm.0),
-                    )
-                }),
-                prog::ElementKind::Joint(j) => {
-                    let n = n_of(j.arm);
-                    el.saturation
-                        .torque
-                        .as_ref()
-                        .map(|v| torque_clamp(v, n))
-                        .transpose()
-                        .map_err(bad)
-                        .map(|limit| {
-                            (
-                                CKind::Joint {
-                                    chain: arms[j.arm.0].control_chain,
-                                    element: JointSpringDamper { damping: damping_ref(j.damping_mode), limit },
-                                },
-                                ElementParams::Joint(JointParams {
-                                    stiffness: j.stiffness.clone(),
-                                    damping: j.damping.clone(),
-                                    reference: DVector::zeros(n),
-                                    reference_velocity: DVector::zeros(n),
-                                }),
-                                RefPlan::Joint(j.reference.clone()),
-                                Some(j.arm.0),
-                            )
-                        })
-                }
-                prog::ElementKind::Spring(s) => {
-                    let fa = frame_slot(&s.a, span, &mut diags);
-                    let fb = frame_slot(&s.b, span, &mut diags);
-                    match (fa, fb) {
-                        (Some(frame_a), Some(frame_b)) => el
-                            .saturation
-                            .force
-                            .as_ref()
-                            .map(|v| clamp3(v, "force"))
-                            .transpose()
-                            .map_err(bad)
-                            .map(|limit| {
-                                (
-                                    CKind::TwoFrame { frame_a, frame_b, element: TwoFrameSpring { limit } },
-                                    ElementParams::TwoFrame(TwoFrameParams {
-                                        stiffness: s.stiffness,
-                                        damping: s.damping,
-                                        rest_length: s.rest_length,
-                                    }),
-                                    RefPlan::None,
-                                    Some(s.a.arm.0),
-                                )
-                            }),
-                        _ => Err(bad(format!("element `{}` names a frame the robot does not have", el.name.node))),
-                    }
-                }
-                prog::ElementKind::Wall(w) => field(
-                    w.arm,
-                    FieldShape::Plane { point: Point3::from(w.point), normal: w.normal },
-                    w.stiffness,
-                    w.damping,
-                ),
-                prog::ElementKind::Field(f) => field(
-                    f.arm,
-                    FieldShape::Sphere { center: Point3::from(f.center), radius: f.radius },
-                    f.stiffness,
-                    f.damping,
-                ),
-                prog::ElementKind::Nullspace(ns) => {
-                    let n = n_of(ns.arm);
-                    let limit = match el.saturation.torque.as_ref().map(|v| torque_clamp(v, n)).transpose() {
-                        Ok(l) => l,
-                        Err(m) => {
-                            diags.push(bad(m));
-                            None
-                        }
-                    };
-                    let frame = arms[ns.arm.0].tip_slot;
-                    match &ns.method {
-                        prog::NullspaceMethod::Projected { weight, pinv_threshold } => {
-                            let threshold = if *pinv_threshold > 0.0 { PinvThreshold::Absolute(*pinv_threshold) } else { PinvThreshold::MatlabDefault };
-                            let w = (weight.nrows() > 0).then_some(weight);
-                            NullspaceProjection::new(n, TaskAxes([true; 6]), w, threshold, DampingRef::Ground, limit)
-                                .map_err(|e| bad(e.to_string()))
-                                .map(|element| {
-                                    (
-                                        CKind::NullspaceProjection { frame, element },
-                                        ElementParams::NullspaceProjection(JointParams {
-                                            stiffness: ns.stiffness.clone(),
-                                            damping: ns.damping.clone(),
-                                            reference: DVector::zeros(n),
-                                            reference_velocity: DVector::zeros(n),
-                                        }),
-                                        RefPlan::Joint(ns.reference.clone()),
-                                        Some(ns.arm.0),
-                                    )
-                                })
-                        }
-                        prog::NullspaceMethod::ImpedanceBased { eigen_threshold, ramp } => {
-                            if *ramp > 0.0 {
-                                Err(bad("a time ramp on the impedance-based nullspace is not supported by the runtime yet; leave `ramp` out".into()))
-                            } else {
-                                let k = ns.stiffness.diagonal().mean();
-                                let b = ns.damping.diagonal().mean();
-                                ImpedanceNullspace::new(n, TaskAxes([true; 6]), limit).map_err(|e| bad(e.to_string())).map(|element| {
-                                    (
-                                        CKind::ImpedanceNullspace { frame, element },
-                                        ElementParams::ImpedanceNullspace(ImpedanceNullspaceParams {
-                                            task_stiffness: Matrix6::zeros(),
-                                            null_stiffness: k,
-                                            null_damping: b,
-                                            singular: (*eigen_threshold > 0.0).then_some(SingularFill { threshold: *eigen_threshold, stiffness: k, ramp_full: None }),
-                                            reference: DVector::zeros(n),
-                                        }),
-                                        RefPlan::Joint(ns.reference.clone()),
-                                        Some(ns.arm.0),
-                                    )
-                                })
-                            }
-                        }
-                    }
-                }
-                prog::ElementKind::InertiaShaping(_) => Err(bad(
-                    "inertia shaping compiles in the element library but the runtime does not feed it measured forces yet".into(),
-                )),
-            };
-            match lowered {
-                Ok((kind, initial, reference, arm)) => {
+            match el.kind.lower(&el.name.node, &el.saturation, &mut slots) {
+                Ok(l) => {
                     specs.push(ElementSpec {
                         name: el.name.node.clone(),
-                        kind,
+                        kind: l.kind,
                     });
                     plans.push(ElementPlan {
                         name: el.name.node.clone(),
                         span,
-                        arm,
-                        initial,
-                        reference,
+                        arm: l.arm,
+                        initial: l.params,
+                        reference: l.reference,
                         initially_active: false,
                         task_stiffness_from: None,
                     });
                 }
-                Err(d) => diags.push(d),
+                Err(m) => diags.push(err("imp::compile-element", span, m, src)),
             }
         }
         if !diags.is_empty() {

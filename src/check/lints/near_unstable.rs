@@ -28,8 +28,9 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
+use crate::check::elements::Stability;
 use crate::check::model_info;
-use crate::check::program::{Action, ElementKind};
+use crate::check::program::Action;
 use crate::diagnostics::Diagnostic;
 use crate::span::Span;
 
@@ -157,76 +158,45 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
             .get(&idx)
             .copied()
             .unwrap_or(el.name.span);
-        match &el.kind {
-            ElementKind::Cartesian(c) => check_cart(
+        // Every kind says what this lint checks of it (`Stability`), or why it does not apply.
+        match el.kind.stability() {
+            Stability::Cartesian {
+                arm,
+                stiffness,
+                damping,
+            } => check_cart(
                 &el.name.node,
-                &|i| c.stiffness[(i, i)],
-                &|i| c.damping[(i, i)],
-                c.arm,
+                &|i| stiffness[(i, i)],
+                &|i| damping[(i, i)],
+                arm,
                 span,
                 out,
             ),
-            ElementKind::Spring(s) => {
-                if let Some(inr) = inertia_of(s.a.arm) {
-                    // Two tips pulled together: the relative motion sees half of one tip's mass.
+            Stability::Axis {
+                arm,
+                axis,
+                stiffness,
+                damping,
+                mass_fraction,
+            } => {
+                if let Some(inr) = inertia_of(arm) {
                     check_axis(
                         &el.name.node,
-                        "along the spring",
+                        axis,
                         "kg",
-                        (s.stiffness, s.damping, inr.mass / 2.0),
+                        (stiffness, damping, inr.mass * mass_fraction),
                         dt,
                         span,
                         out,
                     );
                 }
             }
-            ElementKind::Wall(w) => {
-                if let Some(inr) = inertia_of(w.arm) {
-                    check_axis(
-                        &el.name.node,
-                        "normal",
-                        "kg",
-                        (w.stiffness, w.damping, inr.mass),
-                        dt,
-                        span,
-                        out,
-                    );
-                }
-            }
-            ElementKind::Field(f) => {
-                if let Some(inr) = inertia_of(f.arm) {
-                    check_axis(
-                        &el.name.node,
-                        "radial",
-                        "kg",
-                        (f.stiffness, f.damping, inr.mass),
-                        dt,
-                        span,
-                        out,
-                    );
-                }
-            }
-            ElementKind::Joint(j) => check_joints(
-                cx,
-                &el.name.node,
-                j.arm,
-                &j.stiffness,
-                &j.damping,
-                dt,
-                span,
-                out,
-            ),
-            ElementKind::Nullspace(j) => check_joints(
-                cx,
-                &el.name.node,
-                j.arm,
-                &j.stiffness,
-                &j.damping,
-                dt,
-                span,
-                out,
-            ),
-            _ => {}
+            Stability::Joints {
+                arm,
+                stiffness,
+                damping,
+            } => check_joints(cx, &el.name.node, arm, stiffness, damping, dt, span, out),
+            Stability::NotApplicable(_) => {}
         }
     }
     for ph in &p.task.phases {
@@ -237,34 +207,36 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
             let Some(el) = p.elements.get(element.0) else {
                 continue;
             };
-            if let ElementKind::Joint(crate::check::program::JointSpring {
-                arm,
-                stiffness,
-                damping,
-                ..
-            })
-            | ElementKind::Nullspace(crate::check::program::NullspaceSpring {
-                arm,
-                stiffness,
-                damping,
-                ..
-            }) = &el.kind
-            {
-                let k = gains.stiffness.as_ref().unwrap_or(stiffness);
-                let b = gains.damping.as_ref().unwrap_or(damping);
-                check_joints(cx, &el.name.node, *arm, k, b, dt, a.span, out);
-            }
-            if let ElementKind::Cartesian(c) = &el.kind {
-                let k = gains.stiffness.clone().filter(|k| k.nrows() == 6);
-                let b = gains.damping.clone().filter(|b| b.nrows() == 6);
-                check_cart(
-                    &el.name.node,
-                    &|i| k.as_ref().map_or(c.stiffness[(i, i)], |k| k[(i, i)]),
-                    &|i| b.as_ref().map_or(c.damping[(i, i)], |b| b[(i, i)]),
-                    c.arm,
-                    a.span,
-                    out,
-                );
+            // A retune changes the gains this lint checked: joint-space and Cartesian gains are
+            // checked again; single-axis gains (springs, walls, fields) are not re-checked, and
+            // the other kinds have no gains to retune.
+            match el.kind.stability() {
+                Stability::Joints {
+                    arm,
+                    stiffness,
+                    damping,
+                } => {
+                    let k = gains.stiffness.as_ref().unwrap_or(stiffness);
+                    let b = gains.damping.as_ref().unwrap_or(damping);
+                    check_joints(cx, &el.name.node, arm, k, b, dt, a.span, out);
+                }
+                Stability::Cartesian {
+                    arm,
+                    stiffness,
+                    damping,
+                } => {
+                    let k = gains.stiffness.clone().filter(|k| k.nrows() == 6);
+                    let b = gains.damping.clone().filter(|b| b.nrows() == 6);
+                    check_cart(
+                        &el.name.node,
+                        &|i| k.as_ref().map_or(stiffness[(i, i)], |k| k[(i, i)]),
+                        &|i| b.as_ref().map_or(damping[(i, i)], |b| b[(i, i)]),
+                        arm,
+                        a.span,
+                        out,
+                    );
+                }
+                Stability::Axis { .. } | Stability::NotApplicable(_) => {}
             }
         }
     }

@@ -29,7 +29,8 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::program::{Action, ElementKind, LimitKind, LimitTarget};
+use crate::check::elements::Stability;
+use crate::check::program::{Action, LimitKind, LimitTarget};
 use crate::diagnostics::Diagnostic;
 use nalgebra::Matrix3;
 
@@ -38,9 +39,12 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let mut stiffness: Vec<Option<Matrix3<f64>>> = p
         .elements
         .iter()
-        .map(|e| match &e.kind {
-            ElementKind::Cartesian(c) => Some(c.stiffness.fixed_view::<3, 3>(0, 0).into_owned()),
-            _ => None,
+        .map(|e| match e.kind.stability() {
+            // Only a Cartesian element's reference oscillates (in translation).
+            Stability::Cartesian { stiffness, .. } => {
+                Some(stiffness.fixed_view::<3, 3>(0, 0).into_owned())
+            }
+            Stability::Joints { .. } | Stability::Axis { .. } | Stability::NotApplicable(_) => None,
         })
         .collect();
     let mut limits: Vec<&crate::check::program::Limit> =

@@ -29,17 +29,19 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::program::{ElementKind, RefBase};
+use crate::check::elements::Reference;
+use crate::check::program::RefBase;
 use crate::diagnostics::Diagnostic;
 
 /// The element whose reference `e`'s reference follows, if any.
 fn follows(cx: &LintContext, e: usize) -> Option<usize> {
-    match &cx.program.elements.get(e)?.kind {
-        ElementKind::Cartesian(c) => match c.reference.base {
+    // Only a pose reference can follow another element's reference.
+    match cx.program.elements.get(e)?.kind.reference() {
+        Reference::Pose(r) => match r.base {
             RefBase::Element(x) => Some(x.0),
             _ => None,
         },
-        _ => None,
+        Reference::Joint(_) | Reference::None => None,
     }
 }
 

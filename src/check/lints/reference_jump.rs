@@ -32,7 +32,8 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::program::{Action, ElementKind, RefBase, Timing};
+use crate::check::elements::Reference;
+use crate::check::program::{Action, RefBase, Timing};
 use crate::diagnostics::Diagnostic;
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
@@ -73,17 +74,20 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                     let Some(el) = cx.program.elements.get(element.0) else {
                         continue;
                     };
-                    let ElementKind::Cartesian(c) = &el.kind else {
-                        continue;
+                    // Only pose references are checked; joint references and kinds without a
+                    // reference are not.
+                    let reference = match el.kind.reference() {
+                        Reference::Pose(r) => r,
+                        Reference::Joint(_) | Reference::None => continue,
                     };
-                    let why = match &c.reference.base {
+                    let why = match &reference.base {
                         RefBase::Fixed(_) => {
                             Some("its reference is a fixed pose, not where the arm is")
                         }
                         RefBase::ObjectPoint { .. } => {
                             Some("its reference is a point of a scene object")
                         }
-                        _ if c.reference.offset.norm() > 1e-9 => {
+                        _ if reference.offset.norm() > 1e-9 => {
                             Some("its reference is offset from where it starts")
                         }
                         _ => None,

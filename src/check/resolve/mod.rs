@@ -358,7 +358,7 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    fn arm_of(&mut self, e: &Spanned<Expr>) -> Option<ArmId> {
+    pub(crate) fn arm_of(&mut self, e: &Spanned<Expr>) -> Option<ArmId> {
         self.entity(e, "an arm", |x| match x {
             Entity::Arm(i) => Some(i),
             _ => None,
@@ -394,7 +394,7 @@ impl<'a> Resolver<'a> {
     }
 
     /// Degrees of freedom of an arm: from the model, or set by the first joint vector seen.
-    fn arm_dof(&mut self, arm: ArmId, e: &Spanned<Expr>) -> usize {
+    pub(crate) fn arm_dof(&mut self, arm: ArmId, e: &Spanned<Expr>) -> usize {
         if let Some(Some(n)) = self.dof.get(arm.0) {
             return *n;
         }

@@ -101,7 +101,7 @@ impl Resolver<'_> {
     }
 
     /// A scalar that must be positive (`strict`) or at least zero.
-    pub(super) fn at_least(
+    pub(crate) fn at_least(
         &mut self,
         e: &Spanned<Expr>,
         dim: Dim,
@@ -202,7 +202,7 @@ impl Resolver<'_> {
     /// A gain matrix of size `n` (a scalar for all axes, a vector for the diagonal, or a full
     /// matrix), with `dims(i)` the unit of diagonal entry `i`.
     /// A gain matrix of size `n`; see [`Self::gain_inner`].
-    pub(super) fn gain(
+    pub(crate) fn gain(
         &mut self,
         e: &Spanned<Expr>,
         n: usize,
@@ -268,7 +268,7 @@ impl Resolver<'_> {
         Some(DMatrix::from_row_iterator(n, n, data.iter().map(|q| q.v)))
     }
 
-    pub(super) fn word(
+    pub(crate) fn word(
         &mut self,
         e: &Spanned<Expr>,
         options: &[&str],
@@ -289,7 +289,7 @@ impl Resolver<'_> {
         }
     }
 
-    pub(super) fn pose_ref(&mut self, e: &Spanned<Expr>, what: &str) -> Option<PoseRef> {
+    pub(crate) fn pose_ref(&mut self, e: &Spanned<Expr>, what: &str) -> Option<PoseRef> {
         match self.eval(e) {
             Value::Ref(r) => Some(r),
             Value::Pose(p) => Some(PoseRef {
@@ -308,7 +308,7 @@ impl Resolver<'_> {
         }
     }
 
-    pub(super) fn joint_ref(
+    pub(crate) fn joint_ref(
         &mut self,
         e: &Spanned<Expr>,
         n: usize,

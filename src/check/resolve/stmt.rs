@@ -1,6 +1,7 @@
 //! Resolving statements inside phases, and move waypoints.
 
 use super::{Resolver, report};
+use crate::check::elements::{GainKind, Reference};
 use crate::check::lints;
 use crate::check::program::*;
 use crate::check::units::Dim;
@@ -51,8 +52,8 @@ impl Resolver<'_> {
                         p.get("stiffness").map(|x| x.value.span),
                         p.get("damping").map(|x| x.value.span),
                     );
-                    match &element.kind {
-                        ElementKind::Cartesian(_) => {
+                    match element.kind.gains() {
+                        GainKind::Cartesian => {
                             gains.stiffness = p.get("stiffness").and_then(|x| {
                                 self.cart_gain(
                                     &x.value,
@@ -70,8 +71,7 @@ impl Resolver<'_> {
                                 )
                             });
                         }
-                        ElementKind::Joint(j) => {
-                            let n = j.stiffness.nrows();
+                        GainKind::Joint(n) => {
                             gains.stiffness = p.get("stiffness").and_then(|x| {
                                 self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
                             });
@@ -79,16 +79,7 @@ impl Resolver<'_> {
                                 self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
                             });
                         }
-                        ElementKind::Nullspace(j) => {
-                            let n = j.stiffness.nrows();
-                            gains.stiffness = p.get("stiffness").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
-                            });
-                            gains.damping = p.get("damping").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
-                            });
-                        }
-                        ElementKind::Spring(_) | ElementKind::Wall(_) | ElementKind::Field(_) => {
+                        GainKind::Scalar => {
                             gains.stiffness = p
                                 .get("stiffness")
                                 .and_then(|x| {
@@ -100,13 +91,8 @@ impl Resolver<'_> {
                                 .and_then(|x| self.scalar(&x.value, Dim::LIN_DAMPING, "damping"))
                                 .map(|v| DMatrix::from_element(1, 1, v));
                         }
-                        ElementKind::InertiaShaping(_) => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                t.span,
-                                "an inertia element has no stiffness or damping to retune",
-                                "inertia element",
-                            );
+                        GainKind::None(message, label) => {
+                            let d = report(&lints::invalid_value::LINT, t.span, message, label);
                             self.push(d);
                         }
                     }
@@ -174,14 +160,9 @@ impl Resolver<'_> {
                     let Some(el) = self.element_expr(t) else {
                         continue;
                     };
-                    let is_joint = matches!(
-                        elements.get(el.0).map(|e| &e.kind),
-                        Some(ElementKind::Joint(_) | ElementKind::Nullspace(_))
-                    );
-                    let is_cart = matches!(
-                        elements.get(el.0).map(|e| &e.kind),
-                        Some(ElementKind::Cartesian(_))
-                    );
+                    let reference = elements.get(el.0).map(|e| e.kind.reference());
+                    let is_joint = matches!(reference, Some(Reference::Joint(_)));
+                    let is_cart = matches!(reference, Some(Reference::Pose(_)));
                     if !is_joint && !is_cart {
                         let d = report(
                             &lints::invalid_value::LINT,
@@ -312,8 +293,8 @@ impl Resolver<'_> {
                         continue;
                     };
                     if !matches!(
-                        elements.get(el.0).map(|e| &e.kind),
-                        Some(ElementKind::Cartesian(_))
+                        elements.get(el.0).map(|e| e.kind.reference()),
+                        Some(Reference::Pose(_))
                     ) {
                         let d = report(
                             &lints::invalid_value::LINT,

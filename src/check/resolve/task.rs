@@ -11,7 +11,7 @@ use nalgebra::DVector;
 use std::collections::HashMap;
 
 impl Resolver<'_> {
-    pub(super) fn limit_value(
+    pub(crate) fn limit_value(
         &mut self,
         e: &Spanned<Expr>,
         dim: Dim,
