@@ -14,6 +14,7 @@ pub mod diagnostics;
 /// The thesis's experiments need the simulator.
 #[cfg(feature = "sim")]
 pub mod experiments;
+mod kinds;
 pub mod model;
 pub mod runtime;
 pub mod span;

@@ -4,33 +4,12 @@
 //!
 //! Properties are read through [`ElementCx`]: an unknown, duplicated or missing required
 //! property is reported once, by the reader, against the kind's [`ElementDef::PROPS`] table.
-//! The `element_kinds!` list at the bottom is the registry: it generates
-//! [`ElementKind`](crate::check::program::ElementKind), its dispatch, the keyword list in the
-//! help text and [`KEYWORDS`] (which a test holds `docs/language.md` to).
-//!
-//! The rule between check and control: the program (check's output IR) holds each kind's own
-//! plain data (SI values, references as written, saturation as [`Saturation`]), never a control
-//! type; each kind's module also lowers that data to control's plain-data `ElementKind` and
-//! `ElementParams` ([`ElementDef::lower`]), through the compiler's [`lower::LowerCx`] (arm and frame
-//! slots). So check may name control's types, control never names a check type, and `compile`
-//! only drives the lowering.
+//! The list of kinds in `src/kinds.rs` (which also states the rule between check and control
+//! types) expands here into the kind modules, [`ElementKind`](crate::check::program::ElementKind),
+//! its dispatch, the keyword list of the help text and [`KEYWORDS`] (which a test holds
+//! `docs/language.md` to).
 
-mod cartesian;
-mod field;
-mod inertia;
-mod joint;
 pub mod lower;
-mod nullspace;
-mod spring;
-mod wall;
-
-pub use cartesian::CartesianSpring;
-pub use field::Field;
-pub use inertia::InertiaShaping;
-pub use joint::JointSpring;
-pub use nullspace::{NullspaceMethod, NullspaceSpring};
-pub use spring::{FrameRef, FrameSpring};
-pub use wall::Wall;
 
 use crate::check::lints;
 use crate::check::program::{ArmId, DampingMode, JointRef, PoseRef, Saturation};
@@ -262,13 +241,15 @@ fn and_list(words: &[&str]) -> String {
 // The registry
 
 macro_rules! element_kinds {
-    ($( $(#[$doc:meta])* $V:ident($T:ty); )+) => {
+    ($( $m:ident: $V:ident($T:ty); )+) => {
+        $( mod $m; pub use $m::*; )+
+
         /// The kinds of element, one per keyword (see `check/elements`). Sizes differ a lot;
         /// programs are built once, so no boxing.
         #[allow(clippy::large_enum_variant)]
         #[derive(Clone, Debug, PartialEq)]
         pub enum ElementKind {
-            $( $(#[$doc])* $V($T), )+
+            $( $V($T), )+
         }
 
         /// Every element keyword, in registry order.
@@ -345,16 +326,8 @@ pub fn kinds_help() -> String {
     format!("element kinds are {}", and_list(KEYWORDS))
 }
 
-// The check side's kinds, each listed once: `Variant(its module's type)`.
-element_kinds! {
-    Cartesian(CartesianSpring);
-    Joint(JointSpring);
-    Spring(FrameSpring);
-    Nullspace(NullspaceSpring);
-    Wall(Wall);
-    Field(Field);
-    InertiaShaping(InertiaShaping);
-}
+// The kinds, listed in src/kinds.rs.
+crate::kinds::check_kinds!(element_kinds);
 
 #[cfg(test)]
 mod tests {

@@ -2,12 +2,13 @@
 //!
 //! A kind is a type implementing [`ElementLaw`] (what it is, where it acts, how it checks its
 //! sizes and what torque it adds in a tick) whose parameters implement [`Gains`] (read, write and
-//! interpolate the stiffness and damping a phase change blends). The [`element_kinds!`] list at
-//! the bottom of this file generates [`ElementKind`] (an element and where it acts),
-//! [`ElementParams`] (its per-tick parameters) and the one dispatch match the controller uses.
+//! interpolate the stiffness and damping a phase change blends). The list of kinds in
+//! `src/kinds.rs` expands here into the module declarations, [`ElementKind`] (an element and
+//! where it acts), [`ElementParams`] (its per-tick parameters) and the one dispatch match the
+//! controller uses.
 //!
-//! Adding a kind: write `control/elements/<kind>.rs` (the law and its `impl ElementLaw`), add
-//! its `mod` line and one line to the `element_kinds!` list here.
+//! Adding a kind: write `control/elements/<kind>.rs` (the law and its `impl ElementLaw`) and
+//! add its row to `src/kinds.rs`.
 
 /// Implements [`Gains`] for parameters whose gains are two fields: `f64`s (as 1×1 matrices) or
 /// `Matrix6`s (as 6×6), e.g. `impl_gains!(scalar FieldParams: stiffness, damping)`.
@@ -64,24 +65,8 @@ macro_rules! impl_gains {
     };
 }
 
-mod cartesian;
-mod field;
-mod inertia_shaping;
-mod joint;
-pub(crate) mod nullspace;
 #[cfg(test)]
 mod tests;
-mod two_frame;
-
-pub use cartesian::{CartesianParams, CartesianSpringDamper};
-pub use field::{FieldParams, FieldShape, UnilateralField};
-pub use inertia_shaping::{InertiaInputs, InertiaShaping, InertiaShapingParams};
-pub use joint::{JointParams, JointSpringDamper};
-pub use nullspace::{
-    ImpedanceNullspace, ImpedanceNullspaceParams, NullspaceDecomposition, NullspaceProjection,
-    PinvThreshold, SingularFill,
-};
-pub use two_frame::{TwoFrameParams, TwoFrameSpring};
 
 use super::controller::{ChainDynamics, ChainSpec, FrameSpec, FrameState};
 use super::error::ControlError;
@@ -374,8 +359,10 @@ pub(crate) fn lerp_into<'a>(
 /// Generates [`ElementKind`], [`ElementParams`] and their one dispatch from a list of
 /// `Variant { where-fields } => law type`.
 macro_rules! element_kinds {
-    ($( $(#[$doc:meta])* $V:ident { $($at:ident),+ } => $Law:ty; )+) => {
-        /// One element and where it acts (one variant per kind; see [`element_kinds!`]).
+    (mods: $($m:ident),+; $( $(#[$doc:meta])* $V:ident { $($at:ident),+ } => $Law:ty; )+) => {
+        $( mod $m; pub use $m::*; )+
+
+        /// One element and where it acts (one variant per kind, listed in `src/kinds.rs`).
         #[allow(clippy::large_enum_variant)] // stored once per element; boxing would only add indirection
         #[derive(Clone, Debug, PartialEq)]
         pub enum ElementKind {
@@ -497,20 +484,5 @@ macro_rules! element_kinds {
     };
 }
 
-// The kinds of the control side, each listed once: `Variant { where it acts } => its law`.
-element_kinds! {
-    /// A Cartesian 6-D spring-damper at a frame.
-    Cartesian { frame } => CartesianSpringDamper;
-    /// A joint spring-damper on a chain.
-    Joint { chain } => JointSpringDamper;
-    /// A spring-damper between two frames.
-    TwoFrame { frame_a, frame_b } => TwoFrameSpring;
-    /// A unilateral wall or spherical field at a frame.
-    Field { frame } => UnilateralField;
-    /// A joint impedance projected into the nullspace of the frame's task.
-    NullspaceProjection { frame } => NullspaceProjection;
-    /// The impedance-based nullspace stiffness of the frame's task.
-    ImpedanceNullspace { frame } => ImpedanceNullspace;
-    /// Inertia shaping with force feedback at a frame.
-    InertiaShaping { frame } => InertiaShaping;
-}
+// The kinds, listed in src/kinds.rs.
+crate::kinds::control_kinds!(element_kinds);

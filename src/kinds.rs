@@ -1,0 +1,63 @@
+//! The element kinds, listed once for both sides of the pipeline.
+//!
+//! An element kind is one module on each side: `check/elements/<kind>.rs` (its keyword, its
+//! properties with their types and units, how it resolves and lowers, and what statements and
+//! lints see of it) and `control/elements/<kind>.rs` (its parameters, gains, law and size
+//! checks). This file is the only list of them: `check/elements` and `control/elements` expand
+//! the two lists below into their module declarations, their enums and one dispatch each.
+//! Adding a kind: write the two modules and add a row to each list here.
+//!
+//! Names: a check kind is a script keyword and a `program::ElementKind` variant; a control kind
+//! is a law, a `control::ElementKind` variant, and its `NAME` is what `imp compile --emit json`
+//! prints. A keyword lowers to the law of the same name where there is one (`cartesian`,
+//! `joint`, `field`, `wrench`); otherwise its check module says which (`spring` → `two-frame`,
+//! `wall` → `field` with a plane, `nullspace` → `nullspace-projection` or `impedance-nullspace`
+//! by its `method`, `inertia` → `inertia-shaping`).
+//!
+//! The rule between the sides: the program (check's output IR) holds each kind's own plain data
+//! (SI values, references as written, saturation as `program::Saturation`), never a control
+//! type; the kind's check module lowers that data to control's plain-data `ElementKind` and
+//! `ElementParams` (`check::elements::ElementDef::lower`). Check may name control's types;
+//! control never names a check type.
+
+/// The check side, one row per keyword, in the order the help text lists them:
+/// `module: Variant(its IR type);` (the module is `check/elements/<module>.rs`).
+macro_rules! check_kinds {
+    ($cb:ident) => {
+        $cb! {
+            cartesian: Cartesian(CartesianSpring);
+            joint: Joint(JointSpring);
+            spring: Spring(FrameSpring);
+            nullspace: Nullspace(NullspaceSpring);
+            wall: Wall(Wall);
+            field: Field(Field);
+            inertia: InertiaShaping(InertiaShaping);
+        }
+    };
+}
+
+/// The control side: its modules (`control/elements/<module>.rs`; one may hold several laws),
+/// then one row per law: `Variant { where it acts } => its law type;`.
+macro_rules! control_kinds {
+    ($cb:ident) => {
+        $cb! {
+            mods: cartesian, joint, two_frame, field, nullspace, inertia_shaping;
+            /// A Cartesian 6-D spring-damper at a frame.
+            Cartesian { frame } => CartesianSpringDamper;
+            /// A joint spring-damper on a chain.
+            Joint { chain } => JointSpringDamper;
+            /// A spring-damper between two frames.
+            TwoFrame { frame_a, frame_b } => TwoFrameSpring;
+            /// A unilateral wall or spherical field at a frame.
+            Field { frame } => UnilateralField;
+            /// A joint impedance projected into the nullspace of the frame's task.
+            NullspaceProjection { frame } => NullspaceProjection;
+            /// The impedance-based nullspace stiffness of the frame's task.
+            ImpedanceNullspace { frame } => ImpedanceNullspace;
+            /// Inertia shaping with force feedback at a frame.
+            InertiaShaping { frame } => InertiaShaping;
+        }
+    };
+}
+
+pub(crate) use {check_kinds, control_kinds};
