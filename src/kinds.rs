@@ -32,6 +32,7 @@ macro_rules! check_kinds {
             wall: Wall(Wall);
             field: Field(Field);
             inertia: InertiaShaping(InertiaShaping);
+            wrench: Wrench(WrenchElement);
         }
     };
 }
@@ -41,7 +42,7 @@ macro_rules! check_kinds {
 macro_rules! control_kinds {
     ($cb:ident) => {
         $cb! {
-            mods: cartesian, joint, two_frame, field, nullspace, inertia_shaping;
+            mods: cartesian, joint, two_frame, field, nullspace, inertia_shaping, wrench;
             /// A Cartesian 6-D spring-damper at a frame.
             Cartesian { frame } => CartesianSpringDamper;
             /// A joint spring-damper on a chain.
@@ -56,6 +57,8 @@ macro_rules! control_kinds {
             ImpedanceNullspace { frame } => ImpedanceNullspace;
             /// Inertia shaping with force feedback at a frame.
             InertiaShaping { frame } => InertiaShaping;
+            /// A constant wrench at a frame.
+            Wrench { frame } => ConstantWrench;
         }
     };
 }
