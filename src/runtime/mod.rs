@@ -2,6 +2,7 @@
 
 pub mod backend;
 pub mod bridge_stats;
+pub mod columns;
 pub mod plots;
 pub mod run;
 pub mod safety;
