@@ -336,7 +336,10 @@ mod tests {
     #[test]
     fn help_lists_every_kind() {
         assert_eq!(and_list(&["a", "b", "c"]), "`a`, `b` and `c`");
-        assert_eq!(kinds_help(), format!("element kinds are {}", and_list(KEYWORDS)));
+        assert_eq!(
+            kinds_help(),
+            format!("element kinds are {}", and_list(KEYWORDS))
+        );
         for kw in KEYWORDS {
             assert!(kinds_help().contains(&format!("`{kw}`")));
         }
