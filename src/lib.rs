@@ -15,6 +15,7 @@ pub mod diagnostics;
 /// The thesis's experiments need the simulator.
 #[cfg(feature = "sim")]
 pub mod experiments;
+mod kinds;
 pub mod model;
 pub mod pipeline;
 pub mod runtime;

@@ -42,19 +42,17 @@
 
 pub mod bridge;
 pub mod config;
-pub mod limits;
 pub mod msg;
 pub mod robot;
 pub mod state;
-pub mod stats;
 pub mod watchdog;
 
+pub use crate::control::saturation::{LimitReport, TorqueLimits, calc_limited_torque};
+pub use crate::runtime::bridge_stats::{BridgeStats, DurationHistogram};
 pub use bridge::{Bridge, SendReport, StateRead};
 pub use config::{BaxterLimb, BridgeConfig, CommandMapping};
-pub use limits::{LimitReport, TorqueLimits, calc_limited_torque};
 pub use robot::RobotEndpoint;
 pub use state::{JointSample, JointStateError, JointStateMapper};
-pub use stats::{BridgeStats, DurationHistogram};
 pub use watchdog::{
     SafeMode, TripCause, Watchdog, WatchdogConfig, WatchdogStatus, calc_safe_torque,
 };
