@@ -2,6 +2,9 @@
 //! 500 N/m Cartesian spring, settles 10 N / 500 N/m = 2 cm away (`tests/ui/ok/wrench.imp`).
 #![cfg(feature = "sim")]
 
+#[path = "support/robots.rs"]
+mod robots;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -13,9 +16,7 @@ fn root() -> PathBuf {
 fn ten_newtons_against_500_n_per_m_settle_2_cm_away() {
     let dir = std::env::temp_dir().join(format!("imp-wrench-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
-        .env("ROS_PACKAGE_PATH", root().join("../shared/robots"))
-        .env_remove("AMENT_PREFIX_PATH")
+    let out = robots::apply_env(&mut Command::new(env!("CARGO_BIN_EXE_imp")))
         .args(["run", "tests/ui/ok/wrench.imp", "--quiet", "--report"])
         .arg(&dir)
         .current_dir(root())
