@@ -150,7 +150,6 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         ..SimConfig::default()
     };
     let mut q = vec![0.0; n];
-    let mut qd = vec![0.0; n];
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
     let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
     let mut moving = Moving::new(&joints, sim.world_mut().frozen_joints(), &q);
@@ -191,7 +190,6 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         world,
         &mut robot,
         &stop,
-        (&mut q, &mut qd),
         &mut moving,
         started,
         &mut counters,
@@ -268,6 +266,9 @@ struct Moving {
     q: Vec<f64>,
     qd: Vec<f64>,
     tau: Vec<f64>,
+    /// The published state, every joint (held ones at zero).
+    all_q: Vec<f64>,
+    all_qd: Vec<f64>,
 }
 
 #[cfg(all(feature = "sim", feature = "ros2"))]
@@ -280,6 +281,8 @@ impl Moving {
             q: idx.iter().map(|&i| q[i]).collect(),
             qd: vec![0.0; idx.len()],
             tau: vec![0.0; idx.len()],
+            all_q: q.to_vec(),
+            all_qd: vec![0.0; q.len()],
             idx,
         }
     }
@@ -304,7 +307,6 @@ fn serve_loop(
     world: &mut crate::backends::sim::SimWorld,
     robot: &mut crate::backends::ros2::RobotEndpoint,
     stop: &std::sync::atomic::AtomicBool,
-    (q, qd): (&mut [f64], &mut [f64]),
     m: &mut Moving,
     started: std::time::Instant,
     c: &mut Counters,
@@ -316,7 +318,7 @@ fn serve_loop(
     /// simulation slips (time is dropped) rather than running a long burst on stale torques.
     const MAX_CATCH_UP: u64 = 20;
     let dt = 1.0 / args.rate;
-    let mut tau = vec![0.0; q.len()];
+    let mut tau = vec![0.0; m.all_q.len()];
     let mut origin = started;
     while !stop.load(Ordering::Relaxed) {
         if args
@@ -362,10 +364,10 @@ fn serve_loop(
             return Some(e.to_diagnostic());
         }
         for (k, &i) in m.idx.iter().enumerate() {
-            q[i] = m.q[k];
-            qd[i] = m.qd[k];
+            m.all_q[i] = m.q[k];
+            m.all_qd[i] = m.qd[k];
         }
-        match robot.publish_state(Time::now(), q, qd, &tau) {
+        match robot.publish_state(Time::now(), &m.all_q, &m.all_qd, &tau) {
             Ok(true) => c.num_states += 1,
             Ok(false) => {}
             Err(d) => return Some(d),
