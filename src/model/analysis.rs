@@ -188,7 +188,11 @@ pub fn quat_xyzw(r: &nalgebra::Rotation3<f64>) -> [f64; 4] {
 
 /// Runs the analysis. Errors (unknown frame or joint, wrong counts) are `Err`; singular
 /// matrices are `None` fields with a warning each.
-pub fn analyze(model: &Model, req: &AnalysisRequest) -> Result<Analysis, Diagnostic> {
+/// The request's frames, joints and task axes, after checking every count and number.
+fn validate_request(
+    model: &Model,
+    req: &AnalysisRequest,
+) -> Result<(super::FrameId, super::FrameId, Vec<usize>, Vec<TaskAxis>), Diagnostic> {
     let tip = model.find_frame(&req.tip)?;
     let base = match &req.base {
         Some(b) => model.find_frame(b)?,
@@ -210,13 +214,12 @@ pub fn analyze(model: &Model, req: &AnalysisRequest) -> Result<Analysis, Diagnos
         }
         dofs.push(d);
     }
-    let n = dofs.len();
     let task = if req.task.is_empty() {
         TaskAxis::ALL.to_vec()
     } else {
         req.task.clone()
     };
-    let m = task.len();
+    let (n, m) = (dofs.len(), task.len());
     if req.q.len() != n {
         return Err(count_error("--q", req.q.len(), n, "joints"));
     }
@@ -243,6 +246,13 @@ pub fn analyze(model: &Model, req: &AnalysisRequest) -> Result<Analysis, Diagnos
             .with_help("give plain decimal numbers"));
         }
     }
+
+    Ok((tip, base, dofs, task))
+}
+
+pub fn analyze(model: &Model, req: &AnalysisRequest) -> Result<Analysis, Diagnostic> {
+    let (tip, base, dofs, task) = validate_request(model, req)?;
+    let (n, m) = (dofs.len(), task.len());
 
     let mut data = Data::new(model);
     let mut q = vec![0.0; model.num_dofs()];
