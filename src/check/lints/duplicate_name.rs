@@ -1,8 +1,8 @@
 //! Lint `imp::duplicate-name`: a name, property or clause defined twice.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags two items with the same name, a property given twice, a second robot or task, or `for`/`timeout` given twice on one phase.
@@ -25,3 +25,79 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a name, property or clause defined twice",
 };
+
+/// The cases of this lint; [`DuplicateName::diag`] writes each one's message, labels and help.
+pub enum DuplicateName<'a> {
+    /// A robot, arm, object, element or probe name defined again; `first` is where it was first.
+    Name { name: &'a str, first: Span },
+    /// A constant whose name is already taken by a robot, arm, object, element or probe.
+    ConstantShadows { name: &'a str, first: Span },
+    /// A constant defined twice.
+    Constant { name: &'a str, first: Span },
+    /// A second `robot` item.
+    SecondRobot { first: Span },
+    /// A second `task` item.
+    SecondTask { first: Span },
+    /// A second control rate.
+    Rate { first: Span },
+    /// A joint listed twice in an arm's joint list.
+    Joint { name: &'a str },
+    /// A phase defined twice.
+    Phase { name: &'a str, first: Span },
+    /// A phase clause (`for`, `timeout`) given twice.
+    Clause { what: &'a str, first: Span },
+    /// A second `until` clause.
+    Until,
+}
+
+impl DuplicateName<'_> {
+    /// The diagnostic of this case, its primary label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: &str| LINT.diag(message).with_label(span, label);
+        match self {
+            DuplicateName::Name { name, first } => d(
+                format!("the name `{name}` is defined twice"),
+                "defined again here",
+            )
+            .with_label(*first, "first defined here")
+            .with_help("give each robot, arm, constant, object, element and probe its own name"),
+            DuplicateName::ConstantShadows { name, first } => d(
+                format!("the name `{name}` is defined twice"),
+                "defined again here",
+            )
+            .with_label(*first, "first defined here"),
+            DuplicateName::Constant { name, first } => d(
+                format!("the constant `{name}` is defined twice"),
+                "defined again here",
+            )
+            .with_label(*first, "first defined here"),
+            DuplicateName::SecondRobot { first } => {
+                d("a script describes one robot".into(), "second robot here")
+                    .with_label(*first, "first robot here")
+            }
+            DuplicateName::SecondTask { first } => {
+                d("a script has one task".into(), "second task here")
+                    .with_label(*first, "first task here")
+                    .with_help("put all phases into one task")
+            }
+            DuplicateName::Rate { first } => {
+                d("the control rate is given twice".into(), "second rate here")
+                    .with_label(*first, "first rate here")
+            }
+            DuplicateName::Joint { name } => {
+                d(format!("joint `{name}` is listed twice"), "listed again")
+            }
+            DuplicateName::Phase { name, first } => d(
+                format!("phase `{name}` is defined twice"),
+                "defined again here",
+            )
+            .with_label(*first, "first defined here"),
+            DuplicateName::Clause { what, first } => {
+                d(format!("`{what}` is given twice"), "given again here")
+                    .with_label(*first, "first given here")
+            }
+            DuplicateName::Until => d("`until` is given twice".into(), "given again here")
+                .with_help("join conditions with `or`"),
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! Lowering the AST to a [`Program`]: resolving names, evaluating constants and quantities to
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
+use super::lints::duplicate_name::DuplicateName;
 use super::lints::{self, Lint};
 use super::model_info::ModelInfo;
 use super::program::*;
@@ -85,14 +86,11 @@ impl<'a> Resolver<'a> {
             return;
         }
         if let Some((_, first)) = self.names.get(&name.node) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                name.span,
-                format!("the name `{}` is defined twice", name.node),
-                "defined again here",
-            )
-            .with_label(*first, "first defined here")
-            .with_help("give each robot, arm, constant, object, element and probe its own name");
+            let d = DuplicateName::Name {
+                name: &name.node,
+                first: *first,
+            }
+            .diag(name.span);
             self.push(d);
         } else {
             self.names.insert(name.node.clone(), (e, name.span));
@@ -141,24 +139,17 @@ impl<'a> Resolver<'a> {
             }
         }
         for extra in robots.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.0.name.span,
-                "a script describes one robot",
-                "second robot here",
-            )
-            .with_label(robots[0].0.name.span, "first robot here");
+            let d = DuplicateName::SecondRobot {
+                first: robots[0].0.name.span,
+            }
+            .diag(extra.0.name.span);
             self.push(d);
         }
         for extra in tasks.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.0.name.span,
-                "a script has one task",
-                "second task here",
-            )
-            .with_label(tasks[0].0.name.span, "first task here")
-            .with_help("put all phases into one task");
+            let d = DuplicateName::SecondTask {
+                first: tasks[0].0.name.span,
+            }
+            .diag(extra.0.name.span);
             self.push(d);
         }
         // Constants, in order.
@@ -169,24 +160,20 @@ impl<'a> Resolver<'a> {
                 }
                 let v = self.eval(&l.value);
                 if let Some((_, first)) = self.names.get(&l.name.node) {
-                    let d = report(
-                        &lints::duplicate_name::LINT,
-                        l.name.span,
-                        format!("the name `{}` is defined twice", l.name.node),
-                        "defined again here",
-                    )
-                    .with_label(*first, "first defined here");
+                    let d = DuplicateName::ConstantShadows {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
                     self.push(d);
                     continue;
                 }
                 if let Some((_, first)) = self.lets.get(&l.name.node) {
-                    let d = report(
-                        &lints::duplicate_name::LINT,
-                        l.name.span,
-                        format!("the constant `{}` is defined twice", l.name.node),
-                        "defined again here",
-                    )
-                    .with_label(*first, "first defined here");
+                    let d = DuplicateName::Constant {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
                     self.push(d);
                     continue;
                 }

@@ -2,6 +2,7 @@
 
 use super::{NO_SPAN, Resolver, closest, report};
 use crate::check::lints;
+use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::span::{Span, Spanned};
@@ -92,13 +93,10 @@ impl Resolver<'_> {
         let mut rate_span = r.name.span;
         for (i, rate) in r.rates.iter().enumerate() {
             if i > 0 {
-                let d = report(
-                    &lints::duplicate_name::LINT,
-                    rate.span,
-                    "the control rate is given twice",
-                    "second rate here",
-                )
-                .with_label(r.rates[0].span, "first rate here");
+                let d = DuplicateName::Rate {
+                    first: r.rates[0].span,
+                }
+                .diag(rate.span);
                 self.push(d);
                 continue;
             }
@@ -188,12 +186,7 @@ impl Resolver<'_> {
         let mut seen: Vec<&str> = Vec::new();
         for j in list {
             if seen.contains(&j.node.as_str()) {
-                let d = report(
-                    &lints::duplicate_name::LINT,
-                    j.span,
-                    format!("joint `{}` is listed twice", j.node),
-                    "listed again",
-                );
+                let d = DuplicateName::Joint { name: &j.node }.diag(j.span);
                 self.push(d);
             }
             seen.push(&j.node);

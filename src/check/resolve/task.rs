@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -69,13 +70,11 @@ impl Resolver<'_> {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for ph in &t.phases {
             if let Some(first) = seen.get(ph.node.name.node.as_str()) {
-                let d = report(
-                    &lints::duplicate_name::LINT,
-                    ph.node.name.span,
-                    format!("phase `{}` is defined twice", ph.node.name.node),
-                    "defined again here",
-                )
-                .with_label(*first, "first defined here");
+                let d = DuplicateName::Phase {
+                    name: &ph.node.name.node,
+                    first: *first,
+                }
+                .diag(ph.node.name.span);
                 self.push(d);
             } else {
                 seen.insert(&ph.node.name.node, ph.node.name.span);
@@ -110,13 +109,11 @@ impl Resolver<'_> {
         what: &str,
     ) -> Option<&'e Spanned<Expr>> {
         for extra in list.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.span,
-                format!("`{what}` is given twice"),
-                "given again here",
-            )
-            .with_label(list[0].span, "first given here");
+            let d = DuplicateName::Clause {
+                what,
+                first: list[0].span,
+            }
+            .diag(extra.span);
             self.push(d);
         }
         list.first()
@@ -139,13 +136,7 @@ impl Resolver<'_> {
             .once(&ph.timeout, "timeout")
             .map(|e| self.duration(e, "timeout").unwrap_or(0.0));
         for extra in ph.until.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.span,
-                "`until` is given twice",
-                "given again here",
-            )
-            .with_help("join conditions with `or`");
+            let d = DuplicateName::Until.diag(extra.span);
             self.push(d);
         }
         let until = ph.until.first().map(|c| {
