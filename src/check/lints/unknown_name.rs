@@ -1,8 +1,8 @@
 //! Lint `imp::unknown-name`: a name that is not defined.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags a name, function, element kind or scene-object kind that the script never defines.
@@ -23,3 +23,50 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a name that is not defined",
 };
+
+/// The cases of this lint; [`UnknownName::diag`] writes each one's message, label and help.
+pub enum UnknownName<'a> {
+    /// A name that nothing defines; `suggestion` is the closest defined name.
+    Name {
+        name: &'a str,
+        suggestion: Option<&'a str>,
+    },
+    /// A phase name (in a bar's `from`) that the task does not have.
+    Phase { name: &'a str },
+    /// A call to a function that does not exist.
+    Function { name: &'a str },
+    /// A scene object of an unknown kind.
+    ObjectKind { kind: &'a str },
+    /// A probe of an unknown kind.
+    Probe { name: &'a str },
+}
+
+impl UnknownName<'_> {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: &str| LINT.diag(message).with_label(span, label);
+        match self {
+            UnknownName::Name { name, suggestion } => {
+                let d = d(format!("unknown name `{name}`"), "not defined");
+                match suggestion {
+                    Some(s) => d.with_help(format!("did you mean `{s}`?")),
+                    None => d.with_help(
+                        "define it with `let`, `element`, `probe`, `arm` or in the `scene`",
+                    ),
+                }
+            }
+            UnknownName::Phase { name } => {
+                d(format!("there is no phase `{name}`"), "not a phase of the task")
+            }
+            UnknownName::Function { name } => d(format!("unknown function `{name}`"), "not a function")
+                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_position` and `joint_torque`"),
+            UnknownName::ObjectKind { kind } => d(
+                format!("unknown kind of scene object `{kind}`"),
+                "not an object kind",
+            )
+            .with_help("scene objects are `table`, `shoe`, `cloth` and `bar`"),
+            UnknownName::Probe { name } => d(format!("unknown probe `{name}`"), "not a probe")
+                .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
+        }
+    }
+}

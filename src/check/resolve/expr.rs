@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::unknown_name::UnknownName;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{self, ArithError, Entity, Q, Value};
@@ -493,13 +494,7 @@ impl Resolver<'_> {
                 Value::Matrix(n, data)
             }
             _ => {
-                let d = report(
-                    &lints::unknown_name::LINT,
-                    callee.span,
-                    format!("unknown function `{}`", callee.node),
-                    "not a function",
-                )
-                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_position` and `joint_torque`");
+                let d = UnknownName::Function { name: &callee.node }.diag(callee.span);
                 self.push(d);
                 Value::Bad
             }

@@ -2,6 +2,8 @@
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
 use super::lints::duplicate_name::DuplicateName;
+use super::lints::missing_item::MissingItem;
+use super::lints::unknown_name::UnknownName;
 use super::lints::{self, Lint};
 use super::model_info::ModelInfo;
 use super::program::*;
@@ -185,13 +187,7 @@ impl<'a> Resolver<'a> {
         let mut robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
-                let d = report(
-                    &lints::missing_item::LINT,
-                    whole,
-                    "this script has no `robot`",
-                    "expected a robot in this file",
-                )
-                .with_help("start with `robot NAME = urdf(\"package://...\") { arm left = chain(base -> left_gripper) }`");
+                let d = MissingItem::Robot.diag(whole);
                 if !robot_broken {
                     self.push(d);
                 }
@@ -245,13 +241,7 @@ impl<'a> Resolver<'a> {
         let task = match tasks.first() {
             Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
             None => {
-                let d = report(
-                    &lints::missing_item::LINT,
-                    whole,
-                    "this script has no `task`",
-                    "expected a task in this file",
-                )
-                .with_help("add `task NAME { phase NAME for 5 s { add ELEMENT } }`");
+                let d = MissingItem::Task.diag(whole);
                 if !task_broken {
                     self.push(d);
                 }
@@ -274,12 +264,7 @@ impl<'a> Resolver<'a> {
                     }
                 }
                 None => {
-                    let d = report(
-                        &lints::unknown_name::LINT,
-                        name.span,
-                        format!("there is no phase `{}`", name.node),
-                        "not a phase of the task",
-                    );
+                    let d = UnknownName::Phase { name: &name.node }.diag(name.span);
                     self.push(d);
                 }
             }
@@ -303,17 +288,8 @@ impl<'a> Resolver<'a> {
             .chain(self.lets.keys())
             .map(|s| s.as_str())
             .collect();
-        let mut d = report(
-            &lints::unknown_name::LINT,
-            span,
-            format!("unknown name `{name}`"),
-            "not defined",
-        );
-        if let Some(s) = closest(name, candidates.into_iter()) {
-            d = d.with_help(format!("did you mean `{s}`?"));
-        } else {
-            d = d.with_help("define it with `let`, `element`, `probe`, `arm` or in the `scene`");
-        }
+        let suggestion = closest(name, candidates.into_iter());
+        let d = UnknownName::Name { name, suggestion }.diag(span);
         self.push(d);
     }
 

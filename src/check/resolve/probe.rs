@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::unknown_name::UnknownName;
 use crate::check::program::*;
 use crate::span::Span;
 use crate::syntax::ast::{self, Expr};
@@ -110,8 +111,7 @@ impl Resolver<'_> {
                     fallback
                 }
                 other => {
-                    let d = report(&lints::unknown_name::LINT, callee.span, format!("unknown probe `{other}`"), "not a probe")
-                            .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`");
+                    let d = UnknownName::Probe { name: other }.diag(callee.span);
                     self.push(d);
                     fallback
                 }

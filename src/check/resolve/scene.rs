@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::unknown_name::UnknownName;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -196,13 +197,7 @@ impl Resolver<'_> {
                 }
             }
             other => {
-                let d = report(
-                    &lints::unknown_name::LINT,
-                    o.kind.span,
-                    format!("unknown kind of scene object `{other}`"),
-                    "not an object kind",
-                )
-                .with_help("scene objects are `table`, `shoe`, `cloth` and `bar`");
+                let d = UnknownName::ObjectKind { kind: other }.diag(o.kind.span);
                 self.push(d);
                 ObjectKind::Table {
                     position: Vector3::zeros(),
