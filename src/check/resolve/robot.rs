@@ -3,6 +3,7 @@
 use super::{NO_SPAN, Resolver, closest, report};
 use crate::check::lints;
 use crate::check::lints::duplicate_name::DuplicateName;
+use crate::check::lints::unknown_frame::{JointProblem, UnknownFrame};
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::span::{Span, Spanned};
@@ -26,22 +27,13 @@ impl Resolver<'_> {
             .unwrap_or(first.span);
         let names: Vec<String> = alts.iter().map(|a| format!("`{}`", a.node)).collect();
         let suggestion = closest(&first.node, model.links.keys().map(|s| s.as_str()));
-        let mut d = report(
-            &lints::unknown_frame::LINT,
-            span,
-            format!(
-                "arm `{arm}`: frame {} is not in the URDF `{}`",
-                names.join(" | "),
-                model.source
-            ),
-            "no such link",
-        );
-        d = d.with_help(match suggestion {
-            Some(s) => format!(
-                "did you mean `{s}`? (list alternatives as `a | b` to support several URDFs)"
-            ),
-            None => "list alternatives as `a | b` to support several URDFs".into(),
-        });
+        let d = UnknownFrame::Frame {
+            arm,
+            names: &names.join(" | "),
+            source: &model.source,
+            suggestion,
+        }
+        .diag(span);
         self.push(d);
         first.clone()
     }
@@ -59,17 +51,13 @@ impl Resolver<'_> {
                 match m.chain_joints(&base.node, &tip.node) {
                     Some(j) => joints = j,
                     None => {
-                        let d = report(
-                            &lints::unknown_frame::LINT,
-                            tip.span,
-                            format!(
-                                "arm `{}`: `{}` does not hang below `{}` in the URDF",
-                                a.node.name.node, tip.node, base.node
-                            ),
-                            "not reachable from the base",
-                        )
-                        .with_label(base.span, "base frame")
-                        .with_help("choose a tip frame below the base in the URDF tree");
+                        let d = UnknownFrame::NotBelow {
+                            arm: &a.node.name.node,
+                            tip: &tip.node,
+                            base: &base.node,
+                            base_span: base.span,
+                        }
+                        .diag(tip.span);
                         self.push(d);
                     }
                 }
@@ -136,24 +124,21 @@ impl Resolver<'_> {
         if let Some(m) = self.model {
             for j in list {
                 let problem = if !m.has_joint(&j.node) {
-                    Some(("is not in the URDF", "no such joint"))
+                    Some(JointProblem::NotInUrdf)
                 } else if !chain.is_empty() && !chain.contains(&j.node) {
-                    Some(("is not a movable joint of this chain", "not on the chain"))
+                    Some(JointProblem::NotOnChain)
                 } else {
                     None
                 };
-                if let Some((what, label)) = problem {
-                    let mut d = report(
-                        &lints::unknown_frame::LINT,
-                        j.span,
-                        format!("arm `{arm}`: joint `{}` {what}", j.node),
-                        label,
-                    );
-                    if let Some(s) = closest(&j.node, chain.iter().map(String::as_str)) {
-                        d = d.with_help(format!("did you mean `{s}`?"));
-                    } else if !chain.is_empty() {
-                        d = d.with_help(format!("the chain's joints are {}", chain.join(", ")));
+                if let Some(problem) = problem {
+                    let d = UnknownFrame::Joint {
+                        arm,
+                        joint: &j.node,
+                        problem,
+                        suggestion: closest(&j.node, chain.iter().map(String::as_str)),
+                        chain,
                     }
+                    .diag(j.span);
                     self.push(d);
                 }
             }
