@@ -13,6 +13,7 @@ pub use program::Program;
 use crate::diagnostics::{Diagnostic, Severity, SourceFile};
 use crate::model::resolve::PackagePath;
 use crate::span::{Span, line_col};
+use lints::model_not_found::ModelNotFound;
 use model_info::ModelInfo;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -153,18 +154,12 @@ fn load_model(
             Err(e) => tried.push(format!("`{}`: {e}", path.display())),
         }
     }
-    let help = match &opts.urdf_override {
-        Some(_) => "check the file given with --urdf".to_string(),
-        None => "set ROS_PACKAGE_PATH or AMENT_PREFIX_PATH so a candidate resolves, or pass the file with --urdf".to_string(),
-    };
     diags.push(
-        lints::model_not_found::LINT
-            .diag(format!(
-                "robot model not found, so frames, joints and stability are not checked ({})",
-                tried.join("; ")
-            ))
-            .with_label(span, "no candidate could be loaded")
-            .with_help(help),
+        ModelNotFound {
+            tried: &tried,
+            from_flag: opts.urdf_override.is_some(),
+        }
+        .diag(span),
     );
     None
 }

@@ -1,8 +1,8 @@
 //! Lint `imp::force-condition-without-source`: a force threshold compared with something that measures no force.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags `until X > F` where F is a force but X is not a probe that measures a force (a contact force, a cloth tension or a tip force).
@@ -24,3 +24,18 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a force threshold compared with something that measures no force",
 };
+
+/// The payload of this lint: the left side of a force condition, which is no force probe.
+pub struct ForceConditionWithoutSource<'a> {
+    /// What the left side is, as [`crate::check::value::Value::describe`] says it.
+    pub found: &'a str,
+}
+
+impl ForceConditionWithoutSource<'_> {
+    /// The diagnostic, its label at `span` (the left side).
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        LINT.diag("this phase waits for a force, but nothing here measures one")
+            .with_label(span, format!("{} is not a force probe", self.found))
+            .with_help("define `probe NAME = contact_force(a, b).normal` (or `tip_force(arm)`) and compare that")
+    }
+}

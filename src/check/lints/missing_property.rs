@@ -1,8 +1,8 @@
 //! Lint `imp::missing-property`: a required property that is not given.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags an element, scene object or limit that lacks a property it cannot do without, such as a Cartesian element without `stiffness` or a limit without `on`.
@@ -23,3 +23,21 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a required property that is not given",
 };
+
+/// The cases of this lint; [`MissingProperty::diag`] writes each one's message, label and help.
+pub enum MissingProperty {
+    /// A `limit` without `on TARGET`.
+    LimitTarget,
+}
+
+impl MissingProperty {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        match self {
+            MissingProperty::LimitTarget => LINT
+                .diag("a limit needs a target")
+                .with_label(span, "limit on what?")
+                .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`"),
+        }
+    }
+}

@@ -1,8 +1,8 @@
 //! Lint `imp::unknown-property`: a property that this element, object or limit does not have.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags a property name that the element kind, scene object or limit does not know, including properties of the other nullspace method.
@@ -23,3 +23,21 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a property that this element, object or limit does not have",
 };
+
+/// The cases of this lint; [`UnknownProperty::diag`] writes each one's message, label and help.
+pub enum UnknownProperty<'a> {
+    /// A `limit` of a kind that does not exist.
+    Limit { kind: &'a str },
+}
+
+impl UnknownProperty<'_> {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        match self {
+            UnknownProperty::Limit { kind } => LINT
+                .diag(format!("unknown limit `{kind}`"))
+                .with_label(span, "not a limit kind")
+                .with_help("limits are `force`, `torque`, `joint_torque`, `joint_torque_rate` and `force_rate`"),
+        }
+    }
+}

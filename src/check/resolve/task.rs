@@ -3,6 +3,9 @@
 use super::{Resolver, report};
 use crate::check::lints;
 use crate::check::lints::duplicate_name::DuplicateName;
+use crate::check::lints::force_condition_without_source::ForceConditionWithoutSource;
+use crate::check::lints::missing_property::MissingProperty;
+use crate::check::lints::unknown_property::UnknownProperty;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -245,13 +248,10 @@ impl Resolver<'_> {
                                 || th.dim != Dim::FORCE
                         }) else {
                             if th.dim == Dim::FORCE {
-                                let d = report(
-                                    &lints::force_condition_without_source::LINT,
-                                    lhs.span,
-                                    "this phase waits for a force, but nothing here measures one",
-                                    format!("{} is not a force probe", lv.describe()),
-                                )
-                                .with_help("define `probe NAME = contact_force(a, b).normal` (or `tip_force(arm)`) and compare that");
+                                let d = ForceConditionWithoutSource {
+                                    found: &lv.describe(),
+                                }
+                                .diag(lhs.span);
                                 self.push(d);
                             } else {
                                 self.expected(
@@ -303,21 +303,14 @@ impl Resolver<'_> {
             "joint_torque_rate" => (LimitKind::JointTorqueRate, Dim::TORQUE_RATE),
             "force_rate" => (LimitKind::ForceRate, Dim::FORCE_RATE),
             other => {
-                let d = report(&lints::unknown_property::LINT, l.kind.span, format!("unknown limit `{other}`"), "not a limit kind")
-                    .with_help("limits are `force`, `torque`, `joint_torque`, `joint_torque_rate` and `force_rate`");
+                let d = UnknownProperty::Limit { kind: other }.diag(l.kind.span);
                 self.push(d);
                 return None;
             }
         };
         let value = self.limit_value(&l.value, dim, &format!("{} limit", l.kind.node));
         let Some(on) = &l.on else {
-            let d = report(
-                &lints::missing_property::LINT,
-                l.kind.span,
-                "a limit needs a target",
-                "limit on what?",
-            )
-            .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`");
+            let d = MissingProperty::LimitTarget.diag(l.kind.span);
             self.push(d);
             return None;
         };
