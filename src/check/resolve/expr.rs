@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::unit_mismatch::UnitMismatch;
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::program::*;
 use crate::check::units::Dim;
@@ -13,13 +14,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 impl Resolver<'_> {
     pub(super) fn arith_error(&mut self, e: ArithError, span: Span, op: &str) {
         let d = match e {
-            ArithError::Units(a, b) => report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("cannot {op} {a} and {b}"),
-                "units differ",
-            )
-            .with_help("both sides must have the same unit"),
+            ArithError::Units(a, b) => UnitMismatch::Arith { op, a, b }.diag(span),
             ArithError::Shapes(a, b) => report(
                 &lints::invalid_value::LINT,
                 span,
@@ -49,13 +44,7 @@ impl Resolver<'_> {
                     for (v, item) in vals.iter().zip(items) {
                         if let Value::Num(q) = v {
                             if unit.is_some() && !q.dim.is_none() {
-                                let d = report(
-                                    &lints::unit_mismatch::LINT,
-                                    item.span,
-                                    "this entry has its own unit and the vector has one too",
-                                    "unit given twice",
-                                )
-                                .with_help("write the unit once, after `]`, or on every entry");
+                                let d = UnitMismatch::EntryAndVector.diag(item.span);
                                 self.push(d);
                                 return Value::Bad;
                             }
@@ -234,13 +223,7 @@ impl Resolver<'_> {
                     _ => false,
                 };
                 if already {
-                    let d = report(
-                        &lints::unit_mismatch::LINT,
-                        e.span,
-                        "these values have units of their own and a unit after them",
-                        "unit given twice",
-                    )
-                    .with_help("write the unit once: after the call, or on every entry");
+                    let d = UnitMismatch::ValuesAndCall.diag(e.span);
                     self.push(d);
                     return Value::Bad;
                 }

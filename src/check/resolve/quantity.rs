@@ -2,6 +2,7 @@
 
 use super::{Resolver, quote_list, report};
 use crate::check::lints;
+use crate::check::lints::unit_mismatch::UnitMismatch;
 use crate::check::program::*;
 use crate::check::units::{Dim, parse_unit};
 use crate::check::value::{Q, Value};
@@ -16,7 +17,7 @@ impl Resolver<'_> {
             Some(u) => match parse_unit(&u.node) {
                 Ok(x) => x,
                 Err(msg) => {
-                    let d = report(&lints::unit_mismatch::LINT, u.span, msg, "unknown unit");
+                    let d = UnitMismatch::UnknownUnit { message: &msg }.diag(u.span);
                     self.push(d);
                     (f64::NAN, Dim::NONE)
                 }
@@ -26,34 +27,15 @@ impl Resolver<'_> {
 
     pub(super) fn dim_error(&mut self, span: Span, expected: Dim, found: Dim, what: &str) {
         let d = if found.is_none() {
-            report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("{what} needs a unit: expected {expected}"),
-                "no unit",
-            )
-            .with_help(format!(
-                "write the unit after the number, as in `5 {expected}`"
-            ))
+            UnitMismatch::NoUnit { what, expected }
         } else {
-            let mut d = report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("{what}: expected {expected}, found {found}"),
-                format!("this is in {found}"),
-            );
-            if (expected == Dim::ROT_STIFFNESS && found == Dim::LIN_STIFFNESS)
-                || (expected == Dim::ROT_DAMPING && found == Dim::LIN_DAMPING)
-            {
-                d = d.with_help("rotational gains are per radian: use Nm/rad and Nms/rad for the last three entries");
-            } else if (expected == Dim::LIN_STIFFNESS && found == Dim::ROT_STIFFNESS)
-                || (expected == Dim::LIN_DAMPING && found == Dim::ROT_DAMPING)
-            {
-                d = d.with_help("translational gains are per metre: use N/m and Ns/m for the first three entries");
+            UnitMismatch::Wrong {
+                what,
+                expected,
+                found,
             }
-            d
         };
-        self.push(d);
+        self.push(d.diag(span));
     }
 
     pub(super) fn expected(&mut self, span: Span, what: &str, wanted: &str, v: &Value) {
