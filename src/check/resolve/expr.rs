@@ -4,6 +4,7 @@ use super::{Resolver, report};
 use crate::check::lints;
 use crate::check::lints::unit_mismatch::UnitMismatch;
 use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{self, ArithError, Entity, Q, Value};
@@ -278,15 +279,7 @@ impl Resolver<'_> {
         for r in rows {
             if let Value::Vector(v) = r {
                 if v.len() != n {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        format!(
-                            "a matrix with {n} rows needs {n} entries in each row, found {}",
-                            v.len()
-                        ),
-                        "not square",
-                    );
+                    let d = WrongLength::MatrixRow { n, found: v.len() }.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -393,15 +386,7 @@ impl Resolver<'_> {
             }
             "pose" => {
                 if args.len() != 2 {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        format!(
-                            "`pose` takes a position and a rotation, found {} arguments",
-                            args.len()
-                        ),
-                        "expected `pose([x, y, z] m, quat_xyzw(..))`",
-                    );
+                    let d = WrongLength::PoseArgs { found: args.len() }.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -430,12 +415,7 @@ impl Resolver<'_> {
             }
             "sqrt" => {
                 let [a] = args else {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        "`sqrt` takes one number",
-                        "one argument expected",
-                    );
+                    let d = WrongLength::SqrtArgs.diag(span);
                     self.push(d);
                     return Value::Bad;
                 };
@@ -493,12 +473,12 @@ impl Resolver<'_> {
         span: Span,
     ) -> Option<Vec<f64>> {
         if args.len() != n {
-            let d = report(
-                &lints::wrong_length::LINT,
-                span,
-                format!("expected {n} arguments, found {}", args.len()),
-                format!("write `{shape}`"),
-            );
+            let d = WrongLength::Args {
+                n,
+                found: args.len(),
+                shape,
+            }
+            .diag(span);
             self.push(d);
             return None;
         }

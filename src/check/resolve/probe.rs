@@ -3,6 +3,7 @@
 use super::{Resolver, report};
 use crate::check::lints;
 use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::span::Span;
 use crate::syntax::ast::{self, Expr};
@@ -97,16 +98,12 @@ impl Resolver<'_> {
                 "contact_force" | "tension" | "stroke" | "tip_force" | "tip_position"
                 | "joint_torque" => {
                     let want = if callee.node == "contact_force" { 2 } else { 1 };
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        call.span,
-                        format!(
-                            "`{}` takes {want} argument(s), found {}",
-                            callee.node,
-                            args.len()
-                        ),
-                        "wrong number of arguments",
-                    );
+                    let d = WrongLength::ProbeArgs {
+                        probe: &callee.node,
+                        want,
+                        found: args.len(),
+                    }
+                    .diag(call.span);
                     self.push(d);
                     fallback
                 }

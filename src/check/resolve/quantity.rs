@@ -3,6 +3,7 @@
 use super::{Resolver, quote_list, report};
 use crate::check::lints;
 use crate::check::lints::unit_mismatch::UnitMismatch;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::{Dim, parse_unit};
 use crate::check::value::{Q, Value};
@@ -147,12 +148,11 @@ impl Resolver<'_> {
                 }
             }
             Value::Vector(v) => {
-                let d = report(
-                    &lints::wrong_length::LINT,
-                    e.span,
-                    format!("{what}: expected 3 entries (x, y, z), found {}", v.len()),
-                    format!("{} entries", v.len()),
-                );
+                let d = WrongLength::Vec3 {
+                    what,
+                    found: v.len(),
+                }
+                .diag(e.span);
                 self.push(d);
                 None
             }
@@ -233,13 +233,12 @@ impl Resolver<'_> {
             }
         };
         if size != n {
-            let d = report(
-                &lints::wrong_length::LINT,
-                e.span,
-                format!("{what}: expected {n} entries, found {size}"),
-                format!("{size} entries"),
-            )
-            .with_help(format!("give one entry per axis ({n})"));
+            let d = WrongLength::Axes {
+                what,
+                n,
+                found: size,
+            }
+            .diag(e.span);
             self.push(d);
             return None;
         }
@@ -303,12 +302,12 @@ impl Resolver<'_> {
             }) if offset == Vector3::zeros() => Some(JointRef::Start),
             Value::Vector(v) => {
                 if v.len() != n && n > 0 {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        e.span,
-                        format!("{what}: the arm has {n} joints, found {} angles", v.len()),
-                        format!("{} entries", v.len()),
-                    );
+                    let d = WrongLength::JointAngles {
+                        what,
+                        n,
+                        found: v.len(),
+                    }
+                    .diag(e.span);
                     self.push(d);
                     return None;
                 }

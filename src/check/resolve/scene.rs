@@ -3,6 +3,7 @@
 use super::{Resolver, report};
 use crate::check::lints;
 use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -88,15 +89,7 @@ impl Resolver<'_> {
                 let size = match size {
                     Some((v, _)) if v.len() == 2 => [v[0], v[1]],
                     Some((v, s)) => {
-                        let d = report(
-                            &lints::wrong_length::LINT,
-                            s,
-                            format!(
-                                "cloth size: expected [width, depth], found {} entries",
-                                v.len()
-                            ),
-                            "expected 2 entries",
-                        );
+                        let d = WrongLength::ClothSize { found: v.len() }.diag(s);
                         self.push(d);
                         [0.0; 2]
                     }

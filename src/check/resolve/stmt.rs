@@ -2,6 +2,7 @@
 
 use super::{Resolver, report};
 use crate::check::lints;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Q, Value};
@@ -430,12 +431,7 @@ impl Resolver<'_> {
         let mut pts = Vec::with_capacity(rows.len());
         for r in rows {
             if r.len() != 3 {
-                let d = report(
-                    &lints::wrong_length::LINT,
-                    span,
-                    format!("a waypoint has 3 entries (x, y, z), found {}", r.len()),
-                    "not a position",
-                );
+                let d = WrongLength::Waypoint { found: r.len() }.diag(span);
                 self.push(d);
                 return None;
             }

@@ -6,6 +6,7 @@ use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::force_condition_without_source::ForceConditionWithoutSource;
 use crate::check::lints::missing_property::MissingProperty;
 use crate::check::lints::unknown_property::UnknownProperty;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -336,16 +337,12 @@ impl Resolver<'_> {
         if let (LimitTarget::Arm(a), LimitValue::PerAxis(v)) = (target, &value) {
             let n = robot.arms.get(a.0).map_or(0, |x| x.num_dof);
             if n > 0 && v.len() != n {
-                let d = report(
-                    &lints::wrong_length::LINT,
-                    l.value.span,
-                    format!(
-                        "arm `{}` has {n} joints, found {} limits",
-                        robot.arms[a.0].name.node,
-                        v.len()
-                    ),
-                    format!("{} entries", v.len()),
-                );
+                let d = WrongLength::JointLimits {
+                    arm: &robot.arms[a.0].name.node,
+                    n,
+                    found: v.len(),
+                }
+                .diag(l.value.span);
                 self.push(d);
             }
         }
