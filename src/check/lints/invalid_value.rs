@@ -1,8 +1,8 @@
 //! Lint `imp::invalid-value`: a value of the wrong kind or out of range.
 
 use super::Lint;
-#[allow(unused_imports)]
-use crate::diagnostics::Severity;
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::span::Span;
 
 /// # What it does
 /// Flags values that have the wrong shape or kind (a string where a pose belongs), or that are out of range (a negative duration, a zero direction, a non-positive limit).
@@ -23,3 +23,133 @@ pub const LINT: Lint = Lint {
     severity: Severity::Error,
     summary: "a value of the wrong kind or out of range",
 };
+
+/// The cases of this lint; [`InvalidValue::diag`] writes each one's message, label and help.
+/// `found` is always what the value is, as [`crate::check::value::Value::describe`] says it.
+pub enum InvalidValue<'a> {
+    /// `what` needs `wanted` (a phrase such as "a pose").
+    Expected {
+        what: &'a str,
+        wanted: &'a str,
+        found: &'a str,
+    },
+    /// A name of the wrong kind of thing: `want` (as "an arm") was asked for.
+    WrongEntity { want: &'a str, found: &'a str },
+    /// `what` must be `want` ("positive", "zero or more").
+    Bound { what: &'a str, want: &'a str },
+    /// `what` must be one of `options` (already quoted and joined).
+    Choice { what: &'a str, options: &'a str },
+    /// Operands of `op` that do not combine (`a`, `b` describe them).
+    Shapes { op: &'a str, a: &'a str, b: &'a str },
+    /// A unit after a vector that is not all numbers.
+    UnitOnList,
+    /// `-` before something that is no number.
+    Negate { found: &'a str },
+    /// `.reference` of an element of kind `kind`, which is not Cartesian.
+    NotCartesianReference { kind: &'a str },
+    /// `.corner(N)` on an object of kind `kind`, or with a bad `N`.
+    Corner { kind: &'a str },
+    /// A member `.member` that `found` does not have.
+    Member { found: &'a str, member: &'a str },
+    /// A unit after something that cannot take one.
+    UnitOn { found: &'a str },
+    /// `what` must be a count.
+    Count { what: &'a str },
+    /// A `diag` argument that is no number or vector.
+    DiagArg { found: &'a str },
+    /// A `matrix` argument that is no row vector.
+    MatrixRow { found: &'a str },
+    /// `quat_xyzw(0, 0, 0, 0)`.
+    ZeroQuaternion,
+    /// A `pose` rotation that is no rotation.
+    Rotation { found: &'a str },
+    /// A `sqrt` argument that is not a plain number ≥ 0.
+    SqrtArg { found: &'a str },
+}
+
+impl InvalidValue<'_> {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: String| LINT.diag(message).with_label(span, label);
+        let s = |message: &str, label: &str| d(message.into(), label.into());
+        match self {
+            InvalidValue::Expected {
+                what,
+                wanted,
+                found,
+            } => d(
+                format!("{what}: expected {wanted}, found {found}"),
+                format!("expected {wanted}"),
+            ),
+            InvalidValue::WrongEntity { want, found } => d(
+                format!("expected {want}, found {found}"),
+                format!("not {want}"),
+            ),
+            InvalidValue::Bound { what, want } => {
+                d(format!("{what} must be {want}"), format!("not {want}"))
+            }
+            InvalidValue::Choice { what, options } => d(
+                format!("{what}: expected {options}"),
+                "not one of the choices".into(),
+            ),
+            InvalidValue::Shapes { op, a, b } => d(
+                format!("cannot {op} {a} and {b}"),
+                "these do not combine".into(),
+            ),
+            InvalidValue::UnitOnList => s(
+                "only a vector of numbers can have a unit",
+                "not all entries are numbers",
+            ),
+            InvalidValue::Negate { found } => {
+                d(format!("cannot negate {found}"), "not a number".into())
+            }
+            InvalidValue::NotCartesianReference { kind } => d(
+                format!(
+                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
+                ),
+                "not a Cartesian reference".into(),
+            ),
+            InvalidValue::Corner { kind } => d(
+                if *kind == "cloth" {
+                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
+                } else {
+                    format!("only a cloth has corners; this is a {kind}")
+                },
+                "no such corner".into(),
+            )
+            .with_help("cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3"),
+            InvalidValue::Member { found, member } => d(
+                format!("{found} has no `.{member}` here"),
+                "unknown member".into(),
+            )
+            .with_help("elements have `.reference`; cloths have `.corner(N)`"),
+            InvalidValue::UnitOn { found } => d(
+                format!("only numbers, vectors and matrices take a unit, found {found}"),
+                "cannot have a unit".into(),
+            ),
+            InvalidValue::Count { what } => d(
+                format!("{what} must be a whole number ≥ 0"),
+                "not a count".into(),
+            ),
+            InvalidValue::DiagArg { found } => d(
+                format!("`diag` takes numbers or vectors, found {found}"),
+                "not a number".into(),
+            ),
+            InvalidValue::MatrixRow { found } => d(
+                format!("`matrix` takes one vector per row, found {found}"),
+                "not a row".into(),
+            ),
+            InvalidValue::ZeroQuaternion => {
+                s("a rotation quaternion cannot be zero", "zero quaternion")
+            }
+            InvalidValue::Rotation { found } => d(
+                format!("expected a rotation, found {found}"),
+                "write `quat_xyzw(x, y, z, w)` or `rpy(r, p, y)`".into(),
+            ),
+            InvalidValue::SqrtArg { found } => d(
+                format!("`sqrt` takes a plain number ≥ 0, found {found}"),
+                "not a plain number".into(),
+            ),
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Evaluating expressions: arithmetic, members, matrix rows and built-in calls.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unit_mismatch::UnitMismatch;
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::wrong_length::WrongLength;
@@ -16,12 +16,7 @@ impl Resolver<'_> {
     pub(super) fn arith_error(&mut self, e: ArithError, span: Span, op: &str) {
         let d = match e {
             ArithError::Units(a, b) => UnitMismatch::Arith { op, a, b }.diag(span),
-            ArithError::Shapes(a, b) => report(
-                &lints::invalid_value::LINT,
-                span,
-                format!("cannot {op} {a} and {b}"),
-                "these do not combine",
-            ),
+            ArithError::Shapes(a, b) => InvalidValue::Shapes { op, a: &a, b: &b }.diag(span),
         };
         self.push(d);
     }
@@ -57,12 +52,7 @@ impl Resolver<'_> {
                     }
                     Value::Vector(out)
                 } else if unit.is_some() {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        e.span,
-                        "only a vector of numbers can have a unit",
-                        "not all entries are numbers",
-                    );
+                    let d = InvalidValue::UnitOnList.diag(e.span);
                     self.push(d);
                     Value::Bad
                 } else if vals
@@ -96,12 +86,10 @@ impl Resolver<'_> {
                 match value::neg(&v) {
                     Some(v) => v,
                     None => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            e.span,
-                            format!("cannot negate {}", v.describe()),
-                            "not a number",
-                        );
+                        let d = InvalidValue::Negate {
+                            found: &v.describe(),
+                        }
+                        .diag(e.span);
                         self.push(d);
                         Value::Bad
                     }
@@ -146,14 +134,7 @@ impl Resolver<'_> {
                     (Value::Entity(Entity::Element(i)), "reference", None) => {
                         let kind = self.element_kinds.get(*i).map_or("", String::as_str);
                         if kind != "cartesian" {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                e.span,
-                                format!(
-                                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
-                                ),
-                                "not a Cartesian reference",
-                            );
+                            let d = InvalidValue::NotCartesianReference { kind }.diag(e.span);
                             self.push(d);
                             return Value::Bad;
                         }
@@ -169,19 +150,7 @@ impl Resolver<'_> {
                             .unwrap_or(0);
                         let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
                         if kind != "cloth" || idx > 3 || a.len() != 1 {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                e.span,
-                                if kind == "cloth" {
-                                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
-                                } else {
-                                    format!("only a cloth has corners; this is a {kind}")
-                                },
-                                "no such corner",
-                            )
-                            .with_help(
-                                "cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3",
-                            );
+                            let d = InvalidValue::Corner { kind }.diag(e.span);
                             self.push(d);
                             return Value::Bad;
                         }
@@ -200,13 +169,11 @@ impl Resolver<'_> {
                         Value::Bad
                     }
                     _ => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            name.span,
-                            format!("{} has no `.{}` here", b.describe(), name.node),
-                            "unknown member",
-                        )
-                        .with_help("elements have `.reference`; cloths have `.corner(N)`");
+                        let d = InvalidValue::Member {
+                            found: &b.describe(),
+                            member: &name.node,
+                        }
+                        .diag(name.span);
                         self.push(d);
                         Value::Bad
                     }
@@ -231,15 +198,10 @@ impl Resolver<'_> {
                 match value::mul(&v, &Value::Num(Q { v: scale, dim }), false) {
                     Ok(x) => x,
                     Err(_) => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            e.span,
-                            format!(
-                                "only numbers, vectors and matrices take a unit, found {}",
-                                v.describe()
-                            ),
-                            "cannot have a unit",
-                        );
+                        let d = InvalidValue::UnitOn {
+                            found: &v.describe(),
+                        }
+                        .diag(e.span);
                         self.push(d);
                         Value::Bad
                     }
@@ -294,12 +256,7 @@ impl Resolver<'_> {
         if v >= 0.0 && v.fract() == 0.0 && v < 1e6 {
             Some(v as usize)
         } else {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} must be a whole number ≥ 0"),
-                "not a count",
-            );
+            let d = InvalidValue::Count { what }.diag(e.span);
             self.push(d);
             None
         }
@@ -315,15 +272,10 @@ impl Resolver<'_> {
                         Value::Vector(v) => entries.extend(v),
                         Value::Bad => return Value::Bad,
                         other => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                a.span,
-                                format!(
-                                    "`diag` takes numbers or vectors, found {}",
-                                    other.describe()
-                                ),
-                                "not a number",
-                            );
+                            let d = InvalidValue::DiagArg {
+                                found: &other.describe(),
+                            }
+                            .diag(a.span);
                             self.push(d);
                             return Value::Bad;
                         }
@@ -352,12 +304,10 @@ impl Resolver<'_> {
                     .zip(args)
                     .find(|(r, _)| !matches!(r, Value::Vector(_)))
                 {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        a.span,
-                        format!("`matrix` takes one vector per row, found {}", r.describe()),
-                        "not a row",
-                    );
+                    let d = InvalidValue::MatrixRow {
+                        found: &r.describe(),
+                    }
+                    .diag(a.span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -368,12 +318,7 @@ impl Resolver<'_> {
                 let Some(v) = v else { return Value::Bad };
                 let q = nalgebra::Quaternion::new(v[3], v[0], v[1], v[2]);
                 if q.norm() < 1e-9 {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        span,
-                        "a rotation quaternion cannot be zero",
-                        "zero quaternion",
-                    );
+                    let d = InvalidValue::ZeroQuaternion.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -395,12 +340,10 @@ impl Resolver<'_> {
                     Value::Rot(r) => Some(r),
                     Value::Bad => None,
                     other => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            args[1].span,
-                            format!("expected a rotation, found {}", other.describe()),
-                            "write `quat_xyzw(x, y, z, w)` or `rpy(r, p, y)`",
-                        );
+                        let d = InvalidValue::Rotation {
+                            found: &other.describe(),
+                        }
+                        .diag(args[1].span);
                         self.push(d);
                         None
                     }
@@ -426,15 +369,10 @@ impl Resolver<'_> {
                     }),
                     Value::Bad => Value::Bad,
                     other => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            a.span,
-                            format!(
-                                "`sqrt` takes a plain number ≥ 0, found {}",
-                                other.describe()
-                            ),
-                            "not a plain number",
-                        );
+                        let d = InvalidValue::SqrtArg {
+                            found: &other.describe(),
+                        }
+                        .diag(a.span);
                         self.push(d);
                         Value::Bad
                     }

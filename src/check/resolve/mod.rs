@@ -1,10 +1,11 @@
 //! Lowering the AST to a [`Program`]: resolving names, evaluating constants and quantities to
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
+use super::lints::Lint;
 use super::lints::duplicate_name::DuplicateName;
+use super::lints::invalid_value::InvalidValue;
 use super::lints::missing_item::MissingItem;
 use super::lints::unknown_name::UnknownName;
-use super::lints::{self, Lint};
 use super::model_info::ModelInfo;
 use super::program::*;
 use super::value::{Entity, Value};
@@ -304,12 +305,11 @@ impl<'a> Resolver<'a> {
             Value::Entity(ent) => match pick(ent) {
                 Some(i) => Some(i),
                 None => {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        e.span,
-                        format!("expected {want}, found {}", ent.describe()),
-                        format!("not {want}"),
-                    );
+                    let d = InvalidValue::WrongEntity {
+                        want,
+                        found: ent.describe(),
+                    }
+                    .diag(e.span);
                     self.push(d);
                     None
                 }

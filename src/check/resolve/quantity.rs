@@ -1,7 +1,7 @@
 //! Reading quantities: units, dimension checks, and the scalar, vector, gain and word readers.
 
-use super::{Resolver, quote_list, report};
-use crate::check::lints;
+use super::{Resolver, quote_list};
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unit_mismatch::UnitMismatch;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
@@ -48,12 +48,12 @@ impl Resolver<'_> {
             self.unknown_name(&w, span);
             return;
         }
-        let d = report(
-            &lints::invalid_value::LINT,
-            span,
-            format!("{what}: expected {wanted}, found {}", v.describe()),
-            format!("expected {wanted}"),
-        );
+        let d = InvalidValue::Expected {
+            what,
+            wanted,
+            found: &v.describe(),
+        }
+        .diag(span);
         self.push(d);
     }
 
@@ -96,12 +96,7 @@ impl Resolver<'_> {
             return Some(v);
         }
         let want = if strict { "positive" } else { "zero or more" };
-        let d = report(
-            &lints::invalid_value::LINT,
-            e.span,
-            format!("{what} must be {want}"),
-            format!("not {want}"),
-        );
+        let d = InvalidValue::Bound { what, want }.diag(e.span);
         self.push(d);
         None
     }
@@ -258,12 +253,11 @@ impl Resolver<'_> {
         match &e.node {
             Expr::Name(n) if options.contains(&n.as_str()) => Some(n.clone()),
             _ => {
-                let d = report(
-                    &lints::invalid_value::LINT,
-                    e.span,
-                    format!("{what}: expected {}", quote_list(options)),
-                    "not one of the choices",
-                );
+                let d = InvalidValue::Choice {
+                    what,
+                    options: &quote_list(options),
+                }
+                .diag(e.span);
                 self.push(d);
                 None
             }
