@@ -65,6 +65,46 @@ pub enum InvalidValue<'a> {
     Rotation { found: &'a str },
     /// A `sqrt` argument that is not a plain number ≥ 0.
     SqrtArg { found: &'a str },
+    /// A control rate ≤ 0.
+    Rate,
+    /// An arm's joint list that leaves out the chain's joints `missing` (joined).
+    JointList { arm: &'a str, missing: &'a str },
+    /// A cloth grid that is not two whole numbers ≥ 2.
+    ClothGrid,
+    /// A bar's `from` that is no phase name.
+    FromPhase,
+    /// An unknown force component `.component`.
+    ForceComponent { component: &'a str },
+    /// `tension` of something that is no cloth.
+    TensionOfNonCloth,
+    /// A probe that is no measurement.
+    NotAMeasurement,
+    /// A force component on a probe without components.
+    NoComponents,
+    /// A limit value `what` that is not positive.
+    Limit { what: &'a str },
+    /// A time `what` that is negative.
+    NegativeTime { what: &'a str },
+    /// An `until` that is no condition.
+    NotACondition,
+    /// `time < T`.
+    TimeBelow,
+    /// `distance(E) > D`.
+    DistanceAbove,
+    /// `retune` of an inertia element.
+    RetuneInertia,
+    /// A move speed ≤ 0.
+    Speed,
+    /// `move` on an element without a reference.
+    NoReference,
+    /// A joint reference moved other than with `to`.
+    JointMoveNotTo,
+    /// An oscillation direction of zero.
+    ZeroDirection,
+    /// `from AXIS in plane PLANE` with an axis not in the plane.
+    PlaneAxis { from: &'a str, plane: &'a str },
+    /// `oscillate` on an element that is not Cartesian.
+    OscillateNotCartesian,
 }
 
 impl InvalidValue<'_> {
@@ -149,6 +189,70 @@ impl InvalidValue<'_> {
             InvalidValue::SqrtArg { found } => d(
                 format!("`sqrt` takes a plain number ≥ 0, found {found}"),
                 "not a plain number".into(),
+            ),
+            InvalidValue::Rate => s("the control rate must be positive", "not positive"),
+            InvalidValue::JointList { arm, missing } => d(
+                format!("arm `{arm}`: the joint list leaves out {missing}"),
+                "incomplete joint list".into(),
+            )
+            .with_help("list every movable joint of the chain once, in the order joint vectors use"),
+            InvalidValue::ClothGrid => s(
+                "cloth grid: expected two whole numbers ≥ 2, as in `[24, 8]`",
+                "not a grid",
+            ),
+            InvalidValue::FromPhase => s("`from` takes the name of a phase", "not a phase name"),
+            InvalidValue::ForceComponent { component } => d(
+                format!("unknown force component `.{component}`"),
+                "not a component".into(),
+            )
+            .with_help("use `.normal`, `.tangential` or `.norm`"),
+            InvalidValue::TensionOfNonCloth => s("`tension` measures a cloth", "not a cloth"),
+            InvalidValue::NotAMeasurement => s(
+                "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
+                "not a measurement",
+            ),
+            InvalidValue::NoComponents => s(
+                "only `contact_force` and `tip_force` have force components",
+                "no components here",
+            ),
+            InvalidValue::Limit { what } => {
+                d(format!("{what} must be positive"), "not positive".into())
+            }
+            InvalidValue::NegativeTime { what } => {
+                d(format!("{what} cannot be negative"), "negative time".into())
+            }
+            InvalidValue::NotACondition => s("expected a condition", "not a condition")
+                .with_help("write `PROBE > 2 N`, `time > 3 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`"),
+            InvalidValue::TimeBelow => s("time only grows: use `time > T`", "use `>`"),
+            InvalidValue::DistanceAbove => s(
+                "a distance condition ends the phase when close: use `distance(E) < D`",
+                "use `<`",
+            ),
+            InvalidValue::RetuneInertia => s(
+                "an inertia element has no stiffness or damping to retune",
+                "inertia element",
+            ),
+            InvalidValue::Speed => s("a speed must be positive", "not positive"),
+            InvalidValue::NoReference => s(
+                "only Cartesian and joint elements have a reference to move",
+                "no reference",
+            ),
+            InvalidValue::JointMoveNotTo => {
+                s("joint references move with `to [..] rad`", "use `to`")
+            }
+            InvalidValue::ZeroDirection => {
+                s("an oscillation direction cannot be zero", "zero vector")
+            }
+            InvalidValue::PlaneAxis { from, plane } => d(
+                format!(
+                    "`from {from} in plane {plane}`: the axis must be one of the plane's two axes"
+                ),
+                "not a plane and axis".into(),
+            )
+            .with_help("write, for example, `angle 85 deg from y in plane zy`"),
+            InvalidValue::OscillateNotCartesian => s(
+                "only a Cartesian element's reference can oscillate",
+                "not Cartesian",
             ),
         }
     }

@@ -1,7 +1,7 @@
 //! Resolving `probe` items.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
@@ -29,13 +29,10 @@ impl Resolver<'_> {
                     _ => None,
                 };
                 if c.is_none() {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        name.span,
-                        format!("unknown force component `.{}`", name.node),
-                        "not a component",
-                    )
-                    .with_help("use `.normal`, `.tangential` or `.norm`");
+                    let d = InvalidValue::ForceComponent {
+                        component: &name.node,
+                    }
+                    .diag(name.span);
                     self.push(d);
                 }
                 (&**base, c)
@@ -62,12 +59,7 @@ impl Resolver<'_> {
                             objects.get(c.0).map(|o| &o.kind),
                             Some(ObjectKind::Cloth { .. })
                         ) {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                args[0].span,
-                                "`tension` measures a cloth",
-                                "not a cloth",
-                            );
+                            let d = InvalidValue::TensionOfNonCloth.diag(args[0].span);
                             self.push(d);
                         }
                         ProbeKind::ClothTension { cloth: c }
@@ -114,12 +106,7 @@ impl Resolver<'_> {
                 }
             },
             _ => {
-                let d = report(
-                    &lints::invalid_value::LINT,
-                    p.value.span,
-                    "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
-                    "not a measurement",
-                );
+                let d = InvalidValue::NotAMeasurement.diag(p.value.span);
                 self.push(d);
                 fallback
             }
@@ -130,12 +117,7 @@ impl Resolver<'_> {
                 ProbeKind::ContactForce { .. } | ProbeKind::TipForce { .. }
             )
         {
-            let d = report(
-                &lints::invalid_value::LINT,
-                p.value.span,
-                "only `contact_force` and `tip_force` have force components",
-                "no components here",
-            );
+            let d = InvalidValue::NoComponents.diag(p.value.span);
             self.push(d);
         }
         Probe {

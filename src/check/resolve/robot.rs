@@ -1,8 +1,8 @@
 //! Resolving the `robot` item: its arms, their base and tip frames and their joints.
 
-use super::{NO_SPAN, Resolver, closest, report};
-use crate::check::lints;
+use super::{NO_SPAN, Resolver, closest};
 use crate::check::lints::duplicate_name::DuplicateName;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unknown_frame::{JointProblem, UnknownFrame};
 use crate::check::program::*;
 use crate::check::units::Dim;
@@ -92,12 +92,7 @@ impl Resolver<'_> {
                 if v > 0.0 {
                     rate_hz = v;
                 } else {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        rate.span,
-                        "the control rate must be positive",
-                        "not positive",
-                    );
+                    let d = InvalidValue::Rate.diag(rate.span);
                     self.push(d);
                 }
             }
@@ -154,18 +149,11 @@ impl Resolver<'_> {
                 .map(|j| j.span)
                 .reduce(Span::join)
                 .unwrap_or(NO_SPAN);
-            let d = report(
-                &lints::invalid_value::LINT,
-                span,
-                format!(
-                    "arm `{arm}`: the joint list leaves out {}",
-                    missing.join(", ")
-                ),
-                "incomplete joint list",
-            )
-            .with_help(
-                "list every movable joint of the chain once, in the order joint vectors use",
-            );
+            let d = InvalidValue::JointList {
+                arm,
+                missing: &missing.join(", "),
+            }
+            .diag(span);
             self.push(d);
         }
         let mut seen: Vec<&str> = Vec::new();

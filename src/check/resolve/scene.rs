@@ -1,7 +1,7 @@
 //! Resolving the `scene`: objects such as cloth, tables and bars.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
@@ -105,12 +105,7 @@ impl Resolver<'_> {
                             [v[0] as usize, v[1] as usize]
                         }
                         Some(_) => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                x.value.span,
-                                "cloth grid: expected two whole numbers ≥ 2, as in `[24, 8]`",
-                                "not a grid",
-                            );
+                            let d = InvalidValue::ClothGrid.diag(x.value.span);
                             self.push(d);
                             [2, 2]
                         }
@@ -137,12 +132,7 @@ impl Resolver<'_> {
                             .bar_phases
                             .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
                         _ => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                x.value.span,
-                                "`from` takes the name of a phase",
-                                "not a phase name",
-                            );
+                            let d = InvalidValue::FromPhase.diag(x.value.span);
                             self.push(d);
                         }
                     }

@@ -1,7 +1,7 @@
 //! Resolving statements inside phases, and move waypoints.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
@@ -102,12 +102,7 @@ impl Resolver<'_> {
                                 .map(|v| DMatrix::from_element(1, 1, v));
                         }
                         ElementKind::InertiaShaping(_) => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                t.span,
-                                "an inertia element has no stiffness or damping to retune",
-                                "inertia element",
-                            );
+                            let d = InvalidValue::RetuneInertia.diag(t.span);
                             self.push(d);
                         }
                     }
@@ -138,12 +133,7 @@ impl Resolver<'_> {
                                 if q.v > 0.0 {
                                     Some(Timing::Speed(q.v))
                                 } else {
-                                    let d = report(
-                                        &lints::invalid_value::LINT,
-                                        e.span,
-                                        "a speed must be positive",
-                                        "not positive",
-                                    );
+                                    let d = InvalidValue::Speed.diag(e.span);
                                     self.push(d);
                                     None
                                 }
@@ -184,12 +174,7 @@ impl Resolver<'_> {
                         Some(ElementKind::Cartesian(_))
                     );
                     if !is_joint && !is_cart {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            t.span,
-                            "only Cartesian and joint elements have a reference to move",
-                            "no reference",
-                        );
+                        let d = InvalidValue::NoReference.diag(t.span);
                         self.push(d);
                         continue;
                     }
@@ -220,12 +205,7 @@ impl Resolver<'_> {
                             }
                         }
                         (_, true) => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                kind.span,
-                                "joint references move with `to [..] rad`",
-                                "use `to`",
-                            );
+                            let d = InvalidValue::JointMoveNotTo.diag(kind.span);
                             self.push(d);
                             None
                         }
@@ -257,12 +237,7 @@ impl Resolver<'_> {
                     ast::OscDirection::Along(e) => {
                         self.vec3(e, Dim::NONE, "direction").and_then(|v| {
                             if v.norm() < 1e-9 {
-                                let d = report(
-                                    &lints::invalid_value::LINT,
-                                    e.span,
-                                    "an oscillation direction cannot be zero",
-                                    "zero vector",
-                                );
+                                let d = InvalidValue::ZeroDirection.diag(e.span);
                                 self.push(d);
                                 None
                             } else {
@@ -285,8 +260,11 @@ impl Resolver<'_> {
                             && pl.iter().all(|c| axis(*c).is_some())
                             && from_c.is_some_and(|c| pl.contains(&c));
                         if !ok {
-                            let d = report(&lints::invalid_value::LINT, from.span.join(plane.span), format!("`from {} in plane {}`: the axis must be one of the plane's two axes", from.node, plane.node), "not a plane and axis")
-                                .with_help("write, for example, `angle 85 deg from y in plane zy`");
+                            let d = InvalidValue::PlaneAxis {
+                                from: &from.node,
+                                plane: &plane.node,
+                            }
+                            .diag(from.span.join(plane.span));
                             self.push(d);
                             None
                         } else {
@@ -316,12 +294,7 @@ impl Resolver<'_> {
                         elements.get(el.0).map(|e| &e.kind),
                         Some(ElementKind::Cartesian(_))
                     ) {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            t.span,
-                            "only a Cartesian element's reference can oscillate",
-                            "not Cartesian",
-                        );
+                        let d = InvalidValue::OscillateNotCartesian.diag(t.span);
                         self.push(d);
                         continue;
                     }

@@ -1,9 +1,9 @@
 //! Resolving the `task`: phases, their conditions, durations and limits.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
 use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::force_condition_without_source::ForceConditionWithoutSource;
+use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::missing_property::MissingProperty;
 use crate::check::lints::unknown_property::UnknownProperty;
 use crate::check::lints::wrong_length::WrongLength;
@@ -45,12 +45,7 @@ impl Resolver<'_> {
             LimitValue::PerAxis(v) => v.iter().any(|x| *x <= 0.0),
         };
         if bad {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} must be positive"),
-                "not positive",
-            );
+            let d = InvalidValue::Limit { what }.diag(e.span);
             self.push(d);
             return None;
         }
@@ -95,12 +90,7 @@ impl Resolver<'_> {
     pub(super) fn duration(&mut self, e: &Spanned<Expr>, what: &str) -> Option<f64> {
         let v = self.scalar(e, Dim::TIME, what)?;
         if v < 0.0 || !v.is_finite() {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} cannot be negative"),
-                "negative time",
-            );
+            let d = InvalidValue::NegativeTime { what }.diag(e.span);
             self.push(d);
             return None;
         }
@@ -194,8 +184,7 @@ impl Resolver<'_> {
                     })
                 }
                 _ => {
-                    let d = report(&lints::invalid_value::LINT, e.span, "expected a condition", "not a condition")
-                        .with_help("write `PROBE > 2 N`, `time > 3 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`");
+                    let d = InvalidValue::NotACondition.diag(e.span);
                     self.push(d);
                     None
                 }
@@ -205,12 +194,7 @@ impl Resolver<'_> {
                 match &lhs.node {
                     Expr::Name(n) if n == "time" && !self.names.contains_key(n) => {
                         if !above {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                op.span,
-                                "time only grows: use `time > T`",
-                                "use `>`",
-                            );
+                            let d = InvalidValue::TimeBelow.diag(op.span);
                             self.push(d);
                         }
                         Some(Condition::Time(self.duration(rhs, "time")?))
@@ -220,12 +204,7 @@ impl Resolver<'_> {
                     {
                         let el = self.cartesian_element(&args[0])?;
                         if above {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                op.span,
-                                "a distance condition ends the phase when close: use `distance(E) < D`",
-                                "use `<`",
-                            );
+                            let d = InvalidValue::DistanceAbove.diag(op.span);
                             self.push(d);
                         }
                         Some(Condition::Distance {
