@@ -6,8 +6,8 @@ use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Q, Value};
-use crate::span::Span;
-use crate::syntax::ast::{self, Stmt};
+use crate::span::{Span, Spanned};
+use crate::syntax::ast::{self, Expr, Stmt};
 use nalgebra::{DMatrix, Vector3};
 
 impl Resolver<'_> {
@@ -35,86 +35,7 @@ impl Resolver<'_> {
                 targets,
                 props,
                 over,
-            } => {
-                let over = over.as_ref().and_then(|e| self.duration(e, "retune time"));
-                let mut out = Vec::new();
-                for t in targets {
-                    let Some(el) = self.element_name(t) else {
-                        continue;
-                    };
-                    let Some(element) = elements.get(el.0) else {
-                        continue;
-                    };
-                    let owner = format!("retune of `{}`", t.node);
-                    let p = self.props(props, &["stiffness", "damping"], &owner);
-                    let mut gains = Gains::default();
-                    let (ks, bs) = (
-                        p.get("stiffness").map(|x| x.value.span),
-                        p.get("damping").map(|x| x.value.span),
-                    );
-                    match &element.kind {
-                        ElementKind::Cartesian(_) => {
-                            gains.stiffness = p.get("stiffness").and_then(|x| {
-                                self.cart_gain(
-                                    &x.value,
-                                    Dim::LIN_STIFFNESS,
-                                    Dim::ROT_STIFFNESS,
-                                    "stiffness",
-                                )
-                            });
-                            gains.damping = p.get("damping").and_then(|x| {
-                                self.cart_gain(
-                                    &x.value,
-                                    Dim::LIN_DAMPING,
-                                    Dim::ROT_DAMPING,
-                                    "damping",
-                                )
-                            });
-                        }
-                        ElementKind::Joint(j) => {
-                            let n = j.stiffness.nrows();
-                            gains.stiffness = p.get("stiffness").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
-                            });
-                            gains.damping = p.get("damping").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
-                            });
-                        }
-                        ElementKind::Nullspace(j) => {
-                            let n = j.stiffness.nrows();
-                            gains.stiffness = p.get("stiffness").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
-                            });
-                            gains.damping = p.get("damping").and_then(|x| {
-                                self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
-                            });
-                        }
-                        ElementKind::Spring(_) | ElementKind::Wall(_) | ElementKind::Field(_) => {
-                            gains.stiffness = p
-                                .get("stiffness")
-                                .and_then(|x| {
-                                    self.scalar(&x.value, Dim::LIN_STIFFNESS, "stiffness")
-                                })
-                                .map(|v| DMatrix::from_element(1, 1, v));
-                            gains.damping = p
-                                .get("damping")
-                                .and_then(|x| self.scalar(&x.value, Dim::LIN_DAMPING, "damping"))
-                                .map(|v| DMatrix::from_element(1, 1, v));
-                        }
-                        ElementKind::InertiaShaping(_) => {
-                            let d = InvalidValue::RetuneInertia.diag(t.span);
-                            self.push(d);
-                        }
-                    }
-                    self.lint_gains(gains.stiffness.as_ref(), ks, gains.damping.as_ref(), bs);
-                    out.push(Action::Retune {
-                        element: el,
-                        gains,
-                        over,
-                    });
-                }
-                out
-            }
+            } => self.retune(targets, props, over.as_ref(), elements),
             Stmt::Move {
                 targets,
                 kind,
@@ -122,40 +43,7 @@ impl Resolver<'_> {
                 timing,
                 profile,
             } => {
-                let timing = match timing.as_ref().map(|t| &t.node) {
-                    Some(ast::MoveTiming::Over(e)) => {
-                        self.duration(e, "move time").map(Timing::Over)
-                    }
-                    Some(ast::MoveTiming::Speed(e)) => {
-                        let v = self.eval(e);
-                        match v {
-                            Value::Num(q) if q.dim == Dim::SPEED || q.dim == Dim::ANGULAR_SPEED => {
-                                if q.v > 0.0 {
-                                    Some(Timing::Speed(q.v))
-                                } else {
-                                    let d = InvalidValue::Speed.diag(e.span);
-                                    self.push(d);
-                                    None
-                                }
-                            }
-                            Value::Num(q) => {
-                                self.dim_error(e.span, Dim::SPEED, q.dim, "move speed");
-                                None
-                            }
-                            other => {
-                                self.expected(
-                                    e.span,
-                                    "move speed",
-                                    "a speed such as `2 cm/s`",
-                                    &other,
-                                );
-                                None
-                            }
-                        }
-                    }
-                    None => Some(Timing::Instant),
-                }
-                .unwrap_or(Timing::Instant);
+                let timing = self.move_timing(timing.as_ref());
                 let profile = match profile.as_ref().map(|p| p.node.as_str()) {
                     Some("min_jerk") => Profile::MinJerk,
                     _ => Profile::Linear,
@@ -178,38 +66,7 @@ impl Resolver<'_> {
                         self.push(d);
                         continue;
                     }
-                    let target = match (kind.node, is_joint) {
-                        (ast::MoveKind::By, false) => self
-                            .vec3(value, Dim::LENGTH, "move offset")
-                            .map(MoveTarget::By),
-                        (ast::MoveKind::To, false) => {
-                            if matches!(self.peek(value), Value::Vector(_)) {
-                                self.vec3(value, Dim::LENGTH, "move target")
-                                    .map(MoveTarget::Position)
-                            } else {
-                                self.pose_ref(value, "move target").map(MoveTarget::To)
-                            }
-                        }
-                        (ast::MoveKind::Through, false) => {
-                            let v = self.eval(value);
-                            self.waypoints(v, value.span)
-                        }
-                        (ast::MoveKind::To, true) => {
-                            let n = elements[el.0]
-                                .arm()
-                                .and_then(|a| robot.arms.get(a.0))
-                                .map_or(0, |a| a.num_dof);
-                            match self.joint_ref(value, n, "joint target") {
-                                Some(JointRef::Fixed(q)) => Some(MoveTarget::Joints(q)),
-                                _ => None,
-                            }
-                        }
-                        (_, true) => {
-                            let d = InvalidValue::JointMoveNotTo.diag(kind.span);
-                            self.push(d);
-                            None
-                        }
-                    };
+                    let target = self.move_target(kind, value, el, is_joint, robot, elements);
                     if let Some(target) = target {
                         out.push(Action::Move {
                             element: el,
@@ -233,50 +90,7 @@ impl Resolver<'_> {
             } => {
                 let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
                 let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
-                let dir = match &direction.node {
-                    ast::OscDirection::Along(e) => {
-                        self.vec3(e, Dim::NONE, "direction").and_then(|v| {
-                            if v.norm() < 1e-9 {
-                                let d = InvalidValue::ZeroDirection.diag(e.span);
-                                self.push(d);
-                                None
-                            } else {
-                                Some(v.normalize())
-                            }
-                        })
-                    }
-                    ast::OscDirection::Angle { angle, from, plane } => {
-                        let ang = self.scalar(angle, Dim::ANGLE, "angle");
-                        let axis = |c: char| match c {
-                            'x' => Some(Vector3::x()),
-                            'y' => Some(Vector3::y()),
-                            'z' => Some(Vector3::z()),
-                            _ => None,
-                        };
-                        let pl: Vec<char> = plane.node.chars().collect();
-                        let from_c = from.node.chars().next().filter(|_| from.node.len() == 1);
-                        let ok = pl.len() == 2
-                            && pl[0] != pl[1]
-                            && pl.iter().all(|c| axis(*c).is_some())
-                            && from_c.is_some_and(|c| pl.contains(&c));
-                        if !ok {
-                            let d = InvalidValue::PlaneAxis {
-                                from: &from.node,
-                                plane: &plane.node,
-                            }
-                            .diag(from.span.join(plane.span));
-                            self.push(d);
-                            None
-                        } else {
-                            let fc = from_c.unwrap_or('x');
-                            let other = if pl[0] == fc { pl[1] } else { pl[0] };
-                            match (ang, axis(fc), axis(other)) {
-                                (Some(t), Some(u), Some(v)) => Some(u * t.cos() + v * t.sin()),
-                                _ => None,
-                            }
-                        }
-                    }
-                };
+                let dir = self.osc_direction(direction);
                 let phase = phase_offset
                     .as_ref()
                     .and_then(|e| self.scalar(e, Dim::ANGLE, "phase_offset"))
@@ -366,6 +180,208 @@ impl Resolver<'_> {
                 .map(Action::Limit)
                 .into_iter()
                 .collect(),
+        }
+    }
+
+    /// `retune TARGETS { stiffness .. damping .. } over T`: one action per target element.
+    fn retune(
+        &mut self,
+        targets: &[ast::Name],
+        props: &[ast::Property],
+        over: Option<&Spanned<Expr>>,
+        elements: &[Element],
+    ) -> Vec<Action> {
+        let over = over.and_then(|e| self.duration(e, "retune time"));
+        let mut out = Vec::new();
+        for t in targets {
+            let Some(el) = self.element_name(t) else {
+                continue;
+            };
+            let Some(element) = elements.get(el.0) else {
+                continue;
+            };
+            let owner = format!("retune of `{}`", t.node);
+            let p = self.props(props, &["stiffness", "damping"], &owner);
+            let mut gains = Gains::default();
+            let (ks, bs) = (
+                p.get("stiffness").map(|x| x.value.span),
+                p.get("damping").map(|x| x.value.span),
+            );
+            match &element.kind {
+                ElementKind::Cartesian(_) => {
+                    gains.stiffness = p.get("stiffness").and_then(|x| {
+                        self.cart_gain(
+                            &x.value,
+                            Dim::LIN_STIFFNESS,
+                            Dim::ROT_STIFFNESS,
+                            "stiffness",
+                        )
+                    });
+                    gains.damping = p.get("damping").and_then(|x| {
+                        self.cart_gain(&x.value, Dim::LIN_DAMPING, Dim::ROT_DAMPING, "damping")
+                    });
+                }
+                ElementKind::Joint(j) => {
+                    let n = j.stiffness.nrows();
+                    gains.stiffness = p.get("stiffness").and_then(|x| {
+                        self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
+                    });
+                    gains.damping = p.get("damping").and_then(|x| {
+                        self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
+                    });
+                }
+                ElementKind::Nullspace(j) => {
+                    let n = j.stiffness.nrows();
+                    gains.stiffness = p.get("stiffness").and_then(|x| {
+                        self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
+                    });
+                    gains.damping = p.get("damping").and_then(|x| {
+                        self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
+                    });
+                }
+                ElementKind::Spring(_) | ElementKind::Wall(_) | ElementKind::Field(_) => {
+                    gains.stiffness = p
+                        .get("stiffness")
+                        .and_then(|x| self.scalar(&x.value, Dim::LIN_STIFFNESS, "stiffness"))
+                        .map(|v| DMatrix::from_element(1, 1, v));
+                    gains.damping = p
+                        .get("damping")
+                        .and_then(|x| self.scalar(&x.value, Dim::LIN_DAMPING, "damping"))
+                        .map(|v| DMatrix::from_element(1, 1, v));
+                }
+                ElementKind::InertiaShaping(_) => {
+                    let d = InvalidValue::RetuneInertia.diag(t.span);
+                    self.push(d);
+                }
+            }
+            self.lint_gains(gains.stiffness.as_ref(), ks, gains.damping.as_ref(), bs);
+            out.push(Action::Retune {
+                element: el,
+                gains,
+                over,
+            });
+        }
+        out
+    }
+
+    /// A move's `over D` or `at SPEED`; a move without either, or with a bad one, is instant.
+    fn move_timing(&mut self, timing: Option<&Spanned<ast::MoveTiming>>) -> Timing {
+        match timing.map(|t| &t.node) {
+            Some(ast::MoveTiming::Over(e)) => self.duration(e, "move time").map(Timing::Over),
+            Some(ast::MoveTiming::Speed(e)) => {
+                let v = self.eval(e);
+                match v {
+                    Value::Num(q) if q.dim == Dim::SPEED || q.dim == Dim::ANGULAR_SPEED => {
+                        if q.v > 0.0 {
+                            Some(Timing::Speed(q.v))
+                        } else {
+                            let d = InvalidValue::Speed.diag(e.span);
+                            self.push(d);
+                            None
+                        }
+                    }
+                    Value::Num(q) => {
+                        self.dim_error(e.span, Dim::SPEED, q.dim, "move speed");
+                        None
+                    }
+                    other => {
+                        self.expected(e.span, "move speed", "a speed such as `2 cm/s`", &other);
+                        None
+                    }
+                }
+            }
+            None => Some(Timing::Instant),
+        }
+        .unwrap_or(Timing::Instant)
+    }
+
+    /// Where a move takes element `el` (`is_joint`: a joint or nullspace element).
+    fn move_target(
+        &mut self,
+        kind: &Spanned<ast::MoveKind>,
+        value: &Spanned<Expr>,
+        el: ElementId,
+        is_joint: bool,
+        robot: &Robot,
+        elements: &[Element],
+    ) -> Option<MoveTarget> {
+        match (kind.node, is_joint) {
+            (ast::MoveKind::By, false) => self
+                .vec3(value, Dim::LENGTH, "move offset")
+                .map(MoveTarget::By),
+            (ast::MoveKind::To, false) => {
+                if matches!(self.peek(value), Value::Vector(_)) {
+                    self.vec3(value, Dim::LENGTH, "move target")
+                        .map(MoveTarget::Position)
+                } else {
+                    self.pose_ref(value, "move target").map(MoveTarget::To)
+                }
+            }
+            (ast::MoveKind::Through, false) => {
+                let v = self.eval(value);
+                self.waypoints(v, value.span)
+            }
+            (ast::MoveKind::To, true) => {
+                let n = elements[el.0]
+                    .arm()
+                    .and_then(|a| robot.arms.get(a.0))
+                    .map_or(0, |a| a.num_dof);
+                match self.joint_ref(value, n, "joint target") {
+                    Some(JointRef::Fixed(q)) => Some(MoveTarget::Joints(q)),
+                    _ => None,
+                }
+            }
+            (_, true) => {
+                let d = InvalidValue::JointMoveNotTo.diag(kind.span);
+                self.push(d);
+                None
+            }
+        }
+    }
+
+    /// An oscillation's unit direction: `along DIR`, or `angle A from AXIS in plane PLANE`.
+    fn osc_direction(&mut self, direction: &Spanned<ast::OscDirection>) -> Option<Vector3<f64>> {
+        match &direction.node {
+            ast::OscDirection::Along(e) => self.vec3(e, Dim::NONE, "direction").and_then(|v| {
+                if v.norm() < 1e-9 {
+                    let d = InvalidValue::ZeroDirection.diag(e.span);
+                    self.push(d);
+                    None
+                } else {
+                    Some(v.normalize())
+                }
+            }),
+            ast::OscDirection::Angle { angle, from, plane } => {
+                let ang = self.scalar(angle, Dim::ANGLE, "angle");
+                let axis = |c: char| match c {
+                    'x' => Some(Vector3::x()),
+                    'y' => Some(Vector3::y()),
+                    'z' => Some(Vector3::z()),
+                    _ => None,
+                };
+                let pl: Vec<char> = plane.node.chars().collect();
+                let from_c = from.node.chars().next().filter(|_| from.node.len() == 1);
+                let ok = pl.len() == 2
+                    && pl[0] != pl[1]
+                    && pl.iter().all(|c| axis(*c).is_some())
+                    && from_c.is_some_and(|c| pl.contains(&c));
+                if !ok {
+                    let d = InvalidValue::PlaneAxis {
+                        from: &from.node,
+                        plane: &plane.node,
+                    }
+                    .diag(from.span.join(plane.span));
+                    self.push(d);
+                    None
+                } else {
+                    let fc = from_c.unwrap_or('x');
+                    let other = if pl[0] == fc { pl[1] } else { pl[0] };
+                    match (ang, axis(fc), axis(other)) {
+                        (Some(t), Some(u), Some(v)) => Some(u * t.cos() + v * t.sin()),
+                        _ => None,
+                    }
+                }
+            }
         }
     }
 
