@@ -88,44 +88,14 @@ impl Resolver<'_> {
                 phase_offset,
                 ramp,
             } => {
-                let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
-                let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
-                let dir = self.osc_direction(direction);
-                let phase = phase_offset
-                    .as_ref()
-                    .and_then(|e| self.scalar(e, Dim::ANGLE, "phase_offset"))
-                    .unwrap_or(0.0);
-                let ramp = ramp
-                    .as_ref()
-                    .and_then(|e| self.duration(e, "ramp"))
-                    .unwrap_or(0.0);
-                let mut out = Vec::new();
-                for t in targets {
-                    let Some(el) = self.element_expr(t) else {
-                        continue;
-                    };
-                    if !matches!(
-                        elements.get(el.0).map(|e| &e.kind),
-                        Some(ElementKind::Cartesian(_))
-                    ) {
-                        let d = InvalidValue::OscillateNotCartesian.diag(t.span);
-                        self.push(d);
-                        continue;
-                    }
-                    if let (Some(a), Some(f), Some(d)) = (a, f, dir) {
-                        out.push(Action::Oscillate {
-                            element: el,
-                            oscillation: Oscillation {
-                                amplitude: a,
-                                frequency: f,
-                                direction: d,
-                                phase_offset: phase,
-                                ramp,
-                            },
-                        });
-                    }
-                }
-                out
+                let oscillation = self.oscillation(
+                    amplitude,
+                    frequency,
+                    direction,
+                    phase_offset.as_ref(),
+                    ramp.as_ref(),
+                );
+                self.oscillate_targets(targets, oscillation, elements)
             }
             Stmt::Grip { arm, close, after } => {
                 let after = self.after(after);
@@ -383,6 +353,65 @@ impl Resolver<'_> {
                 }
             }
         }
+    }
+
+    /// An oscillation's amplitude, frequency, direction, phase offset and ramp; `None` when
+    /// amplitude, frequency or direction is bad (each problem is reported).
+    fn oscillation(
+        &mut self,
+        amplitude: &Spanned<Expr>,
+        frequency: &Spanned<Expr>,
+        direction: &Spanned<ast::OscDirection>,
+        phase_offset: Option<&Spanned<Expr>>,
+        ramp: Option<&Spanned<Expr>>,
+    ) -> Option<Oscillation> {
+        let a = self.at_least(amplitude, Dim::LENGTH, "amplitude", true);
+        let f = self.at_least(frequency, Dim::FREQUENCY, "frequency", true);
+        let dir = self.osc_direction(direction);
+        let phase = phase_offset
+            .and_then(|e| self.scalar(e, Dim::ANGLE, "phase_offset"))
+            .unwrap_or(0.0);
+        let ramp = ramp.and_then(|e| self.duration(e, "ramp")).unwrap_or(0.0);
+        match (a, f, dir) {
+            (Some(a), Some(f), Some(d)) => Some(Oscillation {
+                amplitude: a,
+                frequency: f,
+                direction: d,
+                phase_offset: phase,
+                ramp,
+            }),
+            _ => None,
+        }
+    }
+
+    /// One `Oscillate` action per Cartesian target; other targets are reported.
+    fn oscillate_targets(
+        &mut self,
+        targets: &[Spanned<Expr>],
+        oscillation: Option<Oscillation>,
+        elements: &[Element],
+    ) -> Vec<Action> {
+        let mut out = Vec::new();
+        for t in targets {
+            let Some(el) = self.element_expr(t) else {
+                continue;
+            };
+            if !matches!(
+                elements.get(el.0).map(|e| &e.kind),
+                Some(ElementKind::Cartesian(_))
+            ) {
+                let d = InvalidValue::OscillateNotCartesian.diag(t.span);
+                self.push(d);
+                continue;
+            }
+            if let Some(oscillation) = &oscillation {
+                out.push(Action::Oscillate {
+                    element: el,
+                    oscillation: oscillation.clone(),
+                });
+            }
+        }
+        out
     }
 
     pub(super) fn waypoints(&mut self, v: Value, span: Span) -> Option<MoveTarget> {
