@@ -155,34 +155,7 @@ impl<'a> Resolver<'a> {
             .diag(extra.0.name.span);
             self.push(d);
         }
-        // Constants, in order.
-        for item in &ast.items {
-            if let Item::Let(l) = &item.node {
-                if l.name.node.is_empty() {
-                    continue;
-                }
-                let v = self.eval(&l.value);
-                if let Some((_, first)) = self.names.get(&l.name.node) {
-                    let d = DuplicateName::ConstantShadows {
-                        name: &l.name.node,
-                        first: *first,
-                    }
-                    .diag(l.name.span);
-                    self.push(d);
-                    continue;
-                }
-                if let Some((_, first)) = self.lets.get(&l.name.node) {
-                    let d = DuplicateName::Constant {
-                        name: &l.name.node,
-                        first: *first,
-                    }
-                    .diag(l.name.span);
-                    self.push(d);
-                    continue;
-                }
-                self.lets.insert(l.name.node.clone(), (v, l.name.span));
-            }
-        }
+        self.constants(ast);
         let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
         let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
         let mut robot = match robots.first() {
@@ -253,6 +226,49 @@ impl<'a> Resolver<'a> {
                 }
             }
         };
+        self.attach_bar_phases(&task, &mut objects);
+        Program {
+            robot,
+            objects,
+            elements,
+            probes,
+            task,
+        }
+    }
+
+    /// Evaluates the `let` constants in order; a name already taken is reported.
+    fn constants(&mut self, ast: &ast::Ast) {
+        for item in &ast.items {
+            if let Item::Let(l) = &item.node {
+                if l.name.node.is_empty() {
+                    continue;
+                }
+                let v = self.eval(&l.value);
+                if let Some((_, first)) = self.names.get(&l.name.node) {
+                    let d = DuplicateName::ConstantShadows {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
+                if let Some((_, first)) = self.lets.get(&l.name.node) {
+                    let d = DuplicateName::Constant {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
+                self.lets.insert(l.name.node.clone(), (v, l.name.span));
+            }
+        }
+    }
+
+    /// Points each bar bolted `from` a phase at that phase of `task`; unknown phases are reported.
+    fn attach_bar_phases(&mut self, task: &Task, objects: &mut [SceneObject]) {
         for (obj, name) in std::mem::take(&mut self.bar_phases) {
             match task.phases.iter().position(|ph| ph.name.node == name.node) {
                 Some(i) => {
@@ -269,13 +285,6 @@ impl<'a> Resolver<'a> {
                     self.push(d);
                 }
             }
-        }
-        Program {
-            robot,
-            objects,
-            elements,
-            probes,
-            task,
         }
     }
 
