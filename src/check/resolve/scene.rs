@@ -34,151 +34,9 @@ impl Resolver<'_> {
                     size: size.unwrap_or_default(),
                 }
             }
-            "shoe" => {
-                let p = self.props(&o.props, &["on", "at", "length", "width", "height"], &owner);
-                let on = p.get("on").and_then(|x| self.object_of(&x.value));
-                let top = on.and_then(|ObjectId(i)| match prev.get(i).map(|o| &o.kind) {
-                    Some(ObjectKind::Table { position, size }) => Some(position.z + size.z / 2.0),
-                    _ => None,
-                });
-                let position = match self.require(&p, "at", &owner, o.name.span, "[0.78, 0] m") {
-                    Some(x) => match self.eval(&x.value) {
-                        Value::Vector(v) if v.len() == 2 && top.is_some() => {
-                            if self.check_entries(
-                                x.value.span,
-                                &v,
-                                &|_| Dim::LENGTH,
-                                "shoe position",
-                            ) {
-                                Vector3::new(v[0].v, v[1].v, top.unwrap_or(0.0))
-                            } else {
-                                Vector3::zeros()
-                            }
-                        }
-                        _ => self
-                            .vec3(&x.value, Dim::LENGTH, "shoe position")
-                            .unwrap_or_default(),
-                    },
-                    None => Vector3::zeros(),
-                };
-                let len = |s: &mut Self, key: &str, default: f64| {
-                    p.get(key)
-                        .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
-                        .unwrap_or(default)
-                };
-                ObjectKind::Shoe {
-                    on,
-                    position,
-                    length: len(self, "length", 0.28),
-                    width: len(self, "width", 0.10),
-                    height: len(self, "height", 0.08),
-                }
-            }
-            "cloth" => {
-                let p = self.props(&o.props, &["at", "size", "grid", "mass"], &owner);
-                let position = self
-                    .require(&p, "at", &owner, o.name.span, "[0.7, 0, 0.05] m")
-                    .and_then(|x| self.vec3(&x.value, Dim::LENGTH, "cloth position"))
-                    .unwrap_or_default();
-                let size = self
-                    .require(&p, "size", &owner, o.name.span, "[60, 20] cm")
-                    .and_then(|x| {
-                        self.dvec(&x.value, Dim::LENGTH, "cloth size")
-                            .map(|v| (v, x.value.span))
-                    });
-                let size = match size {
-                    Some((v, _)) if v.len() == 2 => [v[0], v[1]],
-                    Some((v, s)) => {
-                        let d = WrongLength::ClothSize { found: v.len() }.diag(s);
-                        self.push(d);
-                        [0.0; 2]
-                    }
-                    None => [0.0; 2],
-                };
-                let grid = match p.get("grid") {
-                    Some(x) => match self.dvec(&x.value, Dim::NONE, "cloth grid") {
-                        Some(v)
-                            if v.len() == 2
-                                && v.iter()
-                                    .all(|c| *c >= 2.0 && c.fract() == 0.0 && *c < 1000.0) =>
-                        {
-                            [v[0] as usize, v[1] as usize]
-                        }
-                        Some(_) => {
-                            let d = InvalidValue::ClothGrid.diag(x.value.span);
-                            self.push(d);
-                            [2, 2]
-                        }
-                        None => [2, 2],
-                    },
-                    None => [24, 8],
-                };
-                let mass = p
-                    .get("mass")
-                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "cloth mass", true))
-                    .unwrap_or(0.1);
-                ObjectKind::Cloth {
-                    position,
-                    size,
-                    grid,
-                    mass,
-                }
-            }
-            "bar" => {
-                let p = self.props(&o.props, &["between", "mass", "length", "from"], &owner);
-                if let Some(x) = p.get("from") {
-                    match &x.value.node {
-                        Expr::Name(n) => self
-                            .bar_phases
-                            .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
-                        _ => {
-                            let d = InvalidValue::FromPhase.diag(x.value.span);
-                            self.push(d);
-                        }
-                    }
-                }
-                let mut between = [ArmId(0), ArmId(0)];
-                if let Some(x) = self.require(&p, "between", &owner, o.name.span, "[left, right]") {
-                    match self.eval(&x.value) {
-                        Value::List(items) if items.len() == 2 => {
-                            for (k, it) in items.iter().enumerate() {
-                                match it {
-                                    Value::Entity(Entity::Arm(a)) => between[k] = ArmId(*a),
-                                    other => {
-                                        let other = other.clone();
-                                        self.expected(
-                                            x.value.span,
-                                            "a bar joins",
-                                            "two arms",
-                                            &other,
-                                        )
-                                    }
-                                }
-                            }
-                        }
-                        other => self.expected(
-                            x.value.span,
-                            "a bar joins",
-                            "two arms `[left, right]`",
-                            &other,
-                        ),
-                    }
-                }
-                let mass = p
-                    .get("mass")
-                    .and_then(|x| self.at_least(&x.value, Dim::MASS, "bar mass", true))
-                    .unwrap_or(0.265);
-                let length = p
-                    .get("length")
-                    .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "bar length", true))
-                    .unwrap_or(0.27);
-                ObjectKind::Bar {
-                    between,
-                    mass,
-                    length,
-                    attach_phase: None,
-                }
-            }
+            "shoe" => self.shoe(o, &owner, prev),
+            "cloth" => self.cloth(o, &owner),
+            "bar" => self.bar(o, &owner, prev),
             other => {
                 let d = UnknownName::ObjectKind { kind: other }.diag(o.kind.span);
                 self.push(d);
@@ -192,6 +50,147 @@ impl Resolver<'_> {
             name: o.name.clone(),
             kind,
             span,
+        }
+    }
+
+    /// A shoe's properties: the table it stands `on`, where, and its size.
+    fn shoe(&mut self, o: &ast::SceneObjectDecl, owner: &str, prev: &[SceneObject]) -> ObjectKind {
+        let p = self.props(&o.props, &["on", "at", "length", "width", "height"], owner);
+        let on = p.get("on").and_then(|x| self.object_of(&x.value));
+        let top = on.and_then(|ObjectId(i)| match prev.get(i).map(|o| &o.kind) {
+            Some(ObjectKind::Table { position, size }) => Some(position.z + size.z / 2.0),
+            _ => None,
+        });
+        let position = match self.require(&p, "at", owner, o.name.span, "[0.78, 0] m") {
+            Some(x) => match self.eval(&x.value) {
+                Value::Vector(v) if v.len() == 2 && top.is_some() => {
+                    if self.check_entries(x.value.span, &v, &|_| Dim::LENGTH, "shoe position") {
+                        Vector3::new(v[0].v, v[1].v, top.unwrap_or(0.0))
+                    } else {
+                        Vector3::zeros()
+                    }
+                }
+                _ => self
+                    .vec3(&x.value, Dim::LENGTH, "shoe position")
+                    .unwrap_or_default(),
+            },
+            None => Vector3::zeros(),
+        };
+        let len = |s: &mut Self, key: &str, default: f64| {
+            p.get(key)
+                .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
+                .unwrap_or(default)
+        };
+        ObjectKind::Shoe {
+            on,
+            position,
+            length: len(self, "length", 0.28),
+            width: len(self, "width", 0.10),
+            height: len(self, "height", 0.08),
+        }
+    }
+
+    /// A cloth's properties: where, its size, grid and mass.
+    fn cloth(&mut self, o: &ast::SceneObjectDecl, owner: &str) -> ObjectKind {
+        let p = self.props(&o.props, &["at", "size", "grid", "mass"], owner);
+        let position = self
+            .require(&p, "at", owner, o.name.span, "[0.7, 0, 0.05] m")
+            .and_then(|x| self.vec3(&x.value, Dim::LENGTH, "cloth position"))
+            .unwrap_or_default();
+        let size = self
+            .require(&p, "size", owner, o.name.span, "[60, 20] cm")
+            .and_then(|x| {
+                self.dvec(&x.value, Dim::LENGTH, "cloth size")
+                    .map(|v| (v, x.value.span))
+            });
+        let size = match size {
+            Some((v, _)) if v.len() == 2 => [v[0], v[1]],
+            Some((v, s)) => {
+                let d = WrongLength::ClothSize { found: v.len() }.diag(s);
+                self.push(d);
+                [0.0; 2]
+            }
+            None => [0.0; 2],
+        };
+        let grid = match p.get("grid") {
+            Some(x) => match self.dvec(&x.value, Dim::NONE, "cloth grid") {
+                Some(v)
+                    if v.len() == 2
+                        && v.iter()
+                            .all(|c| *c >= 2.0 && c.fract() == 0.0 && *c < 1000.0) =>
+                {
+                    [v[0] as usize, v[1] as usize]
+                }
+                Some(_) => {
+                    let d = InvalidValue::ClothGrid.diag(x.value.span);
+                    self.push(d);
+                    [2, 2]
+                }
+                None => [2, 2],
+            },
+            None => [24, 8],
+        };
+        let mass = p
+            .get("mass")
+            .and_then(|x| self.at_least(&x.value, Dim::MASS, "cloth mass", true))
+            .unwrap_or(0.1);
+        ObjectKind::Cloth {
+            position,
+            size,
+            grid,
+            mass,
+        }
+    }
+
+    /// A bar's properties: the arms it is held `between`, its mass and length, and `from` which phase.
+    fn bar(&mut self, o: &ast::SceneObjectDecl, owner: &str, prev: &[SceneObject]) -> ObjectKind {
+        let p = self.props(&o.props, &["between", "mass", "length", "from"], owner);
+        if let Some(x) = p.get("from") {
+            match &x.value.node {
+                Expr::Name(n) => self
+                    .bar_phases
+                    .push((prev.len(), Spanned::new(n.clone(), x.value.span))),
+                _ => {
+                    let d = InvalidValue::FromPhase.diag(x.value.span);
+                    self.push(d);
+                }
+            }
+        }
+        let mut between = [ArmId(0), ArmId(0)];
+        if let Some(x) = self.require(&p, "between", owner, o.name.span, "[left, right]") {
+            match self.eval(&x.value) {
+                Value::List(items) if items.len() == 2 => {
+                    for (k, it) in items.iter().enumerate() {
+                        match it {
+                            Value::Entity(Entity::Arm(a)) => between[k] = ArmId(*a),
+                            other => {
+                                let other = other.clone();
+                                self.expected(x.value.span, "a bar joins", "two arms", &other)
+                            }
+                        }
+                    }
+                }
+                other => self.expected(
+                    x.value.span,
+                    "a bar joins",
+                    "two arms `[left, right]`",
+                    &other,
+                ),
+            }
+        }
+        let mass = p
+            .get("mass")
+            .and_then(|x| self.at_least(&x.value, Dim::MASS, "bar mass", true))
+            .unwrap_or(0.265);
+        let length = p
+            .get("length")
+            .and_then(|x| self.at_least(&x.value, Dim::LENGTH, "bar length", true))
+            .unwrap_or(0.27);
+        ObjectKind::Bar {
+            between,
+            mass,
+            length,
+            attach_phase: None,
         }
     }
 }
