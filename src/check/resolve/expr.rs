@@ -29,42 +29,7 @@ impl Resolver<'_> {
                 let (s, dim) = self.unit_of(unit);
                 Value::Num(Q { v: value * s, dim })
             }
-            Expr::Vector { items, unit } => {
-                let (s, udim) = self.unit_of(unit);
-                let vals: Vec<Value> = items.iter().map(|i| self.eval(i)).collect();
-                if vals.iter().any(|v| matches!(v, Value::Bad)) {
-                    return Value::Bad;
-                }
-                if vals.iter().all(|v| matches!(v, Value::Num(_))) {
-                    let mut out = Vec::with_capacity(vals.len());
-                    for (v, item) in vals.iter().zip(items) {
-                        if let Value::Num(q) = v {
-                            if unit.is_some() && !q.dim.is_none() {
-                                let d = UnitMismatch::EntryAndVector.diag(item.span);
-                                self.push(d);
-                                return Value::Bad;
-                            }
-                            out.push(Q {
-                                v: q.v * s,
-                                dim: q.dim.times(udim),
-                            });
-                        }
-                    }
-                    Value::Vector(out)
-                } else if unit.is_some() {
-                    let d = InvalidValue::UnitOnList.diag(e.span);
-                    self.push(d);
-                    Value::Bad
-                } else if vals
-                    .iter()
-                    .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
-                {
-                    // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
-                    self.matrix_rows(&vals, e.span)
-                } else {
-                    Value::List(vals)
-                }
-            }
+            Expr::Vector { items, unit } => self.vector(items, unit, e.span),
             Expr::Str(s) => Value::Str(s.clone()),
             Expr::Name(n) => {
                 if let Some((v, _)) = self.lets.get(n) {
@@ -128,57 +93,7 @@ impl Resolver<'_> {
                     }
                 }
             }
-            Expr::Member { base, name, args } => {
-                let b = self.eval(base);
-                match (&b, name.node.as_str(), args) {
-                    (Value::Entity(Entity::Element(i)), "reference", None) => {
-                        let kind = self.element_kinds.get(*i).map_or("", String::as_str);
-                        if kind != "cartesian" {
-                            let d = InvalidValue::NotCartesianReference { kind }.diag(e.span);
-                            self.push(d);
-                            return Value::Bad;
-                        }
-                        Value::Ref(PoseRef {
-                            base: RefBase::Element(ElementId(*i)),
-                            offset: Vector3::zeros(),
-                        })
-                    }
-                    (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
-                        let idx = a
-                            .first()
-                            .and_then(|x| self.count(x, "a corner index"))
-                            .unwrap_or(0);
-                        let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
-                        if kind != "cloth" || idx > 3 || a.len() != 1 {
-                            let d = InvalidValue::Corner { kind }.diag(e.span);
-                            self.push(d);
-                            return Value::Bad;
-                        }
-                        Value::Ref(PoseRef {
-                            base: RefBase::ObjectPoint {
-                                object: ObjectId(*i),
-                                index: idx,
-                            },
-                            offset: Vector3::zeros(),
-                        })
-                    }
-                    (Value::Bad, _, _) => Value::Bad,
-                    (Value::Word(w), _, _) => {
-                        let w = w.clone();
-                        self.unknown_name(&w, base.span);
-                        Value::Bad
-                    }
-                    _ => {
-                        let d = InvalidValue::Member {
-                            found: &b.describe(),
-                            member: &name.node,
-                        }
-                        .diag(name.span);
-                        self.push(d);
-                        Value::Bad
-                    }
-                }
-            }
+            Expr::Member { base, name, args } => self.member(base, name, args.as_deref(), e.span),
             Expr::Call { callee, args, unit } => {
                 let v = self.call(callee, args, e.span);
                 if unit.is_none() || matches!(v, Value::Bad) {
@@ -206,6 +121,108 @@ impl Resolver<'_> {
                         Value::Bad
                     }
                 }
+            }
+        }
+    }
+
+    /// `[a, b, c] UNIT`: a vector of numbers, a square matrix written row by row, or a list.
+    fn vector(
+        &mut self,
+        items: &[Spanned<Expr>],
+        unit: &Option<Spanned<String>>,
+        span: Span,
+    ) -> Value {
+        let (s, udim) = self.unit_of(unit);
+        let vals: Vec<Value> = items.iter().map(|i| self.eval(i)).collect();
+        if vals.iter().any(|v| matches!(v, Value::Bad)) {
+            return Value::Bad;
+        }
+        if vals.iter().all(|v| matches!(v, Value::Num(_))) {
+            let mut out = Vec::with_capacity(vals.len());
+            for (v, item) in vals.iter().zip(items) {
+                if let Value::Num(q) = v {
+                    if unit.is_some() && !q.dim.is_none() {
+                        let d = UnitMismatch::EntryAndVector.diag(item.span);
+                        self.push(d);
+                        return Value::Bad;
+                    }
+                    out.push(Q {
+                        v: q.v * s,
+                        dim: q.dim.times(udim),
+                    });
+                }
+            }
+            Value::Vector(out)
+        } else if unit.is_some() {
+            let d = InvalidValue::UnitOnList.diag(span);
+            self.push(d);
+            Value::Bad
+        } else if vals
+            .iter()
+            .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
+        {
+            // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
+            self.matrix_rows(&vals, span)
+        } else {
+            Value::List(vals)
+        }
+    }
+
+    /// `base.name` or `base.name(args)`: an element's `.reference` or a cloth's `.corner(N)`.
+    fn member(
+        &mut self,
+        base: &Spanned<Expr>,
+        name: &ast::Name,
+        args: Option<&[Spanned<Expr>]>,
+        span: Span,
+    ) -> Value {
+        let b = self.eval(base);
+        match (&b, name.node.as_str(), args) {
+            (Value::Entity(Entity::Element(i)), "reference", None) => {
+                let kind = self.element_kinds.get(*i).map_or("", String::as_str);
+                if kind != "cartesian" {
+                    let d = InvalidValue::NotCartesianReference { kind }.diag(span);
+                    self.push(d);
+                    return Value::Bad;
+                }
+                Value::Ref(PoseRef {
+                    base: RefBase::Element(ElementId(*i)),
+                    offset: Vector3::zeros(),
+                })
+            }
+            (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
+                let idx = a
+                    .first()
+                    .and_then(|x| self.count(x, "a corner index"))
+                    .unwrap_or(0);
+                let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
+                if kind != "cloth" || idx > 3 || a.len() != 1 {
+                    let d = InvalidValue::Corner { kind }.diag(span);
+                    self.push(d);
+                    return Value::Bad;
+                }
+                Value::Ref(PoseRef {
+                    base: RefBase::ObjectPoint {
+                        object: ObjectId(*i),
+                        index: idx,
+                    },
+                    offset: Vector3::zeros(),
+                })
+            }
+            (Value::Bad, _, _) => Value::Bad,
+            (Value::Word(w), _, _) => {
+                let w = w.clone();
+                self.unknown_name(&w, base.span);
+                Value::Bad
+            }
+            _ => {
+                let d = InvalidValue::Member {
+                    found: &b.describe(),
+                    member: &name.node,
+                }
+                .diag(name.span);
+                self.push(d);
+                Value::Bad
             }
         }
     }
