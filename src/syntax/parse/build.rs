@@ -316,6 +316,22 @@ impl Builder {
         self.next_expr(&mut it, sp)
     }
 
+    /// An oscillation's direction: `along DIR`, or `angle A from AXIS in plane PLANE`.
+    fn osc_direction(&self, d: Pair<Rule>) -> Option<Spanned<OscDirection>> {
+        let sp = self.span(&d);
+        let inner = d.into_inner().next()?;
+        let node = if inner.as_rule() == Rule::osc_along {
+            OscDirection::Along(self.clause(inner))
+        } else {
+            let mut i = inner.into_inner();
+            let angle = self.next_expr(&mut i, sp);
+            let from = self.next_name(&mut i, sp);
+            let plane = self.next_name(&mut i, sp);
+            OscDirection::Angle { angle, from, plane }
+        };
+        Some(Spanned::new(node, sp))
+    }
+
     fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
@@ -386,26 +402,13 @@ impl Builder {
                     .next()
                     .map(|a| self.clause(a))
                     .unwrap_or(Spanned::new(Expr::Error, span));
-                let direction = it
-                    .next()
-                    .and_then(|d| {
-                        let sp = self.span(&d);
-                        let inner = d.into_inner().next()?;
-                        let node = if inner.as_rule() == Rule::osc_along {
-                            OscDirection::Along(self.clause(inner))
-                        } else {
-                            let mut i = inner.into_inner();
-                            let angle = self.next_expr(&mut i, sp);
-                            let from = self.next_name(&mut i, sp);
-                            let plane = self.next_name(&mut i, sp);
-                            OscDirection::Angle { angle, from, plane }
-                        };
-                        Some(Spanned::new(node, sp))
-                    })
-                    .unwrap_or(Spanned::new(
-                        OscDirection::Along(Spanned::new(Expr::Error, span)),
-                        span,
-                    ));
+                let direction =
+                    it.next()
+                        .and_then(|d| self.osc_direction(d))
+                        .unwrap_or(Spanned::new(
+                            OscDirection::Along(Spanned::new(Expr::Error, span)),
+                            span,
+                        ));
                 let mut phase_offset = None;
                 let mut ramp = None;
                 for opt in it {
