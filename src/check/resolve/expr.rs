@@ -1,7 +1,10 @@
 //! Evaluating expressions: arithmetic, members, matrix rows and built-in calls.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
+use crate::check::lints::unit_mismatch::UnitMismatch;
+use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{self, ArithError, Entity, Q, Value};
@@ -12,19 +15,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 impl Resolver<'_> {
     pub(super) fn arith_error(&mut self, e: ArithError, span: Span, op: &str) {
         let d = match e {
-            ArithError::Units(a, b) => report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("cannot {op} {a} and {b}"),
-                "units differ",
-            )
-            .with_help("both sides must have the same unit"),
-            ArithError::Shapes(a, b) => report(
-                &lints::invalid_value::LINT,
-                span,
-                format!("cannot {op} {a} and {b}"),
-                "these do not combine",
-            ),
+            ArithError::Units(a, b) => UnitMismatch::Arith { op, a, b }.diag(span),
+            ArithError::Shapes(a, b) => InvalidValue::Shapes { op, a: &a, b: &b }.diag(span),
         };
         self.push(d);
     }
@@ -37,53 +29,7 @@ impl Resolver<'_> {
                 let (s, dim) = self.unit_of(unit);
                 Value::Num(Q { v: value * s, dim })
             }
-            Expr::Vector { items, unit } => {
-                let (s, udim) = self.unit_of(unit);
-                let vals: Vec<Value> = items.iter().map(|i| self.eval(i)).collect();
-                if vals.iter().any(|v| matches!(v, Value::Bad)) {
-                    return Value::Bad;
-                }
-                if vals.iter().all(|v| matches!(v, Value::Num(_))) {
-                    let mut out = Vec::with_capacity(vals.len());
-                    for (v, item) in vals.iter().zip(items) {
-                        if let Value::Num(q) = v {
-                            if unit.is_some() && !q.dim.is_none() {
-                                let d = report(
-                                    &lints::unit_mismatch::LINT,
-                                    item.span,
-                                    "this entry has its own unit and the vector has one too",
-                                    "unit given twice",
-                                )
-                                .with_help("write the unit once, after `]`, or on every entry");
-                                self.push(d);
-                                return Value::Bad;
-                            }
-                            out.push(Q {
-                                v: q.v * s,
-                                dim: q.dim.times(udim),
-                            });
-                        }
-                    }
-                    Value::Vector(out)
-                } else if unit.is_some() {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        e.span,
-                        "only a vector of numbers can have a unit",
-                        "not all entries are numbers",
-                    );
-                    self.push(d);
-                    Value::Bad
-                } else if vals
-                    .iter()
-                    .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
-                {
-                    // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
-                    self.matrix_rows(&vals, e.span)
-                } else {
-                    Value::List(vals)
-                }
-            }
+            Expr::Vector { items, unit } => self.vector(items, unit, e.span),
             Expr::Str(s) => Value::Str(s.clone()),
             Expr::Name(n) => {
                 if let Some((v, _)) = self.lets.get(n) {
@@ -105,12 +51,10 @@ impl Resolver<'_> {
                 match value::neg(&v) {
                     Some(v) => v,
                     None => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            e.span,
-                            format!("cannot negate {}", v.describe()),
-                            "not a number",
-                        );
+                        let d = InvalidValue::Negate {
+                            found: &v.describe(),
+                        }
+                        .diag(e.span);
                         self.push(d);
                         Value::Bad
                     }
@@ -149,78 +93,7 @@ impl Resolver<'_> {
                     }
                 }
             }
-            Expr::Member { base, name, args } => {
-                let b = self.eval(base);
-                match (&b, name.node.as_str(), args) {
-                    (Value::Entity(Entity::Element(i)), "reference", None) => {
-                        let kind = self.element_kinds.get(*i).map_or("", String::as_str);
-                        if kind != "cartesian" {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                e.span,
-                                format!(
-                                    "only a Cartesian element's reference is a pose; this is a `{kind}` element"
-                                ),
-                                "not a Cartesian reference",
-                            );
-                            self.push(d);
-                            return Value::Bad;
-                        }
-                        Value::Ref(PoseRef {
-                            base: RefBase::Element(ElementId(*i)),
-                            offset: Vector3::zeros(),
-                        })
-                    }
-                    (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
-                        let idx = a
-                            .first()
-                            .and_then(|x| self.count(x, "a corner index"))
-                            .unwrap_or(0);
-                        let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
-                        if kind != "cloth" || idx > 3 || a.len() != 1 {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                e.span,
-                                if kind == "cloth" {
-                                    "a cloth has corners 0 to 3, written `.corner(N)`".to_string()
-                                } else {
-                                    format!("only a cloth has corners; this is a {kind}")
-                                },
-                                "no such corner",
-                            )
-                            .with_help(
-                                "cloth corners count counter-clockwise from (+x, +y): 0, 1, 2, 3",
-                            );
-                            self.push(d);
-                            return Value::Bad;
-                        }
-                        Value::Ref(PoseRef {
-                            base: RefBase::ObjectPoint {
-                                object: ObjectId(*i),
-                                index: idx,
-                            },
-                            offset: Vector3::zeros(),
-                        })
-                    }
-                    (Value::Bad, _, _) => Value::Bad,
-                    (Value::Word(w), _, _) => {
-                        let w = w.clone();
-                        self.unknown_name(&w, base.span);
-                        Value::Bad
-                    }
-                    _ => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            name.span,
-                            format!("{} has no `.{}` here", b.describe(), name.node),
-                            "unknown member",
-                        )
-                        .with_help("elements have `.reference`; cloths have `.corner(N)`");
-                        self.push(d);
-                        Value::Bad
-                    }
-                }
-            }
+            Expr::Member { base, name, args } => self.member(base, name, args.as_deref(), e.span),
             Expr::Call { callee, args, unit } => {
                 let v = self.call(callee, args, e.span);
                 if unit.is_none() || matches!(v, Value::Bad) {
@@ -233,32 +106,123 @@ impl Resolver<'_> {
                     _ => false,
                 };
                 if already {
-                    let d = report(
-                        &lints::unit_mismatch::LINT,
-                        e.span,
-                        "these values have units of their own and a unit after them",
-                        "unit given twice",
-                    )
-                    .with_help("write the unit once: after the call, or on every entry");
+                    let d = UnitMismatch::ValuesAndCall.diag(e.span);
                     self.push(d);
                     return Value::Bad;
                 }
                 match value::mul(&v, &Value::Num(Q { v: scale, dim }), false) {
                     Ok(x) => x,
                     Err(_) => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            e.span,
-                            format!(
-                                "only numbers, vectors and matrices take a unit, found {}",
-                                v.describe()
-                            ),
-                            "cannot have a unit",
-                        );
+                        let d = InvalidValue::UnitOn {
+                            found: &v.describe(),
+                        }
+                        .diag(e.span);
                         self.push(d);
                         Value::Bad
                     }
                 }
+            }
+        }
+    }
+
+    /// `[a, b, c] UNIT`: a vector of numbers, a square matrix written row by row, or a list.
+    fn vector(
+        &mut self,
+        items: &[Spanned<Expr>],
+        unit: &Option<Spanned<String>>,
+        span: Span,
+    ) -> Value {
+        let (s, udim) = self.unit_of(unit);
+        let vals: Vec<Value> = items.iter().map(|i| self.eval(i)).collect();
+        if vals.iter().any(|v| matches!(v, Value::Bad)) {
+            return Value::Bad;
+        }
+        if vals.iter().all(|v| matches!(v, Value::Num(_))) {
+            let mut out = Vec::with_capacity(vals.len());
+            for (v, item) in vals.iter().zip(items) {
+                if let Value::Num(q) = v {
+                    if unit.is_some() && !q.dim.is_none() {
+                        let d = UnitMismatch::EntryAndVector.diag(item.span);
+                        self.push(d);
+                        return Value::Bad;
+                    }
+                    out.push(Q {
+                        v: q.v * s,
+                        dim: q.dim.times(udim),
+                    });
+                }
+            }
+            Value::Vector(out)
+        } else if unit.is_some() {
+            let d = InvalidValue::UnitOnList.diag(span);
+            self.push(d);
+            Value::Bad
+        } else if vals
+            .iter()
+            .all(|v| matches!(v, Value::Vector(r) if r.len() == vals.len()))
+        {
+            // `[[..], [..]]` with as many rows as columns: a matrix given row by row.
+            self.matrix_rows(&vals, span)
+        } else {
+            Value::List(vals)
+        }
+    }
+
+    /// `base.name` or `base.name(args)`: an element's `.reference` or a cloth's `.corner(N)`.
+    fn member(
+        &mut self,
+        base: &Spanned<Expr>,
+        name: &ast::Name,
+        args: Option<&[Spanned<Expr>]>,
+        span: Span,
+    ) -> Value {
+        let b = self.eval(base);
+        match (&b, name.node.as_str(), args) {
+            (Value::Entity(Entity::Element(i)), "reference", None) => {
+                let kind = self.element_kinds.get(*i).map_or("", String::as_str);
+                if kind != "cartesian" {
+                    let d = InvalidValue::NotCartesianReference { kind }.diag(span);
+                    self.push(d);
+                    return Value::Bad;
+                }
+                Value::Ref(PoseRef {
+                    base: RefBase::Element(ElementId(*i)),
+                    offset: Vector3::zeros(),
+                })
+            }
+            (Value::Entity(Entity::Object(i)), "corner" | "point", Some(a)) => {
+                let idx = a
+                    .first()
+                    .and_then(|x| self.count(x, "a corner index"))
+                    .unwrap_or(0);
+                let kind = self.object_kinds.get(*i).copied().unwrap_or("cloth");
+                if kind != "cloth" || idx > 3 || a.len() != 1 {
+                    let d = InvalidValue::Corner { kind }.diag(span);
+                    self.push(d);
+                    return Value::Bad;
+                }
+                Value::Ref(PoseRef {
+                    base: RefBase::ObjectPoint {
+                        object: ObjectId(*i),
+                        index: idx,
+                    },
+                    offset: Vector3::zeros(),
+                })
+            }
+            (Value::Bad, _, _) => Value::Bad,
+            (Value::Word(w), _, _) => {
+                let w = w.clone();
+                self.unknown_name(&w, base.span);
+                Value::Bad
+            }
+            _ => {
+                let d = InvalidValue::Member {
+                    found: &b.describe(),
+                    member: &name.node,
+                }
+                .diag(name.span);
+                self.push(d);
+                Value::Bad
             }
         }
     }
@@ -294,15 +258,7 @@ impl Resolver<'_> {
         for r in rows {
             if let Value::Vector(v) = r {
                 if v.len() != n {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        format!(
-                            "a matrix with {n} rows needs {n} entries in each row, found {}",
-                            v.len()
-                        ),
-                        "not square",
-                    );
+                    let d = WrongLength::MatrixRow { n, found: v.len() }.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -317,12 +273,7 @@ impl Resolver<'_> {
         if v >= 0.0 && v.fract() == 0.0 && v < 1e6 {
             Some(v as usize)
         } else {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} must be a whole number ≥ 0"),
-                "not a count",
-            );
+            let d = InvalidValue::Count { what }.diag(e.span);
             self.push(d);
             None
         }
@@ -338,15 +289,10 @@ impl Resolver<'_> {
                         Value::Vector(v) => entries.extend(v),
                         Value::Bad => return Value::Bad,
                         other => {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                a.span,
-                                format!(
-                                    "`diag` takes numbers or vectors, found {}",
-                                    other.describe()
-                                ),
-                                "not a number",
-                            );
+                            let d = InvalidValue::DiagArg {
+                                found: &other.describe(),
+                            }
+                            .diag(a.span);
                             self.push(d);
                             return Value::Bad;
                         }
@@ -375,12 +321,10 @@ impl Resolver<'_> {
                     .zip(args)
                     .find(|(r, _)| !matches!(r, Value::Vector(_)))
                 {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        a.span,
-                        format!("`matrix` takes one vector per row, found {}", r.describe()),
-                        "not a row",
-                    );
+                    let d = InvalidValue::MatrixRow {
+                        found: &r.describe(),
+                    }
+                    .diag(a.span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -391,12 +335,7 @@ impl Resolver<'_> {
                 let Some(v) = v else { return Value::Bad };
                 let q = nalgebra::Quaternion::new(v[3], v[0], v[1], v[2]);
                 if q.norm() < 1e-9 {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        span,
-                        "a rotation quaternion cannot be zero",
-                        "zero quaternion",
-                    );
+                    let d = InvalidValue::ZeroQuaternion.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -409,15 +348,7 @@ impl Resolver<'_> {
             }
             "pose" => {
                 if args.len() != 2 {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        format!(
-                            "`pose` takes a position and a rotation, found {} arguments",
-                            args.len()
-                        ),
-                        "expected `pose([x, y, z] m, quat_xyzw(..))`",
-                    );
+                    let d = WrongLength::PoseArgs { found: args.len() }.diag(span);
                     self.push(d);
                     return Value::Bad;
                 }
@@ -426,12 +357,10 @@ impl Resolver<'_> {
                     Value::Rot(r) => Some(r),
                     Value::Bad => None,
                     other => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            args[1].span,
-                            format!("expected a rotation, found {}", other.describe()),
-                            "write `quat_xyzw(x, y, z, w)` or `rpy(r, p, y)`",
-                        );
+                        let d = InvalidValue::Rotation {
+                            found: &other.describe(),
+                        }
+                        .diag(args[1].span);
                         self.push(d);
                         None
                     }
@@ -446,12 +375,7 @@ impl Resolver<'_> {
             }
             "sqrt" => {
                 let [a] = args else {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        span,
-                        "`sqrt` takes one number",
-                        "one argument expected",
-                    );
+                    let d = WrongLength::SqrtArgs.diag(span);
                     self.push(d);
                     return Value::Bad;
                 };
@@ -462,15 +386,10 @@ impl Resolver<'_> {
                     }),
                     Value::Bad => Value::Bad,
                     other => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            a.span,
-                            format!(
-                                "`sqrt` takes a plain number ≥ 0, found {}",
-                                other.describe()
-                            ),
-                            "not a plain number",
-                        );
+                        let d = InvalidValue::SqrtArg {
+                            found: &other.describe(),
+                        }
+                        .diag(a.span);
                         self.push(d);
                         Value::Bad
                     }
@@ -493,13 +412,7 @@ impl Resolver<'_> {
                 Value::Matrix(n, data)
             }
             _ => {
-                let d = report(
-                    &lints::unknown_name::LINT,
-                    callee.span,
-                    format!("unknown function `{}`", callee.node),
-                    "not a function",
-                )
-                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_position` and `joint_torque`");
+                let d = UnknownName::Function { name: &callee.node }.diag(callee.span);
                 self.push(d);
                 Value::Bad
             }
@@ -515,12 +428,12 @@ impl Resolver<'_> {
         span: Span,
     ) -> Option<Vec<f64>> {
         if args.len() != n {
-            let d = report(
-                &lints::wrong_length::LINT,
-                span,
-                format!("expected {n} arguments, found {}", args.len()),
-                format!("write `{shape}`"),
-            );
+            let d = WrongLength::Args {
+                n,
+                found: args.len(),
+                shape,
+            }
+            .diag(span);
             self.push(d);
             return None;
         }

@@ -1,7 +1,11 @@
 //! Lowering the AST to a [`Program`]: resolving names, evaluating constants and quantities to
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
-use super::lints::{self, Lint};
+use super::lints::Lint;
+use super::lints::duplicate_name::DuplicateName;
+use super::lints::invalid_value::InvalidValue;
+use super::lints::missing_item::MissingItem;
+use super::lints::unknown_name::UnknownName;
 use super::model_info::ModelInfo;
 use super::program::*;
 use super::value::{Entity, Value};
@@ -85,14 +89,11 @@ impl<'a> Resolver<'a> {
             return;
         }
         if let Some((_, first)) = self.names.get(&name.node) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                name.span,
-                format!("the name `{}` is defined twice", name.node),
-                "defined again here",
-            )
-            .with_label(*first, "first defined here")
-            .with_help("give each robot, arm, constant, object, element and probe its own name");
+            let d = DuplicateName::Name {
+                name: &name.node,
+                first: *first,
+            }
+            .diag(name.span);
             self.push(d);
         } else {
             self.names.insert(name.node.clone(), (e, name.span));
@@ -141,70 +142,26 @@ impl<'a> Resolver<'a> {
             }
         }
         for extra in robots.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.0.name.span,
-                "a script describes one robot",
-                "second robot here",
-            )
-            .with_label(robots[0].0.name.span, "first robot here");
+            let d = DuplicateName::SecondRobot {
+                first: robots[0].0.name.span,
+            }
+            .diag(extra.0.name.span);
             self.push(d);
         }
         for extra in tasks.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.0.name.span,
-                "a script has one task",
-                "second task here",
-            )
-            .with_label(tasks[0].0.name.span, "first task here")
-            .with_help("put all phases into one task");
+            let d = DuplicateName::SecondTask {
+                first: tasks[0].0.name.span,
+            }
+            .diag(extra.0.name.span);
             self.push(d);
         }
-        // Constants, in order.
-        for item in &ast.items {
-            if let Item::Let(l) = &item.node {
-                if l.name.node.is_empty() {
-                    continue;
-                }
-                let v = self.eval(&l.value);
-                if let Some((_, first)) = self.names.get(&l.name.node) {
-                    let d = report(
-                        &lints::duplicate_name::LINT,
-                        l.name.span,
-                        format!("the name `{}` is defined twice", l.name.node),
-                        "defined again here",
-                    )
-                    .with_label(*first, "first defined here");
-                    self.push(d);
-                    continue;
-                }
-                if let Some((_, first)) = self.lets.get(&l.name.node) {
-                    let d = report(
-                        &lints::duplicate_name::LINT,
-                        l.name.span,
-                        format!("the constant `{}` is defined twice", l.name.node),
-                        "defined again here",
-                    )
-                    .with_label(*first, "first defined here");
-                    self.push(d);
-                    continue;
-                }
-                self.lets.insert(l.name.node.clone(), (v, l.name.span));
-            }
-        }
+        self.constants(ast);
         let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
         let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
         let mut robot = match robots.first() {
             Some((r, span)) => self.robot(r, *span),
             None => {
-                let d = report(
-                    &lints::missing_item::LINT,
-                    whole,
-                    "this script has no `robot`",
-                    "expected a robot in this file",
-                )
-                .with_help("start with `robot NAME = urdf(\"package://...\") { arm left = chain(base -> left_gripper) }`");
+                let d = MissingItem::Robot.diag(whole);
                 if !robot_broken {
                     self.push(d);
                 }
@@ -258,13 +215,7 @@ impl<'a> Resolver<'a> {
         let task = match tasks.first() {
             Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
             None => {
-                let d = report(
-                    &lints::missing_item::LINT,
-                    whole,
-                    "this script has no `task`",
-                    "expected a task in this file",
-                )
-                .with_help("add `task NAME { phase NAME for 5 s { add ELEMENT } }`");
+                let d = MissingItem::Task.diag(whole);
                 if !task_broken {
                     self.push(d);
                 }
@@ -275,6 +226,49 @@ impl<'a> Resolver<'a> {
                 }
             }
         };
+        self.attach_bar_phases(&task, &mut objects);
+        Program {
+            robot,
+            objects,
+            elements,
+            probes,
+            task,
+        }
+    }
+
+    /// Evaluates the `let` constants in order; a name already taken is reported.
+    fn constants(&mut self, ast: &ast::Ast) {
+        for item in &ast.items {
+            if let Item::Let(l) = &item.node {
+                if l.name.node.is_empty() {
+                    continue;
+                }
+                let v = self.eval(&l.value);
+                if let Some((_, first)) = self.names.get(&l.name.node) {
+                    let d = DuplicateName::ConstantShadows {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
+                if let Some((_, first)) = self.lets.get(&l.name.node) {
+                    let d = DuplicateName::Constant {
+                        name: &l.name.node,
+                        first: *first,
+                    }
+                    .diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
+                self.lets.insert(l.name.node.clone(), (v, l.name.span));
+            }
+        }
+    }
+
+    /// Points each bar bolted `from` a phase at that phase of `task`; unknown phases are reported.
+    fn attach_bar_phases(&mut self, task: &Task, objects: &mut [SceneObject]) {
         for (obj, name) in std::mem::take(&mut self.bar_phases) {
             match task.phases.iter().position(|ph| ph.name.node == name.node) {
                 Some(i) => {
@@ -287,22 +281,10 @@ impl<'a> Resolver<'a> {
                     }
                 }
                 None => {
-                    let d = report(
-                        &lints::unknown_name::LINT,
-                        name.span,
-                        format!("there is no phase `{}`", name.node),
-                        "not a phase of the task",
-                    );
+                    let d = UnknownName::Phase { name: &name.node }.diag(name.span);
                     self.push(d);
                 }
             }
-        }
-        Program {
-            robot,
-            objects,
-            elements,
-            probes,
-            task,
         }
     }
 
@@ -316,17 +298,8 @@ impl<'a> Resolver<'a> {
             .chain(self.lets.keys())
             .map(|s| s.as_str())
             .collect();
-        let mut d = report(
-            &lints::unknown_name::LINT,
-            span,
-            format!("unknown name `{name}`"),
-            "not defined",
-        );
-        if let Some(s) = closest(name, candidates.into_iter()) {
-            d = d.with_help(format!("did you mean `{s}`?"));
-        } else {
-            d = d.with_help("define it with `let`, `element`, `probe`, `arm` or in the `scene`");
-        }
+        let suggestion = closest(name, candidates.into_iter());
+        let d = UnknownName::Name { name, suggestion }.diag(span);
         self.push(d);
     }
 
@@ -341,12 +314,11 @@ impl<'a> Resolver<'a> {
             Value::Entity(ent) => match pick(ent) {
                 Some(i) => Some(i),
                 None => {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        e.span,
-                        format!("expected {want}, found {}", ent.describe()),
-                        format!("not {want}"),
-                    );
+                    let d = InvalidValue::WrongEntity {
+                        want,
+                        found: ent.describe(),
+                    }
+                    .diag(e.span);
                     self.push(d);
                     None
                 }

@@ -1,7 +1,9 @@
 //! Resolving `probe` items.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::invalid_value::InvalidValue;
+use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::span::Span;
 use crate::syntax::ast::{self, Expr};
@@ -27,13 +29,10 @@ impl Resolver<'_> {
                     _ => None,
                 };
                 if c.is_none() {
-                    let d = report(
-                        &lints::invalid_value::LINT,
-                        name.span,
-                        format!("unknown force component `.{}`", name.node),
-                        "not a component",
-                    )
-                    .with_help("use `.normal`, `.tangential` or `.norm`");
+                    let d = InvalidValue::ForceComponent {
+                        component: &name.node,
+                    }
+                    .diag(name.span);
                     self.push(d);
                 }
                 (&**base, c)
@@ -60,12 +59,7 @@ impl Resolver<'_> {
                             objects.get(c.0).map(|o| &o.kind),
                             Some(ObjectKind::Cloth { .. })
                         ) {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                args[0].span,
-                                "`tension` measures a cloth",
-                                "not a cloth",
-                            );
+                            let d = InvalidValue::TensionOfNonCloth.diag(args[0].span);
                             self.push(d);
                         }
                         ProbeKind::ClothTension { cloth: c }
@@ -96,33 +90,23 @@ impl Resolver<'_> {
                 "contact_force" | "tension" | "stroke" | "tip_force" | "tip_position"
                 | "joint_torque" => {
                     let want = if callee.node == "contact_force" { 2 } else { 1 };
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        call.span,
-                        format!(
-                            "`{}` takes {want} argument(s), found {}",
-                            callee.node,
-                            args.len()
-                        ),
-                        "wrong number of arguments",
-                    );
+                    let d = WrongLength::ProbeArgs {
+                        probe: &callee.node,
+                        want,
+                        found: args.len(),
+                    }
+                    .diag(call.span);
                     self.push(d);
                     fallback
                 }
                 other => {
-                    let d = report(&lints::unknown_name::LINT, callee.span, format!("unknown probe `{other}`"), "not a probe")
-                            .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`");
+                    let d = UnknownName::Probe { name: other }.diag(callee.span);
                     self.push(d);
                     fallback
                 }
             },
             _ => {
-                let d = report(
-                    &lints::invalid_value::LINT,
-                    p.value.span,
-                    "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
-                    "not a measurement",
-                );
+                let d = InvalidValue::NotAMeasurement.diag(p.value.span);
                 self.push(d);
                 fallback
             }
@@ -133,12 +117,7 @@ impl Resolver<'_> {
                 ProbeKind::ContactForce { .. } | ProbeKind::TipForce { .. }
             )
         {
-            let d = report(
-                &lints::invalid_value::LINT,
-                p.value.span,
-                "only `contact_force` and `tip_force` have force components",
-                "no components here",
-            );
+            let d = InvalidValue::NoComponents.diag(p.value.span);
             self.push(d);
         }
         Probe {

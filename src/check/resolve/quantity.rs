@@ -1,7 +1,9 @@
 //! Reading quantities: units, dimension checks, and the scalar, vector, gain and word readers.
 
-use super::{Resolver, quote_list, report};
-use crate::check::lints;
+use super::{Resolver, quote_list};
+use crate::check::lints::invalid_value::InvalidValue;
+use crate::check::lints::unit_mismatch::UnitMismatch;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::{Dim, parse_unit};
 use crate::check::value::{Q, Value};
@@ -16,7 +18,7 @@ impl Resolver<'_> {
             Some(u) => match parse_unit(&u.node) {
                 Ok(x) => x,
                 Err(msg) => {
-                    let d = report(&lints::unit_mismatch::LINT, u.span, msg, "unknown unit");
+                    let d = UnitMismatch::UnknownUnit { message: &msg }.diag(u.span);
                     self.push(d);
                     (f64::NAN, Dim::NONE)
                 }
@@ -26,34 +28,15 @@ impl Resolver<'_> {
 
     pub(super) fn dim_error(&mut self, span: Span, expected: Dim, found: Dim, what: &str) {
         let d = if found.is_none() {
-            report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("{what} needs a unit: expected {expected}"),
-                "no unit",
-            )
-            .with_help(format!(
-                "write the unit after the number, as in `5 {expected}`"
-            ))
+            UnitMismatch::NoUnit { what, expected }
         } else {
-            let mut d = report(
-                &lints::unit_mismatch::LINT,
-                span,
-                format!("{what}: expected {expected}, found {found}"),
-                format!("this is in {found}"),
-            );
-            if (expected == Dim::ROT_STIFFNESS && found == Dim::LIN_STIFFNESS)
-                || (expected == Dim::ROT_DAMPING && found == Dim::LIN_DAMPING)
-            {
-                d = d.with_help("rotational gains are per radian: use Nm/rad and Nms/rad for the last three entries");
-            } else if (expected == Dim::LIN_STIFFNESS && found == Dim::ROT_STIFFNESS)
-                || (expected == Dim::LIN_DAMPING && found == Dim::ROT_DAMPING)
-            {
-                d = d.with_help("translational gains are per metre: use N/m and Ns/m for the first three entries");
+            UnitMismatch::Wrong {
+                what,
+                expected,
+                found,
             }
-            d
         };
-        self.push(d);
+        self.push(d.diag(span));
     }
 
     pub(super) fn expected(&mut self, span: Span, what: &str, wanted: &str, v: &Value) {
@@ -65,12 +48,12 @@ impl Resolver<'_> {
             self.unknown_name(&w, span);
             return;
         }
-        let d = report(
-            &lints::invalid_value::LINT,
-            span,
-            format!("{what}: expected {wanted}, found {}", v.describe()),
-            format!("expected {wanted}"),
-        );
+        let d = InvalidValue::Expected {
+            what,
+            wanted,
+            found: &v.describe(),
+        }
+        .diag(span);
         self.push(d);
     }
 
@@ -113,12 +96,7 @@ impl Resolver<'_> {
             return Some(v);
         }
         let want = if strict { "positive" } else { "zero or more" };
-        let d = report(
-            &lints::invalid_value::LINT,
-            e.span,
-            format!("{what} must be {want}"),
-            format!("not {want}"),
-        );
+        let d = InvalidValue::Bound { what, want }.diag(e.span);
         self.push(d);
         None
     }
@@ -165,12 +143,11 @@ impl Resolver<'_> {
                 }
             }
             Value::Vector(v) => {
-                let d = report(
-                    &lints::wrong_length::LINT,
-                    e.span,
-                    format!("{what}: expected 3 entries (x, y, z), found {}", v.len()),
-                    format!("{} entries", v.len()),
-                );
+                let d = WrongLength::Vec3 {
+                    what,
+                    found: v.len(),
+                }
+                .diag(e.span);
                 self.push(d);
                 None
             }
@@ -251,13 +228,12 @@ impl Resolver<'_> {
             }
         };
         if size != n {
-            let d = report(
-                &lints::wrong_length::LINT,
-                e.span,
-                format!("{what}: expected {n} entries, found {size}"),
-                format!("{size} entries"),
-            )
-            .with_help(format!("give one entry per axis ({n})"));
+            let d = WrongLength::Axes {
+                what,
+                n,
+                found: size,
+            }
+            .diag(e.span);
             self.push(d);
             return None;
         }
@@ -277,12 +253,11 @@ impl Resolver<'_> {
         match &e.node {
             Expr::Name(n) if options.contains(&n.as_str()) => Some(n.clone()),
             _ => {
-                let d = report(
-                    &lints::invalid_value::LINT,
-                    e.span,
-                    format!("{what}: expected {}", quote_list(options)),
-                    "not one of the choices",
-                );
+                let d = InvalidValue::Choice {
+                    what,
+                    options: &quote_list(options),
+                }
+                .diag(e.span);
                 self.push(d);
                 None
             }
@@ -321,12 +296,12 @@ impl Resolver<'_> {
             }) if offset == Vector3::zeros() => Some(JointRef::Start),
             Value::Vector(v) => {
                 if v.len() != n && n > 0 {
-                    let d = report(
-                        &lints::wrong_length::LINT,
-                        e.span,
-                        format!("{what}: the arm has {n} joints, found {} angles", v.len()),
-                        format!("{} entries", v.len()),
-                    );
+                    let d = WrongLength::JointAngles {
+                        what,
+                        n,
+                        found: v.len(),
+                    }
+                    .diag(e.span);
                     self.push(d);
                     return None;
                 }

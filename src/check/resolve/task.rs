@@ -1,7 +1,12 @@
 //! Resolving the `task`: phases, their conditions, durations and limits.
 
-use super::{Resolver, report};
-use crate::check::lints;
+use super::Resolver;
+use crate::check::lints::duplicate_name::DuplicateName;
+use crate::check::lints::force_condition_without_source::ForceConditionWithoutSource;
+use crate::check::lints::invalid_value::InvalidValue;
+use crate::check::lints::missing_property::MissingProperty;
+use crate::check::lints::unknown_property::UnknownProperty;
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -40,12 +45,7 @@ impl Resolver<'_> {
             LimitValue::PerAxis(v) => v.iter().any(|x| *x <= 0.0),
         };
         if bad {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} must be positive"),
-                "not positive",
-            );
+            let d = InvalidValue::Limit { what }.diag(e.span);
             self.push(d);
             return None;
         }
@@ -69,13 +69,11 @@ impl Resolver<'_> {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for ph in &t.phases {
             if let Some(first) = seen.get(ph.node.name.node.as_str()) {
-                let d = report(
-                    &lints::duplicate_name::LINT,
-                    ph.node.name.span,
-                    format!("phase `{}` is defined twice", ph.node.name.node),
-                    "defined again here",
-                )
-                .with_label(*first, "first defined here");
+                let d = DuplicateName::Phase {
+                    name: &ph.node.name.node,
+                    first: *first,
+                }
+                .diag(ph.node.name.span);
                 self.push(d);
             } else {
                 seen.insert(&ph.node.name.node, ph.node.name.span);
@@ -92,12 +90,7 @@ impl Resolver<'_> {
     pub(super) fn duration(&mut self, e: &Spanned<Expr>, what: &str) -> Option<f64> {
         let v = self.scalar(e, Dim::TIME, what)?;
         if v < 0.0 || !v.is_finite() {
-            let d = report(
-                &lints::invalid_value::LINT,
-                e.span,
-                format!("{what} cannot be negative"),
-                "negative time",
-            );
+            let d = InvalidValue::NegativeTime { what }.diag(e.span);
             self.push(d);
             return None;
         }
@@ -110,13 +103,11 @@ impl Resolver<'_> {
         what: &str,
     ) -> Option<&'e Spanned<Expr>> {
         for extra in list.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.span,
-                format!("`{what}` is given twice"),
-                "given again here",
-            )
-            .with_label(list[0].span, "first given here");
+            let d = DuplicateName::Clause {
+                what,
+                first: list[0].span,
+            }
+            .diag(extra.span);
             self.push(d);
         }
         list.first()
@@ -139,13 +130,7 @@ impl Resolver<'_> {
             .once(&ph.timeout, "timeout")
             .map(|e| self.duration(e, "timeout").unwrap_or(0.0));
         for extra in ph.until.iter().skip(1) {
-            let d = report(
-                &lints::duplicate_name::LINT,
-                extra.span,
-                "`until` is given twice",
-                "given again here",
-            )
-            .with_help("join conditions with `or`");
+            let d = DuplicateName::Until.diag(extra.span);
             self.push(d);
         }
         let until = ph.until.first().map(|c| {
@@ -199,8 +184,7 @@ impl Resolver<'_> {
                     })
                 }
                 _ => {
-                    let d = report(&lints::invalid_value::LINT, e.span, "expected a condition", "not a condition")
-                        .with_help("write `PROBE > 2 N`, `time > 3 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`");
+                    let d = InvalidValue::NotACondition.diag(e.span);
                     self.push(d);
                     None
                 }
@@ -210,12 +194,7 @@ impl Resolver<'_> {
                 match &lhs.node {
                     Expr::Name(n) if n == "time" && !self.names.contains_key(n) => {
                         if !above {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                op.span,
-                                "time only grows: use `time > T`",
-                                "use `>`",
-                            );
+                            let d = InvalidValue::TimeBelow.diag(op.span);
                             self.push(d);
                         }
                         Some(Condition::Time(self.duration(rhs, "time")?))
@@ -225,12 +204,7 @@ impl Resolver<'_> {
                     {
                         let el = self.cartesian_element(&args[0])?;
                         if above {
-                            let d = report(
-                                &lints::invalid_value::LINT,
-                                op.span,
-                                "a distance condition ends the phase when close: use `distance(E) < D`",
-                                "use `<`",
-                            );
+                            let d = InvalidValue::DistanceAbove.diag(op.span);
                             self.push(d);
                         }
                         Some(Condition::Distance {
@@ -254,13 +228,10 @@ impl Resolver<'_> {
                                 || th.dim != Dim::FORCE
                         }) else {
                             if th.dim == Dim::FORCE {
-                                let d = report(
-                                    &lints::force_condition_without_source::LINT,
-                                    lhs.span,
-                                    "this phase waits for a force, but nothing here measures one",
-                                    format!("{} is not a force probe", lv.describe()),
-                                )
-                                .with_help("define `probe NAME = contact_force(a, b).normal` (or `tip_force(arm)`) and compare that");
+                                let d = ForceConditionWithoutSource {
+                                    found: &lv.describe(),
+                                }
+                                .diag(lhs.span);
                                 self.push(d);
                             } else {
                                 self.expected(
@@ -312,21 +283,14 @@ impl Resolver<'_> {
             "joint_torque_rate" => (LimitKind::JointTorqueRate, Dim::TORQUE_RATE),
             "force_rate" => (LimitKind::ForceRate, Dim::FORCE_RATE),
             other => {
-                let d = report(&lints::unknown_property::LINT, l.kind.span, format!("unknown limit `{other}`"), "not a limit kind")
-                    .with_help("limits are `force`, `torque`, `joint_torque`, `joint_torque_rate` and `force_rate`");
+                let d = UnknownProperty::Limit { kind: other }.diag(l.kind.span);
                 self.push(d);
                 return None;
             }
         };
         let value = self.limit_value(&l.value, dim, &format!("{} limit", l.kind.node));
         let Some(on) = &l.on else {
-            let d = report(
-                &lints::missing_property::LINT,
-                l.kind.span,
-                "a limit needs a target",
-                "limit on what?",
-            )
-            .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`");
+            let d = MissingProperty::LimitTarget.diag(l.kind.span);
             self.push(d);
             return None;
         };
@@ -352,16 +316,12 @@ impl Resolver<'_> {
         if let (LimitTarget::Arm(a), LimitValue::PerAxis(v)) = (target, &value) {
             let n = robot.arms.get(a.0).map_or(0, |x| x.num_dof);
             if n > 0 && v.len() != n {
-                let d = report(
-                    &lints::wrong_length::LINT,
-                    l.value.span,
-                    format!(
-                        "arm `{}` has {n} joints, found {} limits",
-                        robot.arms[a.0].name.node,
-                        v.len()
-                    ),
-                    format!("{} entries", v.len()),
-                );
+                let d = WrongLength::JointLimits {
+                    arm: &robot.arms[a.0].name.node,
+                    n,
+                    found: v.len(),
+                }
+                .diag(l.value.span);
                 self.push(d);
             }
         }
