@@ -62,6 +62,26 @@ fn thesis_args<'a>(urdf: &'a str, tip: &'a str, joints: &'a str, q: &'a str) -> 
     ]
 }
 
+/// `imp analyze --format json` has exactly the documented fields.
+fn assert_documented_fields(v: &serde_json::Value) {
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "b_net",
+            "cond_jacobian",
+            "jacobian",
+            "k_net",
+            "m_x",
+            "m_x_total",
+            "mass_matrix_joint",
+            "quat_xyzw",
+            "x"
+        ]
+    );
+}
+
 fn upper_left(v: &serde_json::Value, field: &str) -> f64 {
     v[field][0][0]
         .as_f64()
@@ -120,23 +140,7 @@ fn issue_3_thesis_expected_impedance_at_nominal_pose() {
         assert!((k - expect).abs() <= 0.05, "k_x {k} for Kx {kx}");
     }
     // Matrices have the documented shapes and exactly the documented fields.
-    let obj = l.as_object().unwrap();
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort();
-    assert_eq!(
-        keys,
-        [
-            "b_net",
-            "cond_jacobian",
-            "jacobian",
-            "k_net",
-            "m_x",
-            "m_x_total",
-            "mass_matrix_joint",
-            "quat_xyzw",
-            "x"
-        ]
-    );
+    assert_documented_fields(&l);
     assert_eq!(l["jacobian"].as_array().unwrap().len(), 6);
     assert_eq!(l["jacobian"][0].as_array().unwrap().len(), 7);
     assert_eq!(l["mass_matrix_joint"].as_array().unwrap().len(), 7);
@@ -435,21 +439,5 @@ fn issue_10_analyze_inertias_match_pinocchio_on_the_loaded_baxter() {
     }
     let k = upper_left(&r, "k_net");
     assert!((k - 504.0).abs() <= 0.05, "k_x {k}");
-    let obj = r.as_object().unwrap();
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort();
-    assert_eq!(
-        keys,
-        [
-            "b_net",
-            "cond_jacobian",
-            "jacobian",
-            "k_net",
-            "m_x",
-            "m_x_total",
-            "mass_matrix_joint",
-            "quat_xyzw",
-            "x"
-        ]
-    );
+    assert_documented_fields(&r);
 }
