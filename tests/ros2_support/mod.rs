@@ -7,6 +7,9 @@ use std::time::{Duration, Instant};
 
 const CHILD_ENV: &str = "IMP_ROS2_NETNS_CHILD";
 
+/// Serialises the namespaced children of one test binary.
+static NETNS_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Whether `unshare -n` with `ip link set lo up` works here (root on Linux).
 fn netns_available() -> bool {
     Command::new("unshare")
@@ -33,6 +36,9 @@ pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
         );
         return false;
     }
+    // One namespaced child at a time: the timed tests (1 kHz loops compared against the
+    // simulator) must not compete with each other for the two cores.
+    let _one_at_a_time = NETNS_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let exe = std::env::current_exe().expect("test executable path");
     let mut child = Command::new("unshare")
         .args(["-n", "sh", "-c", "ip link set lo up && exec \"$@\"", "sh"])
