@@ -63,6 +63,42 @@ impl SimBackend {
         &mut self.world
     }
 
+    /// Sets the order of the q, q̇ and τ vectors to `joints` (the model's degrees of freedom)
+    /// and the start state, without a scene. Joints the simulator holds still (such as
+    /// hpp-baxter's fingers) read as zero and take no torque.
+    pub fn bind_joints(&mut self, joints: &[String]) -> Result<(), Diagnostic> {
+        let frozen = self.world.frozen_joints().to_vec();
+        let moving: Vec<&String> = joints.iter().filter(|j| !frozen.contains(j)).collect();
+        self.world
+            .set_joint_order(&moving)
+            .map_err(|e| e.to_diagnostic())?;
+        let mut k = 0;
+        self.map = joints
+            .iter()
+            .map(|j| {
+                (!frozen.contains(j)).then(|| {
+                    k += 1;
+                    k - 1
+                })
+            })
+            .collect();
+        self.sim_q = vec![0.0; moving.len()];
+        self.sim_qd = vec![0.0; moving.len()];
+        self.sim_tau = vec![0.0; moving.len()];
+        if let Some(q) = &self.initial_q {
+            for (i, m) in self.map.iter().enumerate() {
+                if let (Some(m), Some(v)) = (m, q.get(i)) {
+                    self.sim_q[*m] = *v;
+                }
+            }
+            let qd = vec![0.0; self.sim_q.len()];
+            self.world
+                .set_state(&self.sim_q, &qd)
+                .map_err(|e| e.to_diagnostic())?;
+        }
+        Ok(())
+    }
+
     /// The simulator object of script object `index`, if it is in the scene.
     pub fn object(&self, index: usize) -> Option<SimObject> {
         self.objects.get(index).copied().flatten()
@@ -207,35 +243,7 @@ impl Backend for SimBackend {
     }
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
-        let frozen = self.world.frozen_joints().to_vec();
-        let moving: Vec<&String> = joints.iter().filter(|j| !frozen.contains(j)).collect();
-        self.world
-            .set_joint_order(&moving)
-            .map_err(|e| e.to_diagnostic())?;
-        let mut k = 0;
-        self.map = joints
-            .iter()
-            .map(|j| {
-                (!frozen.contains(j)).then(|| {
-                    k += 1;
-                    k - 1
-                })
-            })
-            .collect();
-        self.sim_q = vec![0.0; moving.len()];
-        self.sim_qd = vec![0.0; moving.len()];
-        self.sim_tau = vec![0.0; moving.len()];
-        if let Some(q) = &self.initial_q {
-            for (i, m) in self.map.iter().enumerate() {
-                if let (Some(m), Some(v)) = (m, q.get(i)) {
-                    self.sim_q[*m] = *v;
-                }
-            }
-            let qd = vec![0.0; self.sim_q.len()];
-            self.world
-                .set_state(&self.sim_q, &qd)
-                .map_err(|e| e.to_diagnostic())?;
-        }
+        self.bind_joints(joints)?;
         self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
         self.build_scene(schedule)
     }

@@ -151,20 +151,14 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     };
     let mut q = vec![0.0; n];
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
+    let mut qd = vec![0.0; n];
     let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
-    let mut moving = Moving::new(&joints, sim.world_mut().frozen_joints(), &q);
+    // Sets the joint order and start state (and builds the scene around the robot). Joints the
+    // simulator holds still (such as hpp-baxter's fingers) are published at zero.
     match &scene {
-        // Sets the joint order and start state, then builds the scene around the robot.
         Some(l) => sim.bind(&joints, &l.schedule)?,
-        None => {
-            let w = sim.world_mut();
-            let names: Vec<&String> = moving.idx.iter().map(|&i| &joints[i]).collect();
-            w.set_joint_order(&names).map_err(|e| e.to_diagnostic())?;
-            w.set_state(&moving.q, &moving.qd)
-                .map_err(|e| e.to_diagnostic())?;
-        }
+        None => sim.bind_joints(&joints)?,
     }
-    let world = sim.world_mut();
 
     let mut settings = args.ros2.settings();
     settings.node_name = "imp_sim_serve".into();
@@ -187,14 +181,14 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     let mut counters = Counters::default();
     let fault = serve_loop(
         args,
-        world,
+        &mut sim,
         &mut robot,
         &stop,
-        &mut moving,
+        (&mut q, &mut qd),
         started,
         &mut counters,
     );
-    write_stats(args, &counters, world.time(), started, &robot)?;
+    write_stats(args, &counters, sim.time(), started, &robot)?;
     match fault {
         Some(d) => Err(d),
         None => Ok(()),
@@ -257,37 +251,6 @@ fn load_robot(
     Ok((scene, urdf, model))
 }
 
-/// The joints the simulator moves: those it holds still (such as hpp-baxter's fingers) are
-/// published at zero and take no torque, as `imp run --backend sim` treats them.
-#[cfg(all(feature = "sim", feature = "ros2"))]
-struct Moving {
-    /// Index into the published joints of each simulated joint.
-    idx: Vec<usize>,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    tau: Vec<f64>,
-    /// The published state, every joint (held ones at zero).
-    all_q: Vec<f64>,
-    all_qd: Vec<f64>,
-}
-
-#[cfg(all(feature = "sim", feature = "ros2"))]
-impl Moving {
-    fn new(joints: &[String], frozen: &[String], q: &[f64]) -> Moving {
-        let idx: Vec<usize> = (0..joints.len())
-            .filter(|&i| !frozen.contains(&joints[i]))
-            .collect();
-        Moving {
-            q: idx.iter().map(|&i| q[i]).collect(),
-            qd: vec![0.0; idx.len()],
-            tau: vec![0.0; idx.len()],
-            all_q: q.to_vec(),
-            all_qd: vec![0.0; q.len()],
-            idx,
-        }
-    }
-}
-
 /// What the serving loop counts.
 #[cfg(all(feature = "sim", feature = "ros2"))]
 #[derive(Default)]
@@ -304,21 +267,25 @@ struct Counters {
 #[cfg(all(feature = "sim", feature = "ros2"))]
 fn serve_loop(
     args: &SimServeArgs,
-    world: &mut crate::backends::sim::SimWorld,
+    sim: &mut crate::backends::sim_backend::SimBackend,
     robot: &mut crate::backends::ros2::RobotEndpoint,
     stop: &std::sync::atomic::AtomicBool,
-    m: &mut Moving,
+    (q, qd): (&mut [f64], &mut [f64]),
     started: std::time::Instant,
     c: &mut Counters,
 ) -> Option<crate::diagnostics::Diagnostic> {
     use crate::backends::ros2::msg::Time;
+    use crate::runtime::backend::Backend;
     use std::sync::atomic::Ordering;
     use std::time::{Duration, Instant};
     /// Steps taken at most in one iteration to catch up with the wall clock; beyond that the
     /// simulation slips (time is dropped) rather than running a long burst on stale torques.
     const MAX_CATCH_UP: u64 = 20;
     let dt = 1.0 / args.rate;
-    let mut tau = vec![0.0; m.all_q.len()];
+    let mut tau = vec![0.0; q.len()];
+    let fault = |f: crate::runtime::backend::BackendFault| {
+        Some(crate::diagnostics::Diagnostic::error(f.code, f.message))
+    };
     let mut origin = started;
     while !stop.load(Ordering::Relaxed) {
         if args
@@ -337,11 +304,8 @@ fn serve_loop(
             }
         }
         tau.copy_from_slice(robot.torque());
-        for (t, &i) in m.tau.iter_mut().zip(&m.idx) {
-            *t = tau[i];
-        }
-        if let Err(e) = world.set_torques(&m.tau) {
-            return Some(e.to_diagnostic());
+        if let Err(f) = sim.write_torques(&tau) {
+            return fault(f);
         }
         let due = ((origin.elapsed().as_secs_f64() / dt) as u64).max(c.num_steps + 1);
         let mut k = due - c.num_steps;
@@ -355,19 +319,15 @@ fn serve_loop(
             k = MAX_CATCH_UP;
         }
         for _ in 0..k {
-            if let Err(e) = world.step() {
-                return Some(e.to_diagnostic());
+            if let Err(f) = sim.advance() {
+                return fault(f);
             }
         }
         c.num_steps += k;
-        if let Err(e) = world.read_state(&mut m.q, &mut m.qd) {
-            return Some(e.to_diagnostic());
+        if let Err(f) = sim.read_state(q, qd) {
+            return fault(f);
         }
-        for (k, &i) in m.idx.iter().enumerate() {
-            m.all_q[i] = m.q[k];
-            m.all_qd[i] = m.qd[k];
-        }
-        match robot.publish_state(Time::now(), &m.all_q, &m.all_qd, &tau) {
+        match robot.publish_state(Time::now(), q, qd, &tau) {
             Ok(true) => c.num_states += 1,
             Ok(false) => {}
             Err(d) => return Some(d),
