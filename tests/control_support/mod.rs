@@ -13,13 +13,6 @@ pub fn baxter_path() -> PathBuf {
     robots::baxter_urdf()
 }
 
-pub fn planar_path(n: usize) -> PathBuf {
-    PathBuf::from(format!(
-        "{}/tests/models/planar{n}.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-}
-
 /// Right and left arm joint angles of Table 4.2 (actual), order s0 s1 e0 e1 w0 w1 w2.
 pub const Q0_RIGHT: [f64; 7] = [0.0993, 0.2848, 1.3352, 1.7702, -0.4039, -1.1449, 1.7374];
 pub const Q0_LEFT: [f64; 7] = [-0.0842, 0.2911, -1.3311, 1.7685, 0.4081, -1.1381, -1.7512];
@@ -202,7 +195,7 @@ impl Shoeshine {
 
 /// Planar arm model with its tip chain.
 pub fn planar(n: usize) -> (Model, imp::model::Chain) {
-    let model = Model::from_urdf_file(&planar_path(n)).expect("planar URDF");
+    let model = Model::from_urdf_file(&robots::planar_urdf(n)).expect("planar URDF");
     let chain = model.chain("base", "tip").expect("planar chain");
     (model, chain)
 }
