@@ -4,9 +4,7 @@
 mod robots;
 
 use criterion::Criterion;
-use imp::backends::sim::{
-    ShoeshineLayout, SimConfig, SimWorld, baxter_nominal_angle, shoeshine_scene,
-};
+use imp::backends::sim::{ShoeshineLayout, SimConfig, SimWorld, shoeshine_scene};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -28,7 +26,7 @@ impl Scene {
         let names = sim.joint_names().to_vec();
         let q0: Vec<f64> = names
             .iter()
-            .map(|n| baxter_nominal_angle(n).unwrap_or(0.0))
+            .map(|n| robots::baxter_nominal_angle(n).unwrap_or(0.0))
             .collect();
         let n = q0.len();
         sim.set_state(&q0, &vec![0.0; n]).expect("set state");
@@ -100,23 +98,23 @@ fn main() {
     let mut group = c.benchmark_group("sim");
     group.sample_size(20);
     for (label, config, cloth) in [
-        ("shoeshine_100_steps", SimConfig::default(), true),
+        ("shoeshine_100_steps", robots::baxter_sim_config(), true),
         (
             "shoeshine_100_steps_rapier_default_iterations",
             SimConfig {
                 num_solver_iterations: 4,
                 num_internal_pgs_iterations: 1,
-                ..SimConfig::default()
+                ..robots::baxter_sim_config()
             },
             true,
         ),
-        ("robot_only_100_steps", SimConfig::default(), false),
+        ("robot_only_100_steps", robots::baxter_sim_config(), false),
     ] {
         let mut scene = Scene::new(config, cloth);
         group.bench_function(label, |b| b.iter(|| black_box(&mut scene).steps(100)));
     }
     group.finish();
-    ratio("shoeshine", SimConfig::default(), true);
-    ratio("robot only", SimConfig::default(), false);
+    ratio("shoeshine", robots::baxter_sim_config(), true);
+    ratio("robot only", robots::baxter_sim_config(), false);
     c.final_summary();
 }

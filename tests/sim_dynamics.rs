@@ -126,7 +126,7 @@ fn torques(names: &[String]) -> Vec<f64> {
 
 #[test]
 fn first_step_accelerations_match_pinocchio_at_rest() {
-    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), robots::baxter_sim_config()).unwrap();
     let names: Vec<String> = sim.joint_names().to_vec();
     assert_eq!(
         names.len(),
@@ -169,7 +169,7 @@ fn first_step_accelerations_match_pinocchio_at_rest() {
 fn first_step_accelerations_match_pinocchio_moving_without_armature() {
     let mut sim = SimWorld::load(
         &robots::baxter_urdf(),
-        SimConfig::default().without_armature(),
+        robots::baxter_sim_config().without_armature(),
     )
     .unwrap();
     let names: Vec<String> = sim.joint_names().to_vec();
@@ -197,7 +197,7 @@ fn first_step_accelerations_match_pinocchio_moving_without_armature() {
 
 #[test]
 fn armature_changes_the_dynamics() {
-    let with = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
+    let with = SimWorld::load(&robots::baxter_urdf(), robots::baxter_sim_config()).unwrap();
     let (_, a) = with.joint_damping_armature();
     let names = with.joint_names().to_vec();
     let k = names.iter().position(|n| n == "left_s0").unwrap();
@@ -213,7 +213,7 @@ fn armature_changes_the_dynamics() {
 fn trajectory_hash(steps: usize) -> u64 {
     let cfg = SimConfig {
         seed: 7,
-        ..SimConfig::default()
+        ..robots::baxter_sim_config()
     };
     let mut sim = SimWorld::load(&robots::baxter_urdf(), cfg).unwrap();
     let n = sim.num_joints();
@@ -243,7 +243,7 @@ fn same_inputs_give_bit_identical_trajectories() {
 
 #[test]
 fn pd_hold_reaches_target_and_zero_torque_keeps_still() {
-    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), robots::baxter_sim_config()).unwrap();
     let n = sim.num_joints();
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     // No torque, no gravity on the robot: it stays where it is.
@@ -278,7 +278,7 @@ fn pd_hold_reaches_target_and_zero_torque_keeps_still() {
 #[test]
 fn frame_poses_follow_the_joints() {
     let urdf = robots::baxter_urdf();
-    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&urdf, robots::baxter_sim_config()).unwrap();
     assert!(sim.frame_names().iter().any(|f| f == "left_gripper"));
     let before = sim.frame_pose("left_gripper").unwrap();
     let hand_frame = robots::baxter_hand(&urdf, "left");
@@ -305,15 +305,20 @@ fn frame_poses_follow_the_joints() {
 
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
-    let err = SimWorld::load(Path::new("/nonexistent/robot.urdf"), SimConfig::default())
-        .err()
-        .unwrap();
+    let err = SimWorld::load(
+        Path::new("/nonexistent/robot.urdf"),
+        robots::baxter_sim_config(),
+    )
+    .err()
+    .unwrap();
     assert_eq!(err.code(), "imp::sim::io");
     let dir = std::env::temp_dir().join(format!("imp-sim-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.urdf");
     std::fs::write(&bad, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/><child link='zz'/></joint></robot>").unwrap();
-    let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
+    let err = SimWorld::load(&bad, robots::baxter_sim_config())
+        .err()
+        .unwrap();
     assert_eq!(err.code(), "imp::sim::bad-urdf", "{err}");
     for (what, text) in [
         (
@@ -334,13 +339,15 @@ fn bad_input_is_an_error_not_a_panic() {
         ),
     ] {
         std::fs::write(&bad, text).unwrap();
-        let err = SimWorld::load(&bad, SimConfig::default()).err().unwrap();
+        let err = SimWorld::load(&bad, robots::baxter_sim_config())
+            .err()
+            .unwrap();
         assert_eq!(err.code(), "imp::sim::bad-urdf", "{what}: {err}");
     }
     std::fs::write(&bad, "not xml at all").unwrap();
-    assert!(SimWorld::load(&bad, SimConfig::default()).is_err());
+    assert!(SimWorld::load(&bad, robots::baxter_sim_config()).is_err());
 
-    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), robots::baxter_sim_config()).unwrap();
     let err = sim.set_joint_order(&["left_s0", "nope"]).unwrap_err();
     assert_eq!(err.code(), "imp::sim::unknown-joint");
     let err = sim.set_joint_order(&["left_s0", "left_s0"]).unwrap_err();
@@ -367,7 +374,7 @@ fn bad_input_is_an_error_not_a_panic() {
 
 #[test]
 fn absurd_torques_end_in_a_divergence_error_not_a_panic() {
-    let mut sim = SimWorld::load(&robots::baxter_urdf(), SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&robots::baxter_urdf(), robots::baxter_sim_config()).unwrap();
     let n = sim.num_joints();
     sim.set_torques(&vec![1e30; n]).unwrap();
     let mut outcome = Ok(());
@@ -391,7 +398,7 @@ fn hpp_baxter_urdf_loads_with_fingers_frozen() {
         "{} is missing: run `bash scripts/setup.sh` (PyPI hpp-baxter)",
         urdf.display()
     );
-    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&urdf, robots::baxter_sim_config()).unwrap();
     assert_eq!(sim.joint_names().len(), 15, "{:?}", sim.joint_names());
     assert_eq!(sim.frozen_joints().len(), 4, "{:?}", sim.frozen_joints());
     for frame in [

@@ -6,12 +6,12 @@ mod robots;
 
 use imp::backends::sim::{
     BarSpec, ClothSpec, Disturbance, LinkKind, RigidSpec, ShoeshineLayout, SimConfig, SimWorld,
-    baxter_nominal_angle, shoeshine_scene,
+    shoeshine_scene,
 };
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 fn nominal(name: &str) -> f64 {
-    baxter_nominal_angle(name).unwrap_or(0.0)
+    robots::baxter_nominal_angle(name).unwrap_or(0.0)
 }
 
 /// A Baxter at the nominal pose with a joint PD hold around a moving target.
@@ -74,7 +74,7 @@ fn nod(name: &str, t: f64) -> f64 {
 
 #[test]
 fn nominal_pose_puts_the_endpoints_where_the_thesis_says() {
-    let rig = Rig::new(SimConfig::default());
+    let rig = Rig::new(robots::baxter_sim_config());
     // Table 4.1's endpoint is the hand frame; the gripper sits further along x (2.5 cm in the
     // thesis's file, at the finger tips in hpp-baxter's).
     let reach = robots::gripper_extra_reach(&robots::baxter_urdf());
@@ -96,7 +96,7 @@ fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
     let mut rig = Rig::new(SimConfig {
         num_solver_iterations: solver_iterations,
         num_internal_pgs_iterations: pgs_iterations,
-        ..SimConfig::default()
+        ..robots::baxter_sim_config()
     });
     let bar = rig
         .sim
@@ -113,7 +113,7 @@ fn closure_run(solver_iterations: usize, pgs_iterations: usize) -> (f64, f64) {
 
 #[test]
 fn bolted_bar_keeps_the_chain_closed_under_motion() {
-    let d = SimConfig::default();
+    let d = robots::baxter_sim_config();
     let (lin, ang) = closure_run(d.num_solver_iterations, d.num_internal_pgs_iterations);
     eprintln!(
         "bar closure with the default {} × {} iterations: {lin:.2e} m, {ang:.2e} rad",
@@ -163,7 +163,7 @@ fn cloth_mean_z(sim: &SimWorld, id: imp::backends::sim::ObjectId) -> f64 {
 
 #[test]
 fn gripper_holds_the_cloth_weight_and_release_drops_it() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let cloth = hanging_cloth(&mut rig, None);
     let held = rig.sim.set_gripper("left_gripper", true).unwrap();
     assert!(held >= 2, "held {held} particles");
@@ -201,7 +201,7 @@ fn gripper_holds_the_cloth_weight_and_release_drops_it() {
 fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
     let mut rig = Rig::new(SimConfig {
         grip_tear_force: 0.3,
-        ..SimConfig::default()
+        ..robots::baxter_sim_config()
     });
     let cloth = hanging_cloth(&mut rig, Some(1.5));
     let held = rig.sim.set_gripper("left_gripper", true).unwrap();
@@ -210,7 +210,7 @@ fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
     assert!(rig.sim.num_torn_grips() >= 1, "some grip tore free");
     assert!(rig.sim.num_held("left_gripper").unwrap() < held);
     // Yank a cloth with weak links: a fast push on the arm while the cloth is held.
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let cloth2 = hanging_cloth(&mut rig, Some(1.3));
     rig.sim.set_gripper("left_gripper", true).unwrap();
     rig.sim
@@ -232,7 +232,7 @@ fn overloaded_grip_and_overstretched_links_tear_without_crashing() {
 
 #[test]
 fn cloth_on_the_shoe_presses_with_part_of_its_weight() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let table_z = 0.0;
     let table = rig
         .sim
@@ -274,7 +274,7 @@ fn cloth_on_the_shoe_presses_with_part_of_its_weight() {
 
 #[test]
 fn two_grippers_stretch_the_cloth_and_tension_is_positive() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let l = rig
         .sim
         .frame_pose("left_gripper")
@@ -334,7 +334,7 @@ fn two_grippers_stretch_the_cloth_and_tension_is_positive() {
 
 #[test]
 fn push_disturbance_moves_the_arm_and_it_returns() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let start = rig
         .sim
         .frame_pose("left_gripper")
@@ -385,7 +385,7 @@ fn push_disturbance_moves_the_arm_and_it_returns() {
 
 #[test]
 fn removing_the_shoe_leaves_a_working_scene() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let ids = shoeshine_scene(&mut rig.sim, &layout()).unwrap();
     rig.run(0.3, hold);
     assert!(rig.sim.contact_normal_force(ids.cloth, ids.table).unwrap() > 0.0);
@@ -419,7 +419,7 @@ fn removing_the_shoe_leaves_a_working_scene() {
 
 #[test]
 fn bad_scene_specs_are_errors() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let mut spec = ClothSpec {
         mass: -1.0,
         ..ClothSpec::default()
@@ -459,7 +459,7 @@ fn bad_scene_specs_are_errors() {
 fn shoeshine_hash(seed: u64) -> u64 {
     let mut rig = Rig::new(SimConfig {
         seed,
-        ..SimConfig::default()
+        ..robots::baxter_sim_config()
     });
     shoeshine_scene(&mut rig.sim, &layout()).unwrap();
     rig.run(0.3, nod);
@@ -475,7 +475,7 @@ fn shoeshine_scene_is_deterministic_for_a_seed() {
 
 #[test]
 fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let ids = shoeshine_scene(
         &mut rig.sim,
         &robots::layout_for(&robots::baxter_urdf(), ShoeshineLayout::cloth_at_hands()),
@@ -536,7 +536,7 @@ fn buffing_over_the_shoe_presses_the_cloth_on_it_and_keeps_it_taut() {
 
 #[test]
 fn cloth_resting_on_the_table_weighs_its_weight() {
-    let mut rig = Rig::new(SimConfig::default());
+    let mut rig = Rig::new(robots::baxter_sim_config());
     let layout = layout();
     let ids = shoeshine_scene(&mut rig.sim, &layout).unwrap();
     rig.run(1.5, hold);
@@ -559,7 +559,7 @@ fn cloth_resting_on_the_table_weighs_its_weight() {
 fn a_4_ms_control_period_runs_in_1_ms_substeps_and_still_holds_the_cloth() {
     let mut rig = Rig::new(SimConfig {
         dt: 4e-3,
-        ..SimConfig::default()
+        ..robots::baxter_sim_config()
     });
     assert_eq!(rig.sim.substeps(), (4, 1e-3));
     hanging_cloth(&mut rig, None);

@@ -4,7 +4,7 @@ use crate::backends::sim::{
     BarSpec, ClothSpec, Disturbance, ObjectId as SimObject, RigidSpec, ShapeSpec, SimConfig,
     SimWorld,
 };
-use crate::check::program::{ForceComponent, ObjectKind, ProbeKind};
+use crate::check::program::{Contactor, ForceComponent, ObjectKind, ProbeKind};
 use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
 use crate::runtime::backend::{Backend, BackendFault};
@@ -27,6 +27,23 @@ pub struct SimBackend {
     sim_q: Vec<f64>,
     sim_qd: Vec<f64>,
     sim_tau: Vec<f64>,
+}
+
+/// The simulator settings `schedule` asks for: its control period, the robot block's armature
+/// (none with `no_armature`), gravity on the robot's links when the script compensates it, and
+/// `seed` for the cloth's jitter.
+pub fn sim_config(schedule: &Schedule, seed: u64, no_armature: bool) -> SimConfig {
+    SimConfig {
+        dt: schedule.dt(),
+        seed,
+        armature: if no_armature {
+            Vec::new()
+        } else {
+            schedule.robot.armature.clone()
+        },
+        robot_gravity: schedule.robot.compensate_gravity,
+        ..SimConfig::default()
+    }
 }
 
 fn fault(e: crate::backends::sim::SimError) -> BackendFault {
@@ -99,6 +116,14 @@ impl SimBackend {
         Ok(())
     }
 
+    /// The simulator side of one end of a `contact_force`.
+    fn contactor(&self, c: &Contactor) -> Option<SimObject> {
+        match c {
+            Contactor::Object(o) => self.object(o.0),
+            Contactor::Link(_) => None,
+        }
+    }
+
     /// The simulator object of script object `index`, if it is in the scene.
     pub fn object(&self, index: usize) -> Option<SimObject> {
         self.objects.get(index).copied().flatten()
@@ -147,6 +172,20 @@ impl SimBackend {
                         friction: 0.8,
                     })
                 }
+                ObjectKind::Box {
+                    position,
+                    size,
+                    mass,
+                    friction,
+                } => Some(RigidSpec {
+                    name,
+                    shape: ShapeSpec::Box {
+                        half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
+                    },
+                    pose: Isometry3::translation(position.x, position.y, position.z),
+                    mass: *mass,
+                    friction: *friction,
+                }),
                 _ => None,
             };
             if let Some(spec) = spec {
@@ -243,6 +282,10 @@ impl Backend for SimBackend {
     }
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
+        // The script's `start` configurations, unless the caller gave its own start.
+        if self.initial_q.is_none() {
+            self.initial_q = schedule.robot.start_q.clone();
+        }
         self.bind_joints(joints)?;
         self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
         self.build_scene(schedule)
@@ -269,12 +312,12 @@ impl Backend for SimBackend {
         for (i, p) in schedule.probes.iter().enumerate() {
             let v = match &p.kind {
                 ProbeKind::ContactForce { a, b, component } => {
-                    match (self.object(a.0), self.object(b.0)) {
+                    match (self.contactor(a), self.contactor(b)) {
                         (Some(ia), Some(ib)) => match component {
                             ForceComponent::Normal | ForceComponent::Norm => {
                                 self.world.contact_normal_force(ia, ib).unwrap_or(f64::NAN)
                             }
-                            ForceComponent::Tangential => f64::NAN,
+                            _ => f64::NAN,
                         },
                         // A removed object touches nothing.
                         _ => 0.0,
@@ -284,19 +327,15 @@ impl Backend for SimBackend {
                     (Some(a), Some(b)) => self.world.cloth_tension(a, b).unwrap_or(f64::NAN),
                     _ => f64::NAN,
                 },
-                // The simulated arms touch nothing but what their grippers hold, so the external
-                // force at a tip is the grip force (world axes; `normal` is its z component).
-                ProbeKind::TipForce { arm, component } => match self.tips.get(arm.0) {
+                ProbeKind::TipForce { arm, component }
+                | ProbeKind::GripForce { arm, component } => match self.tips.get(arm.0) {
                     Some(tip) => match self.world.grip_force_vector(tip) {
-                        Ok(f) => match component {
-                            ForceComponent::Normal => f.z,
-                            ForceComponent::Tangential => f.x.hypot(f.y),
-                            ForceComponent::Norm => f.norm(),
-                        },
+                        Ok(f) => component.of(&f),
                         Err(_) => f64::NAN,
                     },
                     None => f64::NAN,
                 },
+                ProbeKind::TipTorque { .. } => f64::NAN,
                 _ => continue,
             };
             if let Some(o) = out.get_mut(i) {

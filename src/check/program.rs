@@ -79,6 +79,11 @@ pub struct Robot {
     /// Control rate in Hz.
     pub rate_hz: f64,
     pub rate_span: Span,
+    /// `compensate gravity`: the controller adds g(q) from the model, and the simulator
+    /// simulates the robot's links under gravity (where it was written).
+    pub compensate_gravity: Option<Span>,
+    /// `self_collision on`: the robot's links collide with each other in the simulator.
+    pub self_collision: bool,
     pub span: Span,
 }
 
@@ -97,6 +102,10 @@ pub struct Arm {
     /// Degrees of freedom: `joints.len()`; without a model, the length of the first joint-space
     /// vector written for this arm (0 if there is none).
     pub num_dof: usize,
+    /// `start ARM = [..] rad`: the configuration the task starts from, one value per joint.
+    pub start: Option<Spanned<Vec<f64>>>,
+    /// `armature ARM = [..] kg*m^2`: the reflected motor inertia per joint (Eqn 4.6).
+    pub armature: Option<Spanned<Vec<f64>>>,
     pub span: Span,
 }
 
@@ -130,6 +139,39 @@ pub enum ObjectKind {
         size: [f64; 2],
         grid: [usize; 2],
         mass: f64,
+    },
+    /// A box: centre `position`, full `size`; it moves when it has a `mass`, else it is fixed.
+    Box {
+        position: Vector3<f64>,
+        size: Vector3<f64>,
+        mass: Option<f64>,
+        friction: f64,
+    },
+    /// An upright cylinder (axis along z): centre `position`; dynamic with a `mass`.
+    Cylinder {
+        position: Vector3<f64>,
+        radius: f64,
+        height: f64,
+        mass: Option<f64>,
+        friction: f64,
+    },
+    /// A fixed plate (centre `position`, full `size`) with a round through-hole of `radius`
+    /// at `hole` (x, y from the plate's centre), for peg-in-hole.
+    Plate {
+        position: Vector3<f64>,
+        size: Vector3<f64>,
+        hole: [f64; 2],
+        radius: f64,
+        friction: f64,
+    },
+    /// A loose upright peg (a cylinder of `radius` and `length`, centre `position`) that a
+    /// gripper can hold.
+    Peg {
+        position: Vector3<f64>,
+        radius: f64,
+        length: f64,
+        mass: f64,
+        friction: f64,
     },
     /// A rigid bar bolting the tips of two arms together, from the start of phase
     /// `attach_phase` on (index into [`Task::phases`]; `None`: from the start of the task).
@@ -236,36 +278,74 @@ pub struct Probe {
 /// What a probe measures.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ProbeKind {
-    /// Contact force between two scene objects (simulator), N.
+    /// Contact force between two scene objects or robot links (simulator), N.
     ContactForce {
-        a: ObjectId,
-        b: ObjectId,
+        a: Contactor,
+        b: Contactor,
         component: ForceComponent,
     },
     /// Tension in a cloth (simulator): mean stretch force of its springs, N.
     ClothTension { cloth: ObjectId },
     /// Tip displacement along the direction of the arm's active oscillation, m.
     Stroke { arm: ArmId },
-    /// The external wrench at an arm's tip (estimated from torques on hardware), N.
+    /// What a 6-axis force/torque sensor at the arm's tip reads: the force that contacts, held
+    /// objects and pushes exert on the tip link and the links beyond it, base frame, N.
     TipForce {
         arm: ArmId,
         component: ForceComponent,
     },
-    /// Tip position, m.
-    TipPosition { arm: ArmId },
+    /// The torque part of the same sensor, about the tip frame's origin, base axes, Nm.
+    TipTorque {
+        arm: ArmId,
+        component: ForceComponent,
+    },
+    /// The force of what the arm's gripper holds (cloth particles, a peg), base frame, N.
+    GripForce {
+        arm: ArmId,
+        component: ForceComponent,
+    },
+    /// Tip position in the base frame (`.x .y .z`; its distance from the base by default), m.
+    TipPosition {
+        arm: ArmId,
+        component: ForceComponent,
+    },
     /// Joint torques commanded on an arm, Nm.
     JointTorque { arm: ArmId },
 }
 
-/// Which part of a force a probe reports.
+/// One side of a `contact_force`: a scene object or a robot link (by URDF link name).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Contactor {
+    Object(ObjectId),
+    Link(String),
+}
+
+/// Which part of a vector a probe reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ForceComponent {
-    /// Along the contact normal (or world z for tip forces).
+    /// Base-frame axes.
+    X,
+    Y,
+    Z,
+    /// Along the contact normal (world z for tip and grip forces).
     Normal,
     /// Tangential magnitude.
     Tangential,
     /// Full magnitude.
     Norm,
+}
+
+impl ForceComponent {
+    /// The component of a base-frame vector `v`; `normal` is z, `tangential` the x-y part.
+    pub fn of(self, v: &nalgebra::Vector3<f64>) -> f64 {
+        match self {
+            ForceComponent::X => v.x,
+            ForceComponent::Y => v.y,
+            ForceComponent::Z | ForceComponent::Normal => v.z,
+            ForceComponent::Tangential => v.x.hypot(v.y),
+            ForceComponent::Norm => v.norm(),
+        }
+    }
 }
 
 impl ProbeKind {
@@ -276,6 +356,7 @@ impl ProbeKind {
             ProbeKind::ContactForce { .. }
                 | ProbeKind::ClothTension { .. }
                 | ProbeKind::TipForce { .. }
+                | ProbeKind::GripForce { .. }
         )
     }
 }

@@ -47,9 +47,13 @@ pub struct RunArgs {
     /// Control rate in Hz, overriding the script's `rate`.
     #[arg(long)]
     pub rate: Option<f64>,
-    /// Simulator: leave out the reflected motor inertias (thesis Eqn 4.6) of Baxter's joints.
+    /// Simulator: leave out the script's `armature` (the reflected motor inertias, Eqn 4.6).
     #[arg(long)]
     pub no_armature: bool,
+    /// Add g(q) from the model to the commanded torques, as the script's `compensate gravity`
+    /// does (the simulator then simulates the robot's links under gravity). For any backend.
+    #[arg(long)]
+    pub compensate_gravity: bool,
     #[command(flatten)]
     pub ros2: Ros2Args,
     /// `--backend ros2`: watchdog timeout, ms without a fresh state before the latched hold.
@@ -117,10 +121,13 @@ impl Ros2Args {
 }
 
 pub fn run(args: &RunArgs) -> ExitCode {
-    let loaded = match script::load(&args.file, args.urdf.clone(), args.rate, 100) {
+    let mut loaded = match script::load(&args.file, args.urdf.clone(), args.rate, 100) {
         Ok(l) => l,
         Err(code) => return code,
     };
+    if args.compensate_gravity {
+        loaded.schedule.robot.compensate_gravity = true;
+    }
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
@@ -195,16 +202,8 @@ fn run_sim(
     opts: &RunOptions,
     no_armature: bool,
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
-    use crate::backends::sim::SimConfig;
-    use crate::backends::sim_backend::SimBackend;
-    let mut config = SimConfig {
-        dt: loaded.schedule.dt(),
-        seed: opts.seed,
-        ..SimConfig::default()
-    };
-    if no_armature {
-        config = config.without_armature();
-    }
+    use crate::backends::sim_backend::{SimBackend, sim_config};
+    let config = sim_config(&loaded.schedule, opts.seed, no_armature);
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
     crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts)
 }

@@ -22,8 +22,8 @@ pub struct SimServeArgs {
     pub rate: f64,
     #[command(flatten)]
     pub ros2: Ros2Args,
-    /// Start configuration, `JOINT=RAD`, repeatable (other joints start at 0, as with
-    /// `imp run --backend sim`).
+    /// Start configuration, `JOINT=RAD`, repeatable (other joints start at 0; with none given,
+    /// a `--scene` script's `start` is used, as with `imp run --backend sim`).
     #[arg(long = "initial-q", value_name = "JOINT=RAD")]
     pub initial_q: Vec<String>,
     /// Stop after this many seconds (default: until Ctrl-C).
@@ -145,11 +145,26 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     let joints: Vec<String> = model.dof_names().to_vec();
     let n = joints.len();
     let dt = 1.0 / args.rate;
-    let config = SimConfig {
-        dt,
-        ..SimConfig::default()
+    // A scene script brings its robot block: armature, gravity on the links, start.
+    let config = match &scene {
+        Some(l) => SimConfig {
+            dt,
+            ..crate::backends::sim_backend::sim_config(&l.schedule, 0, false)
+        },
+        None => SimConfig {
+            dt,
+            ..SimConfig::default()
+        },
     };
-    let mut q = vec![0.0; n];
+    let mut q = match (&scene, args.initial_q.is_empty()) {
+        (Some(l), true) => l
+            .schedule
+            .robot
+            .start_q
+            .clone()
+            .unwrap_or_else(|| vec![0.0; n]),
+        _ => vec![0.0; n],
+    };
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
     let mut qd = vec![0.0; n];
     let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());

@@ -73,7 +73,13 @@ impl Schedule {
                 "base": model.frame(a.chain.base()).name,
                 "tip": a.tip,
                 "joints": a.chain.dof_names(model),
+                "start": self.robot.start_q.as_ref().map(|q| a.chain.dofs().iter().map(|d| q[*d]).collect::<Vec<_>>()),
+                "armature": a.chain.dof_names(model).iter().map(|j| {
+                    self.robot.armature.iter().find(|(n, _)| n.as_str() == *j).map_or(0.0, |x| x.1)
+                }).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
+            "compensate_gravity": self.robot.compensate_gravity,
+            "self_collision": self.robot.self_collision,
             "elements": elements,
             "saturation": saturation(spec),
             "phases": phases,

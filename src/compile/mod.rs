@@ -1,5 +1,6 @@
 //! Compiling: a checked script becomes an immutable schedule of phases, elements and actions that keeps its spans.
 
 mod json;
+pub mod robot;
 pub mod schedule;
 pub mod trajectory;

@@ -62,6 +62,8 @@ pub struct Schedule {
     pub source: Arc<SourceFile>,
     pub task_name: String,
     pub rate_hz: f64,
+    /// The robot block's start configuration, armature and switches.
+    pub robot: super::robot::RobotPlan,
     pub arms: Vec<ArmPlan>,
     /// The composed controllers: the task's, then one per phase whose limits change, all of
     /// the same layout (they differ only in their limits).
@@ -463,6 +465,7 @@ impl Schedule {
             source: source.clone(),
             task_name: program.task.name.node.clone(),
             rate_hz: program.robot.rate_hz,
+            robot: super::robot::plan_robot(&program.robot, &arms, model),
             arms,
             controllers,
             phase_controller,

@@ -100,17 +100,13 @@ pub fn run_singularity(
     report_dir: &Path,
     urdf: Option<PathBuf>,
 ) -> Result<SingularityResult, Diagnostic> {
-    use crate::backends::sim::SimConfig;
-    use crate::backends::sim_backend::SimBackend;
+    use crate::backends::sim_backend::{SimBackend, sim_config};
     let options = LoadOptions {
         urdf,
         ..LoadOptions::default()
     };
     let loaded = pipeline::load(script_path, &options).map_err(pipeline::first_error)?;
-    let config = SimConfig {
-        dt: loaded.schedule.dt(),
-        ..SimConfig::default()
-    };
+    let config = sim_config(&loaded.schedule, 0, false);
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
     let opts = RunOptions {
         report_dir: Some(report_dir.to_path_buf()),

@@ -236,6 +236,9 @@ robot baxter = urdf("package://baxter_description/urdf/baxter.urdf",
     arm left  = chain(base -> left_hand | left_hand_link)
     arm right = chain(base -> right_hand | right_hand_link)
     rate 1 kHz
+    # Baxter's reflected motor inertias (thesis Eqn 4.6).
+    armature left  = [0.60, 0.60, 0.60, 0.60, 0.044, 0.044, 0.044] kg*m^2
+    armature right = [0.60, 0.60, 0.60, 0.60, 0.044, 0.044, 0.044] kg*m^2
 }
 "#,
     );
@@ -340,8 +343,7 @@ fn run_script(
     text: &str,
     decimate: usize,
 ) -> Result<RunOutput, Diagnostic> {
-    use crate::backends::sim::SimConfig;
-    use crate::backends::sim_backend::SimBackend;
+    use crate::backends::sim_backend::{SimBackend, sim_config};
     let dir = opts.report_dir.join("runs");
     std::fs::create_dir_all(&dir)
         .map_err(|e| sysid_error(format!("cannot create {}: {e}", dir.display())))?;
@@ -353,12 +355,9 @@ fn run_script(
         ..LoadOptions::default()
     };
     let loaded = pipeline::load(&path, &options).map_err(pipeline::first_error)?;
-    let mut config = SimConfig {
-        dt: loaded.schedule.dt(),
-        ..SimConfig::default()
-    };
-    if opts.plant == Plant::Ideal {
-        config = config.without_armature();
+    let ideal = opts.plant == Plant::Ideal;
+    let mut config = sim_config(&loaded.schedule, 0, ideal);
+    if ideal {
         config.damping_override = Some(0.0);
     }
     let mut backend = SimBackend::new(&loaded.urdf_path, config)?;

@@ -11,7 +11,7 @@ use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
 use crate::control::ControlData;
 use crate::diagnostics::Diagnostic;
-use crate::model::{Data, Model};
+use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics};
 use crate::runtime::sequencer::{ScheduleData, Signals};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -169,6 +169,8 @@ struct Loop<'a> {
     stop: Stop,
     saturation_events: u64,
     phases: Vec<PhaseSpan>,
+    /// The URDF's effort limits, which bound the torque once g(q) is added.
+    effort: Vec<f64>,
     bar: Option<indicatif::ProgressBar>,
     wall0: Instant,
     ticks: u64,
@@ -220,6 +222,7 @@ impl<'a> Loop<'a> {
             stop,
             saturation_events: 0,
             phases: Vec::with_capacity(schedule.phases.len()),
+            effort: model.effort_limits(),
             bar: opts.progress.then(|| progress_bar(schedule)),
             wall0,
             ticks: 0,
@@ -327,6 +330,18 @@ impl<'a> Loop<'a> {
             self.stop
                 .safe
                 .calc_torque(t, cdata.qdot.as_slice(), cdata.tau.as_mut_slice());
+        }
+        // `compensate gravity`: g(q) at the measured configuration, for the task's torques and
+        // the safe stop's hold alike (the frames step computed the kinematics, except in a safe
+        // stop, which skips it).
+        if schedule.robot.compensate_gravity {
+            if self.stop.safe.is_active() {
+                calc_joint_kinematics(self.model, &mut self.mdata, cdata.q.as_slice());
+            }
+            let g = calc_gravity(self.model, &mut self.mdata);
+            for ((tau, g), limit) in cdata.tau.iter_mut().zip(g.iter()).zip(&self.effort) {
+                *tau = (*tau + g).clamp(-limit, *limit);
+            }
         }
     }
 
@@ -495,9 +510,9 @@ fn calc_runtime_probes(
                     .find_map(|(e, _)| schedule.oscillation_of(sd, e))
                     .map_or(f64::NAN, |(dir, origin)| (pos - origin).dot(&dir));
             }
-            ProbeKind::TipPosition { arm } => {
+            ProbeKind::TipPosition { arm, component } => {
                 out[i] = schedule.arms.get(arm.0).map_or(f64::NAN, |a| {
-                    cdata.frames[a.tip_slot].pose.translation.vector.norm()
+                    component.of(&cdata.frames[a.tip_slot].pose.translation.vector)
                 });
             }
             ProbeKind::JointTorque { arm } => {

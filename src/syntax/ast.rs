@@ -52,6 +52,21 @@ pub struct RobotItem {
     pub sources: Vec<Spanned<String>>,
     pub arms: Vec<Spanned<ArmDecl>>,
     pub rates: Vec<Spanned<Expr>>,
+    /// `start ARM = EXPR`, in the order written.
+    pub starts: Vec<Spanned<ArmSetting>>,
+    /// `armature ARM = EXPR`, in the order written.
+    pub armatures: Vec<Spanned<ArmSetting>>,
+    /// The word after each `compensate` (only `gravity` is known).
+    pub compensate: Vec<Name>,
+    /// The word after each `self_collision` (`on` or `off`).
+    pub self_collision: Vec<Name>,
+}
+
+/// `start ARM = EXPR` or `armature ARM = EXPR` in a robot block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmSetting {
+    pub arm: Name,
+    pub value: Spanned<Expr>,
 }
 
 /// `arm NAME = chain(BASE -> TIP)`; each end may list alternatives `a | b`.

@@ -243,3 +243,58 @@ pub fn bar_for(urdf: &Path) -> imp::backends::sim::BarSpec {
         ..imp::backends::sim::BarSpec::default()
     }
 }
+
+/// The reflected motor inertias of Baxter's arm joints (thesis Eqn 4.6), s0..w2, in kg·m². The
+/// task scripts carry the same numbers as `armature ARM = ..`; the simulator has none of its own.
+pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
+    ("s0", 0.60),
+    ("s1", 0.60),
+    ("e0", 0.60),
+    ("e1", 0.60),
+    ("w0", 0.044),
+    ("w1", 0.044),
+    ("w2", 0.044),
+];
+
+/// Baxter's armature for both arms, `left_s0`..`right_w2`.
+pub fn baxter_armature() -> Vec<(String, f64)> {
+    ["left", "right"]
+        .iter()
+        .flat_map(|side| {
+            BAXTER_ARMATURE
+                .iter()
+                .map(move |(j, a)| (format!("{side}_{j}"), *a))
+        })
+        .collect()
+}
+
+/// The simulator's defaults with Baxter's armature, as the Baxter task scripts configure it.
+#[cfg(feature = "sim")]
+pub fn baxter_sim_config() -> imp::backends::sim::SimConfig {
+    imp::backends::sim::SimConfig {
+        armature: baxter_armature(),
+        ..imp::backends::sim::SimConfig::default()
+    }
+}
+
+/// Baxter's nominal joint angle (thesis Table 4.2) for an arm joint such as `left_e1`.
+pub fn baxter_nominal_angle(joint: &str) -> Option<f64> {
+    let mirror = if joint.starts_with("right_") {
+        1.0
+    } else if joint.starts_with("left_") {
+        -1.0
+    } else {
+        return None;
+    };
+    let suffix = joint.rsplit('_').next()?;
+    Some(match suffix {
+        "s0" => 0.0820 * mirror,
+        "s1" => 0.2963,
+        "e0" => 1.3254 * mirror,
+        "e1" => 1.7641,
+        "w0" => -0.4177 * mirror,
+        "w1" => -1.1360,
+        "w2" => 1.7603 * mirror,
+        _ => return None,
+    })
+}

@@ -12,8 +12,9 @@
 //! - A joint torque is applied as equal and opposite torques about the joint axis on the child
 //!   and parent bodies; forces are reset every step.
 //! - Joint damping comes from `<dynamics damping>` (the loader ignores it), the thesis's
-//!   reflected motor inertias (Eqn 4.6) are the multibody armature, robot bodies have gravity
-//!   scale 0 (Baxter compensates gravity itself) while scene objects fall.
+//!   reflected motor inertias (Eqn 4.6) a script gives are the multibody armature, robot
+//!   bodies have gravity scale 0 (the robot cancels gravity itself) unless
+//!   `SimConfig::robot_gravity` is set, while scene objects fall.
 //! - The first-step accelerations match Pinocchio to the f32 limit (`tests/sim_dynamics.rs`).
 //!
 //! ```no_run
@@ -43,8 +44,7 @@ mod scene;
 
 pub use cloth::{ClothSpec, LinkKind};
 pub use scene::{
-    BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout, baxter_nominal_angle,
-    shoeshine_scene,
+    BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout, shoeshine_scene,
 };
 
 use cloth::Cloth;
@@ -117,17 +117,6 @@ pub const DIVERGED_JOINT_SPEED: f32 = 1e4;
 /// Cloth particle speeds beyond this (m/s) mean the simulation has blown up.
 pub const DIVERGED_PARTICLE_SPEED: f32 = 1e3;
 
-/// The reflected motor inertias of Baxter's arm joints (thesis Eqn 4.6), s0..w2, in kg·m².
-pub const BAXTER_ARMATURE: [(&str, f64); 7] = [
-    ("s0", 0.60),
-    ("s1", 0.60),
-    ("e0", 0.60),
-    ("e1", 0.60),
-    ("w0", 0.044),
-    ("w1", 0.044),
-    ("w2", 0.044),
-];
-
 /// Simulator settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
@@ -136,10 +125,14 @@ pub struct SimConfig {
     /// Longest physics substep (s): a longer `dt` is split into equal substeps, since the
     /// cloth's springs need steps of about 1 ms.
     pub max_substep_dt: f64,
-    /// Gravity for scene objects (the robot's bodies have gravity scale 0: it compensates
-    /// gravity itself).
+    /// Gravity for scene objects, and for the robot's links when `robot_gravity` is set.
     pub gravity: [f64; 3],
-    /// Reflected motor inertia per joint name, added to the mass-matrix diagonal.
+    /// Whether the robot's links fall under gravity. Off by default: the robot is taken to
+    /// cancel gravity itself (as Baxter, Franka and KUKA do), so its links have gravity scale 0.
+    /// A script's `compensate gravity` turns it on (and the controller then adds g(q)).
+    pub robot_gravity: bool,
+    /// Reflected motor inertia per joint name (kg·m², thesis Eqn 4.6), added to the
+    /// mass-matrix diagonal. Empty by default: a script gives it with `armature ARM = ..`.
     pub armature: Vec<(String, f64)>,
     /// Damping for joints without `<dynamics damping>`.
     pub default_damping: f64,
@@ -159,14 +152,15 @@ pub struct SimConfig {
 }
 
 impl Default for SimConfig {
-    /// 1 ms steps, Baxter armature on both arms, one solver iteration with 4 internal PGS
-    /// iterations (enough for the bolted bar, see the closure test).
+    /// 1 ms steps, no armature, no gravity on the robot, one solver iteration with 4 internal
+    /// PGS iterations (enough for the bolted bar, see the closure test).
     fn default() -> Self {
         SimConfig {
             dt: 1e-3,
             max_substep_dt: 1e-3,
             gravity: [0.0, 0.0, -9.81],
-            armature: baxter_armature(),
+            robot_gravity: false,
+            armature: Vec::new(),
             default_damping: 0.0,
             damping_override: None,
             num_solver_iterations: 1,
@@ -177,18 +171,6 @@ impl Default for SimConfig {
             max_grasp_particles: 4,
         }
     }
-}
-
-/// Baxter's armature for both arms, `left_s0`..`right_w2`.
-pub fn baxter_armature() -> Vec<(String, f64)> {
-    ["left", "right"]
-        .iter()
-        .flat_map(|side| {
-            BAXTER_ARMATURE
-                .iter()
-                .map(move |(j, a)| (format!("{side}_{j}"), *a))
-        })
-        .collect()
 }
 
 impl SimConfig {
@@ -343,6 +325,13 @@ impl SimWorld {
             num_torn: 0,
         };
         sim.apply_joint_parameters()?;
+        if sim.config.robot_gravity {
+            for h in &sim.robot.bodies {
+                if let Some(b) = sim.world.bodies.get_mut(*h) {
+                    b.set_gravity_scale(1.0, true);
+                }
+            }
+        }
         Ok(sim)
     }
 
@@ -351,8 +340,7 @@ impl SimWorld {
         for (name, a) in &self.config.armature {
             let k = self.joint_index(name).map_err(|_| {
                 SimError::BadConfig(format!(
-                    "the armature names joint `{name}`, which the robot does not have \
-                     (SimConfig::default() carries Baxter's; use without_armature() for other robots)"
+                    "the armature names joint `{name}`, which the robot does not have"
                 ))
             })?;
             armature[k] = *a;
@@ -894,13 +882,5 @@ mod tests {
     fn the_world_can_move_to_another_thread() {
         fn is_send<T: Send>() {}
         is_send::<SimWorld>();
-    }
-
-    #[test]
-    fn baxter_armature_lists_both_arms() {
-        let a = baxter_armature();
-        assert_eq!(a.len(), 14);
-        assert!(a.contains(&("right_w2".to_string(), 0.044)));
-        assert!(a.contains(&("left_e1".to_string(), 0.60)));
     }
 }

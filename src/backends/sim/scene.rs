@@ -603,25 +603,3 @@ pub fn shoeshine_scene(
     let cloth = sim.add_cloth(&layout.cloth)?;
     Ok(ShoeshineIds { table, shoe, cloth })
 }
-
-/// Baxter's nominal joint angle (thesis Table 4.2) for an arm joint such as `left_e1`.
-pub fn baxter_nominal_angle(joint: &str) -> Option<f64> {
-    let mirror = if joint.starts_with("right_") {
-        1.0
-    } else if joint.starts_with("left_") {
-        -1.0
-    } else {
-        return None;
-    };
-    let suffix = joint.rsplit('_').next()?;
-    Some(match suffix {
-        "s0" => 0.0820 * mirror,
-        "s1" => 0.2963,
-        "e0" => 1.3254 * mirror,
-        "e1" => 1.7641,
-        "w0" => -0.4177 * mirror,
-        "w1" => -1.1360,
-        "w2" => 1.7603 * mirror,
-        _ => return None,
-    })
-}

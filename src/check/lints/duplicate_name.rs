@@ -40,6 +40,8 @@ pub enum DuplicateName<'a> {
     SecondTask { first: Span },
     /// A second control rate.
     Rate { first: Span },
+    /// A robot setting (`start`, `armature`, `compensate`, `self_collision`) given twice.
+    Setting { what: &'a str, first: Span },
     /// A joint listed twice in an arm's joint list.
     Joint { name: &'a str },
     /// A phase defined twice.
@@ -83,6 +85,11 @@ impl DuplicateName<'_> {
             DuplicateName::Rate { first } => {
                 d("the control rate is given twice".into(), "second rate here")
                     .with_label(*first, "first rate here")
+            }
+            DuplicateName::Setting { what, first } => {
+                d(format!("{what} is given twice"), "given again here")
+                    .with_label(*first, "first given here")
+                    .with_help("keep one of them")
             }
             DuplicateName::Joint { name } => {
                 d(format!("joint `{name}` is listed twice"), "listed again")

@@ -74,13 +74,19 @@ pub enum InvalidValue<'a> {
     /// A bar's `from` that is no phase name.
     FromPhase,
     /// An unknown force component `.component`.
-    ForceComponent { component: &'a str },
+    ForceComponent {
+        component: &'a str,
+        probe: &'a str,
+        options: &'a str,
+    },
+    /// An arm given to `contact_force`, which takes objects and links.
+    ArmInContact { arm: &'a str },
     /// `tension` of something that is no cloth.
     TensionOfNonCloth,
     /// A probe that is no measurement.
     NotAMeasurement,
-    /// A force component on a probe without components.
-    NoComponents,
+    /// A component on a probe without components.
+    NoComponents { probe: &'a str },
     /// A limit value `what` that is not positive.
     Limit { what: &'a str },
     /// A time `what` that is negative.
@@ -204,20 +210,32 @@ impl InvalidValue<'_> {
                 "not a grid",
             ),
             InvalidValue::FromPhase => s("`from` takes the name of a phase", "not a phase name"),
-            InvalidValue::ForceComponent { component } => d(
-                format!("unknown force component `.{component}`"),
+            InvalidValue::ForceComponent {
+                component,
+                probe,
+                options,
+            } => d(
+                format!("`{probe}` has no component `.{component}`"),
                 "not a component".into(),
             )
-            .with_help("use `.normal`, `.tangential` or `.norm`"),
+            .with_help(format!("`{probe}` has {options}")),
+            InvalidValue::ArmInContact { arm } => d(
+                format!("`contact_force` takes scene objects or robot links, and `{arm}` is an arm"),
+                "an arm, not an object or a link".into(),
+            )
+            .with_help(format!(
+                "for the force at the arm's tip use `tip_force({arm})`; for one of its links, name the URDF link"
+            )),
             InvalidValue::TensionOfNonCloth => s("`tension` measures a cloth", "not a cloth"),
             InvalidValue::NotAMeasurement => s(
                 "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
                 "not a measurement",
             ),
-            InvalidValue::NoComponents => s(
-                "only `contact_force` and `tip_force` have force components",
-                "no components here",
-            ),
+            InvalidValue::NoComponents { probe } => d(
+                format!("`{probe}` is a single number and has no components"),
+                "no components here".into(),
+            )
+            .with_help("components exist on `contact_force`, `tip_force`, `grip_force`, `tip_torque` and `tip_position`"),
             InvalidValue::Limit { what } => {
                 d(format!("{what} must be positive"), "not positive".into())
             }

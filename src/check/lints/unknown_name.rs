@@ -39,6 +39,11 @@ pub enum UnknownName<'a> {
     ObjectKind { kind: &'a str },
     /// A probe of an unknown kind.
     Probe { name: &'a str },
+    /// A `contact_force` side that is neither a scene object nor a link of the model.
+    Contactor {
+        name: &'a str,
+        suggestion: Option<&'a str>,
+    },
 }
 
 impl UnknownName<'_> {
@@ -55,18 +60,28 @@ impl UnknownName<'_> {
                     ),
                 }
             }
+            UnknownName::Contactor { name, suggestion } => {
+                let d = d(
+                    format!("`{name}` is neither a scene object nor a link of the robot"),
+                    "not an object or a link",
+                );
+                match suggestion {
+                    Some(s) => d.with_help(format!("did you mean the link `{s}`?")),
+                    None => d.with_help("name a scene object or a URDF link"),
+                }
+            }
             UnknownName::Phase { name } => {
                 d(format!("there is no phase `{name}`"), "not a phase of the task")
             }
             UnknownName::Function { name } => d(format!("unknown function `{name}`"), "not a function")
-                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_position` and `joint_torque`"),
+                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_torque`, `grip_force`, `tip_position` and `joint_torque`"),
             UnknownName::ObjectKind { kind } => d(
                 format!("unknown kind of scene object `{kind}`"),
                 "not an object kind",
             )
-            .with_help("scene objects are `table`, `shoe`, `cloth` and `bar`"),
+            .with_help("scene objects are `table`, `box`, `cylinder`, `plate`, `peg`, `shoe`, `cloth` and `bar`"),
             UnknownName::Probe { name } => d(format!("unknown probe `{name}`"), "not a probe")
-                .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
+                .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_torque(arm)`, `grip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
         }
     }
 }

@@ -69,6 +69,13 @@ pub enum WrongLength<'a> {
     },
     /// A waypoint that is not `[x, y, z]`.
     Waypoint { found: usize },
+    /// `what` (a robot-block setting) needs one value per joint of arm `arm`.
+    PerJoint {
+        what: &'a str,
+        arm: &'a str,
+        n: usize,
+        found: usize,
+    },
 }
 
 impl WrongLength<'_> {
@@ -117,6 +124,18 @@ impl WrongLength<'_> {
                 format!("arm `{arm}` has {n} joints, found {found} limits"),
                 format!("{found} entries"),
             ),
+            WrongLength::PerJoint {
+                what,
+                arm,
+                n,
+                found,
+            } => d(
+                format!("{what} of arm `{arm}` needs one value per joint: {n}, found {found}"),
+                format!("{found} entries"),
+            )
+            .with_help(format!(
+                "give {n} values, in the order of the arm's joints from base to tip"
+            )),
             WrongLength::Waypoint { found } => d(
                 format!("a waypoint has 3 entries (x, y, z), found {found}"),
                 "not a position".into(),

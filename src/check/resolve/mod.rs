@@ -172,6 +172,8 @@ impl<'a> Resolver<'a> {
                     arms: Vec::new(),
                     rate_hz: 1000.0,
                     rate_span: NO_SPAN,
+                    compensate_gravity: None,
+                    self_collision: false,
                     span: NO_SPAN,
                 }
             }
@@ -192,6 +194,10 @@ impl<'a> Resolver<'a> {
                 ObjectKind::Shoe { .. } => "shoe",
                 ObjectKind::Cloth { .. } => "cloth",
                 ObjectKind::Bar { .. } => "bar",
+                ObjectKind::Box { .. } => "box",
+                ObjectKind::Cylinder { .. } => "cylinder",
+                ObjectKind::Plate { .. } => "plate",
+                ObjectKind::Peg { .. } => "peg",
             })
             .collect();
         let mut elements = Vec::new();

@@ -1,12 +1,38 @@
-//! Resolving `probe` items.
+//! Resolving `probe` items: the measurement, its arguments and its component.
 
-use super::Resolver;
+use super::{Resolver, closest};
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
-use crate::span::Span;
+use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr};
+
+/// The probe functions, their argument counts and the components each has.
+const PROBES: &[(&str, usize, &[&str])] = &[
+    ("contact_force", 2, FORCE),
+    ("tension", 1, &[]),
+    ("stroke", 1, &[]),
+    ("tip_force", 1, FORCE),
+    ("tip_torque", 1, VECTOR),
+    ("grip_force", 1, FORCE),
+    ("tip_position", 1, VECTOR),
+    ("joint_torque", 1, &[]),
+];
+const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
+const VECTOR: &[&str] = &["x", "y", "z", "norm"];
+
+fn component_of(name: &str) -> Option<ForceComponent> {
+    Some(match name {
+        "x" => ForceComponent::X,
+        "y" => ForceComponent::Y,
+        "z" => ForceComponent::Z,
+        "normal" => ForceComponent::Normal,
+        "tangential" => ForceComponent::Tangential,
+        "norm" => ForceComponent::Norm,
+        _ => return None,
+    })
+}
 
 impl Resolver<'_> {
     pub(super) fn probe(
@@ -15,115 +41,143 @@ impl Resolver<'_> {
         span: Span,
         objects: &[SceneObject],
     ) -> Probe {
-        let fallback = ProbeKind::TipPosition { arm: ArmId(0) };
-        let (call, component) = match &p.value.node {
+        let (call, member) = match &p.value.node {
             Expr::Member {
                 base,
                 name,
                 args: None,
-            } => {
-                let c = match name.node.as_str() {
-                    "normal" => Some(ForceComponent::Normal),
-                    "tangential" => Some(ForceComponent::Tangential),
-                    "norm" => Some(ForceComponent::Norm),
-                    _ => None,
-                };
-                if c.is_none() {
-                    let d = InvalidValue::ForceComponent {
-                        component: &name.node,
-                    }
-                    .diag(name.span);
-                    self.push(d);
-                }
-                (&**base, c)
-            }
+            } => (&**base, Some(name)),
             _ => (&p.value, None),
         };
-        let kind = match &call.node {
-            Expr::Call { callee, args, .. } => match callee.node.as_str() {
-                "contact_force" if args.len() == 2 => {
-                    let a = self.object_of(&args[0]);
-                    let b = self.object_of(&args[1]);
-                    match (a, b) {
-                        (Some(a), Some(b)) => ProbeKind::ContactForce {
-                            a,
-                            b,
-                            component: component.unwrap_or(ForceComponent::Norm),
-                        },
-                        _ => fallback,
-                    }
-                }
-                "tension" if args.len() == 1 => match self.object_of(&args[0]) {
-                    Some(c) => {
-                        if !matches!(
-                            objects.get(c.0).map(|o| &o.kind),
-                            Some(ObjectKind::Cloth { .. })
-                        ) {
-                            let d = InvalidValue::TensionOfNonCloth.diag(args[0].span);
-                            self.push(d);
-                        }
-                        ProbeKind::ClothTension { cloth: c }
-                    }
-                    None => fallback,
-                },
-                "stroke" | "tip_force" | "tip_position" | "joint_torque" if args.len() == 1 => {
-                    let Some(e0) = args.first().cloned() else {
-                        return Probe {
-                            name: p.name.clone(),
-                            kind: fallback,
-                            span,
-                        };
-                    };
-                    match self.arm_of(&e0) {
-                        Some(arm) => match callee.node.as_str() {
-                            "stroke" => ProbeKind::Stroke { arm },
-                            "tip_force" => ProbeKind::TipForce {
-                                arm,
-                                component: component.unwrap_or(ForceComponent::Norm),
-                            },
-                            "tip_position" => ProbeKind::TipPosition { arm },
-                            _ => ProbeKind::JointTorque { arm },
-                        },
-                        None => fallback,
-                    }
-                }
-                "contact_force" | "tension" | "stroke" | "tip_force" | "tip_position"
-                | "joint_torque" => {
-                    let want = if callee.node == "contact_force" { 2 } else { 1 };
-                    let d = WrongLength::ProbeArgs {
-                        probe: &callee.node,
-                        want,
-                        found: args.len(),
-                    }
-                    .diag(call.span);
-                    self.push(d);
-                    fallback
-                }
-                other => {
-                    let d = UnknownName::Probe { name: other }.diag(callee.span);
-                    self.push(d);
-                    fallback
-                }
-            },
-            _ => {
-                let d = InvalidValue::NotAMeasurement.diag(p.value.span);
-                self.push(d);
-                fallback
-            }
-        };
-        if component.is_some()
-            && !matches!(
-                kind,
-                ProbeKind::ContactForce { .. } | ProbeKind::TipForce { .. }
-            )
-        {
-            let d = InvalidValue::NoComponents.diag(p.value.span);
-            self.push(d);
-        }
+        let kind = self.probe_kind(call, member, objects, &p.value);
         Probe {
             name: p.name.clone(),
-            kind,
+            kind: kind.unwrap_or(ProbeKind::TipPosition {
+                arm: ArmId(0),
+                component: ForceComponent::Norm,
+            }),
             span,
         }
+    }
+
+    fn probe_kind(
+        &mut self,
+        call: &Spanned<Expr>,
+        member: Option<&ast::Name>,
+        objects: &[SceneObject],
+        whole: &Spanned<Expr>,
+    ) -> Option<ProbeKind> {
+        let Expr::Call { callee, args, .. } = &call.node else {
+            let d = InvalidValue::NotAMeasurement.diag(whole.span);
+            self.push(d);
+            return None;
+        };
+        let Some(&(name, want, components)) = PROBES.iter().find(|p| p.0 == callee.node) else {
+            let d = UnknownName::Probe { name: &callee.node }.diag(callee.span);
+            self.push(d);
+            return None;
+        };
+        if args.len() != want {
+            let d = WrongLength::ProbeArgs {
+                probe: name,
+                want,
+                found: args.len(),
+            }
+            .diag(call.span);
+            self.push(d);
+            return None;
+        }
+        // The component: one this probe has, else none at all.
+        let component = match member {
+            None => ForceComponent::Norm,
+            Some(m) if components.is_empty() => {
+                let d = InvalidValue::NoComponents { probe: name }.diag(m.span);
+                self.push(d);
+                return None;
+            }
+            Some(m) => match component_of(&m.node).filter(|_| components.contains(&&*m.node)) {
+                Some(c) => c,
+                None => {
+                    let options: Vec<String> =
+                        components.iter().map(|c| format!("`.{c}`")).collect();
+                    let d = InvalidValue::ForceComponent {
+                        component: &m.node,
+                        probe: name,
+                        options: &options.join(", "),
+                    }
+                    .diag(m.span);
+                    self.push(d);
+                    return None;
+                }
+            },
+        };
+        match name {
+            "contact_force" => {
+                let a = self.contactor(&args[0]);
+                let b = self.contactor(&args[1]);
+                Some(ProbeKind::ContactForce {
+                    a: a?,
+                    b: b?,
+                    component,
+                })
+            }
+            "tension" => {
+                let c = self.object_of(&args[0])?;
+                if !matches!(
+                    objects.get(c.0).map(|o| &o.kind),
+                    Some(ObjectKind::Cloth { .. })
+                ) {
+                    let d = InvalidValue::TensionOfNonCloth.diag(args[0].span);
+                    self.push(d);
+                }
+                Some(ProbeKind::ClothTension { cloth: c })
+            }
+            _ => {
+                let arm = self.arm_of(&args[0])?;
+                Some(match name {
+                    "stroke" => ProbeKind::Stroke { arm },
+                    "tip_force" => ProbeKind::TipForce { arm, component },
+                    "tip_torque" => ProbeKind::TipTorque { arm, component },
+                    "grip_force" => ProbeKind::GripForce { arm, component },
+                    "tip_position" => ProbeKind::TipPosition { arm, component },
+                    _ => ProbeKind::JointTorque { arm },
+                })
+            }
+        }
+    }
+
+    /// One side of `contact_force`: a scene object, or a robot link named by its URDF link
+    /// name (a name nothing in the script defines, or a string). An arm is refused with a hint.
+    fn contactor(&mut self, e: &Spanned<Expr>) -> Option<Contactor> {
+        let link = match &e.node {
+            Expr::Str(s) => Some(s.clone()),
+            Expr::Name(n) if !self.names.contains_key(n) && !self.lets.contains_key(n) => {
+                Some(n.clone())
+            }
+            _ => None,
+        };
+        if let Some(link) = link {
+            return match self.model {
+                Some(m) if !m.has_frame(&link) => {
+                    let suggestion = closest(&link, m.links.keys().map(|s| s.as_str()));
+                    let d = UnknownName::Contactor {
+                        name: &link,
+                        suggestion,
+                    }
+                    .diag(e.span);
+                    self.push(d);
+                    None
+                }
+                _ => Some(Contactor::Link(link)),
+            };
+        }
+        if let Expr::Name(n) = &e.node
+            && let Some((crate::check::value::Entity::Arm(_), _)) = self.names.get(n)
+        {
+            let d = InvalidValue::ArmInContact { arm: n }.diag(e.span);
+            self.push(d);
+            return None;
+        }
+        self.object_of(e).map(Contactor::Object)
     }
 }

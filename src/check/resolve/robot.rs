@@ -4,10 +4,18 @@ use super::{NO_SPAN, Resolver, closest};
 use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::unknown_frame::{JointProblem, UnknownFrame};
+use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::span::{Span, Spanned};
 use crate::syntax::ast;
+
+/// Which per-arm robot setting is being read.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Setting {
+    Start,
+    Armature,
+}
 
 impl Resolver<'_> {
     pub(super) fn pick_frame(&mut self, alts: &[ast::Name], arm: &str) -> Spanned<String> {
@@ -74,6 +82,8 @@ impl Resolver<'_> {
                 tip_alternatives: a.node.tip.iter().map(|t| t.node.clone()).collect(),
                 num_dof: joints.len(),
                 joints,
+                start: None,
+                armature: None,
                 span: a.span,
             });
         }
@@ -98,6 +108,11 @@ impl Resolver<'_> {
             }
             rate_span = rate.span;
         }
+        self.arm_settings(&r.starts, &mut arms, Setting::Start);
+        self.arm_settings(&r.armatures, &mut arms, Setting::Armature);
+        let compensate_gravity = self.switch_words(&r.compensate, &["gravity"], "`compensate`");
+        let self_collision =
+            self.switch_words(&r.self_collision, &["on", "off"], "`self_collision`");
         Robot {
             name: r.name.clone(),
             urdf_candidates: r.sources.clone(),
@@ -105,7 +120,105 @@ impl Resolver<'_> {
             arms,
             rate_hz,
             rate_span,
+            compensate_gravity: compensate_gravity.map(|w| w.span),
+            self_collision: self_collision.is_some_and(|w| w.node == "on"),
             span,
+        }
+    }
+
+    /// `compensate WORD` or `self_collision WORD`: each word must be one of `options`; the
+    /// first valid one counts, a second one is reported.
+    fn switch_words(
+        &mut self,
+        words: &[ast::Name],
+        options: &[&str],
+        what: &str,
+    ) -> Option<ast::Name> {
+        let mut first: Option<ast::Name> = None;
+        for w in words {
+            let e = Spanned::new(crate::syntax::ast::Expr::Name(w.node.clone()), w.span);
+            if self.word(&e, options, what).is_none() {
+                continue;
+            }
+            match &first {
+                Some(f) => {
+                    let d = DuplicateName::Setting {
+                        what,
+                        first: f.span,
+                    }
+                    .diag(w.span);
+                    self.push(d);
+                }
+                None => first = Some(w.clone()),
+            }
+        }
+        first
+    }
+
+    /// `start ARM = ..` and `armature ARM = ..`: one value per joint of the arm, in rad (or m
+    /// for a prismatic joint's start) and kg·m² (zero or more).
+    fn arm_settings(
+        &mut self,
+        list: &[Spanned<ast::ArmSetting>],
+        arms: &mut [Arm],
+        which: Setting,
+    ) {
+        let (dim, what) = match which {
+            Setting::Start => (Dim::ANGLE, "the start configuration"),
+            Setting::Armature => (Dim::INERTIA, "the armature"),
+        };
+        for s in list {
+            let Some(arm) = self.arm_name(&s.node.arm) else {
+                continue;
+            };
+            let Some(a) = arms.get_mut(arm.0) else {
+                continue;
+            };
+            let slot = match which {
+                Setting::Start => &mut a.start,
+                Setting::Armature => &mut a.armature,
+            };
+            if let Some(first) = slot {
+                let d = DuplicateName::Setting {
+                    what,
+                    first: first.span,
+                }
+                .diag(s.span);
+                self.push(d);
+                continue;
+            }
+            let Some(v) = self.dvec(&s.node.value, dim, what) else {
+                continue;
+            };
+            if a.num_dof > 0 && v.len() != a.num_dof {
+                let d = WrongLength::PerJoint {
+                    what,
+                    arm: &a.name.node,
+                    n: a.num_dof,
+                    found: v.len(),
+                }
+                .diag(s.node.value.span);
+                self.push(d);
+                continue;
+            }
+            if which == Setting::Armature && v.iter().any(|x| *x < 0.0) {
+                let d = InvalidValue::Bound {
+                    what: "every armature entry",
+                    want: "zero or more",
+                }
+                .diag(s.node.value.span);
+                self.push(d);
+                continue;
+            }
+            if a.num_dof == 0 {
+                // No model: the first per-joint vector sets the arm's DOF, as for gains.
+                if let Some(slot) = self.dof.get_mut(arm.0)
+                    && slot.is_none()
+                {
+                    *slot = Some(v.len());
+                }
+            }
+            *slot = Some(Spanned::new(v.iter().copied().collect(), s.node.value.span));
         }
     }
 

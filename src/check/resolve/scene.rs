@@ -37,6 +37,7 @@ impl Resolver<'_> {
             "shoe" => self.shoe(o, &owner, prev),
             "cloth" => self.cloth(o, &owner),
             "bar" => self.bar(o, &owner, prev),
+            "box" | "cylinder" | "plate" | "peg" => self.solid(o, &owner),
             other => {
                 let d = UnknownName::ObjectKind { kind: other }.diag(o.kind.span);
                 self.push(d);
@@ -191,6 +192,120 @@ impl Resolver<'_> {
             mass,
             length,
             attach_phase: None,
+        }
+    }
+
+    /// A box, cylinder, plate or peg: where, its size, and (for the ones that can move) its
+    /// mass; friction is 0.8 unless given.
+    fn solid(&mut self, o: &ast::SceneObjectDecl, owner: &str) -> ObjectKind {
+        let kind = o.kind.node.as_str();
+        let allowed: &[&str] = match kind {
+            "box" => &["at", "size", "mass", "friction"],
+            "cylinder" => &["at", "radius", "height", "mass", "friction"],
+            "plate" => &["at", "size", "hole", "radius", "friction"],
+            _ => &["at", "radius", "length", "mass", "friction"],
+        };
+        let p = self.props(&o.props, allowed, owner);
+        let span = o.name.span;
+        let position = self
+            .require(&p, "at", owner, span, "[0.5, 0, 0.1] m")
+            .and_then(|x| self.vec3(&x.value, Dim::LENGTH, &format!("{kind} position")))
+            .unwrap_or_default();
+        let size = |s: &mut Self, example: &str| {
+            s.require(&p, "size", owner, span, example)
+                .and_then(|x| s.positive_vec3(&x.value, &format!("{kind} size")))
+                .unwrap_or_default()
+        };
+        let length = |s: &mut Self, key: &str, example: &str| {
+            s.require(&p, key, owner, span, example)
+                .and_then(|x| s.at_least(&x.value, Dim::LENGTH, key, true))
+                .unwrap_or(0.0)
+        };
+        let mass = |s: &mut Self| {
+            p.get("mass")
+                .and_then(|x| s.at_least(&x.value, Dim::MASS, &format!("{kind} mass"), true))
+        };
+        let friction = p
+            .get("friction")
+            .and_then(|x| self.at_least(&x.value, Dim::NONE, "friction", false))
+            .unwrap_or(0.8);
+        match kind {
+            "box" => ObjectKind::Box {
+                position,
+                size: size(self, "[10, 10, 10] cm"),
+                mass: mass(self),
+                friction,
+            },
+            "cylinder" => ObjectKind::Cylinder {
+                position,
+                radius: length(self, "radius", "3 cm"),
+                height: length(self, "height", "10 cm"),
+                mass: mass(self),
+                friction,
+            },
+            "plate" => {
+                let size = size(self, "[20, 20, 2] cm");
+                let radius = length(self, "radius", "1.2 cm");
+                let hole = match self.require(&p, "hole", owner, span, "[0, 0] cm") {
+                    Some(x) => match self.dvec(&x.value, Dim::LENGTH, "hole position") {
+                        Some(v) if v.len() == 2 => {
+                            let inside = v[0].abs() + radius < size.x / 2.0
+                                && v[1].abs() + radius < size.y / 2.0;
+                            if !inside {
+                                let d = InvalidValue::Bound {
+                                    what: "the hole",
+                                    want: "inside the plate",
+                                }
+                                .diag(x.value.span);
+                                self.push(d);
+                            }
+                            [v[0], v[1]]
+                        }
+                        Some(v) => {
+                            let d = WrongLength::Axes {
+                                what: "hole position",
+                                n: 2,
+                                found: v.len(),
+                            }
+                            .diag(x.value.span);
+                            self.push(d);
+                            [0.0; 2]
+                        }
+                        None => [0.0; 2],
+                    },
+                    None => [0.0; 2],
+                };
+                ObjectKind::Plate {
+                    position,
+                    size,
+                    hole,
+                    radius,
+                    friction,
+                }
+            }
+            _ => ObjectKind::Peg {
+                position,
+                radius: length(self, "radius", "1 cm"),
+                length: length(self, "length", "8 cm"),
+                mass: mass(self).unwrap_or(0.1),
+                friction,
+            },
+        }
+    }
+
+    /// A 3-vector of lengths, each positive.
+    fn positive_vec3(&mut self, e: &Spanned<Expr>, what: &str) -> Option<Vector3<f64>> {
+        let v = self.vec3(e, Dim::LENGTH, what)?;
+        if v.iter().all(|x| *x > 0.0) {
+            Some(v)
+        } else {
+            let d = InvalidValue::Bound {
+                what,
+                want: "positive in every entry",
+            }
+            .diag(e.span);
+            self.push(d);
+            None
         }
     }
 }

@@ -246,7 +246,9 @@ impl Resolver<'_> {
                         let probe = probes.get(pi)?;
                         let want = match probe.kind {
                             ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
-                            ProbeKind::JointTorque { .. } => Dim::TORQUE,
+                            ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => {
+                                Dim::TORQUE
+                            }
                             _ => Dim::FORCE,
                         };
                         if th.dim != want {

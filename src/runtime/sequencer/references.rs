@@ -26,6 +26,17 @@ pub fn object_point(kind: &ObjectKind, index: usize) -> Option<Vector3<f64>> {
         ObjectKind::Shoe {
             position, height, ..
         } if index == 0 => Some(position + Vector3::new(0.0, 0.0, *height)),
+        ObjectKind::Box { position, size, .. } | ObjectKind::Plate { position, size, .. }
+            if index == 0 =>
+        {
+            Some(position + Vector3::new(0.0, 0.0, size.z / 2.0))
+        }
+        ObjectKind::Cylinder {
+            position, height, ..
+        } if index == 0 => Some(position + Vector3::new(0.0, 0.0, height / 2.0)),
+        ObjectKind::Peg {
+            position, length, ..
+        } if index == 0 => Some(position + Vector3::new(0.0, 0.0, length / 2.0)),
         _ => None,
     }
 }

@@ -137,6 +137,10 @@ impl Builder {
             sources: Vec::new(),
             arms: Vec::new(),
             rates: Vec::new(),
+            starts: Vec::new(),
+            armatures: Vec::new(),
+            compensate: Vec::new(),
+            self_collision: Vec::new(),
         };
         for part in it {
             match part.as_rule() {
@@ -173,6 +177,31 @@ impl Builder {
                                 },
                                 sp,
                             ));
+                        }
+                        Rule::start_decl | Rule::armature_decl => {
+                            let rule = e.as_rule();
+                            let mut it = e.into_inner();
+                            it.next(); // the keyword
+                            let setting = ArmSetting {
+                                arm: self.next_name(&mut it, sp),
+                                value: self.next_expr(&mut it, sp),
+                            };
+                            let list = if rule == Rule::start_decl {
+                                &mut robot.starts
+                            } else {
+                                &mut robot.armatures
+                            };
+                            list.push(Spanned::new(setting, sp));
+                        }
+                        Rule::gravity_decl => {
+                            let mut it = e.into_inner();
+                            it.next(); // the keyword
+                            robot.compensate.push(self.next_name(&mut it, sp));
+                        }
+                        Rule::self_collision_decl => {
+                            let mut it = e.into_inner();
+                            it.next(); // the keyword
+                            robot.self_collision.push(self.next_name(&mut it, sp));
                         }
                         _ => {
                             let mut it = e.into_inner();
