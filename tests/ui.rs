@@ -385,7 +385,7 @@ fn issue_2_every_construct_is_evaluated_to_si() {
     let ElementKind::InertiaShaping(i) = &el("light").kind else {
         panic!()
     };
-    assert!(close(i.inertia[(3, 3)], 0.05) && close(i.force_gain, 0.5));
+    assert!(close(i.inertia[(3, 3)], 0.05) && close(i.impedance.stiffness[(0, 0)], 300.0));
     // Probes.
     assert!(matches!(
         p.probes[0].kind,

@@ -3,7 +3,7 @@
 use super::controller::{ChainSpec, ControlData, ControllerSpec};
 use super::error::{ControlError, check_len};
 use crate::model::{
-    Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_placement,
+    Chain, Data, Model, ReferenceFrame, calc_chain_jacobian, calc_chain_placement, calc_coriolis,
     calc_joint_kinematics, calc_mass_matrix, calc_rnea,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
@@ -142,12 +142,34 @@ impl RobotBinding {
         mdata: &mut Data,
         cdata: &mut ControlData,
     ) -> Result<(), ControlError> {
+        self.calc_plant_dynamics(model, mdata, cdata, true, &[])
+    }
+
+    /// [`RobotBinding::calc_dynamics`] for the plant the robot is: with `gravity` false the bias
+    /// is `C q̇` alone (the robot, or the runtime's `compensate gravity`, cancels g), and
+    /// `armature` (one value per model DOF, or empty) is added to the mass matrix's diagonal,
+    /// as the motors' reflected inertia is. Allocates nothing.
+    pub fn calc_plant_dynamics(
+        &self,
+        model: &Model,
+        mdata: &mut Data,
+        cdata: &mut ControlData,
+        gravity: bool,
+        armature: &[f64],
+    ) -> Result<(), ControlError> {
         self.check_sizes(model, cdata)?;
         calc_mass_matrix(model, mdata);
+        for (d, a) in armature.iter().enumerate().take(model.num_dofs()) {
+            mdata.mass_matrix[(d, d)] += a;
+        }
         for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
             c.gather_matrix(&mdata.mass_matrix, &mut d.mass_matrix);
         }
-        calc_rnea(model, mdata, cdata.qdot.as_slice(), &self.zeros);
+        if gravity {
+            calc_rnea(model, mdata, cdata.qdot.as_slice(), &self.zeros);
+        } else {
+            calc_coriolis(model, mdata, cdata.qdot.as_slice());
+        }
         for (c, d) in self.chains.iter().zip(cdata.dynamics.iter_mut()) {
             c.gather(mdata.tau.as_slice(), d.bias.as_mut_slice());
         }

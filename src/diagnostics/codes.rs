@@ -113,6 +113,14 @@ pub const ALL: &[Code] = &[
     ),
     // Running and reporting.
     code("imp::report-io", "a report file cannot be written"),
+    code(
+        "imp::no-force-sensor",
+        "an inertia element needs a tip force/torque sensor the backend does not have",
+    ),
+    code(
+        "imp::feedback",
+        "the dynamics for force feedback could not be computed",
+    ),
     code("imp::report-plot", "a report plot cannot be drawn"),
     // Experiments.
     code("imp::sysid", "simulated system identification failed"),

@@ -45,6 +45,15 @@ pub trait Backend {
     /// Fills the probes the backend measures (contact forces, cloth tension); leaves the others.
     fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]);
 
+    /// What a 6-axis force/torque sensor at arm `arm`'s tip reads: `[force; torque]` in the base
+    /// frame, the wrench the world exerts on the robot there. `Ok(false)` when the backend has
+    /// no such sensor (the schedule then cannot use force feedback on it).
+    fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        let _ = arm;
+        out.fill(0.0);
+        Ok(false)
+    }
+
     /// Carries out a scheduled event (grippers, disturbances).
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault>;
 

@@ -2,7 +2,7 @@
 //! the header and the rows cannot fall out of order.
 
 use crate::compile::schedule::Schedule;
-use crate::control::{ControlData, ElementParams};
+use crate::control::ControlData;
 use crate::model::{Model, linalg::calc_condition_number};
 use crate::runtime::sequencer::ScheduleData;
 
@@ -78,9 +78,10 @@ impl Columns {
         }
         let arm_refs = (0..schedule.arms.len())
             .map(|ai| {
-                schedule.elements.iter().position(|e| {
-                    e.arm == Some(ai) && matches!(e.initial, ElementParams::Cartesian(_))
-                })
+                schedule
+                    .elements
+                    .iter()
+                    .position(|e| e.arm == Some(ai) && e.initial.pose_impedance().is_some())
             })
             .collect();
         let (names, sources) = table.into_iter().unzip();

@@ -3,6 +3,7 @@
 pub mod backend;
 pub mod bridge_stats;
 pub mod columns;
+mod feedback;
 pub mod plots;
 pub mod run;
 pub mod safety;

@@ -3,6 +3,7 @@
 use super::backend::Backend;
 use super::columns::Columns;
 pub use super::columns::trace_columns;
+use super::feedback::Feedback;
 use super::plots::{self, Figure};
 use super::safety::{SafeStop, StopCause, first_non_finite};
 use super::summary::{PhaseSpan, ProbeTable, Safety, Summary};
@@ -171,6 +172,8 @@ struct Loop<'a> {
     phases: Vec<PhaseSpan>,
     /// The URDF's effort limits, which bound the torque once g(q) is added.
     effort: Vec<f64>,
+    /// Force feedback, when an element needs it.
+    feedback: Option<Feedback>,
     bar: Option<indicatif::ProgressBar>,
     wall0: Instant,
     ticks: u64,
@@ -223,6 +226,7 @@ impl<'a> Loop<'a> {
             saturation_events: 0,
             phases: Vec::with_capacity(schedule.phases.len()),
             effort: model.effort_limits(),
+            feedback: Feedback::new(schedule, model),
             bar: opts.progress.then(|| progress_bar(schedule)),
             wall0,
             ticks: 0,
@@ -252,11 +256,30 @@ impl<'a> Loop<'a> {
     /// when the last phase has ended.
     fn advance_schedule(&mut self, backend: &mut dyn Backend, t: f64) -> ControlFlow<()> {
         let schedule = self.schedule;
+        if let Some(fb) = self.feedback.as_mut()
+            && let Err(e) =
+                fb.calc_before_frames(schedule, self.model, &mut self.mdata, &mut self.cdata)
+        {
+            let message = format!("kinematics: {e}");
+            self.stop.trigger(StopCause::Backend { message }, t);
+        }
         if let Err(e) = schedule
             .binding
             .calc_frames(self.model, &mut self.mdata, &mut self.cdata)
         {
             let message = format!("kinematics: {e}");
+            self.stop.trigger(StopCause::Backend { message }, t);
+        }
+        if let Some(fb) = self.feedback.as_mut()
+            && let Err(f) = fb.calc_after_frames(
+                schedule,
+                self.model,
+                &mut self.mdata,
+                &mut self.cdata,
+                backend,
+            )
+        {
+            let message = f.to_string();
             self.stop.trigger(StopCause::Backend { message }, t);
         }
         backend.calc_probes(schedule, &mut self.probes);

@@ -1,19 +1,26 @@
-//! `inertia(ARM)`: inertia shaping with force feedback (Eqn 1.27).
+//! `inertia(ARM)`: Cartesian impedance with a desired endpoint inertia, by force feedback (Eqn 1.27).
 
-use super::lower::{LowerCx, Lowered};
+use super::cartesian::CartesianSpring;
+use super::lower::{LowerCx, Lowered, RefPlan, damping_ref};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
 use crate::check::lints;
 use crate::check::program::{ArmId, Saturation};
 use crate::check::units::Dim;
-use nalgebra::Matrix6;
+use crate::control::{
+    CartesianParams, ElementKind as Law, ElementParams, InertiaShaping as ShapingLaw,
+    InertiaShapingParams, TaskAxes,
+};
+use nalgebra::{Isometry3, Matrix6, Vector6};
 
-/// Inertia shaping with force feedback (Eqn 1.27): the tip should feel `inertia`; the measured
-/// external wrench is fed back with `force_gain`.
+/// A Cartesian spring-damper whose tip should feel the desired endpoint inertia `inertia`
+/// (Eqn 1.27): the measured external wrench at the tip (a force/torque sensor) is fed back so
+/// that the tip answers a push as a body of that inertia would.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InertiaShaping {
-    pub arm: ArmId,
+    /// Stiffness, damping and reference, as for `cartesian`.
+    pub impedance: CartesianSpring,
+    /// The desired endpoint inertia M_x,d (kg for x, y, z; kg·m² for the rotations).
     pub inertia: Matrix6<f64>,
-    pub force_gain: f64,
 }
 
 impl ElementDef for InertiaShaping {
@@ -25,11 +32,22 @@ impl ElementDef for InertiaShaping {
             "kg, kg·m²",
             "diag(2 kg, 2 kg, 2 kg, 0.05 kg*m^2, 0.05 kg*m^2, 0.05 kg*m^2)",
         ),
-        Prop::optional("force_gain", "number", ""),
+        Prop::required(
+            "stiffness",
+            "6×6 gain (or 3 translational entries)",
+            "N/m, Nm/rad",
+            "diag(500 N/m, 500 N/m, 500 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)",
+        ),
+        Prop::optional(
+            "damping",
+            "6×6 gain (or 3 translational entries)",
+            "Ns/m, Nms/rad",
+        ),
+        Prop::optional("relative", "word: `ground` or `reference`", ""),
+        Prop::optional("reference", "pose reference", "m"),
     ];
 
     fn resolve(cx: &mut ElementCx<'_, '_, '_>) -> (Self, Saturation) {
-        let arm = cx.arm();
         let inertia = cx
             .get("inertia")
             .and_then(|x| {
@@ -37,45 +55,61 @@ impl ElementDef for InertiaShaping {
                     cx.r.cart_gain(&x.value, Dim::MASS, Dim::INERTIA, "inertia")?;
                 let mut out = Vec::new();
                 lints::indefinite_stiffness::check_named(&m, x.value.span, "inertia", &mut out);
+                let bad = !out.is_empty();
                 cx.r.diags.extend(out);
-                Some(m)
+                (!bad).then(|| Matrix6::from_iterator(m.iter().copied()))
             })
-            .map(|m| Matrix6::from_iterator(m.iter().copied()))
-            .unwrap_or_else(Matrix6::zeros);
-        let force_gain = cx
-            .get("force_gain")
-            .and_then(|x| cx.r.scalar(&x.value, Dim::NONE, "force_gain"))
-            .unwrap_or(0.0);
-        (
-            InertiaShaping {
-                arm,
-                inertia,
-                force_gain,
-            },
-            Saturation::default(),
-        )
+            .unwrap_or_else(Matrix6::identity);
+        let (impedance, saturation) = CartesianSpring::resolve(cx);
+        (InertiaShaping { impedance, inertia }, saturation)
     }
 
-    fn lower(&self, _: &str, _: &Saturation, _: &mut dyn LowerCx) -> Result<Lowered, String> {
-        Err("inertia shaping compiles in the element library but the runtime does not feed it measured forces yet".into())
+    fn lower(&self, _: &str, _: &Saturation, cx: &mut dyn LowerCx) -> Result<Lowered, String> {
+        let c = &self.impedance;
+        Ok(Lowered {
+            kind: Law::InertiaShaping {
+                frame: cx.tip_slot(c.arm),
+                element: ShapingLaw {
+                    task: TaskAxes::ALL,
+                    damping: damping_ref(c.damping_mode),
+                    // The robot (or `compensate gravity`) cancels gravity; the Coriolis part of
+                    // the bias and J̇q̇ are fed in by the runtime.
+                    use_bias: true,
+                    use_jdot: true,
+                    limit: None,
+                },
+            },
+            params: ElementParams::InertiaShaping(InertiaShapingParams {
+                impedance: CartesianParams {
+                    stiffness: c.stiffness,
+                    damping: c.damping,
+                    reference: Isometry3::identity(),
+                    reference_twist: Vector6::zeros(),
+                },
+                desired_inertia: self.inertia,
+            }),
+            reference: RefPlan::Pose(c.reference.clone()),
+            arm: Some(c.arm.0),
+        })
     }
 
     fn arm(&self) -> Option<ArmId> {
-        Some(self.arm)
+        Some(self.impedance.arm)
     }
 
     fn gains(&self) -> GainKind {
-        GainKind::None(
-            "an inertia element has no stiffness or damping to retune",
-            "inertia element",
-        )
+        GainKind::Cartesian
     }
 
     fn reference(&self) -> Reference<'_> {
-        Reference::None
+        Reference::Pose(&self.impedance.reference)
     }
 
     fn stability(&self) -> Stability<'_> {
-        Stability::NotApplicable("inertia shaping sets an inertia, not a stiffness")
+        Stability::Cartesian {
+            arm: self.impedance.arm,
+            stiffness: &self.impedance.stiffness,
+            damping: &self.impedance.damping,
+        }
     }
 }

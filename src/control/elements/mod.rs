@@ -486,3 +486,24 @@ macro_rules! element_kinds {
 
 // The kinds, listed in src/kinds.rs.
 crate::kinds::control_kinds!(element_kinds);
+
+impl ElementParams {
+    /// The Cartesian impedance part of the kinds that track a pose reference (a Cartesian
+    /// spring-damper, inertia shaping): where the sequencer writes the reference and its twist.
+    pub fn pose_impedance_mut(&mut self) -> Option<&mut CartesianParams> {
+        match self {
+            ElementParams::Cartesian(c) => Some(c),
+            ElementParams::InertiaShaping(p) => Some(&mut p.impedance),
+            _ => None,
+        }
+    }
+
+    /// See [`ElementParams::pose_impedance_mut`].
+    pub fn pose_impedance(&self) -> Option<&CartesianParams> {
+        match self {
+            ElementParams::Cartesian(c) => Some(c),
+            ElementParams::InertiaShaping(p) => Some(&p.impedance),
+            _ => None,
+        }
+    }
+}

@@ -127,7 +127,7 @@ impl Schedule {
                     st.linear_velocity += dv;
                 }
                 track.state = st;
-                if let ElementParams::Cartesian(c) = &mut cdata.params[e] {
+                if let Some(c) = cdata.params[e].pose_impedance_mut() {
                     c.reference = iso(&st.position, &st.orientation);
                     c.reference_twist = Vector6::new(
                         st.linear_velocity.x,
