@@ -1,7 +1,7 @@
 //! The library pipeline: read a script, check it, load its robot model and compile its schedule,
 //! returning every diagnostic instead of printing it (the CLI prints them and picks the exit code).
 
-use crate::check::{CheckOptions, Program, check_with};
+use crate::check::{CheckOptions, Program, RobotModel, check_with};
 use crate::compile::schedule::Schedule;
 use crate::diagnostics::{Diagnostic, SourceFile};
 use crate::model::Model;
@@ -97,19 +97,18 @@ pub fn load_source(
         program.robot.rate_hz = rate;
     }
     let source = SourceFile::new(name, text);
-    let Some(urdf_path) = program.robot.urdf_path.clone() else {
+    // The model the checker loaded: the URDF is read once.
+    let Some(RobotModel {
+        model,
+        path: urdf_path,
+        ..
+    }) = checked.model
+    else {
         diags.push(Diagnostic::error("imp::model-not-found", "none of the robot's URDF candidates could be found")
             .with_label(program.robot.span, "")
             .with_source(source)
             .with_help("set ROS_PACKAGE_PATH / AMENT_PREFIX_PATH (see scripts/env.sh), run `bash scripts/setup.sh`, or pass --urdf FILE"));
         return Err(diags);
-    };
-    let model = match Model::from_urdf_file(&urdf_path) {
-        Ok(m) => m,
-        Err(d) => {
-            diags.push(d);
-            return Err(diags);
-        }
     };
     match Schedule::compile(&program, &model, Arc::clone(&source)) {
         Ok(schedule) => Ok(Loaded {

@@ -441,3 +441,35 @@ fn issue_10_analyze_inertias_match_pinocchio_on_the_loaded_baxter() {
     assert!((k - 504.0).abs() <= 0.05, "k_x {k}");
     assert_documented_fields(&r);
 }
+
+/// The stability lint's rough estimates (`model::analysis::estimate_*`, moved there from the
+/// checker's own URDF reader in issue 11): Baxter's left chain, its endpoint mass and the
+/// inertia about each joint.
+#[test]
+fn issue_11_baxter_inertia_estimates_from_the_model() {
+    use imp::model::Model;
+    use imp::model::analysis::{estimate_endpoint_inertia, estimate_joint_inertias};
+    let m = Model::from_urdf_file(&baxter_urdf()).expect("Baxter URDF");
+    let joints = m.chain_joints("base", "left_gripper").expect("chain");
+    assert_eq!(
+        joints,
+        [
+            "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"
+        ]
+    );
+    let e = estimate_endpoint_inertia(&m, "base", "left_gripper").expect("inertia");
+    // Same order as the thesis's m_x,URDF = 4.40 kg (Table 4.5).
+    assert!(e.mass > 2.0 && e.mass < 12.0, "{e:?}");
+    let ji = estimate_joint_inertias(&m, "base", "left_gripper").expect("joint inertias");
+    assert_eq!(ji.len(), 7);
+    // The shoulder carries the whole arm, the last wrist joint only the hand.
+    assert!(ji[1].1 > 1.0, "{ji:?}");
+    assert!(ji[6].1 < 0.1, "{ji:?}");
+    assert!(ji[1].1 > ji[3].1 && ji[3].1 > ji[6].1, "{ji:?}");
+    // A tip above the base is no chain.
+    assert!(m.chain_joints("left_gripper", "base").is_none());
+    assert!(estimate_endpoint_inertia(&m, "left_gripper", "base").is_none());
+    // Fixed joints and links merged into bodies are still known by name.
+    assert!(m.has_frame("left_gripper") && m.has_joint("left_w2"));
+    assert!(!m.has_frame("no_such_link") && !m.has_joint("no_such_joint"));
+}

@@ -570,3 +570,58 @@ fn issue_10_malformed_urdf_reports_its_parse_error_with_its_line() {
     assert!(d["help"].is_string());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The checker loads the same `model::Model` that compiling uses (issue 11), so a URDF that
+/// parses but that the model rejects (here a revolute joint with a zero axis) is reported by
+/// `imp check` with the model's own code and line, not only later by `imp compile` or `imp run`.
+#[test]
+fn issue_11_check_reports_a_urdf_the_model_rejects() {
+    let dir = std::env::temp_dir().join(format!("imp-axis-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("zero_axis.urdf");
+    std::fs::write(
+        &bad,
+        "<robot name=\"r\">\n  <link name=\"base\"/>\n  <link name=\"hand\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\n  <joint name=\"j\" type=\"revolute\">\n    <parent link=\"base\"/><child link=\"hand\"/><axis xyz=\"0 0 0\"/>\n  </joint>\n</robot>\n",
+    )
+    .unwrap();
+    let text = "robot r = urdf(\"package://nowhere/r.urdf\") {\n    arm left = chain(base -> hand)\n}\n\
+                element posture = joint(left) { stiffness [1] Nm/rad  damping [0.1] Nms/rad }\n\
+                task t { phase p for 1 s { add posture } }\n";
+    let r = check_with(
+        text,
+        &CheckOptions {
+            file_name: "axis.imp".into(),
+            urdf_override: Some(bad.clone()),
+            ..CheckOptions::default()
+        },
+    );
+    let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_ref()).collect();
+    assert_eq!(codes, ["imp::urdf-bad-axis"], "{}", render_all(&r));
+    assert!(r.diagnostics[0].is_error());
+    assert!(r.program.is_none() && r.model.is_none());
+    // The same file with an axis loads, and the check hands its model on.
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(&bad)
+            .unwrap()
+            .replace("0 0 0", "0 0 1"),
+    )
+    .unwrap();
+    let r = check_with(
+        text,
+        &CheckOptions {
+            file_name: "axis.imp".into(),
+            urdf_override: Some(bad.clone()),
+            ..CheckOptions::default()
+        },
+    );
+    assert!(r.diagnostics.is_empty(), "{}", render_all(&r));
+    let m = r.model.expect("the model the script was checked against");
+    assert_eq!(m.path, bad);
+    assert_eq!(m.num_dofs(), 1);
+    assert_eq!(
+        m.chain_joints("base", "hand").as_deref(),
+        Some(&["j".to_string()][..])
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -3,7 +3,6 @@
 
 pub mod elements;
 pub mod lints;
-pub mod model_info;
 pub mod program;
 pub mod resolve;
 pub mod units;
@@ -12,10 +11,10 @@ pub mod value;
 pub use program::Program;
 
 use crate::diagnostics::{Diagnostic, Severity, SourceFile};
+use crate::model::Model;
 use crate::model::resolve::PackagePath;
 use crate::span::{Span, line_col};
 use lints::model_not_found::ModelNotFound;
-use model_info::ModelInfo;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -26,6 +25,27 @@ pub struct CheckResult {
     pub program: Option<Program>,
     /// Every problem found, sorted by position, each carrying the source file.
     pub diagnostics: Vec<Diagnostic>,
+    /// The robot model the script was checked against; `None` when no URDF candidate loaded.
+    pub model: Option<RobotModel>,
+}
+
+/// The robot model a script is checked against, and where it was found. It dereferences to the
+/// [`Model`], so the checker asks the model itself for frames, joints and chains.
+#[derive(Clone, Debug)]
+pub struct RobotModel {
+    pub model: Model,
+    /// The URDF file read.
+    pub path: PathBuf,
+    /// How the script named it: the URI that resolved, or the `--urdf` path as given.
+    pub source: String,
+}
+
+impl std::ops::Deref for RobotModel {
+    type Target = Model;
+
+    fn deref(&self) -> &Model {
+        &self.model
+    }
 }
 
 impl CheckResult {
@@ -113,6 +133,7 @@ fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
     CheckResult {
         program: ok.then_some(program),
         diagnostics: diags,
+        model,
     }
 }
 
@@ -121,7 +142,7 @@ fn load_model(
     ast: &crate::syntax::Ast,
     opts: &CheckOptions,
     diags: &mut Vec<Diagnostic>,
-) -> Option<ModelInfo> {
+) -> Option<RobotModel> {
     let robot = ast.items.iter().find_map(|i| match &i.node {
         crate::syntax::ast::Item::Robot(r) => Some(r),
         _ => None,
@@ -150,19 +171,30 @@ fn load_model(
             .collect(),
     };
     for (path, source) in candidates {
-        match ModelInfo::load(&path, &source) {
-            Ok(m) => return Some(m),
+        let loaded = match std::fs::read_to_string(&path) {
+            Ok(text) => Model::from_urdf_str(&text, &path.display().to_string()),
+            // A path that is no file is a candidate not found.
+            Err(e) if !path.is_file() => {
+                tried.push(format!("`{}`: {e}", path.display()));
+                continue;
+            }
+            Err(_) => Model::from_urdf_file(&path),
+        };
+        match loaded {
+            Ok(model) => {
+                return Some(RobotModel {
+                    model,
+                    path,
+                    source,
+                });
+            }
             // A file that exists but does not load is broken, not missing: report the URDF
             // loader's own diagnostic (code, line and help in that file) as an error.
-            Err(e) if path.is_file() => match crate::model::Model::from_urdf_file(&path) {
-                Err(mut d) => {
-                    d.severity = crate::diagnostics::Severity::Error;
-                    diags.push(d);
-                    return None;
-                }
-                Ok(_) => tried.push(format!("`{}`: {e}", path.display())),
-            },
-            Err(e) => tried.push(format!("`{}`: {e}", path.display())),
+            Err(mut d) => {
+                d.severity = Severity::Error;
+                diags.push(d);
+                return None;
+            }
         }
     }
     diags.push(

@@ -9,13 +9,17 @@
 //! of those task rows. Absent gains are zero: without `kq` the joint-stiffness term
 //! `(J Kq⁻¹ Jᵀ)⁻¹` is zero (no joint spring), likewise for damping, and without reflected
 //! inertias `m_x_total` equals `m_x`.
+//!
+//! Also the rough, configuration-free inertia estimates the checker's stability lint uses
+//! ([`estimate_endpoint_inertia`], [`estimate_joint_inertias`]), from the URDF's link masses.
 
 use super::linalg::{SingularError, TaskWorkspace, calc_condition_number, calc_task_inverse};
 use super::{
     Data, Model, ReferenceFrame, calc_forward_kinematics, calc_frame_jacobian, calc_mass_matrix,
 };
 use crate::diagnostics::Diagnostic;
-use nalgebra::{DMatrix, IsometryMatrix3, UnitQuaternion};
+use nalgebra::{DMatrix, Isometry3, IsometryMatrix3, Point3, UnitQuaternion};
+use std::collections::HashMap;
 
 /// One operational-space coordinate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -393,4 +397,110 @@ impl Analysis {
             "m_x_total": opt(&self.m_x_total),
         })
     }
+}
+
+/// A rough endpoint inertia of an arm, from [`estimate_endpoint_inertia`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EndpointInertia {
+    /// Apparent translational mass at the tip, kg.
+    pub mass: f64,
+    /// Apparent rotational inertia at the tip, kg·m².
+    pub rot_inertia: f64,
+}
+
+/// A rough endpoint inertia of the chain from link `base` to link `tip`, or `None` when `tip`
+/// does not hang below `base` or the chain has no movable joint.
+///
+/// This is an estimate from URDF link masses only, not the configuration-dependent
+/// `M_x = (J M_q⁻¹ Jᵀ)⁻¹` of [`analyze`]: the links moved by the last half of the chain's movable
+/// joints (forearm, wrist, hand and what hangs below) are taken as the mass the tip drags along,
+/// and the mean principal inertia of the links below the last three joints as the rotational
+/// inertia. For Baxter this gives a few kilograms, the same order as the thesis's
+/// `m_x,URDF` = 4.40 kg. It works on the URDF's links as written ([`Model::tree`]).
+pub fn estimate_endpoint_inertia(model: &Model, base: &str, tip: &str) -> Option<EndpointInertia> {
+    let tree = model.tree();
+    let chain = tree.chain(base, tip)?;
+    let movable: Vec<usize> = chain
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.movable)
+        .map(|(i, _)| i)
+        .collect();
+    if movable.is_empty() {
+        return None;
+    }
+    let distal = |from_joint: usize| -> Vec<&str> {
+        let mut out = Vec::new();
+        let mut stack = vec![chain[from_joint].child.as_str()];
+        while let Some(l) = stack.pop() {
+            out.push(l);
+            for j in tree.child_joints(l) {
+                stack.push(&j.child);
+            }
+        }
+        out
+    };
+    let half = movable[movable.len() / 2];
+    let mass: f64 = distal(half)
+        .iter()
+        .filter_map(|l| tree.links.get(*l))
+        .map(|m| m.mass)
+        .sum();
+    let wrist = movable[movable.len().saturating_sub(3)];
+    let rot: f64 = distal(wrist)
+        .iter()
+        .filter_map(|l| tree.links.get(*l))
+        .map(|m| m.mean_inertia)
+        .sum();
+    Some(EndpointInertia {
+        mass: mass.max(0.1),
+        rot_inertia: rot.max(1e-3),
+    })
+}
+
+/// A rough inertia about each movable joint of the chain from link `base` to link `tip`,
+/// kg·m², or `None` when `tip` does not hang below `base`.
+///
+/// Also an estimate, from URDF link masses only: the robot is taken at zero joint angles, and
+/// every link below a joint (including branches such as gripper fingers) contributes its
+/// inertia about the joint axis (parallel-axis theorem). Reflected motor inertia, which is large
+/// on Baxter (Eqn 4.6), is not included, so real inertias are higher.
+pub fn estimate_joint_inertias(model: &Model, base: &str, tip: &str) -> Option<Vec<(String, f64)>> {
+    let tree = model.tree();
+    let chain = tree.chain(base, tip)?;
+    // Base-frame pose of every link below `base`.
+    let mut pose: HashMap<&str, Isometry3<f64>> = HashMap::new();
+    pose.insert(base, Isometry3::identity());
+    let mut stack = vec![base];
+    while let Some(l) = stack.pop() {
+        let parent = pose.get(l).copied().unwrap_or_else(Isometry3::identity);
+        for j in tree.child_joints(l) {
+            if pose.contains_key(j.child.as_str()) {
+                continue;
+            }
+            pose.insert(&j.child, parent * j.origin);
+            stack.push(&j.child);
+        }
+    }
+    let mut out = Vec::new();
+    for j in chain.iter().filter(|j| j.movable) {
+        let frame = pose.get(j.child.as_str())?;
+        let axis = frame.rotation * j.axis.try_normalize(1e-12)?;
+        let at = frame.translation.vector;
+        let mut inertia = 0.0;
+        let mut below = vec![j.child.as_str()];
+        while let Some(l) = below.pop() {
+            if let (Some(m), Some(p)) = (tree.links.get(l), pose.get(l)) {
+                let com = p * Point3::from(m.com);
+                let r = com.coords - at;
+                let off_axis = r - axis * axis.dot(&r);
+                let rot = p.rotation.to_rotation_matrix();
+                let world_i = rot.matrix() * m.inertia * rot.matrix().transpose();
+                inertia += m.mass * off_axis.norm_squared() + axis.dot(&(world_i * axis));
+            }
+            below.extend(tree.child_joints(l).map(|x| x.child.as_str()));
+        }
+        out.push((j.name.clone(), inertia.max(1e-4)));
+    }
+    Some(out)
 }

@@ -25,6 +25,7 @@ mod kinematics;
 pub mod linalg;
 pub mod resolve;
 mod spatial;
+mod tree;
 mod urdf;
 
 pub use chain::{Chain, ChainColumn};
@@ -35,6 +36,7 @@ pub use kinematics::{
     calc_frame_jacobian, calc_frame_placement, calc_joint_kinematics,
 };
 pub use spatial::Inertia;
+pub use tree::{LinkMass, LinkTree, TreeJoint};
 pub use urdf::{LoadOptions, find_element_span};
 
 use nalgebra::{IsometryMatrix3, Vector3};
@@ -131,6 +133,8 @@ pub struct Model {
     /// For each body, its ancestors including itself, from the root's first child down.
     pub(crate) supports: Vec<Vec<BodyId>>,
     pub(crate) has_mimic: bool,
+    /// The URDF's links and joints as written (fixed links not merged).
+    pub(crate) tree: LinkTree,
 }
 
 impl Model {
@@ -265,6 +269,32 @@ impl Model {
     /// Whether any joint is a mimic (dependent) joint.
     pub fn has_mimic(&self) -> bool {
         self.has_mimic
+    }
+
+    /// The URDF's links and joints as written, before fixed links are merged into bodies.
+    pub fn tree(&self) -> &LinkTree {
+        &self.tree
+    }
+
+    /// Whether the URDF has a link (frame) of this name.
+    pub fn has_frame(&self, name: &str) -> bool {
+        self.tree.has_link(name)
+    }
+
+    /// Whether the URDF has a joint of this name, fixed joints included.
+    pub fn has_joint(&self, name: &str) -> bool {
+        self.tree.has_joint(name)
+    }
+
+    /// Names of the URDF's movable joints from link `base` down to link `tip` (mimic joints
+    /// included), or `None` when `tip` does not hang below `base`.
+    pub fn chain_joints(&self, base: &str, tip: &str) -> Option<Vec<String>> {
+        self.tree.chain_joints(base, tip)
+    }
+
+    /// The names of the URDF's links (in no particular order).
+    pub fn link_names(&self) -> impl Iterator<Item = &str> {
+        self.tree.links.keys().map(String::as_str)
     }
 
     /// A zero configuration vector.

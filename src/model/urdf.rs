@@ -900,6 +900,7 @@ impl<'a> Builder<'a> {
                 .unwrap_or_else(|| Vector3::new(0.0, 0.0, -9.81)),
             supports,
             has_mimic,
+            tree: super::LinkTree::from_robot(robot),
         })
     }
 }

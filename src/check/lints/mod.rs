@@ -1,6 +1,6 @@
 //! The lint registry: one file per rule, each with a stable `imp::<kebab-name>` code and docs.
 
-use super::model_info::ModelInfo;
+use super::RobotModel;
 use super::program::Program;
 use super::resolve::SpanTable;
 use crate::diagnostics::{Diagnostic, Severity};
@@ -76,7 +76,7 @@ pub const ALL: &[&Lint] = &[
 /// What the program-level lints look at.
 pub struct LintContext<'a> {
     pub program: &'a Program,
-    pub model: Option<&'a ModelInfo>,
+    pub model: Option<&'a RobotModel>,
     pub spans: &'a SpanTable,
 }
 

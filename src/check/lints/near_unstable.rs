@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// For each spring-damper, takes a rough inertia m from the URDF (see `check::model_info`): the arm's endpoint mass and rotational inertia for Cartesian elements, two-frame springs, walls and fields, and the inertia about each joint for joint-space and nullspace elements. It checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit, and says when the limit is crossed. The estimates use link masses only (no reflected motor inertia), so they err on the side of warning.
+/// For each spring-damper, takes a rough inertia m from the URDF (see `model::analysis::estimate_endpoint_inertia` and `estimate_joint_inertias`): the arm's endpoint mass and rotational inertia for Cartesian elements, two-frame springs, walls and fields, and the inertia about each joint for joint-space and nullspace elements. It checks the sampled loop at the control period dt: with ω = √(k/m) and ζ = b / (2√(k m)), the semi-implicit Euler update is stable only while k dt² + 2 b dt < 4 m, i.e. (ω dt)² + 4 ζ ω dt < 4. It warns above half of that limit, and says when the limit is crossed. The estimates use link masses only (no reflected motor inertia), so they err on the side of warning.
 ///
 /// # Why is this bad?
 /// Above the limit the discrete controller adds energy every tick and the arm oscillates with growing amplitude; near it the response rings badly.
@@ -29,9 +29,9 @@ pub const LINT: Lint = Lint {
 
 use super::LintContext;
 use crate::check::elements::Stability;
-use crate::check::model_info;
 use crate::check::program::Action;
 use crate::diagnostics::Diagnostic;
+use crate::model::analysis::{estimate_endpoint_inertia, estimate_joint_inertias};
 use crate::span::Span;
 
 /// The stability margin `(k dt² + 2 b dt) / (4 m)` of a sampled mass-spring-damper (stable below 1).
@@ -99,7 +99,10 @@ fn check_joints(
     let Some(a) = cx.program.robot.arms.get(arm.0) else {
         return;
     };
-    let Some(inertias) = model_info::joint_inertias(cx.model, &a.base.node, &a.tip.node) else {
+    let Some(inertias) = cx
+        .model
+        .and_then(|m| estimate_joint_inertias(m, &a.base.node, &a.tip.node))
+    else {
         return;
     };
     for (i, joint) in a.joints.iter().enumerate() {
@@ -127,7 +130,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let dt = 1.0 / p.robot.rate_hz.max(1e-9);
     let inertia_of = |arm: crate::check::program::ArmId| {
         let a = p.robot.arms.get(arm.0)?;
-        model_info::endpoint_inertia(cx.model, &a.base.node, &a.tip.node)
+        estimate_endpoint_inertia(cx.model?, &a.base.node, &a.tip.node)
     };
     let check_cart = |name: &str,
                       k: &dyn Fn(usize) -> f64,

@@ -1,12 +1,12 @@
 //! Lowering the AST to a [`Program`]: resolving names, evaluating constants and quantities to
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
+use super::RobotModel;
 use super::lints::Lint;
 use super::lints::duplicate_name::DuplicateName;
 use super::lints::invalid_value::InvalidValue;
 use super::lints::missing_item::MissingItem;
 use super::lints::unknown_name::UnknownName;
-use super::model_info::ModelInfo;
 use super::program::*;
 use super::value::{Entity, Value};
 use crate::diagnostics::Diagnostic;
@@ -38,7 +38,7 @@ pub struct SpanTable {
 pub struct Resolver<'a> {
     pub diags: Vec<Diagnostic>,
     pub spans: SpanTable,
-    model: Option<&'a ModelInfo>,
+    model: Option<&'a RobotModel>,
     names: HashMap<String, (Entity, Span)>,
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
@@ -65,7 +65,7 @@ fn report(
 const NO_SPAN: Span = Span::new(0, 0);
 
 impl<'a> Resolver<'a> {
-    pub fn new(model: Option<&'a ModelInfo>) -> Self {
+    pub fn new(model: Option<&'a RobotModel>) -> Self {
         Resolver {
             diags: Vec::new(),
             spans: SpanTable::default(),

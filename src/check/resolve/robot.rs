@@ -26,7 +26,7 @@ impl Resolver<'_> {
             .reduce(Span::join)
             .unwrap_or(first.span);
         let names: Vec<String> = alts.iter().map(|a| format!("`{}`", a.node)).collect();
-        let suggestion = closest(&first.node, model.links.keys().map(|s| s.as_str()));
+        let suggestion = closest(&first.node, model.link_names());
         let d = UnknownFrame::Frame {
             arm,
             names: &names.join(" | "),
