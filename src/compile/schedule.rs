@@ -285,180 +285,34 @@ impl Schedule {
         model: &Model,
         source: Arc<SourceFile>,
     ) -> Result<Schedule, Vec<Diagnostic>> {
-        let mut diags = Vec::new();
         let src = &source;
-        // Arms: one model chain each; the tip is the first alternative the model has.
-        let mut arms = Vec::new();
-        for (i, arm) in program.robot.arms.iter().enumerate() {
-            let tip = std::iter::once(arm.tip.node.clone())
-                .chain(arm.tip_alternatives.iter().cloned())
-                .find(|t| model.frame_id(t).is_some());
-            let Some(tip) = tip else {
-                diags.push(
-                    err(
-                        "imp::unknown-frame",
-                        arm.tip.span,
-                        format!(
-                            "arm `{}`: the robot has none of the tip frames written",
-                            arm.name.node
-                        ),
-                        src,
-                    )
-                    .with_help(format!("frames tried: {}", arm.tip_alternatives.join(", "))),
-                );
-                continue;
-            };
-            match model.chain(&arm.base.node, &tip) {
-                Ok(chain) => arms.push(ArmPlan {
-                    name: arm.name.node.clone(),
-                    span: arm.span,
-                    tip,
-                    chain,
-                    control_chain: i,
-                    tip_slot: i,
-                }),
-                Err(mut d) => {
-                    d.labels.push(crate::diagnostics::Label {
-                        span: arm.span,
-                        message: String::new(),
-                    });
-                    d.source = Some(src.clone());
-                    diags.push(d);
-                }
-            }
-        }
-        if !diags.is_empty() {
-            return Err(diags);
-        }
-        let mut chains: Vec<ChainSpec> = arms
-            .iter()
-            .map(|a| crate::control::chain_spec(&a.name, &a.chain))
-            .collect();
-        let mut model_chains: Vec<Chain> = arms.iter().map(|a| a.chain.clone()).collect();
-        let mut frames: Vec<FrameSpec> = arms
-            .iter()
-            .map(|a| FrameSpec {
-                name: a.tip.clone(),
-                chain: a.control_chain,
-                limit: None,
-            })
-            .collect();
-        let mut frame_chains: Vec<Chain> = model_chains.clone();
-        let mut specs = Vec::new();
-        let mut plans = Vec::new();
-        for el in program.elements.iter() {
-            let span = el.span;
-            // Each kind lowers itself (check/elements); named frames get their slots here.
-            let mut slots = Slots {
-                arms: &arms,
-                model,
-                chains: &mut chains,
-                model_chains: &mut model_chains,
-                frames: &mut frames,
-                frame_chains: &mut frame_chains,
-                diags: &mut diags,
-                span,
-                src,
-            };
-            match el.kind.lower(&el.name.node, &el.saturation, &mut slots) {
-                Ok(l) => {
-                    specs.push(ElementSpec {
-                        name: el.name.node.clone(),
-                        kind: l.kind,
-                    });
-                    plans.push(ElementPlan {
-                        name: el.name.node.clone(),
-                        span,
-                        arm: l.arm,
-                        initial: l.params,
-                        reference: l.reference,
-                        initially_active: false,
-                        task_stiffness_from: None,
-                    });
-                }
-                Err(m) => diags.push(err("imp::compile-element", span, m, src)),
-            }
-        }
-        if !diags.is_empty() {
-            return Err(diags);
-        }
-        // An impedance-based nullspace reflects the stiffness of the first Cartesian element on its arm.
-        for i in 0..plans.len() {
-            if matches!(plans[i].initial, ElementParams::ImpedanceNullspace(_)) {
-                let arm = plans[i].arm;
-                let from = plans
-                    .iter()
-                    .position(|p| p.arm == arm && matches!(p.initial, ElementParams::Cartesian(_)));
-                if from.is_none() {
-                    diags.push(err("imp::compile-element", plans[i].span, format!("impedance-based nullspace `{}` needs a Cartesian element on the same arm", plans[i].name), src));
-                }
-                plans[i].task_stiffness_from = from;
-            }
-        }
-        // Task-wide limits on top of the URDF effort limits; a limit in a phase holds from that
-        // phase on, each phase with limits getting its own controller (same layout, so the
-        // tick's data fits them all).
-        let num_dof = model.num_dofs();
-        let effort = model.effort_limits();
-        let dt = 1.0 / program.robot.rate_hz;
-        let mut limits = LimitSet {
+        let arms = lower_arms(program, model, src)?;
+        let Lowered {
+            chains,
+            model_chains,
             frames,
+            frame_chains,
             specs,
-            joint_limits: effort.clone(),
-            rate_limit: None,
-        };
-        for lim in &program.task.limits {
-            if let Err(m) = limits.apply(&lim.node, &arms, &chains, &effort, dt) {
-                diags.push(err("imp::compile-limit", lim.span, m, src));
-            }
-        }
-        let mut phase_limits: Vec<Option<LimitSet>> = Vec::new();
-        let mut current = limits.clone();
-        for ph in &program.task.phases {
-            let mut changed = false;
-            for a in &ph.actions {
-                if let Action::Limit(l) = &a.node {
-                    changed = true;
-                    if let Err(m) = current.apply(l, &arms, &chains, &effort, dt) {
-                        diags.push(err("imp::compile-limit", a.span, m, src));
-                    }
-                }
-            }
-            phase_limits.push(changed.then(|| current.clone()));
-        }
+            mut plans,
+        } = lower_elements(program, model, &arms, src)?;
+        let mut diags = link_task_stiffness(&mut plans, src);
+        let (limits, phase_limits) = lower_limits(
+            program,
+            model,
+            &arms,
+            &chains,
+            (frames, specs),
+            src,
+            &mut diags,
+        );
         if !diags.is_empty() {
             return Err(diags);
         }
-        let build = |spec: ControllerSpec| {
-            Controller::new(spec).map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])
-        };
-        let spec = limits.into_spec(num_dof, chains);
-        let mut controllers = vec![build(spec.clone())?];
-        let mut phase_controller = Vec::with_capacity(phase_limits.len());
-        for set in phase_limits {
-            if let Some(set) = set {
-                controllers.push(build(set.into_spec(num_dof, spec.chains.clone()))?);
-            }
-            phase_controller.push(controllers.len() - 1);
-        }
+        let (spec, controllers, phase_controller) =
+            build_controllers(model.num_dofs(), chains, limits, phase_limits, src)?;
         let binding = RobotBinding::new(model, &spec, model_chains, frame_chains)
             .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?;
         let ref_order = reference_order(program, &plans, src)?;
-        let max_waypoints = program
-            .task
-            .phases
-            .iter()
-            .flat_map(|p| p.actions.iter())
-            .map(|a| match &a.node {
-                Action::Move { motion, .. } => match &motion.target {
-                    MoveTarget::Through(pts) => pts.len(),
-                    _ => 1,
-                },
-                _ => 0,
-            })
-            .max()
-            .unwrap_or(0)
-            .max(1);
         Ok(Schedule {
             source: source.clone(),
             task_name: program.task.name.node.clone(),
@@ -468,23 +322,11 @@ impl Schedule {
             phase_controller,
             binding,
             elements: plans,
-            phases: program
-                .task
-                .phases
-                .iter()
-                .map(|p| PhasePlan {
-                    name: p.name.node.clone(),
-                    span: p.span,
-                    duration: p.duration,
-                    until: p.until.clone(),
-                    timeout: p.timeout,
-                    actions: p.actions.clone(),
-                })
-                .collect(),
+            phases: phase_plans(program),
             probes: program.probes.clone(),
             objects: program.objects.clone(),
             ref_order,
-            max_waypoints,
+            max_waypoints: max_waypoints(program),
         })
     }
 
@@ -493,6 +335,269 @@ impl Schedule {
         let (line, _) = crate::span::line_col(&self.source.text, span.start as usize);
         format!("{}:{line}", self.source.name)
     }
+}
+
+/// Arms: one model chain each; the tip is the first alternative the model has.
+fn lower_arms(
+    program: &Program,
+    model: &Model,
+    src: &Arc<SourceFile>,
+) -> Result<Vec<ArmPlan>, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let mut arms = Vec::new();
+    for (i, arm) in program.robot.arms.iter().enumerate() {
+        let tip = std::iter::once(arm.tip.node.clone())
+            .chain(arm.tip_alternatives.iter().cloned())
+            .find(|t| model.frame_id(t).is_some());
+        let Some(tip) = tip else {
+            diags.push(
+                err(
+                    "imp::unknown-frame",
+                    arm.tip.span,
+                    format!(
+                        "arm `{}`: the robot has none of the tip frames written",
+                        arm.name.node
+                    ),
+                    src,
+                )
+                .with_help(format!("frames tried: {}", arm.tip_alternatives.join(", "))),
+            );
+            continue;
+        };
+        match model.chain(&arm.base.node, &tip) {
+            Ok(chain) => arms.push(ArmPlan {
+                name: arm.name.node.clone(),
+                span: arm.span,
+                tip,
+                chain,
+                control_chain: i,
+                tip_slot: i,
+            }),
+            Err(mut d) => {
+                d.labels.push(crate::diagnostics::Label {
+                    span: arm.span,
+                    message: String::new(),
+                });
+                d.source = Some(src.clone());
+                diags.push(d);
+            }
+        }
+    }
+    if diags.is_empty() {
+        Ok(arms)
+    } else {
+        Err(diags)
+    }
+}
+
+/// The elements lowered onto the arms, with the chains and frame slots they added.
+struct Lowered {
+    chains: Vec<ChainSpec>,
+    model_chains: Vec<Chain>,
+    frames: Vec<FrameSpec>,
+    frame_chains: Vec<Chain>,
+    specs: Vec<ElementSpec>,
+    plans: Vec<ElementPlan>,
+}
+
+/// Each element kind lowers itself (`check/elements`); named frames get their slots here, after
+/// one chain and one tip frame per arm.
+fn lower_elements(
+    program: &Program,
+    model: &Model,
+    arms: &[ArmPlan],
+    src: &Arc<SourceFile>,
+) -> Result<Lowered, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let mut chains: Vec<ChainSpec> = arms
+        .iter()
+        .map(|a| crate::control::chain_spec(&a.name, &a.chain))
+        .collect();
+    let mut model_chains: Vec<Chain> = arms.iter().map(|a| a.chain.clone()).collect();
+    let mut frames: Vec<FrameSpec> = arms
+        .iter()
+        .map(|a| FrameSpec {
+            name: a.tip.clone(),
+            chain: a.control_chain,
+            limit: None,
+        })
+        .collect();
+    let mut frame_chains: Vec<Chain> = model_chains.clone();
+    let mut specs = Vec::new();
+    let mut plans = Vec::new();
+    for el in program.elements.iter() {
+        let span = el.span;
+        let mut slots = Slots {
+            arms,
+            model,
+            chains: &mut chains,
+            model_chains: &mut model_chains,
+            frames: &mut frames,
+            frame_chains: &mut frame_chains,
+            diags: &mut diags,
+            span,
+            src,
+        };
+        match el.kind.lower(&el.name.node, &el.saturation, &mut slots) {
+            Ok(l) => {
+                specs.push(ElementSpec {
+                    name: el.name.node.clone(),
+                    kind: l.kind,
+                });
+                plans.push(ElementPlan {
+                    name: el.name.node.clone(),
+                    span,
+                    arm: l.arm,
+                    initial: l.params,
+                    reference: l.reference,
+                    initially_active: false,
+                    task_stiffness_from: None,
+                });
+            }
+            Err(m) => diags.push(err("imp::compile-element", span, m, src)),
+        }
+    }
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    Ok(Lowered {
+        chains,
+        model_chains,
+        frames,
+        frame_chains,
+        specs,
+        plans,
+    })
+}
+
+/// An impedance-based nullspace reflects the stiffness of the first Cartesian element on its
+/// arm; one without such an element is an error.
+fn link_task_stiffness(plans: &mut [ElementPlan], src: &Arc<SourceFile>) -> Vec<Diagnostic> {
+    let mut diags = Vec::new();
+    for i in 0..plans.len() {
+        if matches!(plans[i].initial, ElementParams::ImpedanceNullspace(_)) {
+            let arm = plans[i].arm;
+            let from = plans
+                .iter()
+                .position(|p| p.arm == arm && matches!(p.initial, ElementParams::Cartesian(_)));
+            if from.is_none() {
+                diags.push(err(
+                    "imp::compile-element",
+                    plans[i].span,
+                    format!(
+                        "impedance-based nullspace `{}` needs a Cartesian element on the same arm",
+                        plans[i].name
+                    ),
+                    src,
+                ));
+            }
+            plans[i].task_stiffness_from = from;
+        }
+    }
+    diags
+}
+
+/// Task-wide limits on top of the URDF effort limits (applied to the tip `frames` and element
+/// `specs`), and for each phase the limits in force when it adds some (`None` when it adds
+/// none): a limit in a phase holds from that phase on. Problems are added to `diags`.
+fn lower_limits(
+    program: &Program,
+    model: &Model,
+    arms: &[ArmPlan],
+    chains: &[ChainSpec],
+    (frames, specs): (Vec<FrameSpec>, Vec<ElementSpec>),
+    src: &Arc<SourceFile>,
+    diags: &mut Vec<Diagnostic>,
+) -> (LimitSet, Vec<Option<LimitSet>>) {
+    let effort = model.effort_limits();
+    let dt = 1.0 / program.robot.rate_hz;
+    let mut limits = LimitSet {
+        frames,
+        specs,
+        joint_limits: effort.clone(),
+        rate_limit: None,
+    };
+    for lim in &program.task.limits {
+        if let Err(m) = limits.apply(&lim.node, arms, chains, &effort, dt) {
+            diags.push(err("imp::compile-limit", lim.span, m, src));
+        }
+    }
+    let mut phase_limits: Vec<Option<LimitSet>> = Vec::new();
+    let mut current = limits.clone();
+    for ph in &program.task.phases {
+        let mut changed = false;
+        for a in &ph.actions {
+            if let Action::Limit(l) = &a.node {
+                changed = true;
+                if let Err(m) = current.apply(l, arms, chains, &effort, dt) {
+                    diags.push(err("imp::compile-limit", a.span, m, src));
+                }
+            }
+        }
+        phase_limits.push(changed.then(|| current.clone()));
+    }
+    (limits, phase_limits)
+}
+
+/// One controller for the task-wide limits and one more for each phase that adds limits (same
+/// layout, so the tick's data fits them all), and the controller of each phase. Also returns
+/// the first controller's spec, which the robot binding is made from.
+fn build_controllers(
+    num_dof: usize,
+    chains: Vec<ChainSpec>,
+    limits: LimitSet,
+    phase_limits: Vec<Option<LimitSet>>,
+    src: &Arc<SourceFile>,
+) -> Result<(ControllerSpec, Vec<Controller>, Vec<usize>), Vec<Diagnostic>> {
+    let build = |spec: ControllerSpec| {
+        Controller::new(spec).map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])
+    };
+    let spec = limits.into_spec(num_dof, chains);
+    let mut controllers = vec![build(spec.clone())?];
+    let mut phase_controller = Vec::with_capacity(phase_limits.len());
+    for set in phase_limits {
+        if let Some(set) = set {
+            controllers.push(build(set.into_spec(num_dof, spec.chains.clone()))?);
+        }
+        phase_controller.push(controllers.len() - 1);
+    }
+    Ok((spec, controllers, phase_controller))
+}
+
+/// The most waypoints any move has (at least 1), so the tick can size its buffers once.
+fn max_waypoints(program: &Program) -> usize {
+    program
+        .task
+        .phases
+        .iter()
+        .flat_map(|p| p.actions.iter())
+        .map(|a| match &a.node {
+            Action::Move { motion, .. } => match &motion.target {
+                MoveTarget::Through(pts) => pts.len(),
+                _ => 1,
+            },
+            _ => 0,
+        })
+        .max()
+        .unwrap_or(0)
+        .max(1)
+}
+
+/// The phases as the runtime sequences them.
+fn phase_plans(program: &Program) -> Vec<PhasePlan> {
+    program
+        .task
+        .phases
+        .iter()
+        .map(|p| PhasePlan {
+            name: p.name.node.clone(),
+            span: p.span,
+            duration: p.duration,
+            until: p.until.clone(),
+            timeout: p.timeout,
+            actions: p.actions.clone(),
+        })
+        .collect()
 }
 
 /// Followed references first; a cycle of elements following each other is an error.
