@@ -32,7 +32,7 @@ pub struct LinearSystem {
 }
 
 /// The 1-DOF fit of a predicted step response.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Prediction {
     /// Static stiffness along the observed coordinate, N/m (`1 / c K⁻¹ cᵀ`).
     pub k: f64,
@@ -43,7 +43,7 @@ pub struct Prediction {
 }
 
 /// Predictions for one stiffness setting.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Predictions {
     pub left: Prediction,
     pub right: Prediction,

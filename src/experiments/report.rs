@@ -311,8 +311,18 @@ pub struct Runs<'a> {
 
 /// The markdown text; `out` is the folder the plots are in (links are relative to its parent).
 pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
-    let (sysid, small, sing) = (runs.sysid, runs.small_step, runs.singularity);
     let mut s = String::new();
+    push_intro(&mut s);
+    push_stiffness_table(&mut s, runs);
+    push_damping_table(&mut s, runs);
+    push_inertia_table(&mut s, runs);
+    push_singularity(&mut s, runs.singularity);
+    push_nullspace_figures(&mut s, out);
+    s
+}
+
+/// What was run and how: the opening paragraphs.
+fn push_intro(s: &mut String) {
     let _ = writeln!(
         s,
         "# Reproduction of the thesis's experiments in simulation\n\n\
@@ -332,8 +342,11 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
          `reproduction/sysid/sysid.json`, and each generated script and its trace under \
          `reproduction/sysid/runs/`.\n"
     );
+}
 
-    // Table 4.3.
+/// Table 4.3, static stiffness, with the agreement paragraph and the static plots.
+fn push_stiffness_table(s: &mut String, runs: &Runs) {
+    let sysid = runs.sysid;
     let _ = writeln!(s, "## Static stiffness (Table 4.3)\n");
     let _ = writeln!(
         s,
@@ -381,8 +394,11 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
     for k in thesis::STIFFNESS_SETTINGS {
         let _ = writeln!(s, "![static {k}](reproduction/sysid/static_{k}.svg)");
     }
+}
 
-    // Table 4.4.
+/// Table 4.4, damping, with why it does not compose and the step plots at 1 cm.
+fn push_damping_table(s: &mut String, runs: &Runs) {
+    let (sysid, small) = (runs.sysid, runs.small_step);
     let _ = writeln!(s, "\n## Damping (Table 4.4)\n");
     let _ = writeln!(
         s,
@@ -435,8 +451,11 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
         "![step 1 cm](reproduction/sysid_1cm/step_{}.svg)\n",
         thesis::STIFFNESS_SETTINGS[0]
     );
+}
 
-    // Table 4.5.
+/// Table 4.5, inertia, with which way the fits miss and the step plots.
+fn push_inertia_table(s: &mut String, runs: &Runs) {
+    let sysid = runs.sysid;
     let _ = writeln!(s, "## Inertia (Table 4.5)\n");
     let _ = writeln!(
         s,
@@ -518,8 +537,10 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
     for k in thesis::STIFFNESS_SETTINGS {
         let _ = writeln!(s, "![step {k}](reproduction/sysid/step_{k}.svg)");
     }
+}
 
-    // Singularity.
+/// The singularity task (Ch. 5.1): one row per leg and what the legs did.
+fn push_singularity(s: &mut String, sing: &SingularityResult) {
     let _ = writeln!(
         s,
         "\n## Manipulation into a singularity (Ch. 5.1)\n\n`tasks/singularity.imp`: from the \
@@ -610,8 +631,10 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
     for f in ["left_x.svg", "right_x.svg", "condition.svg"] {
         let _ = writeln!(s, "![{f}](reproduction/singularity/{f})");
     }
+}
 
-    // Nullspace.
+/// Links to the Ch. 6 nullspace figures found in `out/nullspace`.
+fn push_nullspace_figures(s: &mut String, out: &Path) {
     let _ = writeln!(
         s,
         "\n## Nullspace figures (Ch. 6)\n\nFrom `cargo run --release --example nullspace_4link` and \
@@ -635,5 +658,80 @@ pub fn calc_markdown(runs: &Runs, out: &Path) -> String {
     for f in figs {
         let _ = writeln!(s, "![{f}](reproduction/nullspace/{f})");
     }
-    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::singularity::LegResult;
+    use super::*;
+
+    fn read_report(dir: &Path, name: &str) -> SysidReport {
+        let path = dir.join(name).join("sysid.json");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path:?}: {e}"))
+    }
+
+    /// A leg as its row of the committed singularity table prints it
+    /// (`| name | x / x | x0 | cond / cond | err / err |`).
+    fn leg(md: &str, name: &str) -> LegResult {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row `{name}`"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let pair = |c: &str| -> [f64; 2] {
+            let v: Vec<f64> = c.split(" / ").map(|x| x.parse().expect(x)).collect();
+            [v[0], v[1]]
+        };
+        let x0: f64 = cells[3].parse().expect("x0");
+        LegResult {
+            name: name.into(),
+            max_x: pair(cells[2]),
+            max_x0: [x0, x0],
+            peak_cond: pair(cells[4]),
+            joint_error: pair(cells[5]),
+        }
+    }
+
+    /// The committed `docs/reproduction.md` comes back byte for byte from the committed
+    /// `sysid.json` files and the numbers its singularity table prints (the singularity run keeps
+    /// no JSON of its own; the run it documents had no saturation events and no safe stop),
+    /// without running the slow simulations.
+    #[test]
+    fn issue_11_markdown_regenerates_the_committed_reproduction() {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
+        let out = docs.join("reproduction");
+        let sysid = read_report(&out, "sysid");
+        let small = read_report(&out, "sysid_1cm");
+        let ideal = read_report(&out, "sysid_links_only");
+        let want = std::fs::read_to_string(docs.join("reproduction.md")).expect("reproduction.md");
+        let singularity = SingularityResult {
+            single: leg(&want, "single arm, Kq (4.14)"),
+            single_free: leg(&want, "single arm, Kq (5.3)"),
+            chain: leg(&want, "closed chain"),
+            saturation_events: 0,
+            safe_stop: false,
+            final_q: Vec::new(),
+        };
+        let runs = Runs {
+            sysid: &sysid,
+            small_step: Some(&small),
+            ideal: Some(&ideal),
+            singularity: &singularity,
+        };
+        let got = calc_markdown(&runs, &out);
+        if got != want {
+            let line = got
+                .lines()
+                .zip(want.lines())
+                .position(|(a, b)| a != b)
+                .unwrap_or(0);
+            panic!(
+                "first difference at line {}:\n got: {:?}\nwant: {:?}",
+                line + 1,
+                got.lines().nth(line),
+                want.lines().nth(line)
+            );
+        }
+    }
 }

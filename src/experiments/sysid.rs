@@ -14,7 +14,7 @@ use crate::pipeline::{self, LoadOptions};
 use crate::runtime::run::{RunOptions, run as run_loop};
 use crate::runtime::summary::Summary;
 use crate::runtime::trace::Trace;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -81,7 +81,7 @@ pub struct SysidOptions {
 }
 
 /// One row of `sysid.json`.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TrialResult {
     pub stiffness: f64,
     pub config: String,
@@ -96,7 +96,7 @@ pub struct TrialResult {
 }
 
 /// What the fits say beyond the fitted values.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TrialDetails {
     pub stiffness: f64,
     pub config: String,
@@ -116,7 +116,7 @@ pub struct TrialDetails {
 }
 
 /// Tables 4.3–4.5 composition errors for one stiffness setting, percent.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Composition {
     pub stiffness: f64,
     /// Linkage k against the sum of the arms' expected k, and against the sum of the fits.
@@ -134,7 +134,7 @@ pub struct Composition {
 
 /// The linearised full model's reading of the step trials at one stiffness setting (see
 /// [`super::linear`]).
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct LinearRow {
     pub stiffness: f64,
     #[serde(flatten)]
@@ -142,7 +142,7 @@ pub struct LinearRow {
 }
 
 /// Everything `imp sysid` writes to `sysid.json`.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct SysidReport {
     pub trials: Vec<TrialResult>,
     pub details: Vec<TrialDetails>,
@@ -619,186 +619,16 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
         ))
         .with_help("the thesis steps x0 by 5 cm (`--step-cm 5`)"));
     }
-    let do_static = matches!(opts.trials, TrialKind::Static | TrialKind::All);
-    let do_step = matches!(opts.trials, TrialKind::Step | TrialKind::All);
     for &k in &opts.stiffness {
         if !(k.is_finite() && k > 0.0) {
             return Err(sysid_error(format!("stiffness must be positive, got {k}"))
                 .with_help("e.g. `--stiffness 500,400,300`"));
         }
-        let mut statics: Vec<Option<StaticResult>> = vec![None, None, None];
-        let mut steps: Vec<Option<StepResult>> = vec![None, None, None];
-        let mut expected: Option<[Expected; 2]> = None;
-        let mut calc_exp = |run: &RunOutput| -> Result<[Expected; 2], Diagnostic> {
-            if let Some(e) = expected {
-                return Ok(e);
-            }
-            let e = [
-                calc_expected(
-                    &run.model,
-                    &run.arms[0].0,
-                    &run.arms[0].1,
-                    &thesis::Q0_LEFT,
-                    k,
-                    opts.plant,
-                )?,
-                calc_expected(
-                    &run.model,
-                    &run.arms[1].0,
-                    &run.arms[1].1,
-                    &thesis::Q0_RIGHT,
-                    k,
-                    opts.plant,
-                )?,
-            ];
-            expected = Some(e);
-            Ok(e)
-        };
-        let mut exp = None;
-        let mut linear: Option<Predictions> = None;
-        if do_static {
-            for linkage in [false, true] {
-                let name = format!("static_{k}_{}", if linkage { "linkage" } else { "arms" });
-                let run = run_script(
-                    opts,
-                    &name,
-                    &script_text(TrialKind::Static, k, linkage, opts.step),
-                    10,
-                )?;
-                exp = Some(calc_exp(&run)?);
-                let configs: &[ArmConfig] = if linkage {
-                    &[ArmConfig::Linkage]
-                } else {
-                    &[ArmConfig::Left, ArmConfig::Right]
-                };
-                for &c in configs {
-                    let r = analyse_static(&run, c, k)?;
-                    if opts.verbose {
-                        eprintln!(
-                            "  static {k} N/m {:<7}  k {:.1} N/m (95% CI {:.1}..{:.1}), hysteresis {:.3} mm",
-                            c.name(),
-                            r.fit.slope,
-                            r.fit.slope_ci95[0],
-                            r.fit.slope_ci95[1],
-                            r.hysteresis_mm.unwrap_or(f64::NAN)
-                        );
-                    }
-                    statics[c as usize] = Some(r);
-                }
-            }
-        }
-        if do_step {
-            for linkage in [false, true] {
-                let name = format!("step_{k}_{}", if linkage { "linkage" } else { "arms" });
-                let run = run_script(
-                    opts,
-                    &name,
-                    &script_text(TrialKind::Step, k, linkage, opts.step),
-                    2,
-                )?;
-                let e = calc_exp(&run)?;
-                exp = Some(e);
-                if linear.is_none() {
-                    linear = Some(calc_predictions(
-                        &run.model,
-                        &run.arms,
-                        k,
-                        opts.step,
-                        STEP_WINDOW_S,
-                        opts.plant == Plant::Urdf,
-                    )?);
-                }
-                let configs: &[ArmConfig] = if linkage {
-                    &[ArmConfig::Linkage]
-                } else {
-                    &[ArmConfig::Left, ArmConfig::Right]
-                };
-                for &c in configs {
-                    let guess = config_expected(&e, c);
-                    let k_fixed = statics[c as usize]
-                        .as_ref()
-                        .map_or(guess.k, |s| s.fit.slope);
-                    let r = analyse_step(&run, c, k_fixed, opts.step, &guess)?;
-                    if opts.verbose {
-                        eprintln!(
-                            "  step   {k} N/m {:<7}  b {:.2} N·s/m  m {:.3} kg (k fixed at {k_fixed:.1})",
-                            c.name(),
-                            r.fit.map_or(f64::NAN, |f| f.b),
-                            r.fit.map_or(f64::NAN, |f| f.m)
-                        );
-                    }
-                    steps[c as usize] = Some(r);
-                }
-            }
-        }
-        let Some(e) = exp else { continue };
-        for c in ArmConfig::ALL {
-            let ex = config_expected(&e, c);
-            let st = statics[c as usize].as_ref();
-            let sp = steps[c as usize].as_ref();
-            report.trials.push(TrialResult {
-                stiffness: k,
-                config: c.name().to_string(),
-                k_fit: st.map(|s| s.fit.slope),
-                k_ci95: st.map(|s| s.fit.slope_ci95),
-                k_expected: ex.k,
-                b_fit: sp.and_then(|s| s.fit).map(|f| f.b),
-                b_expected: ex.b,
-                m_fit: sp.and_then(|s| s.fit).map(|f| f.m),
-                m_expected: ex.m,
-                m_expected_urdf_only: ex.m_urdf,
-            });
-            report.details.push(TrialDetails {
-                stiffness: k,
-                config: c.name().to_string(),
-                num_static_points: st.map(|s| s.fit.num_points),
-                max_force: st.map(|s| s.force.iter().cloned().fold(0.0, f64::max)),
-                max_displacement: st.map(|s| s.displacement.iter().cloned().fold(0.0, f64::max)),
-                hysteresis_mm: st.and_then(|s| s.hysteresis_mm),
-                step_rms_mm: sp.and_then(|s| s.fit).map(|f| f.rms * 1e3),
-                step_converged: sp.and_then(|s| s.fit).map(|f| f.converged),
-                step_k: sp.map(|s| s.k),
-            });
-        }
-        let n = report.trials.len();
-        let [l, r, bolted] = [
-            &report.trials[n - 3],
-            &report.trials[n - 2],
-            &report.trials[n - 1],
-        ];
-        let sum = |a: Option<f64>, b: Option<f64>| Some(a? + b?);
-        let ml = thesis::LINKAGE_MASS;
-        report.composition.push(Composition {
-            stiffness: k,
-            k_error_vs_expected: pct(bolted.k_fit, Some(bolted.k_expected)),
-            k_error_vs_measured_sum: pct(bolted.k_fit, sum(l.k_fit, r.k_fit)),
-            b_error_vs_expected: pct(bolted.b_fit, Some(bolted.b_expected)),
-            b_error_vs_measured_sum: pct(bolted.b_fit, sum(l.b_fit, r.b_fit)),
-            m_error_vs_expected: pct(bolted.m_fit, Some(bolted.m_expected)),
-            m_error_vs_expected_urdf_only: pct(bolted.m_fit, Some(bolted.m_expected_urdf_only)),
-            m_error_vs_measured_sum: pct(bolted.m_fit, sum(l.m_fit, r.m_fit).map(|s| s + ml)),
-            b_error_linear_vs_sum: linear
-                .and_then(|p| pct(Some(p.linkage.b), Some(p.left.b + p.right.b))),
-        });
-        if let Some(p) = linear {
-            if opts.verbose {
-                eprintln!(
-                    "  linearised model {k} N/m: b left {:.2} right {:.2} linkage {:.2} (held left arm {:.2}); m left {:.2} right {:.2} linkage {:.2}",
-                    p.left.b,
-                    p.right.b,
-                    p.linkage.b,
-                    p.left_held.b,
-                    p.left.m,
-                    p.right.m,
-                    p.linkage.m
-                );
-            }
-            report.linear.push(LinearRow {
-                stiffness: k,
-                predictions: p,
-            });
-        }
-        write_plots(&opts.report_dir, k, opts.step, &statics, &steps)?;
+        let runs = run_setting(opts, k)?;
+        let Some(e) = runs.expected else { continue };
+        push_trials(&mut report, k, &runs, &e);
+        push_composition(&mut report, k, runs.linear, opts.verbose);
+        write_plots(&opts.report_dir, k, opts.step, &runs.statics, &runs.steps)?;
     }
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| sysid_error(format!("cannot serialise sysid.json: {e}")))?;
@@ -806,6 +636,221 @@ pub fn run_sysid(opts: &SysidOptions) -> Result<SysidReport, Diagnostic> {
     std::fs::write(&path, json)
         .map_err(|e| sysid_error(format!("cannot write {}: {e}", path.display())))?;
     Ok(report)
+}
+
+/// What the trials at one stiffness setting gave: the static and step results of each
+/// configuration (indexed by [`ArmConfig`]), the model's expected values for both arms (from the
+/// first run, `None` when no trial ran) and the linearised model's predictions.
+struct SettingRuns {
+    statics: Vec<Option<StaticResult>>,
+    steps: Vec<Option<StepResult>>,
+    expected: Option<[Expected; 2]>,
+    linear: Option<Predictions>,
+}
+
+impl SettingRuns {
+    /// The expected values of both arms at stiffness `k`, computed once from the first run's model.
+    fn expected(
+        &mut self,
+        run: &RunOutput,
+        k: f64,
+        plant: Plant,
+    ) -> Result<[Expected; 2], Diagnostic> {
+        if let Some(e) = self.expected {
+            return Ok(e);
+        }
+        let e = [
+            calc_expected(
+                &run.model,
+                &run.arms[0].0,
+                &run.arms[0].1,
+                &thesis::Q0_LEFT,
+                k,
+                plant,
+            )?,
+            calc_expected(
+                &run.model,
+                &run.arms[1].0,
+                &run.arms[1].1,
+                &thesis::Q0_RIGHT,
+                k,
+                plant,
+            )?,
+        ];
+        self.expected = Some(e);
+        Ok(e)
+    }
+}
+
+/// The configurations a run measures: both arms, or the linkage.
+fn run_configs(linkage: bool) -> &'static [ArmConfig] {
+    if linkage {
+        &[ArmConfig::Linkage]
+    } else {
+        &[ArmConfig::Left, ArmConfig::Right]
+    }
+}
+
+/// Runs the trials `opts.trials` asks for at stiffness `k`: static first, whose slopes the step
+/// fits then hold fixed.
+fn run_setting(opts: &SysidOptions, k: f64) -> Result<SettingRuns, Diagnostic> {
+    let mut runs = SettingRuns {
+        statics: vec![None, None, None],
+        steps: vec![None, None, None],
+        expected: None,
+        linear: None,
+    };
+    if matches!(opts.trials, TrialKind::Static | TrialKind::All) {
+        run_static_trials(opts, k, &mut runs)?;
+    }
+    if matches!(opts.trials, TrialKind::Step | TrialKind::All) {
+        run_step_trials(opts, k, &mut runs)?;
+    }
+    Ok(runs)
+}
+
+/// The static trials at stiffness `k`: the arms, then the linkage.
+fn run_static_trials(
+    opts: &SysidOptions,
+    k: f64,
+    runs: &mut SettingRuns,
+) -> Result<(), Diagnostic> {
+    for linkage in [false, true] {
+        let name = format!("static_{k}_{}", if linkage { "linkage" } else { "arms" });
+        let run = run_script(
+            opts,
+            &name,
+            &script_text(TrialKind::Static, k, linkage, opts.step),
+            10,
+        )?;
+        runs.expected(&run, k, opts.plant)?;
+        for &c in run_configs(linkage) {
+            let r = analyse_static(&run, c, k)?;
+            if opts.verbose {
+                eprintln!(
+                    "  static {k} N/m {:<7}  k {:.1} N/m (95% CI {:.1}..{:.1}), hysteresis {:.3} mm",
+                    c.name(),
+                    r.fit.slope,
+                    r.fit.slope_ci95[0],
+                    r.fit.slope_ci95[1],
+                    r.hysteresis_mm.unwrap_or(f64::NAN)
+                );
+            }
+            runs.statics[c as usize] = Some(r);
+        }
+    }
+    Ok(())
+}
+
+/// The step trials at stiffness `k`: the arms, then the linkage, each fit holding k at the
+/// static trial's slope (or the expected k without one), and the linearised model's predictions.
+fn run_step_trials(opts: &SysidOptions, k: f64, runs: &mut SettingRuns) -> Result<(), Diagnostic> {
+    for linkage in [false, true] {
+        let name = format!("step_{k}_{}", if linkage { "linkage" } else { "arms" });
+        let run = run_script(
+            opts,
+            &name,
+            &script_text(TrialKind::Step, k, linkage, opts.step),
+            2,
+        )?;
+        let e = runs.expected(&run, k, opts.plant)?;
+        if runs.linear.is_none() {
+            runs.linear = Some(calc_predictions(
+                &run.model,
+                &run.arms,
+                k,
+                opts.step,
+                STEP_WINDOW_S,
+                opts.plant == Plant::Urdf,
+            )?);
+        }
+        for &c in run_configs(linkage) {
+            let guess = config_expected(&e, c);
+            let k_fixed = runs.statics[c as usize]
+                .as_ref()
+                .map_or(guess.k, |s| s.fit.slope);
+            let r = analyse_step(&run, c, k_fixed, opts.step, &guess)?;
+            if opts.verbose {
+                eprintln!(
+                    "  step   {k} N/m {:<7}  b {:.2} N·s/m  m {:.3} kg (k fixed at {k_fixed:.1})",
+                    c.name(),
+                    r.fit.map_or(f64::NAN, |f| f.b),
+                    r.fit.map_or(f64::NAN, |f| f.m)
+                );
+            }
+            runs.steps[c as usize] = Some(r);
+        }
+    }
+    Ok(())
+}
+
+/// One trial row and one details row per configuration at stiffness `k`.
+fn push_trials(report: &mut SysidReport, k: f64, runs: &SettingRuns, e: &[Expected; 2]) {
+    for c in ArmConfig::ALL {
+        let ex = config_expected(e, c);
+        let st = runs.statics[c as usize].as_ref();
+        let sp = runs.steps[c as usize].as_ref();
+        report.trials.push(TrialResult {
+            stiffness: k,
+            config: c.name().to_string(),
+            k_fit: st.map(|s| s.fit.slope),
+            k_ci95: st.map(|s| s.fit.slope_ci95),
+            k_expected: ex.k,
+            b_fit: sp.and_then(|s| s.fit).map(|f| f.b),
+            b_expected: ex.b,
+            m_fit: sp.and_then(|s| s.fit).map(|f| f.m),
+            m_expected: ex.m,
+            m_expected_urdf_only: ex.m_urdf,
+        });
+        report.details.push(TrialDetails {
+            stiffness: k,
+            config: c.name().to_string(),
+            num_static_points: st.map(|s| s.fit.num_points),
+            max_force: st.map(|s| s.force.iter().cloned().fold(0.0, f64::max)),
+            max_displacement: st.map(|s| s.displacement.iter().cloned().fold(0.0, f64::max)),
+            hysteresis_mm: st.and_then(|s| s.hysteresis_mm),
+            step_rms_mm: sp.and_then(|s| s.fit).map(|f| f.rms * 1e3),
+            step_converged: sp.and_then(|s| s.fit).map(|f| f.converged),
+            step_k: sp.map(|s| s.k),
+        });
+    }
+}
+
+/// How the linkage at stiffness `k` composes from the arms (the last three trial rows), and the
+/// linearised model's row.
+fn push_composition(report: &mut SysidReport, k: f64, linear: Option<Predictions>, verbose: bool) {
+    let n = report.trials.len();
+    let [l, r, bolted] = [
+        &report.trials[n - 3],
+        &report.trials[n - 2],
+        &report.trials[n - 1],
+    ];
+    let sum = |a: Option<f64>, b: Option<f64>| Some(a? + b?);
+    let ml = thesis::LINKAGE_MASS;
+    report.composition.push(Composition {
+        stiffness: k,
+        k_error_vs_expected: pct(bolted.k_fit, Some(bolted.k_expected)),
+        k_error_vs_measured_sum: pct(bolted.k_fit, sum(l.k_fit, r.k_fit)),
+        b_error_vs_expected: pct(bolted.b_fit, Some(bolted.b_expected)),
+        b_error_vs_measured_sum: pct(bolted.b_fit, sum(l.b_fit, r.b_fit)),
+        m_error_vs_expected: pct(bolted.m_fit, Some(bolted.m_expected)),
+        m_error_vs_expected_urdf_only: pct(bolted.m_fit, Some(bolted.m_expected_urdf_only)),
+        m_error_vs_measured_sum: pct(bolted.m_fit, sum(l.m_fit, r.m_fit).map(|s| s + ml)),
+        b_error_linear_vs_sum: linear
+            .and_then(|p| pct(Some(p.linkage.b), Some(p.left.b + p.right.b))),
+    });
+    if let Some(p) = linear {
+        if verbose {
+            eprintln!(
+                "  linearised model {k} N/m: b left {:.2} right {:.2} linkage {:.2} (held left arm {:.2}); m left {:.2} right {:.2} linkage {:.2}",
+                p.left.b, p.right.b, p.linkage.b, p.left_held.b, p.left.m, p.right.m, p.linkage.m
+            );
+        }
+        report.linear.push(LinearRow {
+            stiffness: k,
+            predictions: p,
+        });
+    }
 }
 
 /// Expected values of a configuration: one arm's, or for the linkage 2k, 2b, 2m + m_l (as the
