@@ -48,6 +48,8 @@ pub enum DuplicateName<'a> {
     Clause { what: &'a str, first: Span },
     /// A second `until` clause.
     Until,
+    /// A property given twice in one element, object or limit.
+    Property { name: &'a str, first: Span },
 }
 
 impl DuplicateName<'_> {
@@ -98,6 +100,11 @@ impl DuplicateName<'_> {
             }
             DuplicateName::Until => d("`until` is given twice".into(), "given again here")
                 .with_help("join conditions with `or`"),
+            DuplicateName::Property { name, first } => d(
+                format!("property `{name}` is given twice"),
+                "given again here",
+            )
+            .with_label(*first, "first given here"),
         }
     }
 }

@@ -257,3 +257,28 @@ impl InvalidValue<'_> {
         }
     }
 }
+
+/// The cases of this lint about a reference to a frame or an element (kept apart from
+/// [`InvalidValue`] so that each `diag` stays short).
+pub enum InvalidRef<'a> {
+    /// `ARM.frame(..)` whose argument is no string.
+    FrameName,
+    /// `distance` or `settled` of an element of kind `kind`, which is not Cartesian.
+    NotCartesianTip { kind: &'a str },
+}
+
+impl InvalidRef<'_> {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        match self {
+            InvalidRef::FrameName => LINT
+                .diag("expected `ARM.frame(\"LINK\")`")
+                .with_label(span, "frame name must be a string"),
+            InvalidRef::NotCartesianTip { kind } => LINT
+                .diag(format!(
+                    "`distance` and `settled` measure a Cartesian element's tip; this is a `{kind}` element"
+                ))
+                .with_label(span, "not Cartesian"),
+        }
+    }
+}

@@ -25,12 +25,19 @@ pub const LINT: Lint = Lint {
 };
 
 /// The cases of this lint; [`MissingProperty::diag`] writes each one's message, label and help.
-pub enum MissingProperty {
+pub enum MissingProperty<'a> {
     /// A `limit` without `on TARGET`.
     LimitTarget,
+    /// `owner` (as "element `e`") without its required property `name`; `example` is a value
+    /// to suggest.
+    Property {
+        owner: &'a str,
+        name: &'a str,
+        example: &'a str,
+    },
 }
 
-impl MissingProperty {
+impl MissingProperty<'_> {
     /// The diagnostic of this case, its label at `span`.
     pub fn diag(&self, span: Span) -> Diagnostic {
         match self {
@@ -38,6 +45,14 @@ impl MissingProperty {
                 .diag("a limit needs a target")
                 .with_label(span, "limit on what?")
                 .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`"),
+            MissingProperty::Property {
+                owner,
+                name,
+                example,
+            } => LINT
+                .diag(format!("{owner} needs a `{name}`"))
+                .with_label(span, format!("no `{name}` given"))
+                .with_help(format!("add `{name} {example}`")),
         }
     }
 }

@@ -43,6 +43,8 @@ pub enum UnknownFrame<'a> {
         source: &'a str,
         suggestion: Option<&'a str>,
     },
+    /// An `ARM.frame("LINK")` whose link is not in the URDF `source`.
+    Link { link: &'a str, source: &'a str },
     /// An arm's tip does not hang below its base.
     NotBelow {
         arm: &'a str,
@@ -79,6 +81,9 @@ impl UnknownFrame<'_> {
                     ),
                     None => "list alternatives as `a | b` to support several URDFs".into(),
                 }),
+            UnknownFrame::Link { link, source } => LINT
+                .diag(format!("frame `{link}` is not in the URDF `{source}`"))
+                .with_label(span, "no such link"),
             UnknownFrame::NotBelow {
                 arm,
                 tip,

@@ -39,6 +39,8 @@ pub enum UnknownName<'a> {
     ObjectKind { kind: &'a str },
     /// A probe of an unknown kind.
     Probe { name: &'a str },
+    /// An element of an unknown kind; the help lists the registered kinds.
+    ElementKind { kind: &'a str },
 }
 
 impl UnknownName<'_> {
@@ -65,6 +67,11 @@ impl UnknownName<'_> {
                 "not an object kind",
             )
             .with_help("scene objects are `table`, `shoe`, `cloth` and `bar`"),
+            UnknownName::ElementKind { kind } => d(
+                format!("unknown kind of element `{kind}`"),
+                "not an element kind",
+            )
+            .with_help(crate::check::elements::kinds_help()),
             UnknownName::Probe { name } => d(format!("unknown probe `{name}`"), "not a probe")
                 .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
         }

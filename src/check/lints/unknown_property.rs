@@ -28,6 +28,14 @@ pub const LINT: Lint = Lint {
 pub enum UnknownProperty<'a> {
     /// A `limit` of a kind that does not exist.
     Limit { kind: &'a str },
+    /// A property `name` that `owner` (as "element `e`") does not have; `allowed` are its
+    /// properties (already quoted and joined) and `suggestion` the closest of them.
+    Property {
+        owner: &'a str,
+        name: &'a str,
+        allowed: &'a str,
+        suggestion: Option<&'a str>,
+    },
 }
 
 impl UnknownProperty<'_> {
@@ -38,6 +46,18 @@ impl UnknownProperty<'_> {
                 .diag(format!("unknown limit `{kind}`"))
                 .with_label(span, "not a limit kind")
                 .with_help("limits are `force`, `torque`, `joint_torque`, `joint_torque_rate` and `force_rate`"),
+            UnknownProperty::Property {
+                owner,
+                name,
+                allowed,
+                suggestion,
+            } => LINT
+                .diag(format!("{owner} has no property `{name}`"))
+                .with_label(span, "unknown property")
+                .with_help(match suggestion {
+                    Some(s) => format!("did you mean `{s}`? properties here: {allowed}"),
+                    None => format!("properties here: {allowed}"),
+                }),
         }
     }
 }

@@ -1,8 +1,14 @@
 //! Resolving `element` items: each kind's properties, gains, frames, saturation and damping.
 
-use super::{Resolver, closest, quote_list, report};
+use super::{Resolver, closest, quote_list};
 use crate::check::elements;
 use crate::check::lints;
+use crate::check::lints::duplicate_name::DuplicateName;
+use crate::check::lints::invalid_value::InvalidRef;
+use crate::check::lints::missing_property::MissingProperty;
+use crate::check::lints::unknown_frame::UnknownFrame;
+use crate::check::lints::unknown_name::UnknownName;
+use crate::check::lints::unknown_property::UnknownProperty;
 use crate::check::program::*;
 use crate::check::units::Dim;
 use crate::check::value::{Entity, Value};
@@ -22,30 +28,22 @@ impl Resolver<'_> {
         for p in props {
             let name = p.name.node.as_str();
             if !allowed.contains(&name) {
-                let mut d = report(
-                    &lints::unknown_property::LINT,
-                    p.name.span,
-                    format!("{owner} has no property `{name}`"),
-                    "unknown property",
-                );
-                d = d.with_help(match closest(name, allowed.iter().copied()) {
-                    Some(s) => format!(
-                        "did you mean `{s}`? properties here: {}",
-                        quote_list(allowed)
-                    ),
-                    None => format!("properties here: {}", quote_list(allowed)),
-                });
+                let d = UnknownProperty::Property {
+                    owner,
+                    name,
+                    allowed: &quote_list(allowed),
+                    suggestion: closest(name, allowed.iter().copied()),
+                }
+                .diag(p.name.span);
                 self.push(d);
                 continue;
             }
             if let Some(first) = out.get(name) {
-                let d = report(
-                    &lints::duplicate_name::LINT,
-                    p.name.span,
-                    format!("property `{name}` is given twice"),
-                    "given again here",
-                )
-                .with_label(first.name.span, "first given here");
+                let d = DuplicateName::Property {
+                    name,
+                    first: first.name.span,
+                }
+                .diag(p.name.span);
                 self.push(d);
                 continue;
             }
@@ -65,13 +63,12 @@ impl Resolver<'_> {
         match props.get(name) {
             Some(p) => Some(p),
             None => {
-                let d = report(
-                    &lints::missing_property::LINT,
-                    at,
-                    format!("{owner} needs a `{name}`"),
-                    format!("no `{name}` given"),
-                )
-                .with_help(format!("add `{name} {example}`"));
+                let d = MissingProperty::Property {
+                    owner,
+                    name,
+                    example,
+                }
+                .diag(at);
                 self.push(d);
                 None
             }
@@ -139,13 +136,7 @@ impl Resolver<'_> {
         let (kind, saturation) = match elements::resolve(self, e, idx) {
             Some(k) => k,
             None => {
-                let d = report(
-                    &lints::unknown_name::LINT,
-                    e.kind.span,
-                    format!("unknown kind of element `{}`", e.kind.node),
-                    "not an element kind",
-                )
-                .with_help(elements::kinds_help());
+                let d = UnknownName::ElementKind { kind: &e.kind.node }.diag(e.kind.span);
                 self.push(d);
                 (
                     ElementKind::Joint(JointSpring {
@@ -226,23 +217,17 @@ impl Resolver<'_> {
                         if let Some(m) = self.model
                             && !m.has_frame(&s)
                         {
-                            let d = report(
-                                &lints::unknown_frame::LINT,
-                                span,
-                                format!("frame `{s}` is not in the URDF `{}`", m.source),
-                                "no such link",
-                            );
+                            let d = UnknownFrame::Link {
+                                link: &s,
+                                source: &m.source,
+                            }
+                            .diag(span);
                             self.push(d);
                         }
                         Some(s)
                     }
                     _ => {
-                        let d = report(
-                            &lints::invalid_value::LINT,
-                            e.span,
-                            "expected `ARM.frame(\"LINK\")`",
-                            "frame name must be a string",
-                        );
+                        let d = InvalidRef::FrameName.diag(e.span);
                         self.push(d);
                         None
                     }
@@ -271,14 +256,7 @@ impl Resolver<'_> {
         if kind == "cartesian" {
             return Some(el);
         }
-        let d = report(
-            &lints::invalid_value::LINT,
-            e.span,
-            format!(
-                "`distance` and `settled` measure a Cartesian element's tip; this is a `{kind}` element"
-            ),
-            "not Cartesian",
-        );
+        let d = InvalidRef::NotCartesianTip { kind }.diag(e.span);
         self.push(d);
         None
     }

@@ -2,7 +2,6 @@
 //! SI, checking units, shapes and URDF frames, and reporting every problem found on the way.
 
 use super::RobotModel;
-use super::lints::Lint;
 use super::lints::duplicate_name::DuplicateName;
 use super::lints::invalid_value::InvalidValue;
 use super::lints::missing_item::MissingItem;
@@ -51,15 +50,6 @@ pub struct Resolver<'a> {
     broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
     bar_phases: Vec<(usize, Spanned<String>)>,
-}
-
-fn report(
-    l: &Lint,
-    span: Span,
-    message: impl Into<String>,
-    label: impl Into<String>,
-) -> Diagnostic {
-    l.diag(message).with_label(span, label)
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
