@@ -81,6 +81,13 @@ pub enum InvalidValue<'a> {
     },
     /// An arm given to `contact_force`, which takes objects and links.
     ArmInContact { arm: &'a str },
+    /// A `start` angle outside its joint's URDF limits.
+    OutsideLimits {
+        joint: &'a str,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    },
     /// `tension` of something that is no cloth.
     TensionOfNonCloth,
     /// A probe that is no measurement.
@@ -219,6 +226,18 @@ impl InvalidValue<'_> {
                 "not a component".into(),
             )
             .with_help(format!("`{probe}` has {options}")),
+            InvalidValue::OutsideLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => d(
+                format!(
+                    "the start of joint `{joint}` is {value:.4} rad, outside its limits [{lower:.4}, {upper:.4}] rad"
+                ),
+                format!("`{joint}` out of range"),
+            )
+            .with_help("give a start inside the URDF's <limit lower=.. upper=..> of every joint"),
             InvalidValue::ArmInContact { arm } => d(
                 format!("`contact_force` takes scene objects or robot links, and `{arm}` is an arm"),
                 "an arm, not an object or a link".into(),
@@ -272,6 +291,31 @@ impl InvalidValue<'_> {
                 "only a Cartesian element's reference can oscillate",
                 "not Cartesian",
             ),
+        }
+    }
+}
+
+/// The cases of this lint about a reference to a frame or an element (kept apart from
+/// [`InvalidValue`] so that each `diag` stays short).
+pub enum InvalidRef<'a> {
+    /// `ARM.frame(..)` whose argument is no string.
+    FrameName,
+    /// `distance` or `settled` of an element of kind `kind`, which is not Cartesian.
+    NotCartesianTip { kind: &'a str },
+}
+
+impl InvalidRef<'_> {
+    /// The diagnostic of this case, its label at `span`.
+    pub fn diag(&self, span: Span) -> Diagnostic {
+        match self {
+            InvalidRef::FrameName => LINT
+                .diag("expected `ARM.frame(\"LINK\")`")
+                .with_label(span, "frame name must be a string"),
+            InvalidRef::NotCartesianTip { kind } => LINT
+                .diag(format!(
+                    "`distance` and `settled` measure a Cartesian element's tip; this is a `{kind}` element"
+                ))
+                .with_label(span, "not Cartesian"),
         }
     }
 }

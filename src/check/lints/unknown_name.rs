@@ -44,6 +44,8 @@ pub enum UnknownName<'a> {
         name: &'a str,
         suggestion: Option<&'a str>,
     },
+    /// An element of an unknown kind; the help lists the registered kinds.
+    ElementKind { kind: &'a str },
 }
 
 impl UnknownName<'_> {
@@ -80,6 +82,11 @@ impl UnknownName<'_> {
                 "not an object kind",
             )
             .with_help("scene objects are `table`, `box`, `cylinder`, `plate`, `peg`, `shoe`, `cloth` and `bar`"),
+            UnknownName::ElementKind { kind } => d(
+                format!("unknown kind of element `{kind}`"),
+                "not an element kind",
+            )
+            .with_help(crate::check::elements::kinds_help()),
             UnknownName::Probe { name } => d(format!("unknown probe `{name}`"), "not a probe")
                 .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_torque(arm)`, `grip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
         }

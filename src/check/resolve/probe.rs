@@ -159,7 +159,7 @@ impl Resolver<'_> {
         if let Some(link) = link {
             return match self.model {
                 Some(m) if !m.has_frame(&link) => {
-                    let suggestion = closest(&link, m.links.keys().map(|s| s.as_str()));
+                    let suggestion = closest(&link, m.link_names());
                     let d = UnknownName::Contactor {
                         name: &link,
                         suggestion,

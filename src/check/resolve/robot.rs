@@ -34,7 +34,7 @@ impl Resolver<'_> {
             .reduce(Span::join)
             .unwrap_or(first.span);
         let names: Vec<String> = alts.iter().map(|a| format!("`{}`", a.node)).collect();
-        let suggestion = closest(&first.node, model.links.keys().map(|s| s.as_str()));
+        let suggestion = closest(&first.node, model.link_names());
         let d = UnknownFrame::Frame {
             arm,
             names: &names.join(" | "),
@@ -209,6 +209,24 @@ impl Resolver<'_> {
                 .diag(s.node.value.span);
                 self.push(d);
                 continue;
+            }
+            if which == Setting::Start
+                && let Some(m) = self.model
+            {
+                for (j, v) in a.joints.iter().zip(v.iter()) {
+                    let Some(d) = m.dof_index(j) else { continue };
+                    let l = m.dof_limits(d);
+                    if *v < l.lower - 1e-9 || *v > l.upper + 1e-9 {
+                        let d = InvalidValue::OutsideLimits {
+                            joint: j,
+                            value: *v,
+                            lower: l.lower,
+                            upper: l.upper,
+                        }
+                        .diag(s.node.value.span);
+                        self.push(d);
+                    }
+                }
             }
             if a.num_dof == 0 {
                 // No model: the first per-joint vector sets the arm's DOF, as for gains.
