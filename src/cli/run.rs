@@ -177,6 +177,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
                     );
                 }
             }
+            for w in &summary.warnings {
+                eprintln!("warning: {w}");
+            }
             if let Some(dir) = &args.report {
                 eprintln!("  report written to {}", dir.display());
             }

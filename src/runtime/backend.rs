@@ -63,6 +63,13 @@ pub trait Backend {
     /// Moves on by one tick: the simulator steps, a real robot waits for its next period.
     fn advance(&mut self) -> Result<(), BackendFault>;
 
+    /// What the backend noticed that the user must know but that did not stop the run (a
+    /// collision mesh it could not read, a bar bolted at the wrong length, ...). The summary
+    /// lists them and `imp run` prints them.
+    fn warnings(&self) -> Vec<Diagnostic> {
+        Vec::new()
+    }
+
     /// Figures only a bridge to a real robot has.
     fn bridge_stats(&self) -> Option<BridgeStats> {
         None

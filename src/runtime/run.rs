@@ -479,6 +479,11 @@ impl<'a> Loop<'a> {
                 safe_stop: self.stop.cause.is_some(),
                 reason: self.stop.cause.as_ref().map(StopCause::describe),
             },
+            warnings: backend
+                .warnings()
+                .iter()
+                .map(|d| format!("{}: {}", d.code, d.message))
+                .collect(),
             bridge: backend.bridge_stats(),
         };
         if let Some(dir) = &opts.report_dir {

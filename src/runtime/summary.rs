@@ -79,6 +79,9 @@ pub struct Summary {
     pub phases: Vec<PhaseSpan>,
     pub probes: BTreeMap<String, ProbeSummary>,
     pub safety: Safety,
+    /// The backend's warnings (`code: message`), empty when there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Figures only a real-robot bridge has.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bridge: Option<BridgeStats>,
