@@ -90,6 +90,10 @@ pub const ALL: &[Code] = &[
         "imp::chain-not-ancestor",
         "a chain's base is not on the path from the root to its tip",
     ),
+    code(
+        "imp::collision-mesh-unreadable",
+        "a URDF collision mesh cannot be read; the simulator leaves that link without collisions",
+    ),
     // `imp analyze`.
     code("imp::analyze-bad-task", "an unknown task axis in `--task`"),
     code(

@@ -37,20 +37,26 @@
 //! ```
 
 mod cloth;
+mod collide;
+mod contact;
 mod convert;
+mod gripper;
 mod robot;
 mod scene;
 
 pub use cloth::{ClothSpec, LinkKind};
+pub use contact::{ContactForce, Contactor, Wrench};
 pub use scene::{
-    BarSpec, ObjectId, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout, baxter_nominal_angle,
-    shoeshine_scene,
+    BarSpec, ObjectId, PlateSpec, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout,
+    baxter_nominal_angle, shoeshine_scene,
 };
 
 use cloth::Cloth;
-use convert::{pose_to_na, vec_from_arr, vec_from_na, vec_to_na};
+use contact::FtSensor;
+use convert::{pose_to_na, vec_from_arr, vec_from_na};
+use gripper::Gripper;
 use nalgebra::{Isometry3, Point3, Vector3};
-use rapier3d::prelude::{ImpulseJointHandle, PhysicsWorld, RigidBodyHandle, SphericalJointBuilder};
+use rapier3d::prelude::{PhysicsWorld, RigidBodyHandle};
 use robot::LoadedRobot;
 use scene::SceneObject;
 use std::hash::{Hash, Hasher};
@@ -79,6 +85,8 @@ pub enum SimError {
     BadConfig(String),
     #[error("the simulation diverged: {0}")]
     Diverged(String),
+    #[error("no force/torque sensor at frame `{0}`")]
+    NoSensor(String),
 }
 
 impl SimError {
@@ -95,6 +103,7 @@ impl SimError {
             SimError::NotFinite { .. } => "imp::sim::not-finite",
             SimError::BadConfig(_) => "imp::sim::bad-config",
             SimError::Diverged(_) => "imp::sim::diverged",
+            SimError::NoSensor(_) => "imp::sim::no-sensor",
         }
     }
 
@@ -107,6 +116,9 @@ impl SimError {
                 d.with_help("any URDF link name is a frame; see SimWorld::frame_names")
             }
             SimError::Io { .. } => d.with_help("check the path to the URDF file"),
+            SimError::NoSensor(_) => {
+                d.with_help("register the frame first with SimWorld::add_ft_sensor")
+            }
             _ => d,
         }
     }
@@ -156,6 +168,17 @@ pub struct SimConfig {
     /// ...at most this many, the nearest first (each grasp is a joint on the arm: fewer is
     /// faster).
     pub max_grasp_particles: usize,
+    /// Whether the robot's links collide with each other (links joined by a joint never do,
+    /// nor does the fixed root with its chains). Off by default.
+    pub self_collision: bool,
+    /// Friction coefficient of the robot's link colliders (Rapier averages it with the other
+    /// collider's).
+    pub link_friction: f64,
+    /// Restitution of the robot's link colliders.
+    pub link_restitution: f64,
+    /// Cut-off frequency (Hz) of the first-order low-pass filter on the force/torque sensors
+    /// ([`SimWorld::tip_wrench`]).
+    pub ft_cutoff_hz: f64,
 }
 
 impl Default for SimConfig {
@@ -175,6 +198,10 @@ impl Default for SimConfig {
             grip_tear_force: 60.0,
             grasp_radius: 0.03,
             max_grasp_particles: 4,
+            self_collision: false,
+            link_friction: 0.8,
+            link_restitution: 0.0,
+            ft_cutoff_hz: 100.0,
         }
     }
 }
@@ -239,6 +266,18 @@ impl SimConfig {
                 "grasp radius must be finite and ≥ 0, grip tear force ≥ 0 (may be infinite)".into(),
             ));
         }
+        let material = [self.link_friction, self.link_restitution];
+        if material.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(SimError::BadConfig(
+                "link friction and restitution must be finite and ≥ 0".into(),
+            ));
+        }
+        if !(self.ft_cutoff_hz.is_finite() && self.ft_cutoff_hz > 0.0) {
+            return Err(SimError::BadConfig(format!(
+                "the force/torque sensor cut-off must be a positive frequency, got {} Hz",
+                self.ft_cutoff_hz
+            )));
+        }
         if self.num_solver_iterations == 0 || self.num_internal_pgs_iterations == 0 {
             return Err(SimError::BadConfig("solver iterations must be ≥ 1".into()));
         }
@@ -256,25 +295,22 @@ pub enum Disturbance {
         force: [f64; 3],
         duration: f64,
     },
-    /// Let go of whatever the gripper at `frame` holds (it stays open until closed again).
+    /// Let go of whatever the gripper at `frame` holds (it stays open until closed again),
+    /// and unbolt every bar bolted at that frame's link (the bar then falls).
     Release { gripper: String },
+    /// Unbolt a bar by name: its joints go and it falls.
+    Unbolt { object: String },
     /// Remove a scene object by name.
     Remove { object: String },
 }
 
-struct ActivePush {
+pub(crate) struct ActivePush {
     body: RigidBodyHandle,
     offset: Isometry3<f64>,
     force: Vector3<f64>,
     remaining: f64,
-}
-
-/// A gripper at a robot frame, holding cloth particles by point-to-point joints.
-struct Gripper {
-    frame: String,
-    closed: bool,
-    /// (cloth object, particle index, joint)
-    held: Vec<(ObjectId, usize, ImpulseJointHandle)>,
+    /// Where (world) the force went in this substep, if it did.
+    applied_at: Option<Vector3<f64>>,
 }
 
 /// The simulated world: robot, scene objects, cloth, grippers.
@@ -291,6 +327,10 @@ pub struct SimWorld {
     cloths: Vec<(ObjectId, Cloth)>,
     grippers: Vec<Gripper>,
     pushes: Vec<ActivePush>,
+    /// Force/torque sensors, updated every substep.
+    sensors: Vec<FtSensor>,
+    /// Warnings from loading (collision meshes that could not be read).
+    warnings: Vec<crate::diagnostics::Diagnostic>,
     time: f64,
     num_steps: u64,
     num_substeps: usize,
@@ -317,14 +357,22 @@ impl SimWorld {
         // than a millimetre per step, and the cloth hanging near the shoe and table then makes
         // far fewer speculative contacts (the shoeshine bench runs about twice as fast).
         world.integration_parameters.normalized_prediction_distance = 0.005;
-        let robot = robot::insert_robot(
+        let collide = collide::LinkColliderOptions {
+            urdf_path: urdf,
+            friction: config.link_friction,
+            restitution: config.link_restitution,
+            self_collision: config.self_collision,
+        };
+        let mut robot = robot::insert_robot(
             &robot_desc,
             config.default_damping,
+            &collide,
             &mut world.bodies,
             &mut world.colliders,
             &mut world.multibody_joints,
         )?;
         let joint_names: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
+        let warnings = std::mem::take(&mut robot.warnings);
         let mut sim = SimWorld {
             order: (0..joint_names.len()).collect(),
             tau: vec![0.0; joint_names.len()],
@@ -336,6 +384,8 @@ impl SimWorld {
             cloths: Vec::new(),
             grippers: Vec::new(),
             pushes: Vec::new(),
+            sensors: Vec::new(),
+            warnings,
             time: 0.0,
             num_steps: 0,
             num_substeps,
@@ -372,6 +422,13 @@ impl SimWorld {
             }
         }
         Ok(())
+    }
+
+    /// What went wrong while loading without stopping it: each collision mesh that could not
+    /// be read (`imp::collision-mesh-unreadable`, naming the URDF file and the link, which
+    /// then collides with nothing).
+    pub fn load_warnings(&self) -> &[crate::diagnostics::Diagnostic] {
+        &self.warnings
     }
 
     fn joint_index(&self, name: &str) -> Result<usize, SimError> {
@@ -599,6 +656,7 @@ impl SimWorld {
             }
         }
         for p in &mut self.pushes {
+            p.applied_at = None;
             if p.remaining <= 0.0 {
                 continue;
             }
@@ -606,14 +664,17 @@ impl SimWorld {
                 // The frame origin in the world (an isometry times a point, not a vector).
                 let point = pose_to_na(rb.position()) * p.offset * Point3::origin();
                 rb.add_force_at_point(vec_from_na(&p.force), vec_from_na(&point.coords), true);
+                p.applied_at = Some(point.coords);
             }
             p.remaining -= dt;
         }
-        self.pushes.retain(|p| p.remaining > 0.0);
         for (_, cloth) in &mut self.cloths {
             cloth.apply_link_forces(&mut self.world.bodies);
         }
         self.world.step();
+        // The sensors read this substep's pushes, so they run before the spent ones go.
+        self.update_sensors();
+        self.pushes.retain(|p| p.remaining > 0.0);
         self.tear_overloaded_grips();
         self.check_finite()
     }
@@ -702,172 +763,23 @@ impl SimWorld {
                     offset: f.offset,
                     force: Vector3::from(*force),
                     remaining: duration.max(0.0),
+                    applied_at: None,
                 });
                 Ok(())
             }
-            Disturbance::Release { gripper } => self.set_gripper(gripper, false).map(|_| ()),
+            Disturbance::Release { gripper } => {
+                self.set_gripper(gripper, false)?;
+                self.unbolt_at(gripper)
+            }
+            Disturbance::Unbolt { object } => {
+                let id = self.object_id(object)?;
+                self.unbolt(id)
+            }
             Disturbance::Remove { object } => {
                 let id = self.object_id(object)?;
                 self.remove_object(id)
             }
         }
-    }
-
-    /// Closes (`true`) or opens a gripper at a robot frame. Closing grasps every cloth
-    /// particle within the grasp radius of the frame origin; returns how many are held.
-    pub fn set_gripper(&mut self, frame: &str, closed: bool) -> Result<usize, SimError> {
-        let f = self
-            .robot
-            .frames
-            .get(frame)
-            .copied()
-            .ok_or_else(|| SimError::UnknownFrame(frame.to_string()))?;
-        let gi = match self.grippers.iter().position(|g| g.frame == frame) {
-            Some(i) => i,
-            None => {
-                self.grippers.push(Gripper {
-                    frame: frame.to_string(),
-                    closed: false,
-                    held: Vec::new(),
-                });
-                self.grippers.len() - 1
-            }
-        };
-        if !closed {
-            let held = std::mem::take(&mut self.grippers[gi].held);
-            for (_, _, j) in held {
-                self.world.impulse_joints.remove(j, true);
-            }
-            self.grippers[gi].closed = false;
-            return Ok(0);
-        }
-        if self.grippers[gi].closed {
-            return Ok(self.grippers[gi].held.len());
-        }
-        self.grippers[gi].closed = true;
-        let Some(body) = self.world.bodies.get(f.body) else {
-            return Err(SimError::UnknownFrame(frame.to_string()));
-        };
-        let body_pose = pose_to_na(body.position());
-        let grip_point = body_pose * f.offset * Point3::origin();
-        let radius = self.config.grasp_radius;
-        let mut to_hold = Vec::new();
-        for (id, cloth) in &self.cloths {
-            for (k, h) in cloth.particles.iter().enumerate() {
-                let Some(rb) = self.world.bodies.get(*h) else {
-                    continue;
-                };
-                let p = Point3::from(vec_to_na(rb.translation()));
-                let distance = (p - grip_point).norm();
-                if distance <= radius {
-                    to_hold.push((distance, *id, k, *h, body_pose.inverse() * p));
-                }
-            }
-        }
-        to_hold.sort_by(|a, b| a.0.total_cmp(&b.0));
-        to_hold.truncate(self.config.max_grasp_particles);
-        for (_, id, k, h, local) in to_hold {
-            let joint = SphericalJointBuilder::new()
-                .local_anchor1(vec_from_na(&local.coords))
-                .local_anchor2(rapier3d::math::Vector::ZERO)
-                .contacts_enabled(false);
-            let j = self.world.impulse_joints.insert(f.body, h, joint, true);
-            self.grippers[gi].held.push((id, k, j));
-        }
-        Ok(self.grippers[gi].held.len())
-    }
-
-    fn check_frame(&self, frame: &str) -> Result<(), SimError> {
-        if self.robot.frames.contains_key(frame) {
-            Ok(())
-        } else {
-            Err(SimError::UnknownFrame(frame.to_string()))
-        }
-    }
-
-    /// Cloth particles currently held by the gripper at `frame`.
-    pub fn num_held(&self, frame: &str) -> Result<usize, SimError> {
-        self.check_frame(frame)?;
-        Ok(self
-            .grippers
-            .iter()
-            .find(|g| g.frame == frame)
-            .map(|g| g.held.len())
-            .unwrap_or(0))
-    }
-
-    /// The force (N, world frame) the gripper at `frame` exerts on what it holds, from the
-    /// last step's joint impulses. Zero when it holds nothing.
-    pub fn grip_force_vector(&self, frame: &str) -> Result<Vector3<f64>, SimError> {
-        self.check_frame(frame)?;
-        let mut total = Vector3::zeros();
-        if let Some(g) = self.grippers.iter().find(|g| g.frame == frame) {
-            for (_, _, j) in &g.held {
-                total += self.joint_force(*j);
-            }
-        }
-        Ok(total)
-    }
-
-    /// Magnitude of [`Self::grip_force_vector`].
-    pub fn grip_force(&self, frame: &str) -> Result<f64, SimError> {
-        Ok(self.grip_force_vector(frame)?.norm())
-    }
-
-    /// Force applied on body 2 by an impulse joint during the last step, world frame.
-    fn joint_force(&self, j: ImpulseJointHandle) -> Vector3<f64> {
-        let Some(joint) = self.world.impulse_joints.get(j) else {
-            return Vector3::zeros();
-        };
-        let Some(rb1) = self.world.bodies.get(joint.body1()) else {
-            return Vector3::zeros();
-        };
-        let frame1 = pose_to_na(rb1.position()) * pose_to_na(&joint.data.local_frame1);
-        let imp = Vector3::new(
-            joint.impulses[0] as f64,
-            joint.impulses[1] as f64,
-            joint.impulses[2] as f64,
-        );
-        // Rapier's joint impulses act on body 1; body 2 gets the opposite.
-        -(frame1.rotation * imp) / self.substep_dt
-    }
-
-    fn tear_overloaded_grips(&mut self) {
-        let limit = self.config.grip_tear_force;
-        let mut torn = Vec::new();
-        for (gi, g) in self.grippers.iter().enumerate() {
-            for (hi, (_, _, j)) in g.held.iter().enumerate() {
-                if self.joint_force(*j).norm() > limit {
-                    torn.push((gi, hi));
-                }
-            }
-        }
-        for (gi, hi) in torn.into_iter().rev() {
-            let (_, _, j) = self.grippers[gi].held.remove(hi);
-            self.world.impulse_joints.remove(j, true);
-            self.num_torn += 1;
-        }
-    }
-
-    /// How many gripped particles have torn free of a gripper so far.
-    pub fn num_torn_grips(&self) -> usize {
-        self.num_torn
-    }
-
-    /// The pull (N) of the cloth along the line between two grippers: the mean of the forces
-    /// on both grippers projected on the hand-to-hand line, positive when taut.
-    pub fn cloth_tension(&self, gripper_a: &str, gripper_b: &str) -> Result<f64, SimError> {
-        let pa = self.frame_pose(gripper_a)?.translation.vector;
-        let pb = self.frame_pose(gripper_b)?.translation.vector;
-        let d = pb - pa;
-        if d.norm() < 1e-9 {
-            return Ok(0.0);
-        }
-        let u = d / d.norm();
-        // The grippers pull the cloth outward when it is taut: gripper a pulls along -u.
-        let fa = self.grip_force_vector(gripper_a)?;
-        let fb = self.grip_force_vector(gripper_b)?;
-        Ok(0.5 * (-fa.dot(&u) + fb.dot(&u)))
     }
 }
 

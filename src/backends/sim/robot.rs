@@ -1,9 +1,12 @@
-//! Loading a URDF robot into Rapier as multibodies (one per chain off the fixed root): fixed-joint links merged into their parents (named frames kept), and imp's own joint-name ↔ DOF map.
+//! Loading a URDF robot into Rapier as multibodies (one per chain off the fixed root): fixed-joint links merged into their parents (named frames kept, collision shapes carried along, see `collide.rs`), and imp's own joint-name ↔ DOF map.
 
 use super::SimError;
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use super::collide::{LinkColliderOptions, insert_link_colliders, urdf_pose};
+use crate::diagnostics::Diagnostic;
+use nalgebra::{Isometry3, Matrix3, Vector3};
 use rapier3d::prelude::{
-    ColliderSet, MultibodyIndex, MultibodyJointSet, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    ColliderHandle, ColliderSet, MultibodyIndex, MultibodyJointSet, RigidBodyBuilder,
+    RigidBodyHandle, RigidBodySet,
 };
 use rapier3d_urdf::urdf_rs;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -43,15 +46,10 @@ pub(crate) struct LoadedRobot {
     pub frozen: Vec<String>,
     pub bodies: Vec<RigidBodyHandle>,
     pub multibodies: Vec<MultibodyIndex>,
-}
-
-fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, yaw] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, yaw),
-    )
+    /// The colliders on each body (from the links' `<collision>` shapes).
+    pub colliders: HashMap<RigidBodyHandle, Vec<ColliderHandle>>,
+    /// Collision shapes that could not be built (`imp::collision-mesh-unreadable`).
+    pub warnings: Vec<Diagnostic>,
 }
 
 fn inertia_matrix(i: &urdf_rs::Inertia) -> Matrix3<f64> {
@@ -292,10 +290,12 @@ pub(crate) fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, SimError> {
 }
 
 /// Builds the robot's multibody in the given sets. Robot bodies get gravity scale 0 (the robot
-/// compensates gravity itself) and never sleep.
+/// compensates gravity itself) and never sleep; their colliders come from the URDF's
+/// `<collision>` shapes.
 pub(crate) fn insert_robot(
     robot: &urdf_rs::Robot,
     default_damping: f64,
+    collide: &LinkColliderOptions,
     bodies: &mut RigidBodySet,
     colliders: &mut ColliderSet,
     multibodies: &mut MultibodyJointSet,
@@ -317,12 +317,15 @@ pub(crate) fn insert_robot(
         ..UrdfLoaderOptions::default()
     };
     let urdf_robot = UrdfRobot::from_robot(&merged, options, Path::new("."));
-    let handles = urdf_robot.insert_using_multibody_joints(
-        bodies,
-        colliders,
-        multibodies,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-    );
+    // With self-collision, links of one chain touch unless a joint joins them (the loader
+    // disables contacts across each joint).
+    let self_contacts = if collide.self_collision {
+        UrdfMultibodyOptions::empty()
+    } else {
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS
+    };
+    let handles =
+        urdf_robot.insert_using_multibody_joints(bodies, colliders, multibodies, self_contacts);
     let link_bodies: HashMap<&str, RigidBodyHandle> = merged
         .links
         .iter()
@@ -415,6 +418,24 @@ pub(crate) fn insert_robot(
             frame_names.push(link.name.clone());
         }
     }
+    let on_bodies: HashMap<String, (RigidBodyHandle, Isometry3<f64>)> = frames
+        .iter()
+        .map(|(name, f)| (name.clone(), (f.body, f.offset)))
+        .collect();
+    let children: std::collections::HashSet<&str> = merged
+        .joints
+        .iter()
+        .map(|j| j.child.link.as_str())
+        .collect();
+    let root_body = robot
+        .links
+        .iter()
+        .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
+        .and_then(|l| link_frames.get(&l.name))
+        .filter(|(root, _)| !children.contains(root.as_str()))
+        .and_then(|(root, _)| link_bodies.get(root.as_str()).copied());
+    let (link_colliders, warnings) =
+        insert_link_colliders(robot, &on_bodies, root_body, collide, bodies, colliders);
     let frozen = robot
         .joints
         .iter()
@@ -428,6 +449,8 @@ pub(crate) fn insert_robot(
         frame_names,
         bodies: handles.links.iter().map(|h| h.body).collect(),
         multibodies: mbs,
+        colliders: link_colliders,
+        warnings,
     })
 }
 

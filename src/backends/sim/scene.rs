@@ -1,19 +1,15 @@
-//! Scene objects as plain f64 specs (table, shoe, bolted bar, cloth), their insertion and removal, and the contact-force and chain-closure probes.
+//! Scene objects as plain f64 specs (table, shoe, box, cylinder, peg, plate with a hole, bolted bar, cloth), their insertion and removal, and the chain-closure probe.
 
 use super::cloth::{Cloth, ClothSpec};
+use super::collide::{cloth_groups, scene_groups};
 use super::convert::{pose_from_na, pose_to_na, vec_from_na, vec_to_na};
 use super::{SimError, SimWorld};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, FixedJointBuilder, Group, ImpulseJointHandle,
-    InteractionGroups, InteractionTestMode, MassProperties, RigidBodyBuilder, RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, FixedJointBuilder, ImpulseJointHandle, MassProperties,
+    RigidBodyBuilder, RigidBodyHandle,
 };
-
-/// Collision group of cloth particles (they collide with scene objects, not with each other).
-const CLOTH_GROUP: Group = Group::GROUP_1;
-/// Collision group of rigid scene objects.
-const SCENE_GROUP: Group = Group::GROUP_2;
 
 /// Index of a scene object in a [`SimWorld`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -33,9 +29,15 @@ pub enum ShapeSpec {
     Sphere {
         radius: f64,
     },
+    /// A cylinder along the local z axis.
+    Cylinder {
+        half_height: f64,
+        radius: f64,
+    },
 }
 
-/// A rigid scene object: a table (fixed box) or a shoe-sized shape.
+/// A rigid scene object: a table (fixed box), a shoe-sized shape, a box, a cylinder or a peg.
+/// Its restitution is 0 unless [`SimWorld::set_material`] sets it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigidSpec {
     pub name: String,
@@ -58,6 +60,40 @@ impl RigidSpec {
                 top_centre[2] - half_extents[2],
             ),
             mass: None,
+            friction: 0.8,
+        }
+    }
+
+    /// A box of full size `size` centred at `centre`: dynamic with a mass, fixed without.
+    pub fn cuboid(name: &str, centre: [f64; 3], size: [f64; 3], mass: Option<f64>) -> RigidSpec {
+        RigidSpec {
+            name: name.into(),
+            shape: ShapeSpec::Box {
+                half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0],
+            },
+            pose: Isometry3::translation(centre[0], centre[1], centre[2]),
+            mass,
+            friction: 0.8,
+        }
+    }
+
+    /// An upright cylinder (axis along z) centred at `centre`: dynamic with a mass (a loose
+    /// peg that a gripper can hold), fixed without.
+    pub fn cylinder(
+        name: &str,
+        centre: [f64; 3],
+        radius: f64,
+        height: f64,
+        mass: Option<f64>,
+    ) -> RigidSpec {
+        RigidSpec {
+            name: name.into(),
+            shape: ShapeSpec::Cylinder {
+                half_height: height / 2.0,
+                radius,
+            },
+            pose: Isometry3::translation(centre[0], centre[1], centre[2]),
+            mass,
             friction: 0.8,
         }
     }
@@ -87,6 +123,25 @@ pub struct BarSpec {
     pub radius: f64,
 }
 
+/// A fixed plate with a round through-hole (for peg-in-hole), axis-aligned, top face up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlateSpec {
+    pub name: String,
+    /// Centre of the plate (m, world).
+    pub centre: [f64; 3],
+    /// Full size (x, y, thickness) in m.
+    pub size: [f64; 3],
+    /// Centre of the hole (x, y) relative to the plate centre (m).
+    pub hole: [f64; 2],
+    /// Radius of the hole (m). The hole is a 32-sided polygon circumscribing this circle, so a
+    /// peg of this radius fits.
+    pub hole_radius: f64,
+    pub friction: f64,
+}
+
+/// Sides of the polygon that makes a plate's hole.
+const HOLE_SIDES: usize = 32;
+
 impl Default for BarSpec {
     /// The 0.265 kg bar between Baxter's hands.
     fn default() -> Self {
@@ -113,6 +168,8 @@ pub(crate) struct SceneObject {
     pub bodies: Vec<RigidBodyHandle>,
     pub colliders: Vec<ColliderHandle>,
     pub joints: Vec<ImpulseJointHandle>,
+    /// A bar's length: the distance between its two frames when it was bolted.
+    pub length: Option<f64>,
 }
 
 fn shape_collider(shape: &ShapeSpec) -> Result<ColliderBuilder, SimError> {
@@ -129,6 +186,17 @@ fn shape_collider(shape: &ShapeSpec) -> Result<ColliderBuilder, SimError> {
             radius as f32,
         )),
         ShapeSpec::Sphere { radius } if ok(radius) => Ok(ColliderBuilder::ball(radius as f32)),
+        // Rapier's cylinders run along y: turn it onto z.
+        ShapeSpec::Cylinder {
+            half_height,
+            radius,
+        } if ok(half_height) && ok(radius) => Ok(ColliderBuilder::cylinder(
+            half_height as f32,
+            radius as f32,
+        )
+        .position(rapier3d::math::Pose::rotation(
+            rapier3d::math::Vector::X * std::f32::consts::FRAC_PI_2,
+        ))),
         _ => Err(SimError::BadConfig(format!(
             "shape sizes must be finite and positive: {shape:?}"
         ))),
@@ -185,11 +253,7 @@ impl SimWorld {
             .insert(builder.pose(pose_from_na(&spec.pose)));
         let mut collider = shape_collider(&spec.shape)?
             .friction(spec.friction as f32)
-            .collision_groups(InteractionGroups::new(
-                SCENE_GROUP,
-                Group::ALL,
-                InteractionTestMode::And,
-            ))
+            .collision_groups(scene_groups())
             .user_data(id.0 as u128 + 1);
         if let Some(m) = spec.mass {
             collider = collider.mass(m as f32);
@@ -204,6 +268,57 @@ impl SimWorld {
             bodies: vec![body],
             colliders: vec![c],
             joints: vec![],
+            length: None,
+        }))
+    }
+
+    /// Adds a fixed plate with a round hole: the plate minus a square around the hole is four
+    /// boxes, the square minus the hole is a fan of convex wedges (one compound collider).
+    pub fn add_plate(&mut self, spec: &PlateSpec) -> Result<ObjectId, SimError> {
+        self.check_new_name(&spec.name)?;
+        let [sx, sy, t] = spec.size;
+        let [hx, hy] = spec.hole;
+        let r = spec.hole_radius;
+        // Half side of the square around the hole (the polygon's circumradius).
+        let s = r / (std::f64::consts::PI / HOLE_SIDES as f64).cos();
+        let finite = spec.centre.iter().chain(&spec.size).chain(&spec.hole);
+        if !(finite.clone().all(|v| v.is_finite())
+            && sx > 0.0
+            && sy > 0.0
+            && t > 0.0
+            && r > 0.0
+            && hx.abs() + s < sx / 2.0
+            && hy.abs() + s < sy / 2.0
+            && spec.friction.is_finite()
+            && spec.friction >= 0.0)
+        {
+            return Err(SimError::BadConfig(format!(
+                "plate `{}`: sizes and hole radius must be positive and the hole must lie \
+                 inside the plate",
+                spec.name
+            )));
+        }
+        let shapes = plate_pieces(spec, s);
+        let id = self.next_id();
+        let [cx, cy, cz] = spec.centre;
+        let body = self.world.bodies.insert(
+            RigidBodyBuilder::fixed().pose(pose_from_na(&Isometry3::translation(cx, cy, cz))),
+        );
+        let collider = ColliderBuilder::compound(shapes)
+            .friction(spec.friction as f32)
+            .collision_groups(scene_groups())
+            .user_data(id.0 as u128 + 1);
+        let c = self
+            .world
+            .colliders
+            .insert_with_parent(collider, body, &mut self.world.bodies);
+        Ok(self.push_object(SceneObject {
+            name: spec.name.clone(),
+            kind: ObjectKind::Rigid,
+            bodies: vec![body],
+            colliders: vec![c],
+            joints: vec![],
+            length: None,
         }))
     }
 
@@ -277,7 +392,16 @@ impl SimWorld {
             bodies: vec![body],
             colliders: vec![],
             joints,
+            length: Some(length),
         }))
+    }
+
+    /// A bar's length: the distance between its two frames when it was bolted (compare with
+    /// the bar's real length to see whether the hands were where the bar fits).
+    pub fn bar_length(&self, id: ObjectId) -> Result<f64, SimError> {
+        let o = self.object(id)?;
+        o.length
+            .ok_or_else(|| SimError::UnknownObject(format!("`{}` (not a bar)", o.name)))
     }
 
     /// The worst chain-closure error of a bolted object's joints: (position error in m,
@@ -356,11 +480,7 @@ impl SimWorld {
                     ColliderBuilder::ball(spec.particle_radius as f32)
                         .mass(particle_mass as f32)
                         .friction(spec.friction as f32)
-                        .collision_groups(InteractionGroups::new(
-                            CLOTH_GROUP,
-                            SCENE_GROUP,
-                            InteractionTestMode::And,
-                        ))
+                        .collision_groups(cloth_groups())
                         .user_data(id.0 as u128 + 1),
                     body,
                     &mut self.world.bodies,
@@ -377,10 +497,11 @@ impl SimWorld {
             bodies: particles,
             colliders,
             joints: vec![],
+            length: None,
         }))
     }
 
-    fn object(&self, id: ObjectId) -> Result<&SceneObject, SimError> {
+    pub(crate) fn object(&self, id: ObjectId) -> Result<&SceneObject, SimError> {
         self.objects
             .get(id.0)
             .and_then(|o| o.as_ref())
@@ -472,6 +593,15 @@ impl SimWorld {
                 }
             }
             g.held = kept;
+            let mut kept = Vec::with_capacity(g.held_rigid.len());
+            for (oid, j) in g.held_rigid.drain(..) {
+                if oid == id {
+                    self.world.impulse_joints.remove(j, true);
+                } else {
+                    kept.push((oid, j));
+                }
+            }
+            g.held_rigid = kept;
         }
         self.cloths.retain(|(cid, _)| *cid != id);
         for j in object.joints {
@@ -483,37 +613,62 @@ impl SimWorld {
         let _ = object.kind;
         Ok(())
     }
+}
 
-    /// Total normal contact force (N) between two scene objects during the last step.
-    pub fn contact_normal_force(&self, a: ObjectId, b: ObjectId) -> Result<f64, SimError> {
-        let oa = self.object(a)?;
-        let ob = self.object(b)?;
-        let (small, other) = if oa.colliders.len() <= ob.colliders.len() {
-            (oa, b)
-        } else {
-            (ob, a)
-        };
-        let want = other.0 as u128 + 1;
-        let mut impulse = 0.0f64;
-        for c in &small.colliders {
-            for pair in self.world.narrow_phase.contact_pairs_with(*c) {
-                let o = if pair.collider1 == *c {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                if self
-                    .world
-                    .colliders
-                    .get(o)
-                    .is_some_and(|co| co.user_data == want)
-                {
-                    impulse += pair.total_impulse_magnitude() as f64;
-                }
+/// The convex pieces of a plate (in the plate's frame): four boxes around the square of half
+/// side `s` about the hole, and per quadrant a fan of triangular prisms from the square's corner
+/// to the hole polygon's vertices (circumradius `s`).
+fn plate_pieces(
+    spec: &PlateSpec,
+    s: f64,
+) -> Vec<(rapier3d::math::Pose, rapier3d::prelude::SharedShape)> {
+    use rapier3d::math::{Pose, Vector};
+    use rapier3d::prelude::SharedShape;
+    let [sx, sy, t] = spec.size;
+    let [hx, hy] = spec.hole;
+    let (x0, x1, y0, y1) = (-sx / 2.0, sx / 2.0, -sy / 2.0, sy / 2.0);
+    let mut out = Vec::new();
+    let mut slab = |xa: f64, xb: f64, ya: f64, yb: f64| {
+        if xb - xa > 1e-9 && yb - ya > 1e-9 {
+            out.push((
+                Pose::translation(((xa + xb) / 2.0) as f32, ((ya + yb) / 2.0) as f32, 0.0),
+                SharedShape::cuboid(
+                    ((xb - xa) / 2.0) as f32,
+                    ((yb - ya) / 2.0) as f32,
+                    (t / 2.0) as f32,
+                ),
+            ));
+        }
+    };
+    slab(x0, hx - s, y0, y1);
+    slab(hx + s, x1, y0, y1);
+    slab(hx - s, hx + s, y0, hy - s);
+    slab(hx - s, hx + s, hy + s, y1);
+    let per_quadrant = HOLE_SIDES / 4;
+    for q in 0..4 {
+        let corner_angle = std::f64::consts::FRAC_PI_4 + q as f64 * std::f64::consts::FRAC_PI_2;
+        let corner = [
+            hx + s * std::f64::consts::SQRT_2 * corner_angle.cos(),
+            hy + s * std::f64::consts::SQRT_2 * corner_angle.sin(),
+        ];
+        for k in 0..per_quadrant {
+            let a = |i: usize| {
+                let th = (q * per_quadrant + i) as f64 * std::f64::consts::TAU / HOLE_SIDES as f64;
+                [hx + s * th.cos(), hy + s * th.sin()]
+            };
+            let tri = [corner, a(k), a(k + 1)];
+            let points: Vec<Vector> = tri
+                .iter()
+                .flat_map(|p| {
+                    [-t / 2.0, t / 2.0].map(|z| Vector::new(p[0] as f32, p[1] as f32, z as f32))
+                })
+                .collect();
+            if let Some(shape) = SharedShape::convex_hull(&points) {
+                out.push((Pose::IDENTITY, shape));
             }
         }
-        Ok(impulse / self.substep_dt)
     }
+    out
 }
 
 /// Ids of the objects of [`shoeshine_scene`].
