@@ -256,6 +256,13 @@ fn main() {
         start.elapsed().as_secs_f64(),
         wipe.sim.dt(),
     );
-    eprintln!("panda wipe: sensor force z after 6 s = {force:.2} N (spring: 20 N)");
+    let z = wipe
+        .sim
+        .frame_pose(TCP)
+        .map(|p| p.translation.z)
+        .unwrap_or(f64::NAN);
+    // The fingertips reach ~1 cm below the TCP, so the spring is longer than its 2 cm setting.
+    let spring = 1000.0 * (z - (wipe.top - 0.02));
+    eprintln!("panda wipe: sensor force z after 6 s = {force:.2} N, spring K·Δz = {spring:.2} N");
     c.final_summary();
 }

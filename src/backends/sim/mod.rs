@@ -4,11 +4,17 @@
 //! module. Joint values are exchanged in a caller-chosen joint order ([`SimWorld::set_joint_order`]).
 //!
 //! How it is built (findings of the trial in issue 4, checked by `tests/sim_*.rs`):
-//! - The URDF is loaded with `rapier3d-urdf` as multibodies with fixed roots and no self
-//!   contacts. Links reached through fixed joints are merged into their parent first (mass,
-//!   centre of mass and inertia combined), keeping every link name as a frame; each chain off
-//!   the fixed root becomes its own multibody (arms and head), which leaves the dynamics
-//!   unchanged and makes the step much cheaper.
+//! - The URDF is loaded with `rapier3d-urdf` as multibodies with fixed roots (self contacts
+//!   only with [`SimConfig::self_collision`]). Links reached through fixed joints are merged
+//!   into their parent first (mass, centre of mass and inertia combined), keeping every link
+//!   name as a frame; each chain off the fixed root becomes its own multibody (arms and head),
+//!   which leaves the dynamics unchanged and makes the step much cheaper.
+//! - The links collide with scene objects through their `<collision>` shapes (`collide.rs`:
+//!   meshes as convex hulls, an unreadable mesh is a [`SimWorld::load_warnings`] entry); cloth
+//!   particles collide with scene objects only.
+//! - Force probes (`contact.rs`): [`SimWorld::contact_force`] between any two objects or links,
+//!   and force/torque sensors at robot frames ([`SimWorld::add_ft_sensor`],
+//!   [`SimWorld::tip_wrench`]), which read the wrench the environment exerts on the robot.
 //! - A joint torque is applied as equal and opposite torques about the joint axis on the child
 //!   and parent bodies; forces are reset every step.
 //! - Joint damping comes from `<dynamics damping>` (the loader ignores it), the thesis's
