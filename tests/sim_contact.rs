@@ -409,7 +409,7 @@ fn issue_12_bad_plate_is_refused() {
 #[test]
 fn issue_12_released_bar_falls() {
     let urdf = robots::baxter_urdf();
-    let mut sim = SimWorld::load(&urdf, SimConfig::default()).unwrap();
+    let mut sim = SimWorld::load(&urdf, robots::baxter_sim_config()).unwrap();
     let q0: Vec<f64> = sim
         .joint_names()
         .iter()

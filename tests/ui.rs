@@ -141,6 +141,7 @@ const TASKS: &[&str] = &[
     "tasks/sysid_static.imp",
     "tasks/sysid_step.imp",
     "tasks/singularity.imp",
+    "tasks/panda_wipe.imp",
 ];
 
 #[test]

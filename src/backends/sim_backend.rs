@@ -1,8 +1,8 @@
 //! The Rapier simulator as a tick-loop backend: builds the script's scene, maps probes and events onto the simulator, and steps it once per tick.
 
 use crate::backends::sim::{
-    BarSpec, ClothSpec, Disturbance, ObjectId as SimObject, RigidSpec, ShapeSpec, SimConfig,
-    SimWorld,
+    BarSpec, ClothSpec, Contactor as SimContactor, Disturbance, ObjectId as SimObject, PlateSpec,
+    RigidSpec, ShapeSpec, SimConfig, SimWorld,
 };
 use crate::check::program::{Contactor, ForceComponent, ObjectKind, ProbeKind};
 use crate::compile::schedule::Schedule;
@@ -27,7 +27,12 @@ pub struct SimBackend {
     sim_q: Vec<f64>,
     sim_qd: Vec<f64>,
     sim_tau: Vec<f64>,
+    /// What the run noticed without stopping (a bar bolted at the wrong length).
+    warnings: Vec<Diagnostic>,
 }
+
+/// How far (m) the hands may be from a bar's length when it bolts before a warning.
+pub const BAR_FIT_TOLERANCE: f64 = 0.02;
 
 /// The simulator settings `schedule` asks for: its control period, the robot block's armature
 /// (none with `no_armature`), gravity on the robot's links when the script compensates it, and
@@ -42,6 +47,7 @@ pub fn sim_config(schedule: &Schedule, seed: u64, no_armature: bool) -> SimConfi
             schedule.robot.armature.clone()
         },
         robot_gravity: schedule.robot.compensate_gravity,
+        self_collision: schedule.robot.self_collision,
         ..SimConfig::default()
     }
 }
@@ -63,6 +69,7 @@ impl SimBackend {
             sim_q: Vec::new(),
             sim_qd: Vec::new(),
             sim_tau: Vec::new(),
+            warnings: Vec::new(),
         })
     }
 
@@ -117,10 +124,10 @@ impl SimBackend {
     }
 
     /// The simulator side of one end of a `contact_force`.
-    fn contactor(&self, c: &Contactor) -> Option<SimObject> {
+    fn contactor(&self, c: &Contactor) -> Option<SimContactor> {
         match c {
-            Contactor::Object(o) => self.object(o.0),
-            Contactor::Link(_) => None,
+            Contactor::Object(o) => self.object(o.0).map(SimContactor::Object),
+            Contactor::Link(l) => Some(SimContactor::Link(l.clone())),
         }
     }
 
@@ -186,6 +193,48 @@ impl SimBackend {
                     mass: *mass,
                     friction: *friction,
                 }),
+                ObjectKind::Cylinder {
+                    position,
+                    radius,
+                    height,
+                    mass,
+                    friction,
+                } => Some(RigidSpec {
+                    friction: *friction,
+                    ..RigidSpec::cylinder(&name, (*position).into(), *radius, *height, *mass)
+                }),
+                ObjectKind::Peg {
+                    position,
+                    radius,
+                    length,
+                    mass,
+                    friction,
+                } => Some(RigidSpec {
+                    friction: *friction,
+                    ..RigidSpec::cylinder(&name, (*position).into(), *radius, *length, Some(*mass))
+                }),
+                ObjectKind::Plate {
+                    position,
+                    size,
+                    hole,
+                    radius,
+                    friction,
+                } => {
+                    let spec = PlateSpec {
+                        name,
+                        centre: (*position).into(),
+                        size: (*size).into(),
+                        hole: *hole,
+                        hole_radius: *radius,
+                        friction: *friction,
+                    };
+                    let id = self
+                        .world
+                        .add_plate(&spec)
+                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                    self.objects[i] = Some(id);
+                    None
+                }
                 _ => None,
             };
             if let Some(spec) = spec {
@@ -272,7 +321,28 @@ impl SimBackend {
             mass: *mass,
             ..BarSpec::default()
         };
-        self.world.add_bar(&spec).map_err(|e| at(e.to_diagnostic()))
+        let id = self
+            .world
+            .add_bar(&spec)
+            .map_err(|e| at(e.to_diagnostic()))?;
+        // The bar bolts the hands where they are: say so when that is not the bar's length.
+        if let (ObjectKind::Bar { length, .. }, Ok(gap)) = (&obj.kind, self.world.bar_length(id))
+            && (gap - length).abs() > BAR_FIT_TOLERANCE
+        {
+            let d = Diagnostic::warning(
+                "imp::sim::bar-misfit",
+                format!(
+                    "bar `{}` bolted at t = {:.3} s with the hands {:.1} cm apart, but it is {:.1} cm long",
+                    obj.name.node,
+                    self.world.time(),
+                    gap * 100.0,
+                    length * 100.0
+                ),
+            )
+            .with_help("bring the hands to the bar's length before the phase that bolts it (`from PHASE`)");
+            self.warnings.push(at(d));
+        }
+        Ok(id)
     }
 }
 
@@ -288,6 +358,12 @@ impl Backend for SimBackend {
         }
         self.bind_joints(joints)?;
         self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
+        // A force/torque sensor at every arm's tip, for `tip_force` and force feedback.
+        for tip in &self.tips {
+            self.world
+                .add_ft_sensor(tip)
+                .map_err(|e| e.to_diagnostic())?;
+        }
         self.build_scene(schedule)
     }
 
@@ -313,11 +389,16 @@ impl Backend for SimBackend {
             let v = match &p.kind {
                 ProbeKind::ContactForce { a, b, component } => {
                     match (self.contactor(a), self.contactor(b)) {
-                        (Some(ia), Some(ib)) => match component {
-                            ForceComponent::Normal | ForceComponent::Norm => {
-                                self.world.contact_normal_force(ia, ib).unwrap_or(f64::NAN)
-                            }
-                            _ => f64::NAN,
+                        (Some(ia), Some(ib)) => match self.world.contact_force(&ia, &ib) {
+                            Ok(c) => match component {
+                                ForceComponent::Normal => c.normal,
+                                ForceComponent::Tangential => (c.force.norm_squared()
+                                    - c.normal * c.normal)
+                                    .max(0.0)
+                                    .sqrt(),
+                                other => other.of(&c.force),
+                            },
+                            Err(_) => f64::NAN,
                         },
                         // A removed object touches nothing.
                         _ => 0.0,
@@ -327,21 +408,49 @@ impl Backend for SimBackend {
                     (Some(a), Some(b)) => self.world.cloth_tension(a, b).unwrap_or(f64::NAN),
                     _ => f64::NAN,
                 },
-                ProbeKind::TipForce { arm, component }
-                | ProbeKind::GripForce { arm, component } => match self.tips.get(arm.0) {
-                    Some(tip) => match self.world.grip_force_vector(tip) {
-                        Ok(f) => component.of(&f),
-                        Err(_) => f64::NAN,
-                    },
+                ProbeKind::TipForce { arm, component } => match self.tips.get(arm.0) {
+                    Some(tip) => self
+                        .world
+                        .tip_wrench(tip)
+                        .map_or(f64::NAN, |w| component.of(&w.force)),
                     None => f64::NAN,
                 },
-                ProbeKind::TipTorque { .. } => f64::NAN,
+                ProbeKind::TipTorque { arm, component } => match self.tips.get(arm.0) {
+                    Some(tip) => self
+                        .world
+                        .tip_wrench(tip)
+                        .map_or(f64::NAN, |w| component.of(&w.torque)),
+                    None => f64::NAN,
+                },
+                ProbeKind::GripForce { arm, component } => match self.tips.get(arm.0) {
+                    Some(tip) => self
+                        .world
+                        .grip_force_vector(tip)
+                        .map_or(f64::NAN, |f| component.of(&f)),
+                    None => f64::NAN,
+                },
                 _ => continue,
             };
             if let Some(o) = out.get_mut(i) {
                 *o = v;
             }
         }
+    }
+
+    fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        let Some(tip) = self.tips.get(arm) else {
+            return Ok(false);
+        };
+        let w = self.world.tip_wrench(tip).map_err(fault)?;
+        out[..3].copy_from_slice(w.force.as_slice());
+        out[3..].copy_from_slice(w.torque.as_slice());
+        Ok(true)
+    }
+
+    fn warnings(&self) -> Vec<Diagnostic> {
+        let mut all = self.world.load_warnings().to_vec();
+        all.extend(self.warnings.iter().cloned());
+        all
     }
 
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {
