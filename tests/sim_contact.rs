@@ -290,6 +290,39 @@ fn issue_12_table_stops_the_panda_hand_and_the_sensor_reads_the_press() {
 }
 
 #[test]
+fn issue_12_robot_contact_off_lets_the_hand_through_the_table() {
+    let mut p = Panda::new(panda_config());
+    let start = p.sim.frame_pose(TCP).unwrap();
+    let x0 = start.translation.vector;
+    let r0 = start.rotation.to_rotation_matrix();
+    let top = x0.z - 0.05;
+    let table = p
+        .sim
+        .add_rigid(&RigidSpec::table([x0.x, x0.y, top], [0.12, 0.12, 0.02]))
+        .unwrap();
+    p.sim.set_robot_contact(table, false).unwrap();
+    for _ in 0..1500 {
+        p.step_cartesian(Vector3::new(x0.x, x0.y, top - 0.02), &r0, 1000.0);
+    }
+    let z = p.sim.frame_pose(TCP).unwrap().translation.z;
+    eprintln!("robot contact off: TCP at {z:.4}, table top {top:.4}");
+    assert!(z < top - 0.015, "the hand passed through: {z}");
+    // A box still rests on it.
+    let b = p
+        .sim
+        .add_rigid(&RigidSpec::cuboid(
+            "box",
+            [x0.x + 0.08, x0.y, top + 0.03],
+            [0.04, 0.04, 0.04],
+            Some(0.5),
+        ))
+        .unwrap();
+    run(&mut p, 0.5, &READY);
+    let zb = p.sim.object_pose(b).unwrap().translation.z;
+    assert!((zb - (top + 0.02)).abs() < 0.002, "box at {zb}");
+}
+
+#[test]
 fn issue_12_contact_runs_are_deterministic() {
     let a = press(1000.0, 0.02).3.sim.state_hash();
     let b = press(1000.0, 0.02).3.sim.state_hash();

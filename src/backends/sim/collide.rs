@@ -44,6 +44,15 @@ pub(crate) fn scene_groups() -> InteractionGroups {
     InteractionGroups::new(SCENE_GROUP, Group::ALL, InteractionTestMode::And)
 }
 
+/// The groups of a rigid scene object that the robot's links pass through.
+pub(crate) fn scene_groups_without_robot() -> InteractionGroups {
+    InteractionGroups::new(
+        SCENE_GROUP,
+        SCENE_GROUP | CLOTH_GROUP,
+        InteractionTestMode::And,
+    )
+}
+
 /// The groups of a cloth particle.
 pub(crate) fn cloth_groups() -> InteractionGroups {
     InteractionGroups::new(CLOTH_GROUP, SCENE_GROUP, InteractionTestMode::And)

@@ -188,6 +188,25 @@ impl SimWorld {
         Ok(())
     }
 
+    /// Whether the robot's links collide with a scene object (on by default). Off, the links
+    /// pass through it while it still touches the other objects and the cloth: for a scene laid
+    /// out for a robot without collisions (the thesis's shoeshine hands reach down to a cloth on
+    /// the bench, and the URDF's wrist cylinders, coarser than the real wrist, would press on
+    /// the bench).
+    pub fn set_robot_contact(&mut self, id: ObjectId, on: bool) -> Result<(), SimError> {
+        let groups = if on {
+            super::collide::scene_groups()
+        } else {
+            super::collide::scene_groups_without_robot()
+        };
+        for h in self.object(id)?.colliders.clone() {
+            if let Some(co) = self.world.colliders.get_mut(h) {
+                co.set_collision_groups(groups);
+            }
+        }
+        Ok(())
+    }
+
     /// Registers a 6-axis force/torque sensor at a robot frame (once is enough; again is a
     /// no-op). From the next step on, [`Self::tip_wrench`] reads it. The sensor sees the
     /// frame's body and every body beyond it in the kinematic tree.
