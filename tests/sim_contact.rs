@@ -545,3 +545,65 @@ fn issue_12_unreadable_collision_mesh_warns_and_the_robot_loads() {
     assert!((z - 0.07).abs() < 0.002, "box at {z}, base top at 0.05");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn issue_12_example_robots_load_their_collision_meshes() {
+    for urdf in [robots::panda_urdf(), robots::ur5_urdf()] {
+        let sim = SimWorld::load(&urdf, panda_config()).unwrap();
+        let w: Vec<&str> = sim
+            .load_warnings()
+            .iter()
+            .map(|d| d.message.as_str())
+            .collect();
+        assert!(w.is_empty(), "{}: {w:?}", urdf.display());
+    }
+}
+
+/// Folds the Panda's elbow (joint 4) towards its limit and returns the final angle and the
+/// largest contact force between two of its links.
+fn fold_elbow(self_collision: bool) -> (f64, f64) {
+    let mut p = Panda::new(SimConfig {
+        self_collision,
+        ..panda_config()
+    });
+    let mut target = READY;
+    target[1] = 1.2;
+    target[3] = -3.0;
+    target[5] = 3.5;
+    run(&mut p, 1.5, &target);
+    p.read();
+    let mut worst: f64 = 0.0;
+    for a in 0..8 {
+        for b in (a + 1)..8 {
+            let c = p
+                .sim
+                .contact_force(
+                    &Contactor::Link(format!("panda_link{a}")),
+                    &Contactor::Link(format!("panda_link{b}")),
+                )
+                .unwrap();
+            worst = worst.max(c.normal);
+        }
+    }
+    (p.q[3], worst)
+}
+
+#[test]
+fn issue_12_self_collision_is_off_by_default_and_blocks_when_on() {
+    let (q_off, f_off) = fold_elbow(false);
+    let (q_on, f_on) = fold_elbow(true);
+    eprintln!("fold: off q4 {q_off:.3} (link force {f_off:.2} N), on q4 {q_on:.3} ({f_on:.2} N)");
+    assert_eq!(f_off, 0.0);
+    assert!(f_on > 0.0, "the links touch with self-collision on");
+    assert!((q_on - q_off).abs() > 0.01, "the contact stops the fold");
+    // At the ready pose nothing touches, even with self-collision on (joined links never do).
+    let mut p = Panda::new(SimConfig {
+        self_collision: true,
+        ..panda_config()
+    });
+    run(&mut p, 0.5, &READY);
+    p.read();
+    for (q, r) in p.q.iter().zip(READY) {
+        assert!((q - r).abs() < 1e-3, "{:?}", p.q);
+    }
+}
