@@ -289,6 +289,39 @@ fn issue_12_table_stops_the_panda_hand_and_the_sensor_reads_the_press() {
 }
 
 #[test]
+fn issue_12_robot_contact_off_lets_the_hand_through_the_table() {
+    let mut p = Panda::new(panda_config());
+    let start = p.sim.frame_pose(TCP).unwrap();
+    let x0 = start.translation.vector;
+    let r0 = start.rotation.to_rotation_matrix();
+    let top = x0.z - 0.05;
+    let table = p
+        .sim
+        .add_rigid(&RigidSpec::table([x0.x, x0.y, top], [0.12, 0.12, 0.02]))
+        .unwrap();
+    p.sim.set_robot_contact(table, false).unwrap();
+    for _ in 0..1500 {
+        p.step_cartesian(Vector3::new(x0.x, x0.y, top - 0.02), &r0, 1000.0);
+    }
+    let z = p.sim.frame_pose(TCP).unwrap().translation.z;
+    eprintln!("robot contact off: TCP at {z:.4}, table top {top:.4}");
+    assert!(z < top - 0.015, "the hand passed through: {z}");
+    // A box still rests on it.
+    let b = p
+        .sim
+        .add_rigid(&RigidSpec::cuboid(
+            "box",
+            [x0.x + 0.08, x0.y, top + 0.03],
+            [0.04, 0.04, 0.04],
+            Some(0.5),
+        ))
+        .unwrap();
+    run(&mut p, 0.5, &READY);
+    let zb = p.sim.object_pose(b).unwrap().translation.z;
+    assert!((zb - (top + 0.02)).abs() < 0.002, "box at {zb}");
+}
+
+#[test]
 fn issue_12_contact_runs_are_deterministic() {
     let a = press(1000.0, 0.02).3.sim.state_hash();
     let b = press(1000.0, 0.02).3.sim.state_hash();
@@ -510,4 +543,66 @@ fn issue_12_unreadable_collision_mesh_warns_and_the_robot_loads() {
     let z = sim.object_pose(b).unwrap().translation.z;
     assert!((z - 0.07).abs() < 0.002, "box at {z}, base top at 0.05");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_12_example_robots_load_their_collision_meshes() {
+    for urdf in [robots::panda_urdf(), robots::ur5_urdf()] {
+        let sim = SimWorld::load(&urdf, panda_config()).unwrap();
+        let w: Vec<&str> = sim
+            .load_warnings()
+            .iter()
+            .map(|d| d.message.as_str())
+            .collect();
+        assert!(w.is_empty(), "{}: {w:?}", urdf.display());
+    }
+}
+
+/// Folds the Panda's elbow (joint 4) towards its limit and returns the final angle and the
+/// largest contact force between two of its links.
+fn fold_elbow(self_collision: bool) -> (f64, f64) {
+    let mut p = Panda::new(SimConfig {
+        self_collision,
+        ..panda_config()
+    });
+    let mut target = READY;
+    target[1] = 1.2;
+    target[3] = -3.0;
+    target[5] = 3.5;
+    run(&mut p, 1.5, &target);
+    p.read();
+    let mut worst: f64 = 0.0;
+    for a in 0..8 {
+        for b in (a + 1)..8 {
+            let c = p
+                .sim
+                .contact_force(
+                    &Contactor::Link(format!("panda_link{a}")),
+                    &Contactor::Link(format!("panda_link{b}")),
+                )
+                .unwrap();
+            worst = worst.max(c.normal);
+        }
+    }
+    (p.q[3], worst)
+}
+
+#[test]
+fn issue_12_self_collision_is_off_by_default_and_blocks_when_on() {
+    let (q_off, f_off) = fold_elbow(false);
+    let (q_on, f_on) = fold_elbow(true);
+    eprintln!("fold: off q4 {q_off:.3} (link force {f_off:.2} N), on q4 {q_on:.3} ({f_on:.2} N)");
+    assert_eq!(f_off, 0.0);
+    assert!(f_on > 0.0, "the links touch with self-collision on");
+    assert!((q_on - q_off).abs() > 0.01, "the contact stops the fold");
+    // At the ready pose nothing touches, even with self-collision on (joined links never do).
+    let mut p = Panda::new(SimConfig {
+        self_collision: true,
+        ..panda_config()
+    });
+    run(&mut p, 0.5, &READY);
+    p.read();
+    for (q, r) in p.q.iter().zip(READY) {
+        assert!((q - r).abs() < 1e-3, "{:?}", p.q);
+    }
 }
