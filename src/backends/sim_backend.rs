@@ -233,6 +233,11 @@ impl SimBackend {
                         .add_plate(&spec)
                         .map_err(|e| at(obj.span, e.to_diagnostic()))?;
                     self.objects[i] = Some(id);
+                    if !obj.robot_contact {
+                        self.world
+                            .set_robot_contact(id, false)
+                            .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                    }
                     None
                 }
                 _ => None,
@@ -243,6 +248,11 @@ impl SimBackend {
                     .add_rigid(&spec)
                     .map_err(|e| at(obj.span, e.to_diagnostic()))?;
                 self.objects[i] = Some(id);
+                if !obj.robot_contact {
+                    self.world
+                        .set_robot_contact(id, false)
+                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+                }
             }
         }
         for (i, obj) in schedule.objects.iter().enumerate() {

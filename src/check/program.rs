@@ -114,6 +114,9 @@ pub struct Arm {
 pub struct SceneObject {
     pub name: Spanned<String>,
     pub kind: ObjectKind,
+    /// `robot_contact off`: the robot's links pass through this object (its other contacts
+    /// stay). On by default.
+    pub robot_contact: bool,
     pub span: Span,
 }
 

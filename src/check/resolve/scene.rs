@@ -20,6 +20,23 @@ impl Resolver<'_> {
     ) -> SceneObject {
         let kind_name = o.kind.node.as_str();
         let owner = format!("{kind_name} `{}`", o.name.node);
+        // `robot_contact on|off` is read here for every rigid kind; the kinds read the rest.
+        let (contact, rest): (Vec<&ast::Property>, Vec<&ast::Property>) =
+            o.props.iter().partition(|p| {
+                p.name.node == "robot_contact" && kind_name != "cloth" && kind_name != "bar"
+            });
+        let mut robot_contact = true;
+        for p in contact {
+            if let Some(w) = self.word(&p.value, &["on", "off"], "robot_contact") {
+                robot_contact = w == "on";
+            }
+        }
+        let owned = ast::SceneObjectDecl {
+            kind: o.kind.clone(),
+            name: o.name.clone(),
+            props: rest.into_iter().cloned().collect(),
+        };
+        let o = &owned;
         let kind = match kind_name {
             "table" => {
                 let p = self.props(&o.props, &["at", "size"], &owner);
@@ -50,6 +67,7 @@ impl Resolver<'_> {
         SceneObject {
             name: o.name.clone(),
             kind,
+            robot_contact,
             span,
         }
     }
