@@ -15,6 +15,14 @@ use std::time::{Duration, Instant};
 
 const SCRIPT: &str = "tests/fixtures/ros2_step.imp";
 
+/// The `joints` of a forward effort controller for Baxter's left arm, as sim-serve's
+/// `--effort-joints`: it refuses every command of another length (issue 13: imp sent one torque
+/// per model joint, 15 for Baxter, and a 7-joint controller refused them all).
+const LEFT_CONTROLLER: [&str; 2] = [
+    "--effort-joints",
+    "left_s0,left_s1,left_e0,left_e1,left_w0,left_w1,left_w2",
+];
+
 /// Watchdog and maximum state age of these runs. The bridge default (20 ms at 1 kHz) tripped
 /// spuriously on this shared 2-core machine at load ~10, where one process can be descheduled
 /// for tens of ms; 150 ms survives that and still lets the kill test bound the trip time.
@@ -206,7 +214,8 @@ fn issue_6_step_response_through_sim_serve_matches_sim() {
     ) {
         return;
     }
-    step_through_sim_serve(61, "effort", &["--robot", "baxter"]);
+    let robot = ["--robot", "baxter", LEFT_CONTROLLER[0], LEFT_CONTROLLER[1]];
+    step_through_sim_serve(61, "effort", &robot);
 }
 
 #[test]
@@ -261,9 +270,32 @@ fn step_through_sim_serve(domain: u16, commands: &str, robot: &[&str]) {
         Some(published),
         "{bridge} {served}"
     );
-    assert_eq!(served["num_bad_commands"], 0);
+    assert_eq!(served["num_bad_commands"], 0, "{served}");
     assert_eq!(bridge["num_publish_would_block"], 0, "{bridge}");
     assert_eq!(bridge["num_states_stale"], 0, "{bridge}");
+    // Issue 13: the bridge drives the script's one arm; Baxter's other joints on the wire are
+    // ignored and counted, and the summary says what went where.
+    let ignored = bridge["ignored_joints"].as_array().expect("ignored");
+    assert!(ignored.iter().any(|j| j == "head_pan"), "{bridge}");
+    assert!(ignored.iter().any(|j| j == "right_s0"), "{bridge}");
+    assert!(
+        bridge["num_ignored_joint_values"].as_u64() > Some(0),
+        "{bridge}"
+    );
+    let left: Vec<&str> = LEFT_CONTROLLER[1].split(',').collect();
+    let topics = &summary["bridge"]["command_topics"];
+    assert_eq!(topics.as_array().map(Vec::len), Some(1), "{summary}");
+    assert_eq!(topics[0]["joints"], serde_json::json!(left), "{summary}");
+    // The summary is written before the bridge's last (zero) command at the end of the run.
+    assert_eq!(
+        summary["bridge"]["commands_published"].as_u64(),
+        Some(published - 1)
+    );
+    assert!(
+        stderr.contains(&format!("{published} published on `"))
+            && stderr.contains("` [left_s0, left_s1,"),
+        "{stderr}"
+    );
     assert_eq!(bridge["num_states_invalid"], 0, "{bridge}");
     assert!(
         bridge["num_states_received"].as_u64().unwrap_or(0) >= 2000,
@@ -322,7 +354,8 @@ fn issue_6_killed_sim_serve_trips_the_watchdog() {
         return;
     }
     let dir = tmp("kill");
-    let mut serve = start_sim_serve(62, &dir, "effort", &["--robot", "baxter"]);
+    let robot = ["--robot", "baxter", LEFT_CONTROLLER[0], LEFT_CONTROLLER[1]];
+    let mut serve = start_sim_serve(62, &dir, "effort", &robot);
     let report = dir.join("ros2");
     let run = start_ros2_run(62, &report, "1", "effort");
     // Kill mid-step (0.8 s into the run, 0.3 s after the step, while the hand still moves).
@@ -459,24 +492,27 @@ fn issue_6_bad_flags_are_clear_errors() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--rate is 0"));
 }
 
-/// Plays a robot in this process that publishes `names` (Baxter's joints plus any extra) at
-/// 1 kHz while `imp run` drives it; after 500 commands the first position becomes `last_q0`.
-fn run_against_bad_states(domain: u16, extra: Option<&str>, last_q0: f64) -> String {
+/// Plays a robot in this process that publishes `names` at 1 kHz and takes the left arm's
+/// efforts while `imp run` drives it; after 500 commands joint `bad.0` reads `bad.1`.
+fn run_against_bad_states(domain: u16, names: &[String], bad: (&str, f64)) -> String {
     use imp::backends::ros2::msg::Time;
-    use imp::backends::ros2::{BridgeConfig, RobotEndpoint};
-    let urdf = robots::baxter_urdf();
-    let model = imp::model::Model::from_urdf_file(&urdf).expect("Baxter model");
-    let mut names: Vec<String> = model.dof_names().to_vec();
-    names.extend(extra.map(str::to_string));
-    let mut cfg = BridgeConfig::new(names.clone());
+    use imp::backends::ros2::{BridgeConfig, CommandMapping, RobotEndpoint};
+    let mut cfg = BridgeConfig::new(names.to_vec());
     cfg.domain_id = Some(domain);
     cfg.loopback_only = true;
     cfg.node_name = "bad_robot".into();
+    let left: Vec<String> = LEFT_CONTROLLER[1]
+        .split(',')
+        .filter(|j| names.iter().any(|n| n == j))
+        .map(str::to_string)
+        .collect();
+    cfg.commands = CommandMapping::effort_controller(left);
     let mut robot = RobotEndpoint::new(&cfg).expect("robot endpoint");
     let dir = tmp(&format!("bad-{domain}"));
     let mut run = start_ros2_run(domain, &dir.join("ros2"), "10", "effort");
     let n = names.len();
     let (mut q, qd) = (vec![0.0; n], vec![0.0; n]);
+    let i_bad = names.iter().position(|j| j == bad.0);
     let start = Instant::now();
     let mut k: u64 = 0;
     while run.try_wait().expect("wait").is_none() {
@@ -487,8 +523,10 @@ fn run_against_bad_states(domain: u16, extra: Option<&str>, last_q0: f64) -> Str
         // Good states until the bridge has sent 0.5 s of commands, then bad ones (every one,
         // so that a burst cannot supersede the bad state with a good one).
         let _ = robot.take_commands();
-        if robot.num_commands() >= 500 {
-            q[0] = last_q0;
+        if robot.num_commands() >= 500
+            && let Some(i) = i_bad
+        {
+            q[i] = bad.1;
         }
         let _ = robot.publish_state(Time::now(), &q, &qd, &[]);
         k += 1;
@@ -509,12 +547,23 @@ fn issue_6_nan_or_unknown_joint_in_a_state_is_a_clear_error() {
     ) {
         return;
     }
-    let stderr = run_against_bad_states(65, None, f64::NAN);
+    let model = imp::model::Model::from_urdf_file(&robots::baxter_urdf()).expect("Baxter model");
+    // Issue 13: a joint no arm drives (here a bogus one) is ignored; a NaN on a driven joint
+    // mid-run is a safe stop.
+    let mut names: Vec<String> = model.dof_names().to_vec();
+    names.push("bogus_joint".into());
+    let stderr = run_against_bad_states(65, &names, ("left_e1", f64::NAN));
     assert!(stderr.contains("imp::ros2-bad-joint-state"), "{stderr}");
     assert!(stderr.contains("is NaN"), "{stderr}");
     assert!(stderr.contains("error[imp::safe-stop]"), "{stderr}");
-    let stderr = run_against_bad_states(66, Some("bogus_joint"), 0.0);
-    assert!(stderr.contains("unknown joint `bogus_joint`"), "{stderr}");
+    // A driven joint missing from the states: the run never starts, and the error names the
+    // joint and the topic.
+    names.retain(|j| j != "left_w2" && j != "bogus_joint");
+    let stderr = run_against_bad_states(66, &names, ("", 0.0));
+    assert!(
+        stderr.contains("lacks joint `left_w2` (on `/joint_states`)"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -533,7 +582,8 @@ fn issue_6_grip_actions_go_to_the_gripper_topic() {
     let context = create_context(67, true).expect("DDS");
     let mut node = create_node(&context, "gripper_listener").expect("node");
     let sub = create_subscription::<Float64MultiArray>(&mut node, TOPIC, 10).expect("sub");
-    let serve = start_sim_serve(67, &dir, "effort", &["--robot", "baxter"]);
+    let robot = ["--robot", "baxter", LEFT_CONTROLLER[0], LEFT_CONTROLLER[1]];
+    let serve = start_sim_serve(67, &dir, "effort", &robot);
     let grip_run = |extra: &[&str]| {
         let mut c = imp();
         c.args([
@@ -617,7 +667,16 @@ fn issue_6_sysid_step_through_sim_serve_matches_sim() {
         "sim run failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let serve = start_sim_serve(64, &dir, "effort", &["--robot", "baxter"]);
+    // Both arms' joints, left then right: the script's arm order.
+    let both = format!(
+        "{},{}",
+        LEFT_CONTROLLER[1],
+        LEFT_CONTROLLER[1].replace("left", "right")
+    );
+    // The scene brings the script's armature (the robot block's, since issue 12; without it
+    // sim-serve's arms are lighter and the steps differ by 17 mm).
+    let robot = ["--scene", SYSID, "--effort-joints", &both];
+    let serve = start_sim_serve(64, &dir, "effort", &robot);
     let ros_report = dir.join("ros2");
     let run = start_ros2_run_of(SYSID, &extra, 64, &ros_report, "5", "effort");
     let out = wait_bounded(run, Duration::from_secs(180), "imp run --backend ros2");
@@ -636,6 +695,7 @@ fn issue_6_sysid_step_through_sim_serve_matches_sim() {
         "{bridge} {served}"
     );
     assert_eq!(bridge["num_publish_would_block"], 0, "{bridge}");
+    assert_eq!(served["num_bad_commands"], 0, "{served}");
     let (hs, rs) = read_trace(&sim_report.join("trace.csv"));
     let (hr, rr) = read_trace(&ros_report.join("trace.csv"));
     for arm in ["left", "right"] {

@@ -362,7 +362,8 @@ fn malformed_states_over_dds_are_error_values_and_grippers_publish() {
     short.position.pop();
     let cases = [
         (nan, "velocity of `j3` is NaN"),
-        (unknown, "unknown joint `elbow_of_another_robot`"),
+        // Issue 13: the other robot's joint is skipped; the driven joint it replaced is missing.
+        (unknown, "lacks joint `j6` (on `/joint_states`)"),
         (short, "6 position values for 7 joint names"),
     ];
     robot.states.publish(good).expect("publish");
@@ -442,10 +443,38 @@ fn a_burst_yields_only_its_newest_state_and_stale_states_are_rejected() {
     assert_eq!(bridge.state().expect("state").q[0], 15.0);
     assert_eq!(bridge.stats().num_states_superseded, 5);
 
-    // A state stamped 1 s ago is stale: counted, not used, not fresh.
+    // A state stamped 1 s before the last one is out of order: counted, not used, not fresh.
     let mut old = Robot::state(&names, 99);
     old.header.stamp = Time::from_nanos(old.header.stamp.to_nanos() - 1_000_000_000);
     robot.states.publish(old).expect("publish");
+    let read = next_read(&mut bridge);
+    assert!(!read.fresh, "an out-of-order state counted as fresh");
+    assert_eq!(bridge.stats().num_states_out_of_order, 1);
+    assert_eq!(bridge.stats().num_states_stale, 0);
+    assert_eq!(
+        bridge.state().expect("state").q[0],
+        15.0,
+        "out-of-order state used"
+    );
+    // Issue 13: a state that arrived longer ago than the maximum age (50 ms) is stale, whatever
+    // its stamp says: it is judged by arrival on this machine's clock.
+    robot
+        .states
+        .publish(Robot::state(&names, 100))
+        .expect("publish");
+    std::thread::sleep(Duration::from_millis(120));
+    let read = next_read(&mut bridge);
+    assert!(!read.fresh, "a state that waited 120 ms counted as fresh");
+    assert_eq!(bridge.stats().num_states_stale, 1);
+    assert_eq!(
+        bridge.state().expect("state").q[0],
+        15.0,
+        "stale state used"
+    );
+}
+
+/// Reads until a state was taken (within 5 s).
+fn next_read(bridge: &mut Bridge) -> imp::backends::ros2::StateRead {
     let mut read = None;
     assert!(wait_until(Duration::from_secs(5), || {
         let r = bridge.read_state().expect("valid");
@@ -453,12 +482,70 @@ fn a_burst_yields_only_its_newest_state_and_stale_states_are_rejected() {
         read = Some(r);
         got
     }));
-    let read = read.expect("read");
-    assert!(!read.fresh, "a stale state counted as fresh");
-    assert_eq!(bridge.stats().num_states_stale, 1);
-    assert_eq!(
-        bridge.state().expect("state").q[0],
-        15.0,
-        "stale state used"
+    read.expect("read")
+}
+
+/// Issue 13: a robot that stamps its states with simulation time (from 0 s) and publishes
+/// joints no arm drives (fingers, a mimic joint) is accepted: every state fresh, the skipped
+/// joints counted, and the stamps' offset from arrival (about minus the Unix time) reported.
+#[test]
+fn issue_13_sim_time_stamps_and_extra_joints_are_accepted() {
+    if reexec_in_netns(
+        "issue_13_sim_time_stamps_and_extra_joints_are_accepted",
+        Duration::from_secs(60),
+    ) {
+        return;
+    }
+    let domain = 16;
+    let names = joint_names(N);
+    let mut robot = Robot::new(domain);
+    let _cmds: Subscription<Float64MultiArray> =
+        create_subscription(&mut robot.node, "/effort_controller/commands", 10).expect("sub");
+    let mut cfg = bridge_config(domain, &names);
+    cfg.watchdog.timeout = Duration::from_secs(5);
+    cfg.max_state_age = Some(Duration::from_millis(50));
+    let mut bridge = Bridge::new(cfg).expect("bridge");
+    assert!(bridge.wait_for_peers(Duration::from_secs(15)));
+    assert!(wait_until(Duration::from_secs(15), || {
+        robot.node.subscription_count("/joint_states") > 0
+    }));
+    let mut num_fresh = 0;
+    for k in 0..200usize {
+        let mut m = Robot::state(&names, k);
+        // Simulation time: 1 ms per state from 0.
+        m.header.stamp = Time::from_nanos(k as i64 * 1_000_000);
+        for finger in ["finger_joint1", "finger_joint2"] {
+            m.name.push(finger.into());
+            m.position.push(0.02);
+            m.velocity.push(0.0);
+        }
+        robot.states.publish(m).expect("publish");
+        std::thread::sleep(Duration::from_millis(2));
+        if bridge.read_state().expect("valid").fresh {
+            num_fresh += 1;
+        }
+    }
+    let s = bridge.stats();
+    println!("{}", s.summary_lines().join("\n"));
+    assert!(
+        num_fresh >= 150,
+        "only {num_fresh} of 200 states were fresh"
     );
+    assert_eq!(s.num_states_stale, 0);
+    assert_eq!(s.num_states_out_of_order, 0);
+    assert_eq!(s.num_states_invalid, 0);
+    assert_eq!(s.ignored_joints, ["finger_joint1", "finger_joint2"]);
+    assert_eq!(s.num_ignored_joint_values, 2 * s.num_states_received);
+    let offset = s.stamp_offset.mean_s().expect("offset");
+    let unix = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .expect("clock")
+        .as_secs_f64();
+    assert!(
+        (offset - unix).abs() < 60.0,
+        "offset {offset} s, now {unix} s"
+    );
+    // 2 ms sleeps against 1 ms stamp steps: the offset grows ~1 ms a state; the jitter is
+    // reported, not judged.
+    assert!(s.stamp_offset.jitter_ms().is_some_and(|j| j > 0.0));
 }

@@ -1,10 +1,13 @@
 //! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
-use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, SafeMode};
+use crate::backends::ros2::driven::effort_mapping;
+use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
+use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
+use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics};
 use crate::runtime::backend::{Backend, BackendFault};
 use crate::runtime::bridge_stats::BridgeStats;
 use crate::runtime::sequencer::Event;
@@ -19,11 +22,17 @@ pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
 pub const FINISH_LINGER: Duration = Duration::from_millis(200);
 /// Diagnostic code when no robot answers at start-up.
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
+/// How long `bind` keeps listening after the first state for a second writer of the states.
+pub const WRITER_SETTLE: Duration = Duration::from_millis(200);
+/// Ticks between two checks of the discovered writers during the run.
+pub const WRITER_CHECK_TICKS: u64 = 100;
+/// Diagnostic code when the measured first state is far from the script's `start`.
+pub const START_MISMATCH: &str = "imp::ros2-start-mismatch";
 
 /// Which command mapping the bridge publishes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum CommandKind {
-    /// ros2_control's forward effort controller, model joint order.
+    /// ros2_control forward effort controllers, the arms' joints in script order by default.
     #[default]
     Effort,
     /// Baxter `JointCommand` per limb (`left_*` / `right_*` joints).
@@ -39,8 +48,14 @@ pub struct Ros2Settings {
     pub loopback_only: bool,
     pub state_topic: String,
     pub commands: CommandKind,
-    /// Topic of the effort controller (used with [`CommandKind::Effort`]).
-    pub effort_topic: String,
+    /// Effort controller topics (used with [`CommandKind::Effort`]): empty for the default
+    /// topic, one `TOPIC` for the whole robot, or `ARM=TOPIC` once per arm.
+    pub effort_topics: Vec<String>,
+    /// The single effort command's joint order (the controller's `joints`); `None`: the arms'
+    /// joints in script order.
+    pub effort_joints: Option<Vec<String>>,
+    /// Largest distance, rad, between the script's `start` and the first measured state.
+    pub start_tolerance: f64,
     /// Gripper command topics, indexed by arm (the script's arm order).
     pub gripper_topics: Vec<String>,
     pub watchdog: Duration,
@@ -60,7 +75,9 @@ impl Default for Ros2Settings {
             loopback_only: false,
             state_topic: "/joint_states".into(),
             commands: CommandKind::Effort,
-            effort_topic: "/effort_controller/commands".into(),
+            effort_topics: Vec::new(),
+            effort_joints: None,
+            start_tolerance: 0.1,
             gripper_topics: Vec::new(),
             watchdog: Duration::from_millis(20),
             max_state_age: Some(Duration::from_millis(20)),
@@ -72,32 +89,101 @@ impl Default for Ros2Settings {
 }
 
 impl Ros2Settings {
-    /// The bridge configuration for `joints` (model order) at `period`. `imp sim-serve` builds
-    /// its robot endpoint from the same function, so both sides agree on topics and order.
-    pub fn bridge_config(&self, joints: &[String], period: Duration) -> BridgeConfig {
+    /// The command mapping for `driven`.
+    pub fn command_mapping(&self, driven: &Driven) -> Result<CommandMapping, Diagnostic> {
+        match self.commands {
+            CommandKind::Effort => {
+                effort_mapping(driven, &self.effort_topics, self.effort_joints.as_deref())
+            }
+            CommandKind::Baxter => {
+                if self.effort_joints.is_some() || !self.effort_topics.is_empty() {
+                    return Err(Diagnostic::error(
+                        crate::backends::ros2::config::BAD_CONFIG,
+                        "--effort-joints and --effort-topic apply to `--commands effort` only",
+                    )
+                    .with_help("Baxter's limbs are commanded on /robot/limb/<side>/joint_command by joint name"));
+                }
+                Ok(CommandMapping::baxter_from_joint_names(&driven.names))
+            }
+        }
+    }
+
+    /// The bridge configuration for the `driven` joints at `period`.
+    pub fn bridge_config(
+        &self,
+        driven: &Driven,
+        period: Duration,
+    ) -> Result<BridgeConfig, Diagnostic> {
+        let joints = &driven.names;
         let mut c = BridgeConfig::new(joints.to_vec());
-        c.domain_id = self.domain_id;
-        c.loopback_only = self.loopback_only;
-        c.node_name = self.node_name.clone();
-        c.state_topic = self.state_topic.clone();
-        c.commands = match self.commands {
-            CommandKind::Effort => CommandMapping::EffortController {
-                topic: self.effort_topic.clone(),
-                joint_order: joints.to_vec(),
-            },
-            CommandKind::Baxter => CommandMapping::baxter_from_joint_names(joints),
-        };
-        c.gripper_topics = self.gripper_topics.clone();
-        c.watchdog.timeout = self.watchdog;
-        c.max_state_age = self.max_state_age;
+        self.fill_common(&mut c);
+        c.commands = self.command_mapping(driven)?;
         c.safe_mode = if self.hold_damping > 0.0 {
             SafeMode::Damping(vec![self.hold_damping; joints.len()])
         } else {
             SafeMode::Zero
         };
         c.control_period = period;
-        c
+        Ok(c)
     }
+
+    /// The robot's side of the same configuration (`imp sim-serve`): it publishes every joint
+    /// of `all` and applies the commands `driven` maps.
+    pub fn robot_config(
+        &self,
+        all: &[String],
+        driven: &Driven,
+        period: Duration,
+    ) -> Result<BridgeConfig, Diagnostic> {
+        let mut c = BridgeConfig::new(all.to_vec());
+        self.fill_common(&mut c);
+        c.commands = self.command_mapping(driven)?;
+        c.limits = TorqueLimits::unlimited(all.len());
+        c.control_period = period;
+        Ok(c)
+    }
+
+    fn fill_common(&self, c: &mut BridgeConfig) {
+        c.domain_id = self.domain_id;
+        c.loopback_only = self.loopback_only;
+        c.node_name = self.node_name.clone();
+        c.state_topic = self.state_topic.clone();
+        c.gripper_topics = self.gripper_topics.clone();
+        c.watchdog.timeout = self.watchdog;
+        c.max_state_age = self.max_state_age;
+    }
+}
+
+/// The first joint of `driven` whose measured position `q` (driven order) is more than `tol`
+/// from the script's `start`, as an error; joints no `start` sets are not compared.
+pub fn check_start(
+    schedule: &Schedule,
+    driven: &Driven,
+    q: &[f64],
+    tol: f64,
+) -> Result<(), Diagnostic> {
+    let Some(start) = &schedule.robot.start_q else {
+        return Ok(());
+    };
+    for ((name, &dof), &measured) in driven.names.iter().zip(&driven.dofs).zip(q) {
+        if !schedule.robot.start_dofs.contains(&dof) {
+            continue;
+        }
+        let Some(&want) = start.get(dof) else {
+            continue;
+        };
+        if (measured - want).abs() > tol {
+            return Err(Diagnostic::error(
+                START_MISMATCH,
+                format!(
+                    "joint `{name}` is at {measured:.4} rad, {:.4} rad from the script's start {want:.4} rad (tolerance {tol} rad); no torque was sent",
+                    (measured - want).abs()
+                ),
+            )
+            .with_help("move the robot to the script's `start` configuration first (or fix `start`), or widen --start-tolerance"));
+        }
+    }
+    Ok(())
 }
 
 fn code_of(d: &Diagnostic) -> &'static str {
@@ -127,6 +213,14 @@ pub struct Ros2Backend {
     /// Time of the current tick, s since tick 0.
     now: f64,
     zeros: Vec<f64>,
+    /// The joints the bridge drives, and their model DOFs.
+    driven: Option<Driven>,
+    /// The loop's state for joints the bridge does not drive (their start, else 0).
+    rest_q: Vec<f64>,
+    /// The driven joints' torques, gathered from the loop's model-order vector.
+    tau_driven: Vec<f64>,
+    /// Ticks since bind, for the periodic writer check.
+    num_ticks: u64,
 }
 
 impl Ros2Backend {
@@ -141,7 +235,16 @@ impl Ros2Backend {
             period: Duration::from_millis(1),
             now: 0.0,
             zeros: Vec::new(),
+            driven: None,
+            rest_q: Vec::new(),
+            tau_driven: Vec::new(),
+            num_ticks: 0,
         }
+    }
+
+    /// The joints the bridge drives (after `bind`).
+    pub fn driven(&self) -> Option<&Driven> {
+        self.driven.as_ref()
     }
 
     pub fn bridge(&self) -> Option<&Bridge> {
@@ -158,8 +261,33 @@ impl Ros2Backend {
     /// Leaves the robot with zero torque commanded (the latched hold if the watchdog tripped),
     /// so a forward command controller does not keep applying the last controller torque.
     pub fn finish(&mut self) -> Result<(), Diagnostic> {
+        self.finish_holding(None)
+    }
+
+    /// [`Ros2Backend::finish`], but with `gravity` (the model of a robot that does not cancel
+    /// gravity itself) the last command is g(q) at the last measured state, so a forward effort
+    /// controller that keeps its last command holds the arm up instead of dropping it.
+    pub fn finish_holding(&mut self, gravity: Option<&Model>) -> Result<(), Diagnostic> {
+        let mut last = self.zeros.clone();
+        if let (Some(model), Some(b), Some(driven)) = (gravity, &self.bridge, &self.driven)
+            && let Some(s) = b.state()
+            && self.rest_q.len() == model.num_dofs()
+        {
+            let mut q = self.rest_q.clone();
+            for (k, &dof) in driven.dofs.iter().enumerate() {
+                q[dof] = s.q[k];
+            }
+            let mut data = Data::new(model);
+            calc_joint_kinematics(model, &mut data, &q);
+            let g = calc_gravity(model, &mut data);
+            let effort = model.effort_limits();
+            for (slot, &dof) in last.iter_mut().zip(&driven.dofs) {
+                let limit = effort.get(dof).copied().unwrap_or(f64::INFINITY);
+                *slot = g[dof].clamp(-limit, limit);
+            }
+        }
         if let Some(b) = self.bridge.as_mut() {
-            b.send_torque(&self.zeros)?;
+            b.send_torque(&last)?;
             // ros2-client exposes no wait for acknowledgements: give the reliable writers a
             // moment to deliver this last command before the participant goes away (the e2e
             // test lost the final Baxter command without it).
@@ -182,7 +310,8 @@ impl Backend for Ros2Backend {
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
         let period = Duration::from_secs_f64(schedule.dt());
-        let config = self.settings.bridge_config(joints, period);
+        let driven = Driven::of_schedule(schedule, joints);
+        let config = self.settings.bridge_config(&driven, period)?;
         let mut bridge = Bridge::new(config)?;
         let wait = self.settings.connect_timeout;
         let topic = self.settings.state_topic.clone();
@@ -206,7 +335,26 @@ impl Backend for Ros2Backend {
             )
             .with_help("check the robot's clock (states older than the maximum age are rejected) and that it publishes at its rate"));
         }
-        self.zeros = vec![0.0; joints.len()];
+        // One robot only: listen a little longer for a second writer of the states (its
+        // samples, or discovery) and look for another commander, before any torque is sent.
+        let settle = Instant::now() + WRITER_SETTLE.max(period * 5);
+        while Instant::now() < settle {
+            bridge.read_state()?;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        bridge.check_writers()?;
+        if let Some(s) = bridge.state() {
+            check_start(schedule, &driven, &s.q, self.settings.start_tolerance)?;
+        }
+        self.zeros = vec![0.0; driven.names.len()];
+        self.tau_driven = vec![0.0; driven.names.len()];
+        self.rest_q = schedule
+            .robot
+            .start_q
+            .clone()
+            .unwrap_or_else(|| vec![0.0; joints.len()]);
+        self.rest_q.resize(joints.len(), 0.0);
+        self.driven = Some(driven);
         self.period = period;
         self.origin = Instant::now();
         self.next_tick = self.origin + period;
@@ -228,6 +376,10 @@ impl Backend for Ros2Backend {
             ));
         };
         let read = bridge.read_state().map_err(fault)?;
+        self.num_ticks += 1;
+        if self.num_ticks.is_multiple_of(WRITER_CHECK_TICKS) {
+            bridge.check_writers().map_err(fault)?;
+        }
         if read.watchdog_tripped() {
             // Publish the latched hold at once: the loop stops on this fault and sends nothing more.
             let _ = bridge.send_torque(&self.zeros);
@@ -245,18 +397,28 @@ impl Backend for Ros2Backend {
                 "no joint state has arrived from the robot",
             ));
         };
-        if q.len() != s.q.len() || qd.len() != s.qd.len() {
+        let Some(driven) = self.driven.as_ref() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend has no joints",
+            ));
+        };
+        if q.len() != self.rest_q.len() || qd.len() != q.len() {
             return Err(BackendFault::new(
                 BAD_COMMAND,
                 format!(
-                    "the loop asks for {} joints but the bridge maps {}",
+                    "the loop asks for {} joints but the model bound has {}",
                     q.len(),
-                    s.q.len()
+                    self.rest_q.len()
                 ),
             ));
         }
-        q.copy_from_slice(&s.q);
-        qd.copy_from_slice(&s.qd);
+        q.copy_from_slice(&self.rest_q);
+        qd.fill(0.0);
+        for (k, &dof) in driven.dofs.iter().enumerate() {
+            q[dof] = s.q[k];
+            qd[dof] = s.qd[k];
+        }
         Ok(())
     }
 
@@ -328,8 +490,23 @@ impl Backend for Ros2Backend {
     }
 
     fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault> {
-        self.bridge_mut()?
-            .send_torque(tau)
+        let Some(driven) = self.driven.as_ref() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend was used before bind",
+            ));
+        };
+        for (slot, &dof) in self.tau_driven.iter_mut().zip(&driven.dofs) {
+            *slot = tau.get(dof).copied().unwrap_or(f64::NAN);
+        }
+        let Some(bridge) = self.bridge.as_mut() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend was used before bind",
+            ));
+        };
+        bridge
+            .send_torque(&self.tau_driven)
             .map(|_| ())
             .map_err(fault)
     }
@@ -369,7 +546,12 @@ mod tests {
 
     #[test]
     fn bridge_config_maps_flags_onto_both_command_mappings() {
-        let joints = names(&["head_pan", "right_s0", "left_s0", "left_e1"]);
+        let joints = names(&["right_s0", "left_s0", "left_e1"]);
+        let driven = Driven {
+            names: joints.clone(),
+            dofs: vec![1, 2, 3],
+            arms: vec![],
+        };
         let mut s = Ros2Settings {
             domain_id: Some(7),
             loopback_only: true,
@@ -377,30 +559,41 @@ mod tests {
             max_state_age: None,
             ..Ros2Settings::default()
         };
-        let c = s.bridge_config(&joints, Duration::from_millis(2));
-        assert!(c.validate().is_ok());
+        let c = s
+            .bridge_config(&driven, Duration::from_millis(2))
+            .expect("config");
+        assert!(c.validate_driven().is_ok());
         assert_eq!(c.domain_id, Some(7));
         assert!(c.loopback_only);
         assert_eq!(c.watchdog.timeout, Duration::from_millis(150));
         assert_eq!(c.max_state_age, None);
         assert_eq!(c.control_period, Duration::from_millis(2));
-        assert_eq!(c.safe_mode, SafeMode::Damping(vec![5.0; 4]));
-        assert!(matches!(
-            &c.commands,
-            CommandMapping::EffortController { topic, joint_order }
-                if topic == "/effort_controller/commands" && *joint_order == joints
-        ));
+        assert_eq!(c.safe_mode, SafeMode::Damping(vec![5.0; 3]));
+        assert_eq!(
+            c.commands.topics(),
+            [("/effort_controller/commands".to_string(), joints.clone())]
+        );
+        // The robot's side publishes every joint and applies the same command.
+        let all = names(&["head_pan", "right_s0", "left_s0", "left_e1"]);
+        let r = s
+            .robot_config(&all, &driven, Duration::from_millis(2))
+            .expect("robot");
+        assert!(r.validate().is_ok());
+        assert_eq!(r.joint_names, all);
         s.commands = CommandKind::Baxter;
         s.hold_damping = 0.0;
-        let c = s.bridge_config(&joints, Duration::from_millis(1));
+        let c = s
+            .bridge_config(&driven, Duration::from_millis(1))
+            .expect("config");
         assert_eq!(c.safe_mode, SafeMode::Zero);
         let CommandMapping::Baxter { limbs } = &c.commands else {
             panic!("not Baxter: {:?}", c.commands);
         };
-        // head_pan gets no command; each limb carries its joints by name.
         assert_eq!(limbs.len(), 2);
         assert_eq!(limbs[0].joints, names(&["left_s0", "left_e1"]));
         assert_eq!(limbs[1].joints, names(&["right_s0"]));
+        s.effort_joints = Some(joints);
+        assert!(s.bridge_config(&driven, Duration::from_millis(1)).is_err());
     }
 
     #[test]

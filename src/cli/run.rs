@@ -59,9 +59,14 @@ pub struct RunArgs {
     /// `--backend ros2`: watchdog timeout, ms without a fresh state before the latched hold.
     #[arg(long, default_value_t = 20.0)]
     pub watchdog_ms: f64,
-    /// `--backend ros2`: states older than this (ms, by header stamp) are rejected; 0 disables.
+    /// `--backend ros2`: states that arrived longer ago than this (ms, on this machine's
+    /// clock; header stamps may be in any clock) are rejected; 0 disables.
     #[arg(long, default_value_t = 20.0)]
     pub max_state_age_ms: f64,
+    /// `--backend ros2`: largest distance (rad) between the script's `start` and the first
+    /// measured state; farther, the run stops before sending any torque.
+    #[arg(long, default_value_t = 0.1)]
+    pub start_tolerance: f64,
     /// `--backend ros2`: gripper command topic (std_msgs/Float64MultiArray, 0 closed, 1 open),
     /// once per arm in the script's arm order.
     #[arg(long)]
@@ -96,9 +101,14 @@ pub struct Ros2Args {
     /// sensor_msgs/JointState topic.
     #[arg(long, default_value = "/joint_states")]
     pub state_topic: String,
-    /// Topic of the forward effort controller (`--commands effort`).
-    #[arg(long, default_value = "/effort_controller/commands")]
-    pub effort_topic: String,
+    /// Topic of the forward effort controller (`--commands effort`; default
+    /// /effort_controller/commands), or `ARM=TOPIC` once per arm for one controller per arm.
+    #[arg(long, value_name = "TOPIC|ARM=TOPIC")]
+    pub effort_topic: Vec<String>,
+    /// The effort command's joint order, the controller's `joints` list (default: the script's
+    /// arms' joints in script order; sim-serve without --scene: every joint).
+    #[arg(long, value_delimiter = ',', value_name = "JOINT,...")]
+    pub effort_joints: Option<Vec<String>>,
 }
 
 #[cfg(feature = "ros2")]
@@ -114,7 +124,8 @@ impl Ros2Args {
                 CommandsArg::Effort => CommandKind::Effort,
                 CommandsArg::Baxter => CommandKind::Baxter,
             },
-            effort_topic: self.effort_topic.clone(),
+            effort_topics: self.effort_topic.clone(),
+            effort_joints: self.effort_joints.clone(),
             ..Ros2Settings::default()
         }
     }
@@ -258,11 +269,25 @@ fn run_ros2(
         ));
     }
     settings.connect_timeout = Duration::from_secs_f64(wait);
+    let tol = args.start_tolerance;
+    if !(tol.is_finite() && tol >= 0.0) {
+        return Err(bad_flag(
+            "--start-tolerance",
+            tol,
+            "a non-negative number of radians",
+        ));
+    }
+    settings.start_tolerance = tol;
     settings.gripper_topics = args.gripper_topic.clone();
     settings.hold_damping = opts.hold_damping;
     let mut backend = Ros2Backend::new(settings);
     let result = crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts);
-    if let Err(d) = backend.finish() {
+    let gravity = loaded
+        .schedule
+        .robot
+        .compensate_gravity
+        .then_some(&loaded.model);
+    if let Err(d) = backend.finish_holding(gravity) {
         script::print_diagnostics(&[d], 100);
     }
     if let Some(b) = backend.bridge() {

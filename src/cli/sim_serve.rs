@@ -29,6 +29,11 @@ pub struct SimServeArgs {
     /// Stop after this many seconds (default: until Ctrl-C).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Hold the robot still (the simulation does not step) until the first torque command
+    /// arrives, as a robot whose brakes hold it before a controller takes over. Without it a
+    /// scene under gravity falls while the controller connects.
+    #[arg(long)]
+    pub hold_until_command: bool,
     /// Write counters (states published, commands applied, overruns) as JSON here on exit.
     #[arg(long)]
     pub stats: Option<PathBuf>,
@@ -178,19 +183,41 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     let mut settings = args.ros2.settings();
     settings.node_name = "imp_sim_serve".into();
     let period = Duration::from_secs_f64(dt);
-    let mut robot = RobotEndpoint::new(&settings.bridge_config(&joints, period))?;
+    // The commands the robot takes: the script's arms' joints (as `imp run` sends them), or
+    // `--effort-joints` (the controller's `joints`), or every joint without a script.
+    let driven = match &scene {
+        Some(l) => crate::backends::ros2::Driven::of_schedule(&l.schedule, &joints),
+        None => crate::backends::ros2::Driven::all(&joints),
+    };
+    let driven = match &settings.effort_joints {
+        Some(order) if scene.is_none() => crate::backends::ros2::Driven {
+            names: order.clone(),
+            dofs: Vec::new(),
+            arms: Vec::new(),
+        },
+        _ => driven,
+    };
+    let robot_config = settings.robot_config(&joints, &driven, period)?;
+    let mut robot = RobotEndpoint::new(&robot_config)?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let flag = stop.clone();
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     }
     eprintln!(
-        "imp sim-serve: {} joints of {} on `{}` at {} Hz, commands {:?}; Ctrl-C stops",
+        "imp sim-serve: {} joints of {} on `{}` at {} Hz, commands {:?} on {}; Ctrl-C stops",
         n,
         urdf.display(),
         settings.state_topic,
         args.rate,
-        args.ros2.commands
+        args.ros2.commands,
+        robot_config
+            .commands
+            .topics()
+            .iter()
+            .map(|(t, j)| format!("`{t}` [{}]", j.join(", ")))
+            .collect::<Vec<_>>()
+            .join(" and ")
     );
     let started = Instant::now();
     let mut counters = Counters::default();
@@ -319,6 +346,16 @@ fn serve_loop(
             }
         }
         tau.copy_from_slice(robot.torque());
+        if args.hold_until_command && robot.num_commands() == 0 {
+            // Braked: publish the state at rest without stepping, on the wall-clock grid.
+            origin = Instant::now() - Duration::from_secs_f64(c.num_steps as f64 * dt);
+            if let Err(d) = robot.publish_state(Time::now(), q, qd, &tau) {
+                return Some(d);
+            }
+            c.num_states += 1;
+            std::thread::sleep(Duration::from_secs_f64(dt));
+            continue;
+        }
         if let Err(f) = sim.write_torques(&tau) {
             return fault(f);
         }

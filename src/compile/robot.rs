@@ -10,6 +10,9 @@ pub struct RobotPlan {
     /// `start ARM = ..`, one value per model degree of freedom (joints of arms without a
     /// `start` are 0); `None` when no arm gives a start.
     pub start_q: Option<Vec<f64>>,
+    /// The degrees of freedom some arm's `start` sets (the others in `start_q` are 0 by
+    /// default, not by declaration).
+    pub start_dofs: Vec<usize>,
     /// `armature ARM = ..`: reflected motor inertia (kg·m²) per joint name.
     pub armature: Vec<(String, f64)>,
     /// `compensate gravity`: the controller adds g(q), and the simulated links fall.
@@ -47,6 +50,9 @@ pub fn plan_robot(robot: &Robot, arms: &[ArmPlan], model: &Model) -> RobotPlan {
             for (d, v) in dofs.iter().zip(&start.node) {
                 if let Some(slot) = q.get_mut(*d) {
                     *slot = *v;
+                    if !plan.start_dofs.contains(d) {
+                        plan.start_dofs.push(*d);
+                    }
                 }
             }
         }

@@ -144,6 +144,14 @@ pub const ALL: &[Code] = &[
         "no robot answered, or it sent no fresh joint state, in time",
     ),
     code(
+        "imp::ros2-start-mismatch",
+        "the robot's first measured state is farther from the script's start than the tolerance",
+    ),
+    code(
+        "imp::ros2-second-writer",
+        "a second writer publishes on a topic the bridge takes from one writer only",
+    ),
+    code(
         "imp::ros2-bad-joint-state",
         "an incoming joint state is malformed or does not match the model",
     ),

@@ -88,11 +88,75 @@ impl DurationHistogram {
     }
 }
 
+/// Running mean, spread and range of the offset between a state's arrival on this machine's
+/// clock and its header stamp (in the robot's clock, which may be simulation time from 0).
+/// Allocation-free.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OffsetStats {
+    num: u64,
+    /// Offset of the first sample, ns; the others are accumulated relative to it.
+    first_ns: i64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl OffsetStats {
+    /// Records `arrival_ns − stamp_ns`.
+    pub fn record(&mut self, offset_ns: i64) {
+        if self.num == 0 {
+            self.first_ns = offset_ns;
+        }
+        let x = offset_ns.saturating_sub(self.first_ns) as f64;
+        self.num += 1;
+        let d = x - self.mean;
+        self.mean += d / self.num as f64;
+        self.m2 += d * (x - self.mean);
+        if self.num == 1 {
+            (self.min, self.max) = (x, x);
+        } else {
+            self.min = self.min.min(x);
+            self.max = self.max.max(x);
+        }
+    }
+
+    pub fn num_samples(&self) -> u64 {
+        self.num
+    }
+
+    /// Mean offset, s (arrival clock minus stamp clock).
+    pub fn mean_s(&self) -> Option<f64> {
+        (self.num > 0).then_some((self.first_ns as f64 + self.mean) * 1e-9)
+    }
+
+    /// Standard deviation of the offset, ms: the stamps' jitter against arrival.
+    pub fn jitter_ms(&self) -> Option<f64> {
+        (self.num > 0).then(|| (self.m2 / self.num as f64).sqrt() * 1e-6)
+    }
+
+    /// Largest minus smallest offset, ms.
+    pub fn range_ms(&self) -> Option<f64> {
+        (self.num > 0).then_some((self.max - self.min) * 1e-6)
+    }
+}
+
 /// Counters the bridge keeps for the run summary.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BridgeStats {
-    /// Age of each accepted state when the control loop read it (now − header stamp).
+    /// Age of each accepted state when the control loop read it: time since it arrived, on this
+    /// machine's monotonic clock (header stamps do not enter).
     pub state_age: DurationHistogram,
+    /// Arrival minus header stamp of each accepted state.
+    pub stamp_offset: OffsetStats,
+    /// States whose header stamp was older than the last accepted one's, dropped.
+    pub num_states_out_of_order: u64,
+    /// Joints on the wire that no arm drives (fingers, mimic joints), skipped.
+    pub ignored_joints: Vec<String>,
+    /// Joint values skipped, one per ignored joint per state.
+    pub num_ignored_joint_values: u64,
+    /// Each command topic with the joints it carries, in message order.
+    pub command_topics: Vec<(String, Vec<String>)>,
     pub num_states_received: u64,
     /// States older than the newest one in the same burst, dropped unread.
     pub num_states_superseded: u64,
@@ -112,6 +176,11 @@ impl Default for BridgeStats {
     fn default() -> Self {
         BridgeStats {
             state_age: DurationHistogram::new(Duration::from_millis(200)),
+            stamp_offset: OffsetStats::default(),
+            num_states_out_of_order: 0,
+            ignored_joints: Vec::new(),
+            num_ignored_joint_values: 0,
+            command_topics: Vec::new(),
             num_states_received: 0,
             num_states_superseded: 0,
             num_states_stale: 0,
@@ -125,14 +194,29 @@ impl Default for BridgeStats {
 }
 
 impl BridgeStats {
+    /// The command topics as JSON: `[{"topic": .., "joints": [..]}, ..]`.
+    pub fn command_topics_json(&self) -> serde_json::Value {
+        self.command_topics
+            .iter()
+            .map(|(topic, joints)| serde_json::json!({ "topic": topic, "joints": joints }))
+            .collect()
+    }
+
     /// The summary as JSON (durations in milliseconds, `null` when there were no states).
     pub fn summary_json(&self) -> serde_json::Value {
         let ms = |d: Option<Duration>| d.map(|d| d.as_secs_f64() * 1e3);
         serde_json::json!({
             "state_age_median_ms": ms(self.state_age.median()),
             "state_age_p99_ms": ms(self.state_age.p99()),
+            "stamp_offset_s": self.stamp_offset.mean_s(),
+            "stamp_jitter_ms": self.stamp_offset.jitter_ms(),
+            "stamp_offset_range_ms": self.stamp_offset.range_ms(),
             "num_states_received": self.num_states_received,
             "num_states_superseded": self.num_states_superseded,
+            "num_states_out_of_order": self.num_states_out_of_order,
+            "ignored_joints": self.ignored_joints,
+            "num_ignored_joint_values": self.num_ignored_joint_values,
+            "command_topics": self.command_topics_json(),
             "num_states_stale": self.num_states_stale,
             "num_states_invalid": self.num_states_invalid,
             "num_commands_published": self.num_commands_published,
@@ -161,15 +245,40 @@ impl BridgeStats {
                 self.state_age.num_samples()
             ),
             format!(
-                "states: {} received, {} superseded in bursts, {} stale, {} invalid",
+                "states: {} received, {} superseded in bursts, {} out of order, {} stale, {} invalid",
                 self.num_states_received,
                 self.num_states_superseded,
+                self.num_states_out_of_order,
                 self.num_states_stale,
                 self.num_states_invalid
             ),
             format!(
-                "commands: {} published, {} refused (send window full)",
-                self.num_commands_published, self.num_publish_would_block
+                "header stamps: offset {} s from arrival, jitter {} ms",
+                self.stamp_offset
+                    .mean_s()
+                    .map_or_else(|| "n/a".into(), |s| format!("{s:.6}")),
+                self.stamp_offset
+                    .jitter_ms()
+                    .map_or_else(|| "n/a".into(), |s| format!("{s:.3}"))
+            ),
+            format!(
+                "ignored joints on the wire: {} ({} values)",
+                if self.ignored_joints.is_empty() {
+                    "none".to_string()
+                } else {
+                    self.ignored_joints.join(", ")
+                },
+                self.num_ignored_joint_values
+            ),
+            format!(
+                "commands: {} published on {}, {} refused (send window full)",
+                self.num_commands_published,
+                self.command_topics
+                    .iter()
+                    .map(|(t, j)| format!("`{t}` [{}]", j.join(", ")))
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                self.num_publish_would_block
             ),
             format!(
                 "loop overruns: {}, watchdog trips: {}",
@@ -180,14 +289,17 @@ impl BridgeStats {
 }
 
 /// The run summary's `bridge` object: the state-age median and p99 in milliseconds, loop
-/// overruns and watchdog trips.
+/// overruns, watchdog trips, and what was published where (count, topics and joint order), so
+/// a run whose commands nobody consumed still shows what it sent.
 impl Serialize for BridgeStats {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("BridgeStats", 4)?;
+        let mut s = serializer.serialize_struct("BridgeStats", 6)?;
         s.serialize_field("state_age_median_ms", &Self::ms(self.state_age.median()))?;
         s.serialize_field("state_age_p99_ms", &Self::ms(self.state_age.p99()))?;
         s.serialize_field("loop_overruns", &self.num_loop_overruns)?;
         s.serialize_field("watchdog_trips", &self.num_watchdog_trips)?;
+        s.serialize_field("commands_published", &self.num_commands_published)?;
+        s.serialize_field("command_topics", &self.command_topics_json())?;
         s.end()
     }
 }
@@ -226,6 +338,37 @@ mod tests {
     }
 
     #[test]
+    fn issue_13_stamp_offset_of_sim_time_stamps() {
+        // Sim time from 0 against a wall clock at 1.7e9 s: a huge offset, a small jitter.
+        let mut o = OffsetStats::default();
+        assert!(o.mean_s().is_none());
+        let wall0 = 1_700_000_000_000_000_000i64;
+        for k in 0..1000i64 {
+            let jitter = if k % 2 == 0 { 100_000 } else { -100_000 };
+            o.record(wall0 + k * 1_000_000 + jitter - k * 1_000_000);
+        }
+        assert!((o.mean_s().unwrap() - 1.7e9).abs() < 1e-3);
+        assert!(
+            (o.jitter_ms().unwrap() - 0.1).abs() < 1e-6,
+            "{:?}",
+            o.jitter_ms()
+        );
+        assert!((o.range_ms().unwrap() - 0.2).abs() < 1e-9);
+        let s = BridgeStats {
+            stamp_offset: o,
+            command_topics: vec![("/c".into(), vec!["a".into(), "b".into()])],
+            num_commands_published: 7,
+            ..BridgeStats::default()
+        };
+        let j = serde_json::to_value(&s).unwrap();
+        assert_eq!(j["commands_published"], 7);
+        assert_eq!(j["command_topics"][0]["joints"][1], "b");
+        let lines = s.summary_lines().join("\n");
+        assert!(lines.contains("7 published on `/c` [a, b]"), "{lines}");
+        assert!(s.summary_json()["stamp_jitter_ms"].as_f64().is_some());
+    }
+
+    #[test]
     fn overflow_reports_largest_seen() {
         let mut h = DurationHistogram::new(Duration::from_millis(1));
         h.record(Duration::from_millis(5));
@@ -234,7 +377,7 @@ mod tests {
     }
 
     #[test]
-    fn run_summary_form_has_four_figures() {
+    fn run_summary_form_has_six_figures() {
         let mut s = BridgeStats::default();
         let j = serde_json::to_value(&s).unwrap();
         assert!(j["state_age_median_ms"].is_null());
@@ -242,7 +385,7 @@ mod tests {
         s.state_age.record(Duration::from_micros(1500));
         s.num_loop_overruns = 2;
         let j = serde_json::to_value(&s).unwrap();
-        assert_eq!(j.as_object().unwrap().len(), 4);
+        assert_eq!(j.as_object().unwrap().len(), 6);
         assert!((j["state_age_median_ms"].as_f64().unwrap() - 1.5).abs() < 2e-3);
         assert_eq!(j["loop_overruns"], 2);
     }

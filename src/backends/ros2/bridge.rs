@@ -14,7 +14,8 @@ use crate::runtime::bridge_stats::BridgeStats;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{
-    Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription, WriteError,
+    Context, Gid, MessageInfo, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
+    WriteError,
 };
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::{Duration, Instant};
@@ -27,6 +28,8 @@ pub const PUBLISH_FAILED: &str = "imp::ros2-publish";
 pub const WATCHDOG_TRIPPED: &str = "imp::ros2-watchdog";
 /// Diagnostic code for a torque vector of the wrong length.
 pub const BAD_COMMAND: &str = "imp::ros2-bad-command";
+/// Diagnostic code for a second writer on a topic the bridge trusts one writer on.
+pub const SECOND_WRITER: &str = "imp::ros2-second-writer";
 
 /// QoS of every bridge endpoint: Reliable, KeepLast(`depth`), volatile, and writers that fail
 /// at once instead of blocking when the send window is full.
@@ -124,7 +127,7 @@ struct CommandOut<M: RosMessage> {
 }
 
 enum Commands {
-    Effort(Box<CommandOut<Float64MultiArray>>),
+    Effort(Vec<CommandOut<Float64MultiArray>>),
     Baxter(Vec<CommandOut<JointCommand>>),
 }
 
@@ -164,8 +167,8 @@ pub struct SendReport {
 pub struct Bridge {
     config: BridgeConfig,
     node: Node,
-    // Keeps the DDS participant alive as long as the bridge.
-    _context: Context,
+    // Keeps the DDS participant alive as long as the bridge; asked for discovered writers.
+    context: Context,
     states: Subscription<JointState>,
     commands: Commands,
     grippers: Vec<(String, Publisher<Float64MultiArray>)>,
@@ -180,12 +183,14 @@ pub struct Bridge {
     tau_safe: Vec<f64>,
     tau_out: Vec<f64>,
     stats: BridgeStats,
+    /// The writer states are taken from: the first one heard from.
+    state_writer: Option<Gid>,
 }
 
 impl Bridge {
     /// Joins the DDS domain and creates the state reader and command writers.
     pub fn new(config: BridgeConfig) -> Result<Bridge, Diagnostic> {
-        config.validate()?;
+        config.validate_driven()?;
         let domain_id = config.resolve_domain_id()?;
         let context = create_context(domain_id, config.loopback_only)?;
         let mut node = create_node(&context, &config.node_name)?;
@@ -198,15 +203,17 @@ impl Bridge {
                 .collect()
         };
         let commands = match &config.commands {
-            CommandMapping::EffortController { topic, joint_order } => {
-                let indices = index_of(joint_order);
-                let message = effort_message(joint_order.len());
-                Commands::Effort(Box::new(CommandOut {
-                    topic: topic.clone(),
-                    publisher: create_publisher(&mut node, topic, depth)?,
-                    indices,
-                    message: Some(message),
-                }))
+            CommandMapping::Effort { controllers } => {
+                let mut outs = Vec::with_capacity(controllers.len());
+                for c in controllers {
+                    outs.push(CommandOut {
+                        topic: c.topic.clone(),
+                        publisher: create_publisher(&mut node, &c.topic, depth)?,
+                        indices: index_of(&c.joint_order),
+                        message: Some(effort_message(c.joint_order.len())),
+                    });
+                }
+                Commands::Effort(outs)
             }
             CommandMapping::Baxter { limbs } => {
                 let mut outs = Vec::with_capacity(limbs.len());
@@ -231,11 +238,17 @@ impl Bridge {
         }
         let n = config.joint_names.len();
         let origin = Instant::now();
+        let stats = BridgeStats {
+            command_topics: config.commands.topics(),
+            ..BridgeStats::default()
+        };
         Ok(Bridge {
             mapper: JointStateMapper::new(
                 config.joint_names.clone(),
                 config.ignored_joints.clone(),
-            ),
+            )
+            .with_ignore_unknown(config.ignore_other_joints),
+            state_writer: None,
             sample: JointSample::zeros(n),
             scratch: JointSample::zeros(n),
             has_sample: false,
@@ -244,10 +257,10 @@ impl Bridge {
             tau_prev: vec![0.0; n],
             tau_safe: vec![0.0; n],
             tau_out: vec![0.0; n],
-            stats: BridgeStats::default(),
+            stats,
             config,
             node,
-            _context: context,
+            context,
             states,
             commands,
             grippers,
@@ -273,7 +286,7 @@ impl Bridge {
         let has_sub = |topic: &str| self.node.subscription_count(topic) > 0;
         self.node.publisher_count(&self.config.state_topic) > 0
             && match &self.commands {
-                Commands::Effort(c) => has_sub(&c.topic),
+                Commands::Effort(outs) => outs.iter().all(|c| has_sub(&c.topic)),
                 Commands::Baxter(limbs) => limbs.iter().all(|c| has_sub(&c.topic)),
             }
     }
@@ -324,20 +337,31 @@ impl Bridge {
         self.read_state_at(now, system_now_nanos())
     }
 
-    /// [`Bridge::read_state`] at monotonic time `now_ns` and wall-clock time `wall_ns`
-    /// (nanoseconds since the Unix epoch, the clock of header stamps). The watchdog is stepped
-    /// also when the newest state is malformed; that state counts as not fresh.
+    /// [`Bridge::read_state`] at monotonic time `now_ns` and this machine's system clock
+    /// `wall_ns` (ns since the Unix epoch, the clock DDS stamps receptions with).
+    ///
+    /// Freshness is judged by arrival: a state's age is the time since DDS received it, turned
+    /// into the monotonic clock. Header stamps may be in any clock (simulation time from 0, an
+    /// unsynchronised robot PC): they only order states (an older stamp than the last accepted
+    /// one is dropped as out of order) and their offset from arrival is recorded. The watchdog
+    /// is stepped also when the newest state is malformed; that state counts as not fresh.
     pub fn read_state_at(&mut self, now_ns: u64, wall_ns: i64) -> Result<StateRead, Diagnostic> {
-        let mut newest: Option<JointState> = None;
+        let mut newest: Option<(JointState, i64)> = None;
         let mut num_taken = 0usize;
         let mut take_error = None;
+        let mut writer_error = None;
         loop {
             match self.states.take() {
-                Ok(Some((msg, _info))) => {
+                Ok(Some((msg, info))) => {
                     num_taken += 1;
+                    if let Some(d) = self.check_state_writer(&info) {
+                        writer_error.get_or_insert(d);
+                        continue;
+                    }
+                    let received = info.received_timestamp().map_or(wall_ns, |t| t.to_nanos());
                     match &newest {
-                        Some(prev) if prev.header.stamp > msg.header.stamp => {}
-                        _ => newest = Some(msg),
+                        Some((prev, _)) if prev.header.stamp > msg.header.stamp => {}
+                        _ => newest = Some((msg, received)),
                     }
                 }
                 Ok(None) => break,
@@ -362,16 +386,20 @@ impl Bridge {
             )
             .with_help("the publisher's message type must be sensor_msgs/msg/JointState")
         });
-        if let Some(msg) = newest {
+        if let Some((msg, received)) = newest {
             match self.mapper.calc_sample(&msg, &mut self.scratch) {
                 Ok(()) => {
-                    let a = Duration::from_nanos(
-                        wall_ns.saturating_sub(self.scratch.stamp_ns).max(0) as u64,
-                    );
-                    let older = self.has_sample && self.scratch.stamp_ns < self.sample.stamp_ns;
-                    if older || self.config.max_state_age.is_some_and(|max| a > max) {
+                    // Arrival on the monotonic clock: now minus how long ago DDS received it.
+                    let since = wall_ns.saturating_sub(received).clamp(0, now_ns as i64) as u64;
+                    let a = Duration::from_nanos(since);
+                    if self.has_sample && self.scratch.stamp_ns < self.sample.stamp_ns {
+                        self.stats.num_states_out_of_order += 1;
+                    } else if self.config.max_state_age.is_some_and(|max| a > max) {
                         self.stats.num_states_stale += 1;
                     } else {
+                        self.stats
+                            .stamp_offset
+                            .record(received.saturating_sub(self.scratch.stamp_ns));
                         std::mem::swap(&mut self.sample, &mut self.scratch);
                         self.has_sample = true;
                         self.stats.state_age.record(a);
@@ -384,6 +412,13 @@ impl Bridge {
                     error = Some(e.to_diagnostic(&self.config.state_topic));
                 }
             }
+            self.stats.num_ignored_joint_values = self.mapper.num_skipped_values();
+            if self.stats.ignored_joints.len() != self.mapper.skipped_joints().len() {
+                self.stats.ignored_joints = self.mapper.skipped_joints().to_vec();
+            }
+        }
+        if let Some(d) = writer_error {
+            error = Some(d);
         }
         let was_safe = self.watchdog.is_safe();
         let watchdog = self.watchdog.on_tick(now_ns, fresh);
@@ -442,13 +477,15 @@ impl Bridge {
         let tau = &self.tau_out;
         let mut all_ok = true;
         match &mut self.commands {
-            Commands::Effort(out) => {
-                let ok = publish_with(out, &mut self.stats, |m, indices| {
-                    for (slot, &i) in m.data.iter_mut().zip(indices) {
-                        *slot = tau[i];
-                    }
-                })?;
-                all_ok &= ok;
+            Commands::Effort(outs) => {
+                for out in outs.iter_mut() {
+                    let ok = publish_with(out, &mut self.stats, |m, indices| {
+                        for (slot, &i) in m.data.iter_mut().zip(indices) {
+                            *slot = tau[i];
+                        }
+                    })?;
+                    all_ok &= ok;
+                }
             }
             Commands::Baxter(limbs) => {
                 for out in limbs.iter_mut() {
@@ -513,6 +550,95 @@ impl Bridge {
 
     pub fn watchdog(&self) -> &Watchdog {
         &self.watchdog
+    }
+
+    /// The writer states are taken from (the first one heard from), once one was heard.
+    pub fn state_writer(&self) -> Option<Gid> {
+        self.state_writer
+    }
+
+    /// Other participants' writers that DDS discovery knows on `topic`.
+    pub fn discovered_writers(&self, topic: &str) -> Vec<Gid> {
+        let dds_name = format!("rt/{}", topic.strip_prefix('/').unwrap_or(topic));
+        self.context
+            .domain_participant()
+            .discovered_writers()
+            .iter()
+            .filter(|w| w.publication_topic_data.topic_name == dds_name)
+            .map(|w| Gid::from(w.writer_proxy.remote_writer_guid))
+            .collect()
+    }
+
+    /// One writer on the state topic (as discovery knows it) and none but the bridge's own on
+    /// the command topics; else the error naming both writers.
+    pub fn check_writers(&mut self) -> Result<(), Diagnostic> {
+        let state_topic = self.config.state_topic.clone();
+        let writers = self.discovered_writers(&state_topic);
+        if writers.len() > 1 {
+            let first = self.state_writer.unwrap_or(writers[0]);
+            let other = writers
+                .iter()
+                .find(|w| **w != first)
+                .copied()
+                .unwrap_or(writers[1]);
+            return Err(Diagnostic::error(
+                SECOND_WRITER,
+                format!(
+                    "{} writers publish on `{state_topic}`: writer {first:?} and writer {other:?}",
+                    writers.len()
+                ),
+            )
+            .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"));
+        }
+        let outs: Vec<(String, Gid)> = match &self.commands {
+            Commands::Effort(outs) => outs
+                .iter()
+                .map(|c| (c.topic.clone(), c.publisher.gid()))
+                .collect(),
+            Commands::Baxter(outs) => outs
+                .iter()
+                .map(|c| (c.topic.clone(), c.publisher.gid()))
+                .collect(),
+        };
+        for (topic, own) in outs {
+            if let Some(other) = self
+                .discovered_writers(&topic)
+                .into_iter()
+                .find(|w| *w != own)
+            {
+                return Err(Diagnostic::error(
+                    SECOND_WRITER,
+                    format!(
+                        "a second commander publishes on `{topic}`: writer {other:?}, besides this bridge's writer {own:?}"
+                    ),
+                )
+                .with_help("only one controller may command the robot: stop the other one (another `imp run`, a ros2_control controller's own publisher), or use another DDS domain"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Latches the first writer of the state topic; a sample from any other writer is the
+    /// error (the sample is not used).
+    fn check_state_writer(&mut self, info: &MessageInfo) -> Option<Diagnostic> {
+        let gid = info.publisher_gid();
+        match self.state_writer {
+            None => {
+                self.state_writer = Some(gid);
+                None
+            }
+            Some(first) if first == gid => None,
+            Some(first) => Some(
+                Diagnostic::error(
+                    SECOND_WRITER,
+                    format!(
+                        "a second writer publishes on `{}`: states come from writer {first:?}, and writer {gid:?} sent one too",
+                        self.config.state_topic
+                    ),
+                )
+                .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"),
+            ),
+        }
     }
 
     /// Why the watchdog is latched, as an error to stop the run with (`None` while it is not).

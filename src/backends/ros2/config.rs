@@ -7,16 +7,22 @@ use std::time::Duration;
 
 /// Diagnostic code for a bridge configuration that cannot work.
 pub const BAD_CONFIG: &str = "imp::ros2-bad-config";
+/// The forward effort controller's topic when none is given.
+pub const DEFAULT_EFFORT_TOPIC: &str = "/effort_controller/commands";
+
+/// One ros2_control forward effort controller: a `std_msgs/Float64MultiArray` on `topic` with
+/// the torques of `joint_order` (driven joint names), in that order (the controller's `joints`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EffortController {
+    pub topic: String,
+    pub joint_order: Vec<String>,
+}
 
 /// How joint torques leave the bridge.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CommandMapping {
-    /// ros2_control's forward effort controller: one `std_msgs/Float64MultiArray` on `topic`
-    /// with the torques of `joint_order` (names of model joints), in that order.
-    EffortController {
-        topic: String,
-        joint_order: Vec<String>,
-    },
+    /// ros2_control forward effort controllers: one for the whole robot, or one per arm.
+    Effort { controllers: Vec<EffortController> },
     /// Baxter through ros1_bridge: one `baxter_core_msgs/JointCommand` (mode 3, TORQUE_MODE)
     /// per limb.
     Baxter { limbs: Vec<BaxterLimb> },
@@ -25,9 +31,25 @@ pub enum CommandMapping {
 impl CommandMapping {
     /// The forward effort controller on `/effort_controller/commands`.
     pub fn effort_controller(joint_order: Vec<String>) -> CommandMapping {
-        CommandMapping::EffortController {
-            topic: "/effort_controller/commands".into(),
-            joint_order,
+        CommandMapping::Effort {
+            controllers: vec![EffortController {
+                topic: DEFAULT_EFFORT_TOPIC.into(),
+                joint_order,
+            }],
+        }
+    }
+
+    /// Every command topic with the joints it carries, in message order.
+    pub fn topics(&self) -> Vec<(String, Vec<String>)> {
+        match self {
+            CommandMapping::Effort { controllers } => controllers
+                .iter()
+                .map(|c| (c.topic.clone(), c.joint_order.clone()))
+                .collect(),
+            CommandMapping::Baxter { limbs } => limbs
+                .iter()
+                .map(|l| (l.topic.clone(), l.joints.clone()))
+                .collect(),
         }
     }
 
@@ -90,11 +112,13 @@ pub struct BridgeConfig {
     pub loopback_only: bool,
     /// The node's name, in namespace `/`.
     pub node_name: String,
-    /// The model's joints, in the order states are delivered to and torques taken from the
-    /// controller.
+    /// The driven joints (the script's arms'), in the order states are delivered to and
+    /// torques taken from the controller.
     pub joint_names: Vec<String>,
     /// Joints that may appear in a JointState and are skipped.
     pub ignored_joints: Vec<String>,
+    /// Skip (and count) every other joint on the wire too: fingers, mimic joints, a head.
+    pub ignore_other_joints: bool,
     /// `sensor_msgs/JointState` topic.
     pub state_topic: String,
     pub commands: CommandMapping,
@@ -126,6 +150,7 @@ impl BridgeConfig {
             commands: CommandMapping::effort_controller(joint_names.clone()),
             joint_names,
             ignored_joints: Vec::new(),
+            ignore_other_joints: true,
             state_topic: "/joint_states".into(),
             gripper_topics: Vec::new(),
             max_state_age: Some(Duration::from_millis(20)),
@@ -192,14 +217,66 @@ impl BridgeConfig {
             Ok(())
         };
         match &self.commands {
-            CommandMapping::EffortController { joint_order, .. } => {
-                check_joints(joint_order, "the effort controller's joint order")?
+            CommandMapping::Effort { controllers } => {
+                if controllers.is_empty() {
+                    return bad(
+                        "no effort command topic is configured".into(),
+                        "give --effort-topic TOPIC, or --effort-topic ARM=TOPIC once per arm",
+                    );
+                }
+                for (k, c) in controllers.iter().enumerate() {
+                    check_joints(
+                        &c.joint_order,
+                        &format!("the effort command on `{}`", c.topic),
+                    )?;
+                    if let Some(other) = controllers[..k].iter().find(|o| o.topic == c.topic) {
+                        return bad(
+                            format!(
+                                "two effort commands claim topic `{}` ({} and {} joints)",
+                                c.topic,
+                                other.joint_order.len(),
+                                c.joint_order.len()
+                            ),
+                            "give each arm its own controller topic, or one topic for the whole robot",
+                        );
+                    }
+                }
+                let all: Vec<&String> = controllers.iter().flat_map(|c| &c.joint_order).collect();
+                for (k, j) in all.iter().enumerate() {
+                    if all[..k].contains(j) {
+                        return bad(
+                            format!("joint `{j}` is commanded twice by the effort commands"),
+                            "each driven joint goes to exactly one controller, once",
+                        );
+                    }
+                }
             }
             CommandMapping::Baxter { limbs } => {
                 for limb in limbs {
                     check_joints(&limb.joints, &format!("Baxter limb `{}`", limb.side))?;
                 }
             }
+        }
+        Ok(())
+    }
+}
+
+impl BridgeConfig {
+    /// [`BridgeConfig::validate`], and every joint the bridge drives is commanded (a robot's
+    /// side may command fewer joints than it publishes, the bridge may not).
+    pub fn validate_driven(&self) -> Result<(), Diagnostic> {
+        self.validate()?;
+        if let CommandMapping::Effort { controllers } = &self.commands
+            && let Some(j) = self
+                .joint_names
+                .iter()
+                .find(|j| !controllers.iter().any(|c| c.joint_order.contains(j)))
+        {
+            return Err(Diagnostic::error(
+                BAD_CONFIG,
+                format!("driven joint `{j}` is in no effort command"),
+            )
+            .with_help("the effort joint order must list every joint of the script's arms"));
         }
         Ok(())
     }
@@ -257,9 +334,39 @@ mod tests {
         cfg.commands = CommandMapping::baxter(vec![("left".into(), vec!["a".into(), "z".into()])]);
         let d = cfg.validate().expect_err("z is unknown");
         assert!(d.message.contains("`z`"));
-        cfg.commands = CommandMapping::effort_controller(names);
+        cfg.commands = CommandMapping::effort_controller(names.clone());
         cfg.safe_mode = SafeMode::Damping(vec![1.0]);
         assert!(cfg.validate().is_err());
+    }
+
+    #[test]
+    fn issue_13_effort_commands_cover_each_driven_joint_once_on_distinct_topics() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let mut cfg = BridgeConfig::new(names.clone());
+        let ctl = |topic: &str, j: &[&str]| EffortController {
+            topic: topic.into(),
+            joint_order: j.iter().map(|s| s.to_string()).collect(),
+        };
+        cfg.commands = CommandMapping::Effort {
+            controllers: vec![ctl("/l/commands", &["a"]), ctl("/r/commands", &["b"])],
+        };
+        assert!(cfg.validate().is_ok());
+        assert_eq!(cfg.commands.topics()[1].0, "/r/commands");
+        let err = |cfg: &BridgeConfig| cfg.validate().expect_err("bad").message;
+        cfg.commands = CommandMapping::Effort {
+            controllers: vec![ctl("/c", &["a"]), ctl("/c", &["b"])],
+        };
+        assert!(err(&cfg).contains("two effort commands claim topic `/c`"));
+        cfg.commands = CommandMapping::Effort {
+            controllers: vec![ctl("/c", &["a", "b", "a"])],
+        };
+        assert!(err(&cfg).contains("`a` is commanded twice"));
+        cfg.commands = CommandMapping::Effort {
+            controllers: vec![ctl("/c", &["b"])],
+        };
+        assert!(cfg.validate().is_ok(), "a robot may command fewer joints");
+        let d = cfg.validate_driven().expect_err("the bridge may not");
+        assert!(d.message.contains("`a` is in no effort command"));
     }
 
     #[test]

@@ -42,6 +42,7 @@
 
 pub mod bridge;
 pub mod config;
+pub mod driven;
 pub mod msg;
 pub mod robot;
 pub mod state;
@@ -50,7 +51,8 @@ pub mod watchdog;
 pub use crate::control::saturation::{LimitReport, TorqueLimits, calc_limited_torque};
 pub use crate::runtime::bridge_stats::{BridgeStats, DurationHistogram};
 pub use bridge::{Bridge, SendReport, StateRead};
-pub use config::{BaxterLimb, BridgeConfig, CommandMapping};
+pub use config::{BaxterLimb, BridgeConfig, CommandMapping, EffortController};
+pub use driven::Driven;
 pub use robot::RobotEndpoint;
 pub use state::{JointSample, JointStateError, JointStateMapper};
 pub use watchdog::{

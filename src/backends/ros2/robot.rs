@@ -10,13 +10,15 @@ use ros2_client::{Context, Node, Publisher, Subscription, WriteError};
 /// Diagnostic code for a torque command the robot cannot apply.
 pub const BAD_TORQUE_COMMAND: &str = "imp::ros2-bad-torque-command";
 
+/// One effort controller's input: its topic, reader and the joint index of each array slot.
+struct EffortIn {
+    topic: String,
+    subscription: Subscription<Float64MultiArray>,
+    indices: Vec<usize>,
+}
+
 enum CommandIn {
-    Effort {
-        topic: String,
-        subscription: Box<Subscription<Float64MultiArray>>,
-        /// Model index of each slot of the array.
-        indices: Vec<usize>,
-    },
+    Effort(Vec<EffortIn>),
     Baxter(Vec<(String, Subscription<JointCommand>)>),
 }
 
@@ -44,14 +46,21 @@ impl RobotEndpoint {
         let depth = config.history_depth;
         let states = create_publisher(&mut node, &config.state_topic, depth)?;
         let commands = match &config.commands {
-            CommandMapping::EffortController { topic, joint_order } => CommandIn::Effort {
-                topic: topic.clone(),
-                subscription: Box::new(create_subscription(&mut node, topic, depth)?),
-                indices: joint_order
-                    .iter()
-                    .filter_map(|n| config.joint_names.iter().position(|j| j == n))
-                    .collect(),
-            },
+            CommandMapping::Effort { controllers } => {
+                let mut ins = Vec::with_capacity(controllers.len());
+                for c in controllers {
+                    ins.push(EffortIn {
+                        topic: c.topic.clone(),
+                        subscription: create_subscription(&mut node, &c.topic, depth)?,
+                        indices: c
+                            .joint_order
+                            .iter()
+                            .filter_map(|n| config.joint_names.iter().position(|j| j == n))
+                            .collect(),
+                    });
+                }
+                CommandIn::Effort(ins)
+            }
             CommandMapping::Baxter { limbs } => {
                 let mut subs = Vec::with_capacity(limbs.len());
                 for limb in limbs {
@@ -81,7 +90,7 @@ impl RobotEndpoint {
         let has_pub = |topic: &str| self.node.publisher_count(topic) > 0;
         self.node.subscription_count(&self.state_topic) > 0
             && match &self.commands {
-                CommandIn::Effort { topic, .. } => has_pub(topic),
+                CommandIn::Effort(ins) => ins.iter().all(|c| has_pub(&c.topic)),
                 CommandIn::Baxter(subs) => subs.iter().all(|(t, _)| has_pub(t)),
             }
     }
@@ -123,20 +132,21 @@ impl RobotEndpoint {
     pub fn take_commands(&mut self) -> Result<usize, Diagnostic> {
         let mut n = 0;
         match &mut self.commands {
-            CommandIn::Effort {
-                subscription,
-                indices,
-                ..
-            } => loop {
-                match subscription.take() {
-                    Ok(Some((m, _))) => {
-                        n += 1;
-                        calc_effort_torque(&m, indices, &mut self.torque)?;
+            CommandIn::Effort(ins) => {
+                for c in ins.iter() {
+                    loop {
+                        match c.subscription.take() {
+                            Ok(Some((m, _))) => {
+                                n += 1;
+                                calc_effort_torque(&m, &c.indices, &mut self.torque)
+                                    .map_err(|d| on_topic(d, &c.topic))?;
+                            }
+                            Ok(None) => break,
+                            Err(e) => return Err(read_error(&c.topic, e)),
+                        }
                     }
-                    Ok(None) => break,
-                    Err(e) => return Err(read_error("the effort command", e)),
                 }
-            },
+            }
             CommandIn::Baxter(subs) => {
                 for (topic, sub) in subs.iter() {
                     loop {
@@ -171,6 +181,13 @@ impl RobotEndpoint {
 
     pub fn node(&self) -> &Node {
         &self.node
+    }
+}
+
+fn on_topic(d: Diagnostic, topic: &str) -> Diagnostic {
+    Diagnostic {
+        message: format!("{} (on `{topic}`)", d.message),
+        ..d
     }
 }
 

@@ -67,10 +67,10 @@ impl JointStateError {
     pub fn help(&self) -> &'static str {
         match self {
             JointStateError::UnknownJoint { .. } => {
-                "the robot publishes a joint the model does not have: check that the URDF matches the robot, or list the joint in the bridge's ignored joints"
+                "the robot publishes a joint no arm drives: the bridge skips such joints unless it was configured to reject them; check that the URDF matches the robot"
             }
             JointStateError::MissingJoint { .. } => {
-                "every joint the controller drives must be in each JointState: check the state topic and the robot's joint_state_broadcaster"
+                "every joint of the script's arms must be in each JointState: check the state topic, the robot's joint_state_broadcaster and that the script's URDF names the robot's joints"
             }
             JointStateError::DuplicateJoint { .. } => {
                 "each joint name may appear once per JointState message"
@@ -118,6 +118,12 @@ pub struct JointStateMapper {
     joint_names: Vec<String>,
     ignored: Vec<String>,
     seen: Vec<bool>,
+    /// Skip every name that is not driven (a robot publishes fingers, mimic joints, a head).
+    ignore_unknown: bool,
+    /// Distinct names skipped so far (grows only when a new name shows up).
+    skipped: Vec<String>,
+    /// Joint values skipped so far, over all messages.
+    num_skipped_values: u64,
 }
 
 impl JointStateMapper {
@@ -129,7 +135,27 @@ impl JointStateMapper {
             joint_names,
             ignored,
             seen: vec![false; n],
+            ignore_unknown: false,
+            skipped: Vec::new(),
+            num_skipped_values: 0,
         }
+    }
+
+    /// With `on`, a name on the wire that is not driven is skipped and counted instead of being
+    /// an [`JointStateError::UnknownJoint`].
+    pub fn with_ignore_unknown(mut self, on: bool) -> JointStateMapper {
+        self.ignore_unknown = on;
+        self
+    }
+
+    /// The distinct non-driven joint names skipped so far, in the order they first appeared.
+    pub fn skipped_joints(&self) -> &[String] {
+        &self.skipped
+    }
+
+    /// How many joint values were skipped so far (one per skipped name per message).
+    pub fn num_skipped_values(&self) -> u64 {
+        self.num_skipped_values
     }
 
     pub fn joint_names(&self) -> &[String] {
@@ -173,7 +199,11 @@ impl JointStateMapper {
         self.seen.iter_mut().for_each(|s| *s = false);
         for (k, name) in msg.name.iter().enumerate() {
             let Some(i) = self.joint_names.iter().position(|j| j == name) else {
-                if self.ignored.iter().any(|j| j == name) {
+                if self.ignore_unknown || self.ignored.iter().any(|j| j == name) {
+                    self.num_skipped_values += 1;
+                    if !self.skipped.iter().any(|j| j == name) {
+                        self.skipped.push(name.clone());
+                    }
                     continue;
                 }
                 return Err(JointStateError::UnknownJoint { name: name.clone() });
@@ -251,6 +281,34 @@ mod tests {
         assert_eq!(s.qd, [10.0, 20.0, 30.0]);
         assert_eq!(s.effort, [0.0; 3]);
         assert_eq!(s.stamp_ns, 2_000_000_005);
+        assert_eq!(m.skipped_joints(), ["head_pan"]);
+        assert_eq!(m.num_skipped_values(), 1);
+    }
+
+    #[test]
+    fn issue_13_undriven_joints_are_skipped_and_counted_and_a_missing_one_is_named() {
+        let mut m = JointStateMapper::new(names(&["a", "b"]), vec![]).with_ignore_unknown(true);
+        let mut s = JointSample::zeros(2);
+        let wire = msg(
+            &["finger1", "b", "finger2", "a"],
+            &[0.01, 2.0, 0.01, 1.0],
+            &[0.0, 20.0, 0.0, 10.0],
+            &[],
+        );
+        m.calc_sample(&wire, &mut s).expect("fingers are skipped");
+        m.calc_sample(&wire, &mut s).expect("again");
+        assert_eq!(s.q, [1.0, 2.0]);
+        assert_eq!(m.skipped_joints(), ["finger1", "finger2"]);
+        assert_eq!(m.num_skipped_values(), 4);
+        let err = m
+            .calc_sample(
+                &msg(&["a", "finger1"], &[1.0, 0.0], &[0.0, 0.0], &[]),
+                &mut s,
+            )
+            .expect_err("b is driven and missing");
+        assert_eq!(err, JointStateError::MissingJoint { name: "b".into() });
+        let d = err.to_diagnostic("/robot/joint_states");
+        assert!(d.message.contains("`b`") && d.message.contains("`/robot/joint_states`"));
     }
 
     #[test]
