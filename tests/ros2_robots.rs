@@ -445,3 +445,129 @@ fn issue_13_a_second_commander_stops_the_run() {
     assert!(e1.contains("imp::ros2-second-writer"), "{e1}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Publishes `WrenchStamped` readings `force` in `frame` on `/ft` every 2 ms for `duration`.
+fn publish_wrenches(
+    domain: u16,
+    frame: &'static str,
+    force: [f64; 3],
+    duration: Duration,
+) -> std::thread::JoinHandle<u64> {
+    use imp::backends::ros2::bridge::create_publisher;
+    use imp::backends::ros2::msg::{Header, Time, Vector3, Wrench, WrenchStamped};
+    std::thread::spawn(move || {
+        let context = create_context(domain, true).expect("DDS");
+        let mut node = create_node(&context, "ft_sensor").expect("node");
+        let publisher = create_publisher::<WrenchStamped>(&mut node, "/ft", 10).expect("publisher");
+        let t0 = Instant::now();
+        let mut n = 0;
+        while t0.elapsed() < duration {
+            let msg = WrenchStamped {
+                header: Header {
+                    // The sensor's own clock: time since it started.
+                    stamp: Time::from_nanos(t0.elapsed().as_nanos() as i64),
+                    frame_id: frame.into(),
+                },
+                wrench: Wrench {
+                    force: Vector3 {
+                        x: force[0],
+                        y: force[1],
+                        z: force[2],
+                    },
+                    torque: Vector3::default(),
+                },
+            };
+            if publisher.publish(msg).is_ok() {
+                n += 1;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        n
+    })
+}
+
+/// The Panda hold with tip-force probes, for the wrench tests.
+fn probe_script(dir: &Path) -> PathBuf {
+    let plain = panda_script(dir, false, 2.0);
+    let text = std::fs::read_to_string(&plain).expect("script")
+        + "probe push_x = tip_force(hand).x\nprobe push_z = tip_force(hand).z\n";
+    let path = dir.join("probes.imp");
+    std::fs::write(&path, text).expect("script");
+    path
+}
+
+#[test]
+fn issue_13_wrench_topic_feeds_tip_force_and_a_silent_sensor_trips_the_watchdog() {
+    if reexec_in_netns(
+        "issue_13_wrench_topic_feeds_tip_force_and_a_silent_sensor_trips_the_watchdog",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("wrench");
+    let script = probe_script(&dir);
+    let scene = script.to_string_lossy().to_string();
+    let wrench = ["--wrench-topic", "hand=/ft"];
+    // A base-frame reading: the probes read it as it is.
+    let serve = start_sim_serve(77, &dir, "serve", &["--scene", &scene]);
+    let sensor = publish_wrenches(77, "panda_link0", [1.5, 0.0, -4.0], Duration::from_secs(20));
+    let report = dir.join("report");
+    let report_s = report.to_string_lossy().to_string();
+    let out = wait_bounded(
+        start_run(
+            &script,
+            77,
+            &[&wrench[..], &["--report", &report_s]].concat(),
+        ),
+        Duration::from_secs(60),
+        "imp run",
+    );
+    let stderr = stderr_of(&out);
+    println!("{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(report.join("summary.json")).expect("summary"),
+    )
+    .expect("JSON");
+    let mean = |probe: &str| {
+        summary["probes"][probe]["per_phase"]["hold"]["mean"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no mean of {probe}: {summary}"))
+    };
+    println!("tip_force means: x {} z {}", mean("push_x"), mean("push_z"));
+    assert!((mean("push_x") - 1.5).abs() < 1e-9, "{summary}");
+    assert!((mean("push_z") + 4.0).abs() < 1e-9, "{summary}");
+    // A reading in a frame the model does not have is refused by name.
+    let bogus = publish_wrenches(78, "ft_sensor_frame", [0.0; 3], Duration::from_secs(20));
+    let serve2 = start_sim_serve(78, &dir, "serve2", &["--scene", &scene]);
+    let out = wait_bounded(
+        start_run(&script, 78, &wrench),
+        Duration::from_secs(60),
+        "imp run",
+    );
+    let stderr = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::ros2-bad-wrench"), "{stderr}");
+    assert!(stderr.contains("frame `ft_sensor_frame`"), "{stderr}");
+    // A sensor that goes silent during the run (1.5 s after it starts, with the 2 s run) trips
+    // the watchdog.
+    let serve3 = start_sim_serve(79, &dir, "serve3", &["--scene", &scene]);
+    let short = publish_wrenches(79, "panda_link0", [0.0; 3], Duration::from_millis(1500));
+    let t0 = Instant::now();
+    let out = wait_bounded(
+        start_run(&script, 79, &wrench),
+        Duration::from_secs(60),
+        "imp run",
+    );
+    let stderr = stderr_of(&out);
+    println!("{stderr}\nrun took {:?}", t0.elapsed());
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no fresh wrench on `/ft`"), "{stderr}");
+    for (s, tag) in [(serve, "serve"), (serve2, "serve2"), (serve3, "serve3")] {
+        stop_sim_serve(s, &dir, tag);
+    }
+    for h in [sensor, bogus, short] {
+        let _ = h.join();
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -2,12 +2,15 @@
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
 use crate::backends::ros2::driven::effort_mapping;
+use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
 use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
-use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics};
+use crate::model::{
+    Data, FrameId, Model, calc_frame_placement, calc_gravity, calc_joint_kinematics,
+};
 use crate::runtime::backend::{Backend, BackendFault};
 use crate::runtime::bridge_stats::BridgeStats;
 use crate::runtime::sequencer::Event;
@@ -24,6 +27,8 @@ pub const FINISH_LINGER: Duration = Duration::from_millis(200);
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
 /// How long `bind` keeps listening after the first state for a second writer of the states.
 pub const WRITER_SETTLE: Duration = Duration::from_millis(200);
+/// Help of a force/torque reading in an unknown frame.
+const WRENCH_FRAME_HELP: &str = "the sensor's header.frame_id must name a URDF link of the script's robot (the reading is turned into the base frame through the model)";
 /// Ticks between two checks of the discovered writers during the run.
 pub const WRITER_CHECK_TICKS: u64 = 100;
 /// Diagnostic code when the measured first state is far from the script's `start`.
@@ -56,6 +61,8 @@ pub struct Ros2Settings {
     pub effort_joints: Option<Vec<String>>,
     /// Largest distance, rad, between the script's `start` and the first measured state.
     pub start_tolerance: f64,
+    /// `ARM=TOPIC` of each force/torque sensor (`geometry_msgs/WrenchStamped`).
+    pub wrench_topics: Vec<String>,
     /// Gripper command topics, indexed by arm (the script's arm order).
     pub gripper_topics: Vec<String>,
     pub watchdog: Duration,
@@ -78,6 +85,7 @@ impl Default for Ros2Settings {
             effort_topics: Vec::new(),
             effort_joints: None,
             start_tolerance: 0.1,
+            wrench_topics: Vec::new(),
             gripper_topics: Vec::new(),
             watchdog: Duration::from_millis(20),
             max_state_age: Some(Duration::from_millis(20)),
@@ -118,6 +126,7 @@ impl Ros2Settings {
         let mut c = BridgeConfig::new(joints.to_vec());
         self.fill_common(&mut c);
         c.commands = self.command_mapping(driven)?;
+        c.wrench_topics = self.wrench_mapping(driven)?;
         c.safe_mode = if self.hold_damping > 0.0 {
             SafeMode::Damping(vec![self.hold_damping; joints.len()])
         } else {
@@ -141,6 +150,41 @@ impl Ros2Settings {
         c.limits = TorqueLimits::unlimited(all.len());
         c.control_period = period;
         Ok(c)
+    }
+
+    /// The wrench topic of each of `driven`'s arms, from the `ARM=TOPIC` values.
+    pub fn wrench_mapping(&self, driven: &Driven) -> Result<Vec<Option<String>>, Diagnostic> {
+        let mut out = vec![None; driven.arms.len()];
+        for item in &self.wrench_topics {
+            let bad = |m: String| {
+                Diagnostic::error(crate::backends::ros2::config::BAD_CONFIG, m).with_help(format!(
+                    "give --wrench-topic ARM=TOPIC, ARM one of the script's arms: {}",
+                    driven
+                        .arms
+                        .iter()
+                        .map(|(a, _)| a.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            };
+            let Some((arm, topic)) = item.split_once('=') else {
+                return Err(bad(format!("--wrench-topic `{item}` names no arm")));
+            };
+            let Some(k) = driven.arms.iter().position(|(a, _)| a == arm.trim()) else {
+                return Err(bad(format!(
+                    "--wrench-topic names arm `{}`, which the script does not have",
+                    arm.trim()
+                )));
+            };
+            if out[k].is_some() {
+                return Err(bad(format!(
+                    "--wrench-topic gives arm `{}` two topics",
+                    arm.trim()
+                )));
+            }
+            out[k] = Some(topic.trim().to_string());
+        }
+        Ok(out)
     }
 
     fn fill_common(&self, c: &mut BridgeConfig) {
@@ -221,6 +265,14 @@ pub struct Ros2Backend {
     tau_driven: Vec<f64>,
     /// Ticks since bind, for the periodic writer check.
     num_ticks: u64,
+    /// The script's model, for the frames of force/torque readings.
+    model: Option<Model>,
+    mdata: Option<Data>,
+    /// The loop's newest state, model order, and whether `mdata` holds its kinematics.
+    q_full: Vec<f64>,
+    kinematics_done: bool,
+    /// Tip frame of each arm.
+    tips: Vec<Option<FrameId>>,
 }
 
 impl Ros2Backend {
@@ -239,7 +291,61 @@ impl Ros2Backend {
             rest_q: Vec::new(),
             tau_driven: Vec::new(),
             num_ticks: 0,
+            model: None,
+            mdata: None,
+            q_full: Vec::new(),
+            kinematics_done: false,
+            tips: Vec::new(),
         }
+    }
+
+    /// Gives the backend the script's model: force/torque readings are then turned from their
+    /// header's frame into the base frame (needed with `wrench_topics`).
+    pub fn with_model(mut self, model: Model) -> Self {
+        self.mdata = Some(Data::new(&model));
+        self.model = Some(model);
+        self
+    }
+
+    /// Arm `arm`'s newest force/torque reading as `[force; torque]` in the base frame about the
+    /// tip; `Ok(false)` without a sensor on that arm.
+    fn calc_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        let Some(w) = self.bridge.as_ref().and_then(|b| b.wrench(arm)) else {
+            return Ok(false);
+        };
+        let (Some(model), Some(data)) = (self.model.as_ref(), self.mdata.as_mut()) else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "force/torque readings need the script's model (Ros2Backend::with_model)",
+            ));
+        };
+        let Some(msg) = w.latest() else {
+            return Err(BackendFault::new(
+                WATCHDOG_TRIPPED,
+                format!("no wrench has arrived on `{}`", w.topic),
+            ));
+        };
+        let frame_name = msg.header.frame_id.trim_start_matches('/');
+        let Some(frame) = model.frame_id(frame_name) else {
+            return Err(BackendFault::new(
+                BAD_WRENCH,
+                format!(
+                    "a WrenchStamped on `{}` is in frame `{}`, which the model does not have (help: the sensor's header.frame_id must name a URDF link of the script's robot)",
+                    w.topic, msg.header.frame_id
+                ),
+            ));
+        };
+        let Some(Some(tip)) = self.tips.get(arm).copied() else {
+            return Ok(false);
+        };
+        if !self.kinematics_done && self.q_full.len() == model.num_dofs() {
+            calc_joint_kinematics(model, data, &self.q_full);
+            self.kinematics_done = true;
+        }
+        let sensor = calc_frame_placement(model, data, frame);
+        let tip = calc_frame_placement(model, data, tip).translation.vector;
+        calc_base_wrench(&msg.wrench, &sensor, &tip, out);
+        Ok(true)
     }
 
     /// The joints the bridge drives (after `bind`).
@@ -296,6 +402,62 @@ impl Ros2Backend {
         Ok(())
     }
 
+    /// The first wrench topic whose newest reading names a frame the model does not have.
+    fn bad_wrench_frame(model: Option<&Model>, bridge: &Bridge) -> Option<String> {
+        let model = model?;
+        (0..bridge.config().wrench_topics.len()).find_map(|arm| {
+            let w = bridge.wrench(arm)?;
+            let frame = &w.latest()?.header.frame_id;
+            model
+                .frame_id(frame.trim_start_matches('/'))
+                .is_none()
+                .then(|| {
+                    format!(
+                        "a WrenchStamped on `{}` is in frame `{frame}`, which the model does not have",
+                        w.topic
+                    )
+                })
+        })
+    }
+
+    /// Waits up to the connect timeout for a first reading on every wrench topic.
+    fn wait_for_wrenches(&self, bridge: &mut Bridge) -> Result<(), Diagnostic> {
+        if bridge.config().wrench_topics.iter().all(Option::is_none) {
+            return Ok(());
+        }
+        if self.model.is_none() {
+            return Err(Diagnostic::error(
+                DDS_SETUP,
+                "force/torque topics need the script's model (Ros2Backend::with_model)",
+            ));
+        }
+        let deadline = Instant::now() + self.settings.connect_timeout;
+        loop {
+            bridge.read_state()?;
+            match bridge.silent_wrench(self.settings.watchdog) {
+                None => {
+                    return match Self::bad_wrench_frame(self.model.as_ref(), bridge) {
+                        Some(m) => {
+                            Err(Diagnostic::error(BAD_WRENCH, m).with_help(WRENCH_FRAME_HELP))
+                        }
+                        None => Ok(()),
+                    };
+                }
+                Some((topic, _)) if Instant::now() >= deadline => {
+                    return Err(Diagnostic::error(
+                        NO_ROBOT,
+                        format!(
+                            "no fresh wrench arrived on `{topic}` within {:.1} s",
+                            self.settings.connect_timeout.as_secs_f64()
+                        ),
+                    )
+                    .with_help("start the force/torque sensor's driver (geometry_msgs/WrenchStamped) on the same DDS domain, or drop --wrench-topic"));
+                }
+                Some(_) => std::thread::sleep(Duration::from_millis(1)),
+            }
+        }
+    }
+
     fn bridge_mut(&mut self) -> Result<&mut Bridge, BackendFault> {
         self.bridge
             .as_mut()
@@ -343,6 +505,12 @@ impl Backend for Ros2Backend {
             std::thread::sleep(Duration::from_millis(1));
         }
         bridge.check_writers()?;
+        self.wait_for_wrenches(&mut bridge)?;
+        self.tips = schedule
+            .arms
+            .iter()
+            .map(|a| self.model.as_ref().and_then(|m| m.frame_id(&a.tip)))
+            .collect();
         if let Some(s) = bridge.state() {
             check_start(schedule, &driven, &s.q, self.settings.start_tolerance)?;
         }
@@ -376,6 +544,26 @@ impl Backend for Ros2Backend {
             ));
         };
         let read = bridge.read_state().map_err(fault)?;
+        if let Some((topic, silence)) = bridge.silent_wrench(self.settings.watchdog) {
+            // A stale force/torque sensor trips the watchdog like a stale state.
+            let message = format!(
+                "no fresh wrench on `{topic}` for {} (watchdog {:.0} ms); the robot is held in the safe state",
+                silence.map_or_else(
+                    || "the whole run".to_string(),
+                    |d| format!("{:.1} ms", d.as_secs_f64() * 1e3)
+                ),
+                self.settings.watchdog.as_secs_f64() * 1e3
+            );
+            bridge.trip_watchdog();
+            let _ = bridge.send_torque(&self.zeros);
+            return Err(BackendFault::new(WATCHDOG_TRIPPED, message));
+        }
+        if let Some(m) = Self::bad_wrench_frame(self.model.as_ref(), bridge) {
+            return Err(BackendFault::new(
+                BAD_WRENCH,
+                format!("{m} (help: {WRENCH_FRAME_HELP})"),
+            ));
+        }
         self.num_ticks += 1;
         if self.num_ticks.is_multiple_of(WRITER_CHECK_TICKS) {
             bridge.check_writers().map_err(fault)?;
@@ -419,19 +607,39 @@ impl Backend for Ros2Backend {
             q[dof] = s.q[k];
             qd[dof] = s.qd[k];
         }
+        if self.model.is_some() {
+            self.q_full.clear();
+            self.q_full.extend_from_slice(q);
+            self.kinematics_done = false;
+        }
         Ok(())
     }
 
     fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
         // No contact or cloth sensing on hardware; the runtime computes the model-based probes.
+        // A force/torque sensor gives tip_force and tip_torque.
+        let mut w = [0.0; 6];
         for (p, o) in schedule.probes.iter().zip(out.iter_mut()) {
-            if matches!(
-                p.kind,
-                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. }
-            ) {
-                *o = f64::NAN;
+            match p.kind {
+                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. } => *o = f64::NAN,
+                ProbeKind::TipForce { arm, component }
+                | ProbeKind::TipTorque { arm, component } => {
+                    let torque = matches!(p.kind, ProbeKind::TipTorque { .. });
+                    *o = match self.calc_tip_wrench(arm.0, &mut w) {
+                        Ok(true) => {
+                            let k = if torque { 3 } else { 0 };
+                            component.of(&nalgebra::Vector3::new(w[k], w[k + 1], w[k + 2]))
+                        }
+                        _ => f64::NAN,
+                    };
+                }
+                _ => {}
             }
         }
+    }
+
+    fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        self.calc_tip_wrench(arm, out)
     }
 
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {

@@ -71,6 +71,11 @@ pub struct RunArgs {
     /// once per arm in the script's arm order.
     #[arg(long)]
     pub gripper_topic: Vec<String>,
+    /// `--backend ros2`: `ARM=TOPIC` of a force/torque sensor (geometry_msgs/WrenchStamped, the
+    /// wrench the world exerts on the robot, in the header's frame, a URDF link), repeatable. It
+    /// feeds `tip_force` / `tip_torque` and inertia shaping; a silent sensor trips the watchdog.
+    #[arg(long, value_name = "ARM=TOPIC")]
+    pub wrench_topic: Vec<String>,
     /// `--backend ros2`: seconds to wait for the robot and its first state.
     #[arg(long, default_value_t = 10.0)]
     pub connect_timeout: f64,
@@ -279,8 +284,9 @@ fn run_ros2(
     }
     settings.start_tolerance = tol;
     settings.gripper_topics = args.gripper_topic.clone();
+    settings.wrench_topics = args.wrench_topic.clone();
     settings.hold_damping = opts.hold_damping;
-    let mut backend = Ros2Backend::new(settings);
+    let mut backend = Ros2Backend::new(settings).with_model(loaded.model.clone());
     let result = crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts);
     let gravity = loaded
         .schedule

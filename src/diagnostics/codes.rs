@@ -152,6 +152,10 @@ pub const ALL: &[Code] = &[
         "a second writer publishes on a topic the bridge takes from one writer only",
     ),
     code(
+        "imp::ros2-bad-wrench",
+        "a force/torque reading cannot be used: unknown frame, NaN, or undecodable",
+    ),
+    code(
         "imp::ros2-bad-joint-state",
         "an incoming joint state is malformed or does not match the model",
     ),

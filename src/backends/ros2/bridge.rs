@@ -8,6 +8,7 @@ use super::msg::{
 };
 use super::state::{JointSample, JointStateMapper};
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
+use super::wrench::WrenchIn;
 use crate::control::saturation::{LimitReport, calc_limited_torque};
 use crate::diagnostics::Diagnostic;
 use crate::runtime::bridge_stats::BridgeStats;
@@ -185,6 +186,8 @@ pub struct Bridge {
     stats: BridgeStats,
     /// The writer states are taken from: the first one heard from.
     state_writer: Option<Gid>,
+    /// Each arm's force/torque sensor input (script arm order; `None`: no sensor).
+    wrenches: Vec<Option<WrenchIn>>,
 }
 
 impl Bridge {
@@ -236,6 +239,13 @@ impl Bridge {
         for topic in &config.gripper_topics {
             grippers.push((topic.clone(), create_publisher(&mut node, topic, depth)?));
         }
+        let mut wrenches = Vec::with_capacity(config.wrench_topics.len());
+        for topic in &config.wrench_topics {
+            wrenches.push(match topic {
+                Some(t) => Some(WrenchIn::new(&mut node, t, depth)?),
+                None => None,
+            });
+        }
         let n = config.joint_names.len();
         let origin = Instant::now();
         let stats = BridgeStats {
@@ -249,6 +259,7 @@ impl Bridge {
             )
             .with_ignore_unknown(config.ignore_other_joints),
             state_writer: None,
+            wrenches,
             sample: JointSample::zeros(n),
             scratch: JointSample::zeros(n),
             has_sample: false,
@@ -420,6 +431,11 @@ impl Bridge {
         if let Some(d) = writer_error {
             error = Some(d);
         }
+        for w in self.wrenches.iter_mut().flatten() {
+            if let Err(d) = w.take(now_ns, wall_ns) {
+                error.get_or_insert(d);
+            }
+        }
         let was_safe = self.watchdog.is_safe();
         let watchdog = self.watchdog.on_tick(now_ns, fresh);
         if !was_safe && self.watchdog.is_safe() {
@@ -552,6 +568,27 @@ impl Bridge {
         &self.watchdog
     }
 
+    /// Arm `arm`'s force/torque sensor input, when one is configured.
+    pub fn wrench(&self, arm: usize) -> Option<&WrenchIn> {
+        self.wrenches.get(arm).and_then(Option::as_ref)
+    }
+
+    /// The first configured wrench topic silent for longer than `max` (or never heard), with
+    /// how long (`None` when never heard).
+    pub fn silent_wrench(&self, max: Duration) -> Option<(&str, Option<Duration>)> {
+        let now = self.now_ns();
+        self.wrenches
+            .iter()
+            .flatten()
+            .find_map(|w| match w.silence_ns(now) {
+                None => Some((w.topic.as_str(), None)),
+                Some(s) if Duration::from_nanos(s) > max => {
+                    Some((w.topic.as_str(), Some(Duration::from_nanos(s))))
+                }
+                Some(_) => None,
+            })
+    }
+
     /// The writer states are taken from (the first one heard from), once one was heard.
     pub fn state_writer(&self) -> Option<Gid> {
         self.state_writer
@@ -589,6 +626,22 @@ impl Bridge {
                 ),
             )
             .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"));
+        }
+        for w in self.wrenches.iter().flatten() {
+            let writers = self.discovered_writers(&w.topic);
+            if writers.len() > 1 {
+                return Err(Diagnostic::error(
+                    SECOND_WRITER,
+                    format!(
+                        "{} writers publish on `{}`: writer {:?} and writer {:?}",
+                        writers.len(),
+                        w.topic,
+                        writers[0],
+                        writers[1]
+                    ),
+                )
+                .with_help("only one sensor may publish an arm's wrench topic: stop the other publisher, or use another DDS domain"));
+            }
         }
         let outs: Vec<(String, Gid)> = match &self.commands {
             Commands::Effort(outs) => outs

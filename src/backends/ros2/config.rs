@@ -125,7 +125,10 @@ pub struct BridgeConfig {
     /// Gripper command topics (`std_msgs/Float64MultiArray` with one position value each),
     /// indexed by gripper number.
     pub gripper_topics: Vec<String>,
-    /// States older than this (system clock − header stamp) are rejected; `None` disables.
+    /// `geometry_msgs/WrenchStamped` topic of each arm's force/torque sensor (script arm order;
+    /// `None`: no sensor).
+    pub wrench_topics: Vec<Option<String>>,
+    /// States that arrived longer ago than this are rejected; `None` disables.
     pub max_state_age: Option<Duration>,
     pub watchdog: WatchdogConfig,
     pub safe_mode: SafeMode,
@@ -153,6 +156,7 @@ impl BridgeConfig {
             ignore_other_joints: true,
             state_topic: "/joint_states".into(),
             gripper_topics: Vec::new(),
+            wrench_topics: Vec::new(),
             max_state_age: Some(Duration::from_millis(20)),
             watchdog: WatchdogConfig::default(),
             safe_mode: SafeMode::Zero,
@@ -203,6 +207,15 @@ impl BridgeConfig {
                 "the watchdog timeout is zero".into(),
                 "use a timeout of a few control periods, e.g. 20 ms at 1 kHz",
             );
+        }
+        let wrenches: Vec<&String> = self.wrench_topics.iter().flatten().collect();
+        for (k, t) in wrenches.iter().enumerate() {
+            if wrenches[..k].contains(t) || *t == &self.state_topic {
+                return bad(
+                    format!("wrench topic `{t}` is claimed twice"),
+                    "give each arm's force/torque sensor its own topic",
+                );
+            }
         }
         let check_joints = |names: &[String], what: &str| -> Result<(), Diagnostic> {
             for name in names {

@@ -47,6 +47,7 @@ pub mod msg;
 pub mod robot;
 pub mod state;
 pub mod watchdog;
+pub mod wrench;
 
 pub use crate::control::saturation::{LimitReport, TorqueLimits, calc_limited_torque};
 pub use crate::runtime::bridge_stats::{BridgeStats, DurationHistogram};

@@ -97,6 +97,46 @@ impl RosMessage for JointState {
     const TYPE: &'static str = "JointState";
 }
 
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl Message for Vector3 {}
+impl RosMessage for Vector3 {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Vector3";
+}
+
+/// `geometry_msgs/msg/Wrench`: force (N) and torque (N·m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Wrench {
+    pub force: Vector3,
+    pub torque: Vector3,
+}
+
+impl Message for Wrench {}
+impl RosMessage for Wrench {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Wrench";
+}
+
+/// `geometry_msgs/msg/WrenchStamped`: a force/torque sensor's reading in `header.frame_id`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WrenchStamped {
+    pub header: Header,
+    pub wrench: Wrench,
+}
+
+impl Message for WrenchStamped {}
+impl RosMessage for WrenchStamped {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "WrenchStamped";
+}
+
 /// `std_msgs/msg/MultiArrayDimension`: `string label`, `uint32 size`, `uint32 stride`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MultiArrayDimension {
