@@ -103,9 +103,10 @@ pub struct Ros2Args {
     /// Command mapping.
     #[arg(long, value_enum, default_value_t = CommandsArg::Effort)]
     pub commands: CommandsArg,
-    /// sensor_msgs/JointState topic.
-    #[arg(long, default_value = "/joint_states")]
-    pub state_topic: String,
+    /// sensor_msgs/JointState topic (default /joint_states; with `--commands baxter`, Baxter's
+    /// own /robot/joint_states).
+    #[arg(long)]
+    pub state_topic: Option<String>,
     /// Topic of the forward effort controller (`--commands effort`; default
     /// /effort_controller/commands), or `ARM=TOPIC` once per arm for one controller per arm.
     #[arg(long, value_name = "TOPIC|ARM=TOPIC")]
@@ -124,7 +125,13 @@ impl Ros2Args {
         Ros2Settings {
             domain_id: self.domain,
             loopback_only: self.loopback_only,
-            state_topic: self.state_topic.clone(),
+            state_topic: self
+                .state_topic
+                .clone()
+                .unwrap_or_else(|| match self.commands {
+                    CommandsArg::Effort => "/joint_states".into(),
+                    CommandsArg::Baxter => "/robot/joint_states".into(),
+                }),
             commands: match self.commands {
                 CommandsArg::Effort => CommandKind::Effort,
                 CommandsArg::Baxter => CommandKind::Baxter,
