@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what imp needs beyond cargo: a project-local Python venv (.venv/) with the test peers
-# Pinocchio (`pin`) and Cyclone DDS (`cyclonedds`), the `hpp-baxter` Baxter URDF for machines
+# Pinocchio (`pin`), Cyclone DDS (`cyclonedds`) and MuJoCo (`mujoco`), the `hpp-baxter` Baxter URDF for machines
 # without ../shared, and example-robot-data (BSD: the Franka Panda, the UR5 and others).
 # Idempotent; prints the environment to use.
 set -euo pipefail
@@ -19,6 +19,11 @@ fi
 if [ ! -f "$venv/.imp-setup-eigen-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "cmeel-eigen==3.4.1"
     touch "$venv/.imp-setup-eigen-v1"
+fi
+# MuJoCo for the independent robot peer tests/peers/mujoco_robot.py (tests/ros2_mujoco.rs).
+if [ ! -f "$venv/.imp-setup-mujoco-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "mujoco==4.0.0"
+    touch "$venv/.imp-setup-mujoco-v1"
 fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.

@@ -1,0 +1,279 @@
+//! Issue 13 end to end against an independent robot: a Franka Panda (example-robot-data URDF)
+//! simulated by MuJoCo with gravity on, published through Cyclone DDS with simulation-time
+//! stamps and its finger joints (`tests/peers/mujoco_robot.py`). `imp run --backend ros2
+//! --compensate-gravity` moves the tool 10 cm in x, y and z; MuJoCo's own forward kinematics
+//! must put it within 1 cm of the target, with every command accepted. Killing the robot
+//! mid-run trips the watchdog within 2 periods, writes the trace and summary, and exits 1.
+#![cfg(all(feature = "sim", feature = "ros2"))]
+
+#[path = "support/robots.rs"]
+mod robots;
+
+mod ros2_support;
+
+use ros2_support::{reexec_in_netns, wait_until};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+const JOINTS: &str =
+    "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7";
+/// panda_link7 to panda_hand_tcp in the URDF (link8 0.107 m, hand_tcp 0.1034 m, both along z):
+/// MuJoCo fuses the fixed links into panda_link7.
+const TIP_OFFSET: &str = "0,0,0.2104";
+const WATCHDOG_MS: f64 = 150.0;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python() -> Option<PathBuf> {
+    let venv = root().join(".venv/bin/python");
+    let py = std::env::var_os("IMP_PYTHON").map_or(venv, PathBuf::from);
+    let ok = Command::new(&py)
+        .args(["-c", "import mujoco, cyclonedds"])
+        .status()
+        .is_ok_and(|s| s.success());
+    ok.then_some(py)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imp-ros2-mujoco-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+fn script(dir: &Path) -> PathBuf {
+    let q: Vec<String> = READY.iter().map(|v| v.to_string()).collect();
+    let text = format!(
+        r#"robot panda = urdf("{uri}") {{
+    arm hand = chain(panda_link0 -> panda_hand_tcp)
+    rate 1 kHz
+    start hand = [{q}] rad
+}}
+element hold = cartesian(hand) {{
+    stiffness diag(800 N/m, 800 N/m, 800 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
+    damping   diag(60 Ns/m, 60 Ns/m, 60 Ns/m, 2 Nms/rad, 2 Nms/rad, 2 Nms/rad)
+    reference start
+}}
+element posture = joint(hand) {{
+    # A soft posture: at 2 Nm/rad it pulls the tool back toward the start by 8 mm.
+    stiffness 0.5 Nm/rad
+    damping 1 Nms/rad
+    reference start
+}}
+task reach {{
+    phase settle for 0.5 s {{ add hold, posture }}
+    phase reach for 3 s {{ move hold.reference by [10 cm, 10 cm, 10 cm] over 2 s }}
+}}
+"#,
+        uri = robots::PANDA_URI,
+        q = q.join(", ")
+    );
+    let path = dir.join("reach.imp");
+    std::fs::write(&path, text).expect("script");
+    path
+}
+
+/// Starts the MuJoCo robot at the ready pose and waits for its ready line.
+fn start_robot(py: &Path, domain: u16, dir: &Path) -> Child {
+    let log = dir.join("robot.log");
+    let initial: Vec<String> = JOINTS
+        .split(',')
+        .zip(READY)
+        .map(|(j, q)| format!("{j}={q}"))
+        .collect();
+    let child = Command::new(py)
+        .arg(root().join("tests/peers/mujoco_robot.py"))
+        .arg("--urdf")
+        .arg(robots::panda_urdf())
+        .args(["--domain", &domain.to_string(), "--joints", JOINTS])
+        .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
+        .arg("--stats")
+        .arg(dir.join("robot.json"))
+        .arg("--initial-q")
+        .args(&initial)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).expect("log"))
+        .spawn()
+        .expect("start the MuJoCo robot");
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            std::fs::read_to_string(&log).is_ok_and(|s| s.contains("mujoco_robot: ready"))
+        }),
+        "the MuJoCo robot did not come up: {}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    child
+}
+
+fn start_run(script: &Path, domain: u16, report: &Path) -> Child {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut c);
+    c.current_dir(root())
+        .arg("run")
+        .arg(script)
+        .args([
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+            "--compensate-gravity",
+        ])
+        .args(["--domain", &domain.to_string(), "--decimate", "1"])
+        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
+        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        .arg("--report")
+        .arg(report)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("imp run")
+}
+
+fn wait_exit(child: Child, timeout: Duration) -> std::process::Output {
+    let deadline = Instant::now() + timeout;
+    let mut child = child;
+    while child.try_wait().expect("wait").is_none() {
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            panic!("a process did not finish within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+fn stop_robot(child: Child, dir: &Path) -> serde_json::Value {
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let out = wait_exit(child, Duration::from_secs(20));
+    assert!(
+        out.status.success(),
+        "the MuJoCo robot failed: {:?}",
+        out.status
+    );
+    serde_json::from_str(&std::fs::read_to_string(dir.join("robot.json")).expect("stats"))
+        .expect("JSON")
+}
+
+#[test]
+fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
+    let Some(py) = python() else {
+        panic!(
+            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+        );
+    };
+    if reexec_in_netns(
+        "issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("reach");
+    let robot = start_robot(&py, 81, &dir);
+    let report = dir.join("report");
+    let out = wait_exit(
+        start_run(&script(&dir), 81, &report),
+        Duration::from_secs(90),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let served = stop_robot(robot, &dir);
+    println!("{stderr}\nMuJoCo robot: {served}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let bridge: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("bridge.json")).expect("bridge"))
+            .expect("JSON");
+    // Every command accepted: the default joint order is the controller's 7 joints.
+    assert_eq!(served["num_refused"], 0, "{served}");
+    assert_eq!(
+        served["num_commands"], bridge["num_commands_published"],
+        "{served} {bridge}"
+    );
+    // Sim-time stamps and the two finger joints did not get in the way.
+    assert_eq!(bridge["num_states_stale"], 0, "{bridge}");
+    assert!(bridge["stamp_offset_s"].as_f64() > Some(1e9), "{bridge}");
+    assert_eq!(
+        bridge["ignored_joints"],
+        serde_json::json!(["panda_finger_joint1", "panda_finger_joint2"])
+    );
+    let v = |key: &str| -> Vec<f64> {
+        served[key]
+            .as_array()
+            .expect("tip")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let (start, end) = (v("tip_start"), v("tip"));
+    let err: f64 = (0..3)
+        .map(|k| (end[k] - (start[k] + 0.1)).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    println!(
+        "MuJoCo tip: start {start:?}, end {end:?}, {:.2} mm from the target",
+        err * 1e3
+    );
+    assert!(err < 0.01, "the tool is {err} m from the target");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
+    let Some(py) = python() else {
+        panic!(
+            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+        );
+    };
+    if reexec_in_netns(
+        "issue_13_killed_mujoco_robot_trips_the_watchdog",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("kill");
+    let mut robot = start_robot(&py, 82, &dir);
+    let report = dir.join("report");
+    let run = start_run(&script(&dir), 82, &report);
+    let trace = report.join("trace.csv");
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            std::fs::read_to_string(&trace).is_ok_and(|s| s.lines().count() > 1500)
+        }),
+        "the run did not get going"
+    );
+    robot.kill().expect("SIGKILL the robot");
+    let _ = robot.wait();
+    let out = wait_exit(run, Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    println!("{stderr}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::ros2-watchdog"), "{stderr}");
+    assert!(report.join("summary.json").exists());
+    // The trace ends within 2 watchdog periods of the last new state.
+    let text = std::fs::read_to_string(&trace).expect("trace");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let q = header
+        .iter()
+        .position(|h| *h == "q.panda_joint2")
+        .expect("q column");
+    let rows: Vec<(f64, String)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap_or(f64::NAN), f[q].to_string())
+        })
+        .collect();
+    let last_change = rows
+        .windows(2)
+        .rposition(|w| w[1].1 != w[0].1)
+        .expect("q changed")
+        + 1;
+    let gap = rows[rows.len() - 1].0 - rows[last_change].0;
+    println!("trace ran {gap:.3} s past the last new state");
+    assert!(gap <= 2.0 * WATCHDOG_MS / 1e3, "{gap} s");
+    std::fs::remove_dir_all(&dir).ok();
+}
