@@ -326,6 +326,13 @@ fn silent_peer_trips_the_watchdog_within_twice_its_period_and_it_stays_latched()
         last_cmd = Some(m);
     }
     assert_eq!(last_cmd.expect("commands").data, vec![0.0; N]);
+    // Issue 13: with a hold bias (g(q) of the last state, for a robot that does not cancel
+    // gravity) the latched hold carries it; the controller's torque still does not get through.
+    let bias: Vec<f64> = (0..N).map(|i| 0.5 * i as f64).collect();
+    bridge.set_hold_bias(&bias);
+    let rep = bridge.send_torque(&[9.0; N]).expect("send");
+    assert!(rep.safe);
+    assert_eq!(bridge.last_torque(), bias.as_slice());
 }
 
 #[test]

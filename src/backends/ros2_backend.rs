@@ -273,6 +273,10 @@ pub struct Ros2Backend {
     kinematics_done: bool,
     /// Tip frame of each arm.
     tips: Vec<Option<FrameId>>,
+    /// `compensate gravity`: the latched hold of a watchdog trip keeps g(q) of the last state.
+    gravity_hold: bool,
+    /// g(q) of the driven joints at the newest state.
+    g_driven: Vec<f64>,
 }
 
 impl Ros2Backend {
@@ -296,6 +300,8 @@ impl Ros2Backend {
             q_full: Vec::new(),
             kinematics_done: false,
             tips: Vec::new(),
+            gravity_hold: false,
+            g_driven: Vec::new(),
         }
     }
 
@@ -516,6 +522,8 @@ impl Backend for Ros2Backend {
         }
         self.zeros = vec![0.0; driven.names.len()];
         self.tau_driven = vec![0.0; driven.names.len()];
+        self.g_driven = vec![0.0; driven.names.len()];
+        self.gravity_hold = schedule.robot.compensate_gravity && self.model.is_some();
         self.rest_q = schedule
             .robot
             .start_q
@@ -611,6 +619,22 @@ impl Backend for Ros2Backend {
             self.q_full.clear();
             self.q_full.extend_from_slice(q);
             self.kinematics_done = false;
+        }
+        if self.gravity_hold
+            && let (Some(model), Some(data)) = (self.model.as_ref(), self.mdata.as_mut())
+            && q.len() == model.num_dofs()
+        {
+            // The hold a watchdog trip latches must not drop an arm that does not cancel
+            // gravity itself: it keeps g(q) of the last state.
+            calc_joint_kinematics(model, data, q);
+            self.kinematics_done = true;
+            let g = calc_gravity(model, data);
+            for (slot, &dof) in self.g_driven.iter_mut().zip(&driven.dofs) {
+                *slot = g[dof];
+            }
+            if let Some(b) = self.bridge.as_mut() {
+                b.set_hold_bias(&self.g_driven);
+            }
         }
         Ok(())
     }

@@ -182,6 +182,9 @@ pub struct Bridge {
     origin: Instant,
     tau_prev: Vec<f64>,
     tau_safe: Vec<f64>,
+    /// Added to the safe torque while the watchdog is latched: g(q) at the last state for a
+    /// robot that does not cancel gravity itself (zeros otherwise).
+    hold_bias: Vec<f64>,
     tau_out: Vec<f64>,
     stats: BridgeStats,
     /// The writer states are taken from: the first one heard from.
@@ -267,6 +270,7 @@ impl Bridge {
             origin,
             tau_prev: vec![0.0; n],
             tau_safe: vec![0.0; n],
+            hold_bias: vec![0.0; n],
             tau_out: vec![0.0; n],
             stats,
             config,
@@ -478,6 +482,9 @@ impl Bridge {
                 &[]
             };
             calc_safe_torque(&self.config.safe_mode, qd, &mut self.tau_safe);
+            for (t, b) in self.tau_safe.iter_mut().zip(&self.hold_bias) {
+                *t += b;
+            }
             &self.tau_safe
         } else {
             desired
@@ -566,6 +573,14 @@ impl Bridge {
 
     pub fn watchdog(&self) -> &Watchdog {
         &self.watchdog
+    }
+
+    /// Sets the torque added to the latched hold (driven order; e.g. g(q) at the newest state).
+    /// A vector of another length, or with a non-finite value, is ignored.
+    pub fn set_hold_bias(&mut self, bias: &[f64]) {
+        if bias.len() == self.hold_bias.len() && bias.iter().all(|b| b.is_finite()) {
+            self.hold_bias.copy_from_slice(bias);
+        }
     }
 
     /// Arm `arm`'s force/torque sensor input, when one is configured.
