@@ -542,7 +542,11 @@ fn issue_13_sim_time_stamps_and_extra_joints_are_accepted() {
     assert_eq!(s.num_states_out_of_order, 0);
     assert_eq!(s.num_states_invalid, 0);
     assert_eq!(s.ignored_joints, ["finger_joint1", "finger_joint2"]);
-    assert_eq!(s.num_ignored_joint_values, 2 * s.num_states_received);
+    // Two per decoded state: every fresh one, never more than all that arrived (the older
+    // states of a burst are superseded undecoded).
+    let ignored = s.num_ignored_joint_values;
+    assert!(ignored % 2 == 0 && ignored >= 2 * num_fresh, "{ignored}");
+    assert!(ignored <= 2 * s.num_states_received, "{ignored}");
     let offset = s.stamp_offset.mean_s().expect("offset");
     let unix = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

@@ -23,6 +23,8 @@ pub const SIM_ONLY_EVENT: &str = "imp::ros2-sim-only-event";
 pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
 /// How long [`Ros2Backend::finish`] keeps DDS up after the last command.
 pub const FINISH_LINGER: Duration = Duration::from_millis(200);
+/// How long [`Ros2Backend::finish_holding`] waits after its very last command.
+pub const FINISH_DELIVERY: Duration = Duration::from_millis(50);
 /// Diagnostic code when no robot answers at start-up.
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
 /// How long `bind` keeps listening after the first state for a second writer of the states.
@@ -380,31 +382,52 @@ impl Ros2Backend {
     /// gravity itself) the last command is g(q) at the last measured state, so a forward effort
     /// controller that keeps its last command holds the arm up instead of dropping it.
     pub fn finish_holding(&mut self, gravity: Option<&Model>) -> Result<(), Diagnostic> {
-        let mut last = self.zeros.clone();
-        if let (Some(model), Some(b), Some(driven)) = (gravity, &self.bridge, &self.driven)
-            && let Some(s) = b.state()
-            && self.rest_q.len() == model.num_dofs()
-        {
-            let mut q = self.rest_q.clone();
-            for (k, &dof) in driven.dofs.iter().enumerate() {
-                q[dof] = s.q[k];
+        let Some(model) = gravity.filter(|m| m.num_dofs() == self.rest_q.len()) else {
+            if let Some(b) = self.bridge.as_mut() {
+                b.send_torque(&self.zeros)?;
+                // ros2-client exposes no wait for acknowledgements: give the reliable writers a
+                // moment to deliver this last command before the participant goes away (the
+                // e2e test lost the final Baxter command without it).
+                std::thread::sleep(FINISH_LINGER);
             }
-            let mut data = Data::new(model);
-            calc_joint_kinematics(model, &mut data, &q);
-            let g = calc_gravity(model, &mut data);
-            let effort = model.effort_limits();
-            for (slot, &dof) in last.iter_mut().zip(&driven.dofs) {
-                let limit = effort.get(dof).copied().unwrap_or(f64::INFINITY);
-                *slot = g[dof].clamp(-limit, limit);
+            return Ok(());
+        };
+        // With gravity: while the last commands are delivered, keep holding closed-loop
+        // (damping plus g(q) of each new state), so that the arm is at rest when only the
+        // feed-forward g(q) of the last state is left.
+        let (Some(driven), Some(bridge)) = (self.driven.as_ref(), self.bridge.as_mut()) else {
+            return Ok(());
+        };
+        let mut data = Data::new(model);
+        let effort = model.effort_limits();
+        let mut q = self.rest_q.clone();
+        let mut tau = self.zeros.clone();
+        let b = self.settings.hold_damping;
+        let end = Instant::now() + FINISH_LINGER;
+        loop {
+            let _ = bridge.read_state();
+            let last = Instant::now() >= end;
+            if let Some(s) = bridge.state() {
+                for (k, &dof) in driven.dofs.iter().enumerate() {
+                    q[dof] = s.q[k];
+                }
+                calc_joint_kinematics(model, &mut data, &q);
+                let g = calc_gravity(model, &mut data);
+                for (k, &dof) in driven.dofs.iter().enumerate() {
+                    let limit = effort.get(dof).copied().unwrap_or(f64::INFINITY);
+                    // The very last command is g alone: damping on a velocity nobody updates
+                    // any more would push the arm.
+                    let damping = if last { 0.0 } else { b * s.qd[k] };
+                    tau[k] = (g[dof] - damping).clamp(-limit, limit);
+                }
             }
+            bridge.send_torque(&tau)?;
+            if last {
+                break;
+            }
+            std::thread::sleep(self.period.min(Duration::from_millis(2)));
         }
-        if let Some(b) = self.bridge.as_mut() {
-            b.send_torque(&last)?;
-            // ros2-client exposes no wait for acknowledgements: give the reliable writers a
-            // moment to deliver this last command before the participant goes away (the e2e
-            // test lost the final Baxter command without it).
-            std::thread::sleep(FINISH_LINGER);
-        }
+        std::thread::sleep(FINISH_DELIVERY);
         Ok(())
     }
 
