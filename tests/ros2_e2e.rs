@@ -54,6 +54,8 @@ fn start_sim_serve(domain: u16, dir: &Path, commands: &str, robot: &[&str]) -> C
     let child = imp()
         .args(["sim-serve", "--loopback-only", "--domain"])
         .arg(domain.to_string())
+        // Bounded, so that a failed test leaves no simulator running.
+        .args(["--duration", "240"])
         .args(["--commands", commands])
         .args(robot)
         .arg("--stats")

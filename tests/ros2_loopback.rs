@@ -545,7 +545,10 @@ fn issue_13_sim_time_stamps_and_extra_joints_are_accepted() {
     // Two per decoded state: every fresh one, never more than all that arrived (the older
     // states of a burst are superseded undecoded).
     let ignored = s.num_ignored_joint_values;
-    assert!(ignored % 2 == 0 && ignored >= 2 * num_fresh, "{ignored}");
+    assert!(
+        ignored.is_multiple_of(2) && ignored >= 2 * num_fresh,
+        "{ignored}"
+    );
     assert!(ignored <= 2 * s.num_states_received, "{ignored}");
     let offset = s.stamp_offset.mean_s().expect("offset");
     let unix = std::time::SystemTime::now()

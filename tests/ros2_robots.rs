@@ -90,6 +90,8 @@ fn start_sim_serve(domain: u16, dir: &Path, tag: &str, args: &[&str]) -> Child {
             "--domain",
             &domain.to_string(),
         ])
+        // Bounded, so that a failed test leaves no simulator running.
+        .args(["--duration", "120"])
         .args(args)
         .arg("--stats")
         .arg(dir.join(format!("{tag}.json")))
