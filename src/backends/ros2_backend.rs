@@ -1,10 +1,16 @@
 //! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
-use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, SafeMode};
+use crate::backends::ros2::driven::effort_mapping;
+use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
+use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
+use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
+use crate::model::{
+    Data, FrameId, Model, calc_frame_placement, calc_gravity, calc_joint_kinematics,
+};
 use crate::runtime::backend::{Backend, BackendFault};
 use crate::runtime::bridge_stats::BridgeStats;
 use crate::runtime::sequencer::Event;
@@ -17,13 +23,23 @@ pub const SIM_ONLY_EVENT: &str = "imp::ros2-sim-only-event";
 pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
 /// How long [`Ros2Backend::finish`] keeps DDS up after the last command.
 pub const FINISH_LINGER: Duration = Duration::from_millis(200);
+/// How long [`Ros2Backend::finish_holding`] waits after its very last command.
+pub const FINISH_DELIVERY: Duration = Duration::from_millis(50);
 /// Diagnostic code when no robot answers at start-up.
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
+/// How long `bind` keeps listening after the first state for a second writer of the states.
+pub const WRITER_SETTLE: Duration = Duration::from_millis(200);
+/// Help of a force/torque reading in an unknown frame.
+const WRENCH_FRAME_HELP: &str = "the sensor's header.frame_id must name a URDF link of the script's robot (the reading is turned into the base frame through the model)";
+/// Ticks between two checks of the discovered writers during the run.
+pub const WRITER_CHECK_TICKS: u64 = 100;
+/// Diagnostic code when the measured first state is far from the script's `start`.
+pub const START_MISMATCH: &str = "imp::ros2-start-mismatch";
 
 /// Which command mapping the bridge publishes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum CommandKind {
-    /// ros2_control's forward effort controller, model joint order.
+    /// ros2_control forward effort controllers, the arms' joints in script order by default.
     #[default]
     Effort,
     /// Baxter `JointCommand` per limb (`left_*` / `right_*` joints).
@@ -39,8 +55,16 @@ pub struct Ros2Settings {
     pub loopback_only: bool,
     pub state_topic: String,
     pub commands: CommandKind,
-    /// Topic of the effort controller (used with [`CommandKind::Effort`]).
-    pub effort_topic: String,
+    /// Effort controller topics (used with [`CommandKind::Effort`]): empty for the default
+    /// topic, one `TOPIC` for the whole robot, or `ARM=TOPIC` once per arm.
+    pub effort_topics: Vec<String>,
+    /// The single effort command's joint order (the controller's `joints`); `None`: the arms'
+    /// joints in script order.
+    pub effort_joints: Option<Vec<String>>,
+    /// Largest distance, rad, between the script's `start` and the first measured state.
+    pub start_tolerance: f64,
+    /// `ARM=TOPIC` of each force/torque sensor (`geometry_msgs/WrenchStamped`).
+    pub wrench_topics: Vec<String>,
     /// Gripper command topics, indexed by arm (the script's arm order).
     pub gripper_topics: Vec<String>,
     pub watchdog: Duration,
@@ -60,7 +84,10 @@ impl Default for Ros2Settings {
             loopback_only: false,
             state_topic: "/joint_states".into(),
             commands: CommandKind::Effort,
-            effort_topic: "/effort_controller/commands".into(),
+            effort_topics: Vec::new(),
+            effort_joints: None,
+            start_tolerance: 0.1,
+            wrench_topics: Vec::new(),
             gripper_topics: Vec::new(),
             watchdog: Duration::from_millis(20),
             max_state_age: Some(Duration::from_millis(20)),
@@ -72,32 +99,137 @@ impl Default for Ros2Settings {
 }
 
 impl Ros2Settings {
-    /// The bridge configuration for `joints` (model order) at `period`. `imp sim-serve` builds
-    /// its robot endpoint from the same function, so both sides agree on topics and order.
-    pub fn bridge_config(&self, joints: &[String], period: Duration) -> BridgeConfig {
+    /// The command mapping for `driven`.
+    pub fn command_mapping(&self, driven: &Driven) -> Result<CommandMapping, Diagnostic> {
+        match self.commands {
+            CommandKind::Effort => {
+                effort_mapping(driven, &self.effort_topics, self.effort_joints.as_deref())
+            }
+            CommandKind::Baxter => {
+                if self.effort_joints.is_some() || !self.effort_topics.is_empty() {
+                    return Err(Diagnostic::error(
+                        crate::backends::ros2::config::BAD_CONFIG,
+                        "--effort-joints and --effort-topic apply to `--commands effort` only",
+                    )
+                    .with_help("Baxter's limbs are commanded on /robot/limb/<side>/joint_command by joint name"));
+                }
+                Ok(CommandMapping::baxter_from_joint_names(&driven.names))
+            }
+        }
+    }
+
+    /// The bridge configuration for the `driven` joints at `period`.
+    pub fn bridge_config(
+        &self,
+        driven: &Driven,
+        period: Duration,
+    ) -> Result<BridgeConfig, Diagnostic> {
+        let joints = &driven.names;
         let mut c = BridgeConfig::new(joints.to_vec());
-        c.domain_id = self.domain_id;
-        c.loopback_only = self.loopback_only;
-        c.node_name = self.node_name.clone();
-        c.state_topic = self.state_topic.clone();
-        c.commands = match self.commands {
-            CommandKind::Effort => CommandMapping::EffortController {
-                topic: self.effort_topic.clone(),
-                joint_order: joints.to_vec(),
-            },
-            CommandKind::Baxter => CommandMapping::baxter_from_joint_names(joints),
-        };
-        c.gripper_topics = self.gripper_topics.clone();
-        c.watchdog.timeout = self.watchdog;
-        c.max_state_age = self.max_state_age;
+        self.fill_common(&mut c);
+        c.commands = self.command_mapping(driven)?;
+        c.wrench_topics = self.wrench_mapping(driven)?;
         c.safe_mode = if self.hold_damping > 0.0 {
             SafeMode::Damping(vec![self.hold_damping; joints.len()])
         } else {
             SafeMode::Zero
         };
         c.control_period = period;
-        c
+        Ok(c)
     }
+
+    /// The robot's side of the same configuration (`imp sim-serve`): it publishes every joint
+    /// of `all` and applies the commands `driven` maps.
+    pub fn robot_config(
+        &self,
+        all: &[String],
+        driven: &Driven,
+        period: Duration,
+    ) -> Result<BridgeConfig, Diagnostic> {
+        let mut c = BridgeConfig::new(all.to_vec());
+        self.fill_common(&mut c);
+        c.commands = self.command_mapping(driven)?;
+        c.limits = TorqueLimits::unlimited(all.len());
+        c.control_period = period;
+        Ok(c)
+    }
+
+    /// The wrench topic of each of `driven`'s arms, from the `ARM=TOPIC` values.
+    pub fn wrench_mapping(&self, driven: &Driven) -> Result<Vec<Option<String>>, Diagnostic> {
+        let mut out = vec![None; driven.arms.len()];
+        for item in &self.wrench_topics {
+            let bad = |m: String| {
+                Diagnostic::error(crate::backends::ros2::config::BAD_CONFIG, m).with_help(format!(
+                    "give --wrench-topic ARM=TOPIC, ARM one of the script's arms: {}",
+                    driven
+                        .arms
+                        .iter()
+                        .map(|(a, _)| a.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            };
+            let Some((arm, topic)) = item.split_once('=') else {
+                return Err(bad(format!("--wrench-topic `{item}` names no arm")));
+            };
+            let Some(k) = driven.arms.iter().position(|(a, _)| a == arm.trim()) else {
+                return Err(bad(format!(
+                    "--wrench-topic names arm `{}`, which the script does not have",
+                    arm.trim()
+                )));
+            };
+            if out[k].is_some() {
+                return Err(bad(format!(
+                    "--wrench-topic gives arm `{}` two topics",
+                    arm.trim()
+                )));
+            }
+            out[k] = Some(topic.trim().to_string());
+        }
+        Ok(out)
+    }
+
+    fn fill_common(&self, c: &mut BridgeConfig) {
+        c.domain_id = self.domain_id;
+        c.loopback_only = self.loopback_only;
+        c.node_name = self.node_name.clone();
+        c.state_topic = self.state_topic.clone();
+        c.gripper_topics = self.gripper_topics.clone();
+        c.watchdog.timeout = self.watchdog;
+        c.max_state_age = self.max_state_age;
+    }
+}
+
+/// The first joint of `driven` whose measured position `q` (driven order) is more than `tol`
+/// from the script's `start`, as an error; joints no `start` sets are not compared.
+pub fn check_start(
+    schedule: &Schedule,
+    driven: &Driven,
+    q: &[f64],
+    tol: f64,
+) -> Result<(), Diagnostic> {
+    let Some(start) = &schedule.robot.start_q else {
+        return Ok(());
+    };
+    for ((name, &dof), &measured) in driven.names.iter().zip(&driven.dofs).zip(q) {
+        if !schedule.robot.start_dofs.contains(&dof) {
+            continue;
+        }
+        let Some(&want) = start.get(dof) else {
+            continue;
+        };
+        if (measured - want).abs() > tol {
+            return Err(Diagnostic::error(
+                START_MISMATCH,
+                format!(
+                    "joint `{name}` is at {measured:.4} rad, {:.4} rad from the script's start {want:.4} rad (tolerance {tol} rad); no torque was sent",
+                    (measured - want).abs()
+                ),
+            )
+            .with_help("move the robot to the script's `start` configuration first (or fix `start`), or widen --start-tolerance"));
+        }
+    }
+    Ok(())
 }
 
 fn code_of(d: &Diagnostic) -> &'static str {
@@ -127,6 +259,26 @@ pub struct Ros2Backend {
     /// Time of the current tick, s since tick 0.
     now: f64,
     zeros: Vec<f64>,
+    /// The joints the bridge drives, and their model DOFs.
+    driven: Option<Driven>,
+    /// The loop's state for joints the bridge does not drive (their start, else 0).
+    rest_q: Vec<f64>,
+    /// The driven joints' torques, gathered from the loop's model-order vector.
+    tau_driven: Vec<f64>,
+    /// Ticks since bind, for the periodic writer check.
+    num_ticks: u64,
+    /// The script's model, for the frames of force/torque readings.
+    model: Option<Model>,
+    mdata: Option<Data>,
+    /// The loop's newest state, model order, and whether `mdata` holds its kinematics.
+    q_full: Vec<f64>,
+    kinematics_done: bool,
+    /// Tip frame of each arm.
+    tips: Vec<Option<FrameId>>,
+    /// `compensate gravity`: the latched hold of a watchdog trip keeps g(q) of the last state.
+    gravity_hold: bool,
+    /// g(q) of the driven joints at the newest state.
+    g_driven: Vec<f64>,
 }
 
 impl Ros2Backend {
@@ -141,7 +293,72 @@ impl Ros2Backend {
             period: Duration::from_millis(1),
             now: 0.0,
             zeros: Vec::new(),
+            driven: None,
+            rest_q: Vec::new(),
+            tau_driven: Vec::new(),
+            num_ticks: 0,
+            model: None,
+            mdata: None,
+            q_full: Vec::new(),
+            kinematics_done: false,
+            tips: Vec::new(),
+            gravity_hold: false,
+            g_driven: Vec::new(),
         }
+    }
+
+    /// Gives the backend the script's model: force/torque readings are then turned from their
+    /// header's frame into the base frame (needed with `wrench_topics`).
+    pub fn with_model(mut self, model: Model) -> Self {
+        self.mdata = Some(Data::new(&model));
+        self.model = Some(model);
+        self
+    }
+
+    /// Arm `arm`'s newest force/torque reading as `[force; torque]` in the base frame about the
+    /// tip; `Ok(false)` without a sensor on that arm.
+    fn calc_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        let Some(w) = self.bridge.as_ref().and_then(|b| b.wrench(arm)) else {
+            return Ok(false);
+        };
+        let (Some(model), Some(data)) = (self.model.as_ref(), self.mdata.as_mut()) else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "force/torque readings need the script's model (Ros2Backend::with_model)",
+            ));
+        };
+        let Some(msg) = w.latest() else {
+            return Err(BackendFault::new(
+                WATCHDOG_TRIPPED,
+                format!("no wrench has arrived on `{}`", w.topic),
+            ));
+        };
+        let frame_name = msg.header.frame_id.trim_start_matches('/');
+        let Some(frame) = model.frame_id(frame_name) else {
+            return Err(BackendFault::new(
+                BAD_WRENCH,
+                format!(
+                    "a WrenchStamped on `{}` is in frame `{}`, which the model does not have (help: the sensor's header.frame_id must name a URDF link of the script's robot)",
+                    w.topic, msg.header.frame_id
+                ),
+            ));
+        };
+        let Some(Some(tip)) = self.tips.get(arm).copied() else {
+            return Ok(false);
+        };
+        if !self.kinematics_done && self.q_full.len() == model.num_dofs() {
+            calc_joint_kinematics(model, data, &self.q_full);
+            self.kinematics_done = true;
+        }
+        let sensor = calc_frame_placement(model, data, frame);
+        let tip = calc_frame_placement(model, data, tip).translation.vector;
+        calc_base_wrench(&msg.wrench, &sensor, &tip, out);
+        Ok(true)
+    }
+
+    /// The joints the bridge drives (after `bind`).
+    pub fn driven(&self) -> Option<&Driven> {
+        self.driven.as_ref()
     }
 
     pub fn bridge(&self) -> Option<&Bridge> {
@@ -158,14 +375,116 @@ impl Ros2Backend {
     /// Leaves the robot with zero torque commanded (the latched hold if the watchdog tripped),
     /// so a forward command controller does not keep applying the last controller torque.
     pub fn finish(&mut self) -> Result<(), Diagnostic> {
-        if let Some(b) = self.bridge.as_mut() {
-            b.send_torque(&self.zeros)?;
-            // ros2-client exposes no wait for acknowledgements: give the reliable writers a
-            // moment to deliver this last command before the participant goes away (the e2e
-            // test lost the final Baxter command without it).
-            std::thread::sleep(FINISH_LINGER);
+        self.finish_holding(None)
+    }
+
+    /// [`Ros2Backend::finish`], but with `gravity` (the model of a robot that does not cancel
+    /// gravity itself) the last command is g(q) at the last measured state, so a forward effort
+    /// controller that keeps its last command holds the arm up instead of dropping it.
+    pub fn finish_holding(&mut self, gravity: Option<&Model>) -> Result<(), Diagnostic> {
+        let Some(model) = gravity.filter(|m| m.num_dofs() == self.rest_q.len()) else {
+            if let Some(b) = self.bridge.as_mut() {
+                b.send_torque(&self.zeros)?;
+                // ros2-client exposes no wait for acknowledgements: give the reliable writers a
+                // moment to deliver this last command before the participant goes away (the
+                // e2e test lost the final Baxter command without it).
+                std::thread::sleep(FINISH_LINGER);
+            }
+            return Ok(());
+        };
+        // With gravity: while the last commands are delivered, keep holding closed-loop
+        // (damping plus g(q) of each new state), so that the arm is at rest when only the
+        // feed-forward g(q) of the last state is left.
+        let (Some(driven), Some(bridge)) = (self.driven.as_ref(), self.bridge.as_mut()) else {
+            return Ok(());
+        };
+        let mut data = Data::new(model);
+        let effort = model.effort_limits();
+        let mut q = self.rest_q.clone();
+        let mut tau = self.zeros.clone();
+        let b = self.settings.hold_damping;
+        let end = Instant::now() + FINISH_LINGER;
+        loop {
+            let _ = bridge.read_state();
+            let last = Instant::now() >= end;
+            if let Some(s) = bridge.state() {
+                for (k, &dof) in driven.dofs.iter().enumerate() {
+                    q[dof] = s.q[k];
+                }
+                calc_joint_kinematics(model, &mut data, &q);
+                let g = calc_gravity(model, &mut data);
+                for (k, &dof) in driven.dofs.iter().enumerate() {
+                    let limit = effort.get(dof).copied().unwrap_or(f64::INFINITY);
+                    // The very last command is g alone: damping on a velocity nobody updates
+                    // any more would push the arm.
+                    let damping = if last { 0.0 } else { b * s.qd[k] };
+                    tau[k] = (g[dof] - damping).clamp(-limit, limit);
+                }
+            }
+            bridge.send_torque(&tau)?;
+            if last {
+                break;
+            }
+            std::thread::sleep(self.period.min(Duration::from_millis(2)));
         }
+        std::thread::sleep(FINISH_DELIVERY);
         Ok(())
+    }
+
+    /// The first wrench topic whose newest reading names a frame the model does not have.
+    fn bad_wrench_frame(model: Option<&Model>, bridge: &Bridge) -> Option<String> {
+        let model = model?;
+        (0..bridge.config().wrench_topics.len()).find_map(|arm| {
+            let w = bridge.wrench(arm)?;
+            let frame = &w.latest()?.header.frame_id;
+            model
+                .frame_id(frame.trim_start_matches('/'))
+                .is_none()
+                .then(|| {
+                    format!(
+                        "a WrenchStamped on `{}` is in frame `{frame}`, which the model does not have",
+                        w.topic
+                    )
+                })
+        })
+    }
+
+    /// Waits up to the connect timeout for a first reading on every wrench topic.
+    fn wait_for_wrenches(&self, bridge: &mut Bridge) -> Result<(), Diagnostic> {
+        if bridge.config().wrench_topics.iter().all(Option::is_none) {
+            return Ok(());
+        }
+        if self.model.is_none() {
+            return Err(Diagnostic::error(
+                DDS_SETUP,
+                "force/torque topics need the script's model (Ros2Backend::with_model)",
+            ));
+        }
+        let deadline = Instant::now() + self.settings.connect_timeout;
+        loop {
+            bridge.read_state()?;
+            match bridge.silent_wrench(self.settings.watchdog) {
+                None => {
+                    return match Self::bad_wrench_frame(self.model.as_ref(), bridge) {
+                        Some(m) => {
+                            Err(Diagnostic::error(BAD_WRENCH, m).with_help(WRENCH_FRAME_HELP))
+                        }
+                        None => Ok(()),
+                    };
+                }
+                Some((topic, _)) if Instant::now() >= deadline => {
+                    return Err(Diagnostic::error(
+                        NO_ROBOT,
+                        format!(
+                            "no fresh wrench arrived on `{topic}` within {:.1} s",
+                            self.settings.connect_timeout.as_secs_f64()
+                        ),
+                    )
+                    .with_help("start the force/torque sensor's driver (geometry_msgs/WrenchStamped) on the same DDS domain, or drop --wrench-topic"));
+                }
+                Some(_) => std::thread::sleep(Duration::from_millis(1)),
+            }
+        }
     }
 
     fn bridge_mut(&mut self) -> Result<&mut Bridge, BackendFault> {
@@ -182,7 +501,8 @@ impl Backend for Ros2Backend {
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
         let period = Duration::from_secs_f64(schedule.dt());
-        let config = self.settings.bridge_config(joints, period);
+        let driven = Driven::of_schedule(schedule, joints);
+        let config = self.settings.bridge_config(&driven, period)?;
         let mut bridge = Bridge::new(config)?;
         let wait = self.settings.connect_timeout;
         let topic = self.settings.state_topic.clone();
@@ -206,7 +526,34 @@ impl Backend for Ros2Backend {
             )
             .with_help("check the robot's clock (states older than the maximum age are rejected) and that it publishes at its rate"));
         }
-        self.zeros = vec![0.0; joints.len()];
+        // One robot only: listen a little longer for a second writer of the states (its
+        // samples, or discovery) and look for another commander, before any torque is sent.
+        let settle = Instant::now() + WRITER_SETTLE.max(period * 5);
+        while Instant::now() < settle {
+            bridge.read_state()?;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        bridge.check_writers()?;
+        self.wait_for_wrenches(&mut bridge)?;
+        self.tips = schedule
+            .arms
+            .iter()
+            .map(|a| self.model.as_ref().and_then(|m| m.frame_id(&a.tip)))
+            .collect();
+        if let Some(s) = bridge.state() {
+            check_start(schedule, &driven, &s.q, self.settings.start_tolerance)?;
+        }
+        self.zeros = vec![0.0; driven.names.len()];
+        self.tau_driven = vec![0.0; driven.names.len()];
+        self.g_driven = vec![0.0; driven.names.len()];
+        self.gravity_hold = schedule.robot.compensate_gravity && self.model.is_some();
+        self.rest_q = schedule
+            .robot
+            .start_q
+            .clone()
+            .unwrap_or_else(|| vec![0.0; joints.len()]);
+        self.rest_q.resize(joints.len(), 0.0);
+        self.driven = Some(driven);
         self.period = period;
         self.origin = Instant::now();
         self.next_tick = self.origin + period;
@@ -228,6 +575,30 @@ impl Backend for Ros2Backend {
             ));
         };
         let read = bridge.read_state().map_err(fault)?;
+        if let Some((topic, silence)) = bridge.silent_wrench(self.settings.watchdog) {
+            // A stale force/torque sensor trips the watchdog like a stale state.
+            let message = format!(
+                "no fresh wrench on `{topic}` for {} (watchdog {:.0} ms); the robot is held in the safe state",
+                silence.map_or_else(
+                    || "the whole run".to_string(),
+                    |d| format!("{:.1} ms", d.as_secs_f64() * 1e3)
+                ),
+                self.settings.watchdog.as_secs_f64() * 1e3
+            );
+            bridge.trip_watchdog();
+            let _ = bridge.send_torque(&self.zeros);
+            return Err(BackendFault::new(WATCHDOG_TRIPPED, message));
+        }
+        if let Some(m) = Self::bad_wrench_frame(self.model.as_ref(), bridge) {
+            return Err(BackendFault::new(
+                BAD_WRENCH,
+                format!("{m} (help: {WRENCH_FRAME_HELP})"),
+            ));
+        }
+        self.num_ticks += 1;
+        if self.num_ticks.is_multiple_of(WRITER_CHECK_TICKS) {
+            bridge.check_writers().map_err(fault)?;
+        }
         if read.watchdog_tripped() {
             // Publish the latched hold at once: the loop stops on this fault and sends nothing more.
             let _ = bridge.send_torque(&self.zeros);
@@ -245,31 +616,77 @@ impl Backend for Ros2Backend {
                 "no joint state has arrived from the robot",
             ));
         };
-        if q.len() != s.q.len() || qd.len() != s.qd.len() {
+        let Some(driven) = self.driven.as_ref() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend has no joints",
+            ));
+        };
+        if q.len() != self.rest_q.len() || qd.len() != q.len() {
             return Err(BackendFault::new(
                 BAD_COMMAND,
                 format!(
-                    "the loop asks for {} joints but the bridge maps {}",
+                    "the loop asks for {} joints but the model bound has {}",
                     q.len(),
-                    s.q.len()
+                    self.rest_q.len()
                 ),
             ));
         }
-        q.copy_from_slice(&s.q);
-        qd.copy_from_slice(&s.qd);
+        q.copy_from_slice(&self.rest_q);
+        qd.fill(0.0);
+        for (k, &dof) in driven.dofs.iter().enumerate() {
+            q[dof] = s.q[k];
+            qd[dof] = s.qd[k];
+        }
+        if self.model.is_some() {
+            self.q_full.clear();
+            self.q_full.extend_from_slice(q);
+            self.kinematics_done = false;
+        }
+        if self.gravity_hold
+            && let (Some(model), Some(data)) = (self.model.as_ref(), self.mdata.as_mut())
+            && q.len() == model.num_dofs()
+        {
+            // The hold a watchdog trip latches must not drop an arm that does not cancel
+            // gravity itself: it keeps g(q) of the last state.
+            calc_joint_kinematics(model, data, q);
+            self.kinematics_done = true;
+            let g = calc_gravity(model, data);
+            for (slot, &dof) in self.g_driven.iter_mut().zip(&driven.dofs) {
+                *slot = g[dof];
+            }
+            if let Some(b) = self.bridge.as_mut() {
+                b.set_hold_bias(&self.g_driven);
+            }
+        }
         Ok(())
     }
 
     fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
         // No contact or cloth sensing on hardware; the runtime computes the model-based probes.
+        // A force/torque sensor gives tip_force and tip_torque.
+        let mut w = [0.0; 6];
         for (p, o) in schedule.probes.iter().zip(out.iter_mut()) {
-            if matches!(
-                p.kind,
-                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. }
-            ) {
-                *o = f64::NAN;
+            match p.kind {
+                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. } => *o = f64::NAN,
+                ProbeKind::TipForce { arm, component }
+                | ProbeKind::TipTorque { arm, component } => {
+                    let torque = matches!(p.kind, ProbeKind::TipTorque { .. });
+                    *o = match self.calc_tip_wrench(arm.0, &mut w) {
+                        Ok(true) => {
+                            let k = if torque { 3 } else { 0 };
+                            component.of(&nalgebra::Vector3::new(w[k], w[k + 1], w[k + 2]))
+                        }
+                        _ => f64::NAN,
+                    };
+                }
+                _ => {}
             }
         }
+    }
+
+    fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
+        self.calc_tip_wrench(arm, out)
     }
 
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {
@@ -328,8 +745,23 @@ impl Backend for Ros2Backend {
     }
 
     fn write_torques(&mut self, tau: &[f64]) -> Result<(), BackendFault> {
-        self.bridge_mut()?
-            .send_torque(tau)
+        let Some(driven) = self.driven.as_ref() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend was used before bind",
+            ));
+        };
+        for (slot, &dof) in self.tau_driven.iter_mut().zip(&driven.dofs) {
+            *slot = tau.get(dof).copied().unwrap_or(f64::NAN);
+        }
+        let Some(bridge) = self.bridge.as_mut() else {
+            return Err(BackendFault::new(
+                DDS_SETUP,
+                "the ROS 2 backend was used before bind",
+            ));
+        };
+        bridge
+            .send_torque(&self.tau_driven)
             .map(|_| ())
             .map_err(fault)
     }
@@ -369,7 +801,12 @@ mod tests {
 
     #[test]
     fn bridge_config_maps_flags_onto_both_command_mappings() {
-        let joints = names(&["head_pan", "right_s0", "left_s0", "left_e1"]);
+        let joints = names(&["right_s0", "left_s0", "left_e1"]);
+        let driven = Driven {
+            names: joints.clone(),
+            dofs: vec![1, 2, 3],
+            arms: vec![],
+        };
         let mut s = Ros2Settings {
             domain_id: Some(7),
             loopback_only: true,
@@ -377,30 +814,41 @@ mod tests {
             max_state_age: None,
             ..Ros2Settings::default()
         };
-        let c = s.bridge_config(&joints, Duration::from_millis(2));
-        assert!(c.validate().is_ok());
+        let c = s
+            .bridge_config(&driven, Duration::from_millis(2))
+            .expect("config");
+        assert!(c.validate_driven().is_ok());
         assert_eq!(c.domain_id, Some(7));
         assert!(c.loopback_only);
         assert_eq!(c.watchdog.timeout, Duration::from_millis(150));
         assert_eq!(c.max_state_age, None);
         assert_eq!(c.control_period, Duration::from_millis(2));
-        assert_eq!(c.safe_mode, SafeMode::Damping(vec![5.0; 4]));
-        assert!(matches!(
-            &c.commands,
-            CommandMapping::EffortController { topic, joint_order }
-                if topic == "/effort_controller/commands" && *joint_order == joints
-        ));
+        assert_eq!(c.safe_mode, SafeMode::Damping(vec![5.0; 3]));
+        assert_eq!(
+            c.commands.topics(),
+            [("/effort_controller/commands".to_string(), joints.clone())]
+        );
+        // The robot's side publishes every joint and applies the same command.
+        let all = names(&["head_pan", "right_s0", "left_s0", "left_e1"]);
+        let r = s
+            .robot_config(&all, &driven, Duration::from_millis(2))
+            .expect("robot");
+        assert!(r.validate().is_ok());
+        assert_eq!(r.joint_names, all);
         s.commands = CommandKind::Baxter;
         s.hold_damping = 0.0;
-        let c = s.bridge_config(&joints, Duration::from_millis(1));
+        let c = s
+            .bridge_config(&driven, Duration::from_millis(1))
+            .expect("config");
         assert_eq!(c.safe_mode, SafeMode::Zero);
         let CommandMapping::Baxter { limbs } = &c.commands else {
             panic!("not Baxter: {:?}", c.commands);
         };
-        // head_pan gets no command; each limb carries its joints by name.
         assert_eq!(limbs.len(), 2);
         assert_eq!(limbs[0].joints, names(&["left_s0", "left_e1"]));
         assert_eq!(limbs[1].joints, names(&["right_s0"]));
+        s.effort_joints = Some(joints);
+        assert!(s.bridge_config(&driven, Duration::from_millis(1)).is_err());
     }
 
     #[test]
