@@ -144,115 +144,17 @@ impl SimBackend {
         self.objects = vec![None; schedule.objects.len()];
         // Rigid objects first: a shoe may stand on a table.
         for (i, obj) in schedule.objects.iter().enumerate() {
-            let name = obj.name.node.clone();
-            let spec = match &obj.kind {
-                ObjectKind::Table { position, size } => Some(RigidSpec {
-                    name,
-                    shape: ShapeSpec::Box {
-                        half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
-                    },
-                    pose: Isometry3::translation(position.x, position.y, position.z),
-                    mass: None,
-                    friction: 0.8,
-                }),
-                ObjectKind::Shoe {
-                    on,
-                    position,
-                    length,
-                    width,
-                    height,
-                } => {
-                    let floor = on
-                        .and_then(|t| schedule.objects.get(t.0))
-                        .and_then(|t| match &t.kind {
-                            ObjectKind::Table { position, size } => Some(position.z + size.z / 2.0),
-                            _ => None,
-                        })
-                        .unwrap_or(position.z);
-                    Some(RigidSpec {
-                        name,
-                        shape: ShapeSpec::Box {
-                            half_extents: [length / 2.0, width / 2.0, height / 2.0],
-                        },
-                        pose: Isometry3::translation(position.x, position.y, floor + height / 2.0),
-                        mass: Some(0.6),
-                        friction: 0.8,
-                    })
-                }
-                ObjectKind::Box {
-                    position,
-                    size,
-                    mass,
-                    friction,
-                } => Some(RigidSpec {
-                    name,
-                    shape: ShapeSpec::Box {
-                        half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
-                    },
-                    pose: Isometry3::translation(position.x, position.y, position.z),
-                    mass: *mass,
-                    friction: *friction,
-                }),
-                ObjectKind::Cylinder {
-                    position,
-                    radius,
-                    height,
-                    mass,
-                    friction,
-                } => Some(RigidSpec {
-                    friction: *friction,
-                    ..RigidSpec::cylinder(&name, (*position).into(), *radius, *height, *mass)
-                }),
-                ObjectKind::Peg {
-                    position,
-                    radius,
-                    length,
-                    mass,
-                    friction,
-                } => Some(RigidSpec {
-                    friction: *friction,
-                    ..RigidSpec::cylinder(&name, (*position).into(), *radius, *length, Some(*mass))
-                }),
-                ObjectKind::Plate {
-                    position,
-                    size,
-                    hole,
-                    radius,
-                    friction,
-                } => {
-                    let spec = PlateSpec {
-                        name,
-                        centre: (*position).into(),
-                        size: (*size).into(),
-                        hole: *hole,
-                        hole_radius: *radius,
-                        friction: *friction,
-                    };
-                    let id = self
-                        .world
-                        .add_plate(&spec)
-                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
-                    self.objects[i] = Some(id);
-                    if !obj.robot_contact {
-                        self.world
-                            .set_robot_contact(id, false)
-                            .map_err(|e| at(obj.span, e.to_diagnostic()))?;
-                    }
-                    None
-                }
-                _ => None,
-            };
-            if let Some(spec) = spec {
-                let id = self
-                    .world
-                    .add_rigid(&spec)
+            let id = match solid_spec(schedule, obj) {
+                Some(Solid::Rigid(spec)) => self.world.add_rigid(&spec),
+                Some(Solid::Plate(spec)) => self.world.add_plate(&spec),
+                None => continue,
+            }
+            .map_err(|e| at(obj.span, e.to_diagnostic()))?;
+            self.objects[i] = Some(id);
+            if !obj.robot_contact {
+                self.world
+                    .set_robot_contact(id, false)
                     .map_err(|e| at(obj.span, e.to_diagnostic()))?;
-                self.objects[i] = Some(id);
-                if !obj.robot_contact {
-                    self.world
-                        .set_robot_contact(id, false)
-                        .map_err(|e| at(obj.span, e.to_diagnostic()))?;
-                }
             }
         }
         for (i, obj) in schedule.objects.iter().enumerate() {
@@ -353,6 +255,101 @@ impl SimBackend {
             self.warnings.push(at(d));
         }
         Ok(id)
+    }
+}
+
+/// A rigid scene object, as the simulator builds it.
+enum Solid {
+    Rigid(RigidSpec),
+    Plate(PlateSpec),
+}
+
+/// The simulator's spec of a rigid scene object (`None` for cloth and bars, built apart).
+fn solid_spec(schedule: &Schedule, obj: &crate::check::program::SceneObject) -> Option<Solid> {
+    let name = obj.name.node.clone();
+    match &obj.kind {
+        ObjectKind::Table { position, size } => Some(Solid::Rigid(RigidSpec {
+            name,
+            shape: ShapeSpec::Box {
+                half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
+            },
+            pose: Isometry3::translation(position.x, position.y, position.z),
+            mass: None,
+            friction: 0.8,
+        })),
+        ObjectKind::Shoe {
+            on,
+            position,
+            length,
+            width,
+            height,
+        } => {
+            let floor = on
+                .and_then(|t| schedule.objects.get(t.0))
+                .and_then(|t| match &t.kind {
+                    ObjectKind::Table { position, size } => Some(position.z + size.z / 2.0),
+                    _ => None,
+                })
+                .unwrap_or(position.z);
+            Some(Solid::Rigid(RigidSpec {
+                name,
+                shape: ShapeSpec::Box {
+                    half_extents: [length / 2.0, width / 2.0, height / 2.0],
+                },
+                pose: Isometry3::translation(position.x, position.y, floor + height / 2.0),
+                mass: Some(0.6),
+                friction: 0.8,
+            }))
+        }
+        ObjectKind::Box {
+            position,
+            size,
+            mass,
+            friction,
+        } => Some(Solid::Rigid(RigidSpec {
+            name,
+            shape: ShapeSpec::Box {
+                half_extents: [size.x / 2.0, size.y / 2.0, size.z / 2.0],
+            },
+            pose: Isometry3::translation(position.x, position.y, position.z),
+            mass: *mass,
+            friction: *friction,
+        })),
+        ObjectKind::Cylinder {
+            position,
+            radius,
+            height,
+            mass,
+            friction,
+        } => Some(Solid::Rigid(RigidSpec {
+            friction: *friction,
+            ..RigidSpec::cylinder(&name, (*position).into(), *radius, *height, *mass)
+        })),
+        ObjectKind::Peg {
+            position,
+            radius,
+            length,
+            mass,
+            friction,
+        } => Some(Solid::Rigid(RigidSpec {
+            friction: *friction,
+            ..RigidSpec::cylinder(&name, (*position).into(), *radius, *length, Some(*mass))
+        })),
+        ObjectKind::Plate {
+            position,
+            size,
+            hole,
+            radius,
+            friction,
+        } => Some(Solid::Plate(PlateSpec {
+            name,
+            centre: (*position).into(),
+            size: (*size).into(),
+            hole: *hole,
+            hole_radius: *radius,
+            friction: *friction,
+        })),
+        _ => None,
     }
 }
 
