@@ -31,14 +31,15 @@ impl Schedule {
                     "initially_active": p.initially_active,
                     "stiffness": mat(&k),
                     "damping": mat(&b),
-                    "reference": format!("{:?}", p.reference),
+                    "reference": self.ref_json(&p.reference),
                 })
             })
             .collect();
         let spec = self.controllers[0].spec();
         let saturation = |spec: &ControllerSpec| {
             json!({
-                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": format!("{:?}", f.limit)})).collect::<Vec<_>>(),
+                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": f.limit.as_ref().map(super::json_parts::wrench_limit)})).collect::<Vec<_>>(),
+                "torque_limit": spec.torque_limit.as_ref().map(super::json_parts::torque_clamp),
                 "joint_limits": spec.joint_limits,
                 "rate_limit_per_tick": spec.rate_limit.as_ref().map(|r| r.max_step.clone()),
             })
@@ -55,9 +56,9 @@ impl Schedule {
                     "name": p.name,
                     "line": line(p.span),
                     "duration_s": p.duration,
-                    "until": p.until.as_ref().map(|c| json!({"line": line(c.span), "condition": format!("{:?}", c.node)})),
+                    "until": p.until.as_ref().map(|c| json!({"line": line(c.span), "condition": self.condition_json(&c.node)})),
                     "timeout_s": p.timeout,
-                    "actions": p.actions.iter().map(|a| json!({"line": line(a.span), "action": format!("{:?}", a.node)})).collect::<Vec<_>>(),
+                    "actions": p.actions.iter().map(|a| json!({"line": line(a.span), "action": self.action_json(&a.node)})).collect::<Vec<_>>(),
                     "saturation": limits,
                 })
             })
@@ -83,8 +84,8 @@ impl Schedule {
             "elements": elements,
             "saturation": saturation(spec),
             "phases": phases,
-            "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "kind": format!("{:?}", p.kind)})).collect::<Vec<_>>(),
-            "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "kind": format!("{:?}", o.kind)})).collect::<Vec<_>>(),
+            "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)})).collect::<Vec<_>>(),
+            "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)})).collect::<Vec<_>>(),
         })
     }
 }

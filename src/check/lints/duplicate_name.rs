@@ -5,7 +5,7 @@ use crate::diagnostics::{Diagnostic, Severity};
 use crate::span::Span;
 
 /// # What it does
-/// Flags two items with the same name, a property given twice, a second robot or task, or `for`/`timeout` given twice on one phase.
+/// Flags two items with the same name, a constant named after a built-in (`let start = ...`), a property given twice, a second robot or task, or `for`/`timeout` given twice on one phase.
 ///
 /// # Why is this bad?
 /// Only one of the two definitions could be used, and which one is a guess.
@@ -32,6 +32,8 @@ pub enum DuplicateName<'a> {
     Name { name: &'a str, first: Span },
     /// A constant whose name is already taken by a robot, arm, object, element or probe.
     ConstantShadows { name: &'a str, first: Span },
+    /// A constant named after a built-in name such as `start`.
+    Builtin { name: &'a str },
     /// A constant defined twice.
     Constant { name: &'a str, first: Span },
     /// A second `robot` item.
@@ -70,6 +72,13 @@ impl DuplicateName<'_> {
                 "defined again here",
             )
             .with_label(*first, "first defined here"),
+            DuplicateName::Builtin { name } => d(
+                format!("`{name}` is a built-in name and cannot be redefined"),
+                "shadows the built-in here",
+            )
+            .with_help(format!(
+                "`{name}` always means the pose or joint angles an element starts from; choose another name, such as `{name}_pose`"
+            )),
             DuplicateName::Constant { name, first } => d(
                 format!("the constant `{name}` is defined twice"),
                 "defined again here",

@@ -18,6 +18,7 @@ pub mod missing_property;
 pub mod model_not_found;
 pub mod near_unstable;
 pub mod negative_damping;
+pub mod no_nullspace;
 pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
@@ -71,6 +72,7 @@ pub const ALL: &[&Lint] = &[
     &inactive_element::LINT,
     &reference_cycle::LINT,
     &unsupported_limit::LINT,
+    &no_nullspace::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -91,6 +93,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     inactive_element::run(cx, out);
     reference_cycle::run(cx, out);
     unsupported_limit::run(cx, out);
+    no_nullspace::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -144,7 +147,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 24);
+        assert_eq!(ALL.len(), 25);
     }
 
     #[test]

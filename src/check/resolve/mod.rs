@@ -54,6 +54,9 @@ pub struct Resolver<'a> {
 
 const NO_SPAN: Span = Span::new(0, 0);
 
+/// Names the language defines itself; a `let` cannot take them.
+pub const BUILTIN_NAMES: &[&str] = &["start"];
+
 impl<'a> Resolver<'a> {
     pub fn new(model: Option<&'a RobotModel>) -> Self {
         Resolver {
@@ -232,7 +235,8 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    /// Evaluates the `let` constants in order; a name already taken is reported.
+    /// Evaluates the `let` constants in order; a built-in name (`start`) or a name already taken
+    /// is reported.
     fn constants(&mut self, ast: &ast::Ast) {
         for item in &ast.items {
             if let Item::Let(l) = &item.node {
@@ -240,6 +244,11 @@ impl<'a> Resolver<'a> {
                     continue;
                 }
                 let v = self.eval(&l.value);
+                if BUILTIN_NAMES.contains(&l.name.node.as_str()) {
+                    let d = DuplicateName::Builtin { name: &l.name.node }.diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
                 if let Some((_, first)) = self.names.get(&l.name.node) {
                     let d = DuplicateName::ConstantShadows {
                         name: &l.name.node,

@@ -88,11 +88,15 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
             }
             Err(e) => {
                 let is_task = text.trim_start().starts_with("task");
+                let before = diags.len();
                 if is_task && let Some(task) = recover_task(src, start, end, &mut diags) {
                     items.push(task);
                     continue;
                 }
-                diags.push(piece_diag(src, start, end, &e));
+                // A task header that failed was reported by `recover_task`: one report per problem.
+                if diags.len() == before {
+                    diags.push(piece_diag(src, start, end, &e));
+                }
                 let words: Vec<&str> = text
                     .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
                     .filter(|w| !w.is_empty())
@@ -117,6 +121,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         .map(|i: &Spanned<Item>| crate::span::line_col(src, i.span.start as usize).0)
         .unwrap_or(usize::MAX);
     let allows = find_allows(src, first_item_line);
+    dedup_reports(&mut diags);
     (
         Ast {
             items,
@@ -126,6 +131,20 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         },
         diags,
     )
+}
+
+/// Drops a diagnostic whose code, message and primary span repeat an earlier one.
+fn dedup_reports(diags: &mut Vec<Diagnostic>) {
+    let mut seen: Vec<(String, String, Option<Span>)> = Vec::new();
+    diags.retain(|d| {
+        let key = (d.code.to_string(), d.message.clone(), d.primary_span());
+        if seen.contains(&key) {
+            false
+        } else {
+            seen.push(key);
+            true
+        }
+    });
 }
 
 /// Deepest bracket nesting the parser accepts (pest recurses once per level).
@@ -228,5 +247,41 @@ mod tests {
         }
         // `let b` and the task (with its good statement) survive.
         assert_eq!(ast.items.len(), 2, "{:#?}", ast.items);
+    }
+
+    #[test]
+    fn issue_14_one_report_per_problem() {
+        // A broken phase header and a broken task header used to be reported twice each.
+        for src in [
+            "task t {\n phase hold until a > 2 N extra { add h }\n}\n",
+            "task push { phase p for 1 s { add h } }\n",
+            "task t {\n phase push for 1 s { add h }\n phase q for { add h }\n}\n",
+        ] {
+            let (_, diags) = parse(src);
+            let mut keys: Vec<_> = diags
+                .iter()
+                .map(|d| (d.message.clone(), d.primary_span()))
+                .collect();
+            let n = keys.len();
+            keys.dedup();
+            assert_eq!(keys.len(), n, "{src}: {diags:#?}");
+            assert!(n >= 1, "{src}");
+        }
+    }
+
+    #[test]
+    fn issue_14_keyword_as_name_says_so() {
+        let (_, diags) = parse("probe push = tip_force(left)\n");
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        assert_eq!(
+            diags[0].message,
+            "`push` is a keyword and cannot name a probe"
+        );
+        let (_, diags) = parse("robot r = urdf(\"x\") {\n arm arm = chain(a -> b)\n}\n");
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        assert_eq!(
+            diags[0].message,
+            "`arm` is a keyword and cannot name a robot arm"
+        );
     }
 }

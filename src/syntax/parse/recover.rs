@@ -243,9 +243,11 @@ pub(super) fn recover_task(
                 }
             }
             Err(err) => {
+                let before = diags.len();
                 if let Some(ph) = recover_phase(src, s, e, diags) {
                     task.phases.push(ph);
-                } else {
+                } else if diags.len() == before {
+                    // `recover_phase` reports a broken header itself: one report per problem.
                     diags.push(piece_diag(src, s, e, &err));
                 }
             }
@@ -408,6 +410,11 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
     }
     let (found, len) = describe_found(src, at);
     let word = &src[at..at + len];
+    if expected.contains(&"a name")
+        && let Some(d) = keyword_as_name(src, at, word)
+    {
+        return d;
+    }
     let suggestion = crate::syntax::names::closest(
         word,
         ITEM_WORDS
@@ -442,4 +449,53 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
     } else {
         d
     }
+}
+
+/// "`push` is a keyword and cannot name a probe" when a name was expected at `at` and `word` is
+/// a keyword; what it would have named comes from the word before it.
+fn keyword_as_name(src: &str, at: usize, word: &str) -> Option<Diagnostic> {
+    let is_keyword = ImpParser::parse(Rule::keyword, word)
+        .ok()
+        .and_then(|mut p| p.next())
+        .is_some_and(|p| p.as_str().len() == word.len());
+    if word.is_empty() || !is_keyword {
+        return None;
+    }
+    let before = src[..at].trim_end();
+    let prev: String = before
+        .chars()
+        .rev()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    let (what, suffix) = match prev.as_str() {
+        "let" => ("a constant", "value"),
+        "robot" => ("a robot", "robot"),
+        "arm" => ("a robot arm", "arm"),
+        "element" => ("an element", "element"),
+        "probe" => ("a probe", "probe"),
+        "task" => ("a task", "task"),
+        "phase" => ("a phase", "phase"),
+        "table" | "shoe" | "cloth" | "box" | "cylinder" | "plate" | "peg" | "bar" => {
+            ("a scene object", "object")
+        }
+        _ => ("anything", "name"),
+    };
+    Some(
+        Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("`{word}` is a keyword and cannot name {what}"),
+        )
+        .with_label(
+            Span::from_range(at..at + word.len()),
+            "a keyword, not a name",
+        )
+        .with_help(if word == suffix {
+            format!("choose another name, such as `{word}_1` or `my_{word}`")
+        } else {
+            format!("choose another name, such as `{word}_{suffix}` or `my_{word}`")
+        }),
+    )
 }
