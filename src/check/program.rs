@@ -420,20 +420,25 @@ pub struct Phase {
 /// A phase-ending condition.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Condition {
+    /// Any of these holds (`or`).
     Any(Vec<Spanned<Condition>>),
+    /// All of these hold (`and`).
+    All(Vec<Spanned<Condition>>),
+    /// `not C`.
+    Not(Box<Spanned<Condition>>),
     /// Time since the phase started is at least this, s.
     Time(f64),
+    /// Time since the task started is at least this, s (`elapsed > T`).
+    Elapsed(f64),
     /// A probe crosses a threshold (SI).
     Probe {
         probe: ProbeId,
         above: bool,
         threshold: f64,
     },
-    /// The tip is within `within` m of the element's reference.
-    Distance {
-        element: ElementId,
-        within: f64,
-    },
+    /// The tip is within `within` m of the element's reference (`distance(E) > D` is
+    /// `not distance(E) <= D`).
+    Distance { element: ElementId, within: f64 },
     /// The element's tip speed stayed below `speed` m/s and error below `within` m.
     Settled {
         element: ElementId,

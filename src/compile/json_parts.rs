@@ -130,7 +130,12 @@ impl Schedule {
             Condition::Any(cs) => json!({
                 "any": cs.iter().map(|c| self.condition_json(&c.node)).collect::<Vec<_>>()
             }),
+            Condition::All(cs) => json!({
+                "all": cs.iter().map(|c| self.condition_json(&c.node)).collect::<Vec<_>>()
+            }),
+            Condition::Not(c) => json!({"not": self.condition_json(&c.node)}),
             Condition::Time(t) => json!({"time_s": t}),
+            Condition::Elapsed(t) => json!({"elapsed_s": t}),
             Condition::Probe {
                 probe,
                 above,

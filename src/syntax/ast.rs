@@ -138,8 +138,12 @@ pub struct PhaseDecl {
 /// An end condition.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Condition {
-    /// Any of these holds.
+    /// Any of these holds (`or`).
     Any(Vec<Spanned<Condition>>),
+    /// All of these hold (`and`).
+    All(Vec<Spanned<Condition>>),
+    /// `not C`.
+    Not(Box<Spanned<Condition>>),
     /// `LHS OP RHS`.
     Compare {
         lhs: Spanned<Expr>,

@@ -47,7 +47,12 @@ pub fn rule_phrase(rule: Rule) -> Option<&'static str> {
         Rule::phase_for => "`for DURATION`",
         Rule::phase_until => "`until CONDITION`",
         Rule::phase_timeout => "`timeout DURATION`",
-        Rule::condition | Rule::cond_atom => "a condition such as `shoe_force > 2 N`",
+        Rule::condition | Rule::cond_atom | Rule::cond_and | Rule::cond_not => {
+            "a condition such as `shoe_force > 2 N`"
+        }
+        Rule::or_kw => "`or`",
+        Rule::and_kw => "`and`",
+        Rule::not_kw => "`not`",
         Rule::comparison => "a comparison such as `shoe_force > 2 N`",
         Rule::cmp_op => "a comparison operator (`>`, `<`, `>=` or `<=`)",
         Rule::add_stmt => "`add ELEMENTS`",

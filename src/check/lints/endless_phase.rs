@@ -46,6 +46,9 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
     fn possible(c: &Condition, during: &[bool]) -> bool {
         match c {
             Condition::Any(list) => list.iter().any(|c| possible(&c.node, during)),
+            Condition::All(list) => list.iter().all(|c| possible(&c.node, during)),
+            // `not C` holds while C cannot, and C may later fail: assume it can end.
+            Condition::Not(_) | Condition::Elapsed(_) => true,
             Condition::Time(_) | Condition::Probe { .. } => true,
             Condition::Distance { element, .. } | Condition::Settled { element, .. } => {
                 during.get(element.0).copied().unwrap_or(false)

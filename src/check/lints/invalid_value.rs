@@ -100,10 +100,8 @@ pub enum InvalidValue<'a> {
     NegativeTime { what: &'a str },
     /// An `until` that is no condition.
     NotACondition,
-    /// `time < T`.
-    TimeBelow,
-    /// `distance(E) > D`.
-    DistanceAbove,
+    /// `until time < T` (or `elapsed < T`) on its own.
+    TimeBelow { what: &'a str },
     /// `retune` of an element with no gains; its kind gives the message and label.
     NoGains {
         message: &'static str,
@@ -262,12 +260,14 @@ impl InvalidValue<'_> {
                 d(format!("{what} cannot be negative"), "negative time".into())
             }
             InvalidValue::NotACondition => s("expected a condition", "not a condition")
-                .with_help("write `PROBE > 2 N`, `time > 3 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`"),
-            InvalidValue::TimeBelow => s("time only grows: use `time > T`", "use `>`"),
-            InvalidValue::DistanceAbove => s(
-                "a distance condition ends the phase when close: use `distance(E) < D`",
-                "use `<`",
-            ),
+                .with_help("write `PROBE > 2 N`, `time > 3 s`, `elapsed > 10 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`, joined with `and`, `or` and `not`"),
+            InvalidValue::TimeBelow { what } => {
+                s(
+                    &format!("`until {what} < T` alone holds at once: {what} only grows"),
+                    "the phase would end on its first tick",
+                )
+                .with_help(format!("use `{what} > T`, or join it with `and`"))
+            }
             InvalidValue::NoGains { message, label } => s(message, label),
             InvalidValue::Speed => s("a speed must be positive", "not positive"),
             InvalidValue::NoReference => s(

@@ -50,6 +50,9 @@ pub struct Resolver<'a> {
     broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
     bar_phases: Vec<(usize, Spanned<String>)>,
+    /// Probes written inline in conditions (`tip_force(left).norm > 30 N`), appended after the
+    /// named probes.
+    inline_probes: Vec<Probe>,
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
@@ -67,6 +70,7 @@ impl<'a> Resolver<'a> {
             lets: HashMap::new(),
             dof: Vec::new(),
             bar_phases: Vec::new(),
+            inline_probes: Vec::new(),
             broken: Vec::new(),
             object_kinds: Vec::new(),
             element_kinds: Vec::new(),
@@ -226,6 +230,7 @@ impl<'a> Resolver<'a> {
             }
         };
         self.attach_bar_phases(&task, &mut objects);
+        probes.append(&mut self.inline_probes);
         Program {
             robot,
             objects,

@@ -22,6 +22,11 @@ const PROBES: &[(&str, usize, &[&str])] = &[
 const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
 const VECTOR: &[&str] = &["x", "y", "z", "norm"];
 
+/// Whether `name` is a probe function such as `tip_force`.
+pub(super) fn is_probe_function(name: &str) -> bool {
+    PROBES.iter().any(|p| p.0 == name)
+}
+
 fn component_of(name: &str) -> Option<ForceComponent> {
     Some(match name {
         "x" => ForceComponent::X,
@@ -60,7 +65,7 @@ impl Resolver<'_> {
         }
     }
 
-    fn probe_kind(
+    pub(super) fn probe_kind(
         &mut self,
         call: &Spanned<Expr>,
         member: Option<&ast::Name>,

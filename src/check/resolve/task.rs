@@ -134,7 +134,21 @@ impl Resolver<'_> {
             self.push(d);
         }
         let until = ph.until.first().map(|c| {
-            let cond = self.condition(c, probes).unwrap_or(Condition::Time(0.0));
+            let cond = self
+                .condition(c, probes, objects)
+                .unwrap_or(Condition::Time(0.0));
+            if let Condition::Not(inner) = &cond
+                && let Condition::Time(_) | Condition::Elapsed(_) = inner.node
+            {
+                // `until time < T` alone holds at once.
+                let what = if matches!(inner.node, Condition::Time(_)) {
+                    "time"
+                } else {
+                    "elapsed"
+                };
+                let d = InvalidValue::TimeBelow { what }.diag(c.span);
+                self.push(d);
+            }
             Spanned::new(cond, c.span)
         });
         let mut actions = Vec::new();
@@ -157,14 +171,29 @@ impl Resolver<'_> {
         &mut self,
         c: &Spanned<ast::Condition>,
         probes: &[Probe],
+        objects: &[SceneObject],
     ) -> Option<Condition> {
         match &c.node {
-            ast::Condition::Any(list) => {
+            ast::Condition::Any(list) | ast::Condition::All(list) => {
                 let v: Vec<_> = list
                     .iter()
-                    .filter_map(|x| self.condition(x, probes).map(|y| Spanned::new(y, x.span)))
+                    .filter_map(|x| {
+                        self.condition(x, probes, objects)
+                            .map(|y| Spanned::new(y, x.span))
+                    })
                     .collect();
-                Some(Condition::Any(v))
+                if v.len() != list.len() {
+                    return None;
+                }
+                Some(if matches!(c.node, ast::Condition::Any(_)) {
+                    Condition::Any(v)
+                } else {
+                    Condition::All(v)
+                })
+            }
+            ast::Condition::Not(inner) => {
+                let x = self.condition(inner, probes, objects)?;
+                Some(Condition::Not(Box::new(Spanned::new(x, inner.span))))
             }
             ast::Condition::Test(e) => match &e.node {
                 Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
@@ -190,85 +219,153 @@ impl Resolver<'_> {
                 }
             },
             ast::Condition::Compare { lhs, op, rhs } => {
-                let above = matches!(op.node, ast::CmpOp::Gt | ast::CmpOp::Ge);
-                match &lhs.node {
-                    Expr::Name(n) if n == "time" && !self.names.contains_key(n) => {
-                        if !above {
-                            let d = InvalidValue::TimeBelow.diag(op.span);
-                            self.push(d);
-                        }
-                        Some(Condition::Time(self.duration(rhs, "time")?))
-                    }
-                    Expr::Call { callee, args, .. }
-                        if callee.node == "distance" && args.len() == 1 =>
-                    {
-                        let el = self.cartesian_element(&args[0])?;
-                        if above {
-                            let d = InvalidValue::DistanceAbove.diag(op.span);
-                            self.push(d);
-                        }
-                        Some(Condition::Distance {
-                            element: el,
-                            within: self.scalar(rhs, Dim::LENGTH, "distance")?,
-                        })
-                    }
-                    _ => {
-                        let threshold = self.eval(rhs);
-                        let lv = self.eval(lhs);
-                        let probe = match lv {
-                            Value::Entity(Entity::Probe(i)) => Some(i),
-                            _ => None,
-                        };
-                        let Value::Num(th) = threshold else {
-                            self.expected(rhs.span, "threshold", "a quantity", &threshold);
-                            return None;
-                        };
-                        let Some(pi) = probe.filter(|i| {
-                            probes.get(*i).is_some_and(|p| p.kind.is_force())
-                                || th.dim != Dim::FORCE
-                        }) else {
-                            if th.dim == Dim::FORCE {
-                                let d = ForceConditionWithoutSource {
-                                    found: &lv.describe(),
-                                }
-                                .diag(lhs.span);
-                                self.push(d);
-                            } else {
-                                self.expected(
-                                    lhs.span,
-                                    "the left side of a condition",
-                                    "`time`, a probe or `distance(ELEMENT)`",
-                                    &lv,
-                                );
-                            }
-                            return None;
-                        };
-                        let probe = probes.get(pi)?;
-                        let want = match probe.kind {
-                            ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
-                            ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => {
-                                Dim::TORQUE
-                            }
-                            _ => Dim::FORCE,
-                        };
-                        if th.dim != want {
-                            self.dim_error(
-                                rhs.span,
-                                want,
-                                th.dim,
-                                &format!("threshold for `{}`", probe.name.node),
-                            );
-                            return None;
-                        }
-                        Some(Condition::Probe {
-                            probe: ProbeId(pi),
-                            above,
-                            threshold: th.v,
-                        })
-                    }
-                }
+                self.comparison(lhs, op, rhs, probes, objects)
             }
         }
+    }
+
+    /// `LHS OP RHS`: `time`, `elapsed`, `distance(E)`, or a probe (named, or written inline
+    /// as in `tip_force(left).norm`) against a threshold in its unit.
+    fn comparison(
+        &mut self,
+        lhs: &Spanned<Expr>,
+        op: &Spanned<ast::CmpOp>,
+        rhs: &Spanned<Expr>,
+        probes: &[Probe],
+        objects: &[SceneObject],
+    ) -> Option<Condition> {
+        let above = matches!(op.node, ast::CmpOp::Gt | ast::CmpOp::Ge);
+        match &lhs.node {
+            Expr::Name(n) if (n == "time" || n == "elapsed") && !self.is_defined(n) => {
+                let t = self.duration(rhs, n)?;
+                let reached = if n == "time" {
+                    Condition::Time(t)
+                } else {
+                    Condition::Elapsed(t)
+                };
+                Some(if above {
+                    reached
+                } else {
+                    // Before T: not yet T (only useful joined with `and`; see `phase`).
+                    Condition::Not(Box::new(Spanned::new(reached, lhs.span)))
+                })
+            }
+            Expr::Call { callee, args, .. } if callee.node == "distance" && args.len() == 1 => {
+                let el = self.cartesian_element(&args[0])?;
+                let within = self.scalar(rhs, Dim::LENGTH, "distance")?;
+                let close = Condition::Distance {
+                    element: el,
+                    within,
+                };
+                Some(if above {
+                    // Farther than D: not within D.
+                    Condition::Not(Box::new(Spanned::new(close, lhs.span)))
+                } else {
+                    close
+                })
+            }
+            _ => {
+                let threshold = self.eval(rhs);
+                let (lv, inline) = match self.inline_probe(lhs, probes.len(), objects) {
+                    Some(i) => (Value::Entity(Entity::Probe(i)), true),
+                    None => (self.eval(lhs), false),
+                };
+                let kind_of = |r: &Self, i: usize| -> Option<ProbeKind> {
+                    probes.get(i).map(|p| p.kind.clone()).or_else(|| {
+                        let k = i.checked_sub(probes.len())?;
+                        r.inline_probes.get(k).map(|p| p.kind.clone())
+                    })
+                };
+                let probe = match lv {
+                    Value::Entity(Entity::Probe(i)) => kind_of(self, i).map(|k| (i, k)),
+                    _ => None,
+                };
+                let Value::Num(th) = threshold else {
+                    self.expected(rhs.span, "threshold", "a quantity", &threshold);
+                    return None;
+                };
+                let Some((pi, kind)) = probe.filter(|(_, k)| k.is_force() || th.dim != Dim::FORCE)
+                else {
+                    if th.dim == Dim::FORCE {
+                        let d = ForceConditionWithoutSource {
+                            found: &lv.describe(),
+                        }
+                        .diag(lhs.span);
+                        self.push(d);
+                    } else {
+                        self.expected(
+                            lhs.span,
+                            "the left side of a condition",
+                            "`time`, `elapsed`, a probe or `distance(ELEMENT)`",
+                            &lv,
+                        );
+                    }
+                    return None;
+                };
+                let want = match kind {
+                    ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
+                    ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => Dim::TORQUE,
+                    _ => Dim::FORCE,
+                };
+                if th.dim != want {
+                    let name = if inline {
+                        probe_text(lhs)
+                    } else {
+                        probes
+                            .get(pi)
+                            .map(|p| p.name.node.clone())
+                            .unwrap_or_default()
+                    };
+                    self.dim_error(rhs.span, want, th.dim, &format!("threshold for `{name}`"));
+                    return None;
+                }
+                Some(Condition::Probe {
+                    probe: ProbeId(pi),
+                    above,
+                    threshold: th.v,
+                })
+            }
+        }
+    }
+
+    /// Whether `n` names a constant or an item of the script.
+    fn is_defined(&self, n: &str) -> bool {
+        self.names.contains_key(n) || self.lets.contains_key(n)
+    }
+
+    /// A probe written inline in a condition, such as `tip_force(left).norm`: resolved, added to
+    /// the inline probes (once per distinct signal) and its index returned (after the `named`
+    /// probes). `None` when `e` is not a call of a probe function.
+    fn inline_probe(
+        &mut self,
+        e: &Spanned<Expr>,
+        named: usize,
+        objects: &[SceneObject],
+    ) -> Option<usize> {
+        let (call, member) = match &e.node {
+            Expr::Member {
+                base,
+                name,
+                args: None,
+            } => (&**base, Some(name)),
+            _ => (e, None),
+        };
+        let Expr::Call { callee, .. } = &call.node else {
+            return None;
+        };
+        if !super::probe::is_probe_function(&callee.node) || self.is_defined(&callee.node) {
+            return None;
+        }
+        let kind = self.probe_kind(call, member, objects, e)?;
+        if let Some(k) = self.inline_probes.iter().position(|p| p.kind == kind) {
+            return Some(named + k);
+        }
+        self.inline_probes.push(Probe {
+            name: Spanned::new(probe_text(e), e.span),
+            kind,
+            span: e.span,
+        });
+        Some(named + self.inline_probes.len() - 1)
     }
 
     pub(super) fn after(&mut self, a: &Option<Spanned<Expr>>) -> f64 {
@@ -332,5 +429,21 @@ impl Resolver<'_> {
             value,
             target,
         })
+    }
+}
+
+/// The text of a probe expression such as `tip_force(left).norm`, rebuilt from the syntax tree
+/// (used as the name of a probe written inline in a condition).
+pub(super) fn probe_text(e: &Spanned<Expr>) -> String {
+    match &e.node {
+        Expr::Name(n) => n.clone(),
+        Expr::Str(s) => format!("\"{s}\""),
+        Expr::Call { callee, args, .. } => format!(
+            "{}({})",
+            callee.node,
+            args.iter().map(probe_text).collect::<Vec<_>>().join(", ")
+        ),
+        Expr::Member { base, name, .. } => format!("{}.{}", probe_text(base), name.node),
+        _ => "signal".to_string(),
     }
 }

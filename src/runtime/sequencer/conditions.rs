@@ -49,7 +49,12 @@ impl Schedule {
             Condition::Any(cs) => cs
                 .iter()
                 .any(|c| self.condition_holds(sd, cdata, signals, &c.node, tp, t)),
+            Condition::All(cs) => cs
+                .iter()
+                .all(|c| self.condition_holds(sd, cdata, signals, &c.node, tp, t)),
+            Condition::Not(c) => !self.condition_holds(sd, cdata, signals, &c.node, tp, t),
             Condition::Time(d) => tp + 1e-9 >= *d,
+            Condition::Elapsed(d) => t - sd.task_start + 1e-9 >= *d,
             Condition::Probe {
                 probe,
                 above,

@@ -85,6 +85,8 @@ pub struct ScheduleData {
     pub now: f64,
     pub phase: usize,
     pub phase_start: f64,
+    /// Time the task started (for `elapsed > T`), s.
+    pub task_start: f64,
     pub finished: bool,
     /// The current phase ended by its timeout rather than its condition.
     pub timed_out: Vec<bool>,
@@ -204,6 +206,7 @@ impl Schedule {
                 now: 0.0,
                 phase: 0,
                 phase_start: 0.0,
+                task_start: 0.0,
                 finished: self.phases.is_empty(),
                 timed_out: vec![false; self.phases.len()],
                 active: vec![false; n],

@@ -179,6 +179,7 @@ impl Schedule {
     /// Call after the runtime has filled `cdata.q` and the frames once.
     pub fn calc_start(&self, sd: &mut ScheduleData, cdata: &mut ControlData, t: f64) {
         sd.now = t;
+        sd.task_start = t;
         for e in self.ref_order.iter().copied() {
             if self.elements[e].initially_active {
                 self.activate(sd, cdata, e, t);

@@ -282,47 +282,82 @@ impl Builder {
         Spanned::new(ph, span)
     }
 
+    /// A `condition` (`or` of `cond_and`s), `cond_and` (`and` of `cond_not`s), `cond_not` or
+    /// `cond_atom` pair. A list of one is the condition itself.
     fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
         let span = self.span(&p);
-        let mut atoms: Vec<Spanned<Condition>> = p
-            .into_inner()
-            .filter_map(|a| {
-                let sp = self.span(&a);
-                let inner = a.into_inner().next()?;
-                Some(match inner.as_rule() {
-                    Rule::comparison => {
-                        let mut it = inner.into_inner();
-                        let lhs = self.next_expr(&mut it, sp);
-                        let op = it.next().map(|o| {
-                            let s = self.span(&o);
-                            let op = match o.as_str() {
-                                ">=" => CmpOp::Ge,
-                                "<=" => CmpOp::Le,
-                                "<" => CmpOp::Lt,
-                                _ => CmpOp::Gt,
-                            };
-                            Spanned::new(op, s)
-                        });
-                        let rhs = self.next_expr(&mut it, sp);
-                        Spanned::new(
-                            Condition::Compare {
-                                lhs,
-                                op: op.unwrap_or(Spanned::new(CmpOp::Gt, sp)),
-                                rhs,
-                            },
-                            sp,
-                        )
+        match p.as_rule() {
+            Rule::condition | Rule::cond_and => {
+                let any = p.as_rule() == Rule::condition;
+                let mut parts: Vec<Spanned<Condition>> = p
+                    .into_inner()
+                    .filter(|q| matches!(q.as_rule(), Rule::cond_and | Rule::cond_not))
+                    .map(|q| self.condition(q))
+                    .collect();
+                if parts.len() == 1 {
+                    parts
+                        .pop()
+                        .unwrap_or(Spanned::new(Condition::Any(Vec::new()), span))
+                } else if any {
+                    Spanned::new(Condition::Any(parts), span)
+                } else {
+                    Spanned::new(Condition::All(parts), span)
+                }
+            }
+            Rule::cond_not => {
+                let mut nots = 0;
+                let mut atom = None;
+                for q in p.into_inner() {
+                    match q.as_rule() {
+                        Rule::not_kw => nots += 1,
+                        _ => atom = Some(self.condition(q)),
                     }
-                    _ => Spanned::new(Condition::Test(self.expr(inner)), sp),
-                })
-            })
-            .collect();
-        if atoms.len() == 1 {
-            atoms
-                .pop()
-                .unwrap_or(Spanned::new(Condition::Any(Vec::new()), span))
-        } else {
-            Spanned::new(Condition::Any(atoms), span)
+                }
+                let mut c = atom.unwrap_or(Spanned::new(Condition::Any(Vec::new()), span));
+                for _ in 0..nots {
+                    c = Spanned::new(Condition::Not(Box::new(c)), span);
+                }
+                c
+            }
+            _ => self.cond_atom(p),
+        }
+    }
+
+    /// A `cond_atom` pair: a comparison, a parenthesised condition or a test.
+    fn cond_atom(&self, a: Pair<Rule>) -> Spanned<Condition> {
+        let sp = self.span(&a);
+        let Some(inner) = a.into_inner().next() else {
+            return Spanned::new(Condition::Any(Vec::new()), sp);
+        };
+        match inner.as_rule() {
+            Rule::comparison => {
+                let mut it = inner.into_inner();
+                let lhs = self.next_expr(&mut it, sp);
+                let op = it.next().map(|o| {
+                    let s = self.span(&o);
+                    let op = match o.as_str() {
+                        ">=" => CmpOp::Ge,
+                        "<=" => CmpOp::Le,
+                        "<" => CmpOp::Lt,
+                        _ => CmpOp::Gt,
+                    };
+                    Spanned::new(op, s)
+                });
+                let rhs = self.next_expr(&mut it, sp);
+                Spanned::new(
+                    Condition::Compare {
+                        lhs,
+                        op: op.unwrap_or(Spanned::new(CmpOp::Gt, sp)),
+                        rhs,
+                    },
+                    sp,
+                )
+            }
+            Rule::condition => {
+                let c = self.condition(inner);
+                Spanned::new(c.node, sp)
+            }
+            _ => Spanned::new(Condition::Test(self.expr(inner)), sp),
         }
     }
 
