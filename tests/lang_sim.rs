@@ -88,3 +88,72 @@ task t {
     // `not (time < 0.25 s)`.
     assert!(near(phases[3].2 - phases[3].1, 0.25), "{phases:?}");
 }
+
+/// The guarded task: home, wait to be pushed, and retreat when the hand is pushed 3 cm off its
+/// reference; with a push too weak, the wait times out and the task fails.
+fn guarded(push_n: f64) -> String {
+    format!(
+        "task guarded {{
+    phase home for 0.5 s {{ add hold }}
+    phase wait timeout 2 s {{
+        push left with [0, {push_n} N, 0] for 0.5 s after 0.2 s
+        when distance(hold) > 3 cm goto retreat
+        on timeout fail \"the push never moved the hand\"
+    }}
+    phase skipped for 1 s {{ }}
+    phase retreat for 0.5 s {{ move hold.reference by [0, 0, 5 cm] over 0.5 s }} then succeed
+}}
+"
+    )
+}
+
+#[test]
+fn issue_14_push_fires_when_goto_retreat() {
+    let (out, summary) = run("guarded", &guarded(40.0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = summary.expect("summary.json");
+    let phases = s["phases"].as_array().expect("phases");
+    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    // `skipped` comes after `wait` in the script, but the reaction jumps over it.
+    assert_eq!(names, ["home", "wait", "retreat"], "{s}");
+    assert_eq!(phases[0]["ended_by"], "duration");
+    assert_eq!(phases[1]["ended_by"], "reaction");
+    // The script line of the `when` statement.
+    let script = format!("{}{HOLD}{}", baxter_robot(), guarded(40.0));
+    let when_line = script
+        .lines()
+        .position(|l| l.contains("when distance(hold)"))
+        .map(|i| i + 1)
+        .unwrap();
+    assert_eq!(phases[1]["reaction_line"], when_line, "{s}");
+    assert_eq!(phases[2]["ended_by"], "duration");
+    // The push starts 0.2 s into `wait`; 40 N against 300 N/m moves the hand 3 cm well
+    // before the 2 s timeout.
+    let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
+    assert!(wait > 0.2 && wait < 1.0, "wait lasted {wait} s");
+    assert_eq!(s["outcome"]["status"], "succeeded", "{s}");
+    assert!(s["outcome"]["message"].is_null());
+}
+
+#[test]
+fn issue_14_weak_push_times_out_and_fails() {
+    let (out, summary) = run("guarded_weak", &guarded(4.0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("error[imp::task-failed]")
+            && stderr.contains("the push never moved the hand")
+            && stderr.contains("`wait`"),
+        "{stderr}"
+    );
+    let s = summary.expect("summary.json");
+    let phases = s["phases"].as_array().expect("phases");
+    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["home", "wait"], "{s}");
+    assert_eq!(phases[1]["ended_by"], "timeout");
+    let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
+    assert!((wait - 2.0).abs() < 0.0025, "wait lasted {wait} s");
+    assert_eq!(s["outcome"]["status"], "failed");
+    assert_eq!(s["outcome"]["message"], "the push never moved the hand");
+}

@@ -414,7 +414,70 @@ pub struct Phase {
     /// Longest duration, s.
     pub timeout: Option<f64>,
     pub actions: Vec<Spanned<Action>>,
+    /// `when`, `on timeout` and `on done` statements, in script order.
+    pub reactions: Vec<Reaction>,
+    /// `then OUTCOME` after the phase block.
+    pub then: Option<Spanned<Outcome>>,
     pub span: Span,
+}
+
+/// What happens next, after a phase or a reaction.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Start this phase (index into [`Task::phases`]).
+    Goto(usize),
+    /// The task ends, succeeded.
+    Succeed,
+    /// The task ends, failed, with this message.
+    Fail(String),
+}
+
+/// What a reaction reacts to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trigger {
+    /// `when COND`: checked every tick; the first that holds ends the phase at once.
+    When(Spanned<Condition>),
+    /// `on timeout`: the phase ran into its timeout.
+    Timeout,
+    /// `on done`: the phase ended by its duration or its `until`.
+    Done,
+}
+
+/// `when COND OUTCOME`, `on timeout OUTCOME` or `on done OUTCOME`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reaction {
+    pub trigger: Trigger,
+    pub outcome: Outcome,
+    /// The whole statement.
+    pub span: Span,
+}
+
+impl Phase {
+    /// The outcome when the phase ends by itself (`timed_out`: by its timeout): its `on timeout`
+    /// or `on done`, else its `then`; `None` goes on to the next phase.
+    pub fn end_outcome(&self, timed_out: bool) -> Option<(&Outcome, Span)> {
+        end_outcome(&self.reactions, self.then.as_ref(), timed_out)
+    }
+}
+
+/// The outcome of a phase with these `reactions` and `then` that ended by itself (see
+/// [`Phase::end_outcome`]).
+pub fn end_outcome<'a>(
+    reactions: &'a [Reaction],
+    then: Option<&'a Spanned<Outcome>>,
+    timed_out: bool,
+) -> Option<(&'a Outcome, Span)> {
+    {
+        reactions
+            .iter()
+            .find(|r| match r.trigger {
+                Trigger::Timeout => timed_out,
+                Trigger::Done => !timed_out,
+                Trigger::When(_) => false,
+            })
+            .map(|r| (&r.outcome, r.span))
+            .or_else(|| then.map(|t| (&t.node, t.span)))
+    }
 }
 
 /// A phase-ending condition.

@@ -190,6 +190,16 @@ pub fn run(args: &RunArgs) -> ExitCode {
                 );
                 return ExitCode::from(1);
             }
+            if let Some(o) = &summary.outcome
+                && o.status == "failed"
+            {
+                let phase = summary.phases.last().map_or("", |p| p.name.as_str());
+                eprintln!(
+                    "error[imp::task-failed]: the task failed in phase `{phase}`: {}",
+                    o.message.as_deref().unwrap_or("")
+                );
+                return ExitCode::from(1);
+            }
             ExitCode::SUCCESS
         }
         Err(d) => {

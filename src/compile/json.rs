@@ -60,6 +60,8 @@ impl Schedule {
                     "timeout_s": p.timeout,
                     "actions": p.actions.iter().map(|a| json!({"line": line(a.span), "action": self.action_json(&a.node)})).collect::<Vec<_>>(),
                     "saturation": limits,
+                    "reactions": p.reactions.iter().map(|r| self.reaction_json(r, line(r.span))).collect::<Vec<_>>(),
+                    "then": p.then.as_ref().map(|t| self.outcome_json(&t.node)),
                 })
             })
             .collect();

@@ -5,7 +5,8 @@
 use super::schedule::{RefPlan, Schedule};
 use crate::check::program::{
     Action, Condition, Contactor, ForceComponent, JointRef, Limit, LimitKind, LimitTarget,
-    LimitValue, MoveTarget, ObjectKind, Pose, PoseRef, ProbeKind, RefBase, Timing,
+    LimitValue, MoveTarget, ObjectKind, Outcome, Pose, PoseRef, ProbeKind, Reaction, RefBase,
+    Timing, Trigger,
 };
 use crate::control::{Clamp3, TorqueClamp, WrenchLimit};
 use nalgebra::{DMatrix, Vector3};
@@ -158,6 +159,29 @@ impl Schedule {
                 "speed_m_s": speed,
             }),
         }
+    }
+
+    /// What follows a phase or a reaction.
+    pub(super) fn outcome_json(&self, o: &Outcome) -> Value {
+        match o {
+            Outcome::Goto(k) => {
+                json!({"goto": self.phases.get(*k).map(|p| p.name.clone())})
+            }
+            Outcome::Succeed => json!({"succeed": true}),
+            Outcome::Fail(m) => json!({"fail": m}),
+        }
+    }
+
+    /// A `when`, `on timeout` or `on done` statement.
+    pub(super) fn reaction_json(&self, r: &Reaction, line: usize) -> Value {
+        let mut v = match &r.trigger {
+            Trigger::When(c) => json!({"when": self.condition_json(&c.node)}),
+            Trigger::Timeout => json!({"on": "timeout"}),
+            Trigger::Done => json!({"on": "done"}),
+        };
+        v["line"] = json!(line);
+        v["outcome"] = self.outcome_json(&r.outcome);
+        v
     }
 
     fn limit_json(&self, l: &Limit) -> Value {

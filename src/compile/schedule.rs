@@ -54,6 +54,10 @@ pub struct PhasePlan {
     pub until: Option<crate::span::Spanned<Condition>>,
     pub timeout: Option<f64>,
     pub actions: Vec<crate::span::Spanned<Action>>,
+    /// `when`, `on timeout` and `on done`, in script order.
+    pub reactions: Vec<prog::Reaction>,
+    /// `then OUTCOME`.
+    pub then: Option<crate::span::Spanned<prog::Outcome>>,
 }
 
 /// The compiled task: immutable, shared by every backend.
@@ -599,6 +603,8 @@ fn phase_plans(program: &Program) -> Vec<PhasePlan> {
             until: p.until.clone(),
             timeout: p.timeout,
             actions: p.actions.clone(),
+            reactions: p.reactions.clone(),
+            then: p.then.clone(),
         })
         .collect()
 }

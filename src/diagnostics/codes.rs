@@ -36,6 +36,10 @@ pub const ALL: &[Code] = &[
     ),
     code("imp::emit", "the compiled schedule cannot be serialised"),
     code("imp::safe-stop", "a run ended in a safe stop"),
+    code(
+        "imp::task-failed",
+        "the task ended with `fail \"MESSAGE\"` (`imp run` exits with status 1)",
+    ),
     // Robot models (URDF).
     code("imp::urdf-unreadable", "the URDF file cannot be read"),
     code(

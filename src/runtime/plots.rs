@@ -194,14 +194,12 @@ mod tests {
         };
         let phases = vec![
             PhaseSpan {
-                name: "first".into(),
-                start_s: 0.0,
                 end_s: 0.5,
+                ..PhaseSpan::new("first".into(), 0.0)
             },
             PhaseSpan {
-                name: "second".into(),
-                start_s: 0.5,
                 end_s: 0.99,
+                ..PhaseSpan::new("second".into(), 0.5)
             },
         ];
         let dir = std::env::temp_dir().join(format!("imp-plot-{}", std::process::id()));

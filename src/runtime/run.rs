@@ -6,14 +6,14 @@ pub use super::columns::trace_columns;
 use super::feedback::Feedback;
 use super::plots::{self, Figure};
 use super::safety::{SafeStop, StopCause, first_non_finite};
-use super::summary::{PhaseSpan, ProbeTable, Safety, Summary};
+use super::summary::{Outcome, PhaseSpan, ProbeTable, Safety, Summary};
 use super::trace::{Trace, TraceWriter};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
 use crate::control::ControlData;
 use crate::diagnostics::Diagnostic;
 use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics};
-use crate::runtime::sequencer::{ScheduleData, Signals};
+use crate::runtime::sequencer::{ScheduleData, Signals, TaskOutcome};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -294,10 +294,17 @@ impl<'a> Loop<'a> {
             let signals = Signals {
                 probes: &self.probes,
             };
-            if let Some(k) = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t) {
-                if let Some(last) = self.phases.last_mut() {
-                    last.end_s = t;
-                }
+            let started = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t);
+            if let Some(end) = self.sd.last_end.take()
+                && let Some(last) = self.phases.last_mut()
+            {
+                last.end_s = t;
+                last.ended_by = Some(end.by.as_str());
+                last.reaction_line = end
+                    .reaction
+                    .map(|s| crate::span::line_col(&schedule.source.text, s.start as usize).0);
+            }
+            if let Some(k) = started {
                 self.start_phase_span(k, t);
             }
             if self.sd.finished {
@@ -315,11 +322,7 @@ impl<'a> Loop<'a> {
 
     fn start_phase_span(&mut self, k: usize, t: f64) {
         let name = &self.schedule.phases[k].name;
-        self.phases.push(PhaseSpan {
-            name: name.clone(),
-            start_s: t,
-            end_s: t,
-        });
+        self.phases.push(PhaseSpan::new(name.clone(), t));
         if let Some(b) = &self.bar {
             b.set_message(name.clone());
         }
@@ -474,6 +477,16 @@ impl<'a> Loop<'a> {
             rate_hz: schedule.rate_hz,
             phases: self.phases,
             probes: self.table.to_summary(&probe_names, &phase_names),
+            outcome: self.sd.outcome.map(|o| match o {
+                TaskOutcome::Succeeded => Outcome {
+                    status: "succeeded",
+                    message: None,
+                },
+                TaskOutcome::Failed { phase, at } => Outcome {
+                    status: "failed",
+                    message: Some(schedule.fail_message(phase, at).to_string()),
+                },
+            }),
             safety: Safety {
                 saturation_events: self.saturation_events,
                 safe_stop: self.stop.cause.is_some(),

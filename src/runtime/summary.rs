@@ -45,6 +45,34 @@ pub struct PhaseSpan {
     pub name: String,
     pub start_s: f64,
     pub end_s: f64,
+    /// How the phase ended: `duration`, `condition`, `timeout` or `reaction` (absent when the
+    /// run stopped during it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ended_by: Option<&'static str>,
+    /// The script line of the `when` statement that ended it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reaction_line: Option<usize>,
+}
+
+impl PhaseSpan {
+    /// A phase that started at `start_s` and has not ended yet.
+    pub fn new(name: String, start_s: f64) -> Self {
+        PhaseSpan {
+            name,
+            start_s,
+            end_s: start_s,
+            ended_by: None,
+            reaction_line: None,
+        }
+    }
+}
+
+/// How the task ended: `{"status": "succeeded" | "failed", "message": ...}`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Outcome {
+    pub status: &'static str,
+    /// The `fail` message (`null` for a success).
+    pub message: Option<String>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -79,6 +107,9 @@ pub struct Summary {
     pub phases: Vec<PhaseSpan>,
     pub probes: BTreeMap<String, ProbeSummary>,
     pub safety: Safety,
+    /// How the task ended; absent when the run stopped before it did (`--max-time`, a safe stop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outcome: Option<Outcome>,
     /// The backend's warnings (`code: message`), empty when there were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,

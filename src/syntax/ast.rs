@@ -133,6 +133,30 @@ pub struct PhaseDecl {
     pub until: Vec<Spanned<Condition>>,
     pub timeout: Vec<Spanned<Expr>>,
     pub stmts: Vec<Spanned<Stmt>>,
+    /// `then OUTCOME` after the phase block.
+    pub then: Option<Spanned<Outcome>>,
+}
+
+/// What happens after a phase or a reaction.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// `goto PHASE`.
+    Goto(Name),
+    /// `succeed`: the task ends, succeeded.
+    Succeed,
+    /// `fail "MESSAGE"`: the task ends, failed.
+    Fail(String),
+}
+
+/// What a reaction reacts to.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trigger {
+    /// `when COND`: checked every tick.
+    When(Box<Spanned<Condition>>),
+    /// `on timeout`.
+    Timeout,
+    /// `on done`: the phase ended by its duration or its `until`.
+    Done,
 }
 
 /// An end condition.
@@ -167,6 +191,11 @@ pub enum CmpOp {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
+    /// `when COND OUTCOME`, `on timeout OUTCOME` or `on done OUTCOME`.
+    React {
+        trigger: Trigger,
+        outcome: Spanned<Outcome>,
+    },
     Add(Vec<Name>),
     Remove(Vec<Name>),
     Retune {

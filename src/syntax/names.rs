@@ -50,6 +50,21 @@ pub fn rule_phrase(rule: Rule) -> Option<&'static str> {
         Rule::condition | Rule::cond_atom | Rule::cond_and | Rule::cond_not => {
             "a condition such as `shoe_force > 2 N`"
         }
+        Rule::single_then | Rule::then_clause => {
+            "`then goto PHASE`, `then succeed` or `then fail \"MESSAGE\"`"
+        }
+        Rule::outcome => "`goto PHASE`, `succeed` or `fail \"MESSAGE\"`",
+        Rule::goto_outcome => "`goto PHASE`",
+        Rule::fail_outcome => "`fail \"MESSAGE\"`",
+        Rule::then_kw => "`then`",
+        Rule::goto_kw => "`goto`",
+        Rule::succeed_kw => "`succeed`",
+        Rule::fail_kw => "`fail`",
+        Rule::when_kw => "`when`",
+        Rule::on_kw => "`on`",
+        Rule::on_event => "`timeout` or `done`",
+        Rule::when_stmt => "`when CONDITION goto PHASE`",
+        Rule::on_stmt => "`on timeout|done OUTCOME`",
         Rule::or_kw => "`or`",
         Rule::and_kw => "`and`",
         Rule::not_kw => "`not`",

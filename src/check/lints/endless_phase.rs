@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// Flags a phase that has no `for`, no `until` and no `timeout`, or whose only end condition waits on an element that is not active in that phase (its distance or settling never changes).
+/// Flags a phase that has no `for`, no `until`, no `timeout` and no `when`, or whose only end condition waits on an element that is not active in that phase (its distance or settling never changes).
 ///
 /// # Why is this bad?
 /// The task gets stuck in this phase; every later phase is dead code.
@@ -59,6 +59,10 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
         .until
         .as_ref()
         .is_some_and(|c| possible(&c.node, &during))
+        || phase.reactions.iter().any(|r| match &r.trigger {
+            crate::check::program::Trigger::When(c) => possible(&c.node, &during),
+            _ => false,
+        })
 }
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {

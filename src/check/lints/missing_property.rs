@@ -28,6 +28,8 @@ pub const LINT: Lint = Lint {
 pub enum MissingProperty<'a> {
     /// A `limit` without `on TARGET`.
     LimitTarget,
+    /// `on timeout` in a phase without a `timeout`.
+    Timeout { phase: &'a str },
     /// `owner` (as "element `e`") without its required property `name`; `example` is a value
     /// to suggest.
     Property {
@@ -45,6 +47,12 @@ impl MissingProperty<'_> {
                 .diag("a limit needs a target")
                 .with_label(span, "limit on what?")
                 .with_help("add `on sum(ARM)`, `on ELEMENT` or `on ARM`"),
+            MissingProperty::Timeout { phase } => LINT
+                .diag(format!(
+                    "phase `{phase}` reacts to a timeout it does not have"
+                ))
+                .with_label(span, "this never runs")
+                .with_help("add `timeout DURATION` to the phase"),
             MissingProperty::Property {
                 owner,
                 name,

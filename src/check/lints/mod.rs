@@ -23,6 +23,7 @@ pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
 pub mod syntax_error;
+pub mod transition_cycle;
 pub mod unit_mismatch;
 pub mod unknown_frame;
 pub mod unknown_name;
@@ -73,6 +74,7 @@ pub const ALL: &[&Lint] = &[
     &reference_cycle::LINT,
     &unsupported_limit::LINT,
     &no_nullspace::LINT,
+    &transition_cycle::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -94,6 +96,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     reference_cycle::run(cx, out);
     unsupported_limit::run(cx, out);
     no_nullspace::run(cx, out);
+    transition_cycle::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -147,7 +150,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 25);
+        assert_eq!(ALL.len(), 26);
     }
 
     #[test]

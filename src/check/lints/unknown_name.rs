@@ -33,6 +33,11 @@ pub enum UnknownName<'a> {
     },
     /// A phase name (in a bar's `from`) that the task does not have.
     Phase { name: &'a str },
+    /// A `goto` to a phase the task does not have.
+    GotoPhase {
+        name: &'a str,
+        suggestion: Option<&'a str>,
+    },
     /// A call to a function that does not exist.
     Function { name: &'a str },
     /// A scene object of an unknown kind.
@@ -74,6 +79,13 @@ impl UnknownName<'_> {
             }
             UnknownName::Phase { name } => {
                 d(format!("there is no phase `{name}`"), "not a phase of the task")
+            }
+            UnknownName::GotoPhase { name, suggestion } => {
+                let d = d(format!("`goto {name}`: there is no phase `{name}`"), "not a phase of the task");
+                match suggestion {
+                    Some(s) => d.with_help(format!("did you mean `{s}`?")),
+                    None => d.with_help("`goto` names a phase of the task"),
+                }
             }
             UnknownName::Function { name } => d(format!("unknown function `{name}`"), "not a function")
                 .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_torque`, `grip_force`, `tip_position` and `joint_torque`"),

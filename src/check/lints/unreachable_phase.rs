@@ -5,7 +5,9 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// Flags phases that come after a phase that cannot end.
+/// Flags phases that no run of the task can start: it follows the phases in order and every
+/// jump (`when ... goto`, `on timeout`, `on done`, `then`), from the first phase. A phase after
+/// one that cannot end, or after a phase that always jumps elsewhere, is never reached.
 ///
 /// # Why is this bad?
 /// Their statements never run, which usually means the task does not do what it says.
@@ -29,24 +31,88 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
+use crate::check::program::{Outcome, Program, Trigger};
 use crate::diagnostics::Diagnostic;
+
+/// Where the task can go from each phase: `Some(k)` a phase, `None` the end of the task.
+pub fn successors(program: &Program) -> Vec<Vec<Option<usize>>> {
+    let active = super::active_at_phase_start(program);
+    let phases = &program.task.phases;
+    let n = phases.len();
+    let exit = |k: usize, o: Option<&Outcome>| match o {
+        Some(Outcome::Goto(j)) => Some(*j),
+        Some(Outcome::Succeed | Outcome::Fail(_)) => None,
+        None => (k + 1 < n).then_some(k + 1),
+    };
+    phases
+        .iter()
+        .zip(&active)
+        .enumerate()
+        .map(|(k, (ph, act))| {
+            let mut out = Vec::new();
+            for r in &ph.reactions {
+                if let Trigger::When(_) = r.trigger {
+                    out.push(exit(k, Some(&r.outcome)));
+                }
+            }
+            if super::endless_phase::can_end(ph, act) {
+                if ph.timeout.is_some() {
+                    out.push(exit(k, ph.end_outcome(true).map(|o| o.0)));
+                }
+                if ph.duration.is_some() || ph.until.is_some() {
+                    out.push(exit(k, ph.end_outcome(false).map(|o| o.0)));
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Which phases a run of the task can start (from the first one).
+pub fn reachable(succ: &[Vec<Option<usize>>]) -> Vec<bool> {
+    let mut seen = vec![false; succ.len()];
+    let mut stack = Vec::new();
+    if !succ.is_empty() {
+        seen[0] = true;
+        stack.push(0);
+    }
+    while let Some(k) = stack.pop() {
+        for j in succ[k].iter().flatten() {
+            if let Some(s) = seen.get_mut(*j)
+                && !*s
+            {
+                *s = true;
+                stack.push(*j);
+            }
+        }
+    }
+    seen
+}
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let active = super::active_at_phase_start(cx.program);
     let phases = &cx.program.task.phases;
-    let Some(stuck) = phases
+    let succ = successors(cx.program);
+    let seen = reachable(&succ);
+    let stuck = phases
         .iter()
         .zip(&active)
-        .position(|(p, a)| !super::endless_phase::can_end(p, a))
-    else {
-        return;
-    };
-    for ph in &phases[stuck + 1..] {
-        out.push(
-            LINT.diag(format!("phase `{}` can never start", ph.name.node))
-                .with_label(ph.name.span, "unreachable")
-                .with_label(phases[stuck].name.span, "this earlier phase never ends")
+        .position(|(p, a)| !super::endless_phase::can_end(p, a));
+    for (k, ph) in phases.iter().enumerate() {
+        if seen[k] {
+            continue;
+        }
+        let d = LINT
+            .diag(format!("phase `{}` can never start", ph.name.node))
+            .with_label(ph.name.span, "unreachable");
+        let d = match stuck.filter(|s| *s < k && seen[*s]) {
+            Some(s) => d
+                .with_label(phases[s].name.span, "this earlier phase never ends")
                 .with_help("give the earlier phase a duration, an end condition or a timeout"),
-        );
+            None => d.with_help(
+                "no phase goes on to it: the phase before it always jumps elsewhere (`goto`, `succeed`, `fail`) and no `goto` names it",
+            ),
+        };
+        out.push(d);
     }
 }

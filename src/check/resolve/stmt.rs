@@ -22,6 +22,8 @@ impl Resolver<'_> {
     ) -> Vec<Action> {
         let _ = span;
         match s {
+            // Reactions are resolved with their phase (`task.rs`).
+            Stmt::React { .. } => Vec::new(),
             Stmt::Add(names) => names
                 .iter()
                 .filter_map(|n| self.element_name(n))

@@ -5,6 +5,7 @@ use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::force_condition_without_source::ForceConditionWithoutSource;
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::missing_property::MissingProperty;
+use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::unknown_property::UnknownProperty;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
@@ -79,6 +80,10 @@ impl Resolver<'_> {
                 seen.insert(&ph.node.name.node, ph.node.name.span);
             }
             phases.push(self.phase(&ph.node, ph.span, robot, elements, objects, probes));
+        }
+        let names: Vec<&str> = t.phases.iter().map(|p| p.node.name.node.as_str()).collect();
+        for (ph, out) in t.phases.iter().zip(phases.iter_mut()) {
+            self.reactions(&ph.node, &names, probes, objects, out);
         }
         Task {
             name: t.name.clone(),
@@ -163,8 +168,94 @@ impl Resolver<'_> {
             until,
             timeout,
             actions,
+            reactions: Vec::new(),
+            then: None,
             span,
         }
+    }
+
+    /// The phase's `when` and `on` statements and its `then`, with every `goto` target resolved
+    /// against the task's phase `names`.
+    fn reactions(
+        &mut self,
+        ph: &ast::PhaseDecl,
+        names: &[&str],
+        probes: &[Probe],
+        objects: &[SceneObject],
+        out: &mut Phase,
+    ) {
+        let mut seen_on: Vec<(bool, Span)> = Vec::new();
+        for st in &ph.stmts {
+            let ast::Stmt::React { trigger, outcome } = &st.node else {
+                continue;
+            };
+            let trigger = match trigger {
+                ast::Trigger::When(c) => {
+                    let Some(cond) = self.condition(c, probes, objects) else {
+                        continue;
+                    };
+                    Trigger::When(Spanned::new(cond, c.span))
+                }
+                ast::Trigger::Timeout | ast::Trigger::Done => {
+                    let timeout = matches!(trigger, ast::Trigger::Timeout);
+                    let what = if timeout { "on timeout" } else { "on done" };
+                    if let Some((_, first)) = seen_on.iter().find(|(t, _)| *t == timeout) {
+                        let d = DuplicateName::Clause {
+                            what,
+                            first: *first,
+                        }
+                        .diag(st.span);
+                        self.push(d);
+                        continue;
+                    }
+                    seen_on.push((timeout, st.span));
+                    if timeout && out.timeout.is_none() {
+                        let d = MissingProperty::Timeout {
+                            phase: &ph.name.node,
+                        }
+                        .diag(st.span);
+                        self.push(d);
+                    }
+                    if timeout {
+                        Trigger::Timeout
+                    } else {
+                        Trigger::Done
+                    }
+                }
+            };
+            let Some(outcome) = self.outcome(outcome, names) else {
+                continue;
+            };
+            out.reactions.push(Reaction {
+                trigger,
+                outcome,
+                span: st.span,
+            });
+        }
+        out.then = ph
+            .then
+            .as_ref()
+            .and_then(|t| self.outcome(t, names).map(|o| Spanned::new(o, t.span)));
+    }
+
+    fn outcome(&mut self, o: &Spanned<ast::Outcome>, names: &[&str]) -> Option<Outcome> {
+        Some(match &o.node {
+            ast::Outcome::Succeed => Outcome::Succeed,
+            ast::Outcome::Fail(m) => Outcome::Fail(m.clone()),
+            ast::Outcome::Goto(n) => match names.iter().position(|x| *x == n.node) {
+                Some(i) => Outcome::Goto(i),
+                None => {
+                    let suggestion = crate::syntax::names::closest(&n.node, names.iter().copied());
+                    let d = UnknownName::GotoPhase {
+                        name: &n.node,
+                        suggestion,
+                    }
+                    .diag(n.span);
+                    self.push(d);
+                    return None;
+                }
+            },
+        })
     }
 
     pub(super) fn condition(

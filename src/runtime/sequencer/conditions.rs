@@ -1,37 +1,113 @@
-//! When a phase is over: its duration, its `until` condition and its timeout.
+//! When a phase is over and where the task goes: its `when` reactions, its duration, its
+//! `until` condition and its timeout, then its `on timeout`, `on done` or `then`.
 
-use super::{ScheduleData, Signals};
-use crate::check::program::Condition;
+use super::{EndedBy, PhaseEnd, ScheduleData, Signals};
+use crate::check::program::{Condition, Outcome, Trigger, end_outcome};
 use crate::compile::schedule::Schedule;
 use crate::control::ControlData;
+use crate::span::Span;
 use nalgebra::Vector3;
 
+/// Where the task goes when a phase ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Exit {
+    Next,
+    Goto(usize),
+    Succeed,
+    /// `fail` written at this span.
+    Fail(Span),
+}
+
+fn exit_of(o: &Outcome, at: Span) -> Exit {
+    match o {
+        Outcome::Goto(k) => Exit::Goto(*k),
+        Outcome::Succeed => Exit::Succeed,
+        Outcome::Fail(_) => Exit::Fail(at),
+    }
+}
+
 impl Schedule {
-    /// `Some(timed_out)` when the current phase is over at time `t`.
-    pub(super) fn phase_done(
+    /// The message of the `fail` written at `at` in phase `phase`.
+    pub fn fail_message(&self, phase: usize, at: Span) -> &str {
+        let Some(ph) = self.phases.get(phase) else {
+            return "";
+        };
+        let from_reaction = ph
+            .reactions
+            .iter()
+            .find(|r| r.span == at)
+            .map(|r| &r.outcome);
+        let from_then = ph.then.as_ref().filter(|t| t.span == at).map(|t| &t.node);
+        match from_reaction.or(from_then) {
+            Some(Outcome::Fail(m)) => m,
+            _ => "",
+        }
+    }
+
+    /// When the current phase is over at time `t`: how it ended and where the task goes. The
+    /// `when` statements come first (the first that holds wins), then the phase's own end.
+    pub(super) fn phase_exit(
         &self,
         sd: &mut ScheduleData,
         cdata: &ControlData,
         signals: &Signals,
         t: f64,
-    ) -> Option<bool> {
+    ) -> Option<(PhaseEnd, Exit)> {
+        let k = sd.phase;
+        let phase = &self.phases[k];
+        let tp = t - sd.phase_start;
+        for r in &phase.reactions {
+            if let Trigger::When(c) = &r.trigger
+                && self.condition_holds(sd, cdata, signals, &c.node, tp, t)
+            {
+                let end = PhaseEnd {
+                    phase: k,
+                    by: EndedBy::Reaction,
+                    reaction: Some(r.span),
+                };
+                return Some((end, exit_of(&r.outcome, r.span)));
+            }
+        }
+        let by = self.phase_done(sd, cdata, signals, t)?;
+        let exit = end_outcome(
+            &phase.reactions,
+            phase.then.as_ref(),
+            by == EndedBy::Timeout,
+        )
+        .map_or(Exit::Next, |(o, at)| exit_of(o, at));
+        let end = PhaseEnd {
+            phase: k,
+            by,
+            reaction: None,
+        };
+        Some((end, exit))
+    }
+
+    /// How the current phase ends by itself at time `t`, if it does.
+    fn phase_done(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &ControlData,
+        signals: &Signals,
+        t: f64,
+    ) -> Option<EndedBy> {
         let phase = &self.phases[sd.phase];
         let tp = t - sd.phase_start;
         let eps = 1e-9;
         if let Some(d) = phase.duration
             && tp + eps >= d
         {
-            return Some(false);
+            return Some(EndedBy::Duration);
         }
         if let Some(c) = &phase.until
             && self.condition_holds(sd, cdata, signals, &c.node, tp, t)
         {
-            return Some(false);
+            return Some(EndedBy::Condition);
         }
         if let Some(to) = phase.timeout
             && tp + eps >= to
         {
-            return Some(true);
+            return Some(EndedBy::Timeout);
         }
         None
     }

@@ -87,6 +87,10 @@ pub struct ScheduleData {
     pub phase_start: f64,
     /// Time the task started (for `elapsed > T`), s.
     pub task_start: f64,
+    /// The end of the phase that ended at the last advance (the runtime takes it).
+    pub last_end: Option<PhaseEnd>,
+    /// How the task ended, once it has.
+    pub outcome: Option<TaskOutcome>,
     pub finished: bool,
     /// The current phase ended by its timeout rather than its condition.
     pub timed_out: Vec<bool>,
@@ -99,6 +103,49 @@ pub struct ScheduleData {
     /// Events that became due this tick.
     pub due: Vec<Event>,
     settle_since: Vec<Option<f64>>,
+}
+
+/// How a phase ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EndedBy {
+    /// Its `for` duration ran out.
+    Duration,
+    /// Its `until` condition held.
+    Condition,
+    /// Its `timeout` ran out.
+    Timeout,
+    /// A `when` statement held (its span is in [`PhaseEnd::reaction`]).
+    Reaction,
+}
+
+impl EndedBy {
+    /// The word `summary.json` uses.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EndedBy::Duration => "duration",
+            EndedBy::Condition => "condition",
+            EndedBy::Timeout => "timeout",
+            EndedBy::Reaction => "reaction",
+        }
+    }
+}
+
+/// The end of one run of a phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhaseEnd {
+    pub phase: usize,
+    pub by: EndedBy,
+    /// The `when` statement that ended it.
+    pub reaction: Option<crate::span::Span>,
+}
+
+/// How the task ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TaskOutcome {
+    /// `succeed`, or the last phase ended with nothing after it.
+    Succeeded,
+    /// `fail "MESSAGE"`, written at `at` in phase `phase` (see [`Schedule::fail_message`]).
+    Failed { phase: usize, at: crate::span::Span },
 }
 
 /// What the conditions of a phase can read each tick.
@@ -207,6 +254,8 @@ impl Schedule {
                 phase: 0,
                 phase_start: 0.0,
                 task_start: 0.0,
+                last_end: None,
+                outcome: None,
                 finished: self.phases.is_empty(),
                 timed_out: vec![false; self.phases.len()],
                 active: vec![false; n],

@@ -1,6 +1,7 @@
 //! Starting the task and its phases, switching elements on, and advancing to the next phase.
 
-use super::{Event, ScheduleData, Signals};
+use super::conditions::Exit;
+use super::{Event, ScheduleData, Signals, TaskOutcome};
 use crate::check::program::{Action, ElementId, JointRef, ObjectKind, RefBase};
 use crate::compile::schedule::{RefPlan, Schedule};
 use crate::compile::trajectory::{
@@ -205,13 +206,27 @@ impl Schedule {
             return None;
         }
         let mut started = None;
-        if let Some(reason) = self.phase_done(sd, cdata, signals, t) {
-            if reason {
+        if let Some((end, exit)) = self.phase_exit(sd, cdata, signals, t) {
+            if end.by == super::EndedBy::Timeout {
                 sd.timed_out[sd.phase] = true;
             }
-            let next = sd.phase + 1;
+            sd.last_end = Some(end);
+            let next = match exit {
+                Exit::Next => sd.phase + 1,
+                Exit::Goto(k) => k,
+                Exit::Succeed => self.phases.len(),
+                Exit::Fail(at) => {
+                    sd.outcome = Some(TaskOutcome::Failed {
+                        phase: sd.phase,
+                        at,
+                    });
+                    sd.finished = true;
+                    return None;
+                }
+            };
             self.start_phase(sd, cdata, next, t);
             if sd.finished {
+                sd.outcome = Some(TaskOutcome::Succeeded);
                 return None;
             }
             started = Some(next);

@@ -252,6 +252,7 @@ impl Builder {
             until: Vec::new(),
             timeout: Vec::new(),
             stmts: Vec::new(),
+            then: None,
         };
         for part in it {
             match part.as_rule() {
@@ -275,6 +276,11 @@ impl Builder {
                 Rule::stmt => {
                     let sp = self.span(&part);
                     ph.stmts.push(Spanned::new(self.stmt(part), sp));
+                }
+                Rule::then_clause => {
+                    if let Some(o) = part.into_inner().find(|q| q.as_rule() == Rule::outcome) {
+                        ph.then = Some(self.outcome(o));
+                    }
                 }
                 _ => {}
             }
@@ -396,11 +402,53 @@ impl Builder {
         Some(Spanned::new(node, sp))
     }
 
+    /// An `outcome` pair: `goto PHASE`, `succeed` or `fail "MESSAGE"`.
+    pub(super) fn outcome(&self, p: Pair<Rule>) -> Spanned<Outcome> {
+        let span = self.span(&p);
+        let Some(inner) = p.into_inner().next() else {
+            return Spanned::new(Outcome::Succeed, span);
+        };
+        let o = match inner.as_rule() {
+            Rule::goto_outcome => {
+                let target = inner.into_inner().find(|q| q.as_rule() == Rule::ident);
+                Outcome::Goto(
+                    target
+                        .map(|q| self.name(q))
+                        .unwrap_or_else(|| Spanned::new(String::new(), span)),
+                )
+            }
+            Rule::fail_outcome => Outcome::Fail(
+                inner
+                    .into_inner()
+                    .find(|q| q.as_rule() == Rule::string)
+                    .map(|q| self.string(q).node)
+                    .unwrap_or_default(),
+            ),
+            _ => Outcome::Succeed,
+        };
+        Spanned::new(o, span)
+    }
+
     fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner();
         match rule {
+            Rule::when_stmt | Rule::on_stmt => {
+                let mut trigger = Trigger::Done;
+                let mut outcome = Spanned::new(Outcome::Succeed, span);
+                for q in it {
+                    match q.as_rule() {
+                        Rule::condition => trigger = Trigger::When(Box::new(self.condition(q))),
+                        Rule::on_event if q.as_str().starts_with("timeout") => {
+                            trigger = Trigger::Timeout
+                        }
+                        Rule::outcome => outcome = self.outcome(q),
+                        _ => {}
+                    }
+                }
+                Stmt::React { trigger, outcome }
+            }
             Rule::add_stmt => Stmt::Add(self.names(it.next())),
             Rule::remove_stmt => Stmt::Remove(self.names(it.next())),
             Rule::retune_stmt => {

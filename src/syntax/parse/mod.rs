@@ -35,6 +35,7 @@ const STMT_WORDS: &[&str] = &[
     "push",
     "release",
     "limit",
+    "when",
 ];
 
 /// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
@@ -267,6 +268,23 @@ mod tests {
             assert_eq!(keys.len(), n, "{src}: {diags:#?}");
             assert!(n >= 1, "{src}");
         }
+    }
+
+    #[test]
+    fn issue_14_broken_phase_keeps_its_then() {
+        let src =
+            "task t {\n phase a for 1 s { add h\n move }\n then goto b\n phase b for 1 s { }\n}\n";
+        let (ast, diags) = parse(src);
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        let Some(Item::Task(t)) = ast.items.first().map(|i| &i.node) else {
+            panic!("no task: {:#?}", ast.items)
+        };
+        assert_eq!(t.phases.len(), 2);
+        assert!(
+            matches!(&t.phases[0].node.then, Some(o) if matches!(&o.node, Outcome::Goto(n) if n.node == "b")),
+            "{:#?}",
+            t.phases[0]
+        );
     }
 
     #[test]

@@ -265,7 +265,14 @@ pub(super) fn recover_phase(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<PhaseDecl>> {
-    let (open, close) = outer_braces(src, start, end)?;
+    let (open, mut close) = outer_braces(src, start, end)?;
+    // `phase ... { ... } then OUTCOME`: the body ends at the brace matching the first `{`.
+    if close.is_none()
+        && let Some((_, Some(c))) = body_braces(src, start, end)
+        && src[c + 1..end].trim_start().starts_with("then")
+    {
+        close = Some(c);
+    }
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_phase, &mut buf, diags)?;
     if let Some(d) = oversized(&header, start) {
@@ -303,6 +310,24 @@ pub(super) fn recover_phase(
                 }
             }
             Err(err) => diags.push(piece_diag(src, s, e, &err)),
+        }
+    }
+    if let Some(c) = close {
+        let tail_start = c + 1 + (src[c + 1..end].len() - src[c + 1..end].trim_start().len());
+        let tail_end = trim_end(src, tail_start, end);
+        if tail_end > tail_start {
+            match ImpParser::parse(Rule::single_then, &src[tail_start..tail_end]) {
+                Ok(mut p) => {
+                    let outcome = p
+                        .next()
+                        .and_then(|p| p.into_inner().next())
+                        .and_then(|t| t.into_inner().find(|q| q.as_rule() == Rule::outcome));
+                    if let Some(o) = outcome {
+                        phase.node.then = Some(Builder { base: tail_start }.outcome(o));
+                    }
+                }
+                Err(err) => diags.push(piece_diag(src, tail_start, tail_end, &err)),
+            }
         }
     }
     phase.span = Span::from_range(start..trim_end(src, start, end));
