@@ -5,7 +5,7 @@ use super::Lint;
 use crate::diagnostics::Severity;
 
 /// # What it does
-/// Flags a phase that has no `for`, no `until` and no `timeout`, or whose only end condition waits on an element that is not active in that phase (its distance or settling never changes).
+/// Flags a phase that has no `for`, no `until`, no `timeout` and no `when`, or whose only end condition waits on an element that is not active in that phase (its distance or settling never changes).
 ///
 /// # Why is this bad?
 /// The task gets stuck in this phase; every later phase is dead code.
@@ -46,6 +46,9 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
     fn possible(c: &Condition, during: &[bool]) -> bool {
         match c {
             Condition::Any(list) => list.iter().any(|c| possible(&c.node, during)),
+            Condition::All(list) => list.iter().all(|c| possible(&c.node, during)),
+            // `not C` holds while C cannot, and C may later fail: assume it can end.
+            Condition::Not(_) | Condition::Elapsed(_) => true,
             Condition::Time(_) | Condition::Probe { .. } => true,
             Condition::Distance { element, .. } | Condition::Settled { element, .. } => {
                 during.get(element.0).copied().unwrap_or(false)
@@ -56,6 +59,10 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
         .until
         .as_ref()
         .is_some_and(|c| possible(&c.node, &during))
+        || phase.reactions.iter().any(|r| match &r.trigger {
+            crate::check::program::Trigger::When(c) => possible(&c.node, &during),
+            _ => false,
+        })
 }
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {

@@ -18,10 +18,12 @@ pub mod missing_property;
 pub mod model_not_found;
 pub mod near_unstable;
 pub mod negative_damping;
+pub mod no_nullspace;
 pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
 pub mod syntax_error;
+pub mod transition_cycle;
 pub mod unit_mismatch;
 pub mod unknown_frame;
 pub mod unknown_name;
@@ -71,6 +73,8 @@ pub const ALL: &[&Lint] = &[
     &inactive_element::LINT,
     &reference_cycle::LINT,
     &unsupported_limit::LINT,
+    &no_nullspace::LINT,
+    &transition_cycle::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -91,6 +95,8 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     inactive_element::run(cx, out);
     reference_cycle::run(cx, out);
     unsupported_limit::run(cx, out);
+    no_nullspace::run(cx, out);
+    transition_cycle::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -144,7 +150,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 24);
+        assert_eq!(ALL.len(), 26);
     }
 
     #[test]

@@ -50,9 +50,15 @@ pub struct Resolver<'a> {
     broken: Vec<String>,
     /// Bars bolted from a named phase: (object index, phase name).
     bar_phases: Vec<(usize, Spanned<String>)>,
+    /// Probes written inline in conditions (`tip_force(left).norm > 30 N`), appended after the
+    /// named probes.
+    inline_probes: Vec<Probe>,
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
+
+/// Names the language defines itself; a `let` cannot take them.
+pub const BUILTIN_NAMES: &[&str] = &["start"];
 
 impl<'a> Resolver<'a> {
     pub fn new(model: Option<&'a RobotModel>) -> Self {
@@ -64,6 +70,7 @@ impl<'a> Resolver<'a> {
             lets: HashMap::new(),
             dof: Vec::new(),
             bar_phases: Vec::new(),
+            inline_probes: Vec::new(),
             broken: Vec::new(),
             object_kinds: Vec::new(),
             element_kinds: Vec::new(),
@@ -223,6 +230,7 @@ impl<'a> Resolver<'a> {
             }
         };
         self.attach_bar_phases(&task, &mut objects);
+        probes.append(&mut self.inline_probes);
         Program {
             robot,
             objects,
@@ -232,7 +240,8 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    /// Evaluates the `let` constants in order; a name already taken is reported.
+    /// Evaluates the `let` constants in order; a built-in name (`start`) or a name already taken
+    /// is reported.
     fn constants(&mut self, ast: &ast::Ast) {
         for item in &ast.items {
             if let Item::Let(l) = &item.node {
@@ -240,6 +249,11 @@ impl<'a> Resolver<'a> {
                     continue;
                 }
                 let v = self.eval(&l.value);
+                if BUILTIN_NAMES.contains(&l.name.node.as_str()) {
+                    let d = DuplicateName::Builtin { name: &l.name.node }.diag(l.name.span);
+                    self.push(d);
+                    continue;
+                }
                 if let Some((_, first)) = self.names.get(&l.name.node) {
                     let d = DuplicateName::ConstantShadows {
                         name: &l.name.node,

@@ -252,6 +252,7 @@ impl Builder {
             until: Vec::new(),
             timeout: Vec::new(),
             stmts: Vec::new(),
+            then: None,
         };
         for part in it {
             match part.as_rule() {
@@ -276,53 +277,93 @@ impl Builder {
                     let sp = self.span(&part);
                     ph.stmts.push(Spanned::new(self.stmt(part), sp));
                 }
+                Rule::then_clause => {
+                    if let Some(o) = part.into_inner().find(|q| q.as_rule() == Rule::outcome) {
+                        ph.then = Some(self.outcome(o));
+                    }
+                }
                 _ => {}
             }
         }
         Spanned::new(ph, span)
     }
 
+    /// A `condition` (`or` of `cond_and`s), `cond_and` (`and` of `cond_not`s), `cond_not` or
+    /// `cond_atom` pair. A list of one is the condition itself.
     fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
         let span = self.span(&p);
-        let mut atoms: Vec<Spanned<Condition>> = p
-            .into_inner()
-            .filter_map(|a| {
-                let sp = self.span(&a);
-                let inner = a.into_inner().next()?;
-                Some(match inner.as_rule() {
-                    Rule::comparison => {
-                        let mut it = inner.into_inner();
-                        let lhs = self.next_expr(&mut it, sp);
-                        let op = it.next().map(|o| {
-                            let s = self.span(&o);
-                            let op = match o.as_str() {
-                                ">=" => CmpOp::Ge,
-                                "<=" => CmpOp::Le,
-                                "<" => CmpOp::Lt,
-                                _ => CmpOp::Gt,
-                            };
-                            Spanned::new(op, s)
-                        });
-                        let rhs = self.next_expr(&mut it, sp);
-                        Spanned::new(
-                            Condition::Compare {
-                                lhs,
-                                op: op.unwrap_or(Spanned::new(CmpOp::Gt, sp)),
-                                rhs,
-                            },
-                            sp,
-                        )
+        match p.as_rule() {
+            Rule::condition | Rule::cond_and => {
+                let any = p.as_rule() == Rule::condition;
+                let mut parts: Vec<Spanned<Condition>> = p
+                    .into_inner()
+                    .filter(|q| matches!(q.as_rule(), Rule::cond_and | Rule::cond_not))
+                    .map(|q| self.condition(q))
+                    .collect();
+                if parts.len() == 1 {
+                    parts
+                        .pop()
+                        .unwrap_or(Spanned::new(Condition::Any(Vec::new()), span))
+                } else if any {
+                    Spanned::new(Condition::Any(parts), span)
+                } else {
+                    Spanned::new(Condition::All(parts), span)
+                }
+            }
+            Rule::cond_not => {
+                let mut nots = 0;
+                let mut atom = None;
+                for q in p.into_inner() {
+                    match q.as_rule() {
+                        Rule::not_kw => nots += 1,
+                        _ => atom = Some(self.condition(q)),
                     }
-                    _ => Spanned::new(Condition::Test(self.expr(inner)), sp),
-                })
-            })
-            .collect();
-        if atoms.len() == 1 {
-            atoms
-                .pop()
-                .unwrap_or(Spanned::new(Condition::Any(Vec::new()), span))
-        } else {
-            Spanned::new(Condition::Any(atoms), span)
+                }
+                let mut c = atom.unwrap_or(Spanned::new(Condition::Any(Vec::new()), span));
+                for _ in 0..nots {
+                    c = Spanned::new(Condition::Not(Box::new(c)), span);
+                }
+                c
+            }
+            _ => self.cond_atom(p),
+        }
+    }
+
+    /// A `cond_atom` pair: a comparison, a parenthesised condition or a test.
+    fn cond_atom(&self, a: Pair<Rule>) -> Spanned<Condition> {
+        let sp = self.span(&a);
+        let Some(inner) = a.into_inner().next() else {
+            return Spanned::new(Condition::Any(Vec::new()), sp);
+        };
+        match inner.as_rule() {
+            Rule::comparison => {
+                let mut it = inner.into_inner();
+                let lhs = self.next_expr(&mut it, sp);
+                let op = it.next().map(|o| {
+                    let s = self.span(&o);
+                    let op = match o.as_str() {
+                        ">=" => CmpOp::Ge,
+                        "<=" => CmpOp::Le,
+                        "<" => CmpOp::Lt,
+                        _ => CmpOp::Gt,
+                    };
+                    Spanned::new(op, s)
+                });
+                let rhs = self.next_expr(&mut it, sp);
+                Spanned::new(
+                    Condition::Compare {
+                        lhs,
+                        op: op.unwrap_or(Spanned::new(CmpOp::Gt, sp)),
+                        rhs,
+                    },
+                    sp,
+                )
+            }
+            Rule::condition => {
+                let c = self.condition(inner);
+                Spanned::new(c.node, sp)
+            }
+            _ => Spanned::new(Condition::Test(self.expr(inner)), sp),
         }
     }
 
@@ -361,11 +402,53 @@ impl Builder {
         Some(Spanned::new(node, sp))
     }
 
+    /// An `outcome` pair: `goto PHASE`, `succeed` or `fail "MESSAGE"`.
+    pub(super) fn outcome(&self, p: Pair<Rule>) -> Spanned<Outcome> {
+        let span = self.span(&p);
+        let Some(inner) = p.into_inner().next() else {
+            return Spanned::new(Outcome::Succeed, span);
+        };
+        let o = match inner.as_rule() {
+            Rule::goto_outcome => {
+                let target = inner.into_inner().find(|q| q.as_rule() == Rule::ident);
+                Outcome::Goto(
+                    target
+                        .map(|q| self.name(q))
+                        .unwrap_or_else(|| Spanned::new(String::new(), span)),
+                )
+            }
+            Rule::fail_outcome => Outcome::Fail(
+                inner
+                    .into_inner()
+                    .find(|q| q.as_rule() == Rule::string)
+                    .map(|q| self.string(q).node)
+                    .unwrap_or_default(),
+            ),
+            _ => Outcome::Succeed,
+        };
+        Spanned::new(o, span)
+    }
+
     fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner();
         match rule {
+            Rule::when_stmt | Rule::on_stmt => {
+                let mut trigger = Trigger::Done;
+                let mut outcome = Spanned::new(Outcome::Succeed, span);
+                for q in it {
+                    match q.as_rule() {
+                        Rule::condition => trigger = Trigger::When(Box::new(self.condition(q))),
+                        Rule::on_event if q.as_str().starts_with("timeout") => {
+                            trigger = Trigger::Timeout
+                        }
+                        Rule::outcome => outcome = self.outcome(q),
+                        _ => {}
+                    }
+                }
+                Stmt::React { trigger, outcome }
+            }
             Rule::add_stmt => Stmt::Add(self.names(it.next())),
             Rule::remove_stmt => Stmt::Remove(self.names(it.next())),
             Rule::retune_stmt => {

@@ -1,0 +1,159 @@
+//! The language for real tasks (issue 14) in the simulator: compound conditions (`and`, `or`,
+//! `not`, parentheses, `elapsed`, inline probes, `distance(E) > D`) end phases when they should.
+#![cfg(feature = "sim")]
+
+#[path = "support/robots.rs"]
+mod robots;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The Baxter robot block with the model the tests use.
+fn baxter_robot() -> String {
+    let urdf = robots::baxter_urdf();
+    format!(
+        "robot baxter = urdf(\"{}\") {{\n    arm left = chain(base -> left_gripper)\n    rate 1 kHz\n    armature left = [0.60, 0.60, 0.60, 0.60, 0.044, 0.044, 0.044] kg*m^2\n}}\n",
+        urdf.display()
+    )
+}
+
+const HOLD: &str = "element hold = cartesian(left) {
+    stiffness diag(300 N/m, 300 N/m, 300 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)
+    damping diag(20 Ns/m, 20 Ns/m, 20 Ns/m, 0.3 Nms/rad, 0.3 Nms/rad, 0.3 Nms/rad)
+}
+";
+
+/// Writes `body` after the robot and the `hold` element, runs it and returns the output and
+/// the parsed summary (if written).
+fn run(name: &str, body: &str) -> (Output, Option<serde_json::Value>) {
+    let dir = std::env::temp_dir().join(format!("imp-lang-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let script: PathBuf = dir.join(format!("{name}.imp"));
+    std::fs::write(&script, format!("{}{HOLD}{body}", baxter_robot())).expect("script");
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut c);
+    let out = c
+        .args(["run", "--quiet", "--report"])
+        .arg(dir.join("report"))
+        .arg(&script)
+        .output()
+        .expect("imp runs");
+    let summary = std::fs::read_to_string(dir.join("report/summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str(&s).ok());
+    (out, summary)
+}
+
+fn phase_times(summary: &serde_json::Value) -> Vec<(String, f64, f64)> {
+    summary["phases"]
+        .as_array()
+        .expect("phases")
+        .iter()
+        .map(|p| {
+            (
+                p["name"].as_str().unwrap_or_default().to_string(),
+                p["start_s"].as_f64().unwrap_or(f64::NAN),
+                p["end_s"].as_f64().unwrap_or(f64::NAN),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn issue_14_compound_conditions_end_phases_on_time() {
+    let (out, summary) = run(
+        "conditions",
+        "probe height = tip_position(left).z
+task t {
+    phase a until time > 0.3 s and elapsed > 0.8 s timeout 5 s { add hold }
+    phase b until (elapsed > 1.0 s or time > 4 s) and not distance(hold) > 5 cm timeout 5 s { }
+    phase c until tip_position(left).z < 10 m and height > -10 m timeout 5 s { }
+    phase d until not (time < 0.25 s) timeout 5 s { }
+}
+",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let phases = phase_times(&summary.expect("summary.json"));
+    let names: Vec<&str> = phases.iter().map(|p| p.0.as_str()).collect();
+    assert_eq!(names, ["a", "b", "c", "d"], "{phases:?}");
+    let near = |x: f64, want: f64| (x - want).abs() <= 0.0025;
+    // `time > 0.3 s` holds from 0.3 s, `elapsed > 0.8 s` only from 0.8 s: `and` waits for both.
+    assert!(near(phases[0].2, 0.8), "{phases:?}");
+    // `elapsed > 1.0 s` (not `time > 4 s`), while the hand stays within 5 cm of its reference.
+    assert!(near(phases[1].2, 1.0), "{phases:?}");
+    // An inline probe that holds at once ends the phase on its first tick.
+    assert!(phases[2].2 - phases[2].1 <= 0.0025, "{phases:?}");
+    // `not (time < 0.25 s)`.
+    assert!(near(phases[3].2 - phases[3].1, 0.25), "{phases:?}");
+}
+
+/// The guarded task: home, wait to be pushed, and retreat when the hand is pushed 3 cm off its
+/// reference; with a push too weak, the wait times out and the task fails.
+fn guarded(push_n: f64) -> String {
+    format!(
+        "task guarded {{
+    phase home for 0.5 s {{ add hold }}
+    phase wait timeout 2 s {{
+        push left with [0, {push_n} N, 0] for 0.5 s after 0.2 s
+        when distance(hold) > 3 cm goto retreat
+        on timeout fail \"the push never moved the hand\"
+    }}
+    phase skipped for 1 s {{ }}
+    phase retreat for 0.5 s {{ move hold.reference by [0, 0, 5 cm] over 0.5 s }} then succeed
+}}
+"
+    )
+}
+
+#[test]
+fn issue_14_push_fires_when_goto_retreat() {
+    let (out, summary) = run("guarded", &guarded(40.0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = summary.expect("summary.json");
+    let phases = s["phases"].as_array().expect("phases");
+    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    // `skipped` comes after `wait` in the script, but the reaction jumps over it.
+    assert_eq!(names, ["home", "wait", "retreat"], "{s}");
+    assert_eq!(phases[0]["ended_by"], "duration");
+    assert_eq!(phases[1]["ended_by"], "reaction");
+    // The script line of the `when` statement.
+    let script = format!("{}{HOLD}{}", baxter_robot(), guarded(40.0));
+    let when_line = script
+        .lines()
+        .position(|l| l.contains("when distance(hold)"))
+        .map(|i| i + 1)
+        .unwrap();
+    assert_eq!(phases[1]["reaction_line"], when_line, "{s}");
+    assert_eq!(phases[2]["ended_by"], "duration");
+    // The push starts 0.2 s into `wait`; 40 N against 300 N/m moves the hand 3 cm well
+    // before the 2 s timeout.
+    let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
+    assert!(wait > 0.2 && wait < 1.0, "wait lasted {wait} s");
+    assert_eq!(s["outcome"]["status"], "succeeded", "{s}");
+    assert!(s["outcome"]["message"].is_null());
+}
+
+#[test]
+fn issue_14_weak_push_times_out_and_fails() {
+    let (out, summary) = run("guarded_weak", &guarded(4.0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("error[imp::task-failed]")
+            && stderr.contains("the push never moved the hand")
+            && stderr.contains("`wait`"),
+        "{stderr}"
+    );
+    let s = summary.expect("summary.json");
+    let phases = s["phases"].as_array().expect("phases");
+    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["home", "wait"], "{s}");
+    assert_eq!(phases[1]["ended_by"], "timeout");
+    let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
+    assert!((wait - 2.0).abs() < 0.0025, "wait lasted {wait} s");
+    assert_eq!(s["outcome"]["status"], "failed");
+    assert_eq!(s["outcome"]["message"], "the push never moved the hand");
+}
