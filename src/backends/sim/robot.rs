@@ -112,10 +112,12 @@ pub(crate) fn is_moving(joint: &urdf_rs::Joint) -> bool {
 /// For every original link: the merged link it lives on and its offset there.
 type LinkFrames = HashMap<String, (String, Isometry3<f64>)>;
 
-/// Rewrites `robot` so that every link reached through fixed joints is merged into the nearest
-/// ancestor attached by a moving joint (or the root). Returns the merged robot and, for every
-/// original link, the merged link it lives on and its offset there.
-fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFrames), SimError> {
+/// Each link's index and the joint above it, after checking that the links and joints form a
+/// tree: known links, unique names, one parent per link, no loops.
+#[allow(clippy::type_complexity)]
+fn check_tree(
+    robot: &urdf_rs::Robot,
+) -> Result<(HashMap<&str, usize>, Vec<Option<usize>>), SimError> {
     let link_index: HashMap<&str, usize> = robot
         .links
         .iter()
@@ -177,6 +179,14 @@ fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFram
             }
         }
     }
+    Ok((link_index, parent_joint))
+}
+
+/// Rewrites `robot` so that every link reached through fixed joints is merged into the nearest
+/// ancestor attached by a moving joint (or the root). Returns the merged robot and, for every
+/// original link, the merged link it lives on and its offset there.
+fn merge_fixed_links(robot: &urdf_rs::Robot) -> Result<(urdf_rs::Robot, LinkFrames), SimError> {
+    let (link_index, parent_joint) = check_tree(robot)?;
     // For each link: the group root and the pose of the link in the root's frame.
     let mut placement: Vec<Option<(usize, Isometry3<f64>)>> = vec![None; robot.links.len()];
     fn place(
@@ -349,59 +359,7 @@ pub(crate) fn insert_robot(
             mb.update_rigid_bodies(bodies, true);
         }
     }
-    let mut joints = Vec::new();
-    for (joint, h) in merged.joints.iter().zip(&handles.joints) {
-        let Some(link) = multibodies.rigid_body_link(h.link2).copied() else {
-            return Err(SimError::BadUrdf(format!(
-                "joint `{}` could not be inserted in a multibody",
-                joint.name
-            )));
-        };
-        let Some(mb) = multibodies.get_multibody(link.multibody) else {
-            return Err(SimError::BadUrdf(
-                "multibody missing after insertion".into(),
-            ));
-        };
-        let Some(mb_link) = mb.link(link.id) else {
-            return Err(SimError::BadUrdf("multibody link missing".into()));
-        };
-        let axis = Vector3::from(joint.axis.xyz.0);
-        let axis = if axis.norm() > 0.0 {
-            axis.normalize()
-        } else {
-            return Err(SimError::BadUrdf(format!(
-                "joint `{}` has a zero axis",
-                joint.name
-            )));
-        };
-        joints.push(SimJoint {
-            name: joint.name.clone(),
-            child: h.link2,
-            parent: h.link1,
-            axis,
-            multibody: link.multibody,
-            link_id: link.id,
-            dof: mb_link.assembly_id(),
-            damping: joint
-                .dynamics
-                .as_ref()
-                .map(|d| d.damping)
-                .unwrap_or(default_damping),
-        });
-    }
-    for m in &mbs {
-        let ndofs = multibodies
-            .get_multibody(*m)
-            .map(|mb| mb.ndofs())
-            .unwrap_or(0);
-        let mine: Vec<&SimJoint> = joints.iter().filter(|j| j.multibody == *m).collect();
-        if ndofs != mine.len() || mine.iter().any(|j| j.dof >= ndofs) {
-            return Err(SimError::BadUrdf(format!(
-                "a multibody has {ndofs} DOFs for {} moving joints",
-                mine.len()
-            )));
-        }
-    }
+    let joints = sim_joints(&merged, &handles.joints, multibodies, &mbs, default_damping)?;
     let mut frames = HashMap::new();
     let mut frame_names = Vec::new();
     for link in &robot.links {
@@ -458,6 +416,71 @@ pub(crate) fn insert_robot(
 /// each chain (each arm, the head) becomes a separate, smaller Rapier multibody. The fixed
 /// root does not move, so the dynamics are unchanged, and the multibody cost (which grows
 /// with links × DOFs²) drops several-fold.
+/// The moving joints as imp drives them (name, bodies, axis, multibody DOF, damping), checked
+/// against the multibodies they were inserted in.
+fn sim_joints(
+    merged: &urdf_rs::Robot,
+    handles: &[rapier3d_urdf::UrdfJointHandle<Option<rapier3d::prelude::MultibodyJointHandle>>],
+    multibodies: &MultibodyJointSet,
+    mbs: &[MultibodyIndex],
+    default_damping: f64,
+) -> Result<Vec<SimJoint>, SimError> {
+    let mut joints = Vec::new();
+    for (joint, h) in merged.joints.iter().zip(handles) {
+        let Some(link) = multibodies.rigid_body_link(h.link2).copied() else {
+            return Err(SimError::BadUrdf(format!(
+                "joint `{}` could not be inserted in a multibody",
+                joint.name
+            )));
+        };
+        let Some(mb) = multibodies.get_multibody(link.multibody) else {
+            return Err(SimError::BadUrdf(
+                "multibody missing after insertion".into(),
+            ));
+        };
+        let Some(mb_link) = mb.link(link.id) else {
+            return Err(SimError::BadUrdf("multibody link missing".into()));
+        };
+        let axis = Vector3::from(joint.axis.xyz.0);
+        let axis = if axis.norm() > 0.0 {
+            axis.normalize()
+        } else {
+            return Err(SimError::BadUrdf(format!(
+                "joint `{}` has a zero axis",
+                joint.name
+            )));
+        };
+        joints.push(SimJoint {
+            name: joint.name.clone(),
+            child: h.link2,
+            parent: h.link1,
+            axis,
+            multibody: link.multibody,
+            link_id: link.id,
+            dof: mb_link.assembly_id(),
+            damping: joint
+                .dynamics
+                .as_ref()
+                .map(|d| d.damping)
+                .unwrap_or(default_damping),
+        });
+    }
+    for m in mbs {
+        let ndofs = multibodies
+            .get_multibody(*m)
+            .map(|mb| mb.ndofs())
+            .unwrap_or(0);
+        let mine: Vec<&SimJoint> = joints.iter().filter(|j| j.multibody == *m).collect();
+        if ndofs != mine.len() || mine.iter().any(|j| j.dof >= ndofs) {
+            return Err(SimError::BadUrdf(format!(
+                "a multibody has {ndofs} DOFs for {} moving joints",
+                mine.len()
+            )));
+        }
+    }
+    Ok(joints)
+}
+
 fn split_fixed_roots(merged: &mut urdf_rs::Robot) {
     let children: std::collections::HashSet<String> =
         merged.joints.iter().map(|j| j.child.link.clone()).collect();

@@ -215,44 +215,12 @@ impl InvalidValue<'_> {
                 "not a grid",
             ),
             InvalidValue::FromPhase => s("`from` takes the name of a phase", "not a phase name"),
-            InvalidValue::ForceComponent {
-                component,
-                probe,
-                options,
-            } => d(
-                format!("`{probe}` has no component `.{component}`"),
-                "not a component".into(),
-            )
-            .with_help(format!("`{probe}` has {options}")),
-            InvalidValue::OutsideLimits {
-                joint,
-                value,
-                lower,
-                upper,
-            } => d(
-                format!(
-                    "the start of joint `{joint}` is {value:.4} rad, outside its limits [{lower:.4}, {upper:.4}] rad"
-                ),
-                format!("`{joint}` out of range"),
-            )
-            .with_help("give a start inside the URDF's <limit lower=.. upper=..> of every joint"),
-            InvalidValue::ArmInContact { arm } => d(
-                format!("`contact_force` takes scene objects or robot links, and `{arm}` is an arm"),
-                "an arm, not an object or a link".into(),
-            )
-            .with_help(format!(
-                "for the force at the arm's tip use `tip_force({arm})`; for one of its links, name the URDF link"
-            )),
-            InvalidValue::TensionOfNonCloth => s("`tension` measures a cloth", "not a cloth"),
-            InvalidValue::NotAMeasurement => s(
-                "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
-                "not a measurement",
-            ),
-            InvalidValue::NoComponents { probe } => d(
-                format!("`{probe}` is a single number and has no components"),
-                "no components here".into(),
-            )
-            .with_help("components exist on `contact_force`, `tip_force`, `grip_force`, `tip_torque` and `tip_position`"),
+            InvalidValue::ForceComponent { .. }
+            | InvalidValue::OutsideLimits { .. }
+            | InvalidValue::ArmInContact { .. }
+            | InvalidValue::TensionOfNonCloth
+            | InvalidValue::NotAMeasurement
+            | InvalidValue::NoComponents { .. } => self.probe_or_robot_diag(span),
             InvalidValue::Limit { what } => {
                 d(format!("{what} must be positive"), "not positive".into())
             }
@@ -291,6 +259,53 @@ impl InvalidValue<'_> {
                 "only a Cartesian element's reference can oscillate",
                 "not Cartesian",
             ),
+        }
+    }
+
+    /// [`InvalidValue::diag`] for the probe and robot-setting cases.
+    fn probe_or_robot_diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: String| LINT.diag(message).with_label(span, label);
+        let s = |message: &str, label: &str| d(message.into(), label.into());
+        match self {
+            InvalidValue::ForceComponent {
+                component,
+                probe,
+                options,
+            } => d(
+                format!("`{probe}` has no component `.{component}`"),
+                "not a component".into(),
+            )
+            .with_help(format!("`{probe}` has {options}")),
+            InvalidValue::OutsideLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => d(
+                format!(
+                    "the start of joint `{joint}` is {value:.4} rad, outside its limits [{lower:.4}, {upper:.4}] rad"
+                ),
+                format!("`{joint}` out of range"),
+            )
+            .with_help("give a start inside the URDF's <limit lower=.. upper=..> of every joint"),
+            InvalidValue::ArmInContact { arm } => d(
+                format!("`contact_force` takes scene objects or robot links, and `{arm}` is an arm"),
+                "an arm, not an object or a link".into(),
+            )
+            .with_help(format!(
+                "for the force at the arm's tip use `tip_force({arm})`; for one of its links, name the URDF link"
+            )),
+            InvalidValue::TensionOfNonCloth => s("`tension` measures a cloth", "not a cloth"),
+            InvalidValue::NotAMeasurement => s(
+                "a probe is a measurement such as `contact_force(cloth, shoe).normal`",
+                "not a measurement",
+            ),
+            InvalidValue::NoComponents { probe } => d(
+                format!("`{probe}` is a single number and has no components"),
+                "no components here".into(),
+            )
+            .with_help("components exist on `contact_force`, `tip_force`, `grip_force`, `tip_torque` and `tip_position`"),
+            _ => s("invalid value", "here"),
         }
     }
 }

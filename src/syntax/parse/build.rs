@@ -429,26 +429,27 @@ impl Builder {
         Spanned::new(o, span)
     }
 
+    /// `when COND OUTCOME` or `on timeout|done OUTCOME`.
+    fn react(&self, it: pest::iterators::Pairs<Rule>, span: Span) -> Stmt {
+        let mut trigger = Trigger::Done;
+        let mut outcome = Spanned::new(Outcome::Succeed, span);
+        for q in it {
+            match q.as_rule() {
+                Rule::condition => trigger = Trigger::When(Box::new(self.condition(q))),
+                Rule::on_event if q.as_str().starts_with("timeout") => trigger = Trigger::Timeout,
+                Rule::outcome => outcome = self.outcome(q),
+                _ => {}
+            }
+        }
+        Stmt::React { trigger, outcome }
+    }
+
     fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner();
         match rule {
-            Rule::when_stmt | Rule::on_stmt => {
-                let mut trigger = Trigger::Done;
-                let mut outcome = Spanned::new(Outcome::Succeed, span);
-                for q in it {
-                    match q.as_rule() {
-                        Rule::condition => trigger = Trigger::When(Box::new(self.condition(q))),
-                        Rule::on_event if q.as_str().starts_with("timeout") => {
-                            trigger = Trigger::Timeout
-                        }
-                        Rule::outcome => outcome = self.outcome(q),
-                        _ => {}
-                    }
-                }
-                Stmt::React { trigger, outcome }
-            }
+            Rule::when_stmt | Rule::on_stmt => self.react(it, span),
             Rule::add_stmt => Stmt::Add(self.names(it.next())),
             Rule::remove_stmt => Stmt::Remove(self.names(it.next())),
             Rule::retune_stmt => {

@@ -313,25 +313,37 @@ pub(super) fn recover_phase(
         }
     }
     if let Some(c) = close {
-        let tail_start = c + 1 + (src[c + 1..end].len() - src[c + 1..end].trim_start().len());
-        let tail_end = trim_end(src, tail_start, end);
-        if tail_end > tail_start {
-            match ImpParser::parse(Rule::single_then, &src[tail_start..tail_end]) {
-                Ok(mut p) => {
-                    let outcome = p
-                        .next()
-                        .and_then(|p| p.into_inner().next())
-                        .and_then(|t| t.into_inner().find(|q| q.as_rule() == Rule::outcome));
-                    if let Some(o) = outcome {
-                        phase.node.then = Some(Builder { base: tail_start }.outcome(o));
-                    }
-                }
-                Err(err) => diags.push(piece_diag(src, tail_start, tail_end, &err)),
-            }
-        }
+        phase.node.then = recover_then(src, c, end, diags);
     }
     phase.span = Span::from_range(start..trim_end(src, start, end));
     Some(phase)
+}
+
+/// The `then OUTCOME` after a phase's closing brace at `close`, if one is written.
+fn recover_then(
+    src: &str,
+    close: usize,
+    end: usize,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Spanned<Outcome>> {
+    let c = close;
+    let tail_start = c + 1 + (src[c + 1..end].len() - src[c + 1..end].trim_start().len());
+    let tail_end = trim_end(src, tail_start, end);
+    if tail_end > tail_start {
+        match ImpParser::parse(Rule::single_then, &src[tail_start..tail_end]) {
+            Ok(mut p) => {
+                let outcome = p
+                    .next()
+                    .and_then(|p| p.into_inner().next())
+                    .and_then(|t| t.into_inner().find(|q| q.as_rule() == Rule::outcome));
+                if let Some(o) = outcome {
+                    return Some(Builder { base: tail_start }.outcome(o));
+                }
+            }
+            Err(err) => diags.push(piece_diag(src, tail_start, tail_end, &err)),
+        }
+    }
+    None
 }
 
 pub(super) fn trim_end(src: &str, start: usize, end: usize) -> usize {
