@@ -89,12 +89,17 @@ task t {
     assert!(near(phases[3].2 - phases[3].1, 0.25), "{phases:?}");
 }
 
-/// The guarded task: home, wait to be pushed, and retreat when the hand is pushed 3 cm off its
-/// reference; with a push too weak, the wait times out and the task fails.
+/// The guarded task: home, an out-and-back stroke repeated 3 times, wait to be pushed, and
+/// retreat when the hand is pushed 3 cm off its reference; with a push too weak, the wait times
+/// out and the task fails.
 fn guarded(push_n: f64) -> String {
     format!(
         "task guarded {{
     phase home for 0.5 s {{ add hold }}
+    repeat 3 {{
+        phase out for 0.2 s {{ move hold.reference by [0, 2 cm, 0] over 0.2 s }}
+        phase back for 0.2 s {{ move hold.reference by [0, -2 cm, 0] over 0.2 s }}
+    }}
     phase wait timeout 2 s {{
         push left with [0, {push_n} N, 0] for 0.5 s after 0.2 s
         when distance(hold) > 3 cm goto retreat
@@ -107,6 +112,15 @@ fn guarded(push_n: f64) -> String {
     )
 }
 
+/// `name` or `name#pass` of a summary phase.
+fn label(p: &serde_json::Value) -> String {
+    let name = p["name"].as_str().unwrap_or_default();
+    match p["pass"].as_u64() {
+        Some(k) => format!("{name}#{k}"),
+        None => name.to_string(),
+    }
+}
+
 #[test]
 fn issue_14_push_fires_when_goto_retreat() {
     let (out, summary) = run("guarded", &guarded(40.0));
@@ -114,10 +128,20 @@ fn issue_14_push_fires_when_goto_retreat() {
     assert!(out.status.success(), "{stderr}");
     let s = summary.expect("summary.json");
     let phases = s["phases"].as_array().expect("phases");
-    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
-    // `skipped` comes after `wait` in the script, but the reaction jumps over it.
-    assert_eq!(names, ["home", "wait", "retreat"], "{s}");
-    assert_eq!(phases[0]["ended_by"], "duration");
+    let names: Vec<String> = phases.iter().map(label).collect();
+    // Three passes of the stroke; `skipped` comes after `wait` in the script, but the reaction
+    // jumps over it.
+    assert_eq!(
+        names,
+        [
+            "home", "out#1", "back#1", "out#2", "back#2", "out#3", "back#3", "wait", "retreat"
+        ],
+        "{s}"
+    );
+    for p in &phases[..7] {
+        assert_eq!(p["ended_by"], "duration", "{p}");
+    }
+    let phases = &phases[6..];
     assert_eq!(phases[1]["ended_by"], "reaction");
     // The script line of the `when` statement.
     let script = format!("{}{HOLD}{}", baxter_robot(), guarded(40.0));
@@ -133,6 +157,21 @@ fn issue_14_push_fires_when_goto_retreat() {
     let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
     assert!(wait > 0.2 && wait < 1.0, "wait lasted {wait} s");
     assert_eq!(s["outcome"]["status"], "succeeded", "{s}");
+    // The trace's phase column names the passes.
+    let dir = std::env::temp_dir().join(format!("imp-lang-{}-guarded", std::process::id()));
+    let trace = std::fs::read_to_string(dir.join("report/trace.csv")).expect("trace.csv");
+    let mut column: Vec<&str> = trace
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(1))
+        .collect();
+    column.dedup();
+    assert_eq!(
+        column,
+        [
+            "home", "out#1", "back#1", "out#2", "back#2", "out#3", "back#3", "wait", "retreat"
+        ]
+    );
     assert!(s["outcome"]["message"].is_null());
 }
 
@@ -149,8 +188,15 @@ fn issue_14_weak_push_times_out_and_fails() {
     );
     let s = summary.expect("summary.json");
     let phases = s["phases"].as_array().expect("phases");
-    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["home", "wait"], "{s}");
+    let names: Vec<String> = phases.iter().map(label).collect();
+    assert_eq!(
+        names,
+        [
+            "home", "out#1", "back#1", "out#2", "back#2", "out#3", "back#3", "wait"
+        ],
+        "{s}"
+    );
+    let phases = &phases[6..];
     assert_eq!(phases[1]["ended_by"], "timeout");
     let wait = phases[1]["end_s"].as_f64().unwrap() - phases[1]["start_s"].as_f64().unwrap();
     assert!((wait - 2.0).abs() < 0.0025, "wait lasted {wait} s");

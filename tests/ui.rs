@@ -626,3 +626,34 @@ fn issue_11_check_reports_a_urdf_the_model_rejects() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn issue_14_repeat_unrolls_passes_and_keeps_gotos_in_their_pass() {
+    use imp::check::program::{Outcome, Trigger};
+    let r = check_path("tests/ui/ok/repeat.imp", packages());
+    let p = r.program.expect("program");
+    let labels: Vec<String> = p
+        .task
+        .phases
+        .iter()
+        .map(|ph| match ph.pass {
+            Some(k) => format!("{}#{k}", ph.name.node),
+            None => ph.name.node.clone(),
+        })
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "home", "out#1", "back#1", "out#2", "back#2", "out#3", "back#3", "rest"
+        ]
+    );
+    for (k, ph) in p.task.phases.iter().enumerate() {
+        if ph.name.node != "out" {
+            continue;
+        }
+        let r = &ph.reactions[0];
+        assert!(matches!(r.trigger, Trigger::When(_)));
+        // `goto back` from `out#k` goes to `back#k`, the next phase.
+        assert_eq!(r.outcome, Outcome::Goto(k + 1), "{}", labels[k]);
+    }
+}

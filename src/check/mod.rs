@@ -126,6 +126,16 @@ fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
         spans: &r.spans,
     };
     lints::run_program_lints(&cx, &mut diags);
+    // A phase of a `repeat` block runs once per pass: report each problem once.
+    let mut seen: Vec<(String, String, Option<crate::span::Span>)> = Vec::new();
+    diags.retain(|d| {
+        let key = (d.code.to_string(), d.message.clone(), d.primary_span());
+        let new = !seen.contains(&key);
+        if new {
+            seen.push(key);
+        }
+        new
+    });
     let src = SourceFile::new(opts.file_name.clone(), source);
     let mut diags = finish(diags, &ast.allows, &src);
     diags.sort_by_key(|d| (d.primary_span().map_or(0, |s| s.start), d.code.clone()));

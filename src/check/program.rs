@@ -418,6 +418,9 @@ pub struct Phase {
     pub reactions: Vec<Reaction>,
     /// `then OUTCOME` after the phase block.
     pub then: Option<Spanned<Outcome>>,
+    /// The pass (from 1) of a phase inside `repeat N { ... }`; the block is unrolled, one
+    /// phase per pass.
+    pub pass: Option<usize>,
     pub span: Span,
 }
 

@@ -164,9 +164,13 @@ pub fn run(args: &RunArgs) -> ExitCode {
                 summary.safety.saturation_events
             );
             for p in &summary.phases {
+                let name = match p.pass {
+                    Some(k) => format!("{}#{k}", p.name),
+                    None => p.name.clone(),
+                };
                 eprintln!(
-                    "  phase {:<16} {:>8.3} s .. {:>8.3} s",
-                    p.name, p.start_s, p.end_s
+                    "  phase {name:<16} {:>8.3} s .. {:>8.3} s",
+                    p.start_s, p.end_s
                 );
             }
             for (name, ps) in &summary.probes {

@@ -58,6 +58,10 @@ pub struct PhasePlan {
     pub reactions: Vec<prog::Reaction>,
     /// `then OUTCOME`.
     pub then: Option<crate::span::Spanned<prog::Outcome>>,
+    /// The pass (from 1) of a phase of a `repeat` block.
+    pub pass: Option<usize>,
+    /// The phase's name, with `#PASS` in a `repeat` block (the trace's phase column).
+    pub label: String,
 }
 
 /// The compiled task: immutable, shared by every backend.
@@ -605,6 +609,11 @@ fn phase_plans(program: &Program) -> Vec<PhasePlan> {
             actions: p.actions.clone(),
             reactions: p.reactions.clone(),
             then: p.then.clone(),
+            pass: p.pass,
+            label: match p.pass {
+                Some(k) => format!("{}#{k}", p.name.node),
+                None => p.name.node.clone(),
+            },
         })
         .collect()
 }

@@ -322,7 +322,10 @@ impl<'a> Loop<'a> {
 
     fn start_phase_span(&mut self, k: usize, t: f64) {
         let name = &self.schedule.phases[k].name;
-        self.phases.push(PhaseSpan::new(name.clone(), t));
+        self.phases.push(PhaseSpan {
+            pass: self.schedule.phases[k].pass,
+            ..PhaseSpan::new(name.clone(), t)
+        });
         if let Some(b) = &self.bar {
             b.set_message(name.clone());
         }
@@ -405,7 +408,7 @@ impl<'a> Loop<'a> {
                 schedule
                     .phases
                     .get(phase_idx)
-                    .map_or("", |p| p.name.as_str())
+                    .map_or("", |p| p.label.as_str())
             };
             if let Err(e) = tr.write_row(t, phase_name, &self.row) {
                 return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
@@ -461,7 +464,7 @@ impl<'a> Loop<'a> {
             tr.flush().map_err(|e| io_err("trace.csv", e))?;
         }
         drop(self.trace.take());
-        let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.name.clone()).collect();
+        let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.label.clone()).collect();
         let probe_names: Vec<String> = schedule
             .probes
             .iter()

@@ -43,6 +43,9 @@ impl RunningStats {
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PhaseSpan {
     pub name: String,
+    /// The pass (from 1) of a phase of a `repeat` block.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pass: Option<usize>,
     pub start_s: f64,
     pub end_s: f64,
     /// How the phase ended: `duration`, `condition`, `timeout` or `reaction` (absent when the
@@ -59,6 +62,7 @@ impl PhaseSpan {
     pub fn new(name: String, start_s: f64) -> Self {
         PhaseSpan {
             name,
+            pass: None,
             start_s,
             end_s: start_s,
             ended_by: None,

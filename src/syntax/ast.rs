@@ -1,6 +1,6 @@
 //! The typed syntax tree of a `.imp` script; every node keeps the span of its text.
 
-use crate::span::Spanned;
+use crate::span::{Span, Spanned};
 
 /// A name as written, with its span.
 pub type Name = Spanned<String>;
@@ -135,6 +135,18 @@ pub struct PhaseDecl {
     pub stmts: Vec<Spanned<Stmt>>,
     /// `then OUTCOME` after the phase block.
     pub then: Option<Spanned<Outcome>>,
+    /// The `repeat` block the phase stands in, if any.
+    pub repeat: Option<Repeat>,
+}
+
+/// A `repeat N { ... }` block: the phases that share `group` run `count` times, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Repeat {
+    /// Which block (numbered from 0 in the task).
+    pub group: usize,
+    pub count: Spanned<Expr>,
+    /// The whole block.
+    pub span: Span,
 }
 
 /// What happens after a phase or a reaction.

@@ -85,6 +85,7 @@ impl Resolver<'_> {
         for (ph, out) in t.phases.iter().zip(phases.iter_mut()) {
             self.reactions(&ph.node, &names, probes, objects, out);
         }
+        let phases = self.unroll(t, phases);
         Task {
             name: t.name.clone(),
             limits,
@@ -170,7 +171,96 @@ impl Resolver<'_> {
             actions,
             reactions: Vec::new(),
             then: None,
+            pass: None,
             span,
+        }
+    }
+
+    /// Unrolls `repeat N { ... }` blocks: `phases` (one per phase written, gotos by that index)
+    /// become one phase per pass, and each goto points at its target in the same pass (a
+    /// target in another block: its first pass).
+    fn unroll(&mut self, t: &ast::TaskItem, phases: Vec<Phase>) -> Vec<Phase> {
+        // (written index, pass) of each phase run, in order.
+        let mut order: Vec<(usize, Option<usize>)> = Vec::new();
+        let mut k = 0;
+        while k < t.phases.len() {
+            let Some(rep) = &t.phases[k].node.repeat else {
+                order.push((k, None));
+                k += 1;
+                continue;
+            };
+            let end = (k..t.phases.len())
+                .find(|&j| {
+                    t.phases[j]
+                        .node
+                        .repeat
+                        .as_ref()
+                        .is_none_or(|r| r.group != rep.group)
+                })
+                .unwrap_or(t.phases.len());
+            let n = self.repeat_count(&rep.count);
+            for pass in 1..=n {
+                order.extend((k..end).map(|j| (j, Some(pass))));
+            }
+            k = end;
+        }
+        let group = |j: usize| t.phases[j].node.repeat.as_ref().map(|r| r.group);
+        let target = |from: usize, pass: Option<usize>, to: usize| -> usize {
+            let same = group(from).is_some() && group(from) == group(to);
+            order
+                .iter()
+                .position(|&(j, p)| j == to && (!same || p == pass))
+                .unwrap_or(usize::MAX)
+        };
+        let remap = |o: &mut Outcome, from: usize, pass: Option<usize>| {
+            if let Outcome::Goto(to) = o {
+                *to = target(from, pass, *to);
+            }
+        };
+        let mut out = Vec::with_capacity(order.len());
+        for &(j, pass) in &order {
+            let mut ph = phases[j].clone();
+            ph.pass = pass;
+            for r in &mut ph.reactions {
+                remap(&mut r.outcome, j, pass);
+            }
+            if let Some(th) = &mut ph.then {
+                remap(&mut th.node, j, pass);
+            }
+            out.push(ph);
+        }
+        // A goto to a phase in a block repeated 0 times has no target: drop it (the count is
+        // reported).
+        for ph in &mut out {
+            ph.reactions
+                .retain(|r| !matches!(r.outcome, Outcome::Goto(usize::MAX)));
+            if matches!(
+                ph.then.as_ref().map(|t| &t.node),
+                Some(Outcome::Goto(usize::MAX))
+            ) {
+                ph.then = None;
+            }
+        }
+        out
+    }
+
+    /// The pass count of `repeat N`: a whole number of at least 1 (0 passes is reported).
+    fn repeat_count(&mut self, e: &Spanned<Expr>) -> usize {
+        match self.eval(e) {
+            Value::Num(q)
+                if q.dim == Dim::NONE && q.v >= 1.0 && q.v.fract() == 0.0 && q.v <= 1000.0 =>
+            {
+                q.v as usize
+            }
+            other => {
+                let found = match &other {
+                    Value::Num(q) if q.dim == Dim::NONE => format!("`{}`", q.v),
+                    _ => other.describe(),
+                };
+                let d = InvalidValue::RepeatCount { found: &found }.diag(e.span);
+                self.push(d);
+                0
+            }
         }
     }
 

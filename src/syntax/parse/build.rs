@@ -88,6 +88,7 @@ impl Builder {
                         limits: Vec::new(),
                         phases: Vec::new(),
                     };
+                    let mut groups = 0;
                     for entry in it {
                         let Some(e) = entry.into_inner().next() else {
                             continue;
@@ -95,6 +96,24 @@ impl Builder {
                         let sp = self.span(&e);
                         match e.as_rule() {
                             Rule::phase => task.phases.push(self.phase(e)),
+                            Rule::repeat_block => {
+                                let group = groups;
+                                groups += 1;
+                                let mut parts = e.into_inner();
+                                let count = parts
+                                    .find(|q| q.as_rule() == Rule::expr)
+                                    .map(|q| self.expr(q))
+                                    .unwrap_or(Spanned::new(Expr::Error, sp));
+                                for q in parts.filter(|q| q.as_rule() == Rule::phase) {
+                                    let mut ph = self.phase(q);
+                                    ph.node.repeat = Some(Repeat {
+                                        group,
+                                        count: count.clone(),
+                                        span: sp,
+                                    });
+                                    task.phases.push(ph);
+                                }
+                            }
                             _ => {
                                 if let Stmt::Limit(l) = self.stmt_inner(e) {
                                     task.limits.push(Spanned::new(l, sp));
@@ -253,6 +272,7 @@ impl Builder {
             timeout: Vec::new(),
             stmts: Vec::new(),
             then: None,
+            repeat: None,
         };
         for part in it {
             match part.as_rule() {

@@ -184,6 +184,11 @@ pub(super) fn recover_task(
     end: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<Item>> {
+    // Phase-by-phase recovery does not know `repeat` blocks (their phases would be split out of
+    // them): such a task is reported as one piece.
+    if !split_at_words(src, start, end, &["repeat"], &[]).is_empty() {
+        return None;
+    }
     let (open, close) = outer_braces(src, start, end)?;
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_item, &mut buf, diags)?;
