@@ -584,7 +584,8 @@ fn issue_6_grip_actions_go_to_the_gripper_topic() {
     let context = create_context(67, true).expect("DDS");
     let mut node = create_node(&context, "gripper_listener").expect("node");
     let sub = create_subscription::<Float64MultiArray>(&mut node, TOPIC, 10).expect("sub");
-    let robot = ["--robot", "baxter", LEFT_CONTROLLER[0], LEFT_CONTROLLER[1]];
+    // The script's scene: sim-serve then simulates its robot block's armature.
+    let robot = ["--scene", GRIP, LEFT_CONTROLLER[0], LEFT_CONTROLLER[1]];
     let serve = start_sim_serve(67, &dir, "effort", &robot);
     let grip_run = |extra: &[&str]| {
         let mut c = imp();
