@@ -59,6 +59,7 @@ fn issue_3_nullspace_field_and_inertia_ticks_allocate_nothing() {
             name: "tip".into(),
             chain: 0,
             limit: None,
+            force_step: None,
         }],
         elements: vec![
             ElementSpec {

@@ -44,6 +44,7 @@ fn issue_3_superposition_equals_sum_of_elements() {
             name: "tip".into(),
             chain: 0,
             limit: None,
+            force_step: None,
         }],
         elements: vec![
             ElementSpec {
@@ -235,11 +236,13 @@ fn issue_3_closed_chain_stiffness_is_the_sum_at_the_object() {
                 name: "tip_a".into(),
                 chain: 0,
                 limit: None,
+                force_step: None,
             },
             FrameSpec {
                 name: "tip_b".into(),
                 chain: 1,
                 limit: None,
+                force_step: None,
             },
         ],
         elements: vec![
@@ -352,6 +355,7 @@ fn issue_3_saturation_events_are_counted_and_torques_limited() {
             name: "tip".into(),
             chain: 0,
             limit: Some(WrenchLimit::force_norm(5.0)),
+            force_step: None,
         }],
         elements: vec![
             ElementSpec {
@@ -433,6 +437,7 @@ fn issue_3_bad_configuration_is_rejected_with_codes() {
             name: "tip".into(),
             chain: 0,
             limit: None,
+            force_step: None,
         }],
         elements: vec![ElementSpec {
             name: "j".into(),

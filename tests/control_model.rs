@@ -165,6 +165,7 @@ fn issue_3_jdot_qdot_matches_planar_tip_acceleration() {
             name: "tip".into(),
             chain: 0,
             limit: None,
+            force_step: None,
         }],
         ..Default::default()
     };

@@ -397,9 +397,12 @@ fn issue_2_every_construct_is_evaluated_to_si() {
         }
     ));
     // Task.
-    assert_eq!(p.task.limits.len(), 3);
+    assert_eq!(p.task.limits.len(), 4);
     assert!(
         matches!(&p.task.limits[1].node, Limit { kind: LimitKind::JointTorque, value: LimitValue::PerAxis(v), target: LimitTarget::Arm(ArmId(0)) } if v.len() == 7)
+    );
+    assert!(
+        matches!(&p.task.limits[3].node, Limit { kind: LimitKind::ForceRate, value: LimitValue::Norm(v), target: LimitTarget::Sum(ArmId(1)) } if close(*v, 200.0))
     );
     let phase = |n: &str| p.task.phases.iter().find(|ph| ph.name.node == n).expect(n);
     let begin = phase("begin");

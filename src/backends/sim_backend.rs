@@ -7,6 +7,7 @@ use crate::backends::sim::{
 use crate::check::program::{Contactor, ForceComponent, ObjectKind, ProbeKind};
 use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
+use crate::model::Model;
 use crate::runtime::backend::{Backend, BackendFault};
 use crate::runtime::sequencer::Event;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -60,7 +61,19 @@ impl SimBackend {
     /// Loads the robot from `urdf` with `config` (its seed drives the cloth's jitter).
     pub fn new(urdf: &Path, config: SimConfig) -> Result<Self, Diagnostic> {
         let world = SimWorld::load(urdf, config).map_err(|e| e.to_diagnostic())?;
-        Ok(SimBackend {
+        Ok(Self::around(world))
+    }
+
+    /// Builds the simulator from the model a script was checked against, without reading its
+    /// URDF again; `urdf` is the file the model came from (collision meshes resolve against it).
+    pub fn from_model(model: &Model, urdf: &Path, config: SimConfig) -> Result<Self, Diagnostic> {
+        let world =
+            SimWorld::from_urdf(model.urdf(), urdf, config).map_err(|e| e.to_diagnostic())?;
+        Ok(Self::around(world))
+    }
+
+    fn around(world: SimWorld) -> Self {
+        SimBackend {
             world,
             objects: Vec::new(),
             tips: Vec::new(),
@@ -70,7 +83,7 @@ impl SimBackend {
             sim_qd: Vec::new(),
             sim_tau: Vec::new(),
             warnings: Vec::new(),
-        })
+        }
     }
 
     /// Starts the robot at these joint positions (bound joint order) instead of all zeros.
@@ -329,11 +342,12 @@ fn solid_spec(schedule: &Schedule, obj: &crate::check::program::SceneObject) -> 
             position,
             radius,
             length,
+            chamfer,
             mass,
             friction,
         } => Some(Solid::Rigid(RigidSpec {
             friction: *friction,
-            ..RigidSpec::cylinder(&name, (*position).into(), *radius, *length, Some(*mass))
+            ..RigidSpec::peg(&name, (*position).into(), *radius, *length, *chamfer, *mass)
         })),
         ObjectKind::Plate {
             position,

@@ -173,6 +173,8 @@ pub enum ObjectKind {
         position: Vector3<f64>,
         radius: f64,
         length: f64,
+        /// The bevel of its bottom edge (m; 0: a sharp edge).
+        chamfer: f64,
         mass: f64,
         friction: f64,
     },

@@ -244,7 +244,7 @@ fn run_sim(
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
     use crate::backends::sim_backend::{SimBackend, sim_config};
     let config = sim_config(&loaded.schedule, opts.seed, no_armature);
-    let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
+    let mut backend = SimBackend::from_model(&loaded.model, &loaded.urdf_path, config)?;
     crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts)
 }
 

@@ -172,7 +172,7 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
     };
     calc_initial_q(&args.initial_q, &joints, &mut q)?;
     let mut qd = vec![0.0; n];
-    let mut sim = SimBackend::new(&urdf, config)?.with_initial_q(q.clone());
+    let mut sim = SimBackend::from_model(&model, &urdf, config)?.with_initial_q(q.clone());
     // Sets the joint order and start state (and builds the scene around the robot). Joints the
     // simulator holds still (such as hpp-baxter's fingers) are published at zero.
     match &scene {

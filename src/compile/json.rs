@@ -38,7 +38,7 @@ impl Schedule {
         let spec = self.controllers[0].spec();
         let saturation = |spec: &ControllerSpec| {
             json!({
-                "frames": spec.frames.iter().map(|f| json!({"frame": f.name, "limit": f.limit.as_ref().map(super::json_parts::wrench_limit)})).collect::<Vec<_>>(),
+                "frames": spec.frames.iter().map(super::json_parts::frame).collect::<Vec<_>>(),
                 "torque_limit": spec.torque_limit.as_ref().map(super::json_parts::torque_clamp),
                 "joint_limits": spec.joint_limits,
                 "rate_limit_per_tick": spec.rate_limit.as_ref().map(|r| r.max_step.clone()),

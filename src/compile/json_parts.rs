@@ -8,7 +8,7 @@ use crate::check::program::{
     LimitValue, MoveTarget, ObjectKind, Outcome, Pose, PoseRef, ProbeKind, Reaction, RefBase,
     Timing, Trigger,
 };
-use crate::control::{Clamp3, TorqueClamp, WrenchLimit};
+use crate::control::{Clamp3, FrameSpec, TorqueClamp, WrenchLimit};
 use nalgebra::{DMatrix, Vector3};
 use serde_json::{Value, json};
 
@@ -45,6 +45,16 @@ pub fn clamp3(c: &Clamp3) -> Value {
         Clamp3::Norm(n) => json!({"norm": n}),
         Clamp3::PerAxis(a) => json!({"per_axis": a}),
     }
+}
+
+/// A frame slot with its limits; `force_step_per_tick` appears only when a force-rate limit
+/// is in force.
+pub fn frame(f: &FrameSpec) -> Value {
+    let mut v = json!({"frame": f.name, "limit": f.limit.as_ref().map(wrench_limit)});
+    if let (Some(step), Some(map)) = (&f.force_step, v.as_object_mut()) {
+        map.insert("force_step_per_tick".into(), clamp3(step));
+    }
+    v
 }
 
 /// A force/torque limit on a frame.
@@ -370,11 +380,12 @@ impl Schedule {
                 position,
                 radius,
                 length,
+                chamfer,
                 mass,
                 friction,
             } => json!({
                 "kind": "peg", "position_m": v3(position), "radius_m": radius,
-                "length_m": length, "mass_kg": mass, "friction": friction,
+                "length_m": length, "chamfer_m": chamfer, "mass_kg": mass, "friction": friction,
             }),
             ObjectKind::Bar {
                 between,

@@ -6,8 +6,8 @@ use crate::check::program::{
     MoveTarget, PoseRef, Program, RefBase,
 };
 use crate::control::{
-    ChainSpec, Controller, ControllerSpec, ElementKind as CKind, ElementParams, ElementSpec,
-    FrameSpec, RateLimit, RobotBinding, WrenchLimit,
+    ChainSpec, Clamp3, Controller, ControllerSpec, ElementKind as CKind, ElementParams,
+    ElementSpec, FrameSpec, RateLimit, RobotBinding, WrenchLimit,
 };
 use crate::diagnostics::{Diagnostic, SourceFile};
 use crate::model::{Chain, Model};
@@ -133,6 +133,7 @@ impl LowerCx for Slots<'_> {
                     name: name.clone(),
                     chain: self.chains.len() - 1,
                     limit: None,
+                    force_step: None,
                 });
                 Some(self.frames.len() - 1)
             }
@@ -240,6 +241,13 @@ impl LimitSet {
         match (l.kind, l.target) {
             (LimitKind::Force | LimitKind::Torque, LimitTarget::Sum(a)) => {
                 set_wrench_limit(&mut frames[arms[a.0].tip_slot].limit, l)?
+            }
+            (LimitKind::ForceRate, LimitTarget::Sum(a)) => {
+                let step = match clamp3(&l.value, "force-rate")? {
+                    Clamp3::Norm(m) => Clamp3::Norm(m * dt),
+                    Clamp3::PerAxis(m) => Clamp3::PerAxis(m.map(|v| v * dt)),
+                };
+                frames[arms[a.0].tip_slot].force_step = Some(step);
             }
             (LimitKind::JointTorque, LimitTarget::Arm(a)) => {
                 let (dofs, values) = per_joint(a, "limit")?;
@@ -431,6 +439,7 @@ fn lower_elements(
             name: a.tip.clone(),
             chain: a.control_chain,
             limit: None,
+            force_step: None,
         })
         .collect();
     let mut frame_chains: Vec<Chain> = model_chains.clone();

@@ -3,8 +3,8 @@
 pub use super::elements::{ElementKind, ElementParams};
 use super::elements::{Layout, Tick, TickInputs, add_jacobian_transpose, bad_index};
 use super::error::{ControlError, check_len};
-use super::saturation::{RateLimit, TorqueClamp, WrenchLimit};
-use nalgebra::{DMatrix, DVector, Isometry3, Vector6};
+use super::saturation::{Clamp3, RateLimit, TorqueClamp, WrenchLimit};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector3, Vector6};
 
 /// A serial chain of the robot: which entries of the robot's torque (and q, q̇) vectors its
 /// joints are, in Jacobian-column order.
@@ -21,6 +21,9 @@ pub struct FrameSpec {
     pub chain: usize,
     /// Saturation of the summed wrench of all frame-space elements acting at this frame.
     pub limit: Option<WrenchLimit>,
+    /// Largest change of the summed force per tick (a force-rate limit times the tick period),
+    /// applied after `limit`.
+    pub force_step: Option<Clamp3>,
 }
 
 /// A named element.
@@ -82,6 +85,8 @@ pub struct SaturationCounts {
     pub degenerate: Vec<u64>,
     /// Per frame: ticks the summed wrench was clamped.
     pub frame: Vec<u64>,
+    /// Per frame: ticks the force-rate limit held the summed force back.
+    pub frame_rate: Vec<u64>,
     /// Ticks the robot torque limit clamped.
     pub torque_limit: u64,
     /// Ticks a joint torque limit clamped.
@@ -120,6 +125,9 @@ pub struct ControlData {
     pub tau_prev: DVector<f64>,
     /// Per frame slot: the summed wrench of this tick, after its saturation.
     pub frame_wrench: Vec<Vector6<f64>>,
+    /// Per frame slot: last tick's summed force (for the force-rate limit). It is kept across
+    /// phases, so a limit that comes into force mid-task starts from the force being applied.
+    pub frame_force_prev: Vec<Vector3<f64>>,
     /// Per chain: summed chain torques of this tick.
     pub chain_tau: Vec<DVector<f64>>,
     pub counts: SaturationCounts,
@@ -158,6 +166,9 @@ impl Controller {
             }
             if let Some(l) = &f.limit {
                 l.validate()?;
+            }
+            if let Some(step) = &f.force_step {
+                step.validate("force-rate limit")?;
             }
         }
         let layout = Layout {
@@ -229,6 +240,7 @@ impl Controller {
             tau: DVector::zeros(s.num_dof),
             tau_prev: DVector::zeros(s.num_dof),
             frame_wrench: vec![Vector6::zeros(); s.frames.len()],
+            frame_force_prev: vec![Vector3::zeros(); s.frames.len()],
             chain_tau: s
                 .chains
                 .iter()
@@ -238,6 +250,7 @@ impl Controller {
                 element: vec![0; s.elements.len()],
                 degenerate: vec![0; s.elements.len()],
                 frame: vec![0; s.frames.len()],
+                frame_rate: vec![0; s.frames.len()],
                 ..Default::default()
             },
             chain_q: s
@@ -320,6 +333,7 @@ impl Controller {
         check_len("previous tau", s.num_dof, data.tau_prev.len())?;
         check_len("frame states", s.frames.len(), data.frames.len())?;
         check_len("frame wrenches", s.frames.len(), data.frame_wrench.len())?;
+        check_len("frame forces", s.frames.len(), data.frame_force_prev.len())?;
         check_len("chain dynamics", s.chains.len(), data.dynamics.len())?;
         check_len("element parameters", s.elements.len(), data.params.len())?;
         for (f, fs) in s.frames.iter().zip(&data.frames) {
@@ -358,6 +372,7 @@ impl Controller {
             tau,
             tau_prev,
             frame_wrench,
+            frame_force_prev,
             chain_tau,
             counts,
             chain_q,
@@ -412,6 +427,15 @@ impl Controller {
                 counts.frame[fi] += 1;
                 report.num_clamped += 1;
             }
+            let mut force = w.fixed_rows::<3>(0).into_owned();
+            if let Some(step) = &f.force_step
+                && step.apply_step(&mut force, &frame_force_prev[fi])
+            {
+                w.fixed_rows_mut::<3>(0).copy_from(&force);
+                counts.frame_rate[fi] += 1;
+                report.num_clamped += 1;
+            }
+            frame_force_prev[fi] = force;
             add_jacobian_transpose(
                 &frames[fi].jacobian.fixed_rows::<6>(0),
                 w,

@@ -13,6 +13,18 @@ pub enum Clamp3 {
 }
 
 impl Clamp3 {
+    /// Moves `v` to within this clamp of `prev` (the clamp then bounds the change per tick, as a
+    /// norm or per axis); returns true if it changed.
+    pub fn apply_step(&self, v: &mut Vector3<f64>, prev: &Vector3<f64>) -> bool {
+        let mut step = *v - prev;
+        if self.apply(&mut step) {
+            *v = prev + step;
+            true
+        } else {
+            false
+        }
+    }
+
     /// Rejects negative or non-finite limits.
     pub fn validate(&self, what: &str) -> Result<(), ControlError> {
         match self {

@@ -107,7 +107,7 @@ pub fn run_singularity(
     };
     let loaded = pipeline::load(script_path, &options).map_err(pipeline::first_error)?;
     let config = sim_config(&loaded.schedule, 0, false);
-    let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
+    let mut backend = SimBackend::from_model(&loaded.model, &loaded.urdf_path, config)?;
     let opts = RunOptions {
         report_dir: Some(report_dir.to_path_buf()),
         decimate: 10,

@@ -360,7 +360,7 @@ fn run_script(
     if ideal {
         config.damping_override = Some(0.0);
     }
-    let mut backend = SimBackend::new(&loaded.urdf_path, config)?;
+    let mut backend = SimBackend::from_model(&loaded.model, &loaded.urdf_path, config)?;
     let run_dir = dir.join(name);
     let run_opts = RunOptions {
         report_dir: Some(run_dir.clone()),

@@ -36,7 +36,7 @@ pub use kinematics::{
     calc_frame_jacobian, calc_frame_placement, calc_joint_kinematics,
 };
 pub use spatial::Inertia;
-pub use tree::{LinkMass, LinkTree, TreeJoint};
+pub use tree::{LinkMass, LinkTree, TreeJoint, urdf_pose};
 pub use urdf::{LoadOptions, find_element_span};
 
 use nalgebra::{IsometryMatrix3, Vector3};
@@ -135,11 +135,19 @@ pub struct Model {
     pub(crate) has_mimic: bool,
     /// The URDF's links and joints as written (fixed links not merged).
     pub(crate) tree: LinkTree,
+    /// The parsed URDF itself, which the simulator builds its multibody from, so that a
+    /// script's URDF is read and parsed once per command.
+    pub(crate) urdf: std::sync::Arc<urdf_rs::Robot>,
 }
 
 impl Model {
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The URDF as parsed (links and joints as written, fixed links not merged).
+    pub fn urdf(&self) -> &urdf_rs::Robot {
+        &self.urdf
     }
 
     /// Number of independent degrees of freedom (length of `q`, `v` and torques).

@@ -48,7 +48,7 @@ impl LinkTree {
             .iter()
             .map(|l| {
                 let i = &l.inertial.inertia;
-                let frame = pose(&l.inertial.origin);
+                let frame = urdf_pose(&l.inertial.origin);
                 let local = Matrix3::new(
                     i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
                 );
@@ -72,7 +72,7 @@ impl LinkTree {
                 parent: j.parent.link.clone(),
                 child: j.child.link.clone(),
                 movable: !matches!(j.joint_type, urdf_rs::JointType::Fixed),
-                origin: pose(&j.origin),
+                origin: urdf_pose(&j.origin),
                 axis: Vector3::from(j.axis.xyz.0),
             })
             .collect();
@@ -124,10 +124,10 @@ impl LinkTree {
     }
 }
 
-/// A URDF `<origin>` as a quaternion isometry. The model's bodies use rotation matrices
-/// (`urdf::pose_of`); this tree keeps quaternions so that the estimates the stability lint
-/// prints stay the numbers they have always been.
-fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+/// A URDF `<origin>` as a quaternion isometry, for the link tree and the simulator's bodies.
+/// The model's bodies use rotation matrices (`urdf::pose_of`); this tree keeps quaternions so
+/// that the estimates the stability lint prints stay the numbers they have always been.
+pub fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
     Isometry3::from_parts(

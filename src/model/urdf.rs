@@ -34,8 +34,8 @@ impl Model {
         options: &LoadOptions,
     ) -> Result<Model, Diagnostic> {
         let src = SourceFile::new(source_name, text);
-        let robot = urdf_rs::read_from_string(text).map_err(|e| parse_error(&src, &e))?;
-        Builder::new(&robot, &src, options)?.build()
+        let robot = Arc::new(urdf_rs::read_from_string(text).map_err(|e| parse_error(&src, &e))?);
+        Builder::new(&robot, &src, options)?.build(robot.clone())
     }
 
     /// Reads and builds a model from a URDF file.
@@ -765,7 +765,7 @@ impl<'a> Builder<'a> {
         local.transformed(&pose_of(&i.origin))
     }
 
-    fn build(mut self) -> Result<Model, Diagnostic> {
+    fn build(mut self, urdf: Arc<urdf_rs::Robot>) -> Result<Model, Diagnostic> {
         let robot = self.robot;
         let root = robot
             .links
@@ -901,6 +901,7 @@ impl<'a> Builder<'a> {
             supports,
             has_mimic,
             tree: super::LinkTree::from_robot(robot),
+            urdf,
         })
     }
 }

@@ -61,11 +61,13 @@ pub fn shoeshine() -> Shoeshine {
                 name: "left_gripper".into(),
                 chain: 0,
                 limit: Some(hand_limit.clone()),
+                force_step: None,
             },
             FrameSpec {
                 name: "right_gripper".into(),
                 chain: 1,
                 limit: Some(hand_limit),
+                force_step: None,
             },
         ],
         elements: vec![

@@ -18,6 +18,7 @@
 use super::convert::pose_from_na;
 use crate::diagnostics::Diagnostic;
 use crate::model::resolve::PackagePath;
+use crate::model::urdf_pose;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::geometry::MeshConverter;
 use rapier3d::math::Vector;
@@ -25,7 +26,6 @@ use rapier3d::prelude::{
     ColliderBuilder, ColliderHandle, ColliderSet, Group, InteractionGroups, InteractionTestMode,
     RigidBodyHandle, RigidBodySet, SharedShape,
 };
-use rapier3d_urdf::urdf_rs;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -79,15 +79,6 @@ pub(crate) struct LinkColliderOptions<'a> {
     pub friction: f64,
     pub restitution: f64,
     pub self_collision: bool,
-}
-
-pub(crate) fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, yaw] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, yaw),
-    )
 }
 
 /// The shapes of one `<collision>` element, each with its pose in the link frame. `Err` is a

@@ -330,8 +330,19 @@ pub struct SimWorld {
 impl SimWorld {
     /// Loads the robot from a URDF file; the root link is fixed to the world.
     pub fn load(urdf: &Path, config: SimConfig) -> Result<SimWorld, SimError> {
-        config.validate()?;
         let robot_desc = robot::read_urdf(urdf)?;
+        Self::from_urdf(&robot_desc, urdf, config)
+    }
+
+    /// Builds the world around an already parsed URDF (`Model::urdf`, so that a command reads
+    /// its script's URDF once); `urdf` is the file it came from, against which relative
+    /// collision mesh paths resolve. The root link is fixed to the world.
+    pub fn from_urdf(
+        robot_desc: &urdf_rs::Robot,
+        urdf: &Path,
+        config: SimConfig,
+    ) -> Result<SimWorld, SimError> {
+        config.validate()?;
         let mut world = PhysicsWorld::new();
         world.gravity = vec_from_arr(config.gravity);
         let num_substeps = ((config.dt / config.max_substep_dt) - 1e-9).ceil().max(1.0) as usize;
@@ -353,7 +364,7 @@ impl SimWorld {
             self_collision: config.self_collision,
         };
         let mut robot = robot::insert_robot(
-            &robot_desc,
+            robot_desc,
             config.default_damping,
             &collide,
             &mut world.bodies,

@@ -1,14 +1,14 @@
 //! Loading a URDF robot into Rapier as multibodies (one per chain off the fixed root): fixed-joint links merged into their parents (named frames kept, collision shapes carried along, see `collide.rs`), and imp's own joint-name ↔ DOF map.
 
 use super::SimError;
-use super::collide::{LinkColliderOptions, insert_link_colliders, urdf_pose};
+use super::collide::{LinkColliderOptions, insert_link_colliders};
 use crate::diagnostics::Diagnostic;
+use crate::model::urdf_pose;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use rapier3d::prelude::{
     ColliderHandle, ColliderSet, MultibodyIndex, MultibodyJointSet, RigidBodyBuilder,
     RigidBodyHandle, RigidBodySet,
 };
-use rapier3d_urdf::urdf_rs;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use std::collections::HashMap;
 use std::path::Path;

@@ -29,6 +29,13 @@ pub enum ShapeSpec {
     Sphere {
         radius: f64,
     },
+    /// A cylinder along the local z axis whose bottom edge is bevelled by `chamfer` (0: a sharp
+    /// edge), as a machined peg's is: its end face then has radius `radius − chamfer`.
+    ChamferedCylinder {
+        half_height: f64,
+        radius: f64,
+        chamfer: f64,
+    },
     /// A cylinder along the local z axis.
     Cylinder {
         half_height: f64,
@@ -74,6 +81,34 @@ impl RigidSpec {
             pose: Isometry3::translation(centre[0], centre[1], centre[2]),
             mass,
             friction: 0.8,
+        }
+    }
+
+    /// A loose upright peg (axis along z) centred at `centre`, its bottom edge chamfered by
+    /// `chamfer` (0: a plain cylinder).
+    pub fn peg(
+        name: &str,
+        centre: [f64; 3],
+        radius: f64,
+        length: f64,
+        chamfer: f64,
+        mass: f64,
+    ) -> RigidSpec {
+        let shape = if chamfer > 0.0 {
+            ShapeSpec::ChamferedCylinder {
+                half_height: length / 2.0,
+                radius,
+                chamfer,
+            }
+        } else {
+            ShapeSpec::Cylinder {
+                half_height: length / 2.0,
+                radius,
+            }
+        };
+        RigidSpec {
+            shape,
+            ..Self::cylinder(name, centre, radius, length, Some(mass))
         }
     }
 
@@ -197,10 +232,45 @@ fn shape_collider(shape: &ShapeSpec) -> Result<ColliderBuilder, SimError> {
         .position(rapier3d::math::Pose::rotation(
             rapier3d::math::Vector::X * std::f32::consts::FRAC_PI_2,
         ))),
+        ShapeSpec::ChamferedCylinder {
+            half_height,
+            radius,
+            chamfer,
+        } if ok(half_height) && ok(radius) && ok(chamfer) && chamfer < radius.min(half_height) => {
+            chamfered_cylinder(half_height, radius, chamfer)
+        }
         _ => Err(SimError::BadConfig(format!(
             "shape sizes must be finite and positive: {shape:?}"
         ))),
     }
+}
+
+/// Sides of the polygon that makes a chamfered cylinder.
+const CHAMFER_SIDES: usize = 32;
+
+/// The convex hull of a cylinder along z (a 32-sided prism circumscribing it) with its bottom
+/// edge bevelled by `chamfer` at 45°.
+fn chamfered_cylinder(h: f64, r: f64, c: f64) -> Result<ColliderBuilder, SimError> {
+    use rapier3d::math::Vector;
+    // The polygon circumscribes the circle, as the plate's hole polygon does.
+    let circumscribe = 1.0 / (std::f64::consts::PI / CHAMFER_SIDES as f64).cos();
+    let mut points = Vec::with_capacity(3 * CHAMFER_SIDES);
+    for k in 0..CHAMFER_SIDES {
+        let th = k as f64 * std::f64::consts::TAU / CHAMFER_SIDES as f64;
+        let (cs, sn) = (th.cos() * circumscribe, th.sin() * circumscribe);
+        for (radius, z) in [(r, h), (r, -h + c), (r - c, -h)] {
+            points.push(Vector::new(
+                (radius * cs) as f32,
+                (radius * sn) as f32,
+                z as f32,
+            ));
+        }
+    }
+    ColliderBuilder::convex_hull(&points).ok_or_else(|| {
+        SimError::BadConfig(format!(
+            "a chamfered cylinder (radius {r} m, half height {h} m, chamfer {c} m) has no hull"
+        ))
+    })
 }
 
 fn pose_is_finite(p: &Isometry3<f64>) -> bool {

@@ -2,7 +2,7 @@
 
 use super::lower::{LowerCx, Lowered, RefPlan, damping_ref, wrench_limit};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
-use crate::check::program::{ArmId, DampingMode, PoseRef, RefBase, Saturation};
+use crate::check::program::{ArmId, LimitKind, DampingMode, PoseRef, RefBase, Saturation};
 use crate::check::units::Dim;
 use crate::control::{CartesianParams, CartesianSpringDamper, ElementKind as Law, ElementParams};
 use crate::span::Span;
@@ -21,6 +21,7 @@ pub struct CartesianSpring {
 
 impl ElementDef for CartesianSpring {
     const KEYWORD: &'static str = "cartesian";
+    const LIMITS: &'static [LimitKind] = &[LimitKind::Force, LimitKind::Torque];
     const PROPS: &'static [Prop] = &[
         Prop::required(
             "stiffness",

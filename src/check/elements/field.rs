@@ -2,7 +2,7 @@
 
 use super::lower::{LowerCx, Lowered, lower_field};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
-use crate::check::program::{ArmId, Saturation};
+use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
 use crate::control::FieldShape;
 use nalgebra::{Point3, Vector3};
@@ -19,6 +19,7 @@ pub struct Field {
 
 impl ElementDef for Field {
     const KEYWORD: &'static str = "field";
+    const LIMITS: &'static [LimitKind] = &[LimitKind::Force];
     const PROPS: &'static [Prop] = &[
         Prop::required("center", "3-vector", "m", "[0.7, 0, 0.2] m"),
         Prop::required("radius", "number (positive)", "m", "10 cm"),

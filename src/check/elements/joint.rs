@@ -3,7 +3,7 @@
 
 use super::lower::{LowerCx, Lowered, RefPlan, damping_ref, torque_clamp};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
-use crate::check::program::{ArmId, DampingMode, JointRef, LimitValue, Saturation};
+use crate::check::program::{ArmId, LimitKind, DampingMode, JointRef, LimitValue, Saturation};
 use crate::check::units::Dim;
 use crate::control::{ElementKind as Law, ElementParams, JointParams, JointSpringDamper};
 use nalgebra::{DMatrix, DVector};
@@ -98,6 +98,7 @@ pub(super) const MAX_TORQUE: Prop = Prop::optional("max_torque", "limit: norm or
 
 impl ElementDef for JointSpring {
     const KEYWORD: &'static str = "joint";
+    const LIMITS: &'static [LimitKind] = &[LimitKind::JointTorque];
     const PROPS: &'static [Prop] = &[
         STIFFNESS,
         DAMPING,

@@ -12,7 +12,7 @@
 pub mod lower;
 
 use crate::check::lints;
-use crate::check::program::{ArmId, DampingMode, JointRef, PoseRef, Saturation};
+use crate::check::program::{ArmId, DampingMode, JointRef, LimitKind, PoseRef, Saturation};
 use crate::check::resolve::Resolver;
 use crate::check::units::Dim;
 use crate::span::Span;
@@ -114,6 +114,8 @@ pub trait ElementDef: Sized {
     const KEYWORD: &'static str;
     /// Every property it accepts, in the order the help text lists them.
     const PROPS: &'static [Prop];
+    /// The kinds of `limit … on ELEMENT` its law applies (compile lowers exactly these).
+    const LIMITS: &'static [LimitKind] = &[];
     /// Builds the element from its item; its properties are already read (see [`ElementCx`]).
     fn resolve(cx: &mut ElementCx<'_, '_, '_>) -> (Self, Saturation);
     /// The arm it acts on (the first one for a spring between two frames).
@@ -184,9 +186,11 @@ impl<'r, 'a, 'e> ElementCx<'r, 'a, 'e> {
             Some(a) => self.r.arm_of(a).unwrap_or(ArmId(0)),
             None => {
                 let kind = &self.item.kind.node;
-                let d = lints::missing_property::LINT
-                    .diag(format!("{} needs an arm, as in `{kind}(left)`", self.owner))
-                    .with_label(self.item.kind.span, "no arm given");
+                let d = lints::missing_property::MissingProperty::Arm {
+                    owner: &self.owner,
+                    kind,
+                }
+                .diag(self.item.kind.span);
                 self.r.diags.push(d);
                 ArmId(0)
             }
@@ -264,6 +268,13 @@ macro_rules! element_kinds {
             pub fn keyword(&self) -> &'static str {
                 match self {
                     $( ElementKind::$V(_) => <$T as ElementDef>::KEYWORD, )+
+                }
+            }
+
+            /// The kinds of `limit … on ELEMENT` this element takes.
+            pub fn limits(&self) -> &'static [LimitKind] {
+                match self {
+                    $( ElementKind::$V(_) => <$T as ElementDef>::LIMITS, )+
                 }
             }
 

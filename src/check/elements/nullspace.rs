@@ -41,9 +41,12 @@ pub struct NullspaceSpring {
 fn misplaced(cx: &mut ElementCx<'_, '_, '_>, bad: [&str; 2], belongs: &str, used: &str) {
     for name in bad {
         if let Some(x) = cx.get(name) {
-            let d = lints::unknown_property::LINT
-                .diag(format!("`{name}` belongs to `method {belongs}`"))
-                .with_label(x.name.span, format!("not used by `method {used}`"));
+            let d = lints::unknown_property::UnknownProperty::OtherMethod {
+                name,
+                belongs,
+                used,
+            }
+            .diag(x.name.span);
             cx.r.diags.push(d);
         }
     }

@@ -3,7 +3,7 @@
 use super::lower::{LowerCx, Lowered, RefPlan, clamp3};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
 use crate::check::lints;
-use crate::check::program::{ArmId, Saturation};
+use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
 use crate::control::{ElementKind as Law, ElementParams, TwoFrameParams, TwoFrameSpring};
 
@@ -30,6 +30,7 @@ pub struct FrameSpring {
 
 impl ElementDef for FrameSpring {
     const KEYWORD: &'static str = "spring";
+    const LIMITS: &'static [LimitKind] = &[LimitKind::Force];
     const PROPS: &'static [Prop] = &[
         Prop::required("stiffness", "number", "N/m", "40 N/m"),
         Prop::optional("damping", "number", "Ns/m"),
@@ -44,13 +45,11 @@ impl ElementDef for FrameSpring {
             frames.push(cx.r.frame_ref(a));
         }
         if item.args.len() != 2 {
-            let d = lints::wrong_length::LINT
-                .diag(format!(
-                    "{} joins two frames, found {}",
-                    cx.owner,
-                    item.args.len()
-                ))
-                .with_label(item.kind.span, "expected `spring(left, right)`");
+            let d = lints::wrong_length::WrongLength::SpringFrames {
+                owner: &cx.owner,
+                found: item.args.len(),
+            }
+            .diag(item.kind.span);
             cx.r.diags.push(d);
         }
         let fr = |i: usize, f: &Vec<FrameRef>| {

@@ -3,7 +3,7 @@
 use super::lower::{LowerCx, Lowered, lower_field};
 use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
 use crate::check::lints;
-use crate::check::program::{ArmId, Saturation};
+use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
 use crate::control::FieldShape;
 use nalgebra::{Point3, Vector3};
@@ -21,6 +21,7 @@ pub struct Wall {
 
 impl ElementDef for Wall {
     const KEYWORD: &'static str = "wall";
+    const LIMITS: &'static [LimitKind] = &[LimitKind::Force];
     const PROPS: &'static [Prop] = &[
         Prop::required("point", "3-vector", "m", "[0, 0, 0.1] m"),
         Prop::required("normal", "3-vector (not zero)", "", "[0, 0, 1]"),
@@ -42,9 +43,7 @@ impl ElementDef for Wall {
             .and_then(|x| {
                 let v = cx.r.vec3(&x.value, Dim::NONE, "wall normal")?;
                 if v.norm() < 1e-9 {
-                    let d = lints::invalid_value::LINT
-                        .diag("a wall normal cannot be zero")
-                        .with_label(x.value.span, "zero vector");
+                    let d = lints::invalid_value::InvalidValue::ZeroNormal.diag(x.value.span);
                     cx.r.diags.push(d);
                     None
                 } else {

@@ -121,6 +121,8 @@ pub enum InvalidValue<'a> {
     PlaneAxis { from: &'a str, plane: &'a str },
     /// `oscillate` on an element that is not Cartesian.
     OscillateNotCartesian,
+    /// A wall whose `normal` is the zero vector.
+    ZeroNormal,
 }
 
 impl InvalidValue<'_> {
@@ -266,6 +268,7 @@ impl InvalidValue<'_> {
                 "only a Cartesian element's reference can oscillate",
                 "not Cartesian",
             ),
+            InvalidValue::ZeroNormal => s("a wall normal cannot be zero", "zero vector"),
         }
     }
 

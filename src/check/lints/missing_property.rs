@@ -37,6 +37,8 @@ pub enum MissingProperty<'a> {
         name: &'a str,
         example: &'a str,
     },
+    /// `owner` (as "cartesian element `e`") of keyword `kind` written without its arm.
+    Arm { owner: &'a str, kind: &'a str },
 }
 
 impl MissingProperty<'_> {
@@ -61,6 +63,9 @@ impl MissingProperty<'_> {
                 .diag(format!("{owner} needs a `{name}`"))
                 .with_label(span, format!("no `{name}` given"))
                 .with_help(format!("add `{name} {example}`")),
+            MissingProperty::Arm { owner, kind } => LINT
+                .diag(format!("{owner} needs an arm, as in `{kind}(left)`"))
+                .with_label(span, "no arm given"),
         }
     }
 }

@@ -36,6 +36,12 @@ pub enum UnknownProperty<'a> {
         allowed: &'a str,
         suggestion: Option<&'a str>,
     },
+    /// A nullspace property `name` of `method belongs`, given to an element of `method used`.
+    OtherMethod {
+        name: &'a str,
+        belongs: &'a str,
+        used: &'a str,
+    },
 }
 
 impl UnknownProperty<'_> {
@@ -58,6 +64,13 @@ impl UnknownProperty<'_> {
                     Some(s) => format!("did you mean `{s}`? properties here: {allowed}"),
                     None => format!("properties here: {allowed}"),
                 }),
+            UnknownProperty::OtherMethod {
+                name,
+                belongs,
+                used,
+            } => LINT
+                .diag(format!("`{name}` belongs to `method {belongs}`"))
+                .with_label(span, format!("not used by `method {used}`")),
         }
     }
 }

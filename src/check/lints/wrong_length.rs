@@ -27,6 +27,8 @@ pub const LINT: Lint = Lint {
 /// The cases of this lint; [`WrongLength::diag`] writes each one's message, label and help.
 /// `found` is always the length written.
 pub enum WrongLength<'a> {
+    /// `owner` (a spring) given `found` frames instead of two.
+    SpringFrames { owner: &'a str, found: usize },
     /// A row of an `n`-row matrix with another number of entries.
     MatrixRow { n: usize, found: usize },
     /// `pose` without exactly a position and a rotation.
@@ -83,6 +85,10 @@ impl WrongLength<'_> {
     pub fn diag(&self, span: Span) -> Diagnostic {
         let d = |message: String, label: String| LINT.diag(message).with_label(span, label);
         match *self {
+            WrongLength::SpringFrames { owner, found } => d(
+                format!("{owner} joins two frames, found {found}"),
+                "expected `spring(left, right)`".into(),
+            ),
             WrongLength::MatrixRow { n, found } => d(
                 format!("a matrix with {n} rows needs {n} entries in each row, found {found}"),
                 "not square".into(),

@@ -221,7 +221,7 @@ impl Resolver<'_> {
             "box" => &["at", "size", "mass", "friction"],
             "cylinder" => &["at", "radius", "height", "mass", "friction"],
             "plate" => &["at", "size", "hole", "radius", "friction"],
-            _ => &["at", "radius", "length", "mass", "friction"],
+            _ => &["at", "radius", "length", "chamfer", "mass", "friction"],
         };
         let p = self.props(&o.props, allowed, owner);
         let span = o.name.span;
@@ -301,13 +301,35 @@ impl Resolver<'_> {
                     friction,
                 }
             }
-            _ => ObjectKind::Peg {
-                position,
-                radius: length(self, "radius", "1 cm"),
-                length: length(self, "length", "8 cm"),
-                mass: mass(self).unwrap_or(0.1),
-                friction,
-            },
+            _ => {
+                let radius = length(self, "radius", "1 cm");
+                let peg_length = length(self, "length", "8 cm");
+                let chamfer = match p.get("chamfer") {
+                    Some(x) => {
+                        let c = self
+                            .at_least(&x.value, Dim::LENGTH, "chamfer", false)
+                            .unwrap_or(0.0);
+                        if c >= radius.min(peg_length / 2.0) && radius > 0.0 {
+                            let d = InvalidValue::Bound {
+                                what: "a peg's chamfer",
+                                want: "less than its radius and half its length",
+                            }
+                            .diag(x.value.span);
+                            self.push(d);
+                        }
+                        c
+                    }
+                    None => 0.0,
+                };
+                ObjectKind::Peg {
+                    position,
+                    radius,
+                    length: peg_length,
+                    chamfer,
+                    mass: mass(self).unwrap_or(0.1),
+                    friction,
+                }
+            }
         }
     }
 

@@ -92,6 +92,7 @@ mod tests {
             name: "tip".into(),
             chain: 0,
             limit: None,
+            force_step: None,
         }];
         let states = [FrameState {
             pose: Isometry3::translation(0.3, 0.0, 0.2),
