@@ -46,12 +46,18 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn script(dir: &Path) -> PathBuf {
+    script_with(dir, "")
+}
+
+/// The reach script; `robot_extra` goes at the end of its robot block.
+fn script_with(dir: &Path, robot_extra: &str) -> PathBuf {
     let q: Vec<String> = READY.iter().map(|v| v.to_string()).collect();
     let text = format!(
         r#"robot panda = urdf("{uri}") {{
     arm hand = chain(panda_link0 -> panda_hand_tcp)
     rate 1 kHz
     start hand = [{q}] rad
+{robot_extra}
 }}
 element hold = cartesian(hand) {{
     stiffness diag(800 N/m, 800 N/m, 800 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
@@ -79,6 +85,11 @@ task reach {{
 
 /// Starts the MuJoCo robot at the ready pose and waits for its ready line.
 fn start_robot(py: &Path, domain: u16, dir: &Path) -> Child {
+    start_robot_with(py, domain, dir, &[])
+}
+
+/// [`start_robot`] with more arguments for the peer.
+fn start_robot_with(py: &Path, domain: u16, dir: &Path, extra: &[&str]) -> Child {
     let log = dir.join("robot.log");
     let initial: Vec<String> = JOINTS
         .split(',')
@@ -91,6 +102,7 @@ fn start_robot(py: &Path, domain: u16, dir: &Path) -> Child {
         .arg(robots::panda_urdf())
         .args(["--domain", &domain.to_string(), "--joints", JOINTS])
         .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
+        .args(extra)
         .arg("--stats")
         .arg(dir.join("robot.json"))
         .arg("--initial-q")
@@ -125,6 +137,24 @@ fn start_run(script: &Path, domain: u16, report: &Path) -> Child {
         .args(["--domain", &domain.to_string(), "--decimate", "1"])
         .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
         .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        .arg("--report")
+        .arg(report)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("imp run")
+}
+
+/// `imp run --backend ros2` with no bridge settings on the command line (they come from the
+/// script's `bridge ros2` block); only `--loopback-only`, which the block does not carry.
+fn start_run_from_block(script: &Path, report: &Path) -> Child {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut c);
+    c.current_dir(root())
+        .arg("run")
+        .arg(script)
+        .args(["--backend", "ros2", "--quiet", "--loopback-only"])
+        .args(["--decimate", "1"])
         .arg("--report")
         .arg(report)
         .stdout(Stdio::null())
@@ -200,6 +230,12 @@ fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
         bridge["ignored_joints"],
         serde_json::json!(["panda_finger_joint1", "panda_finger_joint2"])
     );
+    assert_reached(&served);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// MuJoCo's own forward kinematics put the tool within 1 cm of 10 cm in x, y and z.
+fn assert_reached(served: &serde_json::Value) {
     let v = |key: &str| -> Vec<f64> {
         served[key]
             .as_array()
@@ -218,6 +254,71 @@ fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
         err * 1e3
     );
     assert!(err < 0.01, "the tool is {err} m from the target");
+}
+
+#[test]
+fn issue_13_bridge_block_alone_configures_the_run() {
+    let Some(py) = python() else {
+        panic!(
+            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+        );
+    };
+    if reexec_in_netns(
+        "issue_13_bridge_block_alone_configures_the_run",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("block");
+    // Nothing on the default domain or topics: the run finds this robot only through the block.
+    let robot = start_robot_with(
+        &py,
+        83,
+        &dir,
+        &[
+            "--state-topic",
+            "/panda/joint_states",
+            "--command-topic",
+            "/panda/effort_controller/commands",
+        ],
+    );
+    let order: Vec<String> = JOINTS.split(',').map(|j| format!("\"{j}\"")).collect();
+    let block = format!(
+        r#"    compensate gravity
+    bridge ros2 {{
+        domain 83
+        state_topic "/panda/joint_states"
+        effort_topic "/panda/effort_controller/commands"
+        effort_joints [{order}]
+        watchdog {WATCHDOG_MS} ms
+        max_state_age {WATCHDOG_MS} ms
+        start_tolerance 0.05 rad
+        require_joint "panda_finger_joint2"
+    }}"#,
+        order = order.join(", ")
+    );
+    let report = dir.join("report");
+    let out = wait_exit(
+        start_run_from_block(&script_with(&dir, &block), &report),
+        Duration::from_secs(90),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let served = stop_robot(robot, &dir);
+    println!("{stderr}\nMuJoCo robot: {served}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let bridge: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("bridge.json")).expect("bridge"))
+            .expect("JSON");
+    assert_eq!(served["num_refused"], 0, "{served}");
+    assert_eq!(
+        served["num_commands"], bridge["num_commands_published"],
+        "{served} {bridge}"
+    );
+    assert!(
+        stderr.contains("/panda/effort_controller/commands"),
+        "the end-of-run line names the block's topic: {stderr}"
+    );
+    assert_reached(&served);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -275,5 +376,55 @@ fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
     let gap = rows[rows.len() - 1].0 - rows[last_change].0;
     println!("trace ran {gap:.3} s past the last new state");
     assert!(gap <= 2.0 * WATCHDOG_MS / 1e3, "{gap} s");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_13_required_joint_absent_stops_before_motion() {
+    let Some(py) = python() else {
+        panic!(
+            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+        );
+    };
+    if reexec_in_netns(
+        "issue_13_required_joint_absent_stops_before_motion",
+        Duration::from_secs(240),
+    ) {
+        return;
+    }
+    let dir = tmp("require");
+    let robot = start_robot(&py, 84, &dir);
+    let report = dir.join("report");
+    let mut run = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut run);
+    let child = run
+        .current_dir(root())
+        .arg("run")
+        .arg(script(&dir))
+        .args(["--backend", "ros2", "--quiet", "--loopback-only"])
+        .args(["--domain", "84", "--compensate-gravity"])
+        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
+        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        // The finger is on the wire (ignored, but present); the tool changer is not.
+        .args(["--require-joint", "panda_finger_joint1"])
+        .args(["--require-joint", "tool_changer_joint"])
+        .arg("--report")
+        .arg(&report)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("imp run");
+    let out = wait_exit(child, Duration::from_secs(90));
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let served = stop_robot(robot, &dir);
+    println!("{stderr}\nMuJoCo robot: {served}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::ros2-missing-joint"), "{stderr}");
+    assert!(stderr.contains("`tool_changer_joint`"), "{stderr}");
+    assert!(!stderr.contains("`panda_finger_joint1`;"), "{stderr}");
+    assert!(stderr.contains("help:"), "{stderr}");
+    // Not a single command reached the robot.
+    assert_eq!(served["num_commands"], 0, "{served}");
+    assert_eq!(served["num_refused"], 0, "{served}");
     std::fs::remove_dir_all(&dir).ok();
 }

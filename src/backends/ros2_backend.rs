@@ -33,6 +33,8 @@ pub const WRITER_SETTLE: Duration = Duration::from_millis(200);
 const WRENCH_FRAME_HELP: &str = "the sensor's header.frame_id must name a URDF link of the script's robot (the reading is turned into the base frame through the model)";
 /// Ticks between two checks of the discovered writers during the run.
 pub const WRITER_CHECK_TICKS: u64 = 100;
+/// Diagnostic code when the robot's first state lacks a `--require-joint` joint.
+pub const MISSING_JOINT: &str = "imp::ros2-missing-joint";
 /// Diagnostic code when the measured first state is far from the script's `start`.
 pub const START_MISMATCH: &str = "imp::ros2-start-mismatch";
 
@@ -75,6 +77,8 @@ pub struct Ros2Settings {
     /// How long `bind` waits for the robot to appear and send its first state.
     pub connect_timeout: Duration,
     pub node_name: String,
+    /// Joints the first state must carry (besides the driven ones, which it always must).
+    pub require_joints: Vec<String>,
 }
 
 impl Default for Ros2Settings {
@@ -94,6 +98,7 @@ impl Default for Ros2Settings {
             hold_damping: 5.0,
             connect_timeout: Duration::from_secs(10),
             node_name: "imp_bridge".into(),
+            require_joints: Vec::new(),
         }
     }
 }
@@ -198,6 +203,39 @@ impl Ros2Settings {
         c.watchdog.timeout = self.watchdog;
         c.max_state_age = self.max_state_age;
     }
+}
+
+/// Every joint of `required` was on the wire in the states received so far: a driven joint
+/// always is (a state without one is refused), another one must be among the joints skipped.
+pub fn check_required_joints(
+    required: &[String],
+    driven: &Driven,
+    stats: &BridgeStats,
+    topic: &str,
+) -> Result<(), Diagnostic> {
+    let missing: Vec<String> = required
+        .iter()
+        .filter(|j| !driven.names.contains(j) && !stats.ignored_joints.contains(j))
+        .map(|j| format!("`{j}`"))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let seen: Vec<&str> = driven
+        .names
+        .iter()
+        .chain(&stats.ignored_joints)
+        .map(String::as_str)
+        .collect();
+    Err(Diagnostic::error(
+        MISSING_JOINT,
+        format!(
+            "the robot's first state on `{topic}` lacks required joint {}; no torque was sent (it carries {})",
+            missing.join(", "),
+            seen.join(", ")
+        ),
+    )
+    .with_help("check the robot's joint_state_broadcaster (or the gripper driver) publishes that joint, or drop --require-joint / `require_joint`"))
 }
 
 /// The first joint of `driven` whose measured position `q` (driven order) is more than `tol`
@@ -526,6 +564,12 @@ impl Backend for Ros2Backend {
             )
             .with_help("check the robot's clock (states older than the maximum age are rejected) and that it publishes at its rate"));
         }
+        check_required_joints(
+            &self.settings.require_joints,
+            &driven,
+            bridge.stats(),
+            &topic,
+        )?;
         // One robot only: listen a little longer for a second writer of the states (its
         // samples, or discovery) and look for another commander, before any torque is sent.
         let settle = Instant::now() + WRITER_SETTLE.max(period * 5);

@@ -84,6 +84,37 @@ pub struct Robot {
     pub compensate_gravity: Option<Span>,
     /// `self_collision on`: the robot's links collide with each other in the simulator.
     pub self_collision: bool,
+    /// `bridge ros2 { ... }`: the ROS 2 connection as the script gives it.
+    pub bridge: Option<BridgeSettings>,
+    pub span: Span,
+}
+
+/// The checked settings of a `bridge ros2 { ... }` block; each `None` or empty when not
+/// written (the bridge's default, or a command-line flag, then applies).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BridgeSettings {
+    /// `domain 7`: the DDS domain (0..=232).
+    pub domain: Option<u16>,
+    /// `commands effort` or `commands baxter`.
+    pub commands: Option<String>,
+    /// `state_topic "/joint_states"`.
+    pub state_topic: Option<String>,
+    /// `effort_topic "/topic"`: one forward effort controller for the whole robot.
+    pub effort_topic: Option<String>,
+    /// `effort_topic ARM = "/topic"`: one controller per arm, `(arm, topic)` in the order written.
+    pub arm_effort_topics: Vec<(String, String)>,
+    /// `effort_joints ["j1", ...]`: the single effort command's joint order.
+    pub effort_joints: Option<Vec<String>>,
+    /// `wrench_topic ARM = "/topic"`: `(arm, topic)` of each force/torque sensor.
+    pub wrench_topics: Vec<(String, String)>,
+    /// `watchdog 20 ms`, in seconds.
+    pub watchdog_s: Option<f64>,
+    /// `max_state_age 20 ms`, in seconds (0 disables the check).
+    pub max_state_age_s: Option<f64>,
+    /// `start_tolerance 0.1 rad`.
+    pub start_tolerance: Option<f64>,
+    /// `require_joint "name"`: joints the first state must carry besides the driven ones.
+    pub require_joints: Vec<String>,
     pub span: Span,
 }
 

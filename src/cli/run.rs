@@ -56,17 +56,24 @@ pub struct RunArgs {
     pub compensate_gravity: bool,
     #[command(flatten)]
     pub ros2: Ros2Args,
-    /// `--backend ros2`: watchdog timeout, ms without a fresh state before the latched hold.
-    #[arg(long, default_value_t = 20.0)]
-    pub watchdog_ms: f64,
+    /// `--backend ros2`: watchdog timeout, ms without a fresh state before the latched hold
+    /// (default: the script's `bridge ros2 { watchdog .. }`, else 20).
+    #[arg(long)]
+    pub watchdog_ms: Option<f64>,
     /// `--backend ros2`: states that arrived longer ago than this (ms, on this machine's
-    /// clock; header stamps may be in any clock) are rejected; 0 disables.
-    #[arg(long, default_value_t = 20.0)]
-    pub max_state_age_ms: f64,
+    /// clock; header stamps may be in any clock) are rejected; 0 disables (default: the
+    /// script's `max_state_age`, else 20).
+    #[arg(long)]
+    pub max_state_age_ms: Option<f64>,
     /// `--backend ros2`: largest distance (rad) between the script's `start` and the first
-    /// measured state; farther, the run stops before sending any torque.
-    #[arg(long, default_value_t = 0.1)]
-    pub start_tolerance: f64,
+    /// measured state; farther, the run stops before sending any torque (default: the
+    /// script's `start_tolerance`, else 0.1).
+    #[arg(long)]
+    pub start_tolerance: Option<f64>,
+    /// `--backend ros2`: a joint the robot's first state must carry (repeatable), e.g. a
+    /// gripper's finger; the run stops before motion when it is absent.
+    #[arg(long, value_name = "JOINT")]
+    pub require_joint: Vec<String>,
     /// `--backend ros2`: gripper command topic (std_msgs/Float64MultiArray, 0 closed, 1 open),
     /// once per arm in the script's arm order.
     #[arg(long)]
@@ -74,6 +81,7 @@ pub struct RunArgs {
     /// `--backend ros2`: `ARM=TOPIC` of a force/torque sensor (geometry_msgs/WrenchStamped, the
     /// wrench the world exerts on the robot, in the header's frame, a URDF link), repeatable. It
     /// feeds `tip_force` / `tip_torque` and inertia shaping; a silent sensor trips the watchdog.
+    /// Replaces the script's `wrench_topic` of the same arm.
     #[arg(long, value_name = "ARM=TOPIC")]
     pub wrench_topic: Vec<String>,
     /// `--backend ros2`: seconds to wait for the robot and its first state.
@@ -90,8 +98,8 @@ pub enum CommandsArg {
     Baxter,
 }
 
-/// The ROS 2 connection, shared by `imp run --backend ros2` and `imp sim-serve`. (Scripts do
-/// not carry these settings yet; the command line is the only place to give them.)
+/// The ROS 2 connection, shared by `imp run --backend ros2` and `imp sim-serve`. Each flag
+/// given overrides the script's `bridge ros2 { ... }` block.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Ros2Args {
     /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
@@ -100,9 +108,9 @@ pub struct Ros2Args {
     /// Bind DDS to 127.0.0.1 only (discovery and data).
     #[arg(long)]
     pub loopback_only: bool,
-    /// Command mapping.
-    #[arg(long, value_enum, default_value_t = CommandsArg::Effort)]
-    pub commands: CommandsArg,
+    /// Command mapping (default: the script's `commands`, else effort).
+    #[arg(long, value_enum)]
+    pub commands: Option<CommandsArg>,
     /// sensor_msgs/JointState topic (default /joint_states; with `--commands baxter`, Baxter's
     /// own /robot/joint_states).
     #[arg(long)]
@@ -119,27 +127,46 @@ pub struct Ros2Args {
 
 #[cfg(feature = "ros2")]
 impl Ros2Args {
-    /// The backend settings these flags give (other fields at their defaults).
-    pub fn settings(&self) -> crate::backends::ros2_backend::Ros2Settings {
+    /// The backend settings: the script's `bridge ros2` block (`plan`), then these flags.
+    pub fn settings(
+        &self,
+        plan: Option<&crate::compile::bridge::BridgePlan>,
+    ) -> crate::backends::ros2_backend::Ros2Settings {
         use crate::backends::ros2_backend::{CommandKind, Ros2Settings};
-        Ros2Settings {
-            domain_id: self.domain,
-            loopback_only: self.loopback_only,
-            state_topic: self
-                .state_topic
-                .clone()
-                .unwrap_or_else(|| match self.commands {
-                    CommandsArg::Effort => "/joint_states".into(),
-                    CommandsArg::Baxter => "/robot/joint_states".into(),
-                }),
-            commands: match self.commands {
+        let mut s = Ros2Settings::default();
+        if let Some(plan) = plan {
+            s.apply_plan(plan);
+        }
+        if self.domain.is_some() {
+            s.domain_id = self.domain;
+        }
+        s.loopback_only |= self.loopback_only;
+        if let Some(c) = self.commands {
+            s.commands = match c {
                 CommandsArg::Effort => CommandKind::Effort,
                 CommandsArg::Baxter => CommandKind::Baxter,
-            },
-            effort_topics: self.effort_topic.clone(),
-            effort_joints: self.effort_joints.clone(),
-            ..Ros2Settings::default()
+            };
+            if plan.and_then(|p| p.state_topic.as_ref()).is_none() {
+                s.state_topic = match c {
+                    CommandsArg::Effort => "/joint_states".into(),
+                    CommandsArg::Baxter => "/robot/joint_states".into(),
+                };
+            }
         }
+        if let Some(t) = &self.state_topic {
+            s.state_topic = t.clone();
+        }
+        if !self.effort_topic.is_empty() {
+            s.effort_topics = self.effort_topic.clone();
+            if self.effort_joints.is_none() && self.effort_topic.iter().any(|t| t.contains('=')) {
+                // Per-arm topics from the command line replace a script's single order.
+                s.effort_joints = None;
+            }
+        }
+        if let Some(order) = &self.effort_joints {
+            s.effort_joints = Some(order.clone());
+        }
+        s
     }
 }
 
@@ -285,10 +312,14 @@ fn run_ros2(
                 .with_help("e.g. --watchdog-ms 20 for a 1 kHz loop"))
         }
     };
-    let mut settings = args.ros2.settings();
-    settings.watchdog = ms("--watchdog-ms", args.watchdog_ms, false)?;
-    let age = ms("--max-state-age-ms", args.max_state_age_ms, true)?;
-    settings.max_state_age = (!age.is_zero()).then_some(age);
+    let mut settings = args.ros2.settings(loaded.schedule.robot.bridge.as_ref());
+    if let Some(v) = args.watchdog_ms {
+        settings.watchdog = ms("--watchdog-ms", v, false)?;
+    }
+    if let Some(v) = args.max_state_age_ms {
+        let age = ms("--max-state-age-ms", v, true)?;
+        settings.max_state_age = (!age.is_zero()).then_some(age);
+    }
     let wait = args.connect_timeout;
     if !(wait.is_finite() && wait > 0.0 && wait < 3.6e3) {
         return Err(bad_flag(
@@ -298,17 +329,29 @@ fn run_ros2(
         ));
     }
     settings.connect_timeout = Duration::from_secs_f64(wait);
-    let tol = args.start_tolerance;
-    if !(tol.is_finite() && tol >= 0.0) {
-        return Err(bad_flag(
-            "--start-tolerance",
-            tol,
-            "a non-negative number of radians",
-        ));
+    if let Some(tol) = args.start_tolerance {
+        if !(tol.is_finite() && tol >= 0.0) {
+            return Err(bad_flag(
+                "--start-tolerance",
+                tol,
+                "a non-negative number of radians",
+            ));
+        }
+        settings.start_tolerance = tol;
     }
-    settings.start_tolerance = tol;
+    for j in &args.require_joint {
+        if !settings.require_joints.contains(j) {
+            settings.require_joints.push(j.clone());
+        }
+    }
     settings.gripper_topics = args.gripper_topic.clone();
-    settings.wrench_topics = args.wrench_topic.clone();
+    for item in &args.wrench_topic {
+        match item.split_once('=') {
+            Some((arm, topic)) => settings.set_wrench_topic(arm.trim(), topic.trim()),
+            // No arm: left for the backend to report.
+            None => settings.wrench_topics.push(item.clone()),
+        }
+    }
     settings.hold_damping = opts.hold_damping;
     let mut backend = Ros2Backend::new(settings).with_model(loaded.model.clone());
     let result = crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts);

@@ -180,7 +180,11 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         None => sim.bind_joints(&joints)?,
     }
 
-    let mut settings = args.ros2.settings();
+    let mut settings = args.ros2.settings(
+        scene
+            .as_ref()
+            .and_then(|l| l.schedule.robot.bridge.as_ref()),
+    );
     settings.node_name = "imp_sim_serve".into();
     let period = Duration::from_secs_f64(dt);
     // The commands the robot takes: the script's arms' joints (as `imp run` sends them), or
@@ -210,7 +214,7 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         urdf.display(),
         settings.state_topic,
         args.rate,
-        args.ros2.commands,
+        settings.commands,
         robot_config
             .commands
             .topics()

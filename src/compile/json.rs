@@ -65,7 +65,7 @@ impl Schedule {
                 })
             })
             .collect();
-        json!({
+        let mut out = json!({
             "script": self.source.name,
             "task": self.task_name,
             "rate_hz": self.rate_hz,
@@ -88,6 +88,10 @@ impl Schedule {
             "phases": phases,
             "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)})).collect::<Vec<_>>(),
             "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)})).collect::<Vec<_>>(),
-        })
+        });
+        if let Some(b) = &self.robot.bridge {
+            out["bridge"] = b.to_json();
+        }
+        out
     }
 }

@@ -1,4 +1,4 @@
-//! The robot block's settings lowered onto the model's degrees of freedom: the start configuration, the armature, gravity compensation and self-collision.
+//! The robot block's settings lowered onto the model's degrees of freedom: the start configuration, the armature, gravity compensation, self-collision and the `bridge` block.
 
 use super::schedule::ArmPlan;
 use crate::check::program::Robot;
@@ -19,6 +19,8 @@ pub struct RobotPlan {
     pub compensate_gravity: bool,
     /// `self_collision on`.
     pub self_collision: bool,
+    /// `bridge ros2 { ... }`, for the ROS 2 backend.
+    pub bridge: Option<super::bridge::BridgePlan>,
 }
 
 /// The model degree of freedom of each of `arm`'s joints, in the order its vectors are written
@@ -38,6 +40,7 @@ pub fn plan_robot(robot: &Robot, arms: &[ArmPlan], model: &Model) -> RobotPlan {
     let mut plan = RobotPlan {
         compensate_gravity: robot.compensate_gravity.is_some(),
         self_collision: robot.self_collision,
+        bridge: robot.bridge.as_ref().map(super::bridge::plan_bridge),
         ..RobotPlan::default()
     };
     for arm in &robot.arms {

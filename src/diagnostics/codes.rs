@@ -156,6 +156,10 @@ pub const ALL: &[Code] = &[
         "the robot's first measured state is farther from the script's start than the tolerance",
     ),
     code(
+        "imp::ros2-missing-joint",
+        "the robot's first state lacks a joint the run requires (`--require-joint`, `require_joint`)",
+    ),
+    code(
         "imp::ros2-second-writer",
         "a second writer publishes on a topic the bridge takes from one writer only",
     ),

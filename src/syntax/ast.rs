@@ -60,6 +60,25 @@ pub struct RobotItem {
     pub compensate: Vec<Name>,
     /// The word after each `self_collision` (`on` or `off`).
     pub self_collision: Vec<Name>,
+    /// `bridge KIND { ... }` blocks, in the order written.
+    pub bridges: Vec<Spanned<BridgeDecl>>,
+}
+
+/// `bridge ros2 { SETTING VALUE ... }` in a robot block: how the robot is reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BridgeDecl {
+    /// The word after `bridge` (only `ros2` is known).
+    pub kind: Name,
+    pub settings: Vec<Spanned<BridgeSetting>>,
+}
+
+/// `SETTING VALUE` or `SETTING ARM = VALUE` inside a `bridge` block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BridgeSetting {
+    pub name: Name,
+    /// The arm of a per-arm setting (`wrench_topic hand = ".."`).
+    pub arm: Option<Name>,
+    pub value: Spanned<Expr>,
 }
 
 /// `start ARM = EXPR` or `armature ARM = EXPR` in a robot block.

@@ -83,6 +83,25 @@ class Float64MultiArray_(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiA
 
 
 @dataclass
+class Vector3_(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Wrench_(IdlStruct, typename="geometry_msgs::msg::dds_::Wrench_"):
+    force: Vector3_
+    torque: Vector3_
+
+
+@dataclass
+class WrenchStamped_(IdlStruct, typename="geometry_msgs::msg::dds_::WrenchStamped_"):
+    header: Header_
+    wrench: Wrench_
+
+
+@dataclass
 class JointCommand_(IdlStruct, typename="baxter_core_msgs::msg::dds_::JointCommand_"):
     mode: int32
     command: sequence[float64]

@@ -4,13 +4,22 @@ Cyclone DDS (PyPI `cyclonedds`) for the wire, nothing of imp's.
 It loads a URDF (meshes dropped: only the links' inertias matter in free space), steps MuJoCo
 at 1 kHz in wall-clock time with gravity on, publishes `sensor_msgs/JointState` for every joint
 (fingers and the mimic finger included) stamped with simulation time from 0, and applies
-`std_msgs/Float64MultiArray` efforts on /effort_controller/commands of exactly the length of
+`std_msgs/Float64MultiArray` efforts on /effort_controller/commands (--command-topic; states on
+--state-topic, default /joint_states) of exactly the length of
 --joints, counting the ones it refuses. Until the first command the robot is held at its start
 (brakes). On SIGINT / SIGTERM or after --duration it writes its counters and the tip position
 from MuJoCo's own forward kinematics as JSON to --stats.
 
   mujoco_robot.py --urdf PANDA.urdf --domain D --joints j1,...,j7 --initial-q j2=-0.785 ...
       --tip-body panda_link7 --tip-offset 0,0,0.2104 --stats out.json
+
+With --table-gap G a table (a fixed box) is put G metres below the tip's start position and a
+small sphere at the tip touches it. With --wrench-topic T the robot publishes, every
+--wrench-every steps, a `geometry_msgs/WrenchStamped` from MuJoCo's own contact forces: the
+force and torque the world exerts on the tip sphere, about and in the frame of
+--wrench-frame (a body; `header.frame_id` is --wrench-frame-id, default the same name). It
+stops publishing after --wrench-for seconds of wall time, if given. The stats then hold the
+mean world-frame contact force over the last 0.5 s of simulation (`contact_force_world`).
 """
 
 import argparse
@@ -23,7 +32,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cyclone_peer import (  # noqa: E402  (also fails loudly without cyclonedds)
-    LOOPBACK_CONFIG, Float64MultiArray_, Header_, JointState_, Time_, reliable_qos)
+    LOOPBACK_CONFIG, Float64MultiArray_, Header_, JointState_, Time_, Vector3_, Wrench_,
+    WrenchStamped_, reliable_qos)
 from cyclonedds.domain import Domain, DomainParticipant  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
@@ -36,13 +46,70 @@ except ImportError as e:
     sys.exit(f"mujoco_robot.py: cannot import mujoco ({e}); run `bash scripts/setup.sh`")
 
 
-def load_model(urdf_path):
+TIP_RADIUS = 0.01
+
+
+def load_spec(urdf_path):
     text = open(urdf_path).read()
     text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
     text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
-    model = mujoco.MjModel.from_xml_string(text)
+    return mujoco.MjSpec.from_string(text)
+
+
+def compile_spec(spec):
+    model = spec.compile()
     model.opt.timestep = 1e-3
     return model
+
+
+def add_table(spec, tip_body, tip_offset, tip_world, gap):
+    """A 40 x 40 x 10 cm box whose top is `gap` below the tip, and a sphere at the tip."""
+    body = spec.body(tip_body)
+    body.add_geom(name="tip_sphere", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                  size=[TIP_RADIUS, 0, 0], pos=list(tip_offset))
+    top = tip_world[2] - TIP_RADIUS - gap
+    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX,
+                            size=[0.2, 0.2, 0.05], pos=[tip_world[0], tip_world[1], top - 0.05])
+
+
+def tip_contact(model, data, frame_body):
+    """The world's force on the tip sphere (world frame), and the wrench about and in the frame
+    of `frame_body`, from MuJoCo's contact forces."""
+    sphere = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "tip_sphere")
+    force = np.zeros(3)
+    torque = np.zeros(3)
+    origin = data.xpos[frame_body]
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if sphere not in (c.geom1, c.geom2):
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        # The contact frame's rows are its axes in world coordinates; the force acts from geom1
+        # on geom2 along the normal.
+        f = c.frame.reshape(3, 3).T @ f6[:3]
+        if c.geom1 == sphere:
+            f = -f
+        force += f
+        torque += np.cross(c.pos - origin, f)
+    rot = data.xmat[frame_body].reshape(3, 3)
+    return force, rot.T @ force, rot.T @ torque
+
+
+def start_state(model, data, args):
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    for item in args.initial_q:
+        joint, value = item.split("=")
+        data.qpos[model.jnt_qposadr[names.index(joint)]] = float(value)
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def tip_point(model, data, args):
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.tip_body)
+    offset = np.array([float(v) for v in args.tip_offset.split(",")])
+    mujoco.mj_kinematics(model, data)
+    return data.xpos[body] + data.xmat[body].reshape(3, 3) @ offset
 
 
 def main():
@@ -55,17 +122,30 @@ def main():
     ap.add_argument("--tip-offset", default="0,0,0")
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--stats", required=True)
+    ap.add_argument("--state-topic", default="/joint_states")
+    ap.add_argument("--command-topic", default="/effort_controller/commands")
+    ap.add_argument("--table-gap", type=float)
+    ap.add_argument("--wrench-topic")
+    ap.add_argument("--wrench-frame", default="panda_link7")
+    ap.add_argument("--wrench-frame-id")
+    ap.add_argument("--wrench-every", type=int, default=2)
+    ap.add_argument("--wrench-for", type=float)
     args = ap.parse_args()
 
-    model = load_model(args.urdf)
+    spec = load_spec(args.urdf)
+    model = compile_spec(spec)
     data = mujoco.MjData(model)
+    if args.table_gap is not None:
+        data = start_state(model, data, args)
+        tip_world = tip_point(model, data, args)
+        add_table(spec, args.tip_body, [float(v) for v in args.tip_offset.split(",")], tip_world,
+                  args.table_gap)
+        model = compile_spec(spec)
+        data = mujoco.MjData(model)
+    data = start_state(model, data, args)
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
     qadr = [model.jnt_qposadr[j] for j in range(model.njnt)]
     vadr = [model.jnt_dofadr[j] for j in range(model.njnt)]
-    for item in args.initial_q:
-        joint, value = item.split("=")
-        data.qpos[qadr[names.index(joint)]] = float(value)
-    mujoco.mj_forward(model, data)
     driven = [vadr[names.index(j)] for j in args.joints.split(",")]
     tip_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.tip_body)
     tip_offset = np.array([float(v) for v in args.tip_offset.split(",")])
@@ -79,15 +159,23 @@ def main():
 
     domain = Domain(args.domain, LOOPBACK_CONFIG)
     dp = DomainParticipant(args.domain)
-    writer = DataWriter(dp, Topic(dp, "rt/joint_states", JointState_), qos=reliable_qos(10))
-    reader = DataReader(dp, Topic(dp, "rt/effort_controller/commands", Float64MultiArray_),
+    writer = DataWriter(dp, Topic(dp, "rt" + args.state_topic, JointState_),
+                        qos=reliable_qos(10))
+    reader = DataReader(dp, Topic(dp, "rt" + args.command_topic, Float64MultiArray_),
                         qos=reliable_qos(1000))
+    wrench_writer = None
+    if args.wrench_topic:
+        wrench_writer = DataWriter(dp, Topic(dp, "rt" + args.wrench_topic, WrenchStamped_),
+                                   qos=reliable_qos(10))
+    frame_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.wrench_frame)
+    frame_id = args.wrench_frame_id or args.wrench_frame
+    recent_forces = []
 
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     counts = {"num_steps": 0, "num_states": 0, "num_commands": 0, "num_refused": 0,
-              "num_slipped_steps": 0}
+              "num_slipped_steps": 0, "num_wrenches": 0}
     tau = np.zeros(len(driven))
     held = True
     print("mujoco_robot: ready", file=sys.stderr, flush=True)
@@ -126,12 +214,30 @@ def main():
             velocity=[float(data.qvel[a]) for a in vadr],
             effort=[]))
         counts["num_states"] += 1
+        if args.table_gap is not None and not held:
+            world, f_body, t_body = tip_contact(model, data, frame_body)
+            recent_forces.append((data.time, world))
+            while recent_forces and recent_forces[0][0] < data.time - 0.5:
+                recent_forces.pop(0)
+            if (wrench_writer is not None
+                    and counts["num_states"] % args.wrench_every == 0
+                    and (args.wrench_for is None or time.monotonic() - start < args.wrench_for)):
+                wrench_writer.write(WrenchStamped_(
+                    header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000,
+                                               nanosec=sim_ns % 1_000_000_000),
+                                   frame_id=frame_id),
+                    wrench=Wrench_(force=Vector3_(*map(float, f_body)),
+                                   torque=Vector3_(*map(float, t_body)))))
+                counts["num_wrenches"] += 1
         pause = origin + (counts["num_steps"] + 1) * model.opt.timestep - time.monotonic()
         if pause > 0:
             time.sleep(pause)
     counts["sim_time_s"] = data.time
     counts["tip_start"] = tip_start
     counts["tip"] = tip_position()
+    if recent_forces:
+        counts["contact_force_world"] = [
+            float(v) for v in np.mean([f for _, f in recent_forces], axis=0)]
     with open(args.stats, "w") as f:
         json.dump(counts, f)
     print(f"mujoco_robot: {json.dumps(counts)}", file=sys.stderr, flush=True)

@@ -45,6 +45,7 @@ pub mod config;
 pub mod driven;
 pub mod msg;
 pub mod robot;
+pub mod script_settings;
 pub mod state;
 pub mod watchdog;
 pub mod wrench;

@@ -6,6 +6,7 @@ use super::resolve::SpanTable;
 use crate::diagnostics::{Diagnostic, Severity};
 
 pub mod asymmetric_stiffness;
+pub mod bad_bridge;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
@@ -75,6 +76,7 @@ pub const ALL: &[&Lint] = &[
     &unsupported_limit::LINT,
     &no_nullspace::LINT,
     &transition_cycle::LINT,
+    &bad_bridge::LINT,
 ];
 
 /// What the program-level lints look at.

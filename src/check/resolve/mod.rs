@@ -14,6 +14,7 @@ use crate::syntax::ast::{self, Expr, Item};
 pub use crate::syntax::names::closest;
 use std::collections::HashMap;
 
+mod bridge;
 mod element;
 mod expr;
 mod probe;
@@ -171,6 +172,7 @@ impl<'a> Resolver<'a> {
                     rate_span: NO_SPAN,
                     compensate_gravity: None,
                     self_collision: false,
+                    bridge: None,
                     span: NO_SPAN,
                 }
             }

@@ -113,6 +113,7 @@ impl Resolver<'_> {
         let compensate_gravity = self.switch_words(&r.compensate, &["gravity"], "`compensate`");
         let self_collision =
             self.switch_words(&r.self_collision, &["on", "off"], "`self_collision`");
+        let bridge = self.bridge(&r.bridges, &arms);
         Robot {
             name: r.name.clone(),
             urdf_candidates: r.sources.clone(),
@@ -122,6 +123,7 @@ impl Resolver<'_> {
             rate_span,
             compensate_gravity: compensate_gravity.map(|w| w.span),
             self_collision: self_collision.is_some_and(|w| w.node == "on"),
+            bridge,
             span,
         }
     }

@@ -160,6 +160,7 @@ impl Builder {
             armatures: Vec::new(),
             compensate: Vec::new(),
             self_collision: Vec::new(),
+            bridges: Vec::new(),
         };
         for part in it {
             match part.as_rule() {
@@ -222,6 +223,7 @@ impl Builder {
                             it.next(); // the keyword
                             robot.self_collision.push(self.next_name(&mut it, sp));
                         }
+                        Rule::bridge_decl => robot.bridges.push(self.bridge(e, sp)),
                         _ => {
                             let mut it = e.into_inner();
                             robot.rates.push(self.next_expr(&mut it, sp));
@@ -232,6 +234,33 @@ impl Builder {
             }
         }
         Item::Robot(robot)
+    }
+
+    /// `bridge KIND { SETTING [ARM =] VALUE ... }`.
+    fn bridge(&self, p: Pair<Rule>, span: Span) -> Spanned<BridgeDecl> {
+        let mut it = p.into_inner();
+        it.next(); // the keyword
+        let kind = self.next_name(&mut it, span);
+        let settings = it
+            .filter(|s| s.as_rule() == Rule::bridge_setting)
+            .map(|s| {
+                let sp = self.span(&s);
+                let mut parts = s.into_inner();
+                let name = self.next_name(&mut parts, sp);
+                let mut arm = None;
+                let mut value = Spanned::new(Expr::Error, sp);
+                for part in parts {
+                    match part.as_rule() {
+                        Rule::bridge_arm => {
+                            arm = part.into_inner().next().map(|a| self.name(a));
+                        }
+                        _ => value = self.expr(part),
+                    }
+                }
+                Spanned::new(BridgeSetting { name, arm, value }, sp)
+            })
+            .collect();
+        Spanned::new(BridgeDecl { kind, settings }, span)
     }
 
     fn string(&self, p: Pair<Rule>) -> Spanned<String> {

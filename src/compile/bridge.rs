@@ -1,0 +1,73 @@
+//! The robot block's `bridge ros2 { ... }` lowered for the ROS 2 backend: the settings a script
+//! gives, which command-line flags then override.
+
+use crate::check::program::BridgeSettings;
+use std::time::Duration;
+
+/// The ROS 2 connection as the script gives it; `None` and empty mean "not written".
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BridgePlan {
+    pub domain: Option<u16>,
+    /// `commands baxter` (`Some(false)`: `commands effort`).
+    pub baxter: Option<bool>,
+    pub state_topic: Option<String>,
+    /// Effort controller topics: `(None, TOPIC)` for the whole robot, or `(Some(ARM), TOPIC)`
+    /// once per arm.
+    pub effort_topics: Vec<(Option<String>, String)>,
+    pub effort_joints: Option<Vec<String>>,
+    /// `(ARM, TOPIC)` of each force/torque sensor.
+    pub wrench_topics: Vec<(String, String)>,
+    pub watchdog: Option<Duration>,
+    /// `Some(Duration::ZERO)` disables the state-age check.
+    pub max_state_age: Option<Duration>,
+    /// rad.
+    pub start_tolerance: Option<f64>,
+    /// Joints the first state must carry.
+    pub require_joints: Vec<String>,
+}
+
+impl BridgePlan {
+    /// The settings as `imp compile` prints them (durations in seconds; unset ones `null`).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "domain": self.domain,
+            "commands": self.baxter.map(|b| if b { "baxter" } else { "effort" }),
+            "state_topic": self.state_topic,
+            "effort_topics": self.effort_topics.iter().map(|(arm, topic)| {
+                serde_json::json!({"arm": arm, "topic": topic})
+            }).collect::<Vec<_>>(),
+            "effort_joints": self.effort_joints,
+            "wrench_topics": self.wrench_topics.iter().map(|(arm, topic)| {
+                serde_json::json!({"arm": arm, "topic": topic})
+            }).collect::<Vec<_>>(),
+            "watchdog_s": self.watchdog.map(|d| d.as_secs_f64()),
+            "max_state_age_s": self.max_state_age.map(|d| d.as_secs_f64()),
+            "start_tolerance_rad": self.start_tolerance,
+            "require_joints": self.require_joints,
+        })
+    }
+}
+
+/// Lowers checked `bridge ros2` settings.
+pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
+    let secs = |s: Option<f64>| s.and_then(|s| Duration::try_from_secs_f64(s).ok());
+    let mut effort_topics: Vec<(Option<String>, String)> =
+        b.effort_topic.iter().map(|t| (None, t.clone())).collect();
+    effort_topics.extend(
+        b.arm_effort_topics
+            .iter()
+            .map(|(a, t)| (Some(a.clone()), t.clone())),
+    );
+    BridgePlan {
+        domain: b.domain,
+        baxter: b.commands.as_deref().map(|c| c == "baxter"),
+        state_topic: b.state_topic.clone(),
+        effort_topics,
+        effort_joints: b.effort_joints.clone(),
+        wrench_topics: b.wrench_topics.clone(),
+        watchdog: secs(b.watchdog_s),
+        max_state_age: secs(b.max_state_age_s),
+        start_tolerance: b.start_tolerance,
+        require_joints: b.require_joints.clone(),
+    }
+}
