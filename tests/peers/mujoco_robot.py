@@ -18,8 +18,10 @@ small sphere at the tip touches it. With --wrench-topic T the robot publishes, e
 --wrench-every steps, a `geometry_msgs/WrenchStamped` from MuJoCo's own contact forces: the
 force and torque the world exerts on the tip sphere, about and in the frame of
 --wrench-frame (a body; `header.frame_id` is --wrench-frame-id, default the same name). It
-stops publishing after --wrench-for seconds of wall time, if given. The stats then hold the
-mean world-frame contact force over the last 0.5 s of simulation (`contact_force_world`).
+stops publishing --wrench-for seconds (wall time) after the first command, if given. The stats then hold the
+mean world-frame contact force over the 0.5 s of simulation that end 0.3 s before the last
+command arrived (`contact_force_world`: while the task still ran, before imp's 0.2 s
+end-of-run hold and after which the arm is left to itself).
 """
 
 import argparse
@@ -170,6 +172,8 @@ def main():
     frame_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.wrench_frame)
     frame_id = args.wrench_frame_id or args.wrench_frame
     recent_forces = []
+    first_command = None
+    last_command_sim = 0.0
 
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
@@ -189,6 +193,7 @@ def main():
                 counts["num_refused"] += 1
                 continue
             counts["num_commands"] += 1
+            last_command_sim = data.time
             tau[:] = msg.data
             held = False
         due = int((time.monotonic() - origin) / model.opt.timestep)
@@ -214,14 +219,18 @@ def main():
             velocity=[float(data.qvel[a]) for a in vadr],
             effort=[]))
         counts["num_states"] += 1
-        if args.table_gap is not None and not held:
+        if args.table_gap is not None:
             world, f_body, t_body = tip_contact(model, data, frame_body)
-            recent_forces.append((data.time, world))
-            while recent_forces and recent_forces[0][0] < data.time - 0.5:
+            if not held:
+                recent_forces.append((data.time, world))
+            while recent_forces and recent_forces[0][0] < data.time - 2.0:
                 recent_forces.pop(0)
+            if first_command is None and not held:
+                first_command = time.monotonic()
             if (wrench_writer is not None
                     and counts["num_states"] % args.wrench_every == 0
-                    and (args.wrench_for is None or time.monotonic() - start < args.wrench_for)):
+                    and (args.wrench_for is None or first_command is None
+                         or time.monotonic() - first_command < args.wrench_for)):
                 wrench_writer.write(WrenchStamped_(
                     header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000,
                                                nanosec=sim_ns % 1_000_000_000),
@@ -235,9 +244,10 @@ def main():
     counts["sim_time_s"] = data.time
     counts["tip_start"] = tip_start
     counts["tip"] = tip_position()
-    if recent_forces:
-        counts["contact_force_world"] = [
-            float(v) for v in np.mean([f for _, f in recent_forces], axis=0)]
+    window = [f for t, f in recent_forces
+              if last_command_sim - 0.8 <= t <= last_command_sim - 0.3]
+    if window:
+        counts["contact_force_world"] = [float(v) for v in np.mean(window, axis=0)]
     with open(args.stats, "w") as f:
         json.dump(counts, f)
     print(f"mujoco_robot: {json.dumps(counts)}", file=sys.stderr, flush=True)
