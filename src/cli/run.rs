@@ -389,3 +389,73 @@ fn run_ros2(
     )
     .with_help("rebuild with `--features ros2`"))
 }
+
+#[cfg(all(test, feature = "ros2"))]
+mod tests {
+    use super::*;
+    use crate::backends::ros2_backend::CommandKind;
+    use crate::compile::bridge::BridgePlan;
+    use std::time::Duration;
+
+    fn flags() -> Ros2Args {
+        Ros2Args {
+            domain: None,
+            loopback_only: false,
+            commands: None,
+            state_topic: None,
+            effort_topic: Vec::new(),
+            effort_joints: None,
+        }
+    }
+
+    #[test]
+    fn issue_13_flags_override_the_bridge_block() {
+        let plan = BridgePlan {
+            domain: Some(7),
+            state_topic: Some("/panda/joint_states".into()),
+            effort_topics: vec![(None, "/panda/commands".into())],
+            effort_joints: Some(vec!["b".into(), "a".into()]),
+            watchdog: Some(Duration::from_millis(100)),
+            ..BridgePlan::default()
+        };
+        // No flags: the block.
+        let s = flags().settings(Some(&plan));
+        assert_eq!(s.domain_id, Some(7));
+        assert_eq!(s.state_topic, "/panda/joint_states");
+        assert_eq!(s.effort_topics, ["/panda/commands"]);
+        assert_eq!(s.effort_joints, Some(vec!["b".into(), "a".into()]));
+        assert_eq!(s.watchdog, Duration::from_millis(100));
+        // Flags win, each for its own setting.
+        let f = Ros2Args {
+            domain: Some(3),
+            state_topic: Some("/joint_states".into()),
+            effort_topic: vec!["hand=/hand/commands".into()],
+            ..flags()
+        };
+        let s = f.settings(Some(&plan));
+        assert_eq!(s.domain_id, Some(3));
+        assert_eq!(s.state_topic, "/joint_states");
+        assert_eq!(s.effort_topics, ["hand=/hand/commands"]);
+        assert_eq!(
+            s.effort_joints, None,
+            "per-arm topics drop the block's single order"
+        );
+        assert_eq!(s.watchdog, Duration::from_millis(100));
+        // `--commands baxter` takes Baxter's state topic unless the block names one.
+        let baxter = Ros2Args {
+            commands: Some(CommandsArg::Baxter),
+            ..flags()
+        };
+        assert_eq!(baxter.settings(None).state_topic, "/robot/joint_states");
+        assert_eq!(baxter.settings(None).commands, CommandKind::Baxter);
+        assert_eq!(
+            baxter.settings(Some(&plan)).state_topic,
+            "/panda/joint_states"
+        );
+        // Without a block, the defaults.
+        let s = flags().settings(None);
+        assert_eq!(s.domain_id, None);
+        assert_eq!(s.state_topic, "/joint_states");
+        assert!(s.effort_topics.is_empty());
+    }
+}

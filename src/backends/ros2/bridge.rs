@@ -621,6 +621,28 @@ impl Bridge {
             .collect()
     }
 
+    /// `writer GID`, and where discovery gives them, the writer's unicast locators
+    /// (`writer 01.0f.. at 192.168.1.20:7412`). Host and process names are not available:
+    /// RustDDS parses the participant properties Cyclone DDS sends them in only with its
+    /// `security` feature.
+    pub fn describe_writer(&self, gid: Gid) -> String {
+        let at: Vec<String> = self
+            .context
+            .domain_participant()
+            .discovered_writers()
+            .iter()
+            .filter(|w| Gid::from(w.writer_proxy.remote_writer_guid) == gid)
+            .flat_map(|w| w.writer_proxy.unicast_locator_list.clone())
+            .filter(|l| l.is_udp())
+            .map(|l| std::net::SocketAddr::from(l).to_string())
+            .collect();
+        if at.is_empty() {
+            format!("writer {gid:?}")
+        } else {
+            format!("writer {gid:?} at {}", at.join(", "))
+        }
+    }
+
     /// One writer on the state topic (as discovery knows it) and none but the bridge's own on
     /// the command topics; else the error naming both writers.
     pub fn check_writers(&mut self) -> Result<(), Diagnostic> {
@@ -636,8 +658,10 @@ impl Bridge {
             return Err(Diagnostic::error(
                 SECOND_WRITER,
                 format!(
-                    "{} writers publish on `{state_topic}`: writer {first:?} and writer {other:?}",
-                    writers.len()
+                    "{} writers publish on `{state_topic}`: {} and {}",
+                    writers.len(),
+                    self.describe_writer(first),
+                    self.describe_writer(other)
                 ),
             )
             .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"));
@@ -648,11 +672,11 @@ impl Bridge {
                 return Err(Diagnostic::error(
                     SECOND_WRITER,
                     format!(
-                        "{} writers publish on `{}`: writer {:?} and writer {:?}",
+                        "{} writers publish on `{}`: {} and {}",
                         writers.len(),
                         w.topic,
-                        writers[0],
-                        writers[1]
+                        self.describe_writer(writers[0]),
+                        self.describe_writer(writers[1])
                     ),
                 )
                 .with_help("only one sensor may publish an arm's wrench topic: stop the other publisher, or use another DDS domain"));
@@ -677,7 +701,8 @@ impl Bridge {
                 return Err(Diagnostic::error(
                     SECOND_WRITER,
                     format!(
-                        "a second commander publishes on `{topic}`: writer {other:?}, besides this bridge's writer {own:?}"
+                        "a second commander publishes on `{topic}`: {}, besides this bridge's writer {own:?}",
+                        self.describe_writer(other)
                     ),
                 )
                 .with_help("only one controller may command the robot: stop the other one (another `imp run`, a ros2_control controller's own publisher), or use another DDS domain"));
@@ -700,8 +725,10 @@ impl Bridge {
                 Diagnostic::error(
                     SECOND_WRITER,
                     format!(
-                        "a second writer publishes on `{}`: states come from writer {first:?}, and writer {gid:?} sent one too",
-                        self.config.state_topic
+                        "a second writer publishes on `{}`: states come from {}, and {} sent one too",
+                        self.config.state_topic,
+                        self.describe_writer(first),
+                        self.describe_writer(gid)
                     ),
                 )
                 .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"),
