@@ -384,6 +384,8 @@ fn issue_13_a_second_robot_on_the_domain_stops_the_run() {
     assert!(stderr.contains("imp::ros2-second-writer"), "{stderr}");
     assert!(stderr.contains("`/joint_states`"), "{stderr}");
     assert_eq!(num_guids(&stderr), 2, "both writers named: {stderr}");
+    // With the address discovery gives for each (all on loopback here).
+    assert!(stderr.contains(" at 127.0.0.1:"), "{stderr}");
     assert_eq!(sa["num_commands"], 0, "{sa}");
     assert_eq!(sb["num_commands"], 0, "{sb}");
 
