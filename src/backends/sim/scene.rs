@@ -828,3 +828,44 @@ pub fn shoeshine_scene(
     let cloth = sim.add_cloth(&layout.cloth)?;
     Ok(ShoeshineIds { table, shoe, cloth })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_12_a_chamfered_peg_is_bevelled_at_its_bottom_edge_only() {
+        let (h, r, c) = (0.04, 0.01, 0.004);
+        let collider = chamfered_cylinder(h, r, c).unwrap().build();
+        let hull = collider
+            .shape()
+            .as_convex_polyhedron()
+            .expect("a convex hull");
+        let points = hull.points();
+        // 32 corners on each of the three rings survive as hull vertices.
+        assert_eq!(points.len(), 3 * CHAMFER_SIDES);
+        let circumscribed = |radius: f64| radius / (std::f64::consts::PI / 32.0).cos();
+        for p in points {
+            let (rho, z) = (f64::from(p.x).hypot(f64::from(p.y)), f64::from(p.z));
+            let want = if (z + h).abs() < 1e-6 {
+                circumscribed(r - c) // the end face: radius r − c
+            } else {
+                circumscribed(r) // the top ring and the top of the bevel
+            };
+            assert!((rho - want).abs() < 1e-5, "vertex at ρ {rho}, z {z}");
+            assert!(
+                (z - h).abs() < 1e-6 || (z + h - c).abs() < 1e-6 || (z + h).abs() < 1e-6,
+                "vertex at z {z}"
+            );
+        }
+        // A chamfer as wide as the radius leaves no end face: refused.
+        assert!(
+            shape_collider(&ShapeSpec::ChamferedCylinder {
+                half_height: h,
+                radius: r,
+                chamfer: r,
+            })
+            .is_err()
+        );
+    }
+}
