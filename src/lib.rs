@@ -15,7 +15,9 @@ pub mod diagnostics;
 /// The thesis's experiments need the simulator.
 #[cfg(feature = "sim")]
 pub mod experiments;
+pub mod fmt;
 mod kinds;
+pub mod lsp;
 pub mod model;
 pub mod pipeline;
 pub mod runtime;

@@ -77,6 +77,7 @@ pub fn load_source(
             urdf_override: options.urdf.clone(),
             packages: options.packages.clone(),
             base_dir,
+            models: None,
         },
     );
     let mut diags = checked.diagnostics;

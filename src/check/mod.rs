@@ -3,6 +3,7 @@
 
 pub mod elements;
 pub mod lints;
+pub mod model_cache;
 pub mod program;
 pub mod resolve;
 pub mod units;
@@ -65,6 +66,8 @@ pub struct CheckOptions {
     pub packages: PackagePath,
     /// Folder that relative URDF paths are taken from (the script's folder).
     pub base_dir: Option<PathBuf>,
+    /// Models already loaded (by a long-lived client such as `imp lsp`); `None` reads the URDF.
+    pub models: Option<model_cache::ModelCache>,
 }
 
 /// Checks `source` with the URDF search path from the environment.
@@ -88,6 +91,7 @@ pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> 
             urdf_override,
             packages: PackagePath::from_env(),
             base_dir: path.parent().map(Path::to_path_buf),
+            models: None,
         },
     )
 }
@@ -181,14 +185,21 @@ fn load_model(
             .collect(),
     };
     for (path, source) in candidates {
-        let loaded = match std::fs::read_to_string(&path) {
+        let read = |path: &Path| match std::fs::read_to_string(path) {
             Ok(text) => Model::from_urdf_str(&text, &path.display().to_string()),
-            // A path that is no file is a candidate not found.
-            Err(e) if !path.is_file() => {
-                tried.push(format!("`{}`: {e}", path.display()));
-                continue;
-            }
-            Err(_) => Model::from_urdf_file(&path),
+            Err(_) => Model::from_urdf_file(path),
+        };
+        // A path that is no file is a candidate not found.
+        if !path.is_file() {
+            let why = std::fs::read_to_string(&path)
+                .err()
+                .map_or_else(|| "not a file".to_string(), |e| e.to_string());
+            tried.push(format!("`{}`: {why}", path.display()));
+            continue;
+        }
+        let loaded = match &opts.models {
+            Some(cache) => cache.get_or_load(&path, || read(&path)),
+            None => read(&path),
         };
         match loaded {
             Ok(model) => {

@@ -3,6 +3,8 @@
 pub mod analyze;
 pub mod check;
 pub mod compile;
+pub mod fmt;
+pub mod lsp;
 pub mod run;
 pub mod script;
 pub mod sim_serve;
@@ -31,6 +33,10 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Compile a script and print its schedule.
     Compile(compile::CompileArgs),
+    /// Rewrite scripts in the canonical layout (`--check`: print a diff, exit 1 if any would change).
+    Fmt(fmt::FmtArgs),
+    /// Run the language server (LSP over stdin and stdout) for editors.
+    Lsp(lsp::LspArgs),
     /// Run a script on the simulator or a robot.
     Run(run::RunArgs),
     /// Serve the Rapier simulator as a ROS 2 robot (joint states out, torque commands in).
@@ -65,6 +71,8 @@ pub fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(args),
         Command::Check(a) => check::run(&a),
         Command::Compile(a) => compile::run(&a),
+        Command::Fmt(a) => fmt::run(&a),
+        Command::Lsp(a) => lsp::run(&a),
         Command::Run(a) => run::run(&a),
         Command::SimServe(a) => sim_serve::run(&a),
         #[cfg(feature = "sim")]

@@ -35,6 +35,10 @@ pub const ALL: &[Code] = &[
         "a script did not load and no error says why",
     ),
     code("imp::emit", "the compiled schedule cannot be serialised"),
+    code(
+        "imp::fmt-unstable",
+        "`imp fmt` refused a script whose formatted text would not parse the same",
+    ),
     code("imp::safe-stop", "a run ended in a safe stop"),
     code(
         "imp::task-failed",

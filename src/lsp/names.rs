@@ -1,0 +1,148 @@
+//! The names a script declares (`let` constants, elements, probes, phases, arms, scene objects,
+//! the robot and the task) from the syntax tree, and where each name is written, from a scan of
+//! the words outside comments and strings.
+
+use crate::span::Span;
+use crate::syntax::Ast;
+use crate::syntax::ast::Item;
+
+/// What a declared name is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefKind {
+    Let,
+    Robot,
+    Arm,
+    Object,
+    Element,
+    Probe,
+    Task,
+    Phase,
+}
+
+impl DefKind {
+    pub fn word(self) -> &'static str {
+        match self {
+            DefKind::Let => "constant",
+            DefKind::Robot => "robot",
+            DefKind::Arm => "arm",
+            DefKind::Object => "scene object",
+            DefKind::Element => "element",
+            DefKind::Probe => "probe",
+            DefKind::Task => "task",
+            DefKind::Phase => "phase",
+        }
+    }
+}
+
+/// A declaration: the name, its span, and the span of the whole declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Def {
+    pub name: String,
+    pub kind: DefKind,
+    pub name_span: Span,
+    pub full_span: Span,
+}
+
+/// Every declaration of the script, in source order.
+pub fn definitions(ast: &Ast) -> Vec<Def> {
+    let mut out = Vec::new();
+    let mut def = |name: &crate::syntax::ast::Name, kind, full: Span| {
+        out.push(Def {
+            name: name.node.clone(),
+            kind,
+            name_span: name.span,
+            full_span: full,
+        })
+    };
+    for item in &ast.items {
+        match &item.node {
+            Item::Let(l) => def(&l.name, DefKind::Let, item.span),
+            Item::Element(e) => def(&e.name, DefKind::Element, item.span),
+            Item::Probe(p) => def(&p.name, DefKind::Probe, item.span),
+            Item::Robot(r) => {
+                def(&r.name, DefKind::Robot, item.span);
+                for a in &r.arms {
+                    def(&a.node.name, DefKind::Arm, a.span);
+                }
+            }
+            Item::Scene(s) => {
+                for o in &s.objects {
+                    def(&o.node.name, DefKind::Object, o.span);
+                }
+            }
+            Item::Task(t) => {
+                def(&t.name, DefKind::Task, item.span);
+                for p in &t.phases {
+                    def(&p.node.name, DefKind::Phase, p.span);
+                }
+            }
+            #[allow(unreachable_patterns)]
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The byte range of every word of `text` outside comments and strings, except those right
+/// after a `.` (member names such as `reference`).
+pub fn words(text: &str) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if c == b'#' {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+        } else if c == b'"' {
+            i += 1;
+            while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
+                i += 1;
+            }
+            i += 1;
+        } else if c.is_ascii_alphabetic() || c == b'_' {
+            let s = i;
+            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                i += 1;
+            }
+            let after_dot = text[..s].trim_end().ends_with('.');
+            if !after_dot {
+                out.push((s, i));
+            }
+        } else if c.is_ascii_digit() {
+            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'.') {
+                i += 1;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// The word (as [`words`] finds them) that contains byte `at` or ends there.
+pub fn word_at(text: &str, at: usize) -> Option<(usize, usize)> {
+    words(text).into_iter().find(|&(s, e)| s <= at && at <= e)
+}
+
+/// Every place `name` is written as a word.
+pub fn occurrences(text: &str, name: &str) -> Vec<(usize, usize)> {
+    words(text)
+        .into_iter()
+        .filter(|&(s, e)| &text[s..e] == name)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_skip_comments_strings_and_members() {
+        let t = "let a = b.reference # a b\nprobe p = \"a\" + a\n";
+        let w: Vec<&str> = words(t).iter().map(|&(s, e)| &t[s..e]).collect();
+        assert_eq!(w, ["let", "a", "b", "probe", "p", "a"]);
+        assert_eq!(occurrences(t, "a").len(), 2);
+    }
+}
