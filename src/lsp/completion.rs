@@ -69,9 +69,7 @@ pub fn complete(doc: &Doc, at: usize) -> Vec<CompletionItem> {
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
     let line = &text[line_start..at];
     // The words before the one being typed.
-    let typed_from = line
-        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-        .map_or(0, |i| i + 1);
+    let typed_from = names::after_last(line, |c| !(c.is_ascii_alphanumeric() || c == '_'));
     let before = line[..typed_from].trim_end();
     let prev_word = before
         .rsplit(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))

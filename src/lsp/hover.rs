@@ -16,7 +16,7 @@ pub fn hover(doc: &Doc, at: usize) -> Option<(String, (usize, usize))> {
 /// A lint or error code such as `imp::near-unstable` under the cursor.
 fn lint_code(text: &str, at: usize) -> Option<(String, (usize, usize))> {
     let is_code = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == ':';
-    let start = text[..at].rfind(|c: char| !is_code(c)).map_or(0, |i| i + 1);
+    let start = names::after_last(&text[..at], |c| !is_code(c));
     let end = text[at..]
         .find(|c: char| !is_code(c))
         .map_or(text.len(), |i| at + i);
@@ -67,9 +67,7 @@ fn quantity(text: &str, at: usize) -> Option<(String, (usize, usize))> {
         (ws, we)
     } else {
         let before = text[..ws].trim_end_matches(' ');
-        let s = before
-            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
-            .map_or(0, |i| i + 1);
+        let s = names::after_last(before, |c| !(c.is_ascii_alphanumeric() || c == '.'));
         if !before[s..].starts_with(|c: char| c.is_ascii_digit()) {
             return vector_at(text, at);
         }
@@ -167,7 +165,7 @@ fn dim_name(dim: &str) -> String {
 fn token_at(text: &str, at: usize) -> Option<(usize, usize)> {
     let ok = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '*' | '^' | '·');
     let at = at.min(text.len());
-    let s = text[..at].rfind(|c: char| !ok(c)).map_or(0, |i| i + 1);
+    let s = names::after_last(&text[..at], |c| !ok(c));
     let e = text[at..]
         .find(|c: char| !ok(c))
         .map_or(text.len(), |i| at + i);

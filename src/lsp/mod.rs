@@ -77,7 +77,13 @@ pub fn serve(conn: &Connection) -> Result<(), String> {
                             shut_down = true;
                             Response::new_ok(req.id.clone(), serde_json::Value::Null)
                         }
-                        _ => handlers::request(&world, &req),
+                        _ => guarded(|| handlers::request(&world, &req)).unwrap_or_else(|| {
+                            error(
+                                &req,
+                                ErrorCode::InternalError as i32,
+                                "internal error while answering (a bug in imp lsp; please report it)",
+                            )
+                        }),
                     }
                 };
                 if conn.sender.send(Message::Response(resp)).is_err() {
@@ -93,7 +99,13 @@ pub fn serve(conn: &Connection) -> Result<(), String> {
             }
             Message::Notification(n) => {
                 if initialized {
-                    for out in handlers::notification(&mut world, n) {
+                    let method = n.method.clone();
+                    let outs = guarded(|| handlers::notification(&mut world, n)).unwrap_or_else(|| {
+                        vec![show_error(format!(
+                            "internal error while handling `{method}` (a bug in imp lsp; please report it)"
+                        ))]
+                    });
+                    for out in outs {
                         if conn.sender.send(out).is_err() {
                             return Ok(());
                         }
@@ -105,6 +117,11 @@ pub fn serve(conn: &Connection) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Runs `f`; a panic inside it (a bug) becomes `None` so that the server keeps serving.
+fn guarded<T>(f: impl FnOnce() -> T) -> Option<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).ok()
 }
 
 fn initialize_result() -> lt::InitializeResult {

@@ -126,6 +126,14 @@ pub fn word_at(text: &str, at: usize) -> Option<(usize, usize)> {
     words(text).into_iter().find(|&(s, e)| s <= at && at <= e)
 }
 
+/// The byte offset just after the last character of `s` that `pred` accepts (0 if none).
+pub fn after_last(s: &str, pred: impl Fn(char) -> bool) -> usize {
+    s.char_indices()
+        .rev()
+        .find(|&(_, c)| pred(c))
+        .map_or(0, |(i, c)| i + c.len_utf8())
+}
+
 /// Every place `name` is written as a word.
 pub fn occurrences(text: &str, name: &str) -> Vec<(usize, usize)> {
     words(text)

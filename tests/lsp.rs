@@ -1,0 +1,324 @@
+//! `imp lsp` over stdio (issue 15), driven by a small client: the editor session on
+//! tasks/shoeshine.imp, bad input answered with protocol errors, 1,000 random edits each
+//! followed by a request that must be answered, and the model cache reading a URDF once.
+
+#[path = "support/lsp_client.rs"]
+mod lsp_client;
+
+use lsp_client::Client;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::{Value, json};
+use std::path::Path;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn shoeshine() -> (String, String) {
+    let path = Path::new(ROOT).join("tasks/shoeshine.imp");
+    let text = std::fs::read_to_string(&path).expect("read");
+    (format!("file://{}", path.display()), text)
+}
+
+/// The LSP position (UTF-16) of the `nth` occurrence of `needle` in `text`, plus `offset` bytes.
+fn pos(text: &str, needle: &str, nth: usize, offset: usize) -> Value {
+    let at = text
+        .match_indices(needle)
+        .nth(nth)
+        .unwrap_or_else(|| panic!("no {needle} #{nth}"))
+        .0
+        + offset;
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[..at].matches('\n').count();
+    let character: usize = text[line_start..at].chars().map(char::len_utf16).sum();
+    json!({"line": line, "character": character})
+}
+
+/// The LSP position (UTF-16) of byte `at` of `text` (rounded down to a character).
+fn pos_of(text: &str, mut at: usize) -> Value {
+    at = at.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[..at].matches('\n').count();
+    let character: usize = text[line_start..at].chars().map(char::len_utf16).sum();
+    json!({"line": line, "character": character})
+}
+
+fn open(c: &mut Client, uri: &str, text: &str) -> Vec<Value> {
+    c.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": uri, "languageId": "imp", "version": 1, "text": text}}),
+    );
+    c.diagnostics(uri)
+}
+
+fn change(c: &mut Client, uri: &str, version: i32, start: Value, end: Value, text: &str) {
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": version},
+               "contentChanges": [{"range": {"start": start, "end": end}, "text": text}]}),
+    );
+}
+
+fn errors(diags: &[Value]) -> Vec<&Value> {
+    diags.iter().filter(|d| d["severity"] == 1).collect()
+}
+
+fn at(uri: &str, p: Value) -> Value {
+    json!({"textDocument": {"uri": uri}, "position": p})
+}
+
+#[test]
+fn issue_15_lsp_session_on_shoeshine() {
+    let (uri, text) = shoeshine();
+    let mut c = Client::start();
+    let init = c.initialize();
+    assert_eq!(init["result"]["capabilities"]["hoverProvider"], true, "{init}");
+    let first = open(&mut c, &uri, &text);
+    assert!(errors(&first).is_empty(), "{first:?}");
+
+    // An unknown element in `add`: the error's code and its range, the word itself.
+    let word = "tension_r";
+    let add = "add tension_l, tension_r";
+    let start = pos(&text, add, 0, add.len() - word.len());
+    let end = pos(&text, add, 0, add.len());
+    change(&mut c, &uri, 2, start.clone(), end.clone(), "tension_x");
+    let diags = c.diagnostics(&uri);
+    let errs = errors(&diags);
+    assert_eq!(errs.len(), 1, "{diags:?}");
+    assert_eq!(errs[0]["code"], "imp::unknown-name", "{diags:?}");
+    assert_eq!(errs[0]["range"]["start"], start, "{diags:?}");
+    assert_eq!(errs[0]["range"]["end"], end, "{diags:?}");
+    assert!(
+        errs[0]["codeDescription"]["href"]
+            .as_str()
+            .is_some_and(|h| h.contains("errors.md") || h.contains("lints.md")),
+        "{diags:?}"
+    );
+    // Fixed: the errors are gone and the diagnostics are those of the file as it was.
+    change(&mut c, &uri, 3, start.clone(), pos(&text, add, 0, add.len() - word.len() + 9), word);
+    let fixed = c.diagnostics(&uri);
+    assert!(errors(&fixed).is_empty(), "{fixed:?}");
+    assert_eq!(fixed.len(), first.len(), "{fixed:?}");
+
+    // Hover a stiffness and a length: SI value and dimension.
+    let h = c.request("textDocument/hover", at(&uri, pos(&text, "stiffness 40 N/m", 0, 10)));
+    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(md.contains("**40 N/m**") && md.contains("linear stiffness"), "{h}");
+    let h = c.request("textDocument/hover", at(&uri, pos(&text, "amplitude 7 cm", 0, 10)));
+    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(md.contains("**0.07 m**"), "{h}");
+    // An element's name: its kind and properties; an allow comment's code: its rule.
+    let h = c.request("textDocument/hover", at(&uri, pos(&text, "add hold_l", 0, 5)));
+    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(md.contains("element") && md.contains("`cartesian`") && md.contains("stiffness `kx_free`"), "{h}");
+    let h = c.request("textDocument/hover", at(&uri, pos(&text, "imp::near-unstable", 0, 6)));
+    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(md.contains("stability limit") && md.contains("What it does"), "{h}");
+
+    // Go to the definition of an element from its use, and find its references.
+    let d = c.request("textDocument/definition", at(&uri, pos(&text, "add hold_l", 0, 6)));
+    let loc = &d["result"][0];
+    assert_eq!(loc["range"]["start"], pos(&text, "element hold_l", 0, 8), "{d}");
+    let mut p = at(&uri, pos(&text, "add hold_l", 0, 6));
+    p["context"] = json!({"includeDeclaration": true});
+    let r = c.request("textDocument/references", p);
+    let n = text.matches("hold_l").count();
+    assert_eq!(r["result"].as_array().map(Vec::len), Some(n), "{r}");
+
+    // Completion after `goto`: the phases.
+    let buff = "phase buff for 20 s {";
+    let after = pos(&text, buff, 0, buff.len());
+    change(&mut c, &uri, 4, after.clone(), after.clone(), " when stroke > 1 m goto ");
+    let _ = c.diagnostics(&uri);
+    let mut cp = after.clone();
+    cp["character"] = json!(after["character"].as_u64().unwrap_or(0) + 24);
+    let comp = c.request("textDocument/completion", at(&uri, cp));
+    let labels: Vec<&str> = comp["result"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|i| i["label"].as_str()).collect())
+        .unwrap_or_default();
+    assert!(labels.contains(&"home") && labels.contains(&"buff"), "{comp}");
+    assert!(!labels.contains(&"hold_l"), "{comp}");
+
+    // The outline: the task with its phases.
+    let s = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": &uri}}));
+    let task = s["result"]
+        .as_array()
+        .and_then(|a| a.iter().find(|x| x["name"] == "shoeshine"))
+        .cloned()
+        .unwrap_or_default();
+    assert_eq!(task["children"].as_array().map(Vec::len), Some(8), "{s}");
+    assert_eq!(c.shutdown(), Some(0));
+}
+
+#[test]
+fn issue_15_lsp_formatting_edits() {
+    let mut c = Client::start();
+    c.initialize();
+    let uri = "file:///tmp/imp-lsp-fmt.imp";
+    let _ = open(&mut c, uri, "let  a=5 N/m   # k\n\n\nlet b = [1,2] m\n");
+    let r = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": uri}, "options": {"tabSize": 4, "insertSpaces": true}}),
+    );
+    assert_eq!(
+        r["result"][0]["newText"], "let a = 5 N/m  # k\n\nlet b = [1, 2] m\n",
+        "{r}"
+    );
+    let uri2 = "file:///tmp/imp-lsp-broken.imp";
+    let _ = open(&mut c, uri2, "let a = 5 N/\n");
+    let r = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": uri2}, "options": {"tabSize": 4, "insertSpaces": true}}),
+    );
+    assert_eq!(r["error"]["code"], -32803, "{r}");
+    assert_eq!(c.shutdown(), Some(0));
+}
+
+#[test]
+fn issue_15_lsp_bad_input_gets_protocol_errors() {
+    let mut c = Client::start();
+    let r = c.request("textDocument/hover", json!({}));
+    assert_eq!(r["error"]["code"], -32002, "before initialize: {r}");
+    c.initialize();
+    // Not JSON, then JSON that is no message.
+    c.send_raw("{\"jsonrpc\": \"2.0\", \"id\": 99, \"method\": ");
+    let e = c.wait_for(|m| m["error"]["code"] == -32700).expect("parse error");
+    assert_eq!(e["id"], Value::Null);
+    c.send_raw("[1, 2]");
+    assert!(c.wait_for(|m| m["error"]["code"] == -32600).is_some());
+    let r = c.request("imp/noSuchMethod", json!({}));
+    assert_eq!(r["error"]["code"], -32601, "{r}");
+    let r = c.request("textDocument/hover", json!({"textDocument": 5}));
+    assert_eq!(r["error"]["code"], -32602, "{r}");
+    let uri = "file:///tmp/imp-lsp-bad.imp";
+    let r = c.request("textDocument/hover", at(uri, json!({"line": 0, "character": 0})));
+    assert_eq!(r["error"]["code"], -32602, "not open: {r}");
+    let _ = open(&mut c, uri, "let a = 5 N/m\n");
+    // An edit out of range is refused and the document stays as it was.
+    change(&mut c, uri, 2, json!({"line": 7, "character": 0}), json!({"line": 7, "character": 3}), "x");
+    let m = c.wait_for(|m| m["method"] == "window/showMessage").expect("message");
+    assert!(m["params"]["message"].as_str().is_some_and(|s| s.contains("refused")), "{m}");
+    let r = c.request("textDocument/hover", at(uri, json!({"line": 0, "character": 9})));
+    assert!(r["result"]["contents"]["value"].as_str().is_some_and(|s| s.contains("5 N/m")), "{r}");
+    let r = c.request("textDocument/hover", at(uri, json!({"line": 9, "character": 0})));
+    assert_eq!(r["error"]["code"], -32602, "position out of range: {r}");
+    // Closed twice.
+    c.notify("textDocument/didClose", json!({"textDocument": {"uri": uri}}));
+    let _ = c.diagnostics(uri);
+    c.notify("textDocument/didClose", json!({"textDocument": {"uri": uri}}));
+    let m = c.wait_for(|m| m["method"] == "window/showMessage").expect("message");
+    assert!(m["params"]["message"].as_str().is_some_and(|s| s.contains("not open")), "{m}");
+    // Still serving.
+    let r = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": uri}}));
+    assert_eq!(r["error"]["code"], -32602, "{r}");
+    assert_eq!(c.shutdown(), Some(0));
+}
+
+#[test]
+fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
+    const TEXTS: &[&str] = &[
+        "", "x", " ", "\n", "{", "}", "(", ")", "[", "]", ",", "#", "\"", "é", "😀", "-", "->",
+        "500 N/m", "phase", "goto ", "element e = cartesian(left) { stiffness 1 N/m }\n",
+        "task t { phase p for 1 s { } }\n", "let", "hold_l", "\r\n", "\t", "N/m/", "1e999",
+    ];
+    let (uri, text) = shoeshine();
+    let mut c = Client::start();
+    c.initialize();
+    let _ = open(&mut c, &uri, &text);
+    let mut rng = StdRng::seed_from_u64(0x15_2026);
+    let methods = [
+        "textDocument/hover",
+        "textDocument/definition",
+        "textDocument/completion",
+        "textDocument/references",
+        "textDocument/documentSymbol",
+        "textDocument/formatting",
+    ];
+    let mut answered = 0;
+    let mut mirror = text.clone();
+    let mut applied = 0;
+    for version in 2..1002 {
+        // Nine edits in ten inside the text (tracked in `mirror`), one anywhere.
+        let inside = rng.random_bool(0.9);
+        let t = TEXTS[rng.random_range(0..TEXTS.len())];
+        if inside {
+            let boundary = |rng: &mut StdRng, m: &str| {
+                let mut i = rng.random_range(0..=m.len());
+                while !m.is_char_boundary(i) {
+                    i -= 1;
+                }
+                i
+            };
+            let a = boundary(&mut rng, &mirror);
+            let b = boundary(&mut rng, &mirror);
+            let (s, e) = (a.min(b), a.max(b).min(a.min(b) + 40));
+            let e = (s..=e).rev().find(|&i| mirror.is_char_boundary(i)).unwrap_or(s);
+            change(&mut c, &uri, version, pos_of(&mirror, s), pos_of(&mirror, e), t);
+            mirror.replace_range(s..e, t);
+            applied += 1;
+        } else {
+            let p = |rng: &mut StdRng| json!({"line": rng.random_range(0..400), "character": rng.random_range(0..300)});
+            let (a, b) = (p(&mut rng), p(&mut rng));
+            change(&mut c, &uri, version, a, b, t);
+        }
+        let m = methods[rng.random_range(0..methods.len())];
+        let mut params = at(&uri, pos_of(&mirror, rng.random_range(0..=mirror.len())));
+        params["context"] = json!({"includeDeclaration": true});
+        params["options"] = json!({"tabSize": 4, "insertSpaces": true});
+        let r = c.request(m, params);
+        assert!(r.get("result").is_some() || r.get("error").is_some(), "{m}: {r}");
+        assert_ne!(r["error"]["code"], -32603, "{m} hit a bug: {r}\n-----\n{mirror}\n-----");
+        answered += 1;
+        // Drop the diagnostics the edits produced; no internal error may be among the messages.
+        for msg in c.backlog.drain(..) {
+            let text = msg["params"]["message"].as_str().unwrap_or_default();
+            assert!(!text.contains("internal error"), "{msg}");
+        }
+    }
+    assert!(applied > 850, "{applied}");
+    // The server's text is the mirror: formatting a parsing text, or its refusal, agrees.
+    let r = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": &uri}, "options": {"tabSize": 4, "insertSpaces": true}}),
+    );
+    match imp::fmt::format_source(&mirror) {
+        Ok(f) if f == mirror => assert_eq!(r["result"], json!([]), "{r}"),
+        Ok(f) => assert_eq!(r["result"][0]["newText"], f, "{r}"),
+        Err(_) => assert!(r.get("error").is_some(), "{r}"),
+    }
+    assert_eq!(answered, 1000);
+    assert_eq!(c.shutdown(), Some(0));
+}
+
+#[test]
+fn issue_15_model_cache_reads_a_urdf_once_and_again_when_it_changes() {
+    use imp::check::model_cache::ModelCache;
+    use imp::check::{CheckOptions, check_with};
+    let dir = std::env::temp_dir().join(format!("imp-lsp-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let urdf = dir.join("r.urdf");
+    let model = std::fs::read_to_string(Path::new(ROOT).join("tests/models/planar3.urdf")).expect("urdf");
+    std::fs::write(&urdf, &model).expect("write");
+    let script = "robot r = urdf(\"r.urdf\") { arm a = chain(base -> tip) }\n";
+    let cache = ModelCache::default();
+    let opts = CheckOptions {
+        file_name: "t.imp".into(),
+        base_dir: Some(dir.clone()),
+        models: Some(cache.clone()),
+        ..CheckOptions::default()
+    };
+    let r1 = check_with(script, &opts);
+    assert!(r1.model.is_some(), "{:#?}", r1.diagnostics);
+    let _ = check_with(script, &opts);
+    let _ = check_with(script, &opts);
+    assert_eq!(cache.loads(), 1);
+    // The file changes (another size): read again.
+    std::fs::write(&urdf, format!("{model}\n<!-- changed -->\n")).expect("write");
+    let r2 = check_with(script, &opts);
+    assert!(r2.model.is_some());
+    assert_eq!(cache.loads(), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
