@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what imp needs beyond cargo: a project-local Python venv (.venv/) with the test peers
 # Pinocchio (`pin`), Cyclone DDS (`cyclonedds`) and MuJoCo (`mujoco`), the `hpp-baxter` Baxter URDF for machines
-# without ../shared, and example-robot-data (BSD: the Franka Panda, the UR5 and others).
+# without ../shared, and example-robot-data (BSD: the Franka Panda, the UR5 and others), and pygls for the LSP client test.
 # Idempotent; prints the environment to use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +24,11 @@ fi
 if [ ! -f "$venv/.imp-setup-mujoco-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "mujoco==4.0.0"
     touch "$venv/.imp-setup-mujoco-v1"
+fi
+# pygls (with lsprotocol) for the editor-like LSP client tests/peers/lsp_client.py (tests/lsp_pygls.rs).
+if [ ! -f "$venv/.imp-setup-pygls-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "pygls==2.1.1" "lsprotocol==2025.0.0"
+    touch "$venv/.imp-setup-pygls-v1"
 fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.

@@ -74,7 +74,10 @@ fn issue_15_lsp_session_on_shoeshine() {
     let (uri, text) = shoeshine();
     let mut c = Client::start();
     let init = c.initialize();
-    assert_eq!(init["result"]["capabilities"]["hoverProvider"], true, "{init}");
+    assert_eq!(
+        init["result"]["capabilities"]["hoverProvider"], true,
+        "{init}"
+    );
     let first = open(&mut c, &uri, &text);
     assert!(errors(&first).is_empty(), "{first:?}");
 
@@ -97,30 +100,77 @@ fn issue_15_lsp_session_on_shoeshine() {
         "{diags:?}"
     );
     // Fixed: the errors are gone and the diagnostics are those of the file as it was.
-    change(&mut c, &uri, 3, start.clone(), pos(&text, add, 0, add.len() - word.len() + 9), word);
+    change(
+        &mut c,
+        &uri,
+        3,
+        start.clone(),
+        pos(&text, add, 0, add.len() - word.len() + 9),
+        word,
+    );
     let fixed = c.diagnostics(&uri);
     assert!(errors(&fixed).is_empty(), "{fixed:?}");
     assert_eq!(fixed.len(), first.len(), "{fixed:?}");
 
     // Hover a stiffness and a length: SI value and dimension.
-    let h = c.request("textDocument/hover", at(&uri, pos(&text, "stiffness 40 N/m", 0, 10)));
-    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
-    assert!(md.contains("**40 N/m**") && md.contains("linear stiffness"), "{h}");
-    let h = c.request("textDocument/hover", at(&uri, pos(&text, "amplitude 7 cm", 0, 10)));
-    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    let h = c.request(
+        "textDocument/hover",
+        at(&uri, pos(&text, "stiffness 40 N/m", 0, 10)),
+    );
+    let md = h["result"]["contents"]["value"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        md.contains("**40 N/m**") && md.contains("linear stiffness"),
+        "{h}"
+    );
+    let h = c.request(
+        "textDocument/hover",
+        at(&uri, pos(&text, "amplitude 7 cm", 0, 10)),
+    );
+    let md = h["result"]["contents"]["value"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
     assert!(md.contains("**0.07 m**"), "{h}");
     // An element's name: its kind and properties; an allow comment's code: its rule.
-    let h = c.request("textDocument/hover", at(&uri, pos(&text, "add hold_l", 0, 5)));
-    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
-    assert!(md.contains("element") && md.contains("`cartesian`") && md.contains("stiffness `kx_free`"), "{h}");
-    let h = c.request("textDocument/hover", at(&uri, pos(&text, "imp::near-unstable", 0, 6)));
-    let md = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
-    assert!(md.contains("stability limit") && md.contains("What it does"), "{h}");
+    let h = c.request(
+        "textDocument/hover",
+        at(&uri, pos(&text, "add hold_l", 0, 5)),
+    );
+    let md = h["result"]["contents"]["value"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        md.contains("element") && md.contains("`cartesian`") && md.contains("stiffness `kx_free`"),
+        "{h}"
+    );
+    let h = c.request(
+        "textDocument/hover",
+        at(&uri, pos(&text, "imp::near-unstable", 0, 6)),
+    );
+    let md = h["result"]["contents"]["value"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        md.contains("stability limit") && md.contains("What it does"),
+        "{h}"
+    );
 
     // Go to the definition of an element from its use, and find its references.
-    let d = c.request("textDocument/definition", at(&uri, pos(&text, "add hold_l", 0, 6)));
+    let d = c.request(
+        "textDocument/definition",
+        at(&uri, pos(&text, "add hold_l", 0, 6)),
+    );
     let loc = &d["result"][0];
-    assert_eq!(loc["range"]["start"], pos(&text, "element hold_l", 0, 8), "{d}");
+    assert_eq!(
+        loc["range"]["start"],
+        pos(&text, "element hold_l", 0, 8),
+        "{d}"
+    );
     let mut p = at(&uri, pos(&text, "add hold_l", 0, 6));
     p["context"] = json!({"includeDeclaration": true});
     let r = c.request("textDocument/references", p);
@@ -130,7 +180,14 @@ fn issue_15_lsp_session_on_shoeshine() {
     // Completion after `goto`: the phases.
     let buff = "phase buff for 20 s {";
     let after = pos(&text, buff, 0, buff.len());
-    change(&mut c, &uri, 4, after.clone(), after.clone(), " when stroke > 1 m goto ");
+    change(
+        &mut c,
+        &uri,
+        4,
+        after.clone(),
+        after.clone(),
+        " when stroke > 1 m goto ",
+    );
     let _ = c.diagnostics(&uri);
     let mut cp = after.clone();
     cp["character"] = json!(after["character"].as_u64().unwrap_or(0) + 24);
@@ -139,11 +196,17 @@ fn issue_15_lsp_session_on_shoeshine() {
         .as_array()
         .map(|a| a.iter().filter_map(|i| i["label"].as_str()).collect())
         .unwrap_or_default();
-    assert!(labels.contains(&"home") && labels.contains(&"buff"), "{comp}");
+    assert!(
+        labels.contains(&"home") && labels.contains(&"buff"),
+        "{comp}"
+    );
     assert!(!labels.contains(&"hold_l"), "{comp}");
 
     // The outline: the task with its phases.
-    let s = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": &uri}}));
+    let s = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": &uri}}),
+    );
     let task = s["result"]
         .as_array()
         .and_then(|a| a.iter().find(|x| x["name"] == "shoeshine"))
@@ -185,7 +248,9 @@ fn issue_15_lsp_bad_input_gets_protocol_errors() {
     c.initialize();
     // Not JSON, then JSON that is no message.
     c.send_raw("{\"jsonrpc\": \"2.0\", \"id\": 99, \"method\": ");
-    let e = c.wait_for(|m| m["error"]["code"] == -32700).expect("parse error");
+    let e = c
+        .wait_for(|m| m["error"]["code"] == -32700)
+        .expect("parse error");
     assert_eq!(e["id"], Value::Null);
     c.send_raw("[1, 2]");
     assert!(c.wait_for(|m| m["error"]["code"] == -32600).is_some());
@@ -194,25 +259,69 @@ fn issue_15_lsp_bad_input_gets_protocol_errors() {
     let r = c.request("textDocument/hover", json!({"textDocument": 5}));
     assert_eq!(r["error"]["code"], -32602, "{r}");
     let uri = "file:///tmp/imp-lsp-bad.imp";
-    let r = c.request("textDocument/hover", at(uri, json!({"line": 0, "character": 0})));
+    let r = c.request(
+        "textDocument/hover",
+        at(uri, json!({"line": 0, "character": 0})),
+    );
     assert_eq!(r["error"]["code"], -32602, "not open: {r}");
     let _ = open(&mut c, uri, "let a = 5 N/m\n");
     // An edit out of range is refused and the document stays as it was.
-    change(&mut c, uri, 2, json!({"line": 7, "character": 0}), json!({"line": 7, "character": 3}), "x");
-    let m = c.wait_for(|m| m["method"] == "window/showMessage").expect("message");
-    assert!(m["params"]["message"].as_str().is_some_and(|s| s.contains("refused")), "{m}");
-    let r = c.request("textDocument/hover", at(uri, json!({"line": 0, "character": 9})));
-    assert!(r["result"]["contents"]["value"].as_str().is_some_and(|s| s.contains("5 N/m")), "{r}");
-    let r = c.request("textDocument/hover", at(uri, json!({"line": 9, "character": 0})));
+    change(
+        &mut c,
+        uri,
+        2,
+        json!({"line": 7, "character": 0}),
+        json!({"line": 7, "character": 3}),
+        "x",
+    );
+    let m = c
+        .wait_for(|m| m["method"] == "window/showMessage")
+        .expect("message");
+    assert!(
+        m["params"]["message"]
+            .as_str()
+            .is_some_and(|s| s.contains("refused")),
+        "{m}"
+    );
+    let r = c.request(
+        "textDocument/hover",
+        at(uri, json!({"line": 0, "character": 9})),
+    );
+    assert!(
+        r["result"]["contents"]["value"]
+            .as_str()
+            .is_some_and(|s| s.contains("5 N/m")),
+        "{r}"
+    );
+    let r = c.request(
+        "textDocument/hover",
+        at(uri, json!({"line": 9, "character": 0})),
+    );
     assert_eq!(r["error"]["code"], -32602, "position out of range: {r}");
     // Closed twice.
-    c.notify("textDocument/didClose", json!({"textDocument": {"uri": uri}}));
+    c.notify(
+        "textDocument/didClose",
+        json!({"textDocument": {"uri": uri}}),
+    );
     let _ = c.diagnostics(uri);
-    c.notify("textDocument/didClose", json!({"textDocument": {"uri": uri}}));
-    let m = c.wait_for(|m| m["method"] == "window/showMessage").expect("message");
-    assert!(m["params"]["message"].as_str().is_some_and(|s| s.contains("not open")), "{m}");
+    c.notify(
+        "textDocument/didClose",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let m = c
+        .wait_for(|m| m["method"] == "window/showMessage")
+        .expect("message");
+    assert!(
+        m["params"]["message"]
+            .as_str()
+            .is_some_and(|s| s.contains("not open")),
+        "{m}"
+    );
     // Still serving.
-    let r = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": uri}}));
+    let r = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": uri}}),
+    );
     assert_eq!(r["error"]["code"], -32602, "{r}");
     assert_eq!(c.shutdown(), Some(0));
 }
@@ -220,9 +329,34 @@ fn issue_15_lsp_bad_input_gets_protocol_errors() {
 #[test]
 fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
     const TEXTS: &[&str] = &[
-        "", "x", " ", "\n", "{", "}", "(", ")", "[", "]", ",", "#", "\"", "é", "😀", "-", "->",
-        "500 N/m", "phase", "goto ", "element e = cartesian(left) { stiffness 1 N/m }\n",
-        "task t { phase p for 1 s { } }\n", "let", "hold_l", "\r\n", "\t", "N/m/", "1e999",
+        "",
+        "x",
+        " ",
+        "\n",
+        "{",
+        "}",
+        "(",
+        ")",
+        "[",
+        "]",
+        ",",
+        "#",
+        "\"",
+        "é",
+        "😀",
+        "-",
+        "->",
+        "500 N/m",
+        "phase",
+        "goto ",
+        "element e = cartesian(left) { stiffness 1 N/m }\n",
+        "task t { phase p for 1 s { } }\n",
+        "let",
+        "hold_l",
+        "\r\n",
+        "\t",
+        "N/m/",
+        "1e999",
     ];
     let (uri, text) = shoeshine();
     let mut c = Client::start();
@@ -255,8 +389,18 @@ fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
             let a = boundary(&mut rng, &mirror);
             let b = boundary(&mut rng, &mirror);
             let (s, e) = (a.min(b), a.max(b).min(a.min(b) + 40));
-            let e = (s..=e).rev().find(|&i| mirror.is_char_boundary(i)).unwrap_or(s);
-            change(&mut c, &uri, version, pos_of(&mirror, s), pos_of(&mirror, e), t);
+            let e = (s..=e)
+                .rev()
+                .find(|&i| mirror.is_char_boundary(i))
+                .unwrap_or(s);
+            change(
+                &mut c,
+                &uri,
+                version,
+                pos_of(&mirror, s),
+                pos_of(&mirror, e),
+                t,
+            );
             mirror.replace_range(s..e, t);
             applied += 1;
         } else {
@@ -269,8 +413,14 @@ fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
         params["context"] = json!({"includeDeclaration": true});
         params["options"] = json!({"tabSize": 4, "insertSpaces": true});
         let r = c.request(m, params);
-        assert!(r.get("result").is_some() || r.get("error").is_some(), "{m}: {r}");
-        assert_ne!(r["error"]["code"], -32603, "{m} hit a bug: {r}\n-----\n{mirror}\n-----");
+        assert!(
+            r.get("result").is_some() || r.get("error").is_some(),
+            "{m}: {r}"
+        );
+        assert_ne!(
+            r["error"]["code"], -32603,
+            "{m} hit a bug: {r}\n-----\n{mirror}\n-----"
+        );
         answered += 1;
         // Drop the diagnostics the edits produced; no internal error may be among the messages.
         for msg in c.backlog.drain(..) {
@@ -300,7 +450,8 @@ fn issue_15_model_cache_reads_a_urdf_once_and_again_when_it_changes() {
     let dir = std::env::temp_dir().join(format!("imp-lsp-cache-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("tmp");
     let urdf = dir.join("r.urdf");
-    let model = std::fs::read_to_string(Path::new(ROOT).join("tests/models/planar3.urdf")).expect("urdf");
+    let model =
+        std::fs::read_to_string(Path::new(ROOT).join("tests/models/planar3.urdf")).expect("urdf");
     std::fs::write(&urdf, &model).expect("write");
     let script = "robot r = urdf(\"r.urdf\") { arm a = chain(base -> tip) }\n";
     let cache = ModelCache::default();

@@ -138,7 +138,10 @@ impl Client {
                 m["method"] == "textDocument/publishDiagnostics" && m["params"]["uri"] == uri
             })
             .unwrap_or_else(|| panic!("no diagnostics for {uri}"));
-        m["params"]["diagnostics"].as_array().cloned().unwrap_or_default()
+        m["params"]["diagnostics"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default()
     }
 
     pub fn initialize(&mut self) -> Value {
