@@ -30,6 +30,13 @@ if [ ! -f "$venv/.imp-setup-pygls-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "pygls==2.1.1" "lsprotocol==2025.0.0"
     touch "$venv/.imp-setup-pygls-v1"
 fi
+# vscode-textmate and vscode-oniguruma for the TextMate grammar test (tests/editor_grammar.rs),
+# where npm is present (the test says it is skipped where node is not).
+grammar_test="$root/editors/vscode/test"
+if command -v npm >/dev/null 2>&1 && [ ! -f "$grammar_test/node_modules/.imp-setup-v1" ]; then
+    (cd "$grammar_test" && npm ci --no-audit --no-fund --silent)
+    touch "$grammar_test/node_modules/.imp-setup-v1"
+fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.
 prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"
