@@ -147,6 +147,11 @@ fn issue_15_lsp_session_on_shoeshine() {
         md.contains("element") && md.contains("`cartesian`") && md.contains("stiffness `kx_free`"),
         "{h}"
     );
+    // With the model loaded: the net endpoint stiffness, with the joint spring that is on with it.
+    assert!(
+        md.contains("k_net = Kx + (J Kq⁻¹ Jᵀ)⁻¹") && md.contains("with `posture_l`"),
+        "{h}"
+    );
     let h = c.request(
         "textDocument/hover",
         at(&uri, pos(&text, "imp::near-unstable", 0, 6)),

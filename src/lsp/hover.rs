@@ -207,6 +207,9 @@ fn name(doc: &Doc, at: usize) -> Option<(String, (usize, usize))> {
                 md.push_str(&format!(" (`{}`)", one_line(t)));
             }
         }
+        if let Some(k) = super::stiffness::k_net(doc, word) {
+            md.push_str(&format!("\n\n{k}"));
+        }
     } else {
         let first = one_line(decl);
         md.push_str(&format!("\n```imp\n{first}\n```"));

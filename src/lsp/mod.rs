@@ -10,6 +10,7 @@ mod handlers;
 mod hover;
 mod names;
 mod state;
+mod stiffness;
 mod symbols;
 mod text;
 pub mod transport;
