@@ -1,6 +1,9 @@
 //! Re-checking an edited script as the language server does on every keystroke (issue 15):
 //! `tasks/shoeshine.imp` parsed and checked with its model already in the connection's cache.
-//! Target: under 20 ms. Needs `source scripts/env.sh` so that the Baxter URDF resolves.
+//! Target: under 20 ms; measured 5.6 ms (criterion's mean, 5.35-5.92 ms) with
+//! `cargo bench --bench lsp --no-default-features` on this 2-core machine shared with other
+//! builds, 61 ms in the unoptimised dev profile. Needs `source scripts/env.sh` so that the
+//! Baxter URDF resolves.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imp::check::model_cache::ModelCache;
