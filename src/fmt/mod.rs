@@ -112,6 +112,17 @@ mod tests {
     }
 
     #[test]
+    fn issue_15_indents_a_comment_that_is_all_of_a_block() {
+        // An empty block is one leaf of the parse tree whose text holds the comment: the
+        // re-indented comment must still count as the same tree (mutation 341 of shoeshine).
+        let src = "element a = cartesian(left) {\n#    stiffness 1 N/m\n}\n";
+        assert_eq!(
+            fmt(src),
+            "element a = cartesian(left) {\n    #    stiffness 1 N/m\n}\n"
+        );
+    }
+
+    #[test]
     fn leaves_broken_scripts_alone() {
         let err = format_source("let a = 5 N/\n").err().unwrap_or_default();
         assert!(

@@ -90,13 +90,27 @@ pub fn tree(src: &str) -> Option<Tree> {
             if leaf && p.as_rule() == Rule::string_inner {
                 p.as_str().to_string()
             } else if leaf {
-                p.as_str().trim_end().to_string()
+                leaf_text(p.as_str())
             } else {
                 String::new()
             },
         ));
     }
     Some(t)
+}
+
+/// A leaf's text without its whitespace and comments: a leaf such as an empty block `{ }`
+/// spans the trivia inside it, which the layout may re-indent.
+fn leaf_text(text: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let code = match line.find('#') {
+            Some(i) => &line[..i],
+            None => line,
+        };
+        out.extend(code.chars().filter(|c| !c.is_whitespace()));
+    }
+    out
 }
 
 /// The tokens of one line `src[start..end]` (without its line break).
