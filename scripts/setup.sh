@@ -25,6 +25,12 @@ if [ ! -f "$venv/.imp-setup-mujoco-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "mujoco==4.0.0"
     touch "$venv/.imp-setup-mujoco-v1"
 fi
+# MCAP readers for the --record tests (tests/record_mcap.rs): mcap with mcap-ros2-support, and rosbags.
+if [ ! -f "$venv/.imp-setup-mcap-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+        "mcap==1.6.0" "mcap-ros2-support==0.6.0" "rosbags==0.11.9"
+    touch "$venv/.imp-setup-mcap-v1"
+fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.
 prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"

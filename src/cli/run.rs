@@ -1,6 +1,7 @@
 //! `imp run FILE`: compile a script and drive a robot with it, with a progress bar, a short summary and an optional report folder.
 
 use super::script;
+use crate::runtime::record::RecordOptions;
 use crate::runtime::run::RunOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,9 +36,13 @@ pub struct RunArgs {
     /// Use this URDF file instead of the script's `urdf(...)` candidates.
     #[arg(long)]
     pub urdf: Option<PathBuf>,
-    /// Record every N-th tick in the trace.
-    #[arg(long, default_value_t = 10)]
-    pub decimate: usize,
+    /// Record every N-th tick in the trace (default 10) and in the `--record` file (default 1).
+    #[arg(long)]
+    pub decimate: Option<usize>,
+    /// Also write the run as an MCAP file of ROS 2 messages (/joint_states, /tf, probes, phases,
+    /// /robot_description), for Foxglove and `ros2 bag play`.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
     /// Stop after this many seconds of task time.
     #[arg(long)]
     pub max_time: Option<f64>,
@@ -151,6 +156,13 @@ pub fn run(args: &RunArgs) -> ExitCode {
     if args.compensate_gravity {
         loaded.schedule.robot.compensate_gravity = true;
     }
+    let record = match record_options(args, &loaded) {
+        Ok(r) => r,
+        Err(d) => {
+            script::print_diagnostics(&[d], 100);
+            return ExitCode::from(1);
+        }
+    };
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
@@ -159,12 +171,13 @@ pub fn run(args: &RunArgs) -> ExitCode {
     }
     let opts = RunOptions {
         report_dir: args.report.clone(),
-        decimate: args.decimate.max(1),
+        decimate: args.decimate.unwrap_or(10).max(1),
         realtime: args.realtime,
         max_time: args.max_time,
         progress: !args.quiet,
         seed: args.seed,
         interrupt,
+        record,
         ..RunOptions::default()
     };
     let result = match args.backend {
@@ -210,6 +223,17 @@ pub fn run(args: &RunArgs) -> ExitCode {
             if let Some(dir) = &args.report {
                 eprintln!("  report written to {}", dir.display());
             }
+            if let Some(r) = &summary.record {
+                eprintln!(
+                    "  recorded {} ({} messages, {} samples, {} dropped)",
+                    r.path, r.messages, r.samples, r.dropped
+                );
+                if let Some(e) = &r.error {
+                    eprintln!(
+                        "warning[imp::record-io]: the recording stopped early: {e}; the file is readable up to its last complete chunk"
+                    );
+                }
+            }
             if summary.safety.safe_stop {
                 eprintln!(
                     "error[imp::safe-stop]: the run stopped safely: {}",
@@ -234,6 +258,26 @@ pub fn run(args: &RunArgs) -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// `--record`: checks that the file can be written before anything starts, and reads the URDF
+/// text for `/robot_description`.
+fn record_options(
+    args: &RunArgs,
+    loaded: &script::Loaded,
+) -> Result<Option<RecordOptions>, crate::diagnostics::Diagnostic> {
+    let Some(path) = &args.record else {
+        return Ok(None);
+    };
+    crate::runtime::record::check_writable(path)?;
+    let urdf = std::fs::read_to_string(&loaded.urdf_path)
+        .ok()
+        .map(Arc::from);
+    Ok(Some(RecordOptions {
+        path: path.clone(),
+        decimate: args.decimate.unwrap_or(1).max(1),
+        urdf,
+    }))
 }
 
 #[cfg(feature = "sim")]

@@ -122,6 +122,10 @@ pub const ALL: &[Code] = &[
     // Running and reporting.
     code("imp::report-io", "a report file cannot be written"),
     code(
+        "imp::record-io",
+        "the `--record` MCAP file cannot be created or written",
+    ),
+    code(
         "imp::no-force-sensor",
         "an inertia element needs a tip force/torque sensor the backend does not have",
     ),

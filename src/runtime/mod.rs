@@ -5,6 +5,7 @@ pub mod bridge_stats;
 pub mod columns;
 mod feedback;
 pub mod plots;
+pub mod record;
 pub mod run;
 pub mod safety;
 pub mod sequencer;

@@ -5,6 +5,7 @@ use super::columns::Columns;
 pub use super::columns::trace_columns;
 use super::feedback::Feedback;
 use super::plots::{self, Figure};
+use super::record::{PhaseCode, RecordOptions, Recorder, fill_state};
 use super::safety::{SafeStop, StopCause, first_non_finite};
 use super::summary::{Outcome, PhaseSpan, ProbeTable, Safety, Summary};
 use super::trace::{Trace, TraceWriter};
@@ -38,6 +39,8 @@ pub struct RunOptions {
     pub interrupt: Arc<AtomicBool>,
     /// Joint damping of the safe-stop hold, N·m·s/rad.
     pub hold_damping: f64,
+    /// Also write the run as an MCAP file (`--record`).
+    pub record: Option<RecordOptions>,
 }
 
 impl Default for RunOptions {
@@ -51,6 +54,7 @@ impl Default for RunOptions {
             seed: 0,
             interrupt: Arc::new(AtomicBool::new(false)),
             hold_damping: 5.0,
+            record: None,
         }
     }
 }
@@ -120,7 +124,7 @@ pub fn run(
             break;
         }
         // 6. Record: probe statistics, the trace row and the progress bar.
-        lp.record(t)?;
+        lp.record(backend, t)?;
         // 7. Next tick, unless the run is over.
         if lp.advance(backend, t).is_break() {
             break;
@@ -167,6 +171,7 @@ struct Loop<'a> {
     probes: Vec<f64>,
     table: ProbeTable,
     trace: Option<TraceWriter>,
+    recorder: Option<Recorder>,
     stop: Stop,
     saturation_events: u64,
     phases: Vec<PhaseSpan>,
@@ -204,6 +209,10 @@ impl<'a> Loop<'a> {
             }
             None => None,
         };
+        let recorder = match &opts.record {
+            Some(r) => Some(Recorder::start(r, schedule, model)?),
+            None => None,
+        };
         let stop = Stop {
             cause: None,
             safe: SafeStop::new(n, opts.hold_damping, 0.2, 0.5),
@@ -222,6 +231,7 @@ impl<'a> Loop<'a> {
             probes,
             table,
             trace,
+            recorder,
             stop,
             saturation_events: 0,
             phases: Vec::with_capacity(schedule.phases.len()),
@@ -390,8 +400,9 @@ impl<'a> Loop<'a> {
         ControlFlow::Continue(())
     }
 
-    /// Step 6: probe statistics, every n-th tick a trace row, and the progress bar.
-    fn record(&mut self, t: f64) -> Result<(), Diagnostic> {
+    /// Step 6: probe statistics, every n-th tick a trace row and a recorded sample, and the
+    /// progress bar.
+    fn record(&mut self, backend: &mut dyn Backend, t: f64) -> Result<(), Diagnostic> {
         let schedule = self.schedule;
         let phase_idx = self.sd.phase.min(schedule.phases.len().saturating_sub(1));
         for (pi, v) in self.probes.iter().enumerate() {
@@ -414,6 +425,7 @@ impl<'a> Loop<'a> {
                 return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
             }
         }
+        self.record_sample(backend, t, phase_idx);
         self.ticks += 1;
         if let Some(b) = &self.bar
             && self.ticks.is_multiple_of(100)
@@ -421,6 +433,31 @@ impl<'a> Loop<'a> {
             b.set_position((t * 1000.0) as u64);
         }
         Ok(())
+    }
+
+    /// The `--record` sample of this tick, when it is one to record. Allocates nothing.
+    fn record_sample(&mut self, backend: &mut dyn Backend, t: f64, phase_idx: usize) {
+        let Some(rec) = self.recorder.as_mut() else {
+            return;
+        };
+        let phase = if self.stop.safe.is_active() {
+            PhaseCode::SafeStop
+        } else if self.phases.is_empty() {
+            PhaseCode::None
+        } else {
+            PhaseCode::Phase(phase_idx)
+        };
+        if !rec.wants(self.ticks, phase) {
+            return;
+        }
+        let (schedule, cdata, sd, probes) = (self.schedule, &self.cdata, &self.sd, &self.probes);
+        rec.push(phase, |s, layout| {
+            fill_state(s, layout, t, schedule, cdata, sd, probes);
+            for (arm, out) in s.wrenches.iter_mut().enumerate() {
+                let mut w = [0.0; 6];
+                *out = matches!(backend.read_tip_wrench(arm, &mut w), Ok(true)).then_some(w);
+            }
+        });
     }
 
     /// Step 7: ends the loop when the safe stop is over, `max_time` is reached or the backend
@@ -464,6 +501,7 @@ impl<'a> Loop<'a> {
             tr.flush().map_err(|e| io_err("trace.csv", e))?;
         }
         drop(self.trace.take());
+        let record = self.recorder.take().map(Recorder::finish);
         let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.label.clone()).collect();
         let probe_names: Vec<String> = schedule
             .probes
@@ -501,6 +539,7 @@ impl<'a> Loop<'a> {
                 .map(|d| format!("{}: {}", d.code, d.message))
                 .collect(),
             bridge: backend.bridge_stats(),
+            record,
         };
         if let Some(dir) = &opts.report_dir {
             let json = serde_json::to_string_pretty(&summary)

@@ -120,6 +120,9 @@ pub struct Summary {
     /// Figures only a real-robot bridge has.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bridge: Option<BridgeStats>,
+    /// The `--record` MCAP file: samples written and dropped, messages, a write error.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub record: Option<super::record::RecordSummary>,
 }
 
 /// A probes × phases table of running statistics, allocated once before the loop.

@@ -199,15 +199,100 @@ impl RosMessage for JointCommand {
     const TYPE: &'static str = "JointCommand";
 }
 
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+impl Message for Quaternion {}
+impl RosMessage for Quaternion {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Quaternion";
+}
+
+/// `geometry_msgs/msg/Transform`: a child frame's pose in its parent frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+impl Message for Transform {}
+impl RosMessage for Transform {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Transform";
+}
+
+/// `geometry_msgs/msg/TransformStamped`: `header.frame_id` is the parent frame.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+impl Message for TransformStamped {}
+impl RosMessage for TransformStamped {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "TransformStamped";
+}
+
+/// `tf2_msgs/msg/TFMessage`, what `/tf` and `/tf_static` carry.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TFMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+
+impl Message for TFMessage {}
+impl RosMessage for TFMessage {
+    const PACKAGE: &'static str = "tf2_msgs";
+    const TYPE: &'static str = "TFMessage";
+}
+
+/// `std_msgs/msg/Float64`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Float64 {
+    pub data: f64,
+}
+
+impl Message for Float64 {}
+impl RosMessage for Float64 {
+    const PACKAGE: &'static str = "std_msgs";
+    const TYPE: &'static str = "Float64";
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StringMsg {
+    pub data: String,
+}
+
+impl Message for StringMsg {}
+impl RosMessage for StringMsg {
+    const PACKAGE: &'static str = "std_msgs";
+    const TYPE: &'static str = "String";
+}
+
 /// Serializes `msg` as a DDS payload: the 4-byte encapsulation header (CDR little endian,
 /// `00 01 00 00`) followed by the CDR body, exactly what goes on the wire.
 pub fn to_cdr_bytes<T: Serialize>(msg: &T) -> Result<Vec<u8>, String> {
     let mut out = Vec::with_capacity(64);
+    write_cdr(&mut out, msg)?;
+    Ok(out)
+}
+
+/// Like [`to_cdr_bytes`], into `out` (cleared first), so that a caller that encodes many
+/// messages reuses one buffer.
+pub fn write_cdr<T: Serialize>(out: &mut Vec<u8>, msg: &T) -> Result<(), String> {
+    out.clear();
     out.extend_from_slice(&RepresentationIdentifier::CDR_LE.to_bytes());
     out.extend_from_slice(&[0, 0]);
-    to_writer_with_rep_id(&mut out, msg, RepresentationIdentifier::CDR_LE)
-        .map_err(|e| e.to_string())?;
-    Ok(out)
+    to_writer_with_rep_id(&mut *out, msg, RepresentationIdentifier::CDR_LE)
+        .map_err(|e| e.to_string())
 }
 
 /// Decodes a DDS payload (encapsulation header and CDR body, either endianness).

@@ -1,0 +1,287 @@
+//! `imp run --record FILE.mcap`: the run as an MCAP file of ROS 2 (CDR) messages, as
+//! `ros2 bag record -s mcap` writes them, for Foxglove, PlotJuggler and `ros2 bag play`.
+//!
+//! The tick loop copies each recorded tick into a [`Sample`] taken from a fixed pool and hands
+//! it to a writer thread over a bounded queue; when the pool is empty (the writer is behind)
+//! the sample is dropped and counted, and the tick never waits. The writer
+//! ([`writer`]) computes the link frames from the model, encodes the messages and writes them
+//! in chunks, so a file cut short (a full disk) stays readable up to its last complete chunk.
+
+pub mod layout;
+pub mod schema;
+#[cfg(feature = "ros2")]
+mod writer;
+
+use crate::compile::schedule::Schedule;
+use crate::control::ControlData;
+use crate::diagnostics::Diagnostic;
+use crate::model::Model;
+use crate::runtime::sequencer::ScheduleData;
+use layout::Layout;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+
+/// Samples in the pool: at 1 kHz, about a second of writer lag before samples are dropped.
+pub const POOL_SIZE: usize = 1024;
+
+/// What to record and where (`imp run --record FILE --record-decimate N`).
+#[derive(Clone, Debug)]
+pub struct RecordOptions {
+    pub path: PathBuf,
+    /// Record every n-th tick (phase changes are recorded at the tick they happen).
+    pub decimate: usize,
+    /// The URDF text, published once on `/robot_description`.
+    pub urdf: Option<Arc<str>>,
+}
+
+/// The phase a sample was taken in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhaseCode {
+    /// Before the first phase started, or a task without phases.
+    None,
+    /// Index into [`Layout::phases`].
+    Phase(usize),
+    /// The safe stop's hold.
+    SafeStop,
+}
+
+/// One recorded tick. Its vectors are sized once; filling it allocates nothing.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub t: f64,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub tau: Vec<f64>,
+    pub probes: Vec<f64>,
+    /// Per [`Layout::refs`]: the reference's position and orientation (x, y, z, w) while its
+    /// element is on.
+    pub refs: Vec<Option<([f64; 3], [f64; 4])>>,
+    /// Per arm: `[force; torque]` of its tip sensor, when the backend has one.
+    pub wrenches: Vec<Option<[f64; 6]>>,
+    pub phase: PhaseCode,
+}
+
+impl Sample {
+    fn new(layout: &Layout) -> Sample {
+        let n = layout.joints.len();
+        Sample {
+            t: 0.0,
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            tau: vec![0.0; n],
+            probes: vec![f64::NAN; layout.probes.len()],
+            refs: vec![None; layout.refs.len()],
+            wrenches: vec![None; layout.arms.len()],
+            phase: PhaseCode::None,
+        }
+    }
+}
+
+/// The recording's figures in `summary.json`.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct RecordSummary {
+    pub path: String,
+    /// Ticks handed to the writer.
+    pub samples: u64,
+    /// Ticks dropped because the writer was behind (the queue was full).
+    pub dropped: u64,
+    /// Messages written.
+    pub messages: u64,
+    /// The first write error (a full disk); the file then ends at its last complete chunk.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// What the writer thread reports when it ends.
+#[derive(Debug, Default)]
+struct WriterReport {
+    messages: u64,
+    error: Option<String>,
+}
+
+/// The tick side of a recording: the sample pool, the queue to the writer, and the counts.
+pub struct Recorder {
+    layout: Arc<Layout>,
+    decimate: u64,
+    path: PathBuf,
+    free: Receiver<Box<Sample>>,
+    queue: Option<SyncSender<Box<Sample>>>,
+    thread: Option<JoinHandle<WriterReport>>,
+    samples: u64,
+    dropped: u64,
+    last_phase: Option<PhaseCode>,
+}
+
+/// Creates (truncates) `path` to check that it is writable, before a run starts.
+pub fn check_writable(path: &Path) -> Result<(), Diagnostic> {
+    std::fs::File::create(path)
+        .map(drop)
+        .map_err(|e| open_error(path, &e))
+}
+
+fn open_error(path: &Path, e: &std::io::Error) -> Diagnostic {
+    Diagnostic::error(
+        "imp::record-io",
+        format!("cannot write the recording `{}`: {e}", path.display()),
+    )
+    .with_help("give --record a path in a writable folder, e.g. --record run.mcap")
+}
+
+impl Recorder {
+    /// Opens `opts.path` and starts the writer thread; a path that cannot be written is an
+    /// `imp::record-io` error.
+    pub fn start(
+        opts: &RecordOptions,
+        schedule: &Schedule,
+        model: &Model,
+    ) -> Result<Recorder, Diagnostic> {
+        if !cfg!(feature = "ros2") {
+            return Err(Diagnostic::error(
+                "imp::backend-unavailable",
+                "this `imp` was built without the ROS 2 messages that --record writes",
+            )
+            .with_help("rebuild with `--features ros2`"));
+        }
+        let file = std::fs::File::create(&opts.path).map_err(|e| open_error(&opts.path, &e))?;
+        let layout = Arc::new(Layout::new(schedule, model));
+        let (free_tx, free) = sync_channel(POOL_SIZE);
+        for _ in 0..POOL_SIZE {
+            // The pool's capacity is POOL_SIZE, so none of these sends can fail.
+            let _ = free_tx.try_send(Box::new(Sample::new(&layout)));
+        }
+        let (queue, rx) = sync_channel(POOL_SIZE);
+        let thread = spawn_writer(file, &layout, model, opts, rx, free_tx)?;
+        Ok(Recorder {
+            layout,
+            decimate: opts.decimate.max(1) as u64,
+            path: opts.path.clone(),
+            free,
+            queue: Some(queue),
+            thread: Some(thread),
+            samples: 0,
+            dropped: 0,
+            last_phase: None,
+        })
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Whether tick `tick` is recorded: every n-th, and any tick whose phase differs from the
+    /// last recorded one (so `/imp/phase` changes at the tick the phase did).
+    pub fn wants(&self, tick: u64, phase: PhaseCode) -> bool {
+        tick.is_multiple_of(self.decimate) || self.last_phase != Some(phase)
+    }
+
+    /// Records one tick: fills a pooled sample with `fill` and queues it, or counts a drop when
+    /// the pool is empty. Never blocks; allocates nothing.
+    pub fn push(&mut self, phase: PhaseCode, fill: impl FnOnce(&mut Sample, &Layout)) {
+        let Some(queue) = &self.queue else {
+            return;
+        };
+        let Ok(mut s) = self.free.try_recv() else {
+            self.dropped += 1;
+            return;
+        };
+        s.phase = phase;
+        fill(&mut s, &self.layout);
+        match queue.try_send(s) {
+            Ok(()) => {
+                self.samples += 1;
+                self.last_phase = Some(phase);
+            }
+            // The queue holds at most the pool, so it is never full; a writer that has ended
+            // (after a panic) drops what follows.
+            Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => self.dropped += 1,
+        }
+    }
+
+    /// Closes the queue, waits for the writer to finish the file and returns the figures.
+    pub fn finish(mut self) -> RecordSummary {
+        drop(self.queue.take());
+        let report = match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => WriterReport {
+                messages: 0,
+                error: Some("the recording thread panicked".into()),
+            },
+            None => WriterReport::default(),
+        };
+        RecordSummary {
+            path: self.path.display().to_string(),
+            samples: self.samples,
+            dropped: self.dropped,
+            messages: report.messages,
+            error: report.error,
+        }
+    }
+}
+
+#[cfg(feature = "ros2")]
+fn spawn_writer(
+    file: std::fs::File,
+    layout: &Arc<Layout>,
+    model: &Model,
+    opts: &RecordOptions,
+    rx: Receiver<Box<Sample>>,
+    free_tx: SyncSender<Box<Sample>>,
+) -> Result<JoinHandle<WriterReport>, Diagnostic> {
+    let w = writer::Writer::new(file, layout.clone(), model.clone(), opts.urdf.clone())
+        .map_err(|e| open_error(&opts.path, &std::io::Error::other(e)))?;
+    std::thread::Builder::new()
+        .name("imp-record".into())
+        .spawn(move || w.run(rx, free_tx))
+        .map_err(|e| open_error(&opts.path, &e))
+}
+
+#[cfg(not(feature = "ros2"))]
+fn spawn_writer(
+    _: std::fs::File,
+    _: &Arc<Layout>,
+    _: &Model,
+    _: &RecordOptions,
+    _: Receiver<Box<Sample>>,
+    _: SyncSender<Box<Sample>>,
+) -> Result<JoinHandle<WriterReport>, Diagnostic> {
+    Err(Diagnostic::error(
+        "imp::backend-unavailable",
+        "this `imp` was built without the ROS 2 bridge",
+    ))
+}
+
+/// Fills `s` from the loop's state at `t`; the tip wrenches are read by the caller.
+pub fn fill_state(
+    s: &mut Sample,
+    layout: &Layout,
+    t: f64,
+    schedule: &Schedule,
+    cdata: &ControlData,
+    sd: &ScheduleData,
+    probes: &[f64],
+) {
+    s.t = t;
+    s.q.copy_from_slice(cdata.q.as_slice());
+    s.qd.copy_from_slice(cdata.qdot.as_slice());
+    s.tau.copy_from_slice(cdata.tau.as_slice());
+    s.probes.copy_from_slice(probes);
+    for (out, r) in s.refs.iter_mut().zip(&layout.refs) {
+        *out = sd
+            .active
+            .get(r.element)
+            .copied()
+            .unwrap_or(false)
+            .then(|| schedule.reference_of(sd, r.element))
+            .flatten()
+            .map(|r| {
+                let q = r.orientation.quaternion();
+                (
+                    [r.position.x, r.position.y, r.position.z],
+                    [q.i, q.j, q.k, q.w],
+                )
+            });
+    }
+}

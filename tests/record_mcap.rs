@@ -1,0 +1,380 @@
+//! `imp run --record FILE.mcap` (issue 16): the file read back by two independent readers in
+//! Python (PyPI `mcap` with `mcap-ros2-support`, and `rosbags`), every message decoded, joint
+//! positions against trace.csv, /tf against `imp analyze`, phases against summary.json, a
+//! Ctrl-C'd run and an unwritable path.
+#![cfg(all(feature = "sim", feature = "ros2"))]
+
+#[path = "support/robots.rs"]
+mod robots;
+
+use serde_json::{Value, json};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn imp() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut c);
+    c.current_dir(root());
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imp-record-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("IMP_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let p = root().join(".venv/bin/python");
+    assert!(
+        p.exists(),
+        "Python venv not found at {}; run `bash scripts/setup.sh` (or set IMP_PYTHON)",
+        p.display()
+    );
+    p
+}
+
+/// Reads `file` with tests/peers/mcap_read.py (both readers); `samples` tip poses composed
+/// from /tf between `base` and `tip`.
+fn read_back(file: &Path, base: &str, tip: &str, samples: usize) -> Value {
+    use std::io::Write;
+    let mut child = Command::new(python())
+        .arg(root().join("tests/peers/mcap_read.py"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the Python peer runs (bash scripts/setup.sh)");
+    let req = json!({"path": file, "base": base, "tip": tip, "samples": samples});
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(req.to_string().as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "mcap_read.py failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+const SCRIPT: &str = r#"robot baxter = urdf("package://hpp-baxter/urdf/baxter.urdf") {
+    arm left = chain(base -> left_gripper)
+    rate 1 kHz
+    armature left  = [0.60, 0.60, 0.60, 0.60, 0.044, 0.044, 0.044] kg*m^2
+}
+element hold = cartesian(left) {
+    stiffness diag(300 N/m, 300 N/m, 300 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)
+    damping   diag(20 Ns/m, 20 Ns/m, 20 Ns/m, 0.3 Nms/rad, 0.3 Nms/rad, 0.3 Nms/rad)
+    reference start
+}
+probe z = tip_position(left).z
+probe effort = joint_torque(left)
+task t {
+    phase settle for 0.25 s { add hold }
+    phase reach for 0.4 s { move hold.reference by [0.05 m, 0, 0] over 0.4 s }
+    phase back for 0.3 s { move hold.reference by [-0.05 m, 0, 0] over 0.3 s }
+}
+"#;
+
+/// Every topic both readers saw, with the same counts, schemas in `ros2msg` and CDR messages.
+fn check_readers(got: &Value) {
+    let m = &got["mcap"];
+    assert_eq!(m["profile"], "ros2");
+    let mt = m["topics"].as_object().unwrap();
+    let rt = got["rosbags"]["topics"].as_object().unwrap();
+    assert_eq!(
+        mt.keys().collect::<Vec<_>>(),
+        rt.keys().collect::<Vec<_>>(),
+        "both readers see the same topics"
+    );
+    for (topic, t) in mt {
+        assert_eq!(t["schema_encoding"], "ros2msg", "{topic}");
+        assert_eq!(t["message_encoding"], "cdr", "{topic}");
+        assert_eq!(t["count"], rt[topic]["count"], "{topic}: message counts");
+        assert_eq!(t["schema"], rt[topic]["type"], "{topic}: type");
+    }
+    for (topic, ty) in [
+        ("/joint_states", "sensor_msgs/msg/JointState"),
+        ("/imp/torque", "sensor_msgs/msg/JointState"),
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+        ("/tf_static", "tf2_msgs/msg/TFMessage"),
+        ("/imp/phase", "std_msgs/msg/String"),
+        ("/robot_description", "std_msgs/msg/String"),
+    ] {
+        assert_eq!(mt[topic]["schema"], ty, "{topic}");
+    }
+    assert_eq!(mt["/robot_description"]["count"], 1);
+    assert_eq!(mt["/robot_description"]["latched"], true);
+    assert_eq!(mt["/tf_static"]["latched"], true);
+    assert!(m["robot_description_len"].as_u64().unwrap() > 1000);
+}
+
+/// The tip pose `imp analyze` gives at `q`.
+fn analyze(urdf: &Path, names: &[Value], q: &[Value]) -> (Vec<f64>, Vec<f64>) {
+    let joints: Vec<&str> = names.iter().map(|n| n.as_str().unwrap()).collect();
+    let qs: Vec<String> = q
+        .iter()
+        .map(|v| format!("{:e}", v.as_f64().unwrap()))
+        .collect();
+    let out = imp()
+        .args([
+            "analyze",
+            "--tip",
+            "left_gripper",
+            "--base",
+            "base",
+            "--format",
+            "json",
+        ])
+        .arg("--urdf")
+        .arg(urdf)
+        .arg("--joints")
+        .arg(joints.join(","))
+        .arg("--q")
+        .arg(qs.join(","))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = |k: &str| -> Vec<f64> {
+        j[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    (v("x"), v("quat_xyzw"))
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn issue_16_record_reads_back_in_mcap_and_rosbags_and_matches_the_run() {
+    let dir = tmp("sim");
+    let script = dir.join("reach.imp");
+    std::fs::write(&script, SCRIPT).unwrap();
+    let urdf = robots::hpp_baxter_urdf();
+    let file = dir.join("run.mcap");
+    let report = dir.join("report");
+    let out = imp()
+        .arg("run")
+        .arg(&script)
+        .args(["--quiet", "--decimate", "5", "--urdf"])
+        .arg(&urdf)
+        .arg("--record")
+        .arg(&file)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = summary(&report);
+    let rec = &s["record"];
+    assert!(rec["error"].is_null(), "{rec}");
+    let got = read_back(&file, "base", "left_gripper", 4);
+    check_readers(&got);
+    let m = &got["mcap"];
+    let topics = &m["topics"];
+    assert_eq!(
+        topics["/joint_states"]["count"], rec["samples"],
+        "one /joint_states per sample handed to the writer"
+    );
+    for t in [
+        "/imp/probe/z",
+        "/imp/probe/effort",
+        "/imp/tip_wrench/left",
+        "/imp/torque",
+    ] {
+        assert_eq!(topics[t]["count"], rec["samples"], "{t}");
+    }
+    // The Cartesian element's reference is a TF frame under the arm's base.
+    assert_eq!(m["refs"]["imp/hold"]["parent"], "base");
+    assert!(m["refs"]["imp/hold"]["count"].as_u64().unwrap() > 100);
+
+    // /joint_states against trace.csv at the same ticks (every 5th).
+    let names = m["names"].as_array().unwrap().clone();
+    let by_time: HashMap<u64, Vec<f64>> = m["joint_states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r[0].as_u64().unwrap(), floats(&r[1])))
+        .collect();
+    let trace = std::fs::read_to_string(report.join("trace.csv")).unwrap();
+    let header: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let cols: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            let c = format!("q.{}", n.as_str().unwrap());
+            header.iter().position(|h| *h == c).unwrap()
+        })
+        .collect();
+    let (mut matched, mut rows) = (0, 0);
+    for line in trace.lines().skip(1) {
+        let v: Vec<&str> = line.split(',').collect();
+        let t: f64 = v[0].parse().unwrap();
+        rows += 1;
+        let Some(q) = by_time.get(&((t * 1e9).round() as u64)) else {
+            continue;
+        };
+        for (k, &c) in cols.iter().enumerate() {
+            let want: f64 = v[c].parse().unwrap();
+            assert_eq!(q[k], want, "q.{} at t = {t}", names[k]);
+        }
+        matched += 1;
+    }
+    let dropped = rec["dropped"].as_u64().unwrap();
+    assert!(rows > 150, "{rows} trace rows");
+    assert!(
+        matched + dropped as usize >= rows,
+        "{matched} of {rows} trace rows in /joint_states ({dropped} dropped)"
+    );
+
+    // /tf composed from base to the tip against `imp analyze` at the same q.
+    let poses = m["poses"].as_array().unwrap();
+    assert!(poses.len() >= 3);
+    for p in poses {
+        let (x, quat) = analyze(&urdf, &names, p[1].as_array().unwrap());
+        let (tx, tq) = (floats(&p[2]), floats(&p[3]));
+        for k in 0..3 {
+            assert!((tx[k] - x[k]).abs() < 1e-9, "x: tf {tx:?} analyze {x:?}");
+        }
+        let dot: f64 = (0..4).map(|k| tq[k] * quat[k]).sum();
+        let sign = dot.signum();
+        for k in 0..4 {
+            assert!(
+                (tq[k] - sign * quat[k]).abs() < 1e-9,
+                "quat: tf {tq:?} analyze {quat:?}"
+            );
+        }
+    }
+
+    // /imp/phase: one message per phase, at the tick it started.
+    let phases: Vec<(u64, String)> = m["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r[0].as_u64().unwrap(), r[1].as_str().unwrap().to_string()))
+        .collect();
+    let want: Vec<(u64, String)> = s["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let t = p["start_s"].as_f64().unwrap();
+            (
+                (t * 1e9).round() as u64,
+                p["name"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(phases, want);
+    assert_eq!(want.len(), 3);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_16_ctrl_c_still_closes_a_valid_file() {
+    let dir = tmp("sigint");
+    let file = dir.join("run.mcap");
+    let report = dir.join("report");
+    let child = imp()
+        .args([
+            "run",
+            "tasks/hello.imp",
+            "--quiet",
+            "--realtime",
+            "--record",
+        ])
+        .arg(&file)
+        .arg("--report")
+        .arg(&report)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    loop {
+        let rows = std::fs::read_to_string(report.join("trace.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if rows > 60 {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let s = summary(&report);
+    assert_eq!(s["safety"]["reason"], "interrupted by Ctrl-C");
+    let got = read_back(&file, "base", "left_gripper", 2);
+    check_readers(&got);
+    let phases = got["mcap"]["phases"].as_array().unwrap();
+    let names: Vec<&str> = phases.iter().map(|p| p[1].as_str().unwrap()).collect();
+    assert_eq!(names, ["hold", "safe-stop"]);
+    // Every tick is recorded (no --decimate), through the end of the safe stop.
+    let n = got["mcap"]["topics"]["/joint_states"]["count"]
+        .as_u64()
+        .unwrap();
+    assert_eq!(n, s["record"]["samples"].as_u64().unwrap());
+    assert_eq!(
+        n + s["record"]["dropped"].as_u64().unwrap(),
+        s["ticks"].as_u64().unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_16_unwritable_record_path_fails_before_the_run() {
+    let dir = tmp("unwritable");
+    let report = dir.join("report");
+    let out = imp()
+        .args(["run", "tasks/hello.imp", "--quiet", "--record"])
+        .arg(dir.join("no/such/folder/run.mcap"))
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::record-io"), "{stderr}");
+    assert!(stderr.contains("writable folder"), "help line: {stderr}");
+    assert!(!report.exists(), "nothing ran, so no report was written");
+    std::fs::remove_dir_all(&dir).ok();
+}
