@@ -4,6 +4,8 @@
 //! Ctrl-C'd run and an unwritable path.
 #![cfg(all(feature = "sim", feature = "ros2"))]
 
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 #[path = "support/robots.rs"]
 mod robots;
 
@@ -246,7 +248,14 @@ fn issue_16_record_reads_back_in_mcap_and_rosbags_and_matches_the_run() {
         };
         for (k, &c) in cols.iter().enumerate() {
             let want: f64 = v[c].parse().unwrap();
-            assert_eq!(q[k], want, "q.{} at t = {t}", names[k]);
+            // Equal but for the last bit, which serde_json's fast float parsing may change.
+            let tol = 4.0 * f64::EPSILON * want.abs();
+            assert!(
+                (q[k] - want).abs() <= tol,
+                "q.{} at t = {t}: {} in /joint_states, {want} in trace.csv",
+                names[k],
+                q[k]
+            );
         }
         matched += 1;
     }
@@ -376,5 +385,53 @@ fn issue_16_unwritable_record_path_fails_before_the_run() {
     assert!(stderr.contains("imp::record-io"), "{stderr}");
     assert!(stderr.contains("writable folder"), "help line: {stderr}");
     assert!(!report.exists(), "nothing ran, so no report was written");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_16_recording_a_tick_allocates_nothing() {
+    use imp::runtime::record::{PhaseCode, RecordOptions, Recorder, fill_state};
+    let dir = tmp("alloc");
+    let options = imp::pipeline::LoadOptions {
+        urdf: Some(robots::hpp_baxter_urdf()),
+        packages: robots::package_path(),
+        ..Default::default()
+    };
+    let script = dir.join("reach.imp");
+    std::fs::write(&script, SCRIPT).unwrap();
+    let loaded = imp::pipeline::load(&script, &options).unwrap();
+    let (schedule, model) = (&loaded.schedule, &loaded.model);
+    let (sd, mut cdata) = schedule.make_data().unwrap();
+    let opts = RecordOptions {
+        path: dir.join("alloc.mcap"),
+        decimate: 1,
+        urdf: None,
+    };
+    let mut rec = Recorder::start(&opts, schedule, model).unwrap();
+    let probes = vec![0.5; schedule.probes.len()];
+    // A first push outside the count: the writer thread's first wake-up.
+    rec.push(PhaseCode::Phase(0), |s, l| {
+        fill_state(s, l, 0.0, schedule, &cdata, &sd, &probes)
+    });
+    let mut pushed = 0;
+    let n = counting_alloc::count_allocs(|| {
+        for k in 1..=500u64 {
+            cdata.q[0] = 0.001 * k as f64;
+            let t = k as f64 * 1e-3;
+            let phase = PhaseCode::Phase(usize::from(k > 250));
+            if rec.wants(k, phase) {
+                rec.push(phase, |s, l| {
+                    fill_state(s, l, t, schedule, &cdata, &sd, &probes);
+                    s.wrenches.iter_mut().for_each(|w| *w = Some([1.0; 6]));
+                });
+                pushed += 1;
+            }
+        }
+    });
+    assert_eq!(pushed, 500);
+    assert_eq!(n, 0, "recording {pushed} ticks allocated {n} times");
+    let summary = rec.finish();
+    assert_eq!(summary.samples + summary.dropped, 501);
+    assert!(summary.error.is_none(), "{summary:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
