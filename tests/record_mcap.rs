@@ -9,6 +9,8 @@ mod counting_alloc;
 #[path = "support/robots.rs"]
 mod robots;
 
+mod ros2_support;
+
 use serde_json::{Value, json};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -286,24 +288,7 @@ fn issue_16_record_reads_back_in_mcap_and_rosbags_and_matches_the_run() {
     }
 
     // /imp/phase: one message per phase, at the tick it started.
-    let phases: Vec<(u64, String)> = m["phases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| (r[0].as_u64().unwrap(), r[1].as_str().unwrap().to_string()))
-        .collect();
-    let want: Vec<(u64, String)> = s["phases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            let t = p["start_s"].as_f64().unwrap();
-            (
-                (t * 1e9).round() as u64,
-                p["name"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect();
+    let (phases, want) = phases_of(&got, &s);
     assert_eq!(phases, want);
     assert_eq!(want.len(), 3);
     std::fs::remove_dir_all(&dir).ok();
@@ -433,5 +418,113 @@ fn issue_16_recording_a_tick_allocates_nothing() {
     let summary = rec.finish();
     assert_eq!(summary.samples + summary.dropped, 501);
     assert!(summary.error.is_none(), "{summary:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Phases as (start in ns, name) pairs.
+type Phases = Vec<(u64, String)>;
+
+/// The phases of `/imp/phase` and of summary.json.
+fn phases_of(got: &Value, s: &Value) -> (Phases, Phases) {
+    let recorded = got["mcap"]["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r[0].as_u64().unwrap(), r[1].as_str().unwrap().to_string()))
+        .collect();
+    let summary = s["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let t = p["start_s"].as_f64().unwrap();
+            (
+                (t * 1e9).round() as u64,
+                p["name"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    (recorded, summary)
+}
+
+#[test]
+fn issue_16_record_on_the_ros2_backend() {
+    use std::time::Duration;
+    let name = "issue_16_record_on_the_ros2_backend";
+    if ros2_support::reexec_in_netns(name, Duration::from_secs(180)) {
+        return;
+    }
+    let dir = tmp("ros2");
+    let script = "tests/fixtures/ros2_step.imp";
+    let log = dir.join("sim-serve.log");
+    let mut serve = imp()
+        .args([
+            "sim-serve",
+            "--loopback-only",
+            "--domain",
+            "67",
+            "--duration",
+            "120",
+        ])
+        .args(["--commands", "baxter", "--scene", script])
+        .env_remove("ROS_DOMAIN_ID")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let ready = ros2_support::wait_until(Duration::from_secs(30), || {
+        std::fs::read_to_string(&log).is_ok_and(|s| s.contains("Ctrl-C stops"))
+    });
+    assert!(
+        ready,
+        "{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    let file = dir.join("run.mcap");
+    let report = dir.join("report");
+    let out = imp()
+        .args([
+            "run",
+            script,
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+        ])
+        .args([
+            "--domain",
+            "67",
+            "--commands",
+            "baxter",
+            "--max-time",
+            "1.0",
+        ])
+        .args([
+            "--watchdog-ms",
+            "150",
+            "--max-state-age-ms",
+            "150",
+            "--record",
+        ])
+        .arg(&file)
+        .arg("--report")
+        .arg(&report)
+        .env_remove("ROS_DOMAIN_ID")
+        .output()
+        .unwrap();
+    let _ = serve.kill();
+    let _ = serve.wait();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = summary(&report);
+    assert_eq!(s["backend"], "ros2");
+    let got = read_back(&file, "base", "left_gripper", 2);
+    check_readers(&got);
+    let topics = &got["mcap"]["topics"];
+    assert_eq!(topics["/joint_states"]["count"], s["record"]["samples"]);
+    assert!(s["record"]["samples"].as_u64().unwrap() > 500, "{s}");
+    let (recorded, want) = phases_of(&got, &s);
+    assert_eq!(recorded, want);
+    assert_eq!(want.len(), 2);
     std::fs::remove_dir_all(&dir).ok();
 }

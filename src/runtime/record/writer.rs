@@ -204,7 +204,7 @@ impl Writer {
             let _ = free.send(s);
         }
         if self.error.is_none() {
-            let r = self.out.finish().map(drop).map_err(|e| e.to_string());
+            let r = self.out.finish().map(drop).map_err(|e| describe(&e));
             self.note(r);
         }
         WriterReport {
@@ -235,7 +235,7 @@ impl Writer {
             publish_time: t_ns,
         };
         out.write_to_known_channel(&header, buf)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| describe(&e))?;
         ch.seq = ch.seq.wrapping_add(1);
         *messages += 1;
         Ok(())
@@ -341,6 +341,19 @@ impl Writer {
         }
         Ok(())
     }
+}
+
+/// An MCAP error with its causes (the I/O error under mcap's own message: "No space left on
+/// device").
+fn describe(e: &mcap::McapError) -> String {
+    let mut text = e.to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        text.push_str(": ");
+        text.push_str(&s.to_string());
+        source = s.source();
+    }
+    text
 }
 
 /// Overwrites `v` with `from`, reusing its capacity.
