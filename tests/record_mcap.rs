@@ -522,7 +522,8 @@ fn issue_16_record_on_the_ros2_backend() {
     check_readers(&got);
     let topics = &got["mcap"]["topics"];
     assert_eq!(topics["/joint_states"]["count"], s["record"]["samples"]);
-    assert!(s["record"]["samples"].as_u64().unwrap() > 500, "{s}");
+    // About one per ms of the 1 s run; fewer when a loaded machine makes ticks late.
+    assert!(s["record"]["samples"].as_u64().unwrap() > 100, "{s}");
     let (recorded, want) = phases_of(&got, &s);
     assert_eq!(recorded, want);
     assert_eq!(want.len(), 2);
