@@ -16,7 +16,12 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::sync::Arc;
-use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError};
+use std::time::Duration;
+
+/// How long the writer sleeps when the queue is empty: at 1 kHz a few samples at a time, far
+/// below the pool's 1024.
+const POLL: Duration = Duration::from_millis(2);
 
 /// Target uncompressed chunk size: what a full disk can cost at most.
 const CHUNK_SIZE: u64 = 256 * 1024;
@@ -195,7 +200,17 @@ impl Writer {
     ) -> WriterReport {
         let started = self.write_latched();
         self.note(started);
-        for s in rx {
+        // Polled rather than blocking on `recv`: a receiver parked in `recv` makes every send
+        // a futex wake-up, a system call on the tick thread for each sample.
+        loop {
+            let s = match rx.try_recv() {
+                Ok(s) => s,
+                Err(TryRecvError::Empty) => {
+                    std::thread::sleep(POLL);
+                    continue;
+                }
+                Err(TryRecvError::Disconnected) => break,
+            };
             if self.error.is_none() {
                 let r = self.write_sample(&s);
                 self.note(r);
