@@ -96,7 +96,11 @@ pub fn load_source(
         }
         program.robot.rate_hz = rate;
     }
-    let source = SourceFile::new(name, text);
+    // With includes, the program's spans point into the joined text of every file.
+    let source = checked
+        .joined
+        .clone()
+        .unwrap_or_else(|| SourceFile::new(name, text));
     // The model the checker loaded: the URDF is read once.
     let Some(RobotModel {
         model,

@@ -203,3 +203,126 @@ fn issue_14_weak_push_times_out_and_fails() {
     assert_eq!(s["outcome"]["status"], "failed");
     assert_eq!(s["outcome"]["message"], "the push never moved the hand");
 }
+
+/// The tip's mean `y` (m) over phase `phase` of a run's summary (probe `y`).
+fn mean_y(s: &serde_json::Value, phase: &str) -> f64 {
+    s["probes"]["y"]["per_phase"][phase]["mean"]
+        .as_f64()
+        .unwrap_or(f64::NAN)
+}
+
+#[test]
+fn issue_14_repeat_until_stops_after_the_pass_that_reaches_the_target() {
+    // Where the hand rests: the loop's target is 3.5 cm to its left.
+    let (out, summary) = run(
+        "until_home",
+        "probe y = tip_position(left).y\ntask t { phase home for 0.5 s { add hold } }\n",
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let y0 = mean_y(&summary.expect("summary.json"), "home");
+    assert!(y0.is_finite(), "no y probe");
+    // Each pass of `step` moves the reference 1 cm and lets the hand follow for 0.3 s (the soft
+    // hand lags: about 5 mm per pass); the loop stops after the pass that brings it past 3.5 cm,
+    // before its `max 10`.
+    let body = format!(
+        "probe y = tip_position(left).y
+let y_stop = {} m
+sequence step(dy: cm, t: s) {{
+    phase go for t {{ move hold.reference by [0, dy, 0] over t }}
+    phase settle for 0.3 s {{ }}
+}}
+task t {{
+    phase home for 0.5 s {{ add hold }}
+    repeat until y > y_stop max 10 {{ run step(1 cm, 0.2 s) }}
+    phase rest for 0.3 s {{ }}
+}}
+",
+        y0 + 0.035
+    );
+    let (out, summary) = run("until", &body);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = summary.expect("summary.json");
+    let labels: Vec<String> = s["phases"]
+        .as_array()
+        .expect("phases")
+        .iter()
+        .map(label)
+        .collect();
+    // Passes 1..=n, then `rest`: the loop stopped early, after pass n.
+    let n = (labels.len() - 2) / 2;
+    let mut want = vec!["home".to_string()];
+    for k in 1..=n {
+        want.push(format!("go#{k}"));
+        want.push(format!("settle#{k}"));
+    }
+    want.push("rest".into());
+    assert_eq!(labels, want);
+    assert!((2..10).contains(&n), "{n} passes");
+    // Measured in the trace: the hand's y at the end of each pass. Every pass before the last
+    // ended short of the target; the last one past it.
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-until", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = header
+        .iter()
+        .position(|c| *c == "probe.y")
+        .expect("probe.y");
+    let mut end_y: Vec<(String, f64)> = Vec::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let y = f[col].parse::<f64>().unwrap_or(f64::NAN);
+        match end_y.last_mut() {
+            Some(last) if last.0 == f[1] => last.1 = y,
+            _ => end_y.push((f[1].to_string(), y)),
+        }
+    }
+    let stop = y0 + 0.035;
+    for k in 1..=n {
+        let y = end_y
+            .iter()
+            .find(|e| e.0 == format!("settle#{k}"))
+            .map_or(f64::NAN, |e| e.1);
+        eprintln!("pass {k}: y - y0 = {:.4} m at its end", y - y0);
+        if k < n {
+            assert!(y < stop + 1e-4, "pass {k} already reached the target: {y}");
+        } else {
+            assert!(y > stop - 1e-4, "the last pass {k} ended short: {y}");
+        }
+    }
+}
+
+#[test]
+fn issue_14_repeat_until_runs_at_most_max_passes() {
+    let (out, summary) = run(
+        "until_max",
+        "task t {
+    phase home for 0.2 s { add hold }
+    repeat until elapsed > 100 s max 3 { phase tick for 0.1 s { } }
+    phase rest for 0.1 s { }
+}
+",
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary.expect("summary.json");
+    let labels: Vec<String> = s["phases"]
+        .as_array()
+        .expect("phases")
+        .iter()
+        .map(label)
+        .collect();
+    assert_eq!(labels, ["home", "tick#1", "tick#2", "tick#3", "rest"]);
+}

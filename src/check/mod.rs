@@ -2,6 +2,7 @@
 //! every lint, returning a typed [`Program`] when there are no errors.
 
 pub mod elements;
+pub mod include;
 pub mod lints;
 pub mod program;
 pub mod resolve;
@@ -27,6 +28,9 @@ pub struct CheckResult {
     pub diagnostics: Vec<Diagnostic>,
     /// The robot model the script was checked against; `None` when no URDF candidate loaded.
     pub model: Option<RobotModel>,
+    /// The text the program's spans point into: the script followed by the files it includes
+    /// (`None`: the script has no include, and the spans point into its own text).
+    pub joined: Option<Arc<SourceFile>>,
 }
 
 /// The robot model a script is checked against, and where it was found. It dereferences to the
@@ -114,7 +118,9 @@ pub fn check_with(source: &str, opts: &CheckOptions) -> CheckResult {
     })
 }
 
-fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
+fn check_here(main: &str, opts: &CheckOptions) -> CheckResult {
+    let sources = include::Sources::gather(&opts.file_name, main, opts.base_dir.as_deref());
+    let source = sources.text.as_str();
     let (ast, mut diags) = crate::syntax::parse(source);
     let model = load_model(&ast, opts, &mut diags);
     let mut r = resolve::Resolver::new(model.as_ref());
@@ -137,13 +143,26 @@ fn check_here(source: &str, opts: &CheckOptions) -> CheckResult {
         new
     });
     let src = SourceFile::new(opts.file_name.clone(), source);
-    let mut diags = finish(diags, &ast.allows, &src);
-    diags.sort_by_key(|d| (d.primary_span().map_or(0, |s| s.start), d.code.clone()));
+    let mut diags: Vec<Diagnostic> = finish_unplaced(diags, &ast.allows, &src)
+        .into_iter()
+        .map(|d| sources.place(d))
+        .collect();
+    diags.extend(sources.diags.iter().cloned());
+    // In file order: the script's own first, then each included file's.
+    diags.sort_by_key(|d| {
+        let part = sources.part_index(d);
+        (
+            part,
+            d.primary_span().map_or(0, |s| s.start),
+            d.code.clone(),
+        )
+    });
     let ok = !diags.iter().any(Diagnostic::is_error);
     CheckResult {
         program: ok.then_some(program),
         diagnostics: diags,
         model,
+        joined: sources.has_includes().then_some(src),
     }
 }
 
@@ -219,7 +238,9 @@ fn load_model(
 
 /// Attaches the source and drops warnings silenced by `# allow(code)`. Spans are left as
 /// produced (tests check that they lie inside the file).
-fn finish(
+/// The diagnostics that no `# allow(...)` comment silences; those without a source are left
+/// for [`include::Sources::place`] to place.
+fn finish_unplaced(
     diags: Vec<Diagnostic>,
     allows: &[crate::syntax::ast::Allow],
     src: &Arc<SourceFile>,
@@ -237,11 +258,6 @@ fn finish(
                 a.code == d.code
                     && (a.file_wide || line.is_some_and(|l| a.line + 1 == l || a.line == l))
             })
-        })
-        // A diagnostic about another file (a broken URDF) keeps that file as its source.
-        .map(|d| match d.source {
-            Some(_) => d,
-            None => d.with_source(src.clone()),
         })
         .collect()
 }

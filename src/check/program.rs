@@ -424,7 +424,19 @@ pub struct Phase {
     /// The pass (from 1) of a phase inside `repeat N { ... }`; the block is unrolled, one
     /// phase per pass.
     pub pass: Option<usize>,
+    /// The last phase of a pass of `repeat until COND max N` (but the last pass): when the
+    /// phase ends and would go on to the next phase, and COND holds, the loop is left.
+    pub loop_exit: Option<LoopExit>,
     pub span: Span,
+}
+
+/// The exit of a `repeat until COND max N` loop, checked at the end of each pass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopExit {
+    /// COND, as written after `until`.
+    pub until: Spanned<Condition>,
+    /// The phase after the block (index into [`Task::phases`]; their count: the task ends).
+    pub to: usize,
 }
 
 /// What happens next, after a phase or a reaction.

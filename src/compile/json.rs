@@ -52,7 +52,7 @@ impl Schedule {
                 let own = self.phase_controller.get(k).copied().unwrap_or(0);
                 let before = if k == 0 { 0 } else { self.phase_controller[k - 1] };
                 let limits = (own != before).then(|| saturation(self.controllers[own].spec()));
-                json!({
+                let mut ph = json!({
                     "name": p.name,
                     "line": line(p.span),
                     "duration_s": p.duration,
@@ -62,7 +62,19 @@ impl Schedule {
                     "saturation": limits,
                     "reactions": p.reactions.iter().map(|r| self.reaction_json(r, line(r.span))).collect::<Vec<_>>(),
                     "then": p.then.as_ref().map(|t| self.outcome_json(&t.node)),
-                })
+                });
+                // Only phases of `repeat` blocks carry these (other scripts' output is unchanged).
+                if let Some(k) = p.pass {
+                    ph["pass"] = json!(k);
+                }
+                if let Some(le) = &p.loop_exit {
+                    ph["repeat_until"] = json!({
+                        "line": line(le.until.span),
+                        "condition": self.condition_json(&le.until.node),
+                        "exit_to": self.phases.get(le.to).map(|q| q.label.clone()),
+                    });
+                }
+                ph
             })
             .collect();
         json!({

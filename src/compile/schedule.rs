@@ -60,6 +60,8 @@ pub struct PhasePlan {
     pub then: Option<crate::span::Spanned<prog::Outcome>>,
     /// The pass (from 1) of a phase of a `repeat` block.
     pub pass: Option<usize>,
+    /// `repeat until COND`: the loop's exit, checked when this phase (a pass's last) ends.
+    pub loop_exit: Option<prog::LoopExit>,
     /// The phase's name, with `#PASS` in a `repeat` block (the trace's phase column).
     pub label: String,
 }
@@ -610,6 +612,7 @@ fn phase_plans(program: &Program) -> Vec<PhasePlan> {
             reactions: p.reactions.clone(),
             then: p.then.clone(),
             pass: p.pass,
+            loop_exit: p.loop_exit.clone(),
             label: match p.pass {
                 Some(k) => format!("{}#{k}", p.name.node),
                 None => p.name.node.clone(),

@@ -58,6 +58,11 @@ pub struct Diagnostic {
     pub labels: Vec<Label>,
     pub help: Option<String>,
     pub source: Option<Arc<SourceFile>>,
+    /// Notes in other files, each with its own source (a diagnostic in an included file names
+    /// the file that includes it). When there are any, the files' names are shown. Boxed: most
+    /// diagnostics have none, and `Result<_, Diagnostic>` stays small (one pointer).
+    #[allow(clippy::box_collection)]
+    pub related: Option<Box<Vec<Diagnostic>>>,
 }
 
 impl Diagnostic {
@@ -73,6 +78,7 @@ impl Diagnostic {
             labels: Vec::new(),
             help: None,
             source: None,
+            related: None,
         }
     }
 
@@ -102,6 +108,17 @@ impl Diagnostic {
         self
     }
 
+    /// Adds a note in another file (see [`Diagnostic::related`]).
+    pub fn with_related(mut self, note: Diagnostic) -> Self {
+        self.related.get_or_insert_with(Box::default).push(note);
+        self
+    }
+
+    /// The notes in other files.
+    pub fn related(&self) -> &[Diagnostic] {
+        self.related.as_deref().map_or(&[], Vec::as_slice)
+    }
+
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }
@@ -122,7 +139,7 @@ impl Diagnostic {
                 .with_width(width)
                 .with_links(false);
         let mut out = String::new();
-        let view = MietteView(self);
+        let view = MietteView::new(self, !self.related().is_empty());
         if handler.render_report(&mut out, &view).is_err() {
             out = format!(
                 "{}[{}]: {}\n",
@@ -157,7 +174,7 @@ impl Diagnostic {
                 serde_json::Value::Null,
             ),
         };
-        serde_json::json!({
+        let mut j = serde_json::json!({
             "code": self.code,
             "severity": self.severity.as_str(),
             "message": self.message,
@@ -166,7 +183,11 @@ impl Diagnostic {
             "column": column,
             "span": span,
             "help": self.help,
-        })
+        });
+        if !self.related().is_empty() {
+            j["related"] = self.related().iter().map(Diagnostic::to_json).collect();
+        }
+        j
     }
 }
 
@@ -183,17 +204,39 @@ pub fn diagnostics_json(diags: &[Diagnostic]) -> serde_json::Value {
     serde_json::json!({ "diagnostics": diags.iter().map(Diagnostic::to_json).collect::<Vec<_>>() })
 }
 
-struct MietteView<'a>(&'a Diagnostic);
+/// A diagnostic as miette sees it; `named`: its source is shown with the file's name.
+struct MietteView<'a> {
+    d: &'a Diagnostic,
+    named: Option<miette::NamedSource<String>>,
+    related: Vec<MietteView<'a>>,
+}
+
+impl<'a> MietteView<'a> {
+    fn new(d: &'a Diagnostic, named: bool) -> Self {
+        MietteView {
+            d,
+            named: named
+                .then_some(d.source.as_ref())
+                .flatten()
+                .map(|s| miette::NamedSource::new(&s.name, s.text.clone())),
+            related: d
+                .related()
+                .iter()
+                .map(|r| MietteView::new(r, true))
+                .collect(),
+        }
+    }
+}
 
 impl fmt::Debug for MietteView<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self.0, f)
+        fmt::Debug::fmt(self.d, f)
     }
 }
 
 impl fmt::Display for MietteView<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0.message)
+        f.write_str(&self.d.message)
     }
 }
 
@@ -201,11 +244,11 @@ impl std::error::Error for MietteView<'_> {}
 
 impl miette::Diagnostic for MietteView<'_> {
     fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        Some(Box::new(&self.0.code))
+        Some(Box::new(&self.d.code))
     }
 
     fn severity(&self) -> Option<miette::Severity> {
-        Some(match self.0.severity {
+        Some(match self.d.severity {
             Severity::Error => miette::Severity::Error,
             Severity::Warning => miette::Severity::Warning,
             Severity::Advice => miette::Severity::Advice,
@@ -213,23 +256,26 @@ impl miette::Diagnostic for MietteView<'_> {
     }
 
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        self.0
+        self.d
             .help
             .as_ref()
             .map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        self.0
+        if let Some(n) = &self.named {
+            return Some(n as &dyn miette::SourceCode);
+        }
+        self.d
             .source
             .as_ref()
             .map(|s| &s.text as &dyn miette::SourceCode)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        self.0.source.as_ref()?;
-        let len = self.0.source.as_ref().map_or(0, |s| s.text.len());
-        Some(Box::new(self.0.labels.iter().enumerate().map(
+        self.d.source.as_ref()?;
+        let len = self.d.source.as_ref().map_or(0, |s| s.text.len());
+        Some(Box::new(self.d.labels.iter().enumerate().map(
             move |(i, l)| {
                 let sp = l.span.clamp_to(len);
                 let msg = (!l.message.is_empty()).then(|| l.message.clone());
@@ -240,6 +286,15 @@ impl miette::Diagnostic for MietteView<'_> {
                 }
             },
         )))
+    }
+
+    fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn miette::Diagnostic> + 'a>> {
+        if self.related.is_empty() {
+            return None;
+        }
+        Some(Box::new(
+            self.related.iter().map(|r| r as &dyn miette::Diagnostic),
+        ))
     }
 }
 

@@ -35,6 +35,37 @@ pub enum Item {
     Element(ElementItem),
     Probe(ProbeItem),
     Task(TaskItem),
+    Sequence(SequenceItem),
+    /// `include "FILE"` (the checker reads the file and adds its items).
+    Include(Spanned<String>),
+}
+
+/// `sequence NAME(PARAM: UNIT, ...) { phase ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SequenceItem {
+    pub name: Name,
+    pub params: Vec<SeqParam>,
+    pub phases: Vec<Spanned<PhaseDecl>>,
+}
+
+/// A parameter of a sequence: `dy: cm` (a length) or `n` (a plain number).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeqParam {
+    pub name: Name,
+    /// The unit that gives the parameter's dimension.
+    pub unit: Option<Spanned<String>>,
+}
+
+/// `run NAME(ARGS)` in a task: the sequence's phases go in before `phases[at]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunAt {
+    pub at: usize,
+    pub sequence: Name,
+    pub args: Vec<Spanned<Expr>>,
+    /// The `repeat` block the `run` stands in, if any.
+    pub repeat: Option<Repeat>,
+    /// The whole statement.
+    pub span: Span,
 }
 
 /// `let NAME = EXPR`.
@@ -123,6 +154,8 @@ pub struct TaskItem {
     /// Limits that hold for the whole task.
     pub limits: Vec<Spanned<LimitStmt>>,
     pub phases: Vec<Spanned<PhaseDecl>>,
+    /// `run SEQUENCE(ARGS)` statements, by where they stand among the phases.
+    pub runs: Vec<RunAt>,
 }
 
 /// `phase NAME for .. until .. timeout .. { ... }`.
@@ -137,14 +170,19 @@ pub struct PhaseDecl {
     pub then: Option<Spanned<Outcome>>,
     /// The `repeat` block the phase stands in, if any.
     pub repeat: Option<Repeat>,
+    /// A phase of a sequence run by `run`: each parameter and the argument it is bound to.
+    pub bind: Vec<(Name, Spanned<Expr>)>,
 }
 
-/// A `repeat N { ... }` block: the phases that share `group` run `count` times, in order.
+/// A `repeat N { ... }` block: the phases that share `group` run `count` times, in order
+/// (`repeat until COND max N`: at most `count` times, until COND holds at the end of a pass).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Repeat {
     /// Which block (numbered from 0 in the task).
     pub group: usize,
     pub count: Spanned<Expr>,
+    /// `until COND`: checked at the end of each pass; when it holds the loop is left.
+    pub until: Option<Spanned<Condition>>,
     /// The whole block.
     pub span: Span,
 }

@@ -100,8 +100,8 @@ pub enum InvalidValue<'a> {
     NegativeTime { what: &'a str },
     /// An `until` that is no condition.
     NotACondition,
-    /// `repeat N` with N not a whole number from 1 to 1000.
-    RepeatCount { found: &'a str },
+    /// `repeat N` (or `repeat until C max N`) with N not a whole number from 1 to 1000.
+    RepeatCount { found: &'a str, until: bool },
     /// `until time < T` (or `elapsed < T`) on its own.
     TimeBelow { what: &'a str },
     /// `retune` of an element with no gains; its kind gives the message and label.
@@ -231,11 +231,18 @@ impl InvalidValue<'_> {
             }
             InvalidValue::NotACondition => s("expected a condition", "not a condition")
                 .with_help("write `PROBE > 2 N`, `time > 3 s`, `elapsed > 10 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`, joined with `and`, `or` and `not`"),
-            InvalidValue::RepeatCount { found } => s(
+            InvalidValue::RepeatCount { found, until: false } => s(
                 &format!("`repeat` needs a whole number of passes from 1 to 1000, found {found}"),
                 "not a pass count",
             )
             .with_help("write `repeat 3 { phase ... }`"),
+            InvalidValue::RepeatCount { found, until: true } => s(
+                &format!(
+                    "`repeat until ... max N` needs a whole number of passes from 1 to 1000 as N, found {found}"
+                ),
+                "not a pass count",
+            )
+            .with_help("write `repeat until CONDITION max 10 { phase ... }`: at most 10 passes"),
             InvalidValue::TimeBelow { what } => {
                 s(
                     &format!("`until {what} < T` alone holds at once: {what} only grows"),

@@ -6,6 +6,7 @@ use super::resolve::SpanTable;
 use crate::diagnostics::{Diagnostic, Severity};
 
 pub mod asymmetric_stiffness;
+pub mod bad_include;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
@@ -75,6 +76,7 @@ pub const ALL: &[&Lint] = &[
     &unsupported_limit::LINT,
     &no_nullspace::LINT,
     &transition_cycle::LINT,
+    &bad_include::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -150,7 +152,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 26);
+        assert_eq!(ALL.len(), 27);
     }
 
     #[test]

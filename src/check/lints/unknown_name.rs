@@ -38,6 +38,11 @@ pub enum UnknownName<'a> {
         name: &'a str,
         suggestion: Option<&'a str>,
     },
+    /// A `run` of a sequence that the script does not define.
+    Sequence {
+        name: &'a str,
+        suggestion: Option<&'a str>,
+    },
     /// A call to a function that does not exist.
     Function { name: &'a str },
     /// A scene object of an unknown kind.
@@ -85,6 +90,15 @@ impl UnknownName<'_> {
                 match suggestion {
                     Some(s) => d.with_help(format!("did you mean `{s}`?")),
                     None => d.with_help("`goto` names a phase of the task"),
+                }
+            }
+            UnknownName::Sequence { name, suggestion } => {
+                let d = d(format!("`run {name}`: there is no sequence `{name}`"), "not a sequence");
+                match suggestion {
+                    Some(s) => d.with_help(format!("did you mean `{s}`?")),
+                    None => d.with_help(
+                        "define it with `sequence NAME(PARAM: UNIT, ...) { phase ... }` (or `include` the file that does)",
+                    ),
                 }
             }
             UnknownName::Function { name } => d(format!("unknown function `{name}`"), "not a function")

@@ -20,6 +20,7 @@ mod probe;
 mod quantity;
 mod robot;
 mod scene;
+mod sequence;
 mod stmt;
 mod task;
 
@@ -135,7 +136,7 @@ impl<'a> Resolver<'a> {
                     n_pr += 1;
                 }
                 Item::Task(t) => tasks.push((t, item.span)),
-                Item::Let(_) => {}
+                Item::Let(_) | Item::Sequence(_) | Item::Include(_) => {}
             }
         }
         for extra in robots.iter().skip(1) {
@@ -215,8 +216,19 @@ impl<'a> Resolver<'a> {
                 probes.push(self.probe(p, item.span, &objects));
             }
         }
+        let seqs: Vec<&ast::SequenceItem> = ast
+            .items
+            .iter()
+            .filter_map(|i| match &i.node {
+                Item::Sequence(s) => Some(s),
+                _ => None,
+            })
+            .collect();
         let task = match tasks.first() {
-            Some((t, _)) => self.task(t, &robot, &elements, &objects, &probes),
+            Some((t, _)) => {
+                let t = self.expand_runs(t, &seqs);
+                self.task(&t, &robot, &elements, &objects, &probes)
+            }
             None => {
                 let d = MissingItem::Task.diag(whole);
                 if !task_broken {

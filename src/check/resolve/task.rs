@@ -79,13 +79,18 @@ impl Resolver<'_> {
             } else {
                 seen.insert(&ph.node.name.node, ph.node.name.span);
             }
-            phases.push(self.phase(&ph.node, ph.span, robot, elements, objects, probes));
+            let phase = self.bound(&ph.node.bind, |r| {
+                r.phase(&ph.node, ph.span, robot, elements, objects, probes)
+            });
+            phases.push(phase);
         }
         let names: Vec<&str> = t.phases.iter().map(|p| p.node.name.node.as_str()).collect();
         for (ph, out) in t.phases.iter().zip(phases.iter_mut()) {
-            self.reactions(&ph.node, &names, probes, objects, out);
+            self.bound(&ph.node.bind, |r| {
+                r.reactions(&ph.node, &names, probes, objects, out);
+            });
         }
-        let phases = self.unroll(t, phases);
+        let phases = self.unroll(t, phases, probes, objects);
         Task {
             name: t.name.clone(),
             limits,
@@ -172,6 +177,7 @@ impl Resolver<'_> {
             reactions: Vec::new(),
             then: None,
             pass: None,
+            loop_exit: None,
             span,
         }
     }
@@ -179,9 +185,17 @@ impl Resolver<'_> {
     /// Unrolls `repeat N { ... }` blocks: `phases` (one per phase written, gotos by that index)
     /// become one phase per pass, and each goto points at its target in the same pass (a
     /// target in another block: its first pass).
-    fn unroll(&mut self, t: &ast::TaskItem, phases: Vec<Phase>) -> Vec<Phase> {
+    fn unroll(
+        &mut self,
+        t: &ast::TaskItem,
+        phases: Vec<Phase>,
+        probes: &[Probe],
+        objects: &[SceneObject],
+    ) -> Vec<Phase> {
         // (written index, pass) of each phase run, in order.
         let mut order: Vec<(usize, Option<usize>)> = Vec::new();
+        // `repeat until`: (index in `order` of the last phase of a pass, its exit).
+        let mut exits: Vec<(usize, LoopExit)> = Vec::new();
         let mut k = 0;
         while k < t.phases.len() {
             let Some(rep) = &t.phases[k].node.repeat else {
@@ -198,9 +212,24 @@ impl Resolver<'_> {
                         .is_none_or(|r| r.group != rep.group)
                 })
                 .unwrap_or(t.phases.len());
-            let n = self.repeat_count(&rep.count);
+            let until = rep.until.as_ref().and_then(|c| {
+                let cond = self.condition(c, probes, objects)?;
+                Some(Spanned::new(cond, c.span))
+            });
+            let n = self.repeat_count(&rep.count, rep.until.is_some());
+            let mut lasts = Vec::new();
             for pass in 1..=n {
                 order.extend((k..end).map(|j| (j, Some(pass))));
+                if pass < n {
+                    lasts.push(order.len() - 1);
+                }
+            }
+            if let Some(until) = until {
+                let to = order.len();
+                exits.extend(lasts.into_iter().map(|i| {
+                    let until = until.clone();
+                    (i, LoopExit { until, to })
+                }));
             }
             k = end;
         }
@@ -229,6 +258,11 @@ impl Resolver<'_> {
             }
             out.push(ph);
         }
+        for (i, exit) in exits {
+            if let Some(ph) = out.get_mut(i) {
+                ph.loop_exit = Some(exit);
+            }
+        }
         // A goto to a phase in a block repeated 0 times has no target: drop it (the count is
         // reported).
         for ph in &mut out {
@@ -244,8 +278,9 @@ impl Resolver<'_> {
         out
     }
 
-    /// The pass count of `repeat N`: a whole number of at least 1 (0 passes is reported).
-    fn repeat_count(&mut self, e: &Spanned<Expr>) -> usize {
+    /// The pass count of `repeat N` (`until`: of its `max N`): a whole number of at least 1
+    /// (0 passes is reported).
+    fn repeat_count(&mut self, e: &Spanned<Expr>, until: bool) -> usize {
         match self.eval(e) {
             Value::Num(q)
                 if q.dim == Dim::NONE && q.v >= 1.0 && q.v.fract() == 0.0 && q.v <= 1000.0 =>
@@ -257,7 +292,11 @@ impl Resolver<'_> {
                     Value::Num(q) if q.dim == Dim::NONE => format!("`{}`", q.v),
                     _ => other.describe(),
                 };
-                let d = InvalidValue::RepeatCount { found: &found }.diag(e.span);
+                let d = InvalidValue::RepeatCount {
+                    found: &found,
+                    until,
+                }
+                .diag(e.span);
                 self.push(d);
                 0
             }

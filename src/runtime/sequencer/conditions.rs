@@ -1,5 +1,6 @@
 //! When a phase is over and where the task goes: its `when` reactions, its duration, its
-//! `until` condition and its timeout, then its `on timeout`, `on done` or `then`.
+//! `until` condition and its timeout, then its `on timeout`, `on done` or `then`, and at the end
+//! of a pass of `repeat until`, the loop's exit.
 
 use super::{EndedBy, PhaseEnd, ScheduleData, Signals};
 use crate::check::program::{Condition, Outcome, Trigger, end_outcome};
@@ -75,6 +76,16 @@ impl Schedule {
             by == EndedBy::Timeout,
         )
         .map_or(Exit::Next, |(o, at)| exit_of(o, at));
+        // The end of a pass of `repeat until COND`: COND holding leaves the loop.
+        let exit = match &phase.loop_exit {
+            Some(le)
+                if exit == Exit::Next
+                    && self.condition_holds(sd, cdata, signals, &le.until.node, tp, t) =>
+            {
+                Exit::Goto(le.to)
+            }
+            _ => exit,
+        };
         let end = PhaseEnd {
             phase: k,
             by,

@@ -23,7 +23,7 @@ impl Builder {
         Span::from_range(self.base + s.start()..self.base + s.start() + len)
     }
 
-    fn name(&self, p: Pair<Rule>) -> Name {
+    pub(super) fn name(&self, p: Pair<Rule>) -> Name {
         Spanned::new(p.as_str().to_string(), self.span(&p))
     }
 
@@ -80,49 +80,9 @@ impl Builder {
                         props,
                     })
                 }
-                Rule::task_item => {
-                    let mut it = i.into_inner();
-                    let name = self.next_name(&mut it, span);
-                    let mut task = TaskItem {
-                        name,
-                        limits: Vec::new(),
-                        phases: Vec::new(),
-                    };
-                    let mut groups = 0;
-                    for entry in it {
-                        let Some(e) = entry.into_inner().next() else {
-                            continue;
-                        };
-                        let sp = self.span(&e);
-                        match e.as_rule() {
-                            Rule::phase => task.phases.push(self.phase(e)),
-                            Rule::repeat_block => {
-                                let group = groups;
-                                groups += 1;
-                                let mut parts = e.into_inner();
-                                let count = parts
-                                    .find(|q| q.as_rule() == Rule::expr)
-                                    .map(|q| self.expr(q))
-                                    .unwrap_or(Spanned::new(Expr::Error, sp));
-                                for q in parts.filter(|q| q.as_rule() == Rule::phase) {
-                                    let mut ph = self.phase(q);
-                                    ph.node.repeat = Some(Repeat {
-                                        group,
-                                        count: count.clone(),
-                                        span: sp,
-                                    });
-                                    task.phases.push(ph);
-                                }
-                            }
-                            _ => {
-                                if let Stmt::Limit(l) = self.stmt_inner(e) {
-                                    task.limits.push(Spanned::new(l, sp));
-                                }
-                            }
-                        }
-                    }
-                    Item::Task(task)
-                }
+                Rule::task_item => self.task(i, span),
+                Rule::sequence_item => self.sequence(i, span),
+                Rule::include_item => self.include(i, span),
                 _ => Item::Let(LetItem {
                     name: Spanned::new(String::new(), span),
                     value: Spanned::new(Expr::Error, span),
@@ -136,7 +96,7 @@ impl Builder {
         Spanned::new(node, span)
     }
 
-    fn next_name(&self, it: &mut pest::iterators::Pairs<Rule>, fallback: Span) -> Name {
+    pub(super) fn next_name(&self, it: &mut pest::iterators::Pairs<Rule>, fallback: Span) -> Name {
         it.next()
             .map(|p| self.name(p))
             .unwrap_or_else(|| Spanned::new(String::new(), fallback))
@@ -234,7 +194,7 @@ impl Builder {
         Item::Robot(robot)
     }
 
-    fn string(&self, p: Pair<Rule>) -> Spanned<String> {
+    pub(super) fn string(&self, p: Pair<Rule>) -> Spanned<String> {
         let span = self.span(&p);
         let text = p
             .into_inner()
@@ -273,6 +233,7 @@ impl Builder {
             stmts: Vec::new(),
             then: None,
             repeat: None,
+            bind: Vec::new(),
         };
         for part in it {
             match part.as_rule() {
@@ -310,7 +271,7 @@ impl Builder {
 
     /// A `condition` (`or` of `cond_and`s), `cond_and` (`and` of `cond_not`s), `cond_not` or
     /// `cond_atom` pair. A list of one is the condition itself.
-    fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
+    pub(super) fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::condition | Rule::cond_and => {
@@ -464,7 +425,7 @@ impl Builder {
         Stmt::React { trigger, outcome }
     }
 
-    fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
+    pub(super) fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner();
@@ -611,7 +572,7 @@ impl Builder {
     }
 
     /// An `expr` pair.
-    fn expr(&self, p: Pair<Rule>) -> Spanned<Expr> {
+    pub(super) fn expr(&self, p: Pair<Rule>) -> Spanned<Expr> {
         if p.as_rule() != Rule::expr {
             return self.postfix(p);
         }
@@ -671,7 +632,7 @@ impl Builder {
         }
     }
 
-    fn call_args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
+    pub(super) fn call_args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
         p.into_inner()
             .next()
             .map(|a| self.args(a))

@@ -10,6 +10,7 @@ use pest::iterators::Pair;
 use pest::pratt_parser::{Assoc, Op, PrattParser};
 
 mod build;
+mod build_task;
 mod recover;
 
 use build::Builder;
@@ -23,7 +24,9 @@ pub struct ImpParser;
 /// Code of every syntax error.
 pub const SYNTAX_ERROR: &str = "imp::syntax-error";
 
-const ITEM_WORDS: &[&str] = &["let", "robot", "scene", "element", "probe", "task"];
+const ITEM_WORDS: &[&str] = &[
+    "let", "robot", "scene", "element", "probe", "task", "sequence", "include",
+];
 const TASK_WORDS: &[&str] = &["phase", "limit"];
 const STMT_WORDS: &[&str] = &[
     "add",

@@ -185,8 +185,8 @@ pub(super) fn recover_task(
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Spanned<Item>> {
     // Phase-by-phase recovery does not know `repeat` blocks (their phases would be split out of
-    // them): such a task is reported as one piece.
-    if !split_at_words(src, start, end, &["repeat"], &[]).is_empty() {
+    // them) nor `run` statements: such a task is reported as one piece.
+    if !split_at_words(src, start, end, &["repeat", "run"], &[]).is_empty() {
         return None;
     }
     let (open, close) = outer_braces(src, start, end)?;

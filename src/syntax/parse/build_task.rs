@@ -1,0 +1,144 @@
+//! Building tasks, `repeat` blocks, sequences, `run` statements and includes from pest pairs.
+
+use super::build::Builder;
+use super::*;
+use pest::iterators::Pairs;
+
+impl Builder {
+    /// `task NAME { ... }`: its limits, phases (those of `repeat` blocks marked with the block)
+    /// and `run` statements.
+    pub(super) fn task(&self, i: Pair<Rule>, span: Span) -> Item {
+        let mut it = i.into_inner();
+        let name = self.next_name(&mut it, span);
+        let mut task = TaskItem {
+            name,
+            limits: Vec::new(),
+            phases: Vec::new(),
+            runs: Vec::new(),
+        };
+        let mut groups = 0;
+        for entry in it {
+            let Some(e) = entry.into_inner().next() else {
+                continue;
+            };
+            let sp = self.span(&e);
+            match e.as_rule() {
+                Rule::phase => task.phases.push(self.phase(e)),
+                Rule::run_stmt => {
+                    let run = self.run(e, sp, task.phases.len(), None);
+                    task.runs.push(run);
+                }
+                Rule::repeat_block => {
+                    let group = groups;
+                    groups += 1;
+                    let (count, until) = self.repeat_head(&mut e.clone().into_inner(), sp);
+                    let repeat = Repeat {
+                        group,
+                        count,
+                        until,
+                        span: sp,
+                    };
+                    for q in e.into_inner() {
+                        match q.as_rule() {
+                            Rule::phase => {
+                                let mut ph = self.phase(q);
+                                ph.node.repeat = Some(repeat.clone());
+                                task.phases.push(ph);
+                            }
+                            Rule::run_stmt => {
+                                let qs = self.span(&q);
+                                let at = task.phases.len();
+                                let run = self.run(q, qs, at, Some(repeat.clone()));
+                                task.runs.push(run);
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                _ => {
+                    if let Stmt::Limit(l) = self.stmt_inner(e) {
+                        task.limits.push(Spanned::new(l, sp));
+                    }
+                }
+            }
+        }
+        Item::Task(task)
+    }
+
+    /// The pass count of a `repeat` block (its `max` with `until`) and its `until` condition.
+    fn repeat_head(
+        &self,
+        parts: &mut Pairs<Rule>,
+        sp: Span,
+    ) -> (Spanned<Expr>, Option<Spanned<Condition>>) {
+        let error = Spanned::new(Expr::Error, sp);
+        for q in parts {
+            match q.as_rule() {
+                Rule::expr => return (self.expr(q), None),
+                Rule::repeat_until => {
+                    let mut it = q.into_inner();
+                    let cond = it
+                        .find(|r| r.as_rule() == Rule::condition)
+                        .map(|r| self.condition(r));
+                    let max = it
+                        .find(|r| r.as_rule() == Rule::expr)
+                        .map_or(error.clone(), |r| self.expr(r));
+                    return (max, cond);
+                }
+                _ => {}
+            }
+        }
+        (error, None)
+    }
+
+    /// `run NAME(ARGS)`, standing before phase `at`.
+    fn run(&self, p: Pair<Rule>, span: Span, at: usize, repeat: Option<Repeat>) -> RunAt {
+        let mut it = p.into_inner().filter(|q| q.as_rule() != Rule::run_kw);
+        let sequence = it
+            .next()
+            .map_or(Spanned::new(String::new(), span), |q| self.name(q));
+        let args = it.next().map(|a| self.call_args(a)).unwrap_or_default();
+        RunAt {
+            at,
+            sequence,
+            args,
+            repeat,
+            span,
+        }
+    }
+
+    /// `sequence NAME(PARAM: UNIT, ...) { phase ... }`.
+    pub(super) fn sequence(&self, p: Pair<Rule>, span: Span) -> Item {
+        let mut it = p.into_inner().filter(|q| q.as_rule() != Rule::sequence_kw);
+        let name = it
+            .next()
+            .map_or(Spanned::new(String::new(), span), |q| self.name(q));
+        let mut seq = SequenceItem {
+            name,
+            params: Vec::new(),
+            phases: Vec::new(),
+        };
+        for q in it {
+            match q.as_rule() {
+                Rule::seq_param => {
+                    let mut parts = q.into_inner();
+                    let name = self.next_name(&mut parts, span);
+                    let unit = parts.next().map(|u| self.name(u));
+                    seq.params.push(SeqParam { name, unit });
+                }
+                Rule::phase => seq.phases.push(self.phase(q)),
+                _ => {}
+            }
+        }
+        Item::Sequence(seq)
+    }
+
+    /// `include "FILE"`.
+    pub(super) fn include(&self, p: Pair<Rule>, span: Span) -> Item {
+        let file = p
+            .into_inner()
+            .find(|q| q.as_rule() == Rule::string)
+            .map_or(Spanned::new(String::new(), span), |q| self.string(q));
+        Item::Include(file)
+    }
+}
