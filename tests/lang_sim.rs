@@ -326,3 +326,103 @@ fn issue_14_repeat_until_runs_at_most_max_passes() {
         .collect();
     assert_eq!(labels, ["home", "tick#1", "tick#2", "tick#3", "rest"]);
 }
+
+/// The last trace row of each phase of a run in `imp-lang-PID-NAME`, as column → value.
+fn phase_ends(name: &str) -> Vec<(String, std::collections::HashMap<String, f64>)> {
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-{name}", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let mut out: Vec<(String, std::collections::HashMap<String, f64>)> = Vec::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let row = header
+            .iter()
+            .zip(&f)
+            .map(|(h, v)| (h.clone(), v.parse::<f64>().unwrap_or(f64::NAN)))
+            .collect();
+        match out.last_mut() {
+            Some(last) if last.0 == f[1] => last.1 = row,
+            _ => out.push((f[1].to_string(), row)),
+        }
+    }
+    out
+}
+
+#[test]
+fn issue_14_move_by_rpy_rotates_in_place_and_in_tool_offsets_in_the_tip_frame() {
+    // Stiffer rotational gains than HOLD's, so that the hand reaches the commanded rotation.
+    let body = "task t {
+    phase home for 1 s {
+        add hold
+        retune hold {
+            stiffness diag(600 N/m, 600 N/m, 600 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
+            damping diag(40 Ns/m, 40 Ns/m, 40 Ns/m, 1 Nms/rad, 1 Nms/rad, 1 Nms/rad)
+        } over 0.5 s
+    }
+    phase turn for 3 s { move hold.reference by rpy(0, 0, 30 deg) over 2 s }
+    phase tool for 2 s { move hold.reference by [2 cm, 0, 0] in tool over 1 s }
+}
+";
+    let (out, _) = run("rotate", body);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ends = phase_ends("rotate");
+    let at = |ph: &str| {
+        &ends
+            .iter()
+            .find(|e| e.0 == ph)
+            .unwrap_or_else(|| panic!("no phase {ph}"))
+            .1
+    };
+    let (home, turn, tool) = (at("home"), at("turn"), at("tool"));
+    // Baxter starts at all zeros, where e0, w0 and w2 turn about the same axis, the gripper's
+    // own z: the rotation reached about it is the sum of their changes.
+    let turned: f64 = ["q.left_e0", "q.left_w0", "q.left_w2"]
+        .iter()
+        .map(|j| turn[*j] - home[*j])
+        .sum::<f64>()
+        .to_degrees();
+    let p = |r: &std::collections::HashMap<String, f64>, pre: &str| {
+        nalgebra::Vector3::new(
+            r[&format!("{pre}x")],
+            r[&format!("{pre}y")],
+            r[&format!("{pre}z")],
+        )
+    };
+    let drift = (p(turn, "left.") - p(home, "left.")).norm();
+    eprintln!(
+        "rotation reached {turned:.2} deg of 30; tip moved {:.2} mm",
+        drift * 1e3
+    );
+    assert!((turned - 30.0).abs() < 2.0, "rotation reached {turned} deg");
+    assert!(
+        drift < 2e-3,
+        "the tip moved {drift} m while turning in place"
+    );
+    // `by [2 cm, 0, 0] in tool`: 2 cm along the turned gripper's x, which is not the base x.
+    let dref = p(tool, "left.x0.") - p(turn, "left.x0.");
+    let dtip = p(tool, "left.") - p(turn, "left.");
+    eprintln!("in tool: reference moved {dref:?}, tip moved {dtip:?}");
+    assert!((dref.norm() - 0.02).abs() < 1e-6, "{dref:?}");
+    assert!(
+        dref.x.abs() < 0.015,
+        "the offset went along the base x: {dref:?}"
+    );
+    assert!(
+        (dtip - dref).norm() < 3e-3,
+        "the tip did not follow: {dtip:?} vs {dref:?}"
+    );
+}

@@ -600,6 +600,10 @@ pub enum MoveTarget {
     Position(Vector3<f64>),
     /// By a translation from where the reference is, m.
     By(Vector3<f64>),
+    /// By a translation in the reference's own frame (`by OFFSET in tool`), m.
+    ByTool(Vector3<f64>),
+    /// By a rotation about the reference's own origin, in its own frame (`by rpy(...)`).
+    Rotate(UnitQuaternion<f64>),
     /// Through absolute positions in order, m.
     Through(Vec<Vector3<f64>>),
     /// A joint reference to new angles, rad.

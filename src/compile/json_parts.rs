@@ -198,6 +198,8 @@ impl Schedule {
             MoveTarget::To(p) => json!({"to": self.pose_ref(p)}),
             MoveTarget::Position(p) => json!({"to_position_m": v3(p)}),
             MoveTarget::By(d) => json!({"by_m": v3(d)}),
+            MoveTarget::ByTool(d) => json!({"by_in_tool_m": v3(d)}),
+            MoveTarget::Rotate(r) => json!({"rotate_by_quat_xyzw": [r.i, r.j, r.k, r.w]}),
             MoveTarget::Through(ps) => json!({"through_m": ps.iter().map(v3).collect::<Vec<_>>()}),
             MoveTarget::Joints(q) => json!({"to_joints_rad": q.iter().collect::<Vec<_>>()}),
         }

@@ -296,6 +296,10 @@ pub enum Stmt {
 pub enum MoveKind {
     To,
     By,
+    /// `by OFFSET in tool`.
+    ByTool,
+    /// `to ... in tool` or `through ... in tool` (reported: `in tool` goes with `by`).
+    MisplacedTool,
     Through,
 }
 

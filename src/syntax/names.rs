@@ -69,6 +69,8 @@ pub fn rule_phrase(rule: Rule) -> Option<&'static str> {
         Rule::repeat_kw => "`repeat`",
         Rule::repeat_until => "`until CONDITION max N`",
         Rule::max_kw => "`max`",
+        Rule::move_frame => "`in tool`",
+        Rule::tool_kw => "`tool`",
         Rule::sequence_item => "`sequence NAME(PARAM: UNIT, ...) { phase ... }`",
         Rule::seq_param => "a parameter such as `dy: cm`",
         Rule::run_stmt => "`run SEQUENCE(ARGS)`",

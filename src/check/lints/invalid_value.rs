@@ -115,6 +115,8 @@ pub enum InvalidValue<'a> {
     NoReference,
     /// A joint reference moved other than with `to`.
     JointMoveNotTo,
+    /// `in tool` after `to` or `through`.
+    ToolFrame,
     /// An oscillation direction of zero.
     ZeroDirection,
     /// `from AXIS in plane PLANE` with an axis not in the plane.
@@ -259,6 +261,11 @@ impl InvalidValue<'_> {
             InvalidValue::JointMoveNotTo => {
                 s("joint references move with `to [..] rad`", "use `to`")
             }
+            InvalidValue::ToolFrame => s(
+                "`in tool` goes only with `by`: a tool-frame offset from where the reference is",
+                "not after `by`",
+            )
+            .with_help("write `move E.reference by [0, 0, 2 cm] in tool over 1 s`"),
             InvalidValue::ZeroDirection => {
                 s("an oscillation direction cannot be zero", "zero vector")
             }

@@ -32,6 +32,10 @@ impl Resolver<'_> {
         for k in 0..=t.phases.len() {
             while let Some(r) = runs.next_if(|r| r.at <= k) {
                 let Some(seq) = seqs.iter().find(|s| s.name.node == r.sequence.node) else {
+                    // A sequence that did not parse is reported there.
+                    if self.broken.contains(&r.sequence.node) {
+                        continue;
+                    }
                     let suggestion =
                         super::closest(&r.sequence.node, seqs.iter().map(|s| s.name.node.as_str()));
                     let d = UnknownName::Sequence {

@@ -264,9 +264,17 @@ impl Resolver<'_> {
         elements: &[Element],
     ) -> Option<MoveTarget> {
         match (kind.node, is_joint) {
-            (ast::MoveKind::By, false) => self
-                .vec3(value, Dim::LENGTH, "move offset")
-                .map(MoveTarget::By),
+            (ast::MoveKind::By | ast::MoveKind::ByTool, false) => {
+                if let Value::Rot(r) = self.peek(value) {
+                    return Some(MoveTarget::Rotate(r));
+                }
+                let d = self.vec3(value, Dim::LENGTH, "move offset")?;
+                Some(if kind.node == ast::MoveKind::ByTool {
+                    MoveTarget::ByTool(d)
+                } else {
+                    MoveTarget::By(d)
+                })
+            }
             (ast::MoveKind::To, false) => {
                 if matches!(self.peek(value), Value::Vector(_)) {
                     self.vec3(value, Dim::LENGTH, "move target")
@@ -274,6 +282,11 @@ impl Resolver<'_> {
                 } else {
                     self.pose_ref(value, "move target").map(MoveTarget::To)
                 }
+            }
+            (ast::MoveKind::MisplacedTool, _) => {
+                let d = InvalidValue::ToolFrame.diag(kind.span);
+                self.push(d);
+                None
             }
             (ast::MoveKind::Through, false) => {
                 let v = self.eval(value);

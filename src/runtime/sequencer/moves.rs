@@ -82,6 +82,10 @@ impl Schedule {
             match (&motion.target, target) {
                 (MoveTarget::To(_), Some((p, o))) => (p, o, &[]),
                 (MoveTarget::By(d), _) => (now.position + d, now.orientation, &[]),
+                (MoveTarget::ByTool(d), _) => {
+                    (now.position + now.orientation * d, now.orientation, &[])
+                }
+                (MoveTarget::Rotate(r), _) => (now.position, now.orientation * r, &[]),
                 (MoveTarget::Position(p), _) => (*p, now.orientation, &[]),
                 (MoveTarget::Through(pts), _) if !pts.is_empty() => {
                     (pts[0], now.orientation, &pts[1..])
@@ -96,6 +100,8 @@ impl Schedule {
         let n_legs = 1 + rest.len();
         let first = match (motion.timing, &motion.target) {
             (Timing::Over(d), MoveTarget::Through(_)) => d / n_legs as f64,
+            // A rotation `at SPEED` (rad/s) takes its angle over the speed.
+            (Timing::Speed(v), MoveTarget::Rotate(r)) if v > 0.0 => (r.angle() / v).max(dt),
             _ => leg(&now.position, &to_p),
         };
         track.segment = Segment {

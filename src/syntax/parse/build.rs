@@ -445,7 +445,7 @@ impl Builder {
             }
             Rule::move_stmt => {
                 let targets = it.next().map(|t| self.args(t)).unwrap_or_default();
-                let kind = it
+                let mut kind = it
                     .next()
                     .map(|k| {
                         let s = self.span(&k);
@@ -478,6 +478,14 @@ impl Builder {
                             }
                         }
                         Rule::profile => profile = Some(self.name(rest)),
+                        Rule::move_frame => {
+                            let sp = self.span(&rest);
+                            kind = if kind.node == MoveKind::By {
+                                Spanned::new(MoveKind::ByTool, kind.span.join(sp))
+                            } else {
+                                Spanned::new(MoveKind::MisplacedTool, sp)
+                            };
+                        }
                         _ => {}
                     }
                 }
