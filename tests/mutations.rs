@@ -1,6 +1,8 @@
 //! Robustness of parse + check: thousands of deterministic random mutations of the `tasks/`
-//! scripts (truncations, deleted and duplicated lines, swapped tokens, garbage bytes) must never
-//! panic, and every diagnostic must point inside the (mutated) file.
+//! scripts and of the fixtures of the newer syntax (`repeat until`, `sequence`/`run`, `include`,
+//! rotations; truncations, deleted and duplicated lines, swapped tokens, garbage bytes) must never
+//! panic, and every diagnostic must point inside the file it names (the mutated script, or an
+//! included file).
 
 #[path = "support/robots.rs"]
 mod robots;
@@ -23,12 +25,23 @@ fn env_or(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
+/// The fixtures with the syntax of issue 14 (mutated along with `tasks/`).
+const NEW_SYNTAX: &[&str] = &[
+    "tests/ui/ok/repeat.imp",
+    "tests/ui/ok/repeat-until.imp",
+    "tests/ui/ok/sequence.imp",
+    "tests/ui/ok/include.imp",
+    "tests/ui/ok/move-rotate.imp",
+    "tests/ui/ok/reactions.imp",
+];
+
 fn scripts() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = std::fs::read_dir(Path::new(ROOT).join("tasks"))
         .expect("tasks/")
         .filter_map(|e| e.ok())
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|x| x == "imp"))
+        .chain(NEW_SYNTAX.iter().map(|f| Path::new(ROOT).join(f)))
         .map(|p| {
             let text = std::fs::read_to_string(&p).expect("read script");
             (p.display().to_string(), text)
@@ -155,9 +168,11 @@ fn mutate_simple(text: &str, rng: &mut StdRng) -> String {
 }
 
 fn assert_spans_inside(name: &str, text: &str, packages: &PackagePath) {
+    // Includes resolve from the script's folder, as for `imp check`.
     let opts = CheckOptions {
         file_name: name.to_string(),
         packages: packages.clone(),
+        base_dir: Path::new(name).parent().map(Path::to_path_buf),
         ..CheckOptions::default()
     };
     let result = std::panic::catch_unwind(|| check_with(text, &opts));
@@ -173,15 +188,22 @@ fn assert_spans_inside(name: &str, text: &str, packages: &PackagePath) {
                 d.message
             );
         }
-        for l in &d.labels {
-            let (s, e) = (l.span.start as usize, l.span.end as usize);
-            assert!(
-                s <= e && e <= text.len() && text.is_char_boundary(s) && text.is_char_boundary(e),
-                "span {s}..{e} outside the file of {} bytes ({}): {}\n-----\n{text}\n-----",
-                text.len(),
-                d.code,
-                d.message
-            );
+        for note in std::iter::once(d).chain(d.related()) {
+            // The file the labels point into: the script, or an included file.
+            let file = note.source.as_ref().map_or(text, |s| s.text.as_str());
+            for l in &note.labels {
+                let (s, e) = (l.span.start as usize, l.span.end as usize);
+                assert!(
+                    s <= e
+                        && e <= file.len()
+                        && file.is_char_boundary(s)
+                        && file.is_char_boundary(e),
+                    "span {s}..{e} outside the file of {} bytes ({}): {}\n-----\n{text}\n-----",
+                    file.len(),
+                    note.code,
+                    note.message
+                );
+            }
         }
         // Rendering must not fail either.
         let _ = d.render(100);
