@@ -426,3 +426,102 @@ fn issue_14_move_by_rpy_rotates_in_place_and_in_tool_offsets_in_the_tip_frame() 
         "the tip did not follow: {dtip:?} vs {dref:?}"
     );
 }
+
+#[test]
+fn issue_14_spiral_and_lissajous_trace_their_figures() {
+    let body = "task t {
+    phase home for 1 s {
+        add hold
+        retune hold {
+            stiffness diag(800 N/m, 800 N/m, 800 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
+            damping diag(50 Ns/m, 50 Ns/m, 50 Ns/m, 1 Nms/rad, 1 Nms/rad, 1 Nms/rad)
+        } over 0.5 s
+    }
+    phase search for 6.5 s { spiral hold.reference radius 2 cm turns 3 over 6 s in plane yz }
+    phase figure for 4 s {
+        lissajous hold.reference amplitude [2 cm, 1 cm] at [0.5 Hz, 1 Hz] in plane yz
+    }
+}
+";
+    let (out, _) = run("patterns", body);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-patterns", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let c = |n: &str| header.iter().position(|h| *h == n).expect(n);
+    let (y, z, ry, rz) = (c("left.y"), c("left.z"), c("left.x0.y"), c("left.x0.z"));
+    let rows: Vec<(String, [f64; 4])> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let v = |i: usize| f[i].parse::<f64>().unwrap_or(f64::NAN);
+            (f[1].to_string(), [v(y), v(z), v(ry), v(rz)])
+        })
+        .collect();
+    let of = |ph: &str| {
+        rows.iter()
+            .filter(|r| r.0 == ph)
+            .map(|r| r.1)
+            .collect::<Vec<_>>()
+    };
+    let (home, search, figure) = (of("home"), of("search"), of("figure"));
+    let c = *home.last().expect("home rows");
+    // Distance in the y-z plane of the reference (k = 2) or the tip (k = 0) from where each was
+    // when the pattern began.
+    let r = |row: &[f64; 4], k: usize| {
+        ((row[k] - c[k]).powi(2) + (row[k + 1] - c[k + 1]).powi(2)).sqrt()
+    };
+    // The trace has a row every 10 ms: half-way through the 6 s spiral is row 300.
+    let (half, end) = (search[300], *search.last().expect("search rows"));
+    eprintln!(
+        "spiral: reference radius {:.4} m half-way, {:.4} m at the end; tip {:.4} m, {:.4} m",
+        r(&half, 2),
+        r(&end, 2),
+        r(&half, 0),
+        r(&end, 0)
+    );
+    assert!(
+        (r(&half, 2) - 0.01).abs() < 2e-4,
+        "an Archimedean spiral is half-way out at half time"
+    );
+    assert!(
+        (r(&end, 2) - 0.02).abs() < 1e-4,
+        "reference radius at the end"
+    );
+    let tip_max = search.iter().map(|row| r(row, 0)).fold(0.0, f64::max);
+    assert!(
+        tip_max > 0.015 && tip_max < 0.025,
+        "the tip's largest radius {tip_max}"
+    );
+    // The Lissajous figure: half the peak-to-peak travel along y and z, of the reference and
+    // of the tip.
+    let amp = |k: usize| {
+        let (lo, hi) = figure.iter().fold((f64::MAX, f64::MIN), |(lo, hi), row| {
+            (lo.min(row[k]), hi.max(row[k]))
+        });
+        (hi - lo) / 2.0
+    };
+    eprintln!(
+        "lissajous: reference amplitude {:.4} m along y, {:.4} m along z; tip {:.4} m, {:.4} m (of 0.02, 0.01)",
+        amp(2),
+        amp(3),
+        amp(0),
+        amp(1)
+    );
+    assert!((amp(2) - 0.02).abs() < 2e-4 && (amp(3) - 0.01).abs() < 2e-4);
+    // The hand, at Baxter's stretched-out zero pose, follows along z and only partly along y.
+    assert!(
+        (amp(1) - 0.01).abs() < 3e-3,
+        "tip amplitude along z {}",
+        amp(1)
+    );
+    assert!(amp(0) > 0.005, "tip amplitude along y {}", amp(0));
+}

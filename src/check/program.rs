@@ -547,6 +547,11 @@ pub enum Action {
         element: ElementId,
         oscillation: Oscillation,
     },
+    /// `spiral` or `lissajous`: a figure traced around the reference's position.
+    Pattern {
+        element: ElementId,
+        pattern: Pattern,
+    },
     Grip {
         arm: ArmId,
         close: bool,
@@ -626,6 +631,29 @@ pub enum Timing {
 pub enum Profile {
     Linear,
     MinJerk,
+}
+
+/// A figure a reference traces around its position (as KUKA Sunrise's spiral and Lissajous
+/// patterns), in the plane of the base-frame axes `u` and `v`; it starts at the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pattern {
+    /// An Archimedean spiral out to `radius` (m) in `turns` turns over `duration` (s); it then
+    /// stays at its end.
+    Spiral {
+        radius: f64,
+        turns: f64,
+        duration: f64,
+        u: Vector3<f64>,
+        v: Vector3<f64>,
+    },
+    /// `amplitude[0] · sin(2π frequency[0] t) · u + amplitude[1] · sin(2π frequency[1] t) · v`
+    /// (m, Hz), for as long as the phase lasts.
+    Lissajous {
+        amplitude: [f64; 2],
+        frequency: [f64; 2],
+        u: Vector3<f64>,
+        v: Vector3<f64>,
+    },
 }
 
 /// An oscillation added to a reference: `a · sin(2π f t + φ) · dir`, amplitude ramped in.

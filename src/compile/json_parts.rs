@@ -248,6 +248,32 @@ impl Schedule {
                 "phase_offset_rad": o.phase_offset,
                 "ramp_s": o.ramp,
             }),
+            Action::Pattern { element, pattern } => match pattern {
+                crate::check::program::Pattern::Spiral {
+                    radius,
+                    turns,
+                    duration,
+                    u,
+                    v,
+                } => json!({
+                    "spiral": self.element_name(element.0),
+                    "radius_m": radius,
+                    "turns": turns,
+                    "over_s": duration,
+                    "plane": [v3(u), v3(v)],
+                }),
+                crate::check::program::Pattern::Lissajous {
+                    amplitude,
+                    frequency,
+                    u,
+                    v,
+                } => json!({
+                    "lissajous": self.element_name(element.0),
+                    "amplitude_m": amplitude,
+                    "frequency_hz": frequency,
+                    "plane": [v3(u), v3(v)],
+                }),
+            },
             Action::Grip { arm, close, after } => json!({
                 "grip": self.arm_name(arm.0),
                 "action": if *close { "close" } else { "open" },

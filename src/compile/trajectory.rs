@@ -131,6 +131,50 @@ impl Oscillation {
     }
 }
 
+/// Offset and velocity of a spiral or Lissajous pattern `t` seconds after it began.
+pub fn pattern_eval(p: &crate::check::program::Pattern, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    use crate::check::program::Pattern;
+    use std::f64::consts::TAU;
+    if t < 0.0 {
+        return (Vector3::zeros(), Vector3::zeros());
+    }
+    match p {
+        Pattern::Spiral {
+            radius,
+            turns,
+            duration,
+            u,
+            v,
+        } => {
+            let d = duration.max(1e-9);
+            let s = (t / d).min(1.0);
+            let moving = t < d;
+            let (r, th) = (radius * s, TAU * turns * s);
+            let (dr, dth) = if moving {
+                (radius / d, TAU * turns / d)
+            } else {
+                (0.0, 0.0)
+            };
+            let (c, sn) = (th.cos(), th.sin());
+            let pos = u * (r * c) + v * (r * sn);
+            let vel = u * (dr * c - r * sn * dth) + v * (dr * sn + r * c * dth);
+            (pos, vel)
+        }
+        Pattern::Lissajous {
+            amplitude,
+            frequency,
+            u,
+            v,
+        } => {
+            let (w0, w1) = (TAU * frequency[0], TAU * frequency[1]);
+            let pos = u * (amplitude[0] * (w0 * t).sin()) + v * (amplitude[1] * (w1 * t).sin());
+            let vel =
+                u * (amplitude[0] * w0 * (w0 * t).cos()) + v * (amplitude[1] * w1 * (w1 * t).cos());
+            (pos, vel)
+        }
+    }
+}
+
 /// The unit direction at `angle` from axis `from` towards the other axis of a coordinate plane, e.g. 85° from y in the z–y plane.
 pub fn direction_in_plane(from_axis: usize, other_axis: usize, angle_rad: f64) -> Vector3<f64> {
     let mut d = Vector3::zeros();

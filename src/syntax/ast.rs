@@ -268,6 +268,21 @@ pub enum Stmt {
         phase_offset: Option<Spanned<Expr>>,
         ramp: Option<Spanned<Expr>>,
     },
+    /// `spiral REFS radius R turns N over T in plane PLANE`.
+    Spiral {
+        targets: Vec<Spanned<Expr>>,
+        radius: Spanned<Expr>,
+        turns: Spanned<Expr>,
+        over: Spanned<Expr>,
+        plane: Name,
+    },
+    /// `lissajous REFS amplitude [A, B] at [F1, F2] in plane PLANE`.
+    Lissajous {
+        targets: Vec<Spanned<Expr>>,
+        amplitude: Spanned<Expr>,
+        frequency: Spanned<Expr>,
+        plane: Name,
+    },
     Grip {
         arm: Name,
         close: Spanned<bool>,

@@ -47,6 +47,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
             let (e, what) = match &a.node {
                 Action::Move { element, .. } => (element.0, "moves the reference of"),
                 Action::Oscillate { element, .. } => (element.0, "oscillates the reference of"),
+                Action::Pattern { element, .. } => (element.0, "traces a pattern with"),
                 Action::Retune { element, .. } => (element.0, "retunes"),
                 Action::Remove(element) if !is_active(element.0) => {
                     let name = &p.elements[element.0].name.node;

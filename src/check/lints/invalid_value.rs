@@ -123,6 +123,10 @@ pub enum InvalidValue<'a> {
     PlaneAxis { from: &'a str, plane: &'a str },
     /// `oscillate` on an element that is not Cartesian.
     OscillateNotCartesian,
+    /// `in plane P` with P not two different axes among x, y and z.
+    Plane { plane: &'a str },
+    /// A pattern's size, turns or duration that is not positive.
+    PatternSize { what: &'a str },
 }
 
 impl InvalidValue<'_> {
@@ -280,6 +284,16 @@ impl InvalidValue<'_> {
                 "only a Cartesian element's reference can oscillate",
                 "not Cartesian",
             ),
+            InvalidValue::Plane { plane } => d(
+                format!("`in plane {plane}`: a plane is two different axes among x, y and z"),
+                "not a plane".into(),
+            )
+            .with_help("write, for example, `in plane xy`"),
+            InvalidValue::PatternSize { what } => {
+                s(&format!("the {what} must be greater than zero"), "not positive").with_help(
+                    "write, for example, `spiral E.reference radius 2 cm turns 5 over 10 s in plane xy`",
+                )
+            }
         }
     }
 

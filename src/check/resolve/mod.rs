@@ -16,6 +16,7 @@ use std::collections::HashMap;
 
 mod element;
 mod expr;
+mod pattern;
 mod probe;
 mod quantity;
 mod robot;

@@ -28,6 +28,8 @@ struct PoseTrack {
     waypoints: Vec<(Vector3<f64>, f64)>,
     profile: TrajProfile,
     oscillations: Vec<(OscSpec, f64)>,
+    /// The phase's `spiral` or `lissajous` (the last one written), and when it began.
+    pattern: Option<(crate::check::program::Pattern, f64)>,
     state: RefState,
 }
 
@@ -212,6 +214,7 @@ impl Schedule {
                     waypoints: Vec::with_capacity(self.max_waypoints),
                     profile: TrajProfile::Linear,
                     oscillations: Vec::with_capacity(max_osc.max(1)),
+                    pattern: None,
                     state: rest,
                 })
             })

@@ -36,6 +36,7 @@ impl Schedule {
                     track.segment_start = t;
                     track.waypoints.clear();
                     track.oscillations.clear();
+                    track.pattern = None;
                     track.state = RefState::at_rest(p, o);
                 }
             }
@@ -71,6 +72,7 @@ impl Schedule {
         // Oscillations belong to the phase that started them.
         for track in sd.poses.iter_mut().flatten() {
             track.oscillations.clear();
+            track.pattern = None;
         }
         let Some(phase) = self.phases.get(k) else {
             sd.finished = true;
@@ -120,6 +122,11 @@ impl Schedule {
                     element: ElementId(e),
                     motion,
                 } => self.start_move(sd, cdata, *e, motion, t),
+                Action::Pattern { element, pattern } => {
+                    if let Some(track) = sd.poses[element.0].as_mut() {
+                        track.pattern = Some((pattern.clone(), t));
+                    }
+                }
                 Action::Oscillate {
                     element: ElementId(e),
                     oscillation,

@@ -126,6 +126,11 @@ impl Schedule {
                     st.position += dp;
                     st.linear_velocity += dv;
                 }
+                if let Some((pat, t0)) = &track.pattern {
+                    let (dp, dv) = crate::compile::trajectory::pattern_eval(pat, t - t0);
+                    st.position += dp;
+                    st.linear_velocity += dv;
+                }
                 track.state = st;
                 if let Some(c) = cdata.params[e].pose_impedance_mut() {
                     c.reference = iso(&st.position, &st.orientation);

@@ -217,7 +217,7 @@ impl Builder {
             .collect()
     }
 
-    fn args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
+    pub(super) fn args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
         p.into_inner().map(|e| self.expr(e)).collect()
     }
 
@@ -361,7 +361,7 @@ impl Builder {
             .unwrap_or_default()
     }
 
-    fn clause(&self, p: Pair<Rule>) -> Spanned<Expr> {
+    pub(super) fn clause(&self, p: Pair<Rule>) -> Spanned<Expr> {
         let sp = self.span(&p);
         let mut it = p.into_inner();
         self.next_expr(&mut it, sp)
@@ -533,6 +533,7 @@ impl Builder {
                     ramp,
                 }
             }
+            Rule::spiral_stmt | Rule::lissajous_stmt => self.pattern(rule, it, span),
             Rule::grip_stmt => {
                 let arm = self.next_name(&mut it, span);
                 let close = it

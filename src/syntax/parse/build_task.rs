@@ -142,3 +142,55 @@ impl Builder {
         Item::Include(file)
     }
 }
+
+impl Builder {
+    /// `spiral REFS radius R turns N over T in plane P` or `lissajous REFS amplitude A at F in
+    /// plane P`.
+    pub(super) fn pattern(&self, rule: Rule, it: Pairs<Rule>, span: Span) -> Stmt {
+        let mut it = it.filter(|q| {
+            !matches!(
+                q.as_rule(),
+                Rule::spiral_kw | Rule::lissajous_kw | Rule::radius_kw | Rule::turns_kw
+            )
+        });
+        let targets = it.next().map(|t| self.args(t)).unwrap_or_default();
+        let error = Spanned::new(Expr::Error, span);
+        let mut exprs = Vec::new();
+        let mut plane = Spanned::new(String::new(), span);
+        for q in it {
+            match q.as_rule() {
+                Rule::expr => exprs.push(self.expr(q)),
+                Rule::over_clause | Rule::at_clause => exprs.push(self.clause(q)),
+                Rule::in_plane => {
+                    if let Some(w) = q.into_inner().next() {
+                        plane = self.name(w);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut next = || {
+            if exprs.is_empty() {
+                error.clone()
+            } else {
+                exprs.remove(0)
+            }
+        };
+        if rule == Rule::spiral_stmt {
+            Stmt::Spiral {
+                targets,
+                radius: next(),
+                turns: next(),
+                over: next(),
+                plane,
+            }
+        } else {
+            Stmt::Lissajous {
+                targets,
+                amplitude: next(),
+                frequency: next(),
+                plane,
+            }
+        }
+    }
+}

@@ -39,6 +39,8 @@ const STMT_WORDS: &[&str] = &[
     "release",
     "limit",
     "when",
+    "spiral",
+    "lissajous",
 ];
 
 /// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
