@@ -525,3 +525,76 @@ fn issue_14_spiral_and_lissajous_trace_their_figures() {
     );
     assert!(amp(0) > 0.005, "tip amplitude along y {}", amp(0));
 }
+
+#[test]
+fn issue_14_oscillation_fades_out_to_its_centre_when_its_phase_ends() {
+    // The phase ends 2.125 s in: the oscillation is then 2.1 cm off centre and moving.
+    let body = "task t {
+    phase home for 1 s { add hold }
+    phase wave for 2.125 s {
+        oscillate hold.reference amplitude 3 cm at 1 Hz along [0, 1, 0] ramp 0.5 s
+    }
+    phase rest for 1.5 s { }
+}
+";
+    let (out, _) = run("fade", body);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ends = phase_ends("fade");
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-fade", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "left.x0.y")
+        .expect("left.x0.y");
+    let rows: Vec<(f64, String, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].parse().unwrap_or(f64::NAN),
+                f[1].to_string(),
+                f[col].parse().unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    let centre = ends.iter().find(|e| e.0 == "home").expect("home").1["left.x0.y"];
+    let wave_end = ends.iter().find(|e| e.0 == "wave").expect("wave").1["left.x0.y"] - centre;
+    let rest: Vec<&(f64, String, f64)> = rows.iter().filter(|r| r.1 == "rest").collect();
+    let first = rest.first().expect("rest rows").2 - centre;
+    // 0.6 s into `rest` (past the 0.5 s ramp) and at its end.
+    let after_ramp = rest
+        .iter()
+        .find(|r| r.0 >= rest[0].0 + 0.6)
+        .map_or(f64::NAN, |r| r.2 - centre);
+    let last = rest.last().expect("rest rows").2 - centre;
+    // The largest step between rows (10 ms apart) in `rest`: no jump.
+    let step = rest
+        .windows(2)
+        .map(|w| (w[1].2 - w[0].2).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "fade: {wave_end:.4} m off centre when `wave` ends, {first:.4} m at the start of `rest`, {after_ramp:.5} m after the ramp, {last:.5} m at the end; largest 10 ms step {step:.4} m"
+    );
+    assert!(
+        wave_end.abs() > 0.015,
+        "the wave should end off centre: {wave_end}"
+    );
+    assert!(
+        (first - wave_end).abs() < 3e-3,
+        "the reference jumped at the phase change"
+    );
+    assert!(
+        after_ramp.abs() < 1e-6 && last.abs() < 1e-6,
+        "not back at the centre"
+    );
+    assert!(step < 3e-3, "a step of {step} m in 10 ms");
+}

@@ -101,7 +101,9 @@ impl Segment {
     }
 }
 
-/// An oscillation added on top of a reference: `amplitude · sin(2π f t + phase) · direction`, faded in over `ramp` seconds.
+/// An oscillation added on top of a reference: `amplitude · sin(2π f t + phase) · direction`,
+/// faded in over `ramp` seconds, and (from `end` on, when its phase has ended) faded out over
+/// `ramp` seconds back to the centre.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Oscillation {
     pub amplitude: f64,
@@ -110,20 +112,42 @@ pub struct Oscillation {
     /// Unit direction in the base frame.
     pub direction: Vector3<f64>,
     pub ramp: f64,
+    /// When it starts to fade out, s after it began (`INFINITY`: it runs).
+    pub end: f64,
 }
 
 impl Oscillation {
+    /// Whether it has faded out completely `t` seconds after it began.
+    pub fn done(&self, t: f64) -> bool {
+        t >= self.end + self.ramp
+    }
+
     /// Offset and velocity `t` seconds after the oscillation began.
     pub fn eval(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         if t < 0.0 {
             return (Vector3::zeros(), Vector3::zeros());
         }
         let w = 2.0 * std::f64::consts::PI * self.frequency_hz;
-        let (env, denv) = if self.ramp > 0.0 && t < self.ramp {
+        let (mut env, mut denv) = if self.ramp > 0.0 && t < self.ramp {
             (t / self.ramp, 1.0 / self.ramp)
         } else {
             (1.0, 0.0)
         };
+        if t >= self.end {
+            // Fading out: the envelope it had at `end`, down to 0 over `ramp`.
+            let at_end = if self.ramp > 0.0 {
+                (self.end / self.ramp).min(1.0)
+            } else {
+                0.0
+            };
+            let left = if self.ramp > 0.0 {
+                (1.0 - (t - self.end) / self.ramp).max(0.0)
+            } else {
+                0.0
+            };
+            env = at_end * left;
+            denv = if left > 0.0 { -at_end / self.ramp } else { 0.0 };
+        }
         let arg = w * t + self.phase_rad;
         let pos = self.amplitude * env * arg.sin();
         let vel = self.amplitude * (denv * arg.sin() + env * w * arg.cos());
@@ -243,6 +267,7 @@ mod tests {
             phase_rad: 0.0,
             direction: dir,
             ramp: 1.0,
+            end: f64::INFINITY,
         };
         let peak = (0..4000)
             .map(|i| osc.eval(2.0 + i as f64 * 1e-3).0.norm())

@@ -20,6 +20,7 @@ pub mod model_not_found;
 pub mod near_unstable;
 pub mod negative_damping;
 pub mod no_nullspace;
+pub mod oscillation_cut;
 pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
@@ -77,6 +78,7 @@ pub const ALL: &[&Lint] = &[
     &no_nullspace::LINT,
     &transition_cycle::LINT,
     &bad_include::LINT,
+    &oscillation_cut::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -99,6 +101,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     unsupported_limit::run(cx, out);
     no_nullspace::run(cx, out);
     transition_cycle::run(cx, out);
+    oscillation_cut::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -152,7 +155,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 27);
+        assert_eq!(ALL.len(), 28);
     }
 
     #[test]

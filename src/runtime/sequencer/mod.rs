@@ -213,7 +213,8 @@ impl Schedule {
                     segment_start: 0.0,
                     waypoints: Vec::with_capacity(self.max_waypoints),
                     profile: TrajProfile::Linear,
-                    oscillations: Vec::with_capacity(max_osc.max(1)),
+                    // The phase's own and those of the last phase fading out.
+                    oscillations: Vec::with_capacity(2 * max_osc.max(1)),
                     pattern: None,
                     state: rest,
                 })
@@ -280,7 +281,12 @@ impl Schedule {
         e: usize,
     ) -> Option<(Vector3<f64>, Vector3<f64>)> {
         let track = sd.poses.get(e)?.as_ref()?;
-        let (osc, t0) = track.oscillations.first()?;
+        // A running one before one that fades out.
+        let (osc, t0) = track
+            .oscillations
+            .iter()
+            .find(|(o, _)| o.end.is_infinite())
+            .or_else(|| track.oscillations.first())?;
         let (offset, _) = osc.eval(sd.now - t0);
         Some((osc.direction, track.state.position - offset))
     }

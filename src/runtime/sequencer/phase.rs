@@ -69,10 +69,28 @@ impl Schedule {
         sd.phase_start = t;
         sd.pending.clear();
         sd.settle_since.iter_mut().for_each(|s| *s = None);
-        // Oscillations belong to the phase that started them.
+        // Oscillations and patterns belong to the phase that started them: a pattern ends at
+        // once, an oscillation fades out over its ramp (at once without one). A move of the
+        // new phase starts from the centre, without their offsets (those of the reference as
+        // last evaluated, at `sd.now`).
+        let now = sd.now;
         for track in sd.poses.iter_mut().flatten() {
-            track.oscillations.clear();
-            track.pattern = None;
+            if let Some((pat, t0)) = track.pattern.take() {
+                let (dp, dv) = crate::compile::trajectory::pattern_eval(&pat, now - t0);
+                track.state.position -= dp;
+                track.state.linear_velocity -= dv;
+            }
+            for (osc, t0) in &mut track.oscillations {
+                let (dp, dv) = osc.eval(now - *t0);
+                track.state.position -= dp;
+                track.state.linear_velocity -= dv;
+                if osc.end.is_infinite() {
+                    osc.end = t - *t0;
+                }
+            }
+            track
+                .oscillations
+                .retain(|(osc, t0)| osc.ramp > 0.0 && !osc.done(t - t0));
         }
         let Some(phase) = self.phases.get(k) else {
             sd.finished = true;
@@ -132,6 +150,13 @@ impl Schedule {
                     oscillation,
                 } => {
                     if let Some(track) = sd.poses[*e].as_mut() {
+                        // Room is reserved for the running and the fading ones; the oldest
+                        // fading one gives way rather than allocating here.
+                        if track.oscillations.len() == track.oscillations.capacity()
+                            && !track.oscillations.is_empty()
+                        {
+                            track.oscillations.remove(0);
+                        }
                         track.oscillations.push((
                             OscSpec {
                                 amplitude: oscillation.amplitude,
@@ -139,6 +164,7 @@ impl Schedule {
                                 phase_rad: oscillation.phase_offset,
                                 direction: oscillation.direction,
                                 ramp: oscillation.ramp,
+                                end: f64::INFINITY,
                             },
                             t,
                         ));
