@@ -598,3 +598,87 @@ fn issue_14_oscillation_fades_out_to_its_centre_when_its_phase_ends() {
     );
     assert!(step < 3e-3, "a step of {step} m in 10 ms");
 }
+
+#[test]
+fn issue_14_joint_through_passes_its_waypoints_without_stopping() {
+    // e1 through 0.5, 1.0 and 0.2 rad over 3 s: 1 s per leg. A path that stopped at each
+    // waypoint would have the joint at rest 1 s in; the blended path is at full speed there.
+    let body = "element posture = joint(left) {
+    stiffness [60, 60, 60, 60, 5, 5, 5] Nm/rad
+    damping [10, 10, 10, 10, 0.5, 0.5, 0.5] Nms/rad
+    reference start
+}
+task t {
+    phase home for 0.5 s { add posture }
+    phase wave for 3.5 s {
+        move posture.reference through [[0, 0, 0, 0.5, 0, 0, 0] rad, [0, 0, 0, 1.0, 0, 0, 0] rad, [0, 0, 0, 0.2, 0, 0, 0] rad] over 3 s
+    }
+}
+";
+    let (out, _) = run("joint_through", body);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-joint_through", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let (cq, cv) = (
+        header
+            .iter()
+            .position(|h| *h == "q.left_e1")
+            .expect("q.left_e1"),
+        header
+            .iter()
+            .position(|h| *h == "qd.left_e1")
+            .expect("qd.left_e1"),
+    );
+    let rows: Vec<[f64; 3]> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let v = |i: usize| f[i].parse::<f64>().unwrap_or(f64::NAN);
+            [v(0), v(cq), v(cv)]
+        })
+        .collect();
+    let at = |t: f64| {
+        rows.iter()
+            .min_by(|a, b| (a[0] - t).abs().total_cmp(&(b[0] - t).abs()))
+            .copied()
+            .expect("rows")
+    };
+    let first_leg_peak = rows
+        .iter()
+        .filter(|r| r[0] >= 0.5 && r[0] <= 1.5)
+        .map(|r| r[2])
+        .fold(0.0, f64::max);
+    let w1 = at(1.5);
+    let end = at(4.0);
+    eprintln!(
+        "joint through: e1 {:.3} rad at {:.3} rad/s at the first waypoint's time (first leg's peak {first_leg_peak:.3} rad/s); {:.3} rad at the end",
+        w1[1], w1[2], end[1]
+    );
+    assert!(
+        w1[2] > 0.7 * first_leg_peak,
+        "the joint slowed down at the waypoint"
+    );
+    assert!(
+        w1[1] > 0.3 && w1[1] < 0.6,
+        "not near the first waypoint: {}",
+        w1[1]
+    );
+    let top = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    assert!(
+        top > 0.9 && top < 1.1,
+        "the second waypoint was not reached: {top}"
+    );
+    assert!(
+        (end[1] - 0.2).abs() < 0.05 && end[2].abs() < 0.05,
+        "end {end:?}"
+    );
+}

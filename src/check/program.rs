@@ -613,6 +613,9 @@ pub enum MoveTarget {
     Through(Vec<Vector3<f64>>),
     /// A joint reference to new angles, rad.
     Joints(DVector<f64>),
+    /// A joint reference through these angles in order, rad: one cubic per leg, velocity
+    /// continuous at each waypoint (at rest at the first and last).
+    JointsThrough(Vec<DVector<f64>>),
 }
 
 /// How long a move takes.

@@ -202,6 +202,9 @@ impl Schedule {
             MoveTarget::Rotate(r) => json!({"rotate_by_quat_xyzw": [r.i, r.j, r.k, r.w]}),
             MoveTarget::Through(ps) => json!({"through_m": ps.iter().map(v3).collect::<Vec<_>>()}),
             MoveTarget::Joints(q) => json!({"to_joints_rad": q.iter().collect::<Vec<_>>()}),
+            MoveTarget::JointsThrough(qs) => json!({
+                "through_joints_rad": qs.iter().map(|q| q.iter().collect::<Vec<_>>()).collect::<Vec<_>>()
+            }),
         }
     }
 

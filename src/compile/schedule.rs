@@ -587,6 +587,7 @@ fn max_waypoints(program: &Program) -> usize {
         .map(|a| match &a.node {
             Action::Move { motion, .. } => match &motion.target {
                 MoveTarget::Through(pts) => pts.len(),
+                MoveTarget::JointsThrough(qs) => qs.len(),
                 _ => 1,
             },
             _ => 0,

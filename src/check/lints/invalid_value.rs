@@ -263,7 +263,10 @@ impl InvalidValue<'_> {
                 "no reference",
             ),
             InvalidValue::JointMoveNotTo => {
-                s("joint references move with `to [..] rad`", "use `to`")
+                s(
+                    "joint references move with `to [..] rad` or `through [[..] rad, ...]`",
+                    "use `to` or `through`",
+                )
             }
             InvalidValue::ToolFrame => s(
                 "`in tool` goes only with `by`: a tool-frame offset from where the reference is",

@@ -9,7 +9,7 @@ use crate::check::units::Dim;
 use crate::check::value::{Q, Value};
 use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr, Stmt};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 impl Resolver<'_> {
     pub(super) fn stmt(
@@ -321,6 +321,13 @@ impl Resolver<'_> {
                     _ => None,
                 }
             }
+            (ast::MoveKind::Through, true) => {
+                let n = elements[el.0]
+                    .arm()
+                    .and_then(|a| robot.arms.get(a.0))
+                    .map_or(0, |a| a.num_dof);
+                self.joint_waypoints(value, n)
+            }
             (_, true) => {
                 let d = InvalidValue::JointMoveNotTo.diag(kind.span);
                 self.push(d);
@@ -432,6 +439,45 @@ impl Resolver<'_> {
             }
         }
         out
+    }
+
+    /// `through [[..] rad, [..] rad, ...]` of a joint reference of `n` joints.
+    fn joint_waypoints(&mut self, value: &Spanned<Expr>, n: usize) -> Option<MoveTarget> {
+        let items = match self.eval(value) {
+            Value::List(items) => items,
+            Value::Matrix(k, data) => data
+                .chunks(k.max(1))
+                .map(|r| Value::Vector(r.to_vec()))
+                .collect(),
+            other => {
+                let want = "a list of joint angles `[[..] rad, [..] rad]`";
+                self.expected(value.span, "joint waypoints", want, &other);
+                return None;
+            }
+        };
+        let mut qs = Vec::with_capacity(items.len());
+        for it in items {
+            let Value::Vector(v) = it else {
+                let want = "a list of joint angles `[[..] rad, [..] rad]`";
+                self.expected(value.span, "joint waypoints", want, &it);
+                return None;
+            };
+            if v.len() != n && n > 0 {
+                let d = WrongLength::JointAngles {
+                    what: "joint waypoint",
+                    n,
+                    found: v.len(),
+                }
+                .diag(value.span);
+                self.push(d);
+                return None;
+            }
+            if !self.check_entries(value.span, &v, &|_| Dim::ANGLE, "joint waypoint") {
+                return None;
+            }
+            qs.push(DVector::from_iterator(v.len(), v.iter().map(|q| q.v)));
+        }
+        Some(MoveTarget::JointsThrough(qs))
     }
 
     pub(super) fn waypoints(&mut self, v: Value, span: Span) -> Option<MoveTarget> {

@@ -41,6 +41,10 @@ struct JointTrack {
     start: f64,
     duration: f64,
     profile: TrajProfile,
+    /// A `through` move: its knots (the start, then each waypoint) as columns; `n_knots` 0
+    /// when the track is a plain `from` → `to` move.
+    knots: DMatrix<f64>,
+    n_knots: usize,
 }
 
 /// A gain change in progress.
@@ -232,6 +236,8 @@ impl Schedule {
                         start: 0.0,
                         duration: 0.0,
                         profile: TrajProfile::Linear,
+                        knots: DMatrix::zeros(n, self.max_waypoints + 1),
+                        n_knots: 0,
                     }
                 })
             })

@@ -6,7 +6,7 @@ use crate::check::program::{self as prog, MoveTarget, Timing};
 use crate::compile::schedule::Schedule;
 use crate::compile::trajectory::{Profile as TrajProfile, Segment};
 use crate::control::ControlData;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{DVector, UnitQuaternion, Vector3};
 
 impl Schedule {
     pub(super) fn start_move(
@@ -22,11 +22,26 @@ impl Schedule {
             prog::Profile::MinJerk => TrajProfile::MinJerk,
         };
         let dt = self.dt();
+        if let MoveTarget::JointsThrough(qs) = &motion.target {
+            if let Some(track) = sd.joints[e].as_mut() {
+                start_joint_path(track, qs, motion.timing, dt, t);
+            }
+            return;
+        }
         if let MoveTarget::Joints(q) = &motion.target {
             if let Some(track) = sd.joints[e].as_mut()
                 && q.len() == track.to.len()
             {
                 // The move starts where the reference is now.
+                if track.n_knots > 0 {
+                    let n = track.from.len();
+                    let (mut q_now, mut v) = (DVector::zeros(n), DVector::zeros(0));
+                    joint_path_eval(track, t, &mut q_now, &mut v);
+                    track.from.copy_from(&q_now);
+                    track.to.copy_from(&q_now);
+                    track.duration = 0.0;
+                    track.n_knots = 0;
+                }
                 let s_now = if track.duration > 0.0 {
                     track.profile.eval((t - track.start) / track.duration).0
                 } else {
@@ -128,5 +143,109 @@ impl Schedule {
         }
         // Waypoints are consumed from the back.
         track.waypoints.reverse();
+    }
+}
+
+/// Starts a joint `through` move at `t` from where the reference is now.
+fn start_joint_path(
+    track: &mut super::JointTrack,
+    qs: &[DVector<f64>],
+    timing: Timing,
+    dt: f64,
+    t: f64,
+) {
+    let n = track.from.len();
+    let cap = track.knots.ncols();
+    if qs.is_empty() || qs.iter().any(|q| q.len() != n) || cap < 2 {
+        return;
+    }
+    // Knot 0: the reference now (a `to` move in progress, or a path in progress).
+    let mut now = DVector::zeros(n);
+    let mut vel = DVector::zeros(n);
+    if track.n_knots > 0 {
+        joint_path_eval(track, t, &mut now, &mut vel);
+    } else {
+        let s = if track.duration > 0.0 {
+            track.profile.eval((t - track.start) / track.duration).0
+        } else {
+            1.0
+        };
+        for i in 0..n {
+            now[i] = track.from[i] + (track.to[i] - track.from[i]) * s;
+        }
+    }
+    track.knots.column_mut(0).copy_from(&now);
+    let m = qs.len().min(cap - 1);
+    for (k, q) in qs.iter().take(m).enumerate() {
+        track.knots.column_mut(k + 1).copy_from(q);
+    }
+    track.n_knots = m + 1;
+    track.start = t;
+    track.duration = match timing {
+        Timing::Over(d) => d,
+        Timing::Speed(v) if v > 0.0 => {
+            let dist: f64 = (0..m)
+                .map(|k| (track.knots.column(k + 1) - track.knots.column(k)).amax())
+                .sum();
+            (dist / v).max(dt)
+        }
+        _ => 0.0,
+    };
+    // The last waypoint is where the reference rests afterwards.
+    track.from.copy_from(&track.knots.column(m));
+    track.to.copy_from(&track.knots.column(m));
+}
+
+/// Position and velocity of a joint `through` path at `t`: equal time per leg, one cubic
+/// Hermite per leg, with the tangent at each inner waypoint from its neighbours (Catmull-Rom)
+/// and at rest at both ends, so the velocity is continuous through the waypoints.
+pub(super) fn joint_path_eval(
+    track: &super::JointTrack,
+    t: f64,
+    q: &mut DVector<f64>,
+    v: &mut DVector<f64>,
+) {
+    let m = track.n_knots.saturating_sub(1);
+    let n = track.knots.nrows().min(q.len());
+    if m == 0 || track.duration <= 0.0 || t - track.start >= track.duration {
+        for i in 0..n {
+            q[i] = track.knots[(i, m)];
+        }
+        for x in v.iter_mut() {
+            *x = 0.0;
+        }
+        return;
+    }
+    let h = track.duration / m as f64;
+    let tau = ((t - track.start) / h).max(0.0);
+    let k = (tau.floor() as usize).min(m - 1);
+    let s = tau - k as f64;
+    let (h00, h10, h01, h11) = (
+        2.0 * s * s * s - 3.0 * s * s + 1.0,
+        s * s * s - 2.0 * s * s + s,
+        -2.0 * s * s * s + 3.0 * s * s,
+        s * s * s - s * s,
+    );
+    let (d00, d10, d01, d11) = (
+        6.0 * s * s - 6.0 * s,
+        3.0 * s * s - 4.0 * s + 1.0,
+        -6.0 * s * s + 6.0 * s,
+        3.0 * s * s - 2.0 * s,
+    );
+    let knot = |j: usize, i: usize| track.knots[(i, j)];
+    // Tangent (per unit of leg time) at knot j.
+    let tangent = |j: usize, i: usize| {
+        if j == 0 || j == m {
+            0.0
+        } else {
+            (knot(j + 1, i) - knot(j - 1, i)) / 2.0
+        }
+    };
+    for i in 0..n {
+        let (p0, p1, m0, m1) = (knot(k, i), knot(k + 1, i), tangent(k, i), tangent(k + 1, i));
+        q[i] = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+        if i < v.len() {
+            v[i] = (d00 * p0 + d10 * m0 + d01 * p1 + d11 * m1) / h;
+        }
     }
 }

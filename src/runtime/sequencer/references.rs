@@ -146,6 +146,24 @@ impl Schedule {
             }
             // Joint references.
             if let Some(track) = sd.joints[e].as_ref() {
+                if track.n_knots > 0 {
+                    match &mut cdata.params[e] {
+                        ElementParams::Joint(j) | ElementParams::NullspaceProjection(j) => {
+                            super::moves::joint_path_eval(
+                                track,
+                                t,
+                                &mut j.reference,
+                                &mut j.reference_velocity,
+                            );
+                        }
+                        ElementParams::ImpedanceNullspace(nsp) => {
+                            let mut none = nalgebra::DVector::zeros(0);
+                            super::moves::joint_path_eval(track, t, &mut nsp.reference, &mut none);
+                        }
+                        _ => {}
+                    }
+                    continue;
+                }
                 let (s, ds) = if track.duration > 0.0 {
                     track.profile.eval((t - track.start) / track.duration)
                 } else {
