@@ -237,18 +237,6 @@ impl InvalidValue<'_> {
             }
             InvalidValue::NotACondition => s("expected a condition", "not a condition")
                 .with_help("write `PROBE > 2 N`, `time > 3 s`, `elapsed > 10 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`, joined with `and`, `or` and `not`"),
-            InvalidValue::RepeatCount { found, until: false } => s(
-                &format!("`repeat` needs a whole number of passes from 1 to 1000, found {found}"),
-                "not a pass count",
-            )
-            .with_help("write `repeat 3 { phase ... }`"),
-            InvalidValue::RepeatCount { found, until: true } => s(
-                &format!(
-                    "`repeat until ... max N` needs a whole number of passes from 1 to 1000 as N, found {found}"
-                ),
-                "not a pass count",
-            )
-            .with_help("write `repeat until CONDITION max 10 { phase ... }`: at most 10 passes"),
             InvalidValue::TimeBelow { what } => {
                 s(
                     &format!("`until {what} < T` alone holds at once: {what} only grows"),
@@ -268,11 +256,6 @@ impl InvalidValue<'_> {
                     "use `to` or `through`",
                 )
             }
-            InvalidValue::ToolFrame => s(
-                "`in tool` goes only with `by`: a tool-frame offset from where the reference is",
-                "not after `by`",
-            )
-            .with_help("write `move E.reference by [0, 0, 2 cm] in tool over 1 s`"),
             InvalidValue::ZeroDirection => {
                 s("an oscillation direction cannot be zero", "zero vector")
             }
@@ -287,6 +270,36 @@ impl InvalidValue<'_> {
                 "only a Cartesian element's reference can oscillate",
                 "not Cartesian",
             ),
+            InvalidValue::RepeatCount { .. }
+            | InvalidValue::ToolFrame
+            | InvalidValue::Plane { .. }
+            | InvalidValue::PatternSize { .. } => self.task_diag(span),
+        }
+    }
+
+    /// [`InvalidValue::diag`] for the cases of the task's constructs: `repeat`, `in tool` and
+    /// patterns.
+    fn task_diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: String| LINT.diag(message).with_label(span, label);
+        let s = |message: &str, label: &str| d(message.into(), label.into());
+        match self {
+            InvalidValue::RepeatCount { found, until: false } => s(
+                &format!("`repeat` needs a whole number of passes from 1 to 1000, found {found}"),
+                "not a pass count",
+            )
+            .with_help("write `repeat 3 { phase ... }`"),
+            InvalidValue::RepeatCount { found, until: true } => s(
+                &format!(
+                    "`repeat until ... max N` needs a whole number of passes from 1 to 1000 as N, found {found}"
+                ),
+                "not a pass count",
+            )
+            .with_help("write `repeat until CONDITION max 10 { phase ... }`: at most 10 passes"),
+            InvalidValue::ToolFrame => s(
+                "`in tool` goes only with `by`: a tool-frame offset from where the reference is",
+                "not after `by`",
+            )
+            .with_help("write `move E.reference by [0, 0, 2 cm] in tool over 1 s`"),
             InvalidValue::Plane { plane } => d(
                 format!("`in plane {plane}`: a plane is two different axes among x, y and z"),
                 "not a plane".into(),
@@ -297,6 +310,7 @@ impl InvalidValue<'_> {
                     "write, for example, `spiral E.reference radius 2 cm turns 5 over 10 s in plane xy`",
                 )
             }
+            _ => s("invalid value", "here"),
         }
     }
 

@@ -12,8 +12,34 @@ use crate::syntax::ast::{self, Expr};
 use nalgebra::Vector3;
 
 impl Resolver<'_> {
+    /// The actions of a `spiral` or `lissajous` statement (none for any other).
+    pub(super) fn pattern_stmt(&mut self, s: &ast::Stmt, elements: &[Element]) -> Vec<Action> {
+        match s {
+            ast::Stmt::Spiral {
+                targets,
+                radius,
+                turns,
+                over,
+                plane,
+            } => {
+                let p = self.spiral(radius, turns, over, plane);
+                self.pattern_targets(targets, p, elements)
+            }
+            ast::Stmt::Lissajous {
+                targets,
+                amplitude,
+                frequency,
+                plane,
+            } => {
+                let p = self.lissajous(amplitude, frequency, plane);
+                self.pattern_targets(targets, p, elements)
+            }
+            _ => Vec::new(),
+        }
+    }
+
     /// `spiral ... radius R turns N over T in plane P`.
-    pub(super) fn spiral(
+    fn spiral(
         &mut self,
         radius: &Spanned<Expr>,
         turns: &Spanned<Expr>,
@@ -34,7 +60,7 @@ impl Resolver<'_> {
     }
 
     /// `lissajous ... amplitude [A, B] at [F1, F2] in plane P`.
-    pub(super) fn lissajous(
+    fn lissajous(
         &mut self,
         amplitude: &Spanned<Expr>,
         frequency: &Spanned<Expr>,
@@ -107,7 +133,7 @@ impl Resolver<'_> {
     }
 
     /// One `Pattern` action per Cartesian target; other targets are reported.
-    pub(super) fn pattern_targets(
+    fn pattern_targets(
         &mut self,
         targets: &[Spanned<Expr>],
         pattern: Option<Pattern>,

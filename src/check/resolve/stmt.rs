@@ -95,25 +95,7 @@ impl Resolver<'_> {
                 );
                 self.oscillate_targets(targets, oscillation, elements)
             }
-            Stmt::Spiral {
-                targets,
-                radius,
-                turns,
-                over,
-                plane,
-            } => {
-                let p = self.spiral(radius, turns, over, plane);
-                self.pattern_targets(targets, p, elements)
-            }
-            Stmt::Lissajous {
-                targets,
-                amplitude,
-                frequency,
-                plane,
-            } => {
-                let p = self.lissajous(amplitude, frequency, plane);
-                self.pattern_targets(targets, p, elements)
-            }
+            Stmt::Spiral { .. } | Stmt::Lissajous { .. } => self.pattern_stmt(s, elements),
             Stmt::Grip { arm, close, after } => {
                 let after = self.after(after);
                 self.arm_name(arm)
