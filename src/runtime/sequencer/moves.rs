@@ -34,11 +34,11 @@ impl Schedule {
             {
                 // The move starts where the reference is now.
                 if track.n_knots > 0 {
-                    let n = track.from.len();
-                    let (mut q_now, mut v) = (DVector::zeros(n), DVector::zeros(0));
-                    joint_path_eval(track, t, &mut q_now, &mut v);
-                    track.from.copy_from(&q_now);
-                    track.to.copy_from(&q_now);
+                    // Where the path is now, into `from` (no allocation: `v` is empty).
+                    let mut from = std::mem::replace(&mut track.from, DVector::zeros(0));
+                    joint_path_eval(track, t, &mut from, &mut DVector::zeros(0));
+                    track.from = from;
+                    track.to.copy_from(&track.from);
                     track.duration = 0.0;
                     track.n_knots = 0;
                 }
@@ -159,11 +159,11 @@ fn start_joint_path(
     if qs.is_empty() || qs.iter().any(|q| q.len() != n) || cap < 2 {
         return;
     }
-    // Knot 0: the reference now (a `to` move in progress, or a path in progress).
-    let mut now = DVector::zeros(n);
-    let mut vel = DVector::zeros(n);
+    // Knot 0: the reference now (a `to` move in progress, or a path in progress), worked out in
+    // `from` (no allocation here: this runs in the control loop).
+    let mut now = std::mem::replace(&mut track.from, DVector::zeros(0));
     if track.n_knots > 0 {
-        joint_path_eval(track, t, &mut now, &mut vel);
+        joint_path_eval(track, t, &mut now, &mut DVector::zeros(0));
     } else {
         let s = if track.duration > 0.0 {
             track.profile.eval((t - track.start) / track.duration).0
@@ -171,10 +171,11 @@ fn start_joint_path(
             1.0
         };
         for i in 0..n {
-            now[i] = track.from[i] + (track.to[i] - track.from[i]) * s;
+            now[i] += (track.to[i] - now[i]) * s;
         }
     }
     track.knots.column_mut(0).copy_from(&now);
+    track.from = now;
     let m = qs.len().min(cap - 1);
     for (k, q) in qs.iter().take(m).enumerate() {
         track.knots.column_mut(k + 1).copy_from(q);
@@ -185,7 +186,11 @@ fn start_joint_path(
         Timing::Over(d) => d,
         Timing::Speed(v) if v > 0.0 => {
             let dist: f64 = (0..m)
-                .map(|k| (track.knots.column(k + 1) - track.knots.column(k)).amax())
+                .map(|k| {
+                    (0..n)
+                        .map(|i| (track.knots[(i, k + 1)] - track.knots[(i, k)]).abs())
+                        .fold(0.0, f64::max)
+                })
                 .sum();
             (dist / v).max(dt)
         }
