@@ -658,3 +658,33 @@ fn issue_14_repeat_unrolls_passes_and_keeps_gotos_in_their_pass() {
         assert_eq!(r.outcome, Outcome::Goto(k + 1), "{}", labels[k]);
     }
 }
+
+#[test]
+fn issue_14_a_diagnostic_in_an_included_file_names_both_files() {
+    let (code, out, _) = imp(&[
+        "check",
+        "--format",
+        "json",
+        "tests/ui/err/unknown-name.included.imp",
+    ]);
+    assert_eq!(code, 1);
+    let j: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let d = &j["diagnostics"][0];
+    assert_eq!(d["code"], "imp::unknown-name");
+    // In the included file, at its line 2 ...
+    assert_eq!(d["file"], "tests/ui/lib/unknown_gain.imp");
+    assert_eq!(d["line"], 2);
+    // ... with a note at the `include` of the script that brings it in (its line 5).
+    let note = &d["related"][0];
+    assert_eq!(
+        note["file"], "tests/ui/err/unknown-name.included.imp",
+        "{d}"
+    );
+    assert_eq!(note["line"], 5);
+    assert!(
+        note["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("is included by")),
+        "{note}"
+    );
+}
