@@ -115,14 +115,17 @@ pub fn load_source(
         return Err(diags);
     };
     match Schedule::compile(&program, &model, Arc::clone(&source)) {
-        Ok(schedule) => Ok(Loaded {
-            source,
-            program,
-            model,
-            urdf_path,
-            schedule,
-            warnings: diags,
-        }),
+        Ok(mut schedule) => {
+            schedule.files = checked.files;
+            Ok(Loaded {
+                source,
+                program,
+                model,
+                urdf_path,
+                schedule,
+                warnings: diags,
+            })
+        }
         Err(mut errors) => {
             diags.append(&mut errors);
             Err(diags)

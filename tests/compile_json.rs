@@ -109,3 +109,52 @@ fn issue_14_compile_json_of_every_task_is_plain() {
         }
     }
 }
+
+#[test]
+fn issue_14_items_of_included_files_name_their_file_and_line() {
+    let options = LoadOptions {
+        packages: robots::package_path(),
+        ..LoadOptions::default()
+    };
+    let path = robots::crate_dir().join("tasks/shoeshine.imp");
+    let loaded = load(&path, &options).unwrap_or_else(|d| panic!("{d:#?}"));
+    let json = loaded.schedule.to_json(&loaded.model);
+    let lib = std::fs::read_to_string(robots::crate_dir().join("tasks/lib/shoeshine_setup.imp"))
+        .expect("lib");
+    let line_of = |text: &str, what: &str| {
+        text.lines()
+            .position(|l| l.trim_start().starts_with(what))
+            .map(|i| i + 1)
+            .expect(what)
+    };
+    let phase = |name: &str| {
+        json["phases"]
+            .as_array()
+            .expect("phases")
+            .iter()
+            .find(|p| p["name"] == name)
+            .cloned()
+            .expect(name)
+    };
+    // `home` comes from the sequence in the included file; `buff` is the script's own.
+    let home = phase("home");
+    assert!(
+        home["file"]
+            .as_str()
+            .is_some_and(|f| f.ends_with("tasks/lib/shoeshine_setup.imp")),
+        "{home}"
+    );
+    assert_eq!(home["line"], line_of(&lib, "phase home"));
+    let buff = phase("buff");
+    assert!(buff.get("file").is_none(), "{buff}");
+    let own = std::fs::read_to_string(&path).expect("script");
+    assert_eq!(buff["line"], line_of(&own, "phase buff"));
+    let hold = json["elements"]
+        .as_array()
+        .expect("elements")
+        .iter()
+        .find(|e| e["name"] == "hold_l")
+        .cloned()
+        .expect("hold_l");
+    assert_eq!(hold["line"], line_of(&lib, "element hold_l"));
+}

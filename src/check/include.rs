@@ -51,6 +51,14 @@ impl Sources {
         s
     }
 
+    /// Where each file's text starts in the joined text, and the file (the script first).
+    pub fn files(&self) -> Vec<(usize, Arc<SourceFile>)> {
+        self.parts
+            .iter()
+            .map(|p| (p.start, Arc::clone(&p.file)))
+            .collect()
+    }
+
     /// Whether the script includes anything.
     pub fn has_includes(&self) -> bool {
         self.parts.len() > 1

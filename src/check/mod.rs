@@ -31,6 +31,8 @@ pub struct CheckResult {
     /// The text the program's spans point into: the script followed by the files it includes
     /// (`None`: the script has no include, and the spans point into its own text).
     pub joined: Option<Arc<SourceFile>>,
+    /// With includes: where each file starts in `joined`, and the file (the script first).
+    pub files: Vec<(usize, Arc<SourceFile>)>,
 }
 
 /// The robot model a script is checked against, and where it was found. It dereferences to the
@@ -163,6 +165,11 @@ fn check_here(main: &str, opts: &CheckOptions) -> CheckResult {
         diagnostics: diags,
         model,
         joined: sources.has_includes().then_some(src),
+        files: if sources.has_includes() {
+            sources.files()
+        } else {
+            Vec::new()
+        },
     }
 }
 

@@ -11,7 +11,29 @@ impl Schedule {
     /// A stable, diff-able JSON form of the schedule: every item with the script line it came from.
     pub fn to_json(&self, model: &Model) -> serde_json::Value {
         use serde_json::json;
-        let line = |s: Span| crate::span::line_col(&self.source.text, s.start as usize).0;
+        // The line in the span's own file (with includes, the joined text holds several).
+        let part = |s: Span| {
+            self.files
+                .iter()
+                .rposition(|(start, _)| *start <= s.start as usize)
+                .filter(|&k| k > 0)
+        };
+        let line = |s: Span| match part(s).and_then(|k| self.files.get(k)) {
+            Some((start, f)) => crate::span::line_col(&f.text, s.start as usize - start).0,
+            None => crate::span::line_col(&self.source.text, s.start as usize).0,
+        };
+        // The file of an item of an included file (`None`: the script's own).
+        let file_of = |s: Span| {
+            part(s)
+                .and_then(|k| self.files.get(k))
+                .map(|(_, f)| f.name.clone())
+        };
+        let with_file = |mut v: serde_json::Value, s: Span| {
+            if let Some(f) = file_of(s) {
+                v["file"] = json!(f);
+            }
+            v
+        };
         let mat = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
             (0..m.nrows())
                 .map(|r| m.row(r).iter().copied().collect())
@@ -23,7 +45,7 @@ impl Schedule {
             .zip(self.controllers[0].spec().elements.iter())
             .map(|(p, spec)| {
                 let (k, b) = p.initial.gains();
-                json!({
+                let v = json!({
                     "name": p.name,
                     "line": line(p.span),
                     "kind": spec.kind.kind_name(),
@@ -32,7 +54,8 @@ impl Schedule {
                     "stiffness": mat(&k),
                     "damping": mat(&b),
                     "reference": self.ref_json(&p.reference),
-                })
+                });
+                with_file(v, p.span)
             })
             .collect();
         let spec = self.controllers[0].spec();
@@ -74,7 +97,7 @@ impl Schedule {
                         "exit_to": self.phases.get(le.to).map(|q| q.label.clone()),
                     });
                 }
-                ph
+                with_file(ph, p.span)
             })
             .collect();
         json!({
@@ -82,7 +105,7 @@ impl Schedule {
             "task": self.task_name,
             "rate_hz": self.rate_hz,
             "num_dofs": model.num_dofs(),
-            "arms": self.arms.iter().map(|a| json!({
+            "arms": self.arms.iter().map(|a| with_file(json!({
                 "name": a.name,
                 "line": line(a.span),
                 "base": model.frame(a.chain.base()).name,
@@ -92,14 +115,14 @@ impl Schedule {
                 "armature": a.chain.dof_names(model).iter().map(|j| {
                     self.robot.armature.iter().find(|(n, _)| n.as_str() == *j).map_or(0.0, |x| x.1)
                 }).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
+            }), a.span)).collect::<Vec<_>>(),
             "compensate_gravity": self.robot.compensate_gravity,
             "self_collision": self.robot.self_collision,
             "elements": elements,
             "saturation": saturation(spec),
             "phases": phases,
-            "probes": self.probes.iter().map(|p| json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)})).collect::<Vec<_>>(),
-            "objects": self.objects.iter().map(|o| json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)})).collect::<Vec<_>>(),
+            "probes": self.probes.iter().map(|p| with_file(json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)}), p.span)).collect::<Vec<_>>(),
+            "objects": self.objects.iter().map(|o| with_file(json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)}), o.span)).collect::<Vec<_>>(),
         })
     }
 }

@@ -70,6 +70,9 @@ pub struct PhasePlan {
 #[derive(Clone, Debug)]
 pub struct Schedule {
     pub source: Arc<SourceFile>,
+    /// With includes: where each file's text starts in `source` (the joined text), and the
+    /// file; `imp compile --emit json` gives lines in their own file. Empty without includes.
+    pub files: Vec<(usize, Arc<SourceFile>)>,
     pub task_name: String,
     pub rate_hz: f64,
     /// The robot block's start configuration, armature and switches.
@@ -327,6 +330,7 @@ impl Schedule {
         let ref_order = reference_order(program, &plans, src)?;
         Ok(Schedule {
             source: source.clone(),
+            files: Vec::new(),
             task_name: program.task.name.node.clone(),
             rate_hz: program.robot.rate_hz,
             robot: super::robot::plan_robot(&program.robot, &arms, model),
