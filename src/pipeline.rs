@@ -97,7 +97,11 @@ pub fn load_source(
         }
         program.robot.rate_hz = rate;
     }
-    let source = SourceFile::new(name, text);
+    // With includes, the program's spans point into the joined text of every file.
+    let source = checked
+        .joined
+        .clone()
+        .unwrap_or_else(|| SourceFile::new(name, text));
     // The model the checker loaded: the URDF is read once.
     let Some(RobotModel {
         model,
@@ -112,14 +116,17 @@ pub fn load_source(
         return Err(diags);
     };
     match Schedule::compile(&program, &model, Arc::clone(&source)) {
-        Ok(schedule) => Ok(Loaded {
-            source,
-            program,
-            model,
-            urdf_path,
-            schedule,
-            warnings: diags,
-        }),
+        Ok(mut schedule) => {
+            schedule.files = checked.files;
+            Ok(Loaded {
+                source,
+                program,
+                model,
+                urdf_path,
+                schedule,
+                warnings: diags,
+            })
+        }
         Err(mut errors) => {
             diags.append(&mut errors);
             Err(diags)

@@ -457,7 +457,19 @@ pub struct Phase {
     /// The pass (from 1) of a phase inside `repeat N { ... }`; the block is unrolled, one
     /// phase per pass.
     pub pass: Option<usize>,
+    /// The last phase of a pass of `repeat until COND max N` (but the last pass): when the
+    /// phase ends and would go on to the next phase, and COND holds, the loop is left.
+    pub loop_exit: Option<LoopExit>,
     pub span: Span,
+}
+
+/// The exit of a `repeat until COND max N` loop, checked at the end of each pass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopExit {
+    /// COND, as written after `until`.
+    pub until: Spanned<Condition>,
+    /// The phase after the block (index into [`Task::phases`]; their count: the task ends).
+    pub to: usize,
 }
 
 /// What happens next, after a phase or a reaction.
@@ -568,6 +580,11 @@ pub enum Action {
         element: ElementId,
         oscillation: Oscillation,
     },
+    /// `spiral` or `lissajous`: a figure traced around the reference's position.
+    Pattern {
+        element: ElementId,
+        pattern: Pattern,
+    },
     Grip {
         arm: ArmId,
         close: bool,
@@ -621,10 +638,17 @@ pub enum MoveTarget {
     Position(Vector3<f64>),
     /// By a translation from where the reference is, m.
     By(Vector3<f64>),
+    /// By a translation in the reference's own frame (`by OFFSET in tool`), m.
+    ByTool(Vector3<f64>),
+    /// By a rotation about the reference's own origin, in its own frame (`by rpy(...)`).
+    Rotate(UnitQuaternion<f64>),
     /// Through absolute positions in order, m.
     Through(Vec<Vector3<f64>>),
     /// A joint reference to new angles, rad.
     Joints(DVector<f64>),
+    /// A joint reference through these angles in order, rad: one cubic per leg, velocity
+    /// continuous at each waypoint (at rest at the first and last).
+    JointsThrough(Vec<DVector<f64>>),
 }
 
 /// How long a move takes.
@@ -643,6 +667,29 @@ pub enum Timing {
 pub enum Profile {
     Linear,
     MinJerk,
+}
+
+/// A figure a reference traces around its position (as KUKA Sunrise's spiral and Lissajous
+/// patterns), in the plane of the base-frame axes `u` and `v`; it starts at the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pattern {
+    /// An Archimedean spiral out to `radius` (m) in `turns` turns over `duration` (s); it then
+    /// stays at its end.
+    Spiral {
+        radius: f64,
+        turns: f64,
+        duration: f64,
+        u: Vector3<f64>,
+        v: Vector3<f64>,
+    },
+    /// `amplitude[0] · sin(2π frequency[0] t) · u + amplitude[1] · sin(2π frequency[1] t) · v`
+    /// (m, Hz), for as long as the phase lasts.
+    Lissajous {
+        amplitude: [f64; 2],
+        frequency: [f64; 2],
+        u: Vector3<f64>,
+        v: Vector3<f64>,
+    },
 }
 
 /// An oscillation added to a reference: `a · sin(2π f t + φ) · dir`, amplitude ramped in.

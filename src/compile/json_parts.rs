@@ -208,8 +208,13 @@ impl Schedule {
             MoveTarget::To(p) => json!({"to": self.pose_ref(p)}),
             MoveTarget::Position(p) => json!({"to_position_m": v3(p)}),
             MoveTarget::By(d) => json!({"by_m": v3(d)}),
+            MoveTarget::ByTool(d) => json!({"by_in_tool_m": v3(d)}),
+            MoveTarget::Rotate(r) => json!({"rotate_by_quat_xyzw": [r.i, r.j, r.k, r.w]}),
             MoveTarget::Through(ps) => json!({"through_m": ps.iter().map(v3).collect::<Vec<_>>()}),
             MoveTarget::Joints(q) => json!({"to_joints_rad": q.iter().collect::<Vec<_>>()}),
+            MoveTarget::JointsThrough(qs) => json!({
+                "through_joints_rad": qs.iter().map(|q| q.iter().collect::<Vec<_>>()).collect::<Vec<_>>()
+            }),
         }
     }
 
@@ -256,6 +261,32 @@ impl Schedule {
                 "phase_offset_rad": o.phase_offset,
                 "ramp_s": o.ramp,
             }),
+            Action::Pattern { element, pattern } => match pattern {
+                crate::check::program::Pattern::Spiral {
+                    radius,
+                    turns,
+                    duration,
+                    u,
+                    v,
+                } => json!({
+                    "spiral": self.element_name(element.0),
+                    "radius_m": radius,
+                    "turns": turns,
+                    "over_s": duration,
+                    "plane": [v3(u), v3(v)],
+                }),
+                crate::check::program::Pattern::Lissajous {
+                    amplitude,
+                    frequency,
+                    u,
+                    v,
+                } => json!({
+                    "lissajous": self.element_name(element.0),
+                    "amplitude_m": amplitude,
+                    "frequency_hz": frequency,
+                    "plane": [v3(u), v3(v)],
+                }),
+            },
             Action::Grip { arm, close, after } => json!({
                 "grip": self.arm_name(arm.0),
                 "action": if *close { "close" } else { "open" },

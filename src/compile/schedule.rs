@@ -60,6 +60,8 @@ pub struct PhasePlan {
     pub then: Option<crate::span::Spanned<prog::Outcome>>,
     /// The pass (from 1) of a phase of a `repeat` block.
     pub pass: Option<usize>,
+    /// `repeat until COND`: the loop's exit, checked when this phase (a pass's last) ends.
+    pub loop_exit: Option<prog::LoopExit>,
     /// The phase's name, with `#PASS` in a `repeat` block (the trace's phase column).
     pub label: String,
 }
@@ -68,6 +70,9 @@ pub struct PhasePlan {
 #[derive(Clone, Debug)]
 pub struct Schedule {
     pub source: Arc<SourceFile>,
+    /// With includes: where each file's text starts in `source` (the joined text), and the
+    /// file; `imp compile --emit json` gives lines in their own file. Empty without includes.
+    pub files: Vec<(usize, Arc<SourceFile>)>,
     pub task_name: String,
     pub rate_hz: f64,
     /// The robot block's start configuration, armature and switches.
@@ -333,6 +338,7 @@ impl Schedule {
         let ref_order = reference_order(program, &plans, src)?;
         Ok(Schedule {
             source: source.clone(),
+            files: Vec::new(),
             task_name: program.task.name.node.clone(),
             rate_hz: program.robot.rate_hz,
             robot: super::robot::plan_robot(&program.robot, &arms, model),
@@ -594,6 +600,7 @@ fn max_waypoints(program: &Program) -> usize {
         .map(|a| match &a.node {
             Action::Move { motion, .. } => match &motion.target {
                 MoveTarget::Through(pts) => pts.len(),
+                MoveTarget::JointsThrough(qs) => qs.len(),
                 _ => 1,
             },
             _ => 0,
@@ -619,6 +626,7 @@ fn phase_plans(program: &Program) -> Vec<PhasePlan> {
             reactions: p.reactions.clone(),
             then: p.then.clone(),
             pass: p.pass,
+            loop_exit: p.loop_exit.clone(),
             label: match p.pass {
                 Some(k) => format!("{}#{k}", p.name.node),
                 None => p.name.node.clone(),

@@ -100,8 +100,8 @@ pub enum InvalidValue<'a> {
     NegativeTime { what: &'a str },
     /// An `until` that is no condition.
     NotACondition,
-    /// `repeat N` with N not a whole number from 1 to 1000.
-    RepeatCount { found: &'a str },
+    /// `repeat N` (or `repeat until C max N`) with N not a whole number from 1 to 1000.
+    RepeatCount { found: &'a str, until: bool },
     /// `until time < T` (or `elapsed < T`) on its own.
     TimeBelow { what: &'a str },
     /// `retune` of an element with no gains; its kind gives the message and label.
@@ -115,6 +115,8 @@ pub enum InvalidValue<'a> {
     NoReference,
     /// A joint reference moved other than with `to`.
     JointMoveNotTo,
+    /// `in tool` after `to` or `through`.
+    ToolFrame,
     /// An oscillation direction of zero.
     ZeroDirection,
     /// `from AXIS in plane PLANE` with an axis not in the plane.
@@ -123,6 +125,10 @@ pub enum InvalidValue<'a> {
     OscillateNotCartesian,
     /// A wall whose `normal` is the zero vector.
     ZeroNormal,
+    /// `in plane P` with P not two different axes among x, y and z.
+    Plane { plane: &'a str },
+    /// A pattern's size, turns or duration that is not positive.
+    PatternSize { what: &'a str },
 }
 
 impl InvalidValue<'_> {
@@ -233,11 +239,6 @@ impl InvalidValue<'_> {
             }
             InvalidValue::NotACondition => s("expected a condition", "not a condition")
                 .with_help("write `PROBE > 2 N`, `time > 3 s`, `elapsed > 10 s`, `distance(ELEMENT) < 1 cm` or `settled(ELEMENT)`, joined with `and`, `or` and `not`"),
-            InvalidValue::RepeatCount { found } => s(
-                &format!("`repeat` needs a whole number of passes from 1 to 1000, found {found}"),
-                "not a pass count",
-            )
-            .with_help("write `repeat 3 { phase ... }`"),
             InvalidValue::TimeBelow { what } => {
                 s(
                     &format!("`until {what} < T` alone holds at once: {what} only grows"),
@@ -252,7 +253,10 @@ impl InvalidValue<'_> {
                 "no reference",
             ),
             InvalidValue::JointMoveNotTo => {
-                s("joint references move with `to [..] rad`", "use `to`")
+                s(
+                    "joint references move with `to [..] rad` or `through [[..] rad, ...]`",
+                    "use `to` or `through`",
+                )
             }
             InvalidValue::ZeroDirection => {
                 s("an oscillation direction cannot be zero", "zero vector")
@@ -269,6 +273,47 @@ impl InvalidValue<'_> {
                 "not Cartesian",
             ),
             InvalidValue::ZeroNormal => s("a wall normal cannot be zero", "zero vector"),
+            InvalidValue::RepeatCount { .. }
+            | InvalidValue::ToolFrame
+            | InvalidValue::Plane { .. }
+            | InvalidValue::PatternSize { .. } => self.task_diag(span),
+        }
+    }
+
+    /// [`InvalidValue::diag`] for the cases of the task's constructs: `repeat`, `in tool` and
+    /// patterns.
+    fn task_diag(&self, span: Span) -> Diagnostic {
+        let d = |message: String, label: String| LINT.diag(message).with_label(span, label);
+        let s = |message: &str, label: &str| d(message.into(), label.into());
+        match self {
+            InvalidValue::RepeatCount { found, until: false } => s(
+                &format!("`repeat` needs a whole number of passes from 1 to 1000, found {found}"),
+                "not a pass count",
+            )
+            .with_help("write `repeat 3 { phase ... }`"),
+            InvalidValue::RepeatCount { found, until: true } => s(
+                &format!(
+                    "`repeat until ... max N` needs a whole number of passes from 1 to 1000 as N, found {found}"
+                ),
+                "not a pass count",
+            )
+            .with_help("write `repeat until CONDITION max 10 { phase ... }`: at most 10 passes"),
+            InvalidValue::ToolFrame => s(
+                "`in tool` goes only with `by`: a tool-frame offset from where the reference is",
+                "not after `by`",
+            )
+            .with_help("write `move E.reference by [0, 0, 2 cm] in tool over 1 s`"),
+            InvalidValue::Plane { plane } => d(
+                format!("`in plane {plane}`: a plane is two different axes among x, y and z"),
+                "not a plane".into(),
+            )
+            .with_help("write, for example, `in plane xy`"),
+            InvalidValue::PatternSize { what } => {
+                s(&format!("the {what} must be greater than zero"), "not positive").with_help(
+                    "write, for example, `spiral E.reference radius 2 cm turns 5 over 10 s in plane xy`",
+                )
+            }
+            _ => s("invalid value", "here"),
         }
     }
 

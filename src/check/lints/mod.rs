@@ -7,6 +7,7 @@ use crate::diagnostics::{Diagnostic, Severity};
 
 pub mod asymmetric_stiffness;
 pub mod bad_bridge;
+pub mod bad_include;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
@@ -20,6 +21,7 @@ pub mod model_not_found;
 pub mod near_unstable;
 pub mod negative_damping;
 pub mod no_nullspace;
+pub mod oscillation_cut;
 pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
@@ -77,6 +79,8 @@ pub const ALL: &[&Lint] = &[
     &no_nullspace::LINT,
     &transition_cycle::LINT,
     &bad_bridge::LINT,
+    &bad_include::LINT,
+    &oscillation_cut::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -99,6 +103,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     unsupported_limit::run(cx, out);
     no_nullspace::run(cx, out);
     transition_cycle::run(cx, out);
+    oscillation_cut::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -152,7 +157,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 26);
+        assert_eq!(ALL.len(), 28);
     }
 
     #[test]

@@ -28,6 +28,8 @@ struct PoseTrack {
     waypoints: Vec<(Vector3<f64>, f64)>,
     profile: TrajProfile,
     oscillations: Vec<(OscSpec, f64)>,
+    /// The phase's `spiral` or `lissajous` (the last one written), and when it began.
+    pattern: Option<(crate::check::program::Pattern, f64)>,
     state: RefState,
 }
 
@@ -39,6 +41,10 @@ struct JointTrack {
     start: f64,
     duration: f64,
     profile: TrajProfile,
+    /// A `through` move: its knots (the start, then each waypoint) as columns; `n_knots` 0
+    /// when the track is a plain `from` → `to` move.
+    knots: DMatrix<f64>,
+    n_knots: usize,
 }
 
 /// A gain change in progress.
@@ -211,7 +217,9 @@ impl Schedule {
                     segment_start: 0.0,
                     waypoints: Vec::with_capacity(self.max_waypoints),
                     profile: TrajProfile::Linear,
-                    oscillations: Vec::with_capacity(max_osc.max(1)),
+                    // The phase's own and those of the last phase fading out.
+                    oscillations: Vec::with_capacity(2 * max_osc.max(1)),
+                    pattern: None,
                     state: rest,
                 })
             })
@@ -228,6 +236,8 @@ impl Schedule {
                         start: 0.0,
                         duration: 0.0,
                         profile: TrajProfile::Linear,
+                        knots: DMatrix::zeros(n, self.max_waypoints + 1),
+                        n_knots: 0,
                     }
                 })
             })
@@ -277,7 +287,12 @@ impl Schedule {
         e: usize,
     ) -> Option<(Vector3<f64>, Vector3<f64>)> {
         let track = sd.poses.get(e)?.as_ref()?;
-        let (osc, t0) = track.oscillations.first()?;
+        // A running one before one that fades out.
+        let (osc, t0) = track
+            .oscillations
+            .iter()
+            .find(|(o, _)| o.end.is_infinite())
+            .or_else(|| track.oscillations.first())?;
         let (offset, _) = osc.eval(sd.now - t0);
         Some((osc.direction, track.state.position - offset))
     }

@@ -126,6 +126,11 @@ impl Schedule {
                     st.position += dp;
                     st.linear_velocity += dv;
                 }
+                if let Some((pat, t0)) = &track.pattern {
+                    let (dp, dv) = crate::compile::trajectory::pattern_eval(pat, t - t0);
+                    st.position += dp;
+                    st.linear_velocity += dv;
+                }
                 track.state = st;
                 if let Some(c) = cdata.params[e].pose_impedance_mut() {
                     c.reference = iso(&st.position, &st.orientation);
@@ -141,6 +146,24 @@ impl Schedule {
             }
             // Joint references.
             if let Some(track) = sd.joints[e].as_ref() {
+                if track.n_knots > 0 {
+                    match &mut cdata.params[e] {
+                        ElementParams::Joint(j) | ElementParams::NullspaceProjection(j) => {
+                            super::moves::joint_path_eval(
+                                track,
+                                t,
+                                &mut j.reference,
+                                &mut j.reference_velocity,
+                            );
+                        }
+                        ElementParams::ImpedanceNullspace(nsp) => {
+                            let mut none = nalgebra::DVector::zeros(0);
+                            super::moves::joint_path_eval(track, t, &mut nsp.reference, &mut none);
+                        }
+                        _ => {}
+                    }
+                    continue;
+                }
                 let (s, ds) = if track.duration > 0.0 {
                     track.profile.eval((t - track.start) / track.duration)
                 } else {

@@ -23,7 +23,7 @@ impl Builder {
         Span::from_range(self.base + s.start()..self.base + s.start() + len)
     }
 
-    fn name(&self, p: Pair<Rule>) -> Name {
+    pub(super) fn name(&self, p: Pair<Rule>) -> Name {
         Spanned::new(p.as_str().to_string(), self.span(&p))
     }
 
@@ -80,49 +80,9 @@ impl Builder {
                         props,
                     })
                 }
-                Rule::task_item => {
-                    let mut it = i.into_inner();
-                    let name = self.next_name(&mut it, span);
-                    let mut task = TaskItem {
-                        name,
-                        limits: Vec::new(),
-                        phases: Vec::new(),
-                    };
-                    let mut groups = 0;
-                    for entry in it {
-                        let Some(e) = entry.into_inner().next() else {
-                            continue;
-                        };
-                        let sp = self.span(&e);
-                        match e.as_rule() {
-                            Rule::phase => task.phases.push(self.phase(e)),
-                            Rule::repeat_block => {
-                                let group = groups;
-                                groups += 1;
-                                let mut parts = e.into_inner();
-                                let count = parts
-                                    .find(|q| q.as_rule() == Rule::expr)
-                                    .map(|q| self.expr(q))
-                                    .unwrap_or(Spanned::new(Expr::Error, sp));
-                                for q in parts.filter(|q| q.as_rule() == Rule::phase) {
-                                    let mut ph = self.phase(q);
-                                    ph.node.repeat = Some(Repeat {
-                                        group,
-                                        count: count.clone(),
-                                        span: sp,
-                                    });
-                                    task.phases.push(ph);
-                                }
-                            }
-                            _ => {
-                                if let Stmt::Limit(l) = self.stmt_inner(e) {
-                                    task.limits.push(Spanned::new(l, sp));
-                                }
-                            }
-                        }
-                    }
-                    Item::Task(task)
-                }
+                Rule::task_item => self.task(i, span),
+                Rule::sequence_item => self.sequence(i, span),
+                Rule::include_item => self.include(i, span),
                 _ => Item::Let(LetItem {
                     name: Spanned::new(String::new(), span),
                     value: Spanned::new(Expr::Error, span),
@@ -136,7 +96,7 @@ impl Builder {
         Spanned::new(node, span)
     }
 
-    fn next_name(&self, it: &mut pest::iterators::Pairs<Rule>, fallback: Span) -> Name {
+    pub(super) fn next_name(&self, it: &mut pest::iterators::Pairs<Rule>, fallback: Span) -> Name {
         it.next()
             .map(|p| self.name(p))
             .unwrap_or_else(|| Spanned::new(String::new(), fallback))
@@ -263,7 +223,7 @@ impl Builder {
         Spanned::new(BridgeDecl { kind, settings }, span)
     }
 
-    fn string(&self, p: Pair<Rule>) -> Spanned<String> {
+    pub(super) fn string(&self, p: Pair<Rule>) -> Spanned<String> {
         let span = self.span(&p);
         let text = p
             .into_inner()
@@ -286,7 +246,7 @@ impl Builder {
             .collect()
     }
 
-    fn args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
+    pub(super) fn args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
         p.into_inner().map(|e| self.expr(e)).collect()
     }
 
@@ -302,6 +262,7 @@ impl Builder {
             stmts: Vec::new(),
             then: None,
             repeat: None,
+            bind: Vec::new(),
         };
         for part in it {
             match part.as_rule() {
@@ -339,7 +300,7 @@ impl Builder {
 
     /// A `condition` (`or` of `cond_and`s), `cond_and` (`and` of `cond_not`s), `cond_not` or
     /// `cond_atom` pair. A list of one is the condition itself.
-    fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
+    pub(super) fn condition(&self, p: Pair<Rule>) -> Spanned<Condition> {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::condition | Rule::cond_and => {
@@ -429,7 +390,7 @@ impl Builder {
             .unwrap_or_default()
     }
 
-    fn clause(&self, p: Pair<Rule>) -> Spanned<Expr> {
+    pub(super) fn clause(&self, p: Pair<Rule>) -> Spanned<Expr> {
         let sp = self.span(&p);
         let mut it = p.into_inner();
         self.next_expr(&mut it, sp)
@@ -493,7 +454,7 @@ impl Builder {
         Stmt::React { trigger, outcome }
     }
 
-    fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
+    pub(super) fn stmt_inner(&self, p: Pair<Rule>) -> Stmt {
         let span = self.span(&p);
         let rule = p.as_rule();
         let mut it = p.into_inner();
@@ -513,7 +474,7 @@ impl Builder {
             }
             Rule::move_stmt => {
                 let targets = it.next().map(|t| self.args(t)).unwrap_or_default();
-                let kind = it
+                let mut kind = it
                     .next()
                     .map(|k| {
                         let s = self.span(&k);
@@ -546,6 +507,14 @@ impl Builder {
                             }
                         }
                         Rule::profile => profile = Some(self.name(rest)),
+                        Rule::move_frame => {
+                            let sp = self.span(&rest);
+                            kind = if kind.node == MoveKind::By {
+                                Spanned::new(MoveKind::ByTool, kind.span.join(sp))
+                            } else {
+                                Spanned::new(MoveKind::MisplacedTool, sp)
+                            };
+                        }
                         _ => {}
                     }
                 }
@@ -593,6 +562,7 @@ impl Builder {
                     ramp,
                 }
             }
+            Rule::spiral_stmt | Rule::lissajous_stmt => self.pattern(rule, it, span),
             Rule::grip_stmt => {
                 let arm = self.next_name(&mut it, span);
                 let close = it
@@ -640,7 +610,7 @@ impl Builder {
     }
 
     /// An `expr` pair.
-    fn expr(&self, p: Pair<Rule>) -> Spanned<Expr> {
+    pub(super) fn expr(&self, p: Pair<Rule>) -> Spanned<Expr> {
         if p.as_rule() != Rule::expr {
             return self.postfix(p);
         }
@@ -700,7 +670,7 @@ impl Builder {
         }
     }
 
-    fn call_args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
+    pub(super) fn call_args(&self, p: Pair<Rule>) -> Vec<Spanned<Expr>> {
         p.into_inner()
             .next()
             .map(|a| self.args(a))
