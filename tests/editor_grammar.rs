@@ -1,7 +1,7 @@
 //! The TextMate grammar (issue 15): `editors/vscode/test/tokenize.js` runs
 //! `editors/vscode/syntaxes/imp.tmLanguage.json` through vscode-textmate with vscode-oniguruma
 //! (VS Code's own tokenizer, from npm; `scripts/setup.sh` installs them) over
-//! tasks/shoeshine.imp and checks the scopes of keywords, units, numbers, strings, comments and
+//! tasks/shoeshine.imp (with the file it includes) and checks the scopes of keywords, units, numbers, strings, comments and
 //! lint codes. Skipped, saying so, only where there is no `node`.
 
 use std::path::Path;
@@ -28,6 +28,8 @@ fn issue_15_textmate_grammar_scopes_shoeshine() {
         .arg(test_dir.join("tokenize.js"))
         .arg(Path::new(ROOT).join("editors/vscode/syntaxes/imp.tmLanguage.json"))
         .arg(Path::new(ROOT).join("tasks/shoeshine.imp"))
+        // The robot, elements and gains that shoeshine includes.
+        .arg(Path::new(ROOT).join("tasks/lib/shoeshine_setup.imp"))
         .output()
         .expect("run node");
     let stdout = String::from_utf8_lossy(&out.stdout);

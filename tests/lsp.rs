@@ -13,10 +13,23 @@ use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
+/// tasks/shoeshine.imp with the file it includes written in place of its `include` (the
+/// session edits and hovers the robot, elements and phases, which live in that file), and the
+/// URI of tasks/shoeshine.imp.
 fn shoeshine() -> (String, String) {
     let path = Path::new(ROOT).join("tasks/shoeshine.imp");
     let text = std::fs::read_to_string(&path).expect("read");
-    (format!("file://{}", path.display()), text)
+    let lib = std::fs::read_to_string(Path::new(ROOT).join("tasks/lib/shoeshine_setup.imp"))
+        .expect("read the included file");
+    let include = "include \"lib/shoeshine_setup.imp\"";
+    assert!(
+        text.contains(include),
+        "shoeshine.imp no longer includes its setup"
+    );
+    (
+        format!("file://{}", path.display()),
+        text.replace(include, &lib),
+    )
 }
 
 /// The LSP position (UTF-16) of the `nth` occurrence of `needle` in `text`, plus `offset` bytes.
@@ -67,6 +80,48 @@ fn errors(diags: &[Value]) -> Vec<&Value> {
 
 fn at(uri: &str, p: Value) -> Value {
     json!({"textDocument": {"uri": uri}, "position": p})
+}
+
+#[test]
+fn issue_15_definition_goes_into_the_included_file() {
+    let path = Path::new(ROOT).join("tasks/shoeshine.imp");
+    let text = std::fs::read_to_string(&path).expect("read");
+    let uri = format!("file://{}", path.display());
+    let mut c = Client::start();
+    c.initialize();
+    let diags = open(&mut c, &uri, &text);
+    assert!(errors(&diags).is_empty(), "{diags:?}");
+    // `hold_l` in the buffing phase is declared in tasks/lib/shoeshine_setup.imp.
+    let d = c.request(
+        "textDocument/definition",
+        at(&uri, pos(&text, "oscillate hold_l", 0, 11)),
+    );
+    let loc = &d["result"][0];
+    assert!(
+        loc["uri"]
+            .as_str()
+            .is_some_and(|u| u.ends_with("tasks/lib/shoeshine_setup.imp")),
+        "{d}"
+    );
+    let lib = std::fs::read_to_string(Path::new(ROOT).join("tasks/lib/shoeshine_setup.imp"))
+        .expect("read");
+    assert_eq!(
+        loc["range"]["start"],
+        pos(&lib, "element hold_l", 0, 8),
+        "{d}"
+    );
+    // On the include itself: the file.
+    let d = c.request(
+        "textDocument/definition",
+        at(&uri, pos(&text, "include \"lib", 0, 10)),
+    );
+    assert!(
+        d["result"]["uri"]
+            .as_str()
+            .is_some_and(|u| u.ends_with("tasks/lib/shoeshine_setup.imp")),
+        "{d}"
+    );
+    assert_eq!(c.shutdown(), Some(0));
 }
 
 #[test]
@@ -207,17 +262,23 @@ fn issue_15_lsp_session_on_shoeshine() {
     );
     assert!(!labels.contains(&"hold_l"), "{comp}");
 
-    // The outline: the task with its phases.
+    // The outline: the sequence `prepare` with its 7 phases (home .. lower), the task with its
+    // own phase `buff`.
     let s = c.request(
         "textDocument/documentSymbol",
         json!({"textDocument": {"uri": &uri}}),
     );
-    let task = s["result"]
-        .as_array()
-        .and_then(|a| a.iter().find(|x| x["name"] == "shoeshine"))
-        .cloned()
-        .unwrap_or_default();
-    assert_eq!(task["children"].as_array().map(Vec::len), Some(8), "{s}");
+    let symbol = |name: &str| {
+        s["result"]
+            .as_array()
+            .and_then(|a| a.iter().find(|x| x["name"] == name))
+            .cloned()
+            .unwrap_or_default()
+    };
+    let children = |v: &Value| v["children"].as_array().map(Vec::len);
+    assert_eq!(children(&symbol("prepare")), Some(7), "{s}");
+    assert_eq!(symbol("prepare")["detail"], "sequence", "{s}");
+    assert_eq!(children(&symbol("shoeshine")), Some(1), "{s}");
     assert_eq!(c.shutdown(), Some(0));
 }
 

@@ -94,11 +94,18 @@ fn definition(world: &World, req: &Request) -> Reply {
     let p: lt::GotoDefinitionParams = params(req)?;
     let tdp = p.text_document_position_params;
     let (doc, at) = locate(world, &tdp.text_document.uri, tdp.position)?;
+    let path = super::state::file_path(tdp.text_document.uri.as_str());
+    if let Some(loc) = path
+        .as_deref()
+        .and_then(|p| super::includes::include_at(&doc.ast, p, at))
+    {
+        return json(lt::GotoDefinitionResponse::Scalar(loc));
+    }
     let Some((s, e)) = names::word_at(&doc.text, at) else {
         return Ok(serde_json::Value::Null);
     };
     let word = &doc.text[s..e];
-    let locs: Vec<lt::Location> = names::definitions(&doc.ast)
+    let mut locs: Vec<lt::Location> = names::definitions(&doc.ast)
         .iter()
         .filter(|d| d.name == word)
         .map(|d| {
@@ -112,6 +119,11 @@ fn definition(world: &World, req: &Request) -> Reply {
             )
         })
         .collect();
+    if locs.is_empty()
+        && let Some(p) = &path
+    {
+        locs = super::includes::definitions_in_includes(&doc.ast, p, word);
+    }
     if locs.is_empty() {
         return Ok(serde_json::Value::Null);
     }

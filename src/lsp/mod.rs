@@ -8,6 +8,7 @@ mod completion;
 mod diagnostics;
 mod handlers;
 mod hover;
+mod includes;
 mod names;
 mod state;
 mod stiffness;

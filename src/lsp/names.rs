@@ -1,5 +1,5 @@
 //! The names a script declares (`let` constants, elements, probes, phases, arms, scene objects,
-//! the robot and the task) from the syntax tree, and where each name is written, from a scan of
+//! the robot, the task, sequences and their parameters) from the syntax tree, and where each name is written, from a scan of
 //! the words outside comments and strings.
 
 use crate::span::Span;
@@ -17,6 +17,8 @@ pub enum DefKind {
     Probe,
     Task,
     Phase,
+    Sequence,
+    Param,
 }
 
 impl DefKind {
@@ -30,6 +32,8 @@ impl DefKind {
             DefKind::Probe => "probe",
             DefKind::Task => "task",
             DefKind::Phase => "phase",
+            DefKind::Sequence => "sequence",
+            DefKind::Param => "sequence parameter",
         }
     }
 }
@@ -76,8 +80,16 @@ pub fn definitions(ast: &Ast) -> Vec<Def> {
                     def(&p.node.name, DefKind::Phase, p.span);
                 }
             }
-            #[allow(unreachable_patterns)]
-            _ => {}
+            Item::Sequence(s) => {
+                def(&s.name, DefKind::Sequence, item.span);
+                for p in &s.params {
+                    def(&p.name, DefKind::Param, p.name.span);
+                }
+                for p in &s.phases {
+                    def(&p.node.name, DefKind::Phase, p.span);
+                }
+            }
+            Item::Include(_) => {}
         }
     }
     out

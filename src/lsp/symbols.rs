@@ -29,6 +29,8 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
             DefKind::Probe => SymbolKind::EVENT,
             DefKind::Task => SymbolKind::NAMESPACE,
             DefKind::Phase => SymbolKind::FUNCTION,
+            DefKind::Sequence => SymbolKind::METHOD,
+            DefKind::Param => SymbolKind::VARIABLE,
         };
         let sym = DocumentSymbol {
             name: d.name.clone(),
@@ -40,13 +42,16 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
             selection_range: selection,
             children: None,
         };
-        // Arms go under the robot, phases under the task.
+        // Arms go under the robot, phases under the task or sequence they stand in, a
+        // sequence's parameters under it.
         let parent = match d.kind {
             DefKind::Arm => out.iter_mut().rev().find(|s| s.kind == SymbolKind::MODULE),
-            DefKind::Phase => out
-                .iter_mut()
-                .rev()
-                .find(|s| s.kind == SymbolKind::NAMESPACE),
+            DefKind::Phase => out.iter_mut().rev().find(|s| {
+                matches!(s.kind, SymbolKind::NAMESPACE | SymbolKind::METHOD)
+                    && s.range.start <= range.start
+                    && range.end <= s.range.end
+            }),
+            DefKind::Param => out.iter_mut().rev().find(|s| s.kind == SymbolKind::METHOD),
             _ => None,
         };
         match parent {

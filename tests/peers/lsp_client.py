@@ -11,6 +11,7 @@ non-zero on the first failed expectation.
 import asyncio
 import json
 import pathlib
+import re
 import sys
 
 from lsprotocol import types as t
@@ -24,9 +25,20 @@ def position(text, needle, offset=0):
     return t.Position(line=line, character=len(text[start:at].encode("utf-16-le")) // 2)
 
 
+def inline_includes(path):
+    """The script with each `include "FILE"` line replaced by that file's text (the session
+    edits and hovers the robot, elements and phases, which shoeshine keeps in its included
+    setup file)."""
+    out = []
+    for line in path.read_text().splitlines(keepends=True):
+        m = re.fullmatch(r'include "([^"]+)"\s*', line)
+        out.append((path.parent / m.group(1)).read_text() if m else line)
+    return "".join(out)
+
+
 async def main(binary, script):
     path = pathlib.Path(script).resolve()
-    text = path.read_text()
+    text = inline_includes(path)
     uri = path.as_uri()
     client = LanguageClient("imp-test-peer", "1")
     published = asyncio.Queue()

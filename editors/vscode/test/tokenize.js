@@ -7,7 +7,8 @@ const path = require("path");
 const vsctm = require("vscode-textmate");
 const oniguruma = require("vscode-oniguruma");
 
-const [grammarPath, scriptPath] = process.argv.slice(2);
+// Several scripts may be given (a script and the files it includes): their lines are read in turn.
+const [grammarPath, ...scriptPaths] = process.argv.slice(2);
 const wasm = fs.readFileSync(path.join(__dirname, "node_modules/vscode-oniguruma/release/onig.wasm")).buffer;
 
 async function main() {
@@ -20,7 +21,7 @@ async function main() {
     loadGrammar: async () => vsctm.parseRawGrammar(fs.readFileSync(grammarPath, "utf8"), grammarPath),
   });
   const grammar = await registry.loadGrammar("source.imp");
-  const lines = fs.readFileSync(scriptPath, "utf8").split("\n");
+  const lines = scriptPaths.flatMap((p) => fs.readFileSync(p, "utf8").split("\n"));
   const tokens = [];
   let state = vsctm.INITIAL;
   lines.forEach((line, i) => {

@@ -157,7 +157,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 28);
+        assert_eq!(ALL.len(), 29);
     }
 
     #[test]

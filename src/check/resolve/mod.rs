@@ -141,20 +141,9 @@ impl<'a> Resolver<'a> {
                 Item::Let(_) | Item::Sequence(_) | Item::Include(_) => {}
             }
         }
-        for extra in robots.iter().skip(1) {
-            let d = DuplicateName::SecondRobot {
-                first: robots[0].0.name.span,
-            }
-            .diag(extra.0.name.span);
-            self.push(d);
-        }
-        for extra in tasks.iter().skip(1) {
-            let d = DuplicateName::SecondTask {
-                first: tasks[0].0.name.span,
-            }
-            .diag(extra.0.name.span);
-            self.push(d);
-        }
+        let robot_names: Vec<Span> = robots.iter().map(|r| r.0.name.span).collect();
+        let task_names: Vec<Span> = tasks.iter().map(|t| t.0.name.span).collect();
+        self.second_items(&robot_names, &task_names);
         self.constants(ast);
         let robot_broken = ast.broken_kinds.iter().any(|k| k == "robot");
         let task_broken = ast.broken_kinds.iter().any(|k| k == "task");
@@ -252,6 +241,18 @@ impl<'a> Resolver<'a> {
             elements,
             probes,
             task,
+        }
+    }
+
+    /// Reports a second robot or task (a script has one of each), naming the first.
+    fn second_items(&mut self, robots: &[Span], tasks: &[Span]) {
+        for extra in robots.iter().skip(1) {
+            let d = DuplicateName::SecondRobot { first: robots[0] }.diag(*extra);
+            self.push(d);
+        }
+        for extra in tasks.iter().skip(1) {
+            let d = DuplicateName::SecondTask { first: tasks[0] }.diag(*extra);
+            self.push(d);
         }
     }
 
