@@ -2,7 +2,6 @@
 //! plane by its two axes, and one pattern per Cartesian target.
 
 use super::Resolver;
-use crate::check::elements::Reference;
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::{Action, Element, Pattern};
@@ -139,26 +138,15 @@ impl Resolver<'_> {
         pattern: Option<Pattern>,
         elements: &[Element],
     ) -> Vec<Action> {
-        let mut out = Vec::new();
-        for t in targets {
-            let Some(el) = self.element_expr(t) else {
-                continue;
-            };
-            if !matches!(
-                elements.get(el.0).map(|e| e.kind.reference()),
-                Some(Reference::Pose(_))
-            ) {
-                let d = InvalidValue::OscillateNotCartesian.diag(t.span);
-                self.push(d);
-                continue;
-            }
-            if let Some(p) = &pattern {
-                out.push(Action::Pattern {
-                    element: el,
-                    pattern: p.clone(),
-                });
-            }
-        }
-        out
+        let els = self.cartesian_targets(targets, elements);
+        let Some(pattern) = pattern else {
+            return Vec::new();
+        };
+        els.into_iter()
+            .map(|element| Action::Pattern {
+                element,
+                pattern: pattern.clone(),
+            })
+            .collect()
     }
 }

@@ -393,13 +393,13 @@ impl Resolver<'_> {
         }
     }
 
-    /// One `Oscillate` action per Cartesian target; other targets are reported.
-    fn oscillate_targets(
+    /// The targets of an `oscillate` or a pattern that are Cartesian elements; the others are
+    /// reported (only a Cartesian element's reference can move that way).
+    pub(super) fn cartesian_targets(
         &mut self,
         targets: &[Spanned<Expr>],
-        oscillation: Option<Oscillation>,
         elements: &[Element],
-    ) -> Vec<Action> {
+    ) -> Vec<ElementId> {
         let mut out = Vec::new();
         for t in targets {
             let Some(el) = self.element_expr(t) else {
@@ -413,14 +413,28 @@ impl Resolver<'_> {
                 self.push(d);
                 continue;
             }
-            if let Some(oscillation) = &oscillation {
-                out.push(Action::Oscillate {
-                    element: el,
-                    oscillation: oscillation.clone(),
-                });
-            }
+            out.push(el);
         }
         out
+    }
+
+    /// One `Oscillate` action per Cartesian target; other targets are reported.
+    fn oscillate_targets(
+        &mut self,
+        targets: &[Spanned<Expr>],
+        oscillation: Option<Oscillation>,
+        elements: &[Element],
+    ) -> Vec<Action> {
+        let els = self.cartesian_targets(targets, elements);
+        let Some(oscillation) = oscillation else {
+            return Vec::new();
+        };
+        els.into_iter()
+            .map(|element| Action::Oscillate {
+                element,
+                oscillation: oscillation.clone(),
+            })
+            .collect()
     }
 
     /// `through [[..] rad, [..] rad, ...]` of a joint reference of `n` joints.
