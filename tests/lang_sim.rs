@@ -682,3 +682,75 @@ task t {
         "end {end:?}"
     );
 }
+
+/// Every row of a run's trace: its phase and its numeric columns by name.
+fn trace_rows(name: &str) -> Vec<(String, std::collections::HashMap<String, f64>)> {
+    let trace = std::fs::read_to_string(
+        std::env::temp_dir()
+            .join(format!("imp-lang-{}-{name}", std::process::id()))
+            .join("report/trace.csv"),
+    )
+    .expect("trace.csv");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let row = header
+                .iter()
+                .zip(&f)
+                .map(|(h, v)| (h.to_string(), v.parse::<f64>().unwrap_or(f64::NAN)))
+                .collect();
+            (f[1].to_string(), row)
+        })
+        .collect()
+}
+
+#[test]
+fn issue_14_joint_position_probe_reads_the_joint_and_ends_a_phase() {
+    // A joint spring bends the elbow from 0.0 to 1.0 rad; the phase ends when the probe (and an
+    // inline joint_position) says the elbow has passed 0.6 rad, long before the move ends.
+    let body = "element joints = joint(left) {
+    stiffness 60 Nm/rad
+    damping 8 Nms/rad
+    reference start
+}
+probe elbow = joint_position(left, \"left_e1\")
+task t {
+    phase hold for 0.3 s { add joints }
+    phase bend until elbow > 0.6 rad and joint_position(left, \"left_e1\") >= 0.6 rad timeout 5 s {
+        move joints.reference to [0, 0, 0, 1.0, 0, 0, 0] rad over 3 s
+    }
+    phase rest for 0.2 s {}
+}
+";
+    let (out, summary) = run("joint-position", body);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary.expect("summary");
+    let phases = &s["phases"];
+    assert_eq!(phases[1]["name"], "bend");
+    assert_eq!(phases[1]["ended_by"], "condition", "{phases}");
+    let rows = trace_rows("joint-position");
+    // The probe is the joint's coordinate at every tick.
+    for (_, r) in &rows {
+        assert_eq!(r["probe.elbow"], r["q.left_e1"], "{r:?}");
+    }
+    // Per tick (the summary): below the threshold all through `bend`, just short of it at its
+    // end, and past it from the first tick after (the tick whose measurement ended the phase).
+    let stats = &s["probes"]["elbow"]["per_phase"];
+    let bend_max = stats["bend"]["max"].as_f64().expect("bend max");
+    let rest_min = stats["rest"]["min"].as_f64().expect("rest min");
+    assert!(bend_max <= 0.6 && bend_max > 0.598, "bend max {bend_max}");
+    assert!(rest_min > 0.6, "rest min {rest_min}");
+    let start = stats["bend"]["min"].as_f64().expect("bend min");
+    assert!(start.abs() < 0.05, "the elbow started bent: {start}");
+    let end = phases[1]["end_s"].as_f64().expect("end");
+    assert!(
+        end < 3.0,
+        "the phase should end before the 3 s move does: {end}"
+    );
+}

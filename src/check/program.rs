@@ -347,6 +347,13 @@ pub enum ProbeKind {
     },
     /// Joint torques commanded on an arm, Nm.
     JointTorque { arm: ArmId },
+    /// The position of one joint of an arm (rad, or m for a prismatic joint). `dof` is the
+    /// model's coordinate, filled in by the compiler (`None` in a checked program).
+    JointPosition {
+        arm: ArmId,
+        joint: String,
+        dof: Option<usize>,
+    },
 }
 
 /// One side of a `contact_force`: a scene object or a robot link (by URDF link name).

@@ -348,6 +348,9 @@ impl Schedule {
                 arm_probe("tip_position", arm.0, Some(*component))
             }
             ProbeKind::JointTorque { arm } => arm_probe("joint_torque", arm.0, None),
+            ProbeKind::JointPosition { arm, joint, .. } => {
+                json!({"kind": "joint_position", "arm": self.arm_name(arm.0), "joint": joint})
+            }
         }
     }
 

@@ -336,6 +336,7 @@ impl Schedule {
         let binding = RobotBinding::new(model, &spec, model_chains, frame_chains)
             .map_err(|e| vec![e.to_diagnostic().with_source(src.clone())])?;
         let ref_order = reference_order(program, &plans, src)?;
+        let probes = lower_probes(program, model, &arms, src)?;
         Ok(Schedule {
             source: source.clone(),
             files: Vec::new(),
@@ -348,7 +349,7 @@ impl Schedule {
             binding,
             elements: plans,
             phases: phase_plans(program),
-            probes: program.probes.clone(),
+            probes,
             objects: program.objects.clone(),
             ref_order,
             max_waypoints: max_waypoints(program),
@@ -410,6 +411,44 @@ fn lower_arms(
     }
     if diags.is_empty() {
         Ok(arms)
+    } else {
+        Err(diags)
+    }
+}
+
+/// The probes, each `joint_position` bound to its model coordinate (a joint of its arm's chain).
+fn lower_probes(
+    program: &Program,
+    model: &Model,
+    arms: &[ArmPlan],
+    src: &Arc<SourceFile>,
+) -> Result<Vec<prog::Probe>, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let mut probes = program.probes.clone();
+    for p in &mut probes {
+        let prog::ProbeKind::JointPosition { arm, joint, dof } = &mut p.kind else {
+            continue;
+        };
+        let on_chain = |d: usize| arms.get(arm.0).is_some_and(|a| a.chain.dofs().contains(&d));
+        match model.find_dof(joint) {
+            Ok(d) if on_chain(d) => *dof = Some(d),
+            Ok(_) => diags.push(
+                err(
+                    "imp::unknown-frame",
+                    p.span,
+                    format!("joint `{joint}` is not a movable joint of this arm's chain"),
+                    src,
+                )
+                .with_help("name a joint between the arm's base and tip"),
+            ),
+            Err(d) => diags.push(
+                d.with_label(p.span, "in this probe")
+                    .with_source(src.clone()),
+            ),
+        }
+    }
+    if diags.is_empty() {
+        Ok(probes)
     } else {
         Err(diags)
     }

@@ -570,7 +570,8 @@ fn progress_bar(schedule: &Schedule) -> indicatif::ProgressBar {
     b
 }
 
-/// Probes the runtime computes itself from the model: strokes and commanded torques.
+/// Probes the runtime computes itself from the model: strokes, tip and joint positions and
+/// commanded torques.
 fn calc_runtime_probes(
     schedule: &Schedule,
     sd: &crate::runtime::sequencer::ScheduleData,
@@ -607,6 +608,11 @@ fn calc_runtime_probes(
                         .sum::<f64>()
                         .sqrt()
                 });
+            }
+            ProbeKind::JointPosition { dof, .. } => {
+                out[i] = dof
+                    .and_then(|d| cdata.q.get(d).copied())
+                    .unwrap_or(f64::NAN);
             }
             _ => {}
         }

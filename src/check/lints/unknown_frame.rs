@@ -5,7 +5,7 @@ use crate::diagnostics::{Diagnostic, Severity};
 use crate::span::Span;
 
 /// # What it does
-/// Loads the robot's URDF and flags arm base or tip frames (and `ARM.frame("..")` links) that are not in it, or a tip that does not hang below its base.
+/// Loads the robot's URDF and flags arm base or tip frames (and `ARM.frame("..")` links) that are not in it, or a tip that does not hang below its base; also a joint listed in an arm's `joints(...)` or named in `joint_position(ARM, "JOINT")` that is not a movable joint of that arm's chain.
 ///
 /// # Why is this bad?
 /// The chain cannot be built, so no Jacobian or joint list exists for the arm. Listing alternatives `a | b` lets one script run on several URDFs.

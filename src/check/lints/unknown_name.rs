@@ -102,7 +102,7 @@ impl UnknownName<'_> {
                 }
             }
             UnknownName::Function { name } => d(format!("unknown function `{name}`"), "not a function")
-                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_torque`, `grip_force`, `tip_position` and `joint_torque`"),
+                .with_help("functions are `diag`, `matrix`, `identity`, `quat_xyzw`, `rpy`, `pose` and `sqrt`; probes use `contact_force`, `tension`, `stroke`, `tip_force`, `tip_torque`, `grip_force`, `tip_position`, `joint_torque` and `joint_position`"),
             UnknownName::ObjectKind { kind } => d(
                 format!("unknown kind of scene object `{kind}`"),
                 "not an object kind",
@@ -114,7 +114,7 @@ impl UnknownName<'_> {
             )
             .with_help(crate::check::elements::kinds_help()),
             UnknownName::Probe { name } => d(format!("unknown probe `{name}`"), "not a probe")
-                .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_torque(arm)`, `grip_force(arm)`, `tip_position(arm)` and `joint_torque(arm)`"),
+                .with_help("probes are `contact_force(a, b)`, `tension(cloth)`, `stroke(arm)`, `tip_force(arm)`, `tip_torque(arm)`, `grip_force(arm)`, `tip_position(arm)`, `joint_torque(arm)` and `joint_position(arm, \"JOINT\")`"),
         }
     }
 }

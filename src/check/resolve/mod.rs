@@ -45,6 +45,8 @@ pub struct Resolver<'a> {
     lets: HashMap<String, (Value, Span)>,
     /// Degrees of freedom per arm: from the model, else from the first joint vector seen.
     dof: Vec<Option<usize>>,
+    /// Movable joints of each arm's chain, from the model (empty without one).
+    arm_joints: Vec<Vec<String>>,
     /// Kind word of each element as written (`cartesian`, `joint`...).
     element_kinds: Vec<String>,
     /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
@@ -72,6 +74,7 @@ impl<'a> Resolver<'a> {
             names: HashMap::new(),
             lets: HashMap::new(),
             dof: Vec::new(),
+            arm_joints: Vec::new(),
             bar_phases: Vec::new(),
             inline_probes: Vec::new(),
             broken: Vec::new(),

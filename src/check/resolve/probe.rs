@@ -2,9 +2,11 @@
 
 use super::{Resolver, closest};
 use crate::check::lints::invalid_value::InvalidValue;
+use crate::check::lints::unknown_frame::{JointProblem, UnknownFrame};
 use crate::check::lints::unknown_name::UnknownName;
 use crate::check::lints::wrong_length::WrongLength;
 use crate::check::program::*;
+use crate::check::value::Value;
 use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr};
 
@@ -18,6 +20,7 @@ const PROBES: &[(&str, usize, &[&str])] = &[
     ("grip_force", 1, FORCE),
     ("tip_position", 1, VECTOR),
     ("joint_torque", 1, &[]),
+    ("joint_position", 2, &[]),
 ];
 const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
 const VECTOR: &[&str] = &["x", "y", "z", "norm"];
@@ -137,6 +140,15 @@ impl Resolver<'_> {
                 }
                 Some(ProbeKind::ClothTension { cloth: c })
             }
+            "joint_position" => {
+                let arm = self.arm_of(&args[0]);
+                let joint = self.probe_joint(arm, &args[0], &args[1]);
+                Some(ProbeKind::JointPosition {
+                    arm: arm?,
+                    joint: joint?,
+                    dof: None,
+                })
+            }
             _ => {
                 let arm = self.arm_of(&args[0])?;
                 Some(match name {
@@ -149,6 +161,57 @@ impl Resolver<'_> {
                 })
             }
         }
+    }
+
+    /// The quoted joint of `joint_position(ARM, "JOINT")`: a movable joint of the arm's chain
+    /// (checked when the model is loaded).
+    fn probe_joint(
+        &mut self,
+        arm: Option<ArmId>,
+        arm_e: &Spanned<Expr>,
+        e: &Spanned<Expr>,
+    ) -> Option<String> {
+        let joint = match self.eval(e) {
+            Value::Str(j) => j,
+            Value::Bad => return None,
+            other => {
+                self.expected(
+                    e.span,
+                    "the joint of `joint_position`",
+                    "a quoted joint name",
+                    &other,
+                );
+                return None;
+            }
+        };
+        let (Some(m), Some(arm)) = (self.model, arm) else {
+            return Some(joint);
+        };
+        let chain = self.arm_joints.get(arm.0).cloned().unwrap_or_default();
+        let problem = if !m.has_joint(&joint) {
+            Some(JointProblem::NotInUrdf)
+        } else if !chain.is_empty() && !chain.contains(&joint) {
+            Some(JointProblem::NotOnChain)
+        } else {
+            None
+        };
+        if let Some(problem) = problem {
+            let arm_name = match &arm_e.node {
+                Expr::Name(n) => n.clone(),
+                _ => String::new(),
+            };
+            let d = UnknownFrame::Joint {
+                arm: &arm_name,
+                joint: &joint,
+                problem,
+                suggestion: closest(&joint, chain.iter().map(String::as_str)),
+                chain: &chain,
+            }
+            .diag(e.span);
+            self.push(d);
+            return None;
+        }
+        Some(joint)
     }
 
     /// One side of `contact_force`: a scene object, or a robot link named by its URDF link

@@ -75,6 +75,7 @@ impl Resolver<'_> {
             }
             // Without a model (or a chain) the first joint vector written sets the DOF.
             self.dof.push((!joints.is_empty()).then_some(joints.len()));
+            self.arm_joints.push(joints.clone());
             arms.push(Arm {
                 name: a.node.name.clone(),
                 base,

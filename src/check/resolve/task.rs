@@ -487,7 +487,9 @@ impl Resolver<'_> {
             _ => {
                 let threshold = self.eval(rhs);
                 let (lv, inline) = match self.inline_probe(lhs, probes.len(), objects) {
-                    Some(i) => (Value::Entity(Entity::Probe(i)), true),
+                    Some(Some(i)) => (Value::Entity(Entity::Probe(i)), true),
+                    // A probe call whose error is already reported.
+                    Some(None) => return None,
                     None => (self.eval(lhs), false),
                 };
                 let kind_of = |r: &Self, i: usize| -> Option<ProbeKind> {
@@ -522,9 +524,21 @@ impl Resolver<'_> {
                     }
                     return None;
                 };
+                // A joint position is an angle, or a length for a prismatic joint.
+                let prismatic = |j: &str| {
+                    self.model.and_then(|m| m.dof_index(j)).is_some_and(|d| {
+                        let m = self.model.map(|m| m.dof_joint(d).kind);
+                        matches!(m, Some(crate::model::JointKind::Prismatic { .. }))
+                    })
+                };
+                let joint_dim = match &kind {
+                    ProbeKind::JointPosition { joint, .. } if prismatic(joint) => Dim::LENGTH,
+                    _ => Dim::ANGLE,
+                };
                 let want = match kind {
                     ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
                     ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => Dim::TORQUE,
+                    ProbeKind::JointPosition { .. } => joint_dim,
                     _ => Dim::FORCE,
                 };
                 if th.dim != want {
@@ -555,13 +569,14 @@ impl Resolver<'_> {
 
     /// A probe written inline in a condition, such as `tip_force(left).norm`: resolved, added to
     /// the inline probes (once per distinct signal) and its index returned (after the `named`
-    /// probes). `None` when `e` is not a call of a probe function.
+    /// probes). `None` when `e` is not a call of a probe function, `Some(None)` when it is one
+    /// with an error (reported here).
     fn inline_probe(
         &mut self,
         e: &Spanned<Expr>,
         named: usize,
         objects: &[SceneObject],
-    ) -> Option<usize> {
+    ) -> Option<Option<usize>> {
         let (call, member) = match &e.node {
             Expr::Member {
                 base,
@@ -576,16 +591,18 @@ impl Resolver<'_> {
         if !super::probe::is_probe_function(&callee.node) || self.is_defined(&callee.node) {
             return None;
         }
-        let kind = self.probe_kind(call, member, objects, e)?;
+        let Some(kind) = self.probe_kind(call, member, objects, e) else {
+            return Some(None);
+        };
         if let Some(k) = self.inline_probes.iter().position(|p| p.kind == kind) {
-            return Some(named + k);
+            return Some(Some(named + k));
         }
         self.inline_probes.push(Probe {
             name: Spanned::new(probe_text(e), e.span),
             kind,
             span: e.span,
         });
-        Some(named + self.inline_probes.len() - 1)
+        Some(Some(named + self.inline_probes.len() - 1))
     }
 
     pub(super) fn after(&mut self, a: &Option<Spanned<Expr>>) -> f64 {
