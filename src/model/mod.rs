@@ -36,7 +36,7 @@ pub use kinematics::{
     calc_frame_jacobian, calc_frame_placement, calc_joint_kinematics,
 };
 pub use spatial::Inertia;
-pub use tree::{LinkMass, LinkTree, TreeJoint, urdf_pose};
+pub use tree::{LinkMass, LinkTree, TreeJoint, urdf_pose, urdf_pose_matrix};
 pub use urdf::{LoadOptions, find_element_span};
 
 use nalgebra::{IsometryMatrix3, Vector3};

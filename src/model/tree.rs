@@ -2,7 +2,7 @@
 //! its own mass properties and every joint, fixed ones included. The checker asks it for
 //! frames, joints and chains, and `analysis` takes its rough inertia estimates from it.
 
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 
 /// A joint of the URDF tree (fixed joints included).
@@ -124,14 +124,25 @@ impl LinkTree {
     }
 }
 
-/// A URDF `<origin>` as a quaternion isometry, for the link tree and the simulator's bodies.
-/// The model's bodies use rotation matrices (`urdf::pose_of`); this tree keeps quaternions so
-/// that the estimates the stability lint prints stay the numbers they have always been.
+/// A URDF `<origin>` (xyz, then roll–pitch–yaw about fixed x, y, z) as a quaternion isometry,
+/// for the link tree and the simulator's bodies. [`urdf_pose_matrix`] is the same pose with a
+/// rotation matrix, for the model's bodies; both forms are kept because each side's numbers
+/// (the stability lint's estimates, the dynamics the Pinocchio tests compare) were fixed with it.
 pub fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
     Isometry3::from_parts(
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
+}
+
+/// The pose of [`urdf_pose`] with a rotation matrix: the model's body placements and inertias.
+pub fn urdf_pose_matrix(p: &urdf_rs::Pose) -> IsometryMatrix3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, ya] = p.rpy.0;
+    IsometryMatrix3::from_parts(
+        Translation3::new(x, y, z),
+        Rotation3::from_euler_angles(r, pi, ya),
     )
 }

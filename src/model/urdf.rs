@@ -3,6 +3,7 @@
 
 use super::resolve::PackagePath;
 use super::spatial::Inertia;
+use super::tree::urdf_pose_matrix;
 use super::{BodyId, Frame, Joint, JointKind, JointLimits, Mimic, Model};
 use crate::diagnostics::{Diagnostic, SourceFile};
 use crate::span::Span;
@@ -336,15 +337,6 @@ fn missing_field_span(msg: &str, text: &str) -> Option<Span> {
     let i = text.find("<robot")?;
     let end = text[i..].find('>').map_or(text.len(), |e| i + e + 1);
     Some(Span::from_range(i..end))
-}
-
-fn pose_of(p: &urdf_rs::Pose) -> IsometryMatrix3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, ya] = p.rpy.0;
-    IsometryMatrix3::from_parts(
-        Translation3::new(x, y, z),
-        Rotation3::from_euler_angles(r, pi, ya),
-    )
 }
 
 fn joint_motion(kind: &JointKind, value: f64) -> IsometryMatrix3<f64> {
@@ -762,7 +754,7 @@ impl<'a> Builder<'a> {
                 t.ixz, t.iyz, t.izz,
             ),
         };
-        local.transformed(&pose_of(&i.origin))
+        local.transformed(&urdf_pose_matrix(&i.origin))
     }
 
     fn build(mut self, urdf: Arc<urdf_rs::Robot>) -> Result<Model, Diagnostic> {
@@ -795,7 +787,7 @@ impl<'a> Builder<'a> {
                     });
                     if let Some(kids) = self.children.get(link) {
                         for &ji in kids.iter().rev() {
-                            let origin = placement * pose_of(&robot.joints[ji].origin);
+                            let origin = placement * urdf_pose_matrix(&robot.joints[ji].origin);
                             stack.push(Item::Joint(ji, body, origin));
                         }
                     }
