@@ -92,3 +92,53 @@ fn issue_12_baxter_carries_a_2_kg_box_between_its_hands() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The centimetres in a bar-misfit message ("... hands about 27.6 cm apart ..." or "... hands
+/// 28.3 cm apart ...").
+fn gap_cm(message: &str) -> f64 {
+    let after = message.split("hands").nth(1).expect("a gap in the message");
+    after
+        .split_whitespace()
+        .find_map(|w| w.parse::<f64>().ok())
+        .expect("a number")
+}
+
+#[test]
+fn issue_12_check_warns_of_a_misfit_bar_where_the_simulator_finds_it() {
+    // The ui fixture: joint springs bring the hands about 27 cm apart, then a 40 cm bar bolts.
+    let options = LoadOptions {
+        packages: robots::package_path(),
+        ..LoadOptions::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ui/err/bar-misfit.imp");
+    let loaded = load(&path, &options).unwrap_or_else(|d| panic!("{d:?}"));
+    let checked = loaded
+        .warnings
+        .iter()
+        .find(|d| d.code == "imp::bar-misfit")
+        .unwrap_or_else(|| panic!("no imp::bar-misfit in {:?}", loaded.warnings));
+    let mut backend =
+        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let s = run(
+        &loaded.schedule,
+        &loaded.model,
+        &mut backend,
+        &RunOptions::default(),
+    )
+    .expect("run");
+    let simulated = s
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("imp::sim::bar-misfit"))
+        .unwrap_or_else(|| panic!("no imp::sim::bar-misfit in {:?}", s.warnings));
+    let (est, real) = (gap_cm(&checked.message), gap_cm(simulated));
+    // The checker's estimate (the references' FK) is where the simulated hands really are.
+    assert!(
+        (est - real).abs() < 1.0,
+        "checker {est} cm, simulator {real} cm"
+    );
+    assert!(
+        (est - 40.0).abs() > 2.0,
+        "the fixture must misfit: {est} cm"
+    );
+}

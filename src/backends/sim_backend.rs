@@ -32,8 +32,9 @@ pub struct SimBackend {
     warnings: Vec<Diagnostic>,
 }
 
-/// How far (m) the hands may be from a bar's length when it bolts before a warning.
-pub const BAR_FIT_TOLERANCE: f64 = 0.02;
+/// How far (m) the hands may be from a bar's length when it bolts before a warning (the
+/// checker's `imp::bar-misfit` uses the same).
+pub use crate::check::lints::bar_misfit::BAR_FIT_TOLERANCE;
 
 /// The simulator settings `schedule` asks for: its control period, the robot block's armature
 /// (none with `no_armature`), gravity on the robot's links when the script compensates it, and

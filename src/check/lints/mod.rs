@@ -8,6 +8,7 @@ use crate::diagnostics::{Diagnostic, Severity};
 pub mod asymmetric_stiffness;
 pub mod bad_bridge;
 pub mod bad_include;
+pub mod bar_misfit;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
@@ -81,6 +82,7 @@ pub const ALL: &[&Lint] = &[
     &bad_bridge::LINT,
     &bad_include::LINT,
     &oscillation_cut::LINT,
+    &bar_misfit::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -104,6 +106,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     no_nullspace::run(cx, out);
     transition_cycle::run(cx, out);
     oscillation_cut::run(cx, out);
+    bar_misfit::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -157,7 +160,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 29);
+        assert_eq!(ALL.len(), 30);
     }
 
     #[test]
