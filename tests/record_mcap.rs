@@ -355,6 +355,73 @@ fn issue_16_ctrl_c_still_closes_a_valid_file() {
 }
 
 #[test]
+fn issue_16_a_full_disk_leaves_the_file_readable_up_to_its_last_chunk() {
+    // A 2 MB tmpfs in a private mount namespace (root, as the ROS 2 tests' netns need) fills
+    // about a second into the run: the run goes on, the summary names the error, and the file
+    // reads back, every message decoded, up to the cut.
+    let dir = tmp("disk-full");
+    let disk = dir.join("disk");
+    std::fs::create_dir_all(&disk).unwrap();
+    let report = dir.join("report");
+    let copy = dir.join("run.mcap");
+    let script = format!(
+        "mount -t tmpfs -o size=2m tmpfs '{d}' || exit 77; \
+         '{imp}' run tasks/hello.imp --quiet --record '{d}/run.mcap' --report '{r}'; rc=$?; \
+         cp '{d}/run.mcap' '{c}'; umount '{d}'; exit $rc",
+        d = disk.display(),
+        imp = env!("CARGO_BIN_EXE_imp"),
+        r = report.display(),
+        c = copy.display()
+    );
+    let mut c = Command::new("unshare");
+    robots::apply_env(&mut c);
+    let out = c
+        .current_dir(root())
+        .args(["--mount", "--propagation", "private", "sh", "-c", &script])
+        .output()
+        .expect("unshare runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(
+        out.status.code(),
+        Some(77),
+        "cannot mount a tmpfs here: {stderr}"
+    );
+    assert_eq!(out.status.code(), Some(0), "the run must go on: {stderr}");
+    let s = summary(&report);
+    let error = s["record"]["error"].as_str().unwrap_or_default();
+    assert!(error.contains("No space left"), "summary: {}", s["record"]);
+    let size = std::fs::metadata(&copy).unwrap().len();
+    assert!(size > 1_000_000 && size <= 2 * 1024 * 1024, "{size} bytes");
+    let mut child = Command::new(python())
+        .arg(root().join("tests/peers/mcap_read.py"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    let req = json!({"path": copy, "truncated": true});
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(req.to_string().as_bytes())
+        .unwrap();
+    let got = child.wait_with_output().unwrap();
+    assert!(got.status.success(), "mcap_read.py failed");
+    let v: Value = serde_json::from_slice(&got.stdout).unwrap();
+    let t = &v["truncated"];
+    eprintln!("disk full: {size} bytes, {}, read back: {t}", s["record"]);
+    // Cut short (no footer), but every message before the cut decodes, in order.
+    assert!(t["error"].is_string(), "{t}");
+    let js = t["topics"]["/joint_states"].as_u64().unwrap_or(0);
+    let ticks = s["ticks"].as_u64().unwrap();
+    assert!(js > 100 && js < ticks, "{js} of {ticks} joint states: {t}");
+    assert_eq!(t["monotonic"], true);
+    assert!(t["topics"]["/robot_description"].as_u64() == Some(1), "{t}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn issue_16_unwritable_record_path_fails_before_the_run() {
     let dir = tmp("unwritable");
     let report = dir.join("report");

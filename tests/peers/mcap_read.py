@@ -1,6 +1,7 @@
 """Reads an `imp run --record` MCAP file with two independent readers and reports what it holds.
 
-Input (JSON on stdin): {"path": FILE, "base": LINK, "tip": LINK, "samples": N}.
+Input (JSON on stdin): {"path": FILE, "base": LINK, "tip": LINK, "samples": N}, or
+{"path": FILE, "truncated": true} for a file a full disk cut short (see read_truncated).
 Output (JSON on stdout):
   mcap:    PyPI `mcap` + `mcap-ros2-support`: the header profile, per topic its schema name,
            schema encoding, message encoding and count; every message decoded.
@@ -139,8 +140,46 @@ def read_rosbags(path):
     return {"topics": topics}
 
 
+def read_truncated(path):
+    """A file cut short (a full disk): the messages of its complete chunks, read in order with
+    the streaming reader, decoded, up to the first record that cannot be read."""
+    from mcap.stream_reader import StreamReader
+    from mcap.records import Channel, Chunk, Message, Schema
+
+    out = {"messages": 0, "chunks": 0, "topics": {}, "last_t_ns": None, "monotonic": True, "error": None}
+    decoders = DecoderFactory()
+    schemas, channels, decode = {}, {}, {}
+    with open(path, "rb") as f:
+        try:
+            # skip_magic=False: the file must open with MCAP's magic; emit_chunks=False
+            # expands each complete chunk into its records.
+            for rec in StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                    sch = schemas[rec.schema_id]
+                    decode[rec.id] = decoders.decoder_for(rec.message_encoding, sch)
+                elif isinstance(rec, Message):
+                    ch = channels[rec.channel_id]
+                    decode[rec.channel_id](rec.data)
+                    out["messages"] += 1
+                    out["topics"][ch.topic] = out["topics"].get(ch.topic, 0) + 1
+                    if ch.topic == "/joint_states":
+                        last = out["last_t_ns"]
+                        if last is not None and rec.log_time < last:
+                            out["monotonic"] = False
+                        out["last_t_ns"] = rec.log_time
+        except Exception as e:  # the cut: a record that runs past the end of the file
+            out["error"] = f"{type(e).__name__}: {e}"
+    return out
+
+
 def main():
     req = json.load(sys.stdin)
+    if req.get("truncated"):
+        json.dump({"truncated": read_truncated(req["path"])}, sys.stdout)
+        return
     out = {"mcap": read_mcap(req["path"], req), "rosbags": read_rosbags(req["path"])}
     json.dump(out, sys.stdout)
 
