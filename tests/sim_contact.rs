@@ -422,6 +422,63 @@ fn issue_12_peg_drops_through_the_hole_and_rests_beside_it() {
     assert!(rel_err(c.normal, 0.1 * G) < 0.05, "{c:?}");
 }
 
+/// The deepest point (m below the plate's top) the chamfered peg held by the Panda reaches when
+/// its hand is lowered at 1 cm/s for 3.5 s, from 1 cm above a plate whose hole is on the peg's
+/// axis, and the largest peg-on-plate normal force (N) on the way.
+fn lower_held_peg_into_hole() -> (f64, f64) {
+    let mut p = Panda::new(panda_config());
+    let tcp = p.sim.frame_pose(TCP).unwrap().translation.vector;
+    // A 10 mm peg, 8 cm long, chamfered 4 mm, its top 15 mm under the TCP, in a 13 mm hole.
+    let (radius, length) = (0.01, 0.08);
+    let centre = [tcp.x, tcp.y, tcp.z - 0.015 - length / 2.0];
+    let spec = RigidSpec::peg("peg", centre, radius, length, 0.004, 0.1);
+    let peg = p.sim.add_rigid(&spec).unwrap();
+    assert_eq!(p.sim.set_gripper(TCP, true).unwrap(), 1);
+    let top = centre[2] - length / 2.0 - 0.01;
+    let plate = p
+        .sim
+        .add_plate(&PlateSpec {
+            name: "plate".into(),
+            centre: [tcp.x, tcp.y, top - 0.02],
+            size: [0.2, 0.2, 0.04],
+            hole: [0.0, 0.0],
+            hole_radius: 0.013,
+            friction: 0.3,
+        })
+        .unwrap();
+    let down = p.sim.frame_pose(TCP).unwrap().rotation.to_rotation_matrix();
+    let (mut deepest, mut worst) = (f64::NEG_INFINITY, 0.0f64);
+    let steps = (3.5 / p.sim.dt()).round() as usize;
+    for i in 0..steps {
+        let z = tcp.z - 0.01 * i as f64 * p.sim.dt();
+        p.step_cartesian(Vector3::new(tcp.x, tcp.y, z), &down, 1000.0);
+        let bottom = p.sim.object_pose(peg).unwrap().translation.z - length / 2.0;
+        deepest = deepest.max(top - bottom);
+        let c = p
+            .sim
+            .contact_force(&Contactor::Object(peg), &Contactor::Object(plate))
+            .unwrap();
+        worst = worst.max(c.normal);
+    }
+    (deepest, worst)
+}
+
+#[test]
+fn issue_12_held_peg_lowered_onto_the_hole_slides_in() {
+    // The hand goes 25 mm below where the peg's tip meets the plate's top; the peg, 3 mm from
+    // the hole's wall all round, follows it. With Rapier's contact recycling on the plate, the
+    // tilted normals the rim gave the peg stayed frozen: it stopped 11 mm in, pressed up with
+    // 16-140 N. What is left are a few N at most, from contacts Rapier's GJK reports 2-3 mm
+    // deep where the peg is 3 mm clear (parry's `contact` disagrees with its `distance` there).
+    let (depth, force) = lower_held_peg_into_hole();
+    eprintln!(
+        "held peg {:.1} mm into the hole, peg-plate force at most {force:.3} N",
+        depth * 1e3
+    );
+    assert!(depth > 0.023, "the peg stopped {:.1} mm in", depth * 1e3);
+    assert!(force < 5.0, "the peg pressed on the plate with {force} N");
+}
+
 #[test]
 fn issue_12_bad_plate_is_refused() {
     let mut p = Panda::new(panda_config());

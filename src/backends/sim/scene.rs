@@ -7,8 +7,8 @@ use super::{SimError, SimWorld};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, FixedJointBuilder, ImpulseJointHandle, MassProperties,
-    RigidBodyBuilder, RigidBodyHandle,
+    ActiveHooks, ColliderBuilder, ColliderHandle, FixedJointBuilder, ImpulseJointHandle,
+    MassProperties, RigidBodyBuilder, RigidBodyHandle,
 };
 
 /// Index of a scene object in a [`SimWorld`].
@@ -374,7 +374,13 @@ impl SimWorld {
         let body = self.world.bodies.insert(
             RigidBodyBuilder::fixed().pose(pose_from_na(&Isometry3::translation(cx, cy, cz))),
         );
+        // Rapier recycles a touching pair's contacts (normals and anchors frozen) until the
+        // pair has moved 5 cm relative to each other, unless the pair has active hooks. A peg
+        // entering the hole kept the tilted normals the rim's edge gave it and jammed 11 mm in,
+        // 3 mm from every wall. The hook flag keeps the plate's contacts fresh every step; the
+        // hooks themselves are Rapier's no-op `()`.
         let collider = ColliderBuilder::compound(shapes)
+            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
             .friction(spec.friction as f32)
             .collision_groups(scene_groups())
             .user_data(id.0 as u128 + 1);
