@@ -142,6 +142,7 @@ const TASKS: &[&str] = &[
     "tasks/sysid_step.imp",
     "tasks/singularity.imp",
     "tasks/panda_wipe.imp",
+    "tasks/panda_peg.imp",
     "tasks/baxter_box_carry.imp",
 ];
 
