@@ -2,6 +2,7 @@
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
 use crate::backends::ros2::driven::effort_mapping;
+use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
 use crate::check::program::ProbeKind;
@@ -79,6 +80,11 @@ pub struct Ros2Settings {
     pub node_name: String,
     /// Joints the first state must carry (besides the driven ones, which it always must).
     pub require_joints: Vec<String>,
+    /// SROS2 keystore for DDS Security; `None`: `ROS_SECURITY_KEYSTORE` when
+    /// `ROS_SECURITY_ENABLE=true`, else no security.
+    pub keystore: Option<std::path::PathBuf>,
+    /// The keystore's enclave; `None`: `ROS_SECURITY_ENCLAVE_OVERRIDE`, else `/imp`.
+    pub enclave: Option<String>,
 }
 
 impl Default for Ros2Settings {
@@ -99,6 +105,8 @@ impl Default for Ros2Settings {
             connect_timeout: Duration::from_secs(10),
             node_name: "imp_bridge".into(),
             require_joints: Vec::new(),
+            keystore: None,
+            enclave: None,
         }
     }
 }
@@ -131,7 +139,7 @@ impl Ros2Settings {
     ) -> Result<BridgeConfig, Diagnostic> {
         let joints = &driven.names;
         let mut c = BridgeConfig::new(joints.to_vec());
-        self.fill_common(&mut c);
+        self.fill_common(&mut c)?;
         c.commands = self.command_mapping(driven)?;
         c.wrench_topics = self.wrench_mapping(driven)?;
         c.safe_mode = if self.hold_damping > 0.0 {
@@ -152,7 +160,7 @@ impl Ros2Settings {
         period: Duration,
     ) -> Result<BridgeConfig, Diagnostic> {
         let mut c = BridgeConfig::new(all.to_vec());
-        self.fill_common(&mut c);
+        self.fill_common(&mut c)?;
         c.commands = self.command_mapping(driven)?;
         c.limits = TorqueLimits::unlimited(all.len());
         c.control_period = period;
@@ -194,7 +202,8 @@ impl Ros2Settings {
         Ok(out)
     }
 
-    fn fill_common(&self, c: &mut BridgeConfig) {
+    fn fill_common(&self, c: &mut BridgeConfig) -> Result<(), Diagnostic> {
+        c.security = resolve_security_from_env(self.keystore.as_deref(), self.enclave.as_deref())?;
         c.domain_id = self.domain_id;
         c.loopback_only = self.loopback_only;
         c.node_name = self.node_name.clone();
@@ -202,6 +211,7 @@ impl Ros2Settings {
         c.gripper_topics = self.gripper_topics.clone();
         c.watchdog.timeout = self.watchdog;
         c.max_state_age = self.max_state_age;
+        Ok(())
     }
 }
 

@@ -115,6 +115,10 @@ pub struct BridgeSettings {
     pub start_tolerance: Option<f64>,
     /// `require_joint "name"`: joints the first state must carry besides the driven ones.
     pub require_joints: Vec<String>,
+    /// `keystore "DIR"`: the SROS2 keystore for DDS Security.
+    pub keystore: Option<String>,
+    /// `enclave "/imp"`: the keystore's enclave.
+    pub enclave: Option<String>,
     pub span: Span,
 }
 

@@ -128,19 +128,43 @@ pub struct Ros2Args {
     /// arms' joints in script order; sim-serve without --scene: every joint).
     #[arg(long, value_delimiter = ',', value_name = "JOINT,...")]
     pub effort_joints: Option<Vec<String>>,
+    /// DDS Security: an SROS2 keystore (`ros2 security create_keystore`, or openssl as
+    /// docs/robots.md shows); only participants with the same CAs and permissions that allow it
+    /// then exchange states and commands (default: the script's `keystore`, else
+    /// ROS_SECURITY_KEYSTORE when ROS_SECURITY_ENABLE=true, else no security).
+    #[arg(long, value_name = "DIR")]
+    pub keystore: Option<std::path::PathBuf>,
+    /// The keystore's enclave this participant uses, e.g. /imp (its files are in
+    /// KEYSTORE/enclaves/imp; default: the script's `enclave`, else
+    /// ROS_SECURITY_ENCLAVE_OVERRIDE, else /imp).
+    #[arg(long, value_name = "ENCLAVE")]
+    pub enclave: Option<String>,
 }
 
 #[cfg(feature = "ros2")]
 impl Ros2Args {
-    /// The backend settings: the script's `bridge ros2` block (`plan`), then these flags.
+    /// The backend settings: the script's `bridge ros2` block (`plan`, of the script in
+    /// folder `script_dir`, which a relative `keystore` is taken from), then these flags.
     pub fn settings(
         &self,
         plan: Option<&crate::compile::bridge::BridgePlan>,
+        script_dir: Option<&std::path::Path>,
     ) -> crate::backends::ros2_backend::Ros2Settings {
         use crate::backends::ros2_backend::{CommandKind, Ros2Settings};
         let mut s = Ros2Settings::default();
         if let Some(plan) = plan {
             s.apply_plan(plan);
+            if let (Some(k), Some(dir)) = (&s.keystore, script_dir)
+                && k.is_relative()
+            {
+                s.keystore = Some(dir.join(k));
+            }
+        }
+        if self.keystore.is_some() {
+            s.keystore = self.keystore.clone();
+        }
+        if self.enclave.is_some() {
+            s.enclave = self.enclave.clone();
         }
         if self.domain.is_some() {
             s.domain_id = self.domain;
@@ -356,7 +380,10 @@ fn run_ros2(
                 .with_help("e.g. --watchdog-ms 20 for a 1 kHz loop"))
         }
     };
-    let mut settings = args.ros2.settings(loaded.schedule.robot.bridge.as_ref());
+    let mut settings = args.ros2.settings(
+        loaded.schedule.robot.bridge.as_ref(),
+        args.file.parent(),
+    );
     if let Some(v) = args.watchdog_ms {
         settings.watchdog = ms("--watchdog-ms", v, false)?;
     }
@@ -449,6 +476,8 @@ mod tests {
             state_topic: None,
             effort_topic: Vec::new(),
             effort_joints: None,
+            keystore: None,
+            enclave: None,
         }
     }
 
@@ -463,7 +492,7 @@ mod tests {
             ..BridgePlan::default()
         };
         // No flags: the block.
-        let s = flags().settings(Some(&plan));
+        let s = flags().settings(Some(&plan), None);
         assert_eq!(s.domain_id, Some(7));
         assert_eq!(s.state_topic, "/panda/joint_states");
         assert_eq!(s.effort_topics, ["/panda/commands"]);
@@ -476,7 +505,7 @@ mod tests {
             effort_topic: vec!["hand=/hand/commands".into()],
             ..flags()
         };
-        let s = f.settings(Some(&plan));
+        let s = f.settings(Some(&plan), None);
         assert_eq!(s.domain_id, Some(3));
         assert_eq!(s.state_topic, "/joint_states");
         assert_eq!(s.effort_topics, ["hand=/hand/commands"]);
@@ -490,14 +519,14 @@ mod tests {
             commands: Some(CommandsArg::Baxter),
             ..flags()
         };
-        assert_eq!(baxter.settings(None).state_topic, "/robot/joint_states");
-        assert_eq!(baxter.settings(None).commands, CommandKind::Baxter);
+        assert_eq!(baxter.settings(None, None).state_topic, "/robot/joint_states");
+        assert_eq!(baxter.settings(None, None).commands, CommandKind::Baxter);
         assert_eq!(
-            baxter.settings(Some(&plan)).state_topic,
+            baxter.settings(Some(&plan), None).state_topic,
             "/panda/joint_states"
         );
         // Without a block, the defaults.
-        let s = flags().settings(None);
+        let s = flags().settings(None, None);
         assert_eq!(s.domain_id, None);
         assert_eq!(s.state_topic, "/joint_states");
         assert!(s.effort_topics.is_empty());

@@ -184,6 +184,7 @@ fn serve(args: &SimServeArgs) -> Result<(), crate::diagnostics::Diagnostic> {
         scene
             .as_ref()
             .and_then(|l| l.schedule.robot.bridge.as_ref()),
+        args.scene.as_deref().and_then(std::path::Path::parent),
     );
     settings.node_name = "imp_sim_serve".into();
     let period = Duration::from_secs_f64(dt);

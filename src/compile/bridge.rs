@@ -24,6 +24,10 @@ pub struct BridgePlan {
     pub start_tolerance: Option<f64>,
     /// Joints the first state must carry.
     pub require_joints: Vec<String>,
+    /// `keystore "DIR"`: the SROS2 keystore, as written (relative to the script's folder).
+    pub keystore: Option<String>,
+    /// `enclave "/imp"`: the keystore's enclave.
+    pub enclave: Option<String>,
 }
 
 impl BridgePlan {
@@ -44,6 +48,8 @@ impl BridgePlan {
             "max_state_age_s": self.max_state_age.map(|d| d.as_secs_f64()),
             "start_tolerance_rad": self.start_tolerance,
             "require_joints": self.require_joints,
+            "keystore": self.keystore,
+            "enclave": self.enclave,
         })
     }
 }
@@ -69,5 +75,7 @@ pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
         max_state_age: secs(b.max_state_age_s),
         start_tolerance: b.start_tolerance,
         require_joints: b.require_joints.clone(),
+        keystore: b.keystore.clone(),
+        enclave: b.enclave.clone(),
     }
 }

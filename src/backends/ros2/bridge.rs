@@ -6,6 +6,7 @@ use super::msg::{
     Float64MultiArray, JointCommand, JointState, MultiArrayDimension, MultiArrayLayout, RosMessage,
     system_now_nanos,
 };
+use super::security::{SECURITY, Security};
 use super::state::{JointSample, JointStateMapper};
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
 use super::wrench::WrenchIn;
@@ -46,16 +47,38 @@ pub fn bridge_qos(depth: usize) -> QosProfile {
 /// Creates a DDS context on `domain_id`; with `loopback_only` it only uses and advertises
 /// 127.0.0.1.
 pub fn create_context(domain_id: u16, loopback_only: bool) -> Result<Context, Diagnostic> {
+    create_secure_context(domain_id, loopback_only, None)
+}
+
+/// [`create_context`], with DDS Security on the enclave of `security` when given: only
+/// participants that authenticate against the same identity CA, and whose permissions allow
+/// it, then exchange data with this one.
+pub fn create_secure_context(
+    domain_id: u16,
+    loopback_only: bool,
+    security: Option<&Security>,
+) -> Result<Context, Diagnostic> {
     let mut builder = DomainParticipantBuilder::new(domain_id);
     if loopback_only {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }
-    let participant = builder.build().map_err(|e| {
-        Diagnostic::error(
+    if let Some(sec) = security {
+        builder = sec.apply(builder)?;
+    }
+    let participant = builder.build().map_err(|e| match security {
+        Some(sec) => Diagnostic::error(
+            SECURITY,
+            format!(
+                "DDS Security refused to start the participant on domain {domain_id} with {}: {e}",
+                sec.describe()
+            ),
+        )
+        .with_help("the enclave's certificate must be signed by its identity_ca.cert.pem, its governance.p7s and permissions.p7s by its permissions_ca.cert.pem, and the permissions must grant this domain and subject (docs/robots.md)"),
+        None => Diagnostic::error(
             DDS_SETUP,
             format!("cannot join DDS domain {domain_id}: {e}"),
         )
-        .with_help("check ROS_DOMAIN_ID and that UDP ports 7400+ are free on this host")
+        .with_help("check ROS_DOMAIN_ID and that UDP ports 7400+ are free on this host"),
     })?;
     Context::from_domain_participant(participant)
         .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create the ROS 2 context: {e}")))
@@ -198,7 +221,8 @@ impl Bridge {
     pub fn new(config: BridgeConfig) -> Result<Bridge, Diagnostic> {
         config.validate_driven()?;
         let domain_id = config.resolve_domain_id()?;
-        let context = create_context(domain_id, config.loopback_only)?;
+        let context =
+            create_secure_context(domain_id, config.loopback_only, config.security.as_ref())?;
         let mut node = create_node(&context, &config.node_name)?;
         let depth = config.history_depth;
         let states = create_subscription::<JointState>(&mut node, &config.state_topic, depth)?;

@@ -1,5 +1,6 @@
 //! Configuration of the ROS 2 bridge: DDS domain, topics, command mapping, safety limits.
 
+use super::security::Security;
 use super::watchdog::{SafeMode, WatchdogConfig};
 use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
@@ -110,6 +111,8 @@ pub struct BridgeConfig {
     pub domain_id: Option<u16>,
     /// Bind DDS to 127.0.0.1 only (discovery, multicast and advertised locators).
     pub loopback_only: bool,
+    /// DDS Security (SROS2 enclave); `None`: unsecured.
+    pub security: Option<Security>,
     /// The node's name, in namespace `/`.
     pub node_name: String,
     /// The driven joints (the script's arms'), in the order states are delivered to and
@@ -149,6 +152,7 @@ impl BridgeConfig {
         BridgeConfig {
             domain_id: None,
             loopback_only: false,
+            security: None,
             node_name: "imp_bridge".into(),
             commands: CommandMapping::effort_controller(joint_names.clone()),
             joint_names,

@@ -46,6 +46,7 @@ pub mod driven;
 pub mod msg;
 pub mod robot;
 pub mod script_settings;
+pub mod security;
 pub mod state;
 pub mod watchdog;
 pub mod wrench;
@@ -56,6 +57,7 @@ pub use bridge::{Bridge, SendReport, StateRead};
 pub use config::{BaxterLimb, BridgeConfig, CommandMapping, EffortController};
 pub use driven::Driven;
 pub use robot::RobotEndpoint;
+pub use security::Security;
 pub use state::{JointSample, JointStateError, JointStateMapper};
 pub use watchdog::{
     SafeMode, TripCause, Watchdog, WatchdogConfig, WatchdogStatus, calc_safe_torque,

@@ -1,7 +1,7 @@
 //! The robot's side of the bridge, for serving a simulator as a ROS 2 robot: publishes
 //! `sensor_msgs/JointState` and applies torque commands from either mapping, checked by name.
 
-use super::bridge::{create_context, create_node, create_publisher, create_subscription};
+use super::bridge::{create_node, create_secure_context, create_publisher, create_subscription};
 use super::config::{BridgeConfig, CommandMapping};
 use super::msg::{Float64MultiArray, Header, JointCommand, JointState, Time};
 use crate::diagnostics::Diagnostic;
@@ -41,7 +41,11 @@ impl RobotEndpoint {
     /// `config.state_topic` and reading commands as `config.commands` maps them.
     pub fn new(config: &BridgeConfig) -> Result<RobotEndpoint, Diagnostic> {
         config.validate()?;
-        let context = create_context(config.resolve_domain_id()?, config.loopback_only)?;
+        let context = create_secure_context(
+            config.resolve_domain_id()?,
+            config.loopback_only,
+            config.security.as_ref(),
+        )?;
         let mut node = create_node(&context, &config.node_name)?;
         let depth = config.history_depth;
         let states = create_publisher(&mut node, &config.state_topic, depth)?;

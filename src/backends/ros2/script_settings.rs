@@ -48,6 +48,12 @@ impl Ros2Settings {
         if let Some(tol) = plan.start_tolerance {
             self.start_tolerance = tol;
         }
+        if let Some(k) = &plan.keystore {
+            self.keystore = Some(k.into());
+        }
+        if let Some(e) = &plan.enclave {
+            self.enclave = Some(e.clone());
+        }
         for j in &plan.require_joints {
             if !self.require_joints.contains(j) {
                 self.require_joints.push(j.clone());

@@ -46,6 +46,10 @@ pub enum BadBridge<'a> {
     ArmForm { name: &'a str, per_arm: bool },
     /// A topic that is not a valid ROS 2 topic name; `why` says what is wrong.
     Topic { topic: &'a str, why: &'a str },
+    /// An `enclave` that is not an SROS2 enclave path; `why` says what is wrong.
+    Enclave { enclave: &'a str, why: &'a str },
+    /// `enclave` without `keystore`.
+    EnclaveWithoutKeystore,
     /// Two settings claim one topic.
     TopicTwice { topic: &'a str, first: Span },
     /// A joint in `effort_joints` or `require_joint` the model does not have.
@@ -76,6 +80,8 @@ pub const SETTINGS: &[&str] = &[
     "max_state_age",
     "start_tolerance",
     "require_joint",
+    "keystore",
+    "enclave",
 ];
 
 impl BadBridge<'_> {
@@ -114,6 +120,14 @@ impl BadBridge<'_> {
                 .diag(format!("`{topic}` is not a valid ROS 2 topic name: {why}"))
                 .with_label(span, "not a topic name")
                 .with_help("topic names are `/`-separated tokens of letters, digits and `_`, not starting with a digit, as in \"/effort_controller/commands\""),
+            BadBridge::Enclave { enclave, why } => LINT
+                .diag(format!("`{enclave}` is not an enclave name: {why}"))
+                .with_label(span, "not an enclave")
+                .with_help("enclaves are paths like \"/imp\" or \"/robots/panda\", folders under the keystore's `enclaves/`"),
+            BadBridge::EnclaveWithoutKeystore => LINT
+                .diag("`enclave` is given without a `keystore`")
+                .with_label(span, "enclave of which keystore?")
+                .with_help("add `keystore \"DIR\"` (the SROS2 keystore; relative to the script's folder), or drop `enclave`"),
             BadBridge::TopicTwice { topic, first } => LINT
                 .diag(format!("topic `{topic}` is claimed twice"))
                 .with_label(span, "claimed again here")
@@ -144,6 +158,29 @@ impl BadBridge<'_> {
                 .with_help("give one `effort_topic \"/topic\"` for the whole robot, or `effort_topic ARM = \"/topic\"` for every arm"),
         }
     }
+}
+
+/// Why `name` is not an SROS2 enclave path (`/`-separated tokens of letters, digits and `_`,
+/// starting with `/`, none starting with a digit), `None` if it is.
+pub fn enclave_problem(name: &str) -> Option<&'static str> {
+    let Some(rest) = name.strip_prefix('/') else {
+        return Some("it must start with `/`");
+    };
+    if rest.is_empty() {
+        return Some("the root `/` is the keystore's enclaves folder itself, not an enclave");
+    }
+    for token in rest.split('/') {
+        if token.is_empty() {
+            return Some("it has an empty token (`//` or a trailing `/`)");
+        }
+        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Some("its tokens may hold only letters, digits and `_`");
+        }
+        if token.starts_with(|c: char| c.is_ascii_digit()) {
+            return Some("a token may not start with a digit");
+        }
+    }
+    None
 }
 
 /// Why `name` is not a valid fully qualified or relative ROS 2 topic name, `None` if it is

@@ -2,7 +2,7 @@
 //! joints against the model and the arms, and topics claimed twice.
 
 use super::{Resolver, closest};
-use crate::check::lints::bad_bridge::{BadBridge, SETTINGS, topic_problem};
+use crate::check::lints::bad_bridge::{BadBridge, SETTINGS, enclave_problem, topic_problem};
 use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::program::{Arm, BridgeSettings};
@@ -59,6 +59,7 @@ impl Resolver<'_> {
         let mut seen: Vec<(String, Option<String>, Span)> = Vec::new();
         let mut claims = Claims::default();
         let mut joints_span = None;
+        let mut enclave_span = None;
         for s in &first.node.settings {
             let name = s.node.name.node.as_str();
             if !SETTINGS.contains(&name) {
@@ -101,9 +102,17 @@ impl Resolver<'_> {
             if name == "effort_joints" {
                 joints_span = Some(s.node.value.span);
             }
+            if name == "enclave" {
+                enclave_span = Some(s.span);
+            }
             self.bridge_setting(&mut out, &mut claims, &s.node, arms);
         }
         self.bridge_mapping(&out, first.span, joints_span, arms);
+        if out.enclave.is_some() && out.keystore.is_none() {
+            let span = enclave_span.unwrap_or(first.span);
+            let d = BadBridge::EnclaveWithoutKeystore.diag(span);
+            self.push(d);
+        }
         Some(out)
     }
 
@@ -160,6 +169,19 @@ impl Resolver<'_> {
                     out.require_joints.extend(list.into_iter().map(|j| j.node));
                 }
             }
+            "keystore" => out.keystore = self.bridge_string(v, "the keystore", "a quoted folder"),
+            "enclave" => {
+                out.enclave = self
+                    .bridge_string(v, "the enclave", "a quoted enclave path such as \"/imp\"")
+                    .filter(|e| match enclave_problem(e) {
+                        None => true,
+                        Some(why) => {
+                            let d = BadBridge::Enclave { enclave: e, why }.diag(v.span);
+                            self.push(d);
+                            false
+                        }
+                    });
+            }
             "watchdog" => out.watchdog_s = self.bridge_time(v, "the watchdog", false),
             "max_state_age" => {
                 out.max_state_age_s = self.bridge_time(v, "the largest state age", true)
@@ -178,6 +200,18 @@ impl Resolver<'_> {
                         self.push(d);
                     }
                 }
+            }
+        }
+    }
+
+    /// A quoted string setting (`want` describes it in the type error).
+    fn bridge_string(&mut self, v: &Spanned<Expr>, what: &str, want: &str) -> Option<String> {
+        match self.eval(v) {
+            Value::Str(t) if !t.trim().is_empty() => Some(t),
+            Value::Bad => None,
+            other => {
+                self.expected(v.span, what, want, &other);
+                None
             }
         }
     }
