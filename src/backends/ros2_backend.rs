@@ -555,6 +555,13 @@ impl Backend for Ros2Backend {
         let wait = self.settings.connect_timeout;
         let topic = self.settings.state_topic.clone();
         if !bridge.wait_for_peers(wait) {
+            let help = match &bridge.config().security {
+                None => "start the robot (or `imp sim-serve`) on the same DDS domain (--domain / ROS_DOMAIN_ID) and with the same --commands mapping".to_string(),
+                Some(sec) => format!(
+                    "start the robot (or `imp sim-serve`) on the same DDS domain and --commands mapping, with DDS Security on: this run uses {}, so the robot needs an enclave of a keystore with the same identity and permissions CAs, whose permissions let it publish `{topic}` and read the commands (an unsecured or foreign-CA robot is not heard)",
+                    sec.describe()
+                ),
+            };
             return Err(Diagnostic::error(
                 NO_ROBOT,
                 format!(
@@ -562,7 +569,7 @@ impl Backend for Ros2Backend {
                     wait.as_secs_f64()
                 ),
             )
-            .with_help("start the robot (or `imp sim-serve`) on the same DDS domain (--domain / ROS_DOMAIN_ID) and with the same --commands mapping"));
+            .with_help(help));
         }
         if !bridge.wait_for_first_state(wait)? {
             return Err(Diagnostic::error(

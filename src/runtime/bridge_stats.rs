@@ -170,6 +170,10 @@ pub struct BridgeStats {
     /// Ticks that took longer than the control period (reported by the caller).
     pub num_loop_overruns: u64,
     pub num_watchdog_trips: u64,
+    /// State samples from a writer other than the one states are taken from (each refused).
+    pub num_foreign_state_samples: u64,
+    /// DDS Security: `enclave /imp of keystore DIR`; `None`: unsecured.
+    pub security: Option<String>,
 }
 
 impl Default for BridgeStats {
@@ -189,6 +193,8 @@ impl Default for BridgeStats {
             num_publish_would_block: 0,
             num_loop_overruns: 0,
             num_watchdog_trips: 0,
+            num_foreign_state_samples: 0,
+            security: None,
         }
     }
 }
@@ -223,6 +229,8 @@ impl BridgeStats {
             "num_publish_would_block": self.num_publish_would_block,
             "num_loop_overruns": self.num_loop_overruns,
             "num_watchdog_trips": self.num_watchdog_trips,
+            "num_foreign_state_samples": self.num_foreign_state_samples,
+            "security": self.security,
         })
     }
 
@@ -283,6 +291,11 @@ impl BridgeStats {
             format!(
                 "loop overruns: {}, watchdog trips: {}",
                 self.num_loop_overruns, self.num_watchdog_trips
+            ),
+            format!(
+                "DDS Security: {}; states from other writers: {}",
+                self.security.as_deref().unwrap_or("off"),
+                self.num_foreign_state_samples
             ),
         ]
     }

@@ -7,6 +7,12 @@ Modes:
                                play the robot on loopback: publish N JointStates at ~1 kHz on
                                rt/joint_states, read the commands, and print them as JSON when
                                the commands have been quiet for a while (bounded by --timeout)
+  intruder --domain D --joints a,b,.. --position X --seconds S
+                               an unsecured participant: publish fake JointStates (every named
+                               joint at X rad) at ~500 Hz on rt/joint_states for S seconds, read
+                               rt/effort_controller/commands, and print as JSON how many states it
+                               sent, how many commands it read and the most readers / writers it
+                               was ever matched with
 """
 
 import argparse
@@ -213,6 +219,35 @@ def cmd_robot(args):
     del domain
 
 
+def cmd_intruder(args):
+    domain = Domain(args.domain, LOOPBACK_CONFIG)
+    dp = DomainParticipant(args.domain)
+    writer = DataWriter(dp, Topic(dp, "rt/joint_states", JointState_), qos=reliable_qos(10))
+    reader = DataReader(dp, Topic(dp, "rt/effort_controller/commands", Float64MultiArray_),
+                        qos=reliable_qos(1000))
+    names = args.joints.split(",")
+    sent = read = matched_readers = matched_writers = 0
+    end = time.monotonic() + args.seconds
+    while time.monotonic() < end:
+        now = time.time_ns()
+        writer.write(JointState_(
+            header=Header_(stamp=Time_(sec=now // 1_000_000_000, nanosec=now % 1_000_000_000),
+                           frame_id="intruder"),
+            name=names, position=[args.position] * len(names),
+            velocity=[0.0] * len(names), effort=[]))
+        sent += 1
+        read += len(reader.take(N=100))
+        matched_readers = max(matched_readers,
+                              writer.get_publication_matched_status().current_count)
+        matched_writers = max(matched_writers,
+                              reader.get_subscription_matched_status().current_count)
+        time.sleep(0.002)
+    print(json.dumps({"sent": sent, "commands_read": read, "max_matched_readers": matched_readers,
+                      "max_matched_writers": matched_writers}))
+    sys.stdout.flush()
+    del domain
+
+
 def main():
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="mode", required=True)
@@ -224,9 +259,16 @@ def main():
     r.add_argument("--joints", type=int, default=7)
     r.add_argument("--timeout", type=float, default=30.0)
     r.add_argument("--quiet", type=float, default=1.0)
+    i = sub.add_parser("intruder")
+    i.add_argument("--domain", type=int, required=True)
+    i.add_argument("--joints", required=True)
+    i.add_argument("--position", type=float, required=True)
+    i.add_argument("--seconds", type=float, required=True)
     args = ap.parse_args()
     if args.mode == "samples":
         cmd_samples()
+    elif args.mode == "intruder":
+        cmd_intruder(args)
     else:
         cmd_robot(args)
 

@@ -113,6 +113,18 @@ fn topic_name(topic: &str) -> Result<Name, Diagnostic> {
     })
 }
 
+/// A reader or writer that could not be made: [`SECURITY`] when the enclave's permissions
+/// forbid it, else [`DDS_SETUP`].
+fn endpoint_error(message: String) -> Diagnostic {
+    if message.contains("not allowed by security") {
+        Diagnostic::error(SECURITY, message).with_help(
+            "the enclave's permissions.p7s must allow this topic (`rt/` + the topic name) under <publish> for a writer, <subscribe> for a reader; use the enclave made for this role (docs/robots.md)",
+        )
+    } else {
+        Diagnostic::error(DDS_SETUP, message)
+    }
+}
+
 /// A publisher on `topic` with [`bridge_qos`].
 pub fn create_publisher<M: RosMessage>(
     node: &mut Node,
@@ -122,9 +134,9 @@ pub fn create_publisher<M: RosMessage>(
     let qos = bridge_qos(depth);
     let t = node
         .create_topic(&topic_name(topic)?, M::type_name(), &qos)
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+        .map_err(|e| endpoint_error(format!("cannot create topic `{topic}`: {e}")))?;
     node.create_publisher(&t, Some(qos))
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot publish on `{topic}`: {e}")))
+        .map_err(|e| endpoint_error(format!("cannot publish on `{topic}`: {e}")))
 }
 
 /// A subscription on `topic` with [`bridge_qos`].
@@ -136,9 +148,9 @@ pub fn create_subscription<M: RosMessage + 'static>(
     let qos = bridge_qos(depth);
     let t = node
         .create_topic(&topic_name(topic)?, M::type_name(), &qos)
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+        .map_err(|e| endpoint_error(format!("cannot create topic `{topic}`: {e}")))?;
     node.create_subscription(&t, Some(qos))
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot subscribe to `{topic}`: {e}")))
+        .map_err(|e| endpoint_error(format!("cannot subscribe to `{topic}`: {e}")))
 }
 
 /// One command writer with the model indices of its joints and a reusable message.
@@ -277,6 +289,7 @@ impl Bridge {
         let origin = Instant::now();
         let stats = BridgeStats {
             command_topics: config.commands.topics(),
+            security: config.security.as_ref().map(|s| s.describe()),
             ..BridgeStats::default()
         };
         Ok(Bridge {
@@ -745,7 +758,9 @@ impl Bridge {
                 None
             }
             Some(first) if first == gid => None,
-            Some(first) => Some(
+            Some(first) => {
+                self.stats.num_foreign_state_samples += 1;
+                Some(
                 Diagnostic::error(
                     SECOND_WRITER,
                     format!(
@@ -755,8 +770,9 @@ impl Bridge {
                         self.describe_writer(gid)
                     ),
                 )
-                .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"),
-            ),
+                .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain, or DDS Security (--keystore)"),
+            )
+            }
         }
     }
 
