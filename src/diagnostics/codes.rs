@@ -172,6 +172,10 @@ pub const ALL: &[Code] = &[
         "a second writer publishes on a topic the bridge takes from one writer only",
     ),
     code(
+        "imp::ros2-security",
+        "a DDS Security keystore, enclave or file cannot be used, or its permissions refuse a topic",
+    ),
+    code(
         "imp::ros2-bad-wrench",
         "a force/torque reading cannot be used: unknown frame, NaN, or undecodable",
     ),

@@ -7,7 +7,8 @@ use crate::span::Span;
 /// # What it does
 /// Checks the robot block's `bridge ros2 { ... }` settings: known setting names, topic names
 /// that are valid ROS 2 names, joints that exist in the model and are driven by the script's
-/// arms, each driven joint once in `effort_joints`, and no topic claimed twice.
+/// arms, each driven joint once in `effort_joints`, no topic claimed twice, and an `enclave`
+/// that is an SROS2 enclave path given with a `keystore`.
 ///
 /// # Why is this bad?
 /// A bad topic name or an unknown joint would only fail when the robot is already connected,
@@ -123,7 +124,7 @@ impl BadBridge<'_> {
             BadBridge::Enclave { enclave, why } => LINT
                 .diag(format!("`{enclave}` is not an enclave name: {why}"))
                 .with_label(span, "not an enclave")
-                .with_help("enclaves are paths like \"/imp\" or \"/robots/panda\", folders under the keystore's `enclaves/`"),
+                .with_help("enclaves are paths like \"/imp\" or \"/robots/panda\", folders in the keystore's enclaves folder"),
             BadBridge::EnclaveWithoutKeystore => LINT
                 .diag("`enclave` is given without a `keystore`")
                 .with_label(span, "enclave of which keystore?")
