@@ -2,11 +2,14 @@
 # Installs what imp needs beyond cargo: a project-local Python venv (.venv/) with the test peers
 # Pinocchio (`pin`), Cyclone DDS (`cyclonedds`) and MuJoCo (`mujoco`), the `hpp-baxter` Baxter URDF for machines
 # without ../shared, and example-robot-data (BSD: the Franka Panda, the UR5 and others), and pygls for the LSP client test.
-# Idempotent; prints the environment to use.
+# With scripts/system-deps.sh, the OpenSSL headers and pkg-config when missing. Idempotent; prints
+# the environment to use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 py="${PYTHON:-python3}"
+# The OpenSSL headers, pkg-config and openssl (DDS Security), installed only when missing.
+bash "$root/scripts/system-deps.sh" >&2
 stamp="$venv/.imp-setup-v2"
 if [ ! -f "$stamp" ]; then
     "$py" -m venv "$venv"
