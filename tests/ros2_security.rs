@@ -94,7 +94,12 @@ fn make_keystore(dir: &Path) -> PathBuf {
 fn start_sim_serve(domain: u16, dir: &Path, tag: &str, args: &[&str]) -> Child {
     let log = dir.join(format!("{tag}.log"));
     let child = imp()
-        .args(["sim-serve", "--loopback-only", "--domain", &domain.to_string()])
+        .args([
+            "sim-serve",
+            "--loopback-only",
+            "--domain",
+            &domain.to_string(),
+        ])
         .args(["--duration", "120", "--robot", "baxter"])
         .args(["--effort-joints", BAXTER_LEFT])
         .args(args)
@@ -145,7 +150,12 @@ fn start_run(domain: u16, extra: &[&str]) -> Child {
         .arg(STEP)
         .args(["--backend", "ros2", "--quiet", "--loopback-only"])
         .args(["--domain", &domain.to_string()])
-        .args(["--watchdog-ms", WATCHDOG_MS, "--max-state-age-ms", WATCHDOG_MS])
+        .args([
+            "--watchdog-ms",
+            WATCHDOG_MS,
+            "--max-state-age-ms",
+            WATCHDOG_MS,
+        ])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -219,14 +229,26 @@ fn issue_13_secured_run_ignores_participants_without_credentials() {
     let ks = make_keystore(&dir.join("trusted"));
     let rogue = make_keystore(&dir.join("rogue"));
     let (ks_s, rogue_s) = (ks.to_string_lossy(), rogue.to_string_lossy());
-    let robot = start_sim_serve(92, &dir, "robot", &["--keystore", &ks_s, "--enclave", "/robot"]);
+    let robot = start_sim_serve(
+        92,
+        &dir,
+        "robot",
+        &["--keystore", &ks_s, "--enclave", "/robot"],
+    );
     // A robot of another CA, with every file an enclave needs, started elsewhere.
     let e1 = format!("left_e1={ROGUE_E1}");
     let foreign = start_sim_serve(
         92,
         &dir,
         "foreign",
-        &["--keystore", &rogue_s, "--enclave", "/robot", "--initial-q", &e1],
+        &[
+            "--keystore",
+            &rogue_s,
+            "--enclave",
+            "/robot",
+            "--initial-q",
+            &e1,
+        ],
     );
     let intruder = start_intruder(92, 12.0);
     std::thread::sleep(Duration::from_millis(1000));
@@ -235,7 +257,14 @@ fn issue_13_secured_run_ignores_participants_without_credentials() {
     let out = wait_bounded(
         start_run(
             92,
-            &["--keystore", &ks_s, "--enclave", "/imp", "--report", &report_s],
+            &[
+                "--keystore",
+                &ks_s,
+                "--enclave",
+                "/imp",
+                "--report",
+                &report_s,
+            ],
         ),
         Duration::from_secs(90),
         "imp run",
@@ -266,12 +295,18 @@ fn issue_13_secured_run_ignores_participants_without_credentials() {
             .is_some_and(|s| s.starts_with("enclave /imp of keystore")),
         "{bridge}"
     );
-    assert!(bridge["num_states_received"].as_u64() > Some(1000), "{bridge}");
+    assert!(
+        bridge["num_states_received"].as_u64() > Some(1000),
+        "{bridge}"
+    );
     // No measured joint ever jumped towards the fake states: the step moves each left joint
     // by less than 0.2 rad, in steps of a few mrad per tick.
     for (joint, q) in left_joint_traces(&report.join("trace.csv")) {
         let far = q.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let step = q.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        let step = q
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max);
         println!("{joint}: |q| <= {far:.4} rad, largest tick step {step:.5} rad");
         assert!(far < 0.3, "{joint} reached {far} rad");
         assert!(step < 0.05, "{joint} jumped {step} rad in one tick");
@@ -341,7 +376,10 @@ fn issue_13_bad_keystores_are_clear_errors() {
         stderr
     };
     let e = run(&dir.join("missing"), "/imp");
-    assert!(e.contains("imp::ros2-security") && e.contains("is not a folder"), "{e}");
+    assert!(
+        e.contains("imp::ros2-security") && e.contains("is not a folder"),
+        "{e}"
+    );
     let e = run(&ks, "/nobody");
     assert!(e.contains("has no enclave `/nobody`"), "{e}");
     let e = run(&ks, "imp");
@@ -353,9 +391,15 @@ fn issue_13_bad_keystores_are_clear_errors() {
     )
     .expect("write");
     let e = run(&ks, "/imp");
-    assert!(e.contains("imp::ros2-security") && e.contains("X.509"), "{e}");
-    std::fs::copy(other.join("enclaves/imp/cert.pem"), ks.join("enclaves/imp/cert.pem"))
-        .expect("copy");
+    assert!(
+        e.contains("imp::ros2-security") && e.contains("X.509"),
+        "{e}"
+    );
+    std::fs::copy(
+        other.join("enclaves/imp/cert.pem"),
+        ks.join("enclaves/imp/cert.pem"),
+    )
+    .expect("copy");
     let e = run(&ks, "/imp");
     assert!(e.contains("does not verify against identity CA"), "{e}");
     std::fs::write(ks.join("enclaves/imp/key.pem"), "").expect("write");
@@ -365,7 +409,14 @@ fn issue_13_bad_keystores_are_clear_errors() {
     // the states.
     let out = wait_bounded(
         imp()
-            .args(["sim-serve", "--loopback-only", "--domain", "94", "--duration", "5"])
+            .args([
+                "sim-serve",
+                "--loopback-only",
+                "--domain",
+                "94",
+                "--duration",
+                "5",
+            ])
             .args(["--robot", "baxter", "--effort-joints", BAXTER_LEFT])
             .arg("--keystore")
             .arg(&other)
@@ -403,7 +454,10 @@ fn issue_13_bad_keystores_are_clear_errors() {
     let e = stderr_of(&out);
     let served = stop_sim_serve(robot, &dir, "plain");
     assert_eq!(out.status.code(), Some(1), "{e}");
-    assert!(e.contains("imp::ros2-no-robot") && e.contains("enclave /imp"), "{e}");
+    assert!(
+        e.contains("imp::ros2-no-robot") && e.contains("enclave /imp"),
+        "{e}"
+    );
     assert_eq!(served["num_commands"], 0, "{served}");
     std::fs::remove_dir_all(&dir).ok();
 }

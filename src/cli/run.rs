@@ -380,10 +380,9 @@ fn run_ros2(
                 .with_help("e.g. --watchdog-ms 20 for a 1 kHz loop"))
         }
     };
-    let mut settings = args.ros2.settings(
-        loaded.schedule.robot.bridge.as_ref(),
-        args.file.parent(),
-    );
+    let mut settings = args
+        .ros2
+        .settings(loaded.schedule.robot.bridge.as_ref(), args.file.parent());
     if let Some(v) = args.watchdog_ms {
         settings.watchdog = ms("--watchdog-ms", v, false)?;
     }
@@ -519,7 +518,10 @@ mod tests {
             commands: Some(CommandsArg::Baxter),
             ..flags()
         };
-        assert_eq!(baxter.settings(None, None).state_topic, "/robot/joint_states");
+        assert_eq!(
+            baxter.settings(None, None).state_topic,
+            "/robot/joint_states"
+        );
         assert_eq!(baxter.settings(None, None).commands, CommandKind::Baxter);
         assert_eq!(
             baxter.settings(Some(&plan), None).state_topic,

@@ -1,7 +1,7 @@
 //! The robot's side of the bridge, for serving a simulator as a ROS 2 robot: publishes
 //! `sensor_msgs/JointState` and applies torque commands from either mapping, checked by name.
 
-use super::bridge::{create_node, create_secure_context, create_publisher, create_subscription};
+use super::bridge::{create_node, create_publisher, create_secure_context, create_subscription};
 use super::config::{BridgeConfig, CommandMapping};
 use super::msg::{Float64MultiArray, Header, JointCommand, JointState, Time};
 use crate::diagnostics::Diagnostic;

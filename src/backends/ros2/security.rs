@@ -25,7 +25,11 @@ pub const ENCLAVE_FILES: [(&str, &str, &str); 6] = [
         "this participant's identity certificate",
         "-----BEGIN CERTIFICATE-----",
     ),
-    ("key.pem", "this participant's private key", "PRIVATE KEY-----"),
+    (
+        "key.pem",
+        "this participant's private key",
+        "PRIVATE KEY-----",
+    ),
     (
         "permissions_ca.cert.pem",
         "the permissions CA's certificate",
@@ -124,7 +128,8 @@ impl Security {
     ) -> Result<DomainParticipantBuilder, Diagnostic> {
         let dir = self.check()?;
         // SROS2 keys are not encrypted; RustDDS takes no password for identity keys anyway.
-        let files = DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+        let files =
+            DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
         Ok(builder.builtin_security(files))
     }
 }
@@ -165,7 +170,11 @@ pub fn resolve_security(
     enclave: Option<&str>,
     env: &dyn Fn(&str) -> Option<String>,
 ) -> Result<Option<Security>, Diagnostic> {
-    let var = |name: &str| env(name).map(|v| v.trim().to_string()).filter(|v| !v.is_empty());
+    let var = |name: &str| {
+        env(name)
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+    };
     let enabled_by_env = var("ROS_SECURITY_ENABLE").is_some_and(|v| v == "true");
     let keystore = match keystore {
         Some(k) => Some(k.to_path_buf()),
@@ -215,7 +224,12 @@ mod tests {
             .iter()
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
-        move |name| owned.iter().find(|(k, _)| k == name).map(|(_, v)| v.clone())
+        move |name| {
+            owned
+                .iter()
+                .find(|(k, _)| k == name)
+                .map(|(_, v)| v.clone())
+        }
     }
 
     #[test]
@@ -297,7 +311,10 @@ mod tests {
         assert!(s("/imp").check().is_ok());
         std::fs::write(dir.join("enclaves/imp/cert.pem"), "garbage").expect("file");
         let m = msg(s("/imp"));
-        assert!(m.contains("identity certificate") && m.contains("is not a PEM certificate"), "{m}");
+        assert!(
+            m.contains("identity certificate") && m.contains("is not a PEM certificate"),
+            "{m}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }
