@@ -2,7 +2,9 @@
 //! its own mass properties and every joint, fixed ones included. The checker asks it for
 //! frames, joints and chains, and `analysis` takes its rough inertia estimates from it.
 
-use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, IsometryMatrix3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 use std::collections::HashMap;
 
 /// A joint of the URDF tree (fixed joints included).
