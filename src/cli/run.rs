@@ -527,6 +527,24 @@ mod tests {
             baxter.settings(Some(&plan), None).state_topic,
             "/panda/joint_states"
         );
+        // A relative keystore in the block is the script's folder's; a flag's is taken as given.
+        let secured = BridgePlan {
+            keystore: Some("ks".into()),
+            enclave: Some("/robot".into()),
+            ..BridgePlan::default()
+        };
+        let dir = std::path::Path::new("/tasks");
+        let s = flags().settings(Some(&secured), Some(dir));
+        assert_eq!(s.keystore, Some(dir.join("ks")));
+        assert_eq!(s.enclave.as_deref(), Some("/robot"));
+        let f = Ros2Args {
+            keystore: Some("other".into()),
+            enclave: Some("/imp".into()),
+            ..flags()
+        };
+        let s = f.settings(Some(&secured), Some(dir));
+        assert_eq!(s.keystore, Some("other".into()));
+        assert_eq!(s.enclave.as_deref(), Some("/imp"));
         // Without a block, the defaults.
         let s = flags().settings(None, None);
         assert_eq!(s.domain_id, None);
