@@ -6,6 +6,7 @@ use super::msg::{
     Float64MultiArray, JointCommand, JointState, MultiArrayDimension, MultiArrayLayout, RosMessage,
     system_now_nanos,
 };
+use super::security::{SECURITY, Security};
 use super::state::{JointSample, JointStateMapper};
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
 use super::wrench::WrenchIn;
@@ -46,16 +47,38 @@ pub fn bridge_qos(depth: usize) -> QosProfile {
 /// Creates a DDS context on `domain_id`; with `loopback_only` it only uses and advertises
 /// 127.0.0.1.
 pub fn create_context(domain_id: u16, loopback_only: bool) -> Result<Context, Diagnostic> {
+    create_secure_context(domain_id, loopback_only, None)
+}
+
+/// [`create_context`], with DDS Security on the enclave of `security` when given: only
+/// participants that authenticate against the same identity CA, and whose permissions allow
+/// it, then exchange data with this one.
+pub fn create_secure_context(
+    domain_id: u16,
+    loopback_only: bool,
+    security: Option<&Security>,
+) -> Result<Context, Diagnostic> {
     let mut builder = DomainParticipantBuilder::new(domain_id);
     if loopback_only {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }
-    let participant = builder.build().map_err(|e| {
-        Diagnostic::error(
+    if let Some(sec) = security {
+        builder = sec.apply(builder)?;
+    }
+    let participant = builder.build().map_err(|e| match security {
+        Some(sec) => Diagnostic::error(
+            SECURITY,
+            format!(
+                "DDS Security refused to start the participant on domain {domain_id} with {}: {e}",
+                sec.describe()
+            ),
+        )
+        .with_help("the enclave's certificate must be signed by its identity_ca.cert.pem, its governance.p7s and permissions.p7s by its permissions_ca.cert.pem, and the permissions must grant this domain and subject (docs/robots.md)"),
+        None => Diagnostic::error(
             DDS_SETUP,
             format!("cannot join DDS domain {domain_id}: {e}"),
         )
-        .with_help("check ROS_DOMAIN_ID and that UDP ports 7400+ are free on this host")
+        .with_help("check ROS_DOMAIN_ID and that UDP ports 7400+ are free on this host"),
     })?;
     Context::from_domain_participant(participant)
         .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create the ROS 2 context: {e}")))
@@ -90,6 +113,18 @@ fn topic_name(topic: &str) -> Result<Name, Diagnostic> {
     })
 }
 
+/// A reader or writer that could not be made: [`SECURITY`] when the enclave's permissions
+/// forbid it, else [`DDS_SETUP`].
+fn endpoint_error(message: String) -> Diagnostic {
+    if message.contains("not allowed by security") {
+        Diagnostic::error(SECURITY, message).with_help(
+            "the enclave's permissions.p7s must allow this topic (`rt/` + the topic name) under <publish> for a writer, <subscribe> for a reader; use the enclave made for this role (docs/robots.md)",
+        )
+    } else {
+        Diagnostic::error(DDS_SETUP, message)
+    }
+}
+
 /// A publisher on `topic` with [`bridge_qos`].
 pub fn create_publisher<M: RosMessage>(
     node: &mut Node,
@@ -99,9 +134,9 @@ pub fn create_publisher<M: RosMessage>(
     let qos = bridge_qos(depth);
     let t = node
         .create_topic(&topic_name(topic)?, M::type_name(), &qos)
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+        .map_err(|e| endpoint_error(format!("cannot create topic `{topic}`: {e}")))?;
     node.create_publisher(&t, Some(qos))
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot publish on `{topic}`: {e}")))
+        .map_err(|e| endpoint_error(format!("cannot publish on `{topic}`: {e}")))
 }
 
 /// A subscription on `topic` with [`bridge_qos`].
@@ -113,9 +148,9 @@ pub fn create_subscription<M: RosMessage + 'static>(
     let qos = bridge_qos(depth);
     let t = node
         .create_topic(&topic_name(topic)?, M::type_name(), &qos)
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot create topic `{topic}`: {e}")))?;
+        .map_err(|e| endpoint_error(format!("cannot create topic `{topic}`: {e}")))?;
     node.create_subscription(&t, Some(qos))
-        .map_err(|e| Diagnostic::error(DDS_SETUP, format!("cannot subscribe to `{topic}`: {e}")))
+        .map_err(|e| endpoint_error(format!("cannot subscribe to `{topic}`: {e}")))
 }
 
 /// One command writer with the model indices of its joints and a reusable message.
@@ -198,7 +233,8 @@ impl Bridge {
     pub fn new(config: BridgeConfig) -> Result<Bridge, Diagnostic> {
         config.validate_driven()?;
         let domain_id = config.resolve_domain_id()?;
-        let context = create_context(domain_id, config.loopback_only)?;
+        let context =
+            create_secure_context(domain_id, config.loopback_only, config.security.as_ref())?;
         let mut node = create_node(&context, &config.node_name)?;
         let depth = config.history_depth;
         let states = create_subscription::<JointState>(&mut node, &config.state_topic, depth)?;
@@ -253,6 +289,7 @@ impl Bridge {
         let origin = Instant::now();
         let stats = BridgeStats {
             command_topics: config.commands.topics(),
+            security: config.security.as_ref().map(|s| s.describe()),
             ..BridgeStats::default()
         };
         Ok(Bridge {
@@ -721,7 +758,9 @@ impl Bridge {
                 None
             }
             Some(first) if first == gid => None,
-            Some(first) => Some(
+            Some(first) => {
+                self.stats.num_foreign_state_samples += 1;
+                Some(
                 Diagnostic::error(
                     SECOND_WRITER,
                     format!(
@@ -731,8 +770,9 @@ impl Bridge {
                         self.describe_writer(gid)
                     ),
                 )
-                .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain"),
-            ),
+                .with_help("only one robot may publish the state topic: stop the other publisher (a second robot, simulator or `ros2 bag play`), or use another DDS domain, or DDS Security (--keystore)"),
+            )
+            }
         }
     }
 
