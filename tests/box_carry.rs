@@ -15,10 +15,6 @@ use std::path::Path;
 const WEIGHT: f64 = 2.0 * 9.81;
 
 #[test]
-#[cfg_attr(
-    not(imp_thesis_urdf),
-    ignore = "the box layout fits the thesis Baxter's hands; on hpp-baxter's finger gripper the box touches the bench while carried (see the task's header)"
-)]
 fn issue_12_baxter_carries_a_2_kg_box_between_its_hands() {
     let options = LoadOptions {
         packages: robots::package_path(),
