@@ -14,6 +14,10 @@
 //!   particle sits inside the hand's collision shape at the grasp, and the contact would fight
 //!   the grasp joint and push the cloth out of the hand (the thesis's cloth is held, not
 //!   pinched between geometry).
+//! - While nothing can touch the robot (no self-collision and no scene object that admits the
+//!   robot's groups, e.g. every object `robot_contact off`), its link colliders are disabled,
+//!   so the broad phase does not update their bounding boxes every step
+//!   ([`super::SimWorld::sync_robot_colliders`]).
 
 use super::convert::pose_from_na;
 use crate::diagnostics::Diagnostic;
@@ -224,4 +228,35 @@ pub(crate) fn insert_link_colliders(
         }
     }
     (out, warnings)
+}
+
+impl super::SimWorld {
+    /// Takes the robot's link colliders out of the collision pipeline while nothing in the
+    /// world can touch them (no self-collision, and no scene object whose collision filter
+    /// admits the robot's groups), and puts them back as soon as something can: the broad
+    /// phase then skips updating their bounding boxes every step, which changes no contact.
+    pub(crate) fn sync_robot_colliders(&mut self) {
+        let robot = ROBOT_GROUP | ROBOT_ROOT_GROUP;
+        let needed = self.config.self_collision
+            || self.objects.iter().flatten().any(|o| {
+                o.kind != super::scene::ObjectKind::Cloth
+                    && o.colliders.iter().any(|c| {
+                        self.world
+                            .colliders
+                            .get(*c)
+                            .is_some_and(|co| co.collision_groups().filter.intersects(robot))
+                    })
+            });
+        if needed == self.robot_colliders_on {
+            return;
+        }
+        self.robot_colliders_on = needed;
+        for handles in self.robot.colliders.values() {
+            for h in handles {
+                if let Some(co) = self.world.colliders.get_mut(*h) {
+                    co.set_enabled(needed);
+                }
+            }
+        }
+    }
 }

@@ -325,6 +325,9 @@ pub struct SimWorld {
     num_substeps: usize,
     substep_dt: f64,
     num_torn: usize,
+    /// Whether the robot's link colliders are in the collision pipeline (see
+    /// [`Self::sync_robot_colliders`]).
+    robot_colliders_on: bool,
 }
 
 impl SimWorld {
@@ -391,6 +394,7 @@ impl SimWorld {
             num_substeps,
             substep_dt,
             num_torn: 0,
+            robot_colliders_on: true,
         };
         sim.apply_joint_parameters()?;
         if sim.config.robot_gravity {
@@ -677,6 +681,7 @@ impl SimWorld {
         for (_, cloth) in &mut self.cloths {
             cloth.apply_link_forces(&mut self.world.bodies);
         }
+        self.sync_robot_colliders();
         self.world.step();
         // The sensors read this substep's pushes, so they run before the spent ones go.
         self.update_sensors();
