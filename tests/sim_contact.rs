@@ -663,3 +663,51 @@ fn issue_12_self_collision_is_off_by_default_and_blocks_when_on() {
         assert!((q - r).abs() < 1e-3, "{:?}", p.q);
     }
 }
+
+/// A `contact_force` on a link that the simulator merged with other links that have collision
+/// shapes (the Panda's fingers, frozen, on the hand and `panda_link7`) warns in the run, naming
+/// them; a link alone on its body (`panda_link3`) does not.
+#[test]
+fn issue_12_contact_force_on_a_merged_link_warns_in_the_run() {
+    use imp::backends::sim_backend::{SimBackend, sim_config};
+    use imp::pipeline::{LoadOptions, load};
+    use imp::runtime::run::{RunOptions, run};
+    let script = r#"robot panda = urdf("package://example-robot-data/robots/panda_description/urdf/panda.urdf") {
+    arm hand = chain(panda_link0 -> panda_hand_tcp)
+    start hand = [0, -0.785, 0, -2.356, 0, 1.571, 0.785] rad
+}
+scene {
+    table top { at [0.45, 0, 0.075] m  size [0.5, 0.8, 0.05] m }
+}
+element hold = joint(hand) { stiffness 10 Nm/rad  damping 1 Nms/rad  reference start }
+probe fingers = contact_force(panda_leftfinger, top)
+probe upper_arm = contact_force(panda_link3, top)
+task t { phase p for 0.01 s { add hold } }
+"#;
+    let dir = std::env::temp_dir().join(format!("imp-merged-link-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("merged.imp");
+    std::fs::write(&path, script).unwrap();
+    let options = LoadOptions {
+        packages: robots::package_path(),
+        ..LoadOptions::default()
+    };
+    let loaded = load(&path, &options).unwrap_or_else(|d| panic!("does not load: {d:?}"));
+    let mut backend =
+        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let opts = RunOptions::default();
+    let s = run(&loaded.schedule, &loaded.model, &mut backend, &opts).expect("run");
+    let merged: Vec<&String> = s
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("imp::sim::merged-link"))
+        .collect();
+    assert_eq!(merged.len(), 1, "{:?}", s.warnings);
+    let w = merged[0];
+    assert!(w.contains("probe `fingers`"), "{w}");
+    for other in ["`panda_hand`", "`panda_rightfinger`", "`panda_link7`"] {
+        assert!(w.contains(other), "{other} not named: {w}");
+    }
+    assert!(!w.contains("upper_arm"), "{w}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -145,6 +145,42 @@ impl SimBackend {
         }
     }
 
+    /// Says where a `contact_force` names a robot link that is one rigid body with other
+    /// links that have collision shapes (fixed joints, frozen fingers): the probe reads the
+    /// contacts of all of them (`imp::sim::merged-link`, a run warning).
+    fn warn_merged_links(&mut self, schedule: &Schedule) {
+        for p in &schedule.probes {
+            let ProbeKind::ContactForce { a, b, .. } = &p.kind else {
+                continue;
+            };
+            for c in [a, b] {
+                let Contactor::Link(link) = c else { continue };
+                let Ok(others) = self.world.links_sharing_body(link) else {
+                    continue;
+                };
+                if others.is_empty() {
+                    continue;
+                }
+                let names = others
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let d = Diagnostic::warning(
+                    "imp::sim::merged-link",
+                    format!(
+                        "probe `{}`: in the simulator link `{link}` is one rigid body with {names} (fixed or frozen joints), so it reads their contacts too",
+                        p.name.node
+                    ),
+                )
+                .with_help("the simulator cannot tell these links' contacts apart: read the probe as the force on all of them")
+                .with_label(p.span, "")
+                .with_source(schedule.source.clone());
+                self.warnings.push(d);
+            }
+        }
+    }
+
     /// The simulator object of script object `index`, if it is in the scene.
     pub fn object(&self, index: usize) -> Option<SimObject> {
         self.objects.get(index).copied().flatten()
@@ -386,7 +422,9 @@ impl Backend for SimBackend {
                 .add_ft_sensor(tip)
                 .map_err(|e| e.to_diagnostic())?;
         }
-        self.build_scene(schedule)
+        self.build_scene(schedule)?;
+        self.warn_merged_links(schedule);
+        Ok(())
     }
 
     fn time(&self) -> f64 {

@@ -178,8 +178,9 @@ pub(crate) fn unreadable_mesh(urdf: &Path, link: &str, why: &str) -> Diagnostic 
 }
 
 /// Builds every link's collision shapes on its merged body. `frames` gives, for each URDF link,
-/// its merged body and offset; `root_body` is the fixed root. Returns the colliders per body and
-/// the warnings (one per link whose shapes could not all be built; such a link gets none).
+/// its merged body and offset; `root_body` is the fixed root. Returns the colliders per body, the
+/// links that got at least one collider (in URDF order), and the warnings (one per link whose
+/// shapes could not all be built; such a link gets none).
 pub(crate) fn insert_link_colliders(
     robot: &urdf_rs::Robot,
     frames: &HashMap<String, (RigidBodyHandle, Isometry3<f64>)>,
@@ -189,12 +190,14 @@ pub(crate) fn insert_link_colliders(
     colliders: &mut ColliderSet,
 ) -> (
     HashMap<RigidBodyHandle, Vec<ColliderHandle>>,
+    Vec<String>,
     Vec<Diagnostic>,
 ) {
     let packages = PackagePath::from_env();
     let urdf_dir = options.urdf_path.parent().unwrap_or(Path::new("."));
     let mut out: HashMap<RigidBodyHandle, Vec<ColliderHandle>> = HashMap::new();
     let mut warnings = Vec::new();
+    let mut with_shapes = Vec::new();
     for link in &robot.links {
         let Some(&(body, offset)) = frames.get(&link.name) else {
             continue;
@@ -216,6 +219,9 @@ pub(crate) fn insert_link_colliders(
             continue;
         }
         let groups = robot_groups(Some(body) == root_body, options.self_collision);
+        if !shapes.is_empty() {
+            with_shapes.push(link.name.clone());
+        }
         for (pose, shape) in shapes {
             let collider = ColliderBuilder::new(shape)
                 .position(pose_from_na(&pose))
@@ -227,7 +233,7 @@ pub(crate) fn insert_link_colliders(
             out.entry(body).or_default().push(h);
         }
     }
-    (out, warnings)
+    (out, with_shapes, warnings)
 }
 
 impl super::SimWorld {

@@ -464,6 +464,25 @@ impl SimWorld {
         &self.robot.frame_names
     }
 
+    /// The other links with collision shapes on the rigid body `link` is on (joined to it by
+    /// fixed joints or joints the simulator freezes), in URDF order: their contacts count in a
+    /// `contact_force` that names `link`.
+    pub fn links_sharing_body(&self, link: &str) -> Result<Vec<String>, SimError> {
+        let body = self
+            .robot
+            .frames
+            .get(link)
+            .ok_or_else(|| SimError::UnknownFrame(link.to_string()))?
+            .body;
+        Ok(self
+            .robot
+            .collision_links
+            .iter()
+            .filter(|l| *l != link && self.robot.frames.get(*l).is_some_and(|f| f.body == body))
+            .cloned()
+            .collect())
+    }
+
     /// The joint damping (N·m·s/rad) and armature (kg·m²) in use, in the caller's joint order.
     pub fn joint_damping_armature(&self) -> (Vec<f64>, Vec<f64>) {
         self.order

@@ -48,6 +48,8 @@ pub(crate) struct LoadedRobot {
     pub multibodies: Vec<MultibodyIndex>,
     /// The colliders on each body (from the links' `<collision>` shapes).
     pub colliders: HashMap<RigidBodyHandle, Vec<ColliderHandle>>,
+    /// The links with at least one collider, in URDF order.
+    pub collision_links: Vec<String>,
     /// Collision shapes that could not be built (`imp::collision-mesh-unreadable`).
     pub warnings: Vec<Diagnostic>,
 }
@@ -392,7 +394,7 @@ pub(crate) fn insert_robot(
         .and_then(|l| link_frames.get(&l.name))
         .filter(|(root, _)| !children.contains(root.as_str()))
         .and_then(|(root, _)| link_bodies.get(root.as_str()).copied());
-    let (link_colliders, warnings) =
+    let (link_colliders, collision_links, warnings) =
         insert_link_colliders(robot, &on_bodies, root_body, collide, bodies, colliders);
     let frozen = robot
         .joints
@@ -408,6 +410,7 @@ pub(crate) fn insert_robot(
         bodies: handles.links.iter().map(|h| h.body).collect(),
         multibodies: mbs,
         colliders: link_colliders,
+        collision_links,
         warnings,
     })
 }
