@@ -26,8 +26,8 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The codes written in `text`: `imp::` plus a kebab-case name, right after `"` or `[` and
-/// right before `"` or `]`.
+/// The codes written in `text`: `imp::` plus a kebab-case name (or `sim::` and one, as in
+/// `imp::sim::diverged`), right after `"` or `[` and right before `"` or `]`.
 fn codes_in(text: &str) -> Vec<String> {
     let mut out = Vec::new();
     let bytes = text.as_bytes();
@@ -40,7 +40,7 @@ fn codes_in(text: &str) -> Vec<String> {
         }
         let name: String = text[from..]
             .chars()
-            .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '-')
+            .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || matches!(c, '-' | ':'))
             .collect();
         let end = from + name.len();
         let closes = matches!(bytes.get(end), Some(b'"' | b']'));
@@ -80,8 +80,11 @@ fn registered() -> BTreeSet<&'static str> {
 
 #[test]
 fn the_scanner_finds_code_literals_only() {
-    let text = r#"Diagnostic::error("imp::urdf-empty", m); eprintln!("error[imp::emit]: x"); use imp::check; "imp::check::check(s)"; "#;
-    assert_eq!(codes_in(text), ["imp::urdf-empty", "imp::emit"]);
+    let text = r#"Diagnostic::error("imp::urdf-empty", m); eprintln!("error[imp::emit]: x"); use imp::check; "imp::check::check(s)"; "imp::sim::diverged" "#;
+    assert_eq!(
+        codes_in(text),
+        ["imp::urdf-empty", "imp::emit", "imp::sim::diverged"]
+    );
 }
 
 #[test]

@@ -204,6 +204,94 @@ pub const ALL: &[Code] = &[
         "imp::ros2-no-gripper-topic",
         "a grip action without a configured gripper topic",
     ),
+    // The controller (built from a compiled schedule; these are faults of the library API or of
+    // imp itself, since the checker rejects such scripts first).
+    code(
+        "imp::control::size-mismatch",
+        "a gain, reference or state of the wrong size",
+    ),
+    code(
+        "imp::control::bad-value",
+        "a gain or limit that is not finite and non-negative",
+    ),
+    code(
+        "imp::control::bad-index",
+        "an element, limit or frame index out of range, or chains without one base",
+    ),
+    code(
+        "imp::control::bad-dof",
+        "a chain degree of freedom the robot does not have",
+    ),
+    code(
+        "imp::control::too-many-dofs",
+        "a nullspace or inertia element on a chain of more than 8 joints",
+    ),
+    code(
+        "imp::control::wrong-params",
+        "an element given another kind's parameters",
+    ),
+    code("imp::control::bad-axis", "an unknown task axis"),
+    // The simulator (its errors end the run with a safe stop; bar-misfit and merged-link are
+    // run warnings).
+    code(
+        "imp::sim::io",
+        "the simulator cannot read a file (the URDF)",
+    ),
+    code(
+        "imp::sim::bad-urdf",
+        "the URDF cannot be built into the simulator",
+    ),
+    code(
+        "imp::sim::unknown-joint",
+        "a joint the simulated robot does not have",
+    ),
+    code(
+        "imp::sim::duplicate-joint",
+        "a joint named twice in a joint order",
+    ),
+    code(
+        "imp::sim::unknown-frame",
+        "a link or frame the simulated robot does not have",
+    ),
+    code(
+        "imp::sim::unknown-object",
+        "a scene object the simulator does not have",
+    ),
+    code(
+        "imp::sim::wrong-length",
+        "a state or torque vector of the wrong length",
+    ),
+    code(
+        "imp::sim::not-finite",
+        "a torque, state or setting that is NaN or infinite",
+    ),
+    code("imp::sim::bad-config", "an invalid simulator setting"),
+    code("imp::sim::diverged", "the simulation diverged"),
+    code("imp::sim::no-sensor", "no force/torque sensor at a frame"),
+    code(
+        "imp::sim::not-a-bar",
+        "only a bar can be bolted on during a run",
+    ),
+    code(
+        "imp::sim::bad-bar",
+        "a bar joins arms the robot does not have",
+    ),
+    code(
+        "imp::sim::attach",
+        "a bar could not be bolted on during the run",
+    ),
+    code(
+        "imp::sim::unknown-arm",
+        "an event names an arm the simulator does not have",
+    ),
+    code(
+        "imp::sim::bar-misfit",
+        "a bar bolted with the hands off its length (run warning)",
+    ),
+    code(
+        "imp::sim::merged-link",
+        "a contact_force link is one rigid body with other links (run warning)",
+    ),
 ];
 
 /// The meaning of non-lint `code`, if it is registered.
