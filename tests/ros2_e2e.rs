@@ -8,9 +8,9 @@ mod robots;
 
 mod ros2_support;
 
-use ros2_support::{reexec_in_netns, wait_until};
+use ros2_support::{reexec_in_netns, stop_with_sigint, wait_bounded, wait_until};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const SCRIPT: &str = "tests/fixtures/ros2_step.imp";
@@ -111,30 +111,9 @@ fn start_ros2_run_of(
         .expect("start imp run --backend ros2")
 }
 
-/// Waits for `child` at most `timeout` (killing it after), returning its output.
-fn wait_bounded(mut child: Child, timeout: Duration, what: &str) -> Output {
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().expect("wait").is_none() {
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("output");
-            panic!(
-                "{what} did not finish within {timeout:?}: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
-}
-
 /// Stops sim-serve with SIGINT (it then writes its counters) and returns them.
 fn stop_sim_serve(child: Child, dir: &Path) -> serde_json::Value {
-    let pid = child.id().to_string();
-    let sent = Command::new("kill").args(["-INT", &pid]).status();
-    assert!(sent.is_ok_and(|s| s.success()), "cannot signal sim-serve");
-    let out = wait_bounded(child, Duration::from_secs(20), "imp sim-serve");
-    assert!(out.status.success(), "sim-serve failed: {:?}", out.status);
+    stop_with_sigint(child, "imp sim-serve");
     read_json(&dir.join("sim-serve.json"))
 }
 

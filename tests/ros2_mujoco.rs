@@ -11,10 +11,10 @@ mod robots;
 
 mod ros2_support;
 
-use ros2_support::{reexec_in_netns, wait_until};
+use ros2_support::{reexec_in_netns, stderr_of, stop_with_sigint, wait_bounded, wait_until};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 const JOINTS: &str =
@@ -163,29 +163,8 @@ fn start_run_from_block(script: &Path, report: &Path) -> Child {
         .expect("imp run")
 }
 
-fn wait_exit(child: Child, timeout: Duration) -> std::process::Output {
-    let deadline = Instant::now() + timeout;
-    let mut child = child;
-    while child.try_wait().expect("wait").is_none() {
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            panic!("a process did not finish within {timeout:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
-}
-
 fn stop_robot(child: Child, dir: &Path) -> serde_json::Value {
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let out = wait_exit(child, Duration::from_secs(20));
-    assert!(
-        out.status.success(),
-        "the MuJoCo robot failed: {:?}",
-        out.status
-    );
+    stop_with_sigint(child, "the MuJoCo robot");
     serde_json::from_str(&std::fs::read_to_string(dir.join("robot.json")).expect("stats"))
         .expect("JSON")
 }
@@ -206,11 +185,12 @@ fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
     let dir = tmp("reach");
     let robot = start_robot(&py, 81, &dir);
     let report = dir.join("report");
-    let out = wait_exit(
+    let out = wait_bounded(
         start_run(&script(&dir), 81, &report),
         Duration::from_secs(90),
+        "imp run",
     );
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let stderr = stderr_of(&out);
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
@@ -298,11 +278,12 @@ fn issue_13_bridge_block_alone_configures_the_run() {
         order = order.join(", ")
     );
     let report = dir.join("report");
-    let out = wait_exit(
+    let out = wait_bounded(
         start_run_from_block(&script_with(&dir, &block), &report),
         Duration::from_secs(90),
+        "imp run",
     );
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let stderr = stderr_of(&out);
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
@@ -358,8 +339,8 @@ fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
     );
     robot.kill().expect("SIGKILL the robot");
     let _ = robot.wait();
-    let out = wait_exit(run, Duration::from_secs(30));
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let out = wait_bounded(run, Duration::from_secs(30), "imp run");
+    let stderr = stderr_of(&out);
     println!("{stderr}");
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("imp::ros2-watchdog"), "{stderr}");
@@ -424,8 +405,8 @@ fn issue_13_required_joint_absent_stops_before_motion() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("imp run");
-    let out = wait_exit(child, Duration::from_secs(90));
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let out = wait_bounded(child, Duration::from_secs(90), "imp run");
+    let stderr = stderr_of(&out);
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(1), "{stderr}");
@@ -522,11 +503,12 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
     ];
     let robot = start_robot_with(&py, 85, &dir, &sensor);
     let report = dir.join("report");
-    let out = wait_exit(
+    let out = wait_bounded(
         start_run_from_block(&press_script(&dir, 85), &report),
         Duration::from_secs(90),
+        "imp run",
     );
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let stderr = stderr_of(&out);
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
@@ -561,11 +543,12 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
         .collect();
     let robot = start_robot_with(&py, 86, &dir, &silent);
     let report = dir.join("report-silent");
-    let out = wait_exit(
+    let out = wait_bounded(
         start_run_from_block(&press_script(&dir, 86), &report),
         Duration::from_secs(90),
+        "imp run",
     );
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    let stderr = stderr_of(&out);
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(1), "{stderr}");

@@ -11,9 +11,11 @@ mod ros2_support;
 
 use imp::backends::ros2::bridge::{create_context, create_node, create_subscription};
 use imp::backends::ros2::msg::JointState;
-use ros2_support::{reexec_in_netns, wait_until};
+use ros2_support::{
+    reexec_in_netns, signal, stderr_of, stop_with_sigint, wait_bounded, wait_until,
+};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The Panda's ready pose (franka_ros).
@@ -130,45 +132,11 @@ fn start_run(script: &Path, domain: u16, extra: &[&str]) -> Child {
         .expect("start imp run --backend ros2")
 }
 
-/// Waits for `child` at most `timeout` (killing it after), returning its output.
-fn wait_bounded(mut child: Child, timeout: Duration, what: &str) -> Output {
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().expect("wait").is_none() {
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("output");
-            panic!(
-                "{what} did not finish within {timeout:?}: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
-}
-
-fn signal(child: &Child, sig: &str) {
-    let sent = Command::new("kill")
-        .args([sig, &child.id().to_string()])
-        .status();
-    assert!(
-        sent.is_ok_and(|s| s.success()),
-        "cannot signal {}",
-        child.id()
-    );
-}
-
 /// Stops sim-serve with SIGINT (it then writes its counters) and returns them.
 fn stop_sim_serve(child: Child, dir: &Path, tag: &str) -> serde_json::Value {
-    signal(&child, "-INT");
-    let out = wait_bounded(child, Duration::from_secs(20), "imp sim-serve");
-    assert!(out.status.success(), "sim-serve failed: {:?}", out.status);
+    stop_with_sigint(child, "imp sim-serve");
     let text = std::fs::read_to_string(dir.join(format!("{tag}.json"))).expect("counters");
     serde_json::from_str(&text).expect("JSON")
-}
-
-fn stderr_of(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).to_string()
 }
 
 #[test]

@@ -11,10 +11,10 @@ mod robots;
 
 mod ros2_support;
 
-use ros2_support::{reexec_in_netns, wait_until};
+use ros2_support::{reexec_in_netns, stderr_of, stop_with_sigint, wait_bounded, wait_until};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
 
 const BAXTER_LEFT: &str = "left_s0,left_s1,left_e0,left_e1,left_w0,left_w1,left_w2";
 const STEP: &str = "tests/fixtures/ros2_step.imp";
@@ -163,36 +163,11 @@ fn start_run(domain: u16, extra: &[&str]) -> Child {
         .expect("start imp run --backend ros2")
 }
 
-fn wait_bounded(mut child: Child, timeout: Duration, what: &str) -> Output {
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().expect("wait").is_none() {
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("output");
-            panic!(
-                "{what} did not finish within {timeout:?}: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
-}
-
 /// Stops sim-serve with SIGINT (it then writes its counters) and returns them.
 fn stop_sim_serve(child: Child, dir: &Path, tag: &str) -> serde_json::Value {
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    assert!(sent.is_ok_and(|s| s.success()), "cannot signal sim-serve");
-    let out = wait_bounded(child, Duration::from_secs(20), "imp sim-serve");
-    assert!(out.status.success(), "sim-serve failed: {:?}", out.status);
+    stop_with_sigint(child, "imp sim-serve");
     let text = std::fs::read_to_string(dir.join(format!("{tag}.json"))).expect("counters");
     serde_json::from_str(&text).expect("JSON")
-}
-
-fn stderr_of(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).to_string()
 }
 
 /// Each left-arm joint's measured trajectory from the run's trace.

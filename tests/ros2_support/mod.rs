@@ -1,8 +1,10 @@
 //! Shared helpers of the ROS 2 network tests: run a test inside its own network namespace
-//! (`unshare -n`, loopback only), bounded in time, and a small robot peer built on ros2-client.
+//! (`unshare -n`, loopback only), bounded in time, a small robot peer built on ros2-client, and
+//! the child processes (`imp sim-serve`, `imp run`, the Python peers) waited for, signalled and
+//! stopped.
 #![allow(dead_code)]
 
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const CHILD_ENV: &str = "IMP_ROS2_NETNS_CHILD";
@@ -135,4 +137,48 @@ pub fn sleep_until(deadline: Instant) -> bool {
     }
     std::thread::sleep(deadline - now);
     false
+}
+
+/// Waits for `child` at most `timeout` (killing it after, and failing with its stderr),
+/// returning its output.
+pub fn wait_bounded(mut child: Child, timeout: Duration, what: &str) -> Output {
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().expect("wait").is_none() {
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output");
+            panic!(
+                "{what} did not finish within {timeout:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// Sends `sig` (such as `-INT`) to `child` with `kill`.
+pub fn signal(child: &Child, sig: &str) {
+    let sent = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status();
+    assert!(
+        sent.is_ok_and(|s| s.success()),
+        "cannot signal {}",
+        child.id()
+    );
+}
+
+/// Stops `child` with SIGINT (sim-serve then writes its counters), waits for it at most 20 s
+/// and checks that it exited successfully.
+pub fn stop_with_sigint(child: Child, what: &str) -> Output {
+    signal(&child, "-INT");
+    let out = wait_bounded(child, Duration::from_secs(20), what);
+    assert!(out.status.success(), "{what} failed: {:?}", out.status);
+    out
+}
+
+/// A process's stderr as text.
+pub fn stderr_of(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).to_string()
 }
