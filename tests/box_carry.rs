@@ -6,27 +6,19 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
-use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, load};
 use imp::runtime::run::{RunOptions, run};
+use sim_task::{load_script, sim_backend};
 use std::path::Path;
 
 const WEIGHT: f64 = 2.0 * 9.81;
 
 #[test]
 fn issue_12_baxter_carries_a_2_kg_box_between_its_hands() {
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/baxter_box_carry.imp");
-    let loaded = match load(&path, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("the task does not load: {d:?}"),
-    };
-    let mut backend =
-        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let loaded = load_script(Path::new("tasks/baxter_box_carry.imp"));
+    let mut backend = sim_backend(&loaded, 0);
     let dir = std::env::temp_dir().join(format!("imp-box-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let opts = RunOptions {
@@ -102,19 +94,13 @@ fn gap_cm(message: &str) -> f64 {
 #[test]
 fn issue_12_check_warns_of_a_misfit_bar_where_the_simulator_finds_it() {
     // The ui fixture: joint springs bring the hands about 27 cm apart, then a 40 cm bar bolts.
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ui/err/bar-misfit.imp");
-    let loaded = load(&path, &options).unwrap_or_else(|d| panic!("{d:?}"));
+    let loaded = load_script(Path::new("tests/ui/err/bar-misfit.imp"));
     let checked = loaded
         .warnings
         .iter()
         .find(|d| d.code == "imp::bar-misfit")
         .unwrap_or_else(|| panic!("no imp::bar-misfit in {:?}", loaded.warnings));
-    let mut backend =
-        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let mut backend = sim_backend(&loaded, 0);
     let s = run(
         &loaded.schedule,
         &loaded.model,

@@ -6,11 +6,12 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
-use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, load_source};
 use imp::runtime::run::{RunOptions, run};
 use imp::runtime::summary::Summary;
+use sim_task::{load_text, sim_backend};
 use std::path::{Path, PathBuf};
 
 fn run_press(limit: Option<&str>, dir: &Path) -> Summary {
@@ -20,21 +21,9 @@ fn run_press(limit: Option<&str>, dir: &Path) -> Summary {
         Some(l) => text.replace("# LIMIT", l),
         None => text,
     };
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
     let base = path.parent().map(Path::to_path_buf);
-    let loaded = match load_source("panda_force_rate.imp", text, base, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("the fixture does not load: {d:?}"),
-    };
-    let mut backend = SimBackend::from_model(
-        &loaded.model,
-        &loaded.urdf_path,
-        sim_config(&loaded.schedule, 0, false),
-    )
-    .expect("simulator");
+    let loaded = load_text("panda_force_rate.imp", text, base);
+    let mut backend = sim_backend(&loaded, 0);
     let opts = RunOptions {
         report_dir: Some(dir.to_path_buf()),
         decimate: 1,

@@ -6,9 +6,11 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
 use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, Loaded, load_source};
+use imp::pipeline::Loaded;
 use imp::runtime::run::{RunOptions, run};
 
 /// The Panda's ready pose (franka_ros), which the script starts from.
@@ -44,14 +46,7 @@ task hold {{
 }
 
 fn load(text: String) -> Loaded {
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    match load_source("gravity.imp", text, None, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("the script does not load: {d:?}"),
-    }
+    sim_task::load_text("gravity.imp", text, None)
 }
 
 /// Runs `loaded` with the robot's links under gravity or not; returns the largest distance of

@@ -6,10 +6,11 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
-use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, load_source};
 use imp::runtime::run::{RunOptions, run};
+use sim_task::{load_text, sim_backend};
 
 const K: f64 = 150.0;
 const B: f64 = 3.0;
@@ -47,16 +48,8 @@ task t {{
 /// The apparent mass along x under the step push, from the period of the damped oscillation:
 /// ω_d = 2π / T, ζ = B / (2 √(K m)), m = K (1 − ζ²) / ω_d² (solved by iteration).
 fn apparent_mass(kind: &str, mass: f64) -> f64 {
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let loaded = match load_source("inertia.imp", script(kind, mass), None, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("the script does not load: {d:?}"),
-    };
-    let mut backend =
-        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let loaded = load_text("inertia.imp", script(kind, mass), None);
+    let mut backend = sim_backend(&loaded, 0);
     let dir = std::env::temp_dir().join(format!("imp-inertia-{kind}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let opts = RunOptions {

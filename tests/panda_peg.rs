@@ -7,10 +7,11 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
-use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, load};
 use imp::runtime::run::{RunOptions, run};
+use sim_task::{load_script, sim_backend};
 use std::path::Path;
 
 /// The hole's axis (x, y) and the plate's top (z), m, as the script lays them out.
@@ -23,21 +24,8 @@ const PEG_HALF_LENGTH: f64 = 0.04;
 
 #[test]
 fn issue_12_panda_peg_finds_the_hole_with_a_spiral_and_inserts() {
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/panda_peg.imp");
-    let loaded = match load(&path, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("panda_peg.imp does not load: {d:?}"),
-    };
-    let mut backend = SimBackend::from_model(
-        &loaded.model,
-        &loaded.urdf_path,
-        sim_config(&loaded.schedule, 0, false),
-    )
-    .expect("simulator");
+    let loaded = load_script(Path::new("tasks/panda_peg.imp"));
+    let mut backend = sim_backend(&loaded, 0);
     let opts = RunOptions {
         decimate: 10,
         ..RunOptions::default()

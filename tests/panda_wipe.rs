@@ -5,11 +5,12 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
-use imp::backends::sim_backend::{SimBackend, sim_config};
-use imp::pipeline::{LoadOptions, load};
 use imp::runtime::run::{RunOptions, run};
 use imp::runtime::summary::Summary;
+use sim_task::{load_script, sim_backend};
 use std::path::Path;
 
 fn run_wipe(seed: u64, dir: &Path) -> Summary {
@@ -17,17 +18,8 @@ fn run_wipe(seed: u64, dir: &Path) -> Summary {
 }
 
 fn run_wipe_for(seed: u64, dir: &Path, max_time: Option<f64>) -> Summary {
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/panda_wipe.imp");
-    let loaded = match load(&path, &options) {
-        Ok(l) => l,
-        Err(d) => panic!("panda_wipe.imp does not load: {d:?}"),
-    };
-    let mut backend =
-        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, seed, false)).unwrap();
+    let loaded = load_script(Path::new("tasks/panda_wipe.imp"));
+    let mut backend = sim_backend(&loaded, seed);
     let opts = RunOptions {
         report_dir: Some(dir.to_path_buf()),
         decimate: 10,

@@ -3,6 +3,8 @@
 
 #[path = "support/robots.rs"]
 mod robots;
+#[path = "support/sim_task.rs"]
+mod sim_task;
 
 use imp::backends::sim::{
     BarSpec, Contactor, Disturbance, ObjectId, PlateSpec, RigidSpec, SimConfig, SimWorld,
@@ -669,8 +671,6 @@ fn issue_12_self_collision_is_off_by_default_and_blocks_when_on() {
 /// them; a link alone on its body (`panda_link3`) does not.
 #[test]
 fn issue_12_contact_force_on_a_merged_link_warns_in_the_run() {
-    use imp::backends::sim_backend::{SimBackend, sim_config};
-    use imp::pipeline::{LoadOptions, load};
     use imp::runtime::run::{RunOptions, run};
     let script = r#"robot panda = urdf("package://example-robot-data/robots/panda_description/urdf/panda.urdf") {
     arm hand = chain(panda_link0 -> panda_hand_tcp)
@@ -684,17 +684,8 @@ probe fingers = contact_force(panda_leftfinger, top)
 probe upper_arm = contact_force(panda_link3, top)
 task t { phase p for 0.01 s { add hold } }
 "#;
-    let dir = std::env::temp_dir().join(format!("imp-merged-link-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("merged.imp");
-    std::fs::write(&path, script).unwrap();
-    let options = LoadOptions {
-        packages: robots::package_path(),
-        ..LoadOptions::default()
-    };
-    let loaded = load(&path, &options).unwrap_or_else(|d| panic!("does not load: {d:?}"));
-    let mut backend =
-        SimBackend::new(&loaded.urdf_path, sim_config(&loaded.schedule, 0, false)).unwrap();
+    let loaded = sim_task::load_text("merged.imp", script.to_string(), None);
+    let mut backend = sim_task::sim_backend(&loaded, 0);
     let opts = RunOptions::default();
     let s = run(&loaded.schedule, &loaded.model, &mut backend, &opts).expect("run");
     let merged: Vec<&String> = s
@@ -709,5 +700,4 @@ task t { phase p for 0.01 s { add hold } }
         assert!(w.contains(other), "{other} not named: {w}");
     }
     assert!(!w.contains("upper_arm"), "{w}");
-    std::fs::remove_dir_all(&dir).ok();
 }
