@@ -329,30 +329,11 @@ fn issue_14_repeat_until_runs_at_most_max_passes() {
 
 /// The last trace row of each phase of a run in `imp-lang-PID-NAME`, as column → value.
 fn phase_ends(name: &str) -> Vec<(String, std::collections::HashMap<String, f64>)> {
-    let trace = std::fs::read_to_string(
-        std::env::temp_dir()
-            .join(format!("imp-lang-{}-{name}", std::process::id()))
-            .join("report/trace.csv"),
-    )
-    .expect("trace.csv");
-    let mut lines = trace.lines();
-    let header: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(String::from)
-        .collect();
     let mut out: Vec<(String, std::collections::HashMap<String, f64>)> = Vec::new();
-    for l in lines {
-        let f: Vec<&str> = l.split(',').collect();
-        let row = header
-            .iter()
-            .zip(&f)
-            .map(|(h, v)| (h.clone(), v.parse::<f64>().unwrap_or(f64::NAN)))
-            .collect();
+    for (phase, row) in trace_rows(name) {
         match out.last_mut() {
-            Some(last) if last.0 == f[1] => last.1 = row,
-            _ => out.push((f[1].to_string(), row)),
+            Some(last) if last.0 == phase => last.1 = row,
+            _ => out.push((phase, row)),
         }
     }
     out
@@ -683,7 +664,7 @@ task t {
     );
 }
 
-/// Every row of a run's trace: its phase and its numeric columns by name.
+/// Every row of a run's trace in `imp-lang-PID-NAME`: its phase and its numeric columns by name.
 fn trace_rows(name: &str) -> Vec<(String, std::collections::HashMap<String, f64>)> {
     let trace = std::fs::read_to_string(
         std::env::temp_dir()
