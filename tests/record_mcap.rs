@@ -47,9 +47,8 @@ fn python() -> PathBuf {
     p
 }
 
-/// Reads `file` with tests/peers/mcap_read.py (both readers); `samples` tip poses composed
-/// from /tf between `base` and `tip`.
-fn read_back(file: &Path, base: &str, tip: &str, samples: usize) -> Value {
+/// Runs tests/peers/mcap_read.py on the JSON request `req` and returns its JSON answer.
+fn mcap_read(req: Value) -> Value {
     use std::io::Write;
     let mut child = Command::new(python())
         .arg(root().join("tests/peers/mcap_read.py"))
@@ -58,7 +57,6 @@ fn read_back(file: &Path, base: &str, tip: &str, samples: usize) -> Value {
         .stderr(Stdio::piped())
         .spawn()
         .expect("the Python peer runs (bash scripts/setup.sh)");
-    let req = json!({"path": file, "base": base, "tip": tip, "samples": samples});
     child
         .stdin
         .take()
@@ -72,6 +70,12 @@ fn read_back(file: &Path, base: &str, tip: &str, samples: usize) -> Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Reads `file` with tests/peers/mcap_read.py (both readers); `samples` tip poses composed
+/// from /tf between `base` and `tip`.
+fn read_back(file: &Path, base: &str, tip: &str, samples: usize) -> Value {
+    mcap_read(json!({"path": file, "base": base, "tip": tip, "samples": samples}))
 }
 
 fn summary(dir: &Path) -> Value {
@@ -392,23 +396,7 @@ fn issue_16_a_full_disk_leaves_the_file_readable_up_to_its_last_chunk() {
     assert!(error.contains("No space left"), "summary: {}", s["record"]);
     let size = std::fs::metadata(&copy).unwrap().len();
     assert!(size > 1_000_000 && size <= 2 * 1024 * 1024, "{size} bytes");
-    let mut child = Command::new(python())
-        .arg(root().join("tests/peers/mcap_read.py"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    use std::io::Write;
-    let req = json!({"path": copy, "truncated": true});
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(req.to_string().as_bytes())
-        .unwrap();
-    let got = child.wait_with_output().unwrap();
-    assert!(got.status.success(), "mcap_read.py failed");
-    let v: Value = serde_json::from_slice(&got.stdout).unwrap();
+    let v = mcap_read(json!({"path": copy, "truncated": true}));
     let t = &v["truncated"];
     eprintln!("disk full: {size} bytes, {}, read back: {t}", s["record"]);
     // Cut short (no footer), but every message before the cut decodes, in order.
