@@ -118,11 +118,7 @@ impl SimWorld {
         match c {
             Contactor::Object(id) => Ok(self.object(*id)?.colliders.clone()),
             Contactor::Link(name) => {
-                let f = self
-                    .robot
-                    .frames
-                    .get(name)
-                    .ok_or_else(|| SimError::UnknownFrame(name.clone()))?;
+                let f = self.frame_info(name)?;
                 Ok(self
                     .robot
                     .colliders
@@ -214,11 +210,7 @@ impl SimWorld {
         if self.sensors.iter().any(|s| s.frame == frame) {
             return Ok(());
         }
-        let f = *self
-            .robot
-            .frames
-            .get(frame)
-            .ok_or_else(|| SimError::UnknownFrame(frame.to_string()))?;
+        let f = self.frame_info(frame)?;
         let mut bodies = vec![f.body];
         let mut grew = true;
         while grew {
@@ -354,12 +346,7 @@ impl SimWorld {
 
     /// Unbolts every bar bolted to the link carrying `frame`.
     pub(crate) fn unbolt_at(&mut self, frame: &str) -> Result<(), SimError> {
-        let body = self
-            .robot
-            .frames
-            .get(frame)
-            .ok_or_else(|| SimError::UnknownFrame(frame.to_string()))?
-            .body;
+        let body = self.frame_info(frame)?.body;
         let bars: Vec<ObjectId> = self
             .objects
             .iter()

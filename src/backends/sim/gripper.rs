@@ -45,12 +45,7 @@ impl SimWorld {
     /// surface is within that radius, the latter by a fixed joint at the current relative
     /// pose. Opening lets go of everything. Returns how many particles and objects are held.
     pub fn set_gripper(&mut self, frame: &str, closed: bool) -> Result<usize, SimError> {
-        let f = self
-            .robot
-            .frames
-            .get(frame)
-            .copied()
-            .ok_or_else(|| SimError::UnknownFrame(frame.to_string()))?;
+        let f = self.frame_info(frame)?;
         let gi = self.gripper_index(frame);
         if !closed {
             let held = std::mem::take(&mut self.grippers[gi].held);

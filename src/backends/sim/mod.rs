@@ -464,16 +464,20 @@ impl SimWorld {
         &self.robot.frame_names
     }
 
+    /// Where URDF link frame `name` sits: its (merged) body and its offset there.
+    pub(crate) fn frame_info(&self, name: &str) -> Result<robot::FrameInfo, SimError> {
+        self.robot
+            .frames
+            .get(name)
+            .copied()
+            .ok_or_else(|| SimError::UnknownFrame(name.to_string()))
+    }
+
     /// The other links with collision shapes on the rigid body `link` is on (joined to it by
     /// fixed joints or joints the simulator freezes), in URDF order: their contacts count in a
     /// `contact_force` that names `link`.
     pub fn links_sharing_body(&self, link: &str) -> Result<Vec<String>, SimError> {
-        let body = self
-            .robot
-            .frames
-            .get(link)
-            .ok_or_else(|| SimError::UnknownFrame(link.to_string()))?
-            .body;
+        let body = self.frame_info(link)?.body;
         Ok(self
             .robot
             .collision_links
@@ -632,11 +636,7 @@ impl SimWorld {
 
     /// World pose of any URDF link frame.
     pub fn frame_pose(&self, name: &str) -> Result<Isometry3<f64>, SimError> {
-        let f = self
-            .robot
-            .frames
-            .get(name)
-            .ok_or_else(|| SimError::UnknownFrame(name.to_string()))?;
+        let f = self.frame_info(name)?;
         let rb = self
             .world
             .bodies
@@ -776,12 +776,7 @@ impl SimWorld {
                 force,
                 duration,
             } => {
-                let f = self
-                    .robot
-                    .frames
-                    .get(frame)
-                    .copied()
-                    .ok_or_else(|| SimError::UnknownFrame(frame.clone()))?;
+                let f = self.frame_info(frame)?;
                 if force.iter().any(|x| !x.is_finite()) || !duration.is_finite() {
                     return Err(SimError::NotFinite {
                         what: "push force or duration".into(),

@@ -410,16 +410,8 @@ impl SimWorld {
                 "bar mass and radius must be positive".into(),
             ));
         }
-        let fa = *self
-            .robot
-            .frames
-            .get(&spec.frame_a)
-            .ok_or_else(|| SimError::UnknownFrame(spec.frame_a.clone()))?;
-        let fb = *self
-            .robot
-            .frames
-            .get(&spec.frame_b)
-            .ok_or_else(|| SimError::UnknownFrame(spec.frame_b.clone()))?;
+        let fa = self.frame_info(&spec.frame_a)?;
+        let fb = self.frame_info(&spec.frame_b)?;
         let pa = self.frame_pose(&spec.frame_a)?;
         let pb = self.frame_pose(&spec.frame_b)?;
         let d = pb.translation.vector - pa.translation.vector;
