@@ -576,3 +576,109 @@ fn a_4_ms_control_period_runs_in_1_ms_substeps_and_still_holds_the_cloth() {
     let weight = ClothSpec::default().mass * 9.81;
     assert!((z - weight).abs() < 0.15 * weight, "{z} vs {weight}");
 }
+
+/// A 2 × 2 cloth of 0.25 g particles without links (each particle on its own), its corner at
+/// `corner`.
+fn loose_particles(corner: [f64; 3]) -> ClothSpec {
+    ClothSpec {
+        name: "patch".into(),
+        pose: Isometry3::translation(corner[0], corner[1], corner[2]),
+        num_u: 2,
+        num_v: 2,
+        mass: 0.001,
+        stretch_stiffness: 0.0,
+        shear_stiffness: 0.0,
+        bend_stiffness: 0.0,
+        ..ClothSpec::default()
+    }
+}
+
+/// The cloth's particles are not Rapier bodies, but they keep Rapier's soft contact: under a
+/// heavy load a particle resting on a table sinks into it as deep as a Rapier body does
+/// (Rapier's static contact softness, 60 Hz: about g / (2π·60 Hz)² for any mass). A rigid
+/// projection of the particles out of the table would leave them on its surface.
+#[test]
+fn issue_16_a_cloth_particle_sinks_into_a_table_as_deep_as_a_rapier_body() {
+    let config = SimConfig {
+        gravity: [0.0, 0.0, -300.0],
+        ..robots::baxter_sim_config()
+    };
+    let mut rig = Rig::new(config);
+    rig.sim
+        .add_rigid(&RigidSpec::table([0.8, 0.4, 0.0], [0.3, 0.3, 0.02]))
+        .unwrap();
+    let block = rig
+        .sim
+        .add_rigid(&RigidSpec::cuboid(
+            "block",
+            [0.65, 0.4, 0.01],
+            [0.02, 0.02, 0.02],
+            Some(0.01),
+        ))
+        .unwrap();
+    let spec = loose_particles([0.9, 0.4, 0.008]);
+    let cloth = rig.sim.add_cloth(&spec).unwrap();
+    rig.run(1.0, hold);
+    let block_sink = 0.01 - rig.sim.object_pose(block).unwrap().translation.z;
+    let particle_sink = spec.particle_radius - cloth_mean_z(&rig.sim, cloth);
+    let expected = 300.0 / (std::f64::consts::TAU * 60.0).powi(2);
+    eprintln!(
+        "block sinks {:.3} mm, cloth particles {:.3} mm (g/ω² = {:.3} mm)",
+        block_sink * 1e3,
+        particle_sink * 1e3,
+        expected * 1e3
+    );
+    assert!(block_sink > 0.5 * expected, "the Rapier body sinks");
+    assert!(
+        (particle_sink - block_sink).abs() < 0.15 * block_sink,
+        "particles sink {particle_sink} m, the Rapier body {block_sink} m"
+    );
+}
+
+/// Rapier's Coulomb friction for the particles: on a table under a tilted gravity (an incline
+/// of tan θ = 0.8 against the combined coefficient 0.7 of the cloth's 0.6 and the table's 0.8)
+/// a particle slides as far as a Rapier block does, and under tan θ = 0.6 neither moves.
+#[test]
+fn issue_16_a_cloth_particle_slides_under_friction_as_a_rapier_body() {
+    for (tan, moves) in [(0.8, true), (0.6, false)] {
+        let g = 9.81_f64;
+        let theta = f64::atan(tan);
+        let config = SimConfig {
+            gravity: [g * theta.sin(), 0.0, -g * theta.cos()],
+            ..robots::baxter_sim_config()
+        };
+        let mut rig = Rig::new(config);
+        rig.sim
+            .add_rigid(&RigidSpec::table([0.8, 0.4, 0.0], [0.3, 0.3, 0.02]))
+            .unwrap();
+        let mut block =
+            RigidSpec::cuboid("block", [0.6, 0.3, 0.01], [0.02, 0.02, 0.02], Some(0.01));
+        block.friction = 0.6;
+        let block = rig.sim.add_rigid(&block).unwrap();
+        let spec = loose_particles([0.6, 0.45, 0.008]);
+        let cloth = rig.sim.add_cloth(&spec).unwrap();
+        let mut pts = Vec::new();
+        rig.sim.cloth_points(cloth, &mut pts).unwrap();
+        let (x_block, x_cloth) = (
+            rig.sim.object_pose(block).unwrap().translation.x,
+            pts.iter().map(|p| p.x).sum::<f64>() / pts.len() as f64,
+        );
+        rig.run(0.5, hold);
+        rig.sim.cloth_points(cloth, &mut pts).unwrap();
+        let block_slid = rig.sim.object_pose(block).unwrap().translation.x - x_block;
+        let cloth_slid = pts.iter().map(|p| p.x).sum::<f64>() / pts.len() as f64 - x_cloth;
+        let expected = 0.5 * g * (theta.sin() - 0.7 * theta.cos()).max(0.0) * 0.25;
+        eprintln!(
+            "tan θ {tan}: block slid {:.2} mm, particles {:.2} mm (Coulomb: {:.2} mm)",
+            block_slid * 1e3,
+            cloth_slid * 1e3,
+            expected * 1e3
+        );
+        if moves {
+            assert!(block_slid > 0.5 * expected, "the Rapier body slides");
+            assert!((cloth_slid - block_slid).abs() < 0.1 * block_slid);
+        } else {
+            assert!(block_slid.abs() < 1e-4 && cloth_slid.abs() < 1e-4);
+        }
+    }
+}

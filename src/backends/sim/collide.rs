@@ -10,10 +10,10 @@
 //!   (`imp::collision-mesh-unreadable`, naming the URDF and the link); the robot still loads.
 //! - Groups: scene objects collide with everything; robot links collide with scene objects
 //!   (and with each other when [`super::SimConfig::self_collision`] is on); cloth particles
-//!   collide with scene objects only. Cloth particles do not touch robot links: a gripped
-//!   particle sits inside the hand's collision shape at the grasp, and the contact would fight
-//!   the grasp joint and push the cloth out of the hand (the thesis's cloth is held, not
-//!   pinched between geometry).
+//!   collide with scene objects only (the cloth queries the colliders its groups admit, see
+//!   [`super::cloth`]). Cloth particles do not touch robot links: a gripped particle sits
+//!   inside the hand's collision shape at the grasp, and the contact would fight the grasp joint
+//!   and push the cloth out of the hand (the thesis's cloth is held, not pinched between geometry).
 //! - While nothing can touch the robot (no self-collision and no scene object that admits the
 //!   robot's groups, e.g. every object `robot_contact off`), its link colliders are disabled,
 //!   so the broad phase does not update their bounding boxes every step

@@ -133,6 +133,9 @@ impl SimWorld {
     /// last substep: the force `b` exerts on `a` and the total normal force. Zero when they do
     /// not touch.
     pub fn contact_force(&self, a: &Contactor, b: &Contactor) -> Result<ContactForce, SimError> {
+        if let Some(f) = self.cloth_contact_force(a, b)? {
+            return Ok(f);
+        }
         let ca = self.contactor_colliders(a)?;
         let cb = self.contactor_colliders(b)?;
         let scale = 1.0 / self.substep_dt;
@@ -151,6 +154,61 @@ impl SimWorld {
             }
         }
         Ok(total)
+    }
+
+    /// The contact force when one side is a cloth (`None`: neither is). The particles touch
+    /// scene objects only: a cloth against itself, another cloth or a link reads zero.
+    fn cloth_contact_force(
+        &self,
+        a: &Contactor,
+        b: &Contactor,
+    ) -> Result<Option<ContactForce>, SimError> {
+        let cloth_of = |c: &Contactor| match c {
+            Contactor::Object(id) => self.cloth(*id).map(|cl| (*id, cl)),
+            Contactor::Link(_) => None,
+        };
+        let ((cloth_id, cloth), other, sign) = match (cloth_of(a), cloth_of(b)) {
+            (None, None) => return Ok(None),
+            (Some(c), None) => (c, b, 1.0),
+            (None, Some(c)) => (c, a, -1.0),
+            (Some(_), Some(_)) => return Ok(Some(ContactForce::default())),
+        };
+        let mut total = ContactForce::default();
+        if let Contactor::Object(id) = other {
+            let colliders = &self.object(*id)?.colliders;
+            for c in cloth
+                .contacts
+                .iter()
+                .filter(|c| colliders.contains(&c.collider))
+            {
+                total.force += c.force * sign;
+                total.normal += c.normal;
+            }
+            // A held particle is a body: Rapier has its contacts.
+            let scale = 1.0 / self.substep_dt;
+            let held = self.grippers.iter().flat_map(|g| &g.held);
+            for h in held.filter(|h| h.cloth == cloth_id) {
+                let Some(rb) = self.world.bodies.get(h.body) else {
+                    continue;
+                };
+                for c in rb.colliders() {
+                    for pair in self.world.narrow_phase.contact_pairs_with(*c) {
+                        let (o, s) = if pair.collider1 == *c {
+                            (pair.collider2, sign)
+                        } else {
+                            (pair.collider1, -sign)
+                        };
+                        if colliders.contains(&o) {
+                            total.normal +=
+                                pair_forces(self, pair, scale, |f, _| total.force += f * s);
+                        }
+                    }
+                }
+            }
+        } else {
+            self.contactor_colliders(other)?;
+        }
+        Ok(Some(total))
     }
 
     /// Total normal contact force (N) between two scene objects during the last step.
@@ -174,6 +232,11 @@ impl SimWorld {
             return Err(SimError::BadConfig(format!(
                 "friction and restitution must be finite and ≥ 0, got {friction} and {restitution}"
             )));
+        }
+        if let Contactor::Object(id) = c
+            && let Some((_, cloth)) = self.cloths.iter_mut().find(|(cid, _)| cid == id)
+        {
+            cloth.spec.friction = friction;
         }
         for h in self.contactor_colliders(c)? {
             if let Some(co) = self.world.colliders.get_mut(h) {

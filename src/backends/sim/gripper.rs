@@ -1,17 +1,34 @@
-//! Grippers at robot frames: a closed gripper holds the cloth particles within its grasp radius (point-to-point joints, which tear when overloaded) and any loose rigid object (a peg, a box) within the radius (a fixed joint at the current relative pose); the grip-force and cloth-tension probes.
+//! Grippers at robot frames: a closed gripper holds the cloth particles within its grasp radius (each held particle becomes a Rapier body on a point-to-point joint to the gripper's link, which tears when overloaded) and any loose rigid object (a peg, a box) within the radius (a fixed joint at the current relative pose); the grip-force and cloth-tension probes.
+//!
+//! The cloth integrates its free particles itself ([`super::cloth`]); a held one is a body
+//! while it is held, so that Rapier solves its grasp joint and its contacts together with the
+//! arm, as it did when every particle was a body.
 
 use super::convert::{pose_from_na, pose_to_na, vec_from_na, vec_to_na};
 use super::scene::ObjectKind;
 use super::{ObjectId, SimError, SimWorld};
 use nalgebra::{Point3, Vector3};
-use rapier3d::prelude::{FixedJointBuilder, ImpulseJointHandle, SphericalJointBuilder};
+use rapier3d::prelude::{
+    ColliderBuilder, FixedJointBuilder, ImpulseJointHandle, RigidBodyBuilder, RigidBodyHandle,
+    SphericalJointBuilder,
+};
+
+/// A cloth particle a gripper holds.
+pub(crate) struct HeldParticle {
+    pub cloth: ObjectId,
+    pub particle: usize,
+    /// The particle's body while it is held (a ball of the particle's radius, mass and
+    /// friction, rotations locked) and its joint to the gripper's link.
+    pub body: RigidBodyHandle,
+    pub joint: ImpulseJointHandle,
+}
 
 /// A gripper at a robot frame.
 pub(crate) struct Gripper {
     pub frame: String,
     pub closed: bool,
-    /// Held cloth particles: (cloth object, particle index, joint).
-    pub held: Vec<(ObjectId, usize, ImpulseJointHandle)>,
+    /// Held cloth particles.
+    pub held: Vec<HeldParticle>,
     /// Held rigid objects: (object, fixed joint).
     pub held_rigid: Vec<(ObjectId, ImpulseJointHandle)>,
 }
@@ -48,10 +65,9 @@ impl SimWorld {
         let f = self.frame_info(frame)?;
         let gi = self.gripper_index(frame);
         if !closed {
+            // The particles let go keep their velocity.
             let held = std::mem::take(&mut self.grippers[gi].held);
-            for (_, _, j) in held {
-                self.world.impulse_joints.remove(j, true);
-            }
+            self.let_go(held);
             let held = std::mem::take(&mut self.grippers[gi].held_rigid);
             for (_, j) in held {
                 self.world.impulse_joints.remove(j, true);
@@ -72,26 +88,23 @@ impl SimWorld {
         let radius = self.config.grasp_radius;
         let mut to_hold = Vec::new();
         for (id, cloth) in &self.cloths {
-            for (k, h) in cloth.particles.iter().enumerate() {
-                let Some(rb) = self.world.bodies.get(*h) else {
-                    continue;
-                };
-                let p = Point3::from(vec_to_na(rb.translation()));
-                let distance = (p - grip_point).norm();
-                if distance <= radius {
-                    to_hold.push((distance, *id, k, *h, body_pose.inverse() * p));
+            for (k, p) in cloth.pos.iter().enumerate() {
+                let taken = self
+                    .grippers
+                    .iter()
+                    .flat_map(|g| &g.held)
+                    .any(|h| h.cloth == *id && h.particle == k);
+                let distance = (Point3::from(*p) - grip_point).norm();
+                if distance <= radius && !taken {
+                    to_hold.push((distance, *id, k, body_pose.inverse() * Point3::from(*p)));
                 }
             }
         }
         to_hold.sort_by(|a, b| a.0.total_cmp(&b.0));
         to_hold.truncate(self.config.max_grasp_particles);
-        for (_, id, k, h, local) in to_hold {
-            let joint = SphericalJointBuilder::new()
-                .local_anchor1(vec_from_na(&local.coords))
-                .local_anchor2(rapier3d::math::Vector::ZERO)
-                .contacts_enabled(false);
-            let j = self.world.impulse_joints.insert(f.body, h, joint, true);
-            self.grippers[gi].held.push((id, k, j));
+        for (_, id, k, local) in to_hold {
+            let held = self.hold_particle(f.body, id, k, &local.coords);
+            self.grippers[gi].held.extend(held);
         }
         for (id, object_body) in self.rigid_within(grip_point, radius) {
             let Some(rb) = self.world.bodies.get(object_body) else {
@@ -196,13 +209,11 @@ impl SimWorld {
         self.check_frame(frame)?;
         let mut total = Vector3::zeros();
         if let Some(g) = self.grippers.iter().find(|g| g.frame == frame) {
-            for j in g
-                .held
-                .iter()
-                .map(|h| h.2)
-                .chain(g.held_rigid.iter().map(|h| h.1))
-            {
-                total -= self.joint_wrench(j).force;
+            for h in &g.held {
+                total -= self.joint_wrench(h.joint).force;
+            }
+            for (_, j) in &g.held_rigid {
+                total -= self.joint_wrench(*j).force;
             }
         }
         Ok(total)
@@ -238,21 +249,72 @@ impl SimWorld {
         }
     }
 
+    /// Makes particle `k` of a cloth a body on a point-to-point joint to `link`, at `local` in
+    /// the link's frame (`None`: no such cloth).
+    fn hold_particle(
+        &mut self,
+        link: RigidBodyHandle,
+        cloth: ObjectId,
+        k: usize,
+        local: &Vector3<f64>,
+    ) -> Option<HeldParticle> {
+        let (_, c) = self.cloths.iter().find(|(id, _)| *id == cloth)?;
+        let body = self.world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(vec_from_na(&c.pos[k]))
+                .linvel(vec_from_na(&c.vel[k]))
+                .lock_rotations()
+                .can_sleep(false),
+        );
+        self.world.colliders.insert_with_parent(
+            ColliderBuilder::ball(c.spec.particle_radius as f32)
+                .mass(c.particle_mass as f32)
+                .friction(c.spec.friction as f32)
+                .collision_groups(super::collide::cloth_groups()),
+            body,
+            &mut self.world.bodies,
+        );
+        let joint = SphericalJointBuilder::new()
+            .local_anchor1(vec_from_na(local))
+            .local_anchor2(rapier3d::math::Vector::ZERO)
+            .contacts_enabled(false);
+        let joint = self.world.impulse_joints.insert(link, body, joint, true);
+        Some(HeldParticle {
+            cloth,
+            particle: k,
+            body,
+            joint,
+        })
+    }
+
+    /// Lets particles go: each leaves with its body's position and velocity, and the body and
+    /// joint go.
+    pub(crate) fn let_go(&mut self, held: Vec<HeldParticle>) {
+        for h in held {
+            if let Some(rb) = self.world.bodies.get(h.body)
+                && let Some((_, c)) = self.cloths.iter_mut().find(|(id, _)| *id == h.cloth)
+            {
+                c.pos[h.particle] = vec_to_na(rb.translation());
+                c.vel[h.particle] = vec_to_na(rb.linvel());
+            }
+            self.world.impulse_joints.remove(h.joint, true);
+            self.world.remove_body_with_colliders(h.body, true);
+        }
+    }
+
     pub(crate) fn tear_overloaded_grips(&mut self) {
         let limit = self.config.grip_tear_force;
         let mut torn = Vec::new();
-        for (gi, g) in self.grippers.iter().enumerate() {
-            for (hi, (_, _, j)) in g.held.iter().enumerate() {
-                if self.joint_wrench(*j).force.norm() > limit {
-                    torn.push((gi, hi));
-                }
-            }
+        for gi in 0..self.grippers.len() {
+            let held = std::mem::take(&mut self.grippers[gi].held);
+            let (gone, kept): (Vec<_>, Vec<_>) = held
+                .into_iter()
+                .partition(|h| self.joint_wrench(h.joint).force.norm() > limit);
+            self.grippers[gi].held = kept;
+            torn.extend(gone);
         }
-        for (gi, hi) in torn.into_iter().rev() {
-            let (_, _, j) = self.grippers[gi].held.remove(hi);
-            self.world.impulse_joints.remove(j, true);
-            self.num_torn += 1;
-        }
+        self.num_torn += torn.len();
+        self.let_go(torn);
     }
 
     /// How many gripped particles have torn free of a gripper so far.

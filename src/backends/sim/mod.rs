@@ -165,8 +165,8 @@ pub struct SimConfig {
     pub grip_tear_force: f64,
     /// A closed gripper grasps cloth particles within this distance of its frame (m)...
     pub grasp_radius: f64,
-    /// ...at most this many, the nearest first (each grasp is a joint on the arm: fewer is
-    /// faster).
+    /// ...at most this many, the nearest first (each held particle is a body on a joint to the
+    /// arm while it is held: fewer is faster).
     pub max_grasp_particles: usize,
     /// Whether the robot's links collide with each other (links joined by a joint never do,
     /// nor does the fixed root with its chains). Off by default.
@@ -328,6 +328,10 @@ pub struct SimWorld {
     /// Whether the robot's link colliders are in the collision pipeline (see
     /// [`Self::sync_robot_colliders`]).
     robot_colliders_on: bool,
+    /// Dynamic bodies the cloth pushed during the last substep (their forces are reset).
+    cloth_loaded: Vec<RigidBodyHandle>,
+    /// Scratch list of the colliders the cloth can touch.
+    cloth_obstacles: Vec<cloth::Obstacle>,
 }
 
 impl SimWorld {
@@ -395,6 +399,8 @@ impl SimWorld {
             substep_dt,
             num_torn: 0,
             robot_colliders_on: true,
+            cloth_loaded: Vec::new(),
+            cloth_obstacles: Vec::new(),
         };
         sim.apply_joint_parameters()?;
         if sim.config.robot_gravity {
@@ -697,11 +703,10 @@ impl SimWorld {
             }
             p.remaining -= dt;
         }
-        for (_, cloth) in &mut self.cloths {
-            cloth.apply_link_forces(&mut self.world.bodies);
-        }
+        self.cloth_before_step();
         self.sync_robot_colliders();
         self.world.step();
+        self.cloth_after_step();
         // The sensors read this substep's pushes, so they run before the spent ones go.
         self.update_sensors();
         self.pushes.retain(|p| p.remaining > 0.0);
@@ -723,12 +728,11 @@ impl SimWorld {
                 )));
             }
         }
+        let limit = DIVERGED_PARTICLE_SPEED as f64;
         for (_, cloth) in &self.cloths {
-            for h in &cloth.particles {
-                if let Some(rb) = self.world.bodies.get(*h)
-                    && (!rb.translation().is_finite()
-                        || !rb.linvel().is_finite()
-                        || rb.linvel().length() > DIVERGED_PARTICLE_SPEED)
+            for (p, v) in cloth.pos.iter().zip(&cloth.vel) {
+                if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite()))
+                    || v.norm() > limit
                 {
                     return Err(SimError::Diverged(format!(
                         "cloth `{}` became non-finite at t = {:.3} s",
@@ -762,6 +766,12 @@ impl SimWorld {
             let v = rb.linvel();
             let w = rb.angvel();
             for x in [v.x, v.y, v.z, w.x, w.y, w.z] {
+                x.to_bits().hash(&mut h);
+            }
+        }
+        for (id, cloth) in &self.cloths {
+            id.0.hash(&mut h);
+            for x in cloth.pos.iter().chain(&cloth.vel).flat_map(|v| v.iter()) {
                 x.to_bits().hash(&mut h);
             }
         }

@@ -1,7 +1,7 @@
 //! Scene objects as plain f64 specs (table, shoe, box, cylinder, peg, plate with a hole, bolted bar, cloth), their insertion and removal, and the chain-closure probe.
 
 use super::cloth::{Cloth, ClothSpec};
-use super::collide::{cloth_groups, scene_groups};
+use super::collide::scene_groups;
 use super::convert::{pose_from_na, pose_to_na, vec_from_na, vec_to_na};
 use super::{SimError, SimWorld};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -529,41 +529,23 @@ impl SimWorld {
         }
         let id = self.next_id();
         let n = spec.num_u * spec.num_v;
-        let particle_mass = spec.mass / n as f64;
         let mut rng = rand::rngs::StdRng::seed_from_u64(self.config.seed ^ (id.0 as u64) << 32);
-        let mut particles = Vec::with_capacity(n);
-        let mut colliders = Vec::with_capacity(n);
+        let mut points = Vec::with_capacity(n);
         for i in 0..spec.num_u {
             for j in 0..spec.num_v {
                 let mut local = Cloth::rest_point(spec, i, j);
                 local.z += rng.random_range(-1e-4..1e-4);
-                let p: Point3<f64> = spec.pose * local;
-                let body = self.world.bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        .translation(vec_from_na(&p.coords))
-                        .lock_rotations()
-                        .can_sleep(false),
-                );
-                let c = self.world.colliders.insert_with_parent(
-                    ColliderBuilder::ball(spec.particle_radius as f32)
-                        .mass(particle_mass as f32)
-                        .friction(spec.friction as f32)
-                        .collision_groups(cloth_groups())
-                        .user_data(id.0 as u128 + 1),
-                    body,
-                    &mut self.world.bodies,
-                );
-                particles.push(body);
-                colliders.push(c);
+                // Rapier's f32 precision, as when the particles were bodies.
+                let p = vec_to_na(vec_from_na(&(spec.pose * local).coords));
+                points.push(p);
             }
         }
-        self.cloths
-            .push((id, Cloth::new(spec.clone(), particles.clone())));
+        self.cloths.push((id, Cloth::new(spec.clone(), points)));
         Ok(self.push_object(SceneObject {
             name: spec.name.clone(),
             kind: ObjectKind::Cloth,
-            bodies: particles,
-            colliders,
+            bodies: vec![],
+            colliders: vec![],
             joints: vec![],
             length: None,
         }))
@@ -598,6 +580,9 @@ impl SimWorld {
     /// first particle).
     pub fn object_pose(&self, id: ObjectId) -> Result<Isometry3<f64>, SimError> {
         let o = self.object(id)?;
+        if let Some(p) = self.cloth(id).and_then(|c| c.pos.first()) {
+            return Ok(Isometry3::translation(p.x, p.y, p.z));
+        }
         o.bodies
             .first()
             .and_then(|b| self.world.bodies.get(*b))
@@ -613,13 +598,7 @@ impl SimWorld {
             .find(|(cid, _)| *cid == id)
             .ok_or_else(|| SimError::UnknownObject(format!("#{} (not a cloth)", id.0)))?;
         out.clear();
-        out.extend(cloth.particles.iter().map(|h| {
-            self.world
-                .bodies
-                .get(*h)
-                .map(|rb| Point3::from(vec_to_na(rb.translation())))
-                .unwrap_or(Point3::new(f64::NAN, f64::NAN, f64::NAN))
-        }));
+        out.extend(cloth.pos.iter().map(|p| Point3::from(*p)));
         Ok(())
     }
 
@@ -651,16 +630,11 @@ impl SimWorld {
         let Some(object) = self.objects.get_mut(id.0).and_then(|o| o.take()) else {
             return Err(SimError::UnknownObject(format!("#{}", id.0)));
         };
+        let mut dropped = Vec::new();
         for g in &mut self.grippers {
-            let mut kept = Vec::with_capacity(g.held.len());
-            for (oid, k, j) in g.held.drain(..) {
-                if oid == id {
-                    self.world.impulse_joints.remove(j, true);
-                } else {
-                    kept.push((oid, k, j));
-                }
-            }
+            let (gone, kept): (Vec<_>, Vec<_>) = g.held.drain(..).partition(|h| h.cloth == id);
             g.held = kept;
+            dropped.extend(gone);
             let mut kept = Vec::with_capacity(g.held_rigid.len());
             for (oid, j) in g.held_rigid.drain(..) {
                 if oid == id {
@@ -671,6 +645,7 @@ impl SimWorld {
             }
             g.held_rigid = kept;
         }
+        self.let_go(dropped);
         self.cloths.retain(|(cid, _)| *cid != id);
         for j in object.joints {
             self.world.impulse_joints.remove(j, true);
