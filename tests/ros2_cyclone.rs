@@ -69,6 +69,11 @@ fn config(domain: u16, commands: CommandMapping) -> BridgeConfig {
     // against the Rust peer.
     cfg.watchdog.timeout = Duration::from_millis(2000);
     cfg.max_state_age = Some(Duration::from_millis(2000));
+    // The command writers keep the last `history_depth` samples (10 by default), so a peer
+    // that stalls for more than 10 ticks before acknowledging can lose the oldest, as KeepLast
+    // allows (one of 300 commands went missing in one run of this test on an idle machine).
+    // Keeping every sample of the run leaves loss to the wire, which is what is checked here.
+    cfg.history_depth = COUNT as usize;
     cfg
 }
 
