@@ -502,9 +502,8 @@ fn combine(cloth: f64, other: f64, rule: CoefficientCombineRule) -> f64 {
 }
 
 impl SimWorld {
-    /// Before Rapier's substep: the link forces, the forces the grippers exert on the particles
-    /// they hold (what holds each still against its links and its weight), applied reversed
-    /// to the grippers' links, and the previous substep's contact forces on dynamic objects.
+    /// Before Rapier's substep: the link forces, put on the bodies of the held particles too,
+    /// and the free particles' contact forces of the previous substep on dynamic objects.
     pub(crate) fn cloth_before_step(&mut self) {
         for h in self.cloth_loaded.drain(..) {
             if let Some(rb) = self.world.bodies.get_mut(h) {

@@ -114,8 +114,18 @@ fn pair_forces(
 }
 
 impl SimWorld {
+    /// The Rapier colliders of a contactor. A cloth's are those of the particles its grippers
+    /// hold (the free particles are not Rapier bodies, see [`super::cloth`]).
     fn contactor_colliders(&self, c: &Contactor) -> Result<Vec<ColliderHandle>, SimError> {
         match c {
+            Contactor::Object(id) if self.cloth(*id).is_some() => Ok(self
+                .grippers
+                .iter()
+                .flat_map(|g| &g.held)
+                .filter(|h| h.cloth == *id)
+                .filter_map(|h| self.world.bodies.get(h.body))
+                .flat_map(|rb| rb.colliders().iter().copied())
+                .collect()),
             Contactor::Object(id) => Ok(self.object(*id)?.colliders.clone()),
             Contactor::Link(name) => {
                 let f = self.frame_info(name)?;
@@ -138,9 +148,19 @@ impl SimWorld {
         }
         let ca = self.contactor_colliders(a)?;
         let cb = self.contactor_colliders(b)?;
+        Ok(self.colliders_contact_force(&ca, &cb))
+    }
+
+    /// The contact force colliders `cb` exerted on colliders `ca` during the last substep,
+    /// from Rapier's contact pairs, and the total normal force.
+    fn colliders_contact_force(
+        &self,
+        ca: &[ColliderHandle],
+        cb: &[ColliderHandle],
+    ) -> ContactForce {
         let scale = 1.0 / self.substep_dt;
         let mut total = ContactForce::default();
-        for c in &ca {
+        for c in ca {
             for pair in self.world.narrow_phase.contact_pairs_with(*c) {
                 let (other, sign) = if pair.collider1 == *c {
                     (pair.collider2, 1.0)
@@ -153,7 +173,7 @@ impl SimWorld {
                 total.normal += pair_forces(self, pair, scale, |f, _| total.force += f * sign);
             }
         }
-        Ok(total)
+        total
     }
 
     /// The contact force when one side is a cloth (`None`: neither is). The particles touch
@@ -185,26 +205,10 @@ impl SimWorld {
                 total.normal += c.normal;
             }
             // A held particle is a body: Rapier has its contacts.
-            let scale = 1.0 / self.substep_dt;
-            let held = self.grippers.iter().flat_map(|g| &g.held);
-            for h in held.filter(|h| h.cloth == cloth_id) {
-                let Some(rb) = self.world.bodies.get(h.body) else {
-                    continue;
-                };
-                for c in rb.colliders() {
-                    for pair in self.world.narrow_phase.contact_pairs_with(*c) {
-                        let (o, s) = if pair.collider1 == *c {
-                            (pair.collider2, sign)
-                        } else {
-                            (pair.collider1, -sign)
-                        };
-                        if colliders.contains(&o) {
-                            total.normal +=
-                                pair_forces(self, pair, scale, |f, _| total.force += f * s);
-                        }
-                    }
-                }
-            }
+            let held = self.contactor_colliders(&Contactor::Object(cloth_id))?;
+            let on_held = self.colliders_contact_force(&held, colliders);
+            total.force += on_held.force * sign;
+            total.normal += on_held.normal;
         } else {
             self.contactor_colliders(other)?;
         }
@@ -220,6 +224,7 @@ impl SimWorld {
 
     /// Sets the friction coefficient and restitution of a contactor's colliders (a scene
     /// object's, or a robot link's body's). Rapier averages each with the other collider's.
+    /// A cloth's free particles take the friction only: their contacts have no restitution.
     pub fn set_material(
         &mut self,
         c: &Contactor,
