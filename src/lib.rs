@@ -22,4 +22,7 @@ pub mod model;
 pub mod pipeline;
 pub mod runtime;
 pub mod span;
+/// `imp new`'s starter scripts place their table with the simulator's collision shapes.
+#[cfg(feature = "sim")]
+pub mod starter;
 pub mod syntax;

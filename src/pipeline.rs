@@ -18,6 +18,8 @@ pub struct LoadOptions {
     pub rate_hz: Option<f64>,
     /// Where `package://` URIs are looked up.
     pub packages: PackagePath,
+    /// Arguments for a `.xacro` description (`--xacro-arg name:=value`).
+    pub xacro_args: Vec<String>,
 }
 
 impl Default for LoadOptions {
@@ -27,6 +29,7 @@ impl Default for LoadOptions {
             urdf: None,
             rate_hz: None,
             packages: PackagePath::from_env(),
+            xacro_args: Vec::new(),
         }
     }
 }
@@ -78,6 +81,7 @@ pub fn load_source(
             packages: options.packages.clone(),
             base_dir,
             models: None,
+            xacro_args: options.xacro_args.clone(),
         },
     );
     let mut diags = checked.diagnostics;

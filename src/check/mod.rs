@@ -74,6 +74,9 @@ pub struct CheckOptions {
     pub base_dir: Option<PathBuf>,
     /// Models already loaded (by a long-lived client such as `imp lsp`); `None` reads the URDF.
     pub models: Option<model_cache::ModelCache>,
+    /// Arguments for a `.xacro` description (`--xacro-arg name:=value`), after the robot
+    /// block's own `xacro_args` (a later value of a name wins, as in xacro).
+    pub xacro_args: Vec<String>,
 }
 
 /// Checks `source` with the URDF search path from the environment.
@@ -89,7 +92,12 @@ pub fn check(source: &str) -> CheckResult {
 }
 
 /// Checks the script in `path` (which must already be read into `source`).
-pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> CheckResult {
+pub fn check_file(
+    path: &Path,
+    source: &str,
+    urdf_override: Option<PathBuf>,
+    xacro_args: Vec<String>,
+) -> CheckResult {
     check_with(
         source,
         &CheckOptions {
@@ -98,6 +106,7 @@ pub fn check_file(path: &Path, source: &str, urdf_override: Option<PathBuf>) -> 
             packages: PackagePath::from_env(),
             base_dir: path.parent().map(Path::to_path_buf),
             models: None,
+            xacro_args,
         },
     )
 }
@@ -210,10 +219,21 @@ fn load_model(
             )
             .collect(),
     };
+    let xacro_args: Vec<String> = robot
+        .xacro_args
+        .iter()
+        .flat_map(|a| a.node.split_whitespace().map(str::to_string))
+        .chain(opts.xacro_args.iter().cloned())
+        .collect();
     for (path, source) in candidates {
-        let read = |path: &Path| match std::fs::read_to_string(path) {
-            Ok(text) => Model::from_urdf_str(&text, &path.display().to_string()),
-            Err(_) => Model::from_urdf_file(path),
+        let read = |path: &Path| {
+            if crate::model::xacro::is_xacro(path) {
+                return Model::from_description(path, &xacro_args, &opts.packages);
+            }
+            match std::fs::read_to_string(path) {
+                Ok(text) => Model::from_urdf_str(&text, &path.display().to_string()),
+                Err(_) => Model::from_urdf_file(path),
+            }
         };
         // A path that is no file is a candidate not found.
         if !path.is_file() {

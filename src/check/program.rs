@@ -139,6 +139,8 @@ pub struct Arm {
     pub num_dof: usize,
     /// `start ARM = [..] rad`: the configuration the task starts from, one value per joint.
     pub start: Option<Spanned<Vec<f64>>>,
+    /// Whether the script writes a `start` for this arm (even one rejected for its length).
+    pub start_written: bool,
     /// `armature ARM = [..] kg*m^2`: the reflected motor inertia per joint (Eqn 4.6).
     pub armature: Option<Spanned<Vec<f64>>>,
     pub span: Span,

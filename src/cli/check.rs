@@ -24,6 +24,10 @@ pub struct CheckArgs {
     /// Use this URDF file instead of the script's `urdf(...)` candidates.
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// An argument for a `.xacro` robot description, `name:=value` (repeatable; after the robot
+    /// block's `xacro_args`).
+    #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
+    pub xacro_arg: Vec<String>,
     /// Width of the human output in columns.
     #[arg(long, default_value_t = 100)]
     pub width: usize,
@@ -40,7 +44,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     for f in &args.files {
         match std::fs::read_to_string(f) {
             Ok(text) => {
-                let r = check_file(f, &text, args.urdf.clone());
+                let r = check_file(f, &text, args.urdf.clone(), args.xacro_arg.clone());
                 all.extend(r.diagnostics);
             }
             Err(e) => {

@@ -21,10 +21,14 @@ pub struct CompileArgs {
     /// Use this URDF file instead of the script's `urdf(...)` candidates.
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// An argument for a `.xacro` robot description, `name:=value` (repeatable; after the robot
+    /// block's `xacro_args`).
+    #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
+    pub xacro_arg: Vec<String>,
 }
 
 pub fn run(args: &CompileArgs) -> ExitCode {
-    let loaded = match script::load(&args.file, args.urdf.clone(), None, 100) {
+    let loaded = match script::load(&args.file, args.urdf.clone(), &args.xacro_arg, None, 100) {
         Ok(l) => l,
         Err(code) => return code,
     };

@@ -3,13 +3,17 @@
 pub mod analyze;
 pub mod check;
 pub mod compile;
+pub mod completions;
 pub mod fmt;
 pub mod lsp;
+#[cfg(feature = "sim")]
+pub mod new;
 pub mod run;
 pub mod script;
 pub mod sim_serve;
 #[cfg(feature = "sim")]
 pub mod sysid;
+pub mod urdf;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,10 +37,15 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Compile a script and print its schedule.
     Compile(compile::CompileArgs),
+    /// Print the shell completion script for bash, zsh or fish.
+    Completions(completions::CompletionsArgs),
     /// Rewrite scripts in the canonical layout (`--check`: print a diff, exit 1 if any would change).
     Fmt(fmt::FmtArgs),
     /// Run the language server (LSP over stdin and stdout) for editors.
     Lsp(lsp::LspArgs),
+    /// Write a starter script for a robot: its chain, a start pose, gains, a table and a press.
+    #[cfg(feature = "sim")]
+    New(new::NewArgs),
     /// Run a script on the simulator or a robot.
     Run(run::RunArgs),
     /// Serve the Rapier simulator as a ROS 2 robot (joint states out, torque commands in).
@@ -47,6 +56,8 @@ pub enum Command {
     /// Regenerate docs/reproduction.md: simulated Tables 4.3-4.5 beside the thesis's, and the singularity task.
     #[cfg(feature = "sim")]
     Reproduce(sysid::ReproduceArgs),
+    /// What a robot description holds: tree, joints, links, chains and start poses.
+    Urdf(urdf::UrdfArgs),
 }
 
 /// Writes `text` and a newline to stdout. A closed pipe (`imp compile x.imp | head`) is not an
@@ -71,13 +82,17 @@ pub fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(args),
         Command::Check(a) => check::run(&a),
         Command::Compile(a) => compile::run(&a),
+        Command::Completions(a) => completions::run(&a),
         Command::Fmt(a) => fmt::run(&a),
         Command::Lsp(a) => lsp::run(&a),
+        #[cfg(feature = "sim")]
+        Command::New(a) => new::run(&a),
         Command::Run(a) => run::run(&a),
         Command::SimServe(a) => sim_serve::run(&a),
         #[cfg(feature = "sim")]
         Command::Sysid(a) => sysid::run(&a),
         #[cfg(feature = "sim")]
         Command::Reproduce(a) => sysid::run_reproduce(&a),
+        Command::Urdf(a) => urdf::run(&a),
     }
 }

@@ -36,6 +36,10 @@ pub struct RunArgs {
     /// Use this URDF file instead of the script's `urdf(...)` candidates.
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// An argument for a `.xacro` robot description, `name:=value` (repeatable; after the robot
+    /// block's `xacro_args`).
+    #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
+    pub xacro_arg: Vec<String>,
     /// Record every N-th tick in the trace (default 10) and in the `--record` file (default 1).
     #[arg(long)]
     pub decimate: Option<usize>,
@@ -200,7 +204,13 @@ impl Ros2Args {
 }
 
 pub fn run(args: &RunArgs) -> ExitCode {
-    let mut loaded = match script::load(&args.file, args.urdf.clone(), args.rate, 100) {
+    let mut loaded = match script::load(
+        &args.file,
+        args.urdf.clone(),
+        &args.xacro_arg,
+        args.rate,
+        100,
+    ) {
         Ok(l) => l,
         Err(code) => return code,
     };
@@ -321,9 +331,7 @@ fn record_options(
         return Ok(None);
     };
     crate::runtime::record::check_writable(path)?;
-    let urdf = std::fs::read_to_string(&loaded.urdf_path)
-        .ok()
-        .map(Arc::from);
+    let urdf = Some(loaded.model.urdf_text().clone());
     Ok(Some(RecordOptions {
         path: path.clone(),
         decimate: args.decimate.unwrap_or(1).max(1),

@@ -19,12 +19,14 @@ pub fn print_diagnostics(diags: &[Diagnostic], width: usize) {
 pub fn load(
     path: &Path,
     urdf: Option<PathBuf>,
+    xacro_args: &[String],
     rate_hz: Option<f64>,
     width: usize,
 ) -> Result<Loaded, ExitCode> {
     let options = LoadOptions {
         urdf,
         rate_hz,
+        xacro_args: xacro_args.to_vec(),
         ..LoadOptions::default()
     };
     match pipeline::load(path, &options) {

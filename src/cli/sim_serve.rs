@@ -275,7 +275,7 @@ fn load_robot(
 > {
     let scene = match &args.scene {
         Some(path) => Some(
-            super::script::load(path, args.urdf.clone(), None, 100).map_err(|_| {
+            super::script::load(path, args.urdf.clone(), &[], None, 100).map_err(|_| {
                 crate::diagnostics::Diagnostic::error(
                     "imp::bad-scene",
                     format!(

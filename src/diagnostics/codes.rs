@@ -55,6 +55,18 @@ pub const ALL: &[Code] = &[
         "the URDF is not valid XML or not a valid URDF",
     ),
     code("imp::urdf-empty", "the URDF has no link"),
+    code(
+        "imp::xacro-missing",
+        "a `.xacro` description needs the PyPI package `xacro`, which the Python does not have",
+    ),
+    code(
+        "imp::xacro-failed",
+        "xacro could not expand a `.xacro` description (its own message follows)",
+    ),
+    code(
+        "imp::chain-without-joints",
+        "`imp new` was given a chain with no movable joint",
+    ),
     code("imp::urdf-duplicate-link", "two links share a name"),
     code("imp::urdf-duplicate-joint", "two joints share a name"),
     code(

@@ -399,6 +399,13 @@ impl Analysis {
     }
 }
 
+/// The stability margin `(k dt² + 2 b dt) / (4 m)` of a mass `m` on a spring `k` and damper `b`
+/// sampled at period `dt` with semi-implicit Euler: stable below 1 (`imp::near-unstable` warns
+/// above 0.5; `imp new` sizes its gains to stay below 0.25).
+pub fn sampled_stability_margin(k: f64, b: f64, m: f64, dt: f64) -> f64 {
+    (k * dt * dt + 2.0 * b * dt) / (4.0 * m)
+}
+
 /// A rough endpoint inertia of an arm, from [`estimate_endpoint_inertia`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EndpointInertia {

@@ -25,8 +25,10 @@ mod kinematics;
 pub mod linalg;
 pub mod resolve;
 mod spatial;
+pub mod survey;
 mod tree;
 mod urdf;
+pub mod xacro;
 
 pub use chain::{Chain, ChainColumn};
 pub use data::Data;
@@ -138,6 +140,8 @@ pub struct Model {
     /// The parsed URDF itself, which the simulator builds its multibody from, so that a
     /// script's URDF is read and parsed once per command.
     pub(crate) urdf: std::sync::Arc<urdf_rs::Robot>,
+    /// The URDF text it was built from (a xacro file's expansion), for `/robot_description`.
+    pub(crate) text: std::sync::Arc<str>,
 }
 
 impl Model {
@@ -148,6 +152,11 @@ impl Model {
     /// The URDF as parsed (links and joints as written, fixed links not merged).
     pub fn urdf(&self) -> &urdf_rs::Robot {
         &self.urdf
+    }
+
+    /// The URDF text the model was built from (after xacro expansion).
+    pub fn urdf_text(&self) -> &std::sync::Arc<str> {
+        &self.text
     }
 
     /// Number of independent degrees of freedom (length of `q`, `v` and torques).

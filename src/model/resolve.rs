@@ -85,6 +85,39 @@ impl PackagePath {
         None
     }
 
+    /// Every package on the search path, by name, with the folder [`PackagePath::find_package`]
+    /// would return for it (for xacro's `$(find PKG)`).
+    pub fn all_packages(&self) -> Vec<(String, PathBuf)> {
+        let mut out: Vec<(String, PathBuf)> = Vec::new();
+        let mut add = |name: String, dir: PathBuf| {
+            if !out.iter().any(|(n, _)| *n == name) {
+                out.push((name, dir));
+            }
+        };
+        for prefix in &self.ament_prefix_path {
+            let mut dirs: Vec<PathBuf> = std::fs::read_dir(prefix.join("share"))
+                .into_iter()
+                .flatten()
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_dir())
+                .collect();
+            dirs.sort();
+            for d in dirs {
+                if let Some(n) = d.file_name().and_then(|n| n.to_str()) {
+                    add(n.to_string(), d.clone());
+                }
+            }
+        }
+        for root in &self.ros_package_path {
+            let mut found = Vec::new();
+            list_ros_packages(root, 0, &mut found);
+            for (name, dir) in found {
+                add(name, dir);
+            }
+        }
+        out
+    }
+
     /// Resolves `package://`, `file://` or a plain path (relative to `base_dir`) to an existing file.
     pub fn resolve(&self, uri: &str, base_dir: Option<&Path>) -> Result<PathBuf, ResolveError> {
         let path = if let Some(rest) = uri.strip_prefix("package://") {
@@ -126,6 +159,41 @@ impl PackagePath {
     }
 }
 
+/// The ROS 1 packages under `dir` (as [`find_ros_package`] finds them): each by its folder's
+/// name and by the `<name>` its package.xml declares.
+fn list_ros_packages(dir: &Path, depth: usize, out: &mut Vec<(String, PathBuf)>) {
+    if depth > 6 {
+        return;
+    }
+    if dir.join("package.xml").is_file() {
+        if let Some(n) = dir.file_name().and_then(|n| n.to_str()) {
+            out.push((n.to_string(), dir.to_path_buf()));
+        }
+        if let Some(declared) = declared_name(dir) {
+            out.push((declared, dir.to_path_buf()));
+        }
+        return;
+    }
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    entries.sort();
+    for e in entries {
+        list_ros_packages(&e, depth + 1, out);
+    }
+}
+
+/// The `<name>` that `dir/package.xml` declares.
+fn declared_name(dir: &Path) -> Option<String> {
+    let x = std::fs::read_to_string(dir.join("package.xml")).ok()?;
+    let s = x.find("<name>")? + 6;
+    let e = x[s..].find("</name>")? + s;
+    Some(x[s..e].trim().to_string())
+}
+
 /// A ROS 1 package is a folder holding `package.xml`; its name is the folder name (or the `<name>` in package.xml).
 fn find_ros_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
     if depth > 6 {
@@ -133,13 +201,7 @@ fn find_ros_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
     }
     if dir.join("package.xml").is_file() {
         let folder_matches = dir.file_name().is_some_and(|f| f == name);
-        let declared = std::fs::read_to_string(dir.join("package.xml"))
-            .ok()
-            .and_then(|x| {
-                let s = x.find("<name>")? + 6;
-                let e = x[s..].find("</name>")? + s;
-                Some(x[s..e].trim().to_string())
-            });
+        let declared = declared_name(dir);
         if folder_matches || declared.as_deref() == Some(name) {
             return Some(dir.to_path_buf());
         }

@@ -39,6 +39,20 @@ impl Model {
         Builder::new(&robot, &src, options)?.build(robot.clone())
     }
 
+    /// Reads and builds a model from a robot description file: URDF, or xacro (`.xacro`, expanded
+    /// with `xacro_args`, each `name:=value`, see [`super::xacro`]).
+    pub fn from_description(
+        path: &Path,
+        xacro_args: &[String],
+        packages: &PackagePath,
+    ) -> Result<Model, Diagnostic> {
+        if super::xacro::is_xacro(path) {
+            let text = super::xacro::expand(path, xacro_args, packages)?;
+            return Self::from_urdf_str(&text, &path.display().to_string());
+        }
+        Self::from_urdf_file(path)
+    }
+
     /// Reads and builds a model from a URDF file.
     pub fn from_urdf_file(path: &Path) -> Result<Model, Diagnostic> {
         Self::from_urdf_file_with(path, &LoadOptions::default())
@@ -894,6 +908,7 @@ impl<'a> Builder<'a> {
             has_mimic,
             tree: super::LinkTree::from_robot(robot),
             urdf,
+            text: Arc::from(self.src.text.as_str()),
         })
     }
 }

@@ -91,6 +91,8 @@ pub struct RobotItem {
     pub compensate: Vec<Name>,
     /// The word after each `self_collision` (`on` or `off`).
     pub self_collision: Vec<Name>,
+    /// The string after each `xacro_args`: `name:=value` arguments for a `.xacro` description.
+    pub xacro_args: Vec<Spanned<String>>,
     /// `bridge KIND { ... }` blocks, in the order written.
     pub bridges: Vec<Spanned<BridgeDecl>>,
 }

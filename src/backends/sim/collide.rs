@@ -19,7 +19,7 @@
 //!   so the broad phase does not update their bounding boxes every step
 //!   ([`super::SimWorld::sync_robot_colliders`]).
 
-use super::convert::pose_from_na;
+use super::convert::{pose_from_na, vec_to_na};
 use crate::diagnostics::Diagnostic;
 use crate::model::resolve::PackagePath;
 use crate::model::urdf_pose;
@@ -160,6 +160,58 @@ fn collision_shapes(
             Ok(out)
         }
     }
+}
+
+/// Where a link's collision shapes reach, as the simulator builds them (meshes as convex hulls).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkBounds {
+    pub link: String,
+    /// The axis-aligned box around the link's shapes, in the frame the link poses are given in.
+    pub mins: Vector3<f64>,
+    pub maxs: Vector3<f64>,
+}
+
+/// The bounding box of every link's collision shapes with each link at `pose_of(link)`, and the
+/// warnings for links whose shapes could not be built (a mesh that does not resolve or load).
+pub fn link_bounds(
+    robot: &urdf_rs::Robot,
+    pose_of: impl Fn(&str) -> Option<Isometry3<f64>>,
+    urdf_path: &Path,
+    packages: &PackagePath,
+) -> (Vec<LinkBounds>, Vec<Diagnostic>) {
+    let urdf_dir = urdf_path.parent().unwrap_or(Path::new("."));
+    let mut out = Vec::new();
+    let mut warnings = Vec::new();
+    for link in &robot.links {
+        let Some(pose) = pose_of(&link.name) else {
+            continue;
+        };
+        let mut bounds: Option<(Vector3<f64>, Vector3<f64>)> = None;
+        for c in &link.collision {
+            let origin = pose * urdf_pose(&c.origin);
+            match collision_shapes(&c.geometry, &origin, urdf_dir, packages) {
+                Ok(shapes) => {
+                    for (p, shape) in shapes {
+                        let aabb = shape.compute_aabb(&pose_from_na(&p));
+                        let (lo, hi) = (vec_to_na(aabb.mins), vec_to_na(aabb.maxs));
+                        bounds = Some(match bounds {
+                            Some((a, b)) => (a.inf(&lo), b.sup(&hi)),
+                            None => (lo, hi),
+                        });
+                    }
+                }
+                Err(why) => warnings.push(unreadable_mesh(urdf_path, &link.name, &why)),
+            }
+        }
+        if let Some((mins, maxs)) = bounds {
+            out.push(LinkBounds {
+                link: link.name.clone(),
+                mins,
+                maxs,
+            });
+        }
+    }
+    (out, warnings)
 }
 
 /// The warning for a collision shape left out.

@@ -52,6 +52,7 @@ mod robot;
 mod scene;
 
 pub use cloth::{ClothSpec, LinkKind};
+pub use collide::{LinkBounds, link_bounds};
 pub use contact::{ContactForce, Contactor, Wrench};
 pub use scene::{
     BarSpec, ObjectId, PlateSpec, RigidSpec, ShapeSpec, ShoeshineIds, ShoeshineLayout,

@@ -26,6 +26,7 @@ pub mod oscillation_cut;
 pub mod oscillation_exceeds_saturation;
 pub mod reference_cycle;
 pub mod reference_jump;
+pub mod start_pose;
 pub mod syntax_error;
 pub mod transition_cycle;
 pub mod unit_mismatch;
@@ -83,6 +84,7 @@ pub const ALL: &[&Lint] = &[
     &bad_include::LINT,
     &oscillation_cut::LINT,
     &bar_misfit::LINT,
+    &start_pose::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -107,6 +109,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     transition_cycle::run(cx, out);
     oscillation_cut::run(cx, out);
     bar_misfit::run(cx, out);
+    start_pose::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).

@@ -34,10 +34,7 @@ use crate::diagnostics::Diagnostic;
 use crate::model::analysis::{estimate_endpoint_inertia, estimate_joint_inertias};
 use crate::span::Span;
 
-/// The stability margin `(k dt² + 2 b dt) / (4 m)` of a sampled mass-spring-damper (stable below 1).
-pub fn margin(k: f64, b: f64, m: f64, dt: f64) -> f64 {
-    (k * dt * dt + 2.0 * b * dt) / (4.0 * m)
-}
+pub use crate::model::analysis::sampled_stability_margin as margin;
 
 /// A positive number with about three significant digits.
 fn show(v: f64) -> String {

@@ -84,6 +84,7 @@ impl Resolver<'_> {
                 num_dof: joints.len(),
                 joints,
                 start: None,
+                start_written: false,
                 armature: None,
                 span: a.span,
             });
@@ -177,6 +178,7 @@ impl Resolver<'_> {
             let Some(a) = arms.get_mut(arm.0) else {
                 continue;
             };
+            a.start_written |= matches!(which, Setting::Start);
             let slot = match which {
                 Setting::Start => &mut a.start,
                 Setting::Armature => &mut a.armature,

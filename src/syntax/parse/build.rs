@@ -120,6 +120,7 @@ impl Builder {
             armatures: Vec::new(),
             compensate: Vec::new(),
             self_collision: Vec::new(),
+            xacro_args: Vec::new(),
             bridges: Vec::new(),
         };
         for part in it {
@@ -182,6 +183,13 @@ impl Builder {
                             let mut it = e.into_inner();
                             it.next(); // the keyword
                             robot.self_collision.push(self.next_name(&mut it, sp));
+                        }
+                        Rule::xacro_decl => {
+                            let mut it = e.into_inner();
+                            it.next(); // the keyword
+                            if let Some(s) = it.next() {
+                                robot.xacro_args.push(self.string(s));
+                            }
                         }
                         Rule::bridge_decl => robot.bridges.push(self.bridge(e, sp)),
                         _ => {
