@@ -180,7 +180,11 @@ fn every_imp_block_in_the_docs_checks() {
             }
             problems.extend(block_problems(&block, &dir, None));
             if thesis {
-                problems.extend(block_problems(&block, &dir, Some(robots::hpp_baxter_urdf())));
+                problems.extend(block_problems(
+                    &block,
+                    &dir,
+                    Some(robots::hpp_baxter_urdf()),
+                ));
             }
         }
     }
@@ -260,8 +264,8 @@ fn word_then_number(text: &str, word: &str) -> Option<String> {
         let rest = &text[i + word.len()..];
         let gap = rest.len() - rest.trim_start().len();
         let num = rest.trim_start().trim_start_matches('#');
-        (gap > 0 && num.starts_with(|c: char| c.is_ascii_digit()))
-            .then(|| format!("{word} {}", &num[..num.len().min(4)]))
+        let digits: String = num.chars().take_while(char::is_ascii_digit).collect();
+        (gap > 0 && !digits.is_empty()).then(|| format!("{word} {digits}"))
     })
 }
 
@@ -270,6 +274,7 @@ fn narrative_matcher_flags_history_and_spares_product_text() {
     for bad in [
         "measured in session 8 on an idle machine",
         "the figures of sessions 1-7",
+        "measured in session 12–14 under load",
         "Sessions: three",
         "the peg jammed (issue 12)",
         "fixed in issue #16",
@@ -303,7 +308,11 @@ fn the_docs_tell_no_development_history() {
         let text = std::fs::read_to_string(&page).expect("a readable page");
         for (i, line) in text.lines().enumerate() {
             if let Some(hit) = narrative(line) {
-                found.push(format!("{}:{}: `{hit}` in: {line}", robots::rel(&page), i + 1));
+                found.push(format!(
+                    "{}:{}: `{hit}` in: {line}",
+                    robots::rel(&page),
+                    i + 1
+                ));
             }
         }
     }
@@ -340,5 +349,8 @@ fn a_failing_block_is_reported_with_its_line_and_a_wrong_mark_is_caught() {
     let clean = block_problems(&blocks[1], &dir, None).expect("an error is a problem");
     assert!(clean.contains("x.md:6 imp::unit-mismatch"), "{clean}");
     let wrong = block_problems(&blocks[2], &dir, None).expect("the wrong code is a problem");
-    assert!(wrong.contains("marked `# fails: imp::unit-mismatch`"), "{wrong}");
+    assert!(
+        wrong.contains("marked `# fails: imp::unit-mismatch`"),
+        "{wrong}"
+    );
 }
