@@ -283,7 +283,7 @@ fn step_through_sim_serve(domain: u16, commands: &str, robot: &[&str]) {
         "{bridge}"
     );
     println!(
-        "README: state age median {} ms, p99 {} ms, loop overruns {} over {} ticks",
+        "state age median {} ms, p99 {} ms, loop overruns {} over {} ticks",
         b["state_age_median_ms"], b["state_age_p99_ms"], b["loop_overruns"], summary["ticks"]
     );
 

@@ -74,7 +74,7 @@ pub fn require(uri: &str) -> PathBuf {
     resolve(uri).unwrap_or_else(|| {
         panic!(
             "`{uri}` did not resolve on ROS_PACKAGE_PATH / AMENT_PREFIX_PATH; run \
-             `bash scripts/setup.sh` and `source scripts/env.sh` (README, Quick start)"
+             `bash scripts/setup.sh` and `source scripts/env.sh` (README, Install)"
         )
     })
 }
@@ -87,7 +87,7 @@ pub fn thesis_baxter() -> Option<PathBuf> {
 
 /// The thesis's Baxter URDF, for a test marked `ignore` where it is absent.
 pub fn thesis_baxter_urdf() -> PathBuf {
-    thesis_baxter().expect("needs the thesis's Baxter URDF (see README, Tests)")
+    thesis_baxter().expect("needs the thesis's Baxter URDF (see README, Two commands)")
 }
 
 /// The Baxter URDF the behaviour tests run on: the thesis's where available, else the one
