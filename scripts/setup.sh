@@ -46,6 +46,11 @@ if [ ! -f "$venv/.imp-setup-mcap-v1" ]; then
         "mcap==1.6.0" "mcap-ros2-support==0.6.0" "rosbags==0.11.9"
     touch "$venv/.imp-setup-mcap-v1"
 fi
+# xacro (PyPI) for `.urdf.xacro` robot descriptions (tests/urdf_cli.rs).
+if [ ! -f "$venv/.imp-setup-xacro-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "xacro==2.2.0"
+    touch "$venv/.imp-setup-xacro-v1"
+fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.
 prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"
