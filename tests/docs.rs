@@ -102,7 +102,7 @@ fn check_block(block: &Block, dir: &Path, urdf: Option<PathBuf>) -> Vec<Diagnost
             urdf_override: urdf,
             packages: robots::package_path(),
             base_dir: Some(dir.to_path_buf()),
-            models: None,
+            ..CheckOptions::default()
         },
     )
     .diagnostics
