@@ -63,6 +63,23 @@ fn gains_for(m: f64, hz: f64, zeta: f64, dt: f64) -> (f64, f64) {
     }
 }
 
+/// The rotational stiffness and damping for rotational inertia `i`: about 3 Hz, but at least
+/// `k · lever²` so that a push on what hangs `lever` below the tip frame (a tool, a gripper's
+/// jaws) tilts the tip no more than it moves it, and never more than a quarter of the stability
+/// margin at period `dt`.
+fn rotation_gains(i: f64, k: f64, lever: f64, dt: f64) -> (f64, f64) {
+    let (k3, _) = gains_for(i, 3.0, 0.7, dt);
+    let lever = lever.max(0.05);
+    let mut kr = round2(k3.max(k * lever * lever));
+    loop {
+        let br = round2(2.0 * 0.7 * (kr * i).sqrt());
+        if sampled_stability_margin(kr, br, i, dt) <= 0.25 || kr < 1e-6 {
+            return (kr, br);
+        }
+        kr = round2(kr * 0.8);
+    }
+}
+
 /// `v` with two significant digits.
 fn round2(v: f64) -> f64 {
     if v <= 0.0 || !v.is_finite() {
@@ -111,6 +128,8 @@ fn ident(name: &str) -> String {
 /// Where the table goes: its top (root frame z) and the tip side's lowest point.
 struct Placement {
     tip_xy: (f64, f64),
+    /// The tip frame's height (root frame z).
+    tip_z: f64,
     table_top: f64,
     lowest_tip: f64,
 }
@@ -157,6 +176,7 @@ fn place_table(
     }
     Placement {
         tip_xy: (p.x, p.y),
+        tip_z: p.z,
         table_top: lowest_near.min(lowest_tip) - 0.03,
         lowest_tip,
     }
@@ -180,12 +200,6 @@ pub fn starter(model: &Model, req: &StarterRequest) -> Result<Starter, Diagnosti
     let inertia = estimate_endpoint_inertia(model, &base, &req.tip).ok_or_else(no_dofs)?;
     let dt = 1.0 / req.rate_hz;
     let n = chain.num_dofs();
-    let (k, b) = gains_for(inertia.mass, 3.0, 0.7, dt);
-    let (kr, br) = if n >= 6 {
-        gains_for(inertia.rot_inertia, 3.0, 0.7, dt)
-    } else {
-        (0.0, 0.0)
-    };
     let mut q = vec![0.0; model.num_dofs()];
     for (i, &d) in chain.dofs().iter().enumerate() {
         q[d] = start.q[i];
@@ -195,6 +209,12 @@ pub fn starter(model: &Model, req: &StarterRequest) -> Result<Starter, Diagnosti
     let tip_body = model.frame(chain.tip()).body;
     let mut warnings = Vec::new();
     let place = place_table(model, req, &data, tip_body, &mut warnings);
+    let (k, b) = gains_for(inertia.mass, 3.0, 0.7, dt);
+    let (kr, br) = if n >= 6 {
+        rotation_gains(inertia.rot_inertia, k, place.tip_z - place.lowest_tip, dt)
+    } else {
+        (0.0, 0.0)
+    };
     // The world's down, in the chain's base frame (moves are written in the base frame).
     let base_rot = calc_frame_placement(model, &data, chain.base()).rotation;
     let down = base_rot.inverse() * Vector3::new(0.0, 0.0, -1.0);
@@ -324,7 +344,8 @@ impl Text<'_> {
         let _ = writeln!(
             s,
             "# Gains from the arm's rough inertia (the estimate `imp::near-unstable` uses): about\n\
-             # 3 Hz, damping ratio 0.7, well inside the stability limit at this rate."
+             # 3 Hz, damping ratio 0.7, well inside the stability limit at this rate. The rotation\n\
+             # is at least as stiff as the translation at what hangs below the tip frame."
         );
         if kr == 0.0 {
             let _ = writeln!(
