@@ -20,6 +20,7 @@ mod kinds;
 pub mod lsp;
 pub mod model;
 pub mod pipeline;
+pub mod rules;
 pub mod runtime;
 pub mod span;
 pub mod syntax;

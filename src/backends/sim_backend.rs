@@ -34,7 +34,7 @@ pub struct SimBackend {
 
 /// How far (m) the hands may be from a bar's length when it bolts before a warning (the
 /// checker's `imp::bar-misfit` uses the same).
-pub use crate::check::lints::bar_misfit::BAR_FIT_TOLERANCE;
+pub use crate::rules::BAR_FIT_TOLERANCE;
 
 /// The simulator settings `schedule` asks for: its control period, the robot block's armature
 /// (none with `no_armature`), gravity on the robot's links when the script compensates it, and

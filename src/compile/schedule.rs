@@ -535,16 +535,17 @@ fn lower_elements(
     })
 }
 
-/// An impedance-based nullspace reflects the stiffness of the first Cartesian element on its
-/// arm; one without such an element is an error.
+/// An element that reflects a task's stiffness (an impedance-based nullspace) reflects the
+/// first task on its arm (a Cartesian element; see `ElementLaw::task_stiffness`); one without
+/// such an element is an error.
 fn link_task_stiffness(plans: &mut [ElementPlan], src: &Arc<SourceFile>) -> Vec<Diagnostic> {
     let mut diags = Vec::new();
     for i in 0..plans.len() {
-        if matches!(plans[i].initial, ElementParams::ImpedanceNullspace(_)) {
+        if plans[i].initial.reflected_task_stiffness_mut().is_some() {
             let arm = plans[i].arm;
             let from = plans
                 .iter()
-                .position(|p| p.arm == arm && matches!(p.initial, ElementParams::Cartesian(_)));
+                .position(|p| p.arm == arm && p.initial.task_stiffness().is_some());
             if from.is_none() {
                 diags.push(err(
                     "imp::compile-element",

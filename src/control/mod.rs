@@ -27,9 +27,9 @@ pub use controller::{
 pub use elements::{
     CartesianParams, CartesianSpringDamper, DampingRef, ElementLaw, ElementOutcome, FieldParams,
     FieldShape, Gains, ImpedanceNullspace, ImpedanceNullspaceParams, InertiaInputs, InertiaShaping,
-    InertiaShapingParams, JointParams, JointSpringDamper, KIND_NAMES, NullspaceDecomposition,
-    NullspaceProjection, PinvThreshold, SingularFill, TaskAxes, TwoFrameParams, TwoFrameSpring,
-    UnilateralField, calc_orientation_error, calc_pose_error,
+    InertiaShapingParams, JointParams, JointReference, JointSpringDamper, KIND_NAMES,
+    NullspaceDecomposition, NullspaceProjection, PinvThreshold, SingularFill, TaskAxes,
+    TwoFrameParams, TwoFrameSpring, UnilateralField, calc_orientation_error, calc_pose_error,
 };
 pub use error::ControlError;
 pub use fixed::MAX_FIXED_DOF;

@@ -1,9 +1,9 @@
-//! The net endpoint stiffness of a Cartesian element for its hover, as `imp analyze` computes it:
+//! The net endpoint stiffness of a Cartesian element (one that holds the tip, `Hold::Tip`) for its hover, as `imp analyze` computes it:
 //! k_net = Kx + (J Kq⁻¹ Jᵀ)⁻¹ at the arm's `start` pose, with Kq the joint springs on the same
 //! arm that are on together with the element at the start of the first phase it is on in.
 
 use super::state::Doc;
-use crate::check::elements::ElementKind;
+use crate::check::elements::Hold;
 use crate::check::lints::active_at_phase_start;
 use crate::model::analysis::{AnalysisRequest, analyze};
 
@@ -13,10 +13,14 @@ pub fn k_net(doc: &Doc, name: &str) -> Option<String> {
     let program = doc.check.program.as_ref()?;
     let model = doc.check.model.as_ref()?;
     let e = program.elements.iter().position(|e| e.name.node == name)?;
-    let ElementKind::Cartesian(c) = &program.elements[e].kind else {
+    let Hold::Tip {
+        arm: arm_id,
+        stiffness: kx_full,
+    } = program.elements[e].kind.hold()
+    else {
         return None;
     };
-    let arm = program.robot.arms.get(c.arm.0)?;
+    let arm = program.robot.arms.get(arm_id.0)?;
     let (q, at) = match &arm.start {
         Some(s) if s.node.len() == arm.joints.len() => (s.node.clone(), "the arm's `start` pose"),
         _ => (
@@ -24,7 +28,7 @@ pub fn k_net(doc: &Doc, name: &str) -> Option<String> {
             "q = 0 (the arm has no `start`)",
         ),
     };
-    let kx: Vec<f64> = (0..6).map(|i| c.stiffness[(i, i)]).collect();
+    let kx: Vec<f64> = (0..6).map(|i| kx_full[(i, i)]).collect();
     let mut kq = vec![0.0; arm.joints.len()];
     let mut with = Vec::new();
     if let Some(row) = active_at_phase_start(program)
@@ -32,13 +36,13 @@ pub fn k_net(doc: &Doc, name: &str) -> Option<String> {
         .find(|r| r.get(e) == Some(&true))
     {
         for (j, other) in program.elements.iter().enumerate() {
-            if let ElementKind::Joint(js) = &other.kind
-                && js.arm.0 == c.arm.0
+            if let Hold::Joints { arm, stiffness } = other.kind.hold()
+                && arm == arm_id
                 && row.get(j) == Some(&true)
-                && js.stiffness.nrows() == kq.len()
+                && stiffness.nrows() == kq.len()
             {
                 for (i, k) in kq.iter_mut().enumerate() {
-                    *k += js.stiffness[(i, i)];
+                    *k += stiffness[(i, i)];
                 }
                 with.push(format!("`{}`", other.name.node));
             }

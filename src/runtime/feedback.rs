@@ -1,8 +1,8 @@
-//! Force feedback for inertia shaping (Eqn 1.27): each tick, J̇q̇ of the frames, the chain dynamics of the plant (without gravity, with the script's armature) and the measured tip wrenches.
+//! Force feedback for the kinds that read it (`ElementLaw::FORCE_FEEDBACK`: inertia shaping, Eqn 1.27): each tick, J̇q̇ of the frames, the chain dynamics of the plant (without gravity, with the script's armature) and the measured tip wrenches.
 
 use super::backend::{Backend, BackendFault};
 use crate::compile::schedule::Schedule;
-use crate::control::{BindingScratch, ControlData, ControlError, ElementParams};
+use crate::control::{BindingScratch, ControlData, ControlError};
 use crate::model::{Data, Model};
 
 /// Buffers of the feedback step, allocated once before the first tick.
@@ -19,7 +19,7 @@ impl Feedback {
         let needed = schedule
             .elements
             .iter()
-            .any(|e| matches!(e.initial, ElementParams::InertiaShaping(_)));
+            .any(|e| e.initial.needs_force_feedback());
         if !needed {
             return None;
         }

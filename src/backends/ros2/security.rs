@@ -2,8 +2,8 @@
 //! (`KEYSTORE/enclaves/<enclave>/`), found and checked before the participant is created, and
 //! handed to RustDDS's built-in authentication, access control and cryptography plugins.
 
-pub use crate::check::lints::bad_bridge::enclave_problem;
 use crate::diagnostics::Diagnostic;
+use crate::rules::enclave_problem;
 use ros2_client::dds::rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 use std::path::{Path, PathBuf};
 
@@ -233,15 +233,7 @@ mod tests {
     }
 
     #[test]
-    fn enclave_names() {
-        assert_eq!(enclave_problem("/imp"), None);
-        assert_eq!(enclave_problem("/robots/panda_1"), None);
-        assert!(enclave_problem("imp").is_some());
-        assert!(enclave_problem("/").is_some());
-        assert!(enclave_problem("/a//b").is_some());
-        assert!(enclave_problem("/a/").is_some());
-        assert!(enclave_problem("/../etc").is_some());
-        assert!(enclave_problem("/1a").is_some());
+    fn enclave_dir() {
         let s = Security {
             keystore: "/k".into(),
             enclave: "/robots/panda".into(),

@@ -1,7 +1,7 @@
 //! `cartesian(ARM)`: a 6-D spring-damper on the arm's tip.
 
 use super::lower::{LowerCx, Lowered, RefPlan, damping_ref, wrench_limit};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability};
 use crate::check::program::{ArmId, LimitKind, DampingMode, PoseRef, RefBase, Saturation};
 use crate::check::units::Dim;
 use crate::control::{CartesianParams, CartesianSpringDamper, ElementKind as Law, ElementParams};
@@ -129,6 +129,13 @@ impl ElementDef for CartesianSpring {
             arm: self.arm,
             stiffness: &self.stiffness,
             damping: &self.damping,
+        }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Tip {
+            arm: self.arm,
+            stiffness: &self.stiffness,
         }
     }
 }

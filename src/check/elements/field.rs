@@ -1,7 +1,7 @@
 //! `field(ARM)`: a repulsive sphere the tip is pushed out of.
 
 use super::lower::{LowerCx, Lowered, lower_field};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability, read_scalar_gains};
 use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
 use crate::control::FieldShape;
@@ -80,5 +80,9 @@ impl ElementDef for Field {
             damping: self.damping,
             mass_fraction: 1.0,
         }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nowhere
     }
 }

@@ -2,7 +2,7 @@
 
 use super::cartesian::CartesianSpring;
 use super::lower::{LowerCx, Lowered, RefPlan, damping_ref};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability};
 use crate::check::lints;
 use crate::check::program::{ArmId, Saturation};
 use crate::check::units::Dim;
@@ -111,5 +111,9 @@ impl ElementDef for InertiaShaping {
             stiffness: &self.impedance.stiffness,
             damping: &self.impedance.damping,
         }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nowhere
     }
 }

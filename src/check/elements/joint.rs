@@ -2,7 +2,7 @@
 //! `nullspace`.
 
 use super::lower::{LowerCx, Lowered, RefPlan, damping_ref, torque_clamp};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability};
 use crate::check::program::{ArmId, LimitKind, DampingMode, JointRef, LimitValue, Saturation};
 use crate::check::units::Dim;
 use crate::control::{ElementKind as Law, ElementParams, JointParams, JointSpringDamper};
@@ -166,6 +166,13 @@ impl ElementDef for JointSpring {
             arm: self.arm,
             stiffness: &self.stiffness,
             damping: &self.damping,
+        }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Joints {
+            arm: self.arm,
+            stiffness: &self.stiffness,
         }
     }
 }

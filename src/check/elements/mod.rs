@@ -108,6 +108,30 @@ pub enum Stability<'a> {
     NotApplicable(&'static str),
 }
 
+/// How an element holds its arm: where the bar-fit lint (`imp::bar-misfit`) takes the tip to
+/// settle, what task the nullspace lint (`imp::no-nullspace`) names, and what the editor's
+/// k_net hover sums.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hold<'a> {
+    /// It holds the tip at its pose reference with this 6×6 stiffness: it places the tip (the
+    /// stiffest one on an arm wins), it is the arm's task, and its stiffness is Kx.
+    Tip {
+        arm: ArmId,
+        stiffness: &'a Matrix6<f64>,
+    },
+    /// It holds the joints at its joint reference with this n×n stiffness: it places the tip
+    /// when no `Tip` element is on, and its stiffness is part of Kq.
+    Joints {
+        arm: ArmId,
+        stiffness: &'a DMatrix<f64>,
+    },
+    /// It acts in the nullspace of its arm's task: it does not move the tip.
+    Nullspace { arm: ArmId },
+    /// It pushes the tip but holds it nowhere (springs between frames, walls, fields,
+    /// wrenches, inertia shaping).
+    Nowhere,
+}
+
 /// One element kind of the check side.
 pub trait ElementDef: Sized {
     /// The keyword that introduces it in a script.
@@ -123,6 +147,8 @@ pub trait ElementDef: Sized {
     fn gains(&self) -> GainKind;
     fn reference(&self) -> Reference<'_>;
     fn stability(&self) -> Stability<'_>;
+    /// How it holds its arm (no default: each kind says).
+    fn hold(&self) -> Hold<'_>;
     /// Lowers it for the controller (`name` and `sat` are the element's); an error stops it.
     fn lower(
         &self,
@@ -299,6 +325,12 @@ macro_rules! element_kinds {
             pub fn stability(&self) -> Stability<'_> {
                 match self {
                     $( ElementKind::$V(k) => k.stability(), )+
+                }
+            }
+
+            pub fn hold(&self) -> Hold<'_> {
+                match self {
+                    $( ElementKind::$V(k) => k.hold(), )+
                 }
             }
 

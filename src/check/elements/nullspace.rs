@@ -3,7 +3,7 @@
 
 use super::joint::{DAMPING, JointGains, MAX_TORQUE, REFERENCE, STIFFNESS};
 use super::lower::{LowerCx, Lowered, RefPlan, torque_clamp};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability};
 use crate::check::lints;
 use crate::check::program::{ArmId, JointRef, Saturation};
 use crate::check::units::Dim;
@@ -215,5 +215,9 @@ impl ElementDef for NullspaceSpring {
             stiffness: &self.stiffness,
             damping: &self.damping,
         }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nullspace { arm: self.arm }
     }
 }

@@ -1,7 +1,7 @@
 //! `spring(A, B)`: a translational spring-damper between two frames.
 
 use super::lower::{LowerCx, Lowered, RefPlan, clamp3};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability, read_scalar_gains};
 use crate::check::lints;
 use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
@@ -121,5 +121,9 @@ impl ElementDef for FrameSpring {
             damping: self.damping,
             mass_fraction: 0.5,
         }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nowhere
     }
 }

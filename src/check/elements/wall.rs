@@ -1,7 +1,7 @@
 //! `wall(ARM)`: a unilateral plane the tip is pushed back from.
 
 use super::lower::{LowerCx, Lowered, lower_field};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability, read_scalar_gains};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability, read_scalar_gains};
 use crate::check::lints;
 use crate::check::program::{ArmId, LimitKind, Saturation};
 use crate::check::units::Dim;
@@ -91,5 +91,9 @@ impl ElementDef for Wall {
             damping: self.damping,
             mass_fraction: 1.0,
         }
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nowhere
     }
 }

@@ -1,7 +1,7 @@
 //! `wrench(ARM)`: a constant force and torque at the arm's tip (feedforward, `τ = Jᵀ [f; m]`).
 
 use super::lower::{LowerCx, Lowered, RefPlan};
-use super::{ElementCx, ElementDef, GainKind, Prop, Reference, Stability};
+use super::{ElementCx, ElementDef, GainKind, Hold, Prop, Reference, Stability};
 use crate::check::program::{ArmId, Saturation};
 use crate::check::units::Dim;
 use crate::control::elements::{ConstantWrench, ElementKind as Law, ElementParams, WrenchParams};
@@ -66,5 +66,9 @@ impl ElementDef for WrenchElement {
 
     fn stability(&self) -> Stability<'_> {
         Stability::NotApplicable("a constant wrench has no stiffness or damping")
+    }
+
+    fn hold(&self) -> Hold<'_> {
+        Hold::Nowhere
     }
 }

@@ -32,14 +32,14 @@ pub const LINT: Lint = Lint {
     summary: "a bar that bolts while the hands are not its length apart",
 };
 
-/// How far (m) the hands may be from a bar's length when it bolts, here and in the simulator.
-pub const BAR_FIT_TOLERANCE: f64 = 0.02;
+/// How far (m) the hands may be from a bar's length when it bolts (shared with the simulator).
+pub use crate::rules::BAR_FIT_TOLERANCE;
 
 // ---- checks ----
 
 use super::LintContext;
 use crate::check::RobotModel;
-use crate::check::elements::Reference;
+use crate::check::elements::{Hold, Reference};
 use crate::check::program::{
     Action, ElementKind, JointRef, MoveTarget, ObjectKind, PoseRef, Program, RefBase,
 };
@@ -235,20 +235,20 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// Where arm `arm` ends the phase: at the reference of its stiffest active Cartesian
-    /// element, else at its joint element's angles. Only `cartesian` and `joint` elements
-    /// place the tip: springs between frames, walls, fields, wrenches and inertia shaping
-    /// push it but hold it nowhere, and nullspace terms do not move it.
+    /// Where arm `arm` ends the phase: at the reference of its stiffest active element that
+    /// holds the tip ([`Hold::Tip`], a `cartesian` element), else at the angles of its first
+    /// one that holds the joints ([`Hold::Joints`], a `joint` element). The other kinds push
+    /// the tip but hold it nowhere, and nullspace terms do not move it.
     fn settle(&mut self, arm: usize) {
         let on_arm = |k: &ElementKind| k.arm().map(|a| a.0) == Some(arm);
         let elements = &self.program.elements;
         let stiffest = (0..elements.len())
             .filter(|&e| self.active[e] && on_arm(&elements[e].kind))
-            .filter_map(|e| match &elements[e].kind {
-                ElementKind::Cartesian(c) => {
-                    Some((e, c.stiffness.fixed_view::<3, 3>(0, 0).trace()))
+            .filter_map(|e| match elements[e].kind.hold() {
+                Hold::Tip { stiffness, .. } => {
+                    Some((e, stiffness.fixed_view::<3, 3>(0, 0).trace()))
                 }
-                _ => None,
+                Hold::Joints { .. } | Hold::Nullspace { .. } | Hold::Nowhere => None,
             })
             .max_by(|a, b| a.1.total_cmp(&b.1));
         if let Some((e, _)) = stiffest {
@@ -259,7 +259,7 @@ impl<'a> Tracker<'a> {
         let joint = (0..elements.len()).find(|&e| {
             self.active[e]
                 && on_arm(&elements[e].kind)
-                && matches!(elements[e].kind, ElementKind::Joint(_))
+                && matches!(elements[e].kind.hold(), Hold::Joints { .. })
         });
         if let Some(e) = joint {
             let q = self.joint[e].clone();

@@ -39,16 +39,16 @@ pub const TASK_DIMS: usize = 6;
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::elements::ElementKind;
+use crate::check::elements::Hold;
 use crate::diagnostics::Diagnostic;
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let p = cx.program;
     for e in &p.elements {
-        let ElementKind::Nullspace(ns) = &e.kind else {
+        let Hold::Nullspace { arm: ns_arm } = e.kind.hold() else {
             continue;
         };
-        let Some(arm) = p.robot.arms.get(ns.arm.0) else {
+        let Some(arm) = p.robot.arms.get(ns_arm.0) else {
             continue;
         };
         let n = arm.num_dof;
@@ -58,7 +58,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
         let cartesian: Vec<&str> = p
             .elements
             .iter()
-            .filter(|c| matches!(&c.kind, ElementKind::Cartesian(k) if k.arm == ns.arm))
+            .filter(|c| matches!(c.kind.hold(), Hold::Tip { arm, .. } if arm == ns_arm))
             .map(|c| c.name.node.as_str())
             .collect();
         let task = match cartesian.first() {

@@ -2,12 +2,13 @@
 //! joints against the model and the arms, and topics claimed twice.
 
 use super::{Resolver, closest};
-use crate::check::lints::bad_bridge::{BadBridge, SETTINGS, enclave_problem, topic_problem};
+use crate::check::lints::bad_bridge::{BadBridge, SETTINGS};
 use crate::check::lints::duplicate_name::DuplicateName;
 use crate::check::lints::invalid_value::InvalidValue;
 use crate::check::program::{Arm, BridgeSettings};
 use crate::check::units::Dim;
 use crate::check::value::Value;
+use crate::rules::{enclave_problem, topic_problem};
 use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr};
 

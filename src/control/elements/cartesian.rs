@@ -1,7 +1,7 @@
 //! The Cartesian 6-D spring-damper at a frame (quaternion orientation error), `τ = Jᵀ f`.
 
 use super::{
-    DampingRef, ElementLaw, ElementOutcome, Layout, Tick, add_jacobian_transpose, calc_pose_error,
+    DampingRef, ElementLaw, ElementOutcome, JointReference, Layout, Tick, add_jacobian_transpose, calc_pose_error,
     calc_twist, check_matrix6,
 };
 use crate::control::error::ControlError;
@@ -97,6 +97,7 @@ impl ElementLaw for CartesianSpringDamper {
     const NAME: &'static str = "cartesian";
     type At = usize;
     type Params = CartesianParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         layout.frame_dofs(frame)?;
@@ -132,6 +133,26 @@ impl ElementLaw for CartesianSpringDamper {
             clamped,
             degenerate: false,
         }
+    }
+
+    fn pose_impedance(p: &CartesianParams) -> Option<&CartesianParams> {
+        Some(p)
+    }
+
+    fn pose_impedance_mut(p: &mut CartesianParams) -> Option<&mut CartesianParams> {
+        Some(p)
+    }
+
+    fn joint_reference_mut(_: &mut CartesianParams) -> Option<JointReference<'_>> {
+        None
+    }
+
+    fn task_stiffness(p: &CartesianParams) -> Option<&Matrix6<f64>> {
+        Some(&p.stiffness)
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut CartesianParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

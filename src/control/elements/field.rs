@@ -1,9 +1,9 @@
 //! A unilateral wall or spherical repulsive field at a frame: it only ever pushes.
 
-use super::{ElementLaw, ElementOutcome, Layout, Tick};
+use super::{CartesianParams, ElementLaw, ElementOutcome, JointReference, Layout, Tick};
 use crate::control::error::{ControlError, check_nonneg};
 use crate::control::saturation::Clamp3;
-use nalgebra::{DMatrix, Point3, Vector3};
+use nalgebra::{DMatrix, Matrix6, Point3, Vector3};
 
 /// The region a unilateral field keeps a frame out of.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,6 +91,7 @@ impl ElementLaw for UnilateralField {
     const NAME: &'static str = "field";
     type At = usize;
     type Params = FieldParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         layout.frame_dofs(frame)?;
@@ -117,6 +118,26 @@ impl ElementLaw for UnilateralField {
             clamped,
             degenerate: false,
         }
+    }
+
+    fn pose_impedance(_: &FieldParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut FieldParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(_: &mut FieldParams) -> Option<JointReference<'_>> {
+        None
+    }
+
+    fn task_stiffness(_: &FieldParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut FieldParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

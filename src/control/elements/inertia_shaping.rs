@@ -1,7 +1,7 @@
 //! Inertia shaping with force feedback at a frame (Eqn 1.27).
 
 use super::{
-    CartesianParams, DampingRef, ElementLaw, ElementOutcome, Layout, TaskAxes, Tick,
+    CartesianParams, DampingRef, ElementLaw, ElementOutcome, JointReference, Layout, TaskAxes, Tick,
     add_jacobian_transpose, calc_pose_error, calc_twist,
 };
 use crate::control::error::ControlError;
@@ -146,6 +146,7 @@ impl ElementLaw for InertiaShaping {
     const NAME: &'static str = "inertia-shaping";
     type At = usize;
     type Params = InertiaShapingParams;
+    const FORCE_FEEDBACK: bool = true;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         InertiaShaping::validate(self, layout.frame_dofs(frame)?)
@@ -190,6 +191,26 @@ impl ElementLaw for InertiaShaping {
                 out,
             )
         })
+    }
+
+    fn pose_impedance(p: &InertiaShapingParams) -> Option<&CartesianParams> {
+        Some(&p.impedance)
+    }
+
+    fn pose_impedance_mut(p: &mut InertiaShapingParams) -> Option<&mut CartesianParams> {
+        Some(&mut p.impedance)
+    }
+
+    fn joint_reference_mut(_: &mut InertiaShapingParams) -> Option<JointReference<'_>> {
+        None
+    }
+
+    fn task_stiffness(_: &InertiaShapingParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut InertiaShapingParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

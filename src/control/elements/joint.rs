@@ -1,9 +1,12 @@
 //! The joint spring-damper on a chain, `τ = K_q(q₀ − q) − B_q q̇` (Eqn 2.4).
 
-use super::{DampingRef, ElementLaw, ElementOutcome, Gains, Layout, Tick, lerp_into};
+use super::{
+    CartesianParams, DampingRef, ElementLaw, ElementOutcome, Gains, JointReference, Layout, Tick,
+    lerp_into,
+};
 use crate::control::error::{ControlError, check_len};
 use crate::control::saturation::TorqueClamp;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix6};
 
 /// A joint-space spring-damper `τ = K_q(q₀ − q) − B_q q̇` (Eqn 2.4), or `B_q(q̇₀ − q̇)` against the reference.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -34,6 +37,14 @@ impl JointParams {
             damping: DMatrix::from_diagonal(&DVector::from_column_slice(b)),
             reference: DVector::from_column_slice(q0),
             reference_velocity: DVector::zeros(q0.len()),
+        }
+    }
+
+    /// Its reference positions and velocities, where the sequencer writes them.
+    pub fn joint_reference(&mut self) -> JointReference<'_> {
+        JointReference {
+            position: &mut self.reference,
+            velocity: Some(&mut self.reference_velocity),
         }
     }
 
@@ -99,6 +110,7 @@ impl ElementLaw for JointSpringDamper {
     const NAME: &'static str = "joint";
     type At = usize;
     type Params = JointParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, chain: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         let n = layout.chain_dofs(chain)?;
@@ -137,6 +149,26 @@ impl ElementLaw for JointSpringDamper {
             ),
             degenerate: false,
         })
+    }
+
+    fn pose_impedance(_: &JointParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut JointParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(p: &mut JointParams) -> Option<JointReference<'_>> {
+        Some(p.joint_reference())
+    }
+
+    fn task_stiffness(_: &JointParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut JointParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

@@ -297,7 +297,102 @@ impl Tick<'_> {
     }
 }
 
-/// An element kind's law: its name, where it acts, its checks and the torque it adds per tick.
+/// An element kind's law: its name, where it acts, its checks, the torque it adds per tick, and
+/// what the runtime asks of it (its references, force feedback, task stiffness).
+///
+/// No item has a default, so a kind answers every question the runtime asks. A kind that
+/// answers them all compiles:
+///
+/// ```
+/// use imp::control::elements::{
+///     CartesianParams, ElementLaw, ElementOutcome, JointReference, Layout, Tick, WrenchParams,
+/// };
+/// use imp::control::ControlError;
+/// use nalgebra::Matrix6;
+///
+/// /// A push at a frame.
+/// struct Push;
+///
+/// impl ElementLaw for Push {
+///     const NAME: &'static str = "push";
+///     type At = usize;
+///     type Params = WrenchParams;
+///     const FORCE_FEEDBACK: bool = false;
+///     fn validate(&self, f: usize, l: &Layout<'_>) -> Result<(), ControlError> {
+///         l.frame_dofs(f).map(|_| ())
+///     }
+///     fn check_params(&self, _: usize, _: &Layout<'_>, _: &WrenchParams) -> Result<(), ControlError> {
+///         Ok(())
+///     }
+///     fn check_sizes(&self, _: usize, _: &Layout<'_>, _: &WrenchParams) -> Result<(), ControlError> {
+///         Ok(())
+///     }
+///     fn apply(&self, f: usize, p: &WrenchParams, tick: &mut Tick<'_>) -> ElementOutcome {
+///         tick.add_wrench(f, &p.wrench);
+///         ElementOutcome::default()
+///     }
+///     fn pose_impedance(_: &WrenchParams) -> Option<&CartesianParams> {
+///         None
+///     }
+///     fn pose_impedance_mut(_: &mut WrenchParams) -> Option<&mut CartesianParams> {
+///         None
+///     }
+///     fn joint_reference_mut(_: &mut WrenchParams) -> Option<JointReference<'_>> {
+///         None
+///     }
+///     fn task_stiffness(_: &WrenchParams) -> Option<&Matrix6<f64>> {
+///         None
+///     }
+///     fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
+///         None
+///     }
+/// }
+/// ```
+///
+/// One that leaves out an answer (here, its joint reference) does not:
+///
+/// ```compile_fail,E0046
+/// use imp::control::elements::{
+///     CartesianParams, ElementLaw, ElementOutcome, Layout, Tick, WrenchParams,
+/// };
+/// use imp::control::ControlError;
+/// use nalgebra::Matrix6;
+///
+/// /// A push at a frame.
+/// struct Push;
+///
+/// impl ElementLaw for Push {
+///     const NAME: &'static str = "push";
+///     type At = usize;
+///     type Params = WrenchParams;
+///     const FORCE_FEEDBACK: bool = false;
+///     fn validate(&self, f: usize, l: &Layout<'_>) -> Result<(), ControlError> {
+///         l.frame_dofs(f).map(|_| ())
+///     }
+///     fn check_params(&self, _: usize, _: &Layout<'_>, _: &WrenchParams) -> Result<(), ControlError> {
+///         Ok(())
+///     }
+///     fn check_sizes(&self, _: usize, _: &Layout<'_>, _: &WrenchParams) -> Result<(), ControlError> {
+///         Ok(())
+///     }
+///     fn apply(&self, f: usize, p: &WrenchParams, tick: &mut Tick<'_>) -> ElementOutcome {
+///         tick.add_wrench(f, &p.wrench);
+///         ElementOutcome::default()
+///     }
+///     fn pose_impedance(_: &WrenchParams) -> Option<&CartesianParams> {
+///         None
+///     }
+///     fn pose_impedance_mut(_: &mut WrenchParams) -> Option<&mut CartesianParams> {
+///         None
+///     }
+///     fn task_stiffness(_: &WrenchParams) -> Option<&Matrix6<f64>> {
+///         None
+///     }
+///     fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
+///         None
+///     }
+/// }
+/// ```
 pub trait ElementLaw {
     /// The kind's name, one per kind, as in error messages.
     const NAME: &'static str;
@@ -323,6 +418,38 @@ pub trait ElementLaw {
     ) -> Result<(), ControlError>;
     /// Adds its wrench or torques into the tick's sums. Allocates nothing.
     fn apply(&self, at: Self::At, p: &Self::Params, tick: &mut Tick<'_>) -> ElementOutcome;
+
+    // What the runtime asks of the kind. None of these has a default, so that a new kind
+    // answers each one (an `impl` without one does not compile) instead of falling through.
+
+    /// Whether its law reads force feedback (J̇q̇, the plant's chain dynamics and the measured
+    /// tip wrench), which the runtime then computes every tick.
+    const FORCE_FEEDBACK: bool;
+    /// The Cartesian impedance whose pose reference and twist the sequencer writes every tick
+    /// (`None`: the kind follows no pose reference). The trace's `x0` columns and the recorded
+    /// TF references show it.
+    fn pose_impedance(p: &Self::Params) -> Option<&CartesianParams>;
+    /// See [`ElementLaw::pose_impedance`].
+    fn pose_impedance_mut(p: &mut Self::Params) -> Option<&mut CartesianParams>;
+    /// The joint reference the sequencer writes every tick (`None`: the kind follows no joint
+    /// reference).
+    fn joint_reference_mut(p: &mut Self::Params) -> Option<JointReference<'_>>;
+    /// The stiffness of the task this element holds, which an impedance-based nullspace term
+    /// on the same arm reflects (`None`: it is no such task).
+    fn task_stiffness(p: &Self::Params) -> Option<&Matrix6<f64>>;
+    /// Where the kind takes the current [`ElementLaw::task_stiffness`] of the first task on
+    /// its arm, every tick (`None`: it reflects none). Compile pairs it with that element and
+    /// rejects it when its arm has none.
+    fn reflected_task_stiffness_mut(p: &mut Self::Params) -> Option<&mut Matrix6<f64>>;
+}
+
+/// A kind's joint reference, as the sequencer writes it.
+#[derive(Debug)]
+pub struct JointReference<'a> {
+    /// Reference joint positions q₀ (rad).
+    pub position: &'a mut DVector<f64>,
+    /// Reference joint velocities q̇₀ (rad/s), where the law has them.
+    pub velocity: Option<&'a mut DVector<f64>>,
 }
 
 /// The stiffness and damping of a parameter set, as matrices (6×6 Cartesian, n×n joint, 1×1
@@ -455,6 +582,50 @@ macro_rules! element_kinds {
                     $( ElementParams::$V(_) => <$Law as ElementLaw>::NAME, )+
                 }
             }
+
+            /// [`ElementLaw::FORCE_FEEDBACK`] of this element's kind.
+            pub fn needs_force_feedback(&self) -> bool {
+                match self {
+                    $( ElementParams::$V(_) => <$Law as ElementLaw>::FORCE_FEEDBACK, )+
+                }
+            }
+
+            /// [`ElementLaw::pose_impedance`].
+            pub fn pose_impedance(&self) -> Option<&CartesianParams> {
+                match self {
+                    $( ElementParams::$V(p) => <$Law as ElementLaw>::pose_impedance(p), )+
+                }
+            }
+
+            /// [`ElementLaw::pose_impedance_mut`].
+            pub fn pose_impedance_mut(&mut self) -> Option<&mut CartesianParams> {
+                match self {
+                    $( ElementParams::$V(p) => <$Law as ElementLaw>::pose_impedance_mut(p), )+
+                }
+            }
+
+            /// [`ElementLaw::joint_reference_mut`].
+            pub fn joint_reference_mut(&mut self) -> Option<JointReference<'_>> {
+                match self {
+                    $( ElementParams::$V(p) => <$Law as ElementLaw>::joint_reference_mut(p), )+
+                }
+            }
+
+            /// [`ElementLaw::task_stiffness`].
+            pub fn task_stiffness(&self) -> Option<&Matrix6<f64>> {
+                match self {
+                    $( ElementParams::$V(p) => <$Law as ElementLaw>::task_stiffness(p), )+
+                }
+            }
+
+            /// [`ElementLaw::reflected_task_stiffness_mut`].
+            pub fn reflected_task_stiffness_mut(&mut self) -> Option<&mut Matrix6<f64>> {
+                match self {
+                    $( ElementParams::$V(p) => {
+                        <$Law as ElementLaw>::reflected_task_stiffness_mut(p)
+                    } )+
+                }
+            }
         }
 
         impl Gains for ElementParams {
@@ -486,24 +657,3 @@ macro_rules! element_kinds {
 
 // The kinds, listed in src/kinds.rs.
 crate::kinds::control_kinds!(element_kinds);
-
-impl ElementParams {
-    /// The Cartesian impedance part of the kinds that track a pose reference (a Cartesian
-    /// spring-damper, inertia shaping): where the sequencer writes the reference and its twist.
-    pub fn pose_impedance_mut(&mut self) -> Option<&mut CartesianParams> {
-        match self {
-            ElementParams::Cartesian(c) => Some(c),
-            ElementParams::InertiaShaping(p) => Some(&mut p.impedance),
-            _ => None,
-        }
-    }
-
-    /// See [`ElementParams::pose_impedance_mut`].
-    pub fn pose_impedance(&self) -> Option<&CartesianParams> {
-        match self {
-            ElementParams::Cartesian(c) => Some(c),
-            ElementParams::InertiaShaping(p) => Some(&p.impedance),
-            _ => None,
-        }
-    }
-}

@@ -1,6 +1,9 @@
 //! Nullspace terms for redundant chains: the traditional projection `N = I − Jᵀ J#ᵀ` of a joint impedance (Eqns 6.2, 6.3, 6.5) and the impedance-based nullspace stiffness from the eigenvectors of `K_θ = Jᵀ K_x J` (Eqns 6.14–6.21).
 
-use super::{DampingRef, ElementLaw, ElementOutcome, JointParams, Layout, TaskAxes, Tick};
+use super::{
+    CartesianParams, DampingRef, ElementLaw, ElementOutcome, JointParams, JointReference, Layout,
+    TaskAxes, Tick,
+};
 use crate::control::error::{ControlError, check_len, check_nonneg};
 use crate::control::fixed::{
     MAX_FIXED_DOF, Mat6xN, MatN, calc_cholesky_factor, calc_pinv_padded, calc_sym_eigen,
@@ -414,6 +417,7 @@ impl ElementLaw for NullspaceProjection {
     const NAME: &'static str = "nullspace-projection";
     type At = usize;
     type Params = JointParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         check_len(
@@ -436,12 +440,33 @@ impl ElementLaw for NullspaceProjection {
             self.calc_torques(p, &j.fixed_rows::<6>(0), q, qdot, out)
         })
     }
+
+    fn pose_impedance(_: &JointParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut JointParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(p: &mut JointParams) -> Option<JointReference<'_>> {
+        Some(p.joint_reference())
+    }
+
+    fn task_stiffness(_: &JointParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut JointParams) -> Option<&mut Matrix6<f64>> {
+        None
+    }
 }
 
 impl ElementLaw for ImpedanceNullspace {
     const NAME: &'static str = "impedance-nullspace";
     type At = usize;
     type Params = ImpedanceNullspaceParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         check_len(
@@ -478,6 +503,29 @@ impl ElementLaw for ImpedanceNullspace {
         apply_nullspace(frame, self.num_dof(), tick, |j, q, qdot, out| {
             self.calc_torques(p, &j.fixed_rows::<6>(0), q, qdot, out)
         })
+    }
+
+    fn pose_impedance(_: &ImpedanceNullspaceParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut ImpedanceNullspaceParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(p: &mut ImpedanceNullspaceParams) -> Option<JointReference<'_>> {
+        Some(JointReference {
+            position: &mut p.reference,
+            velocity: None,
+        })
+    }
+
+    fn task_stiffness(_: &ImpedanceNullspaceParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(p: &mut ImpedanceNullspaceParams) -> Option<&mut Matrix6<f64>> {
+        Some(&mut p.task_stiffness)
     }
 }
 

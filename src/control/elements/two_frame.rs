@@ -1,9 +1,9 @@
 //! A spring-damper along the line between two frame origins, possibly on two chains.
 
-use super::{ElementLaw, ElementOutcome, Layout, Tick};
+use super::{CartesianParams, ElementLaw, ElementOutcome, JointReference, Layout, Tick};
 use crate::control::error::{ControlError, check_nonneg};
 use crate::control::saturation::Clamp3;
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix6, Vector3};
 
 /// A spring-damper along the line between two frame origins, possibly on two chains:
 /// `f_a = (k(‖d‖ − L) + b·d̂·(v_b − v_a))·d̂` with `d = p_b − p_a`, and `f_b = −f_a`.
@@ -62,6 +62,7 @@ impl ElementLaw for TwoFrameSpring {
     const NAME: &'static str = "two-frame";
     type At = (usize, usize);
     type Params = TwoFrameParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, (a, b): (usize, usize), layout: &Layout<'_>) -> Result<(), ControlError> {
         layout.frame_dofs(a)?;
@@ -108,6 +109,26 @@ impl ElementLaw for TwoFrameSpring {
             clamped,
             degenerate: false,
         }
+    }
+
+    fn pose_impedance(_: &TwoFrameParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut TwoFrameParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(_: &mut TwoFrameParams) -> Option<JointReference<'_>> {
+        None
+    }
+
+    fn task_stiffness(_: &TwoFrameParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut TwoFrameParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

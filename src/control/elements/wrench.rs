@@ -1,9 +1,9 @@
 //! A constant wrench at a frame: a feedforward force and torque, `τ = Jᵀ [f; m]`.
 
-use super::{ElementLaw, ElementOutcome, Layout, Tick};
+use super::{CartesianParams, ElementLaw, ElementOutcome, JointReference, Layout, Tick};
 use crate::control::error::ControlError;
 use crate::control::saturation::WrenchLimit;
-use nalgebra::{DMatrix, Vector6};
+use nalgebra::{DMatrix, Matrix6, Vector6};
 
 /// A wrench `[f; m]` (N, N·m, base frame) applied at a frame whatever its pose or motion.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -23,6 +23,7 @@ impl ElementLaw for ConstantWrench {
     const NAME: &'static str = "wrench";
     type At = usize;
     type Params = WrenchParams;
+    const FORCE_FEEDBACK: bool = false;
 
     fn validate(&self, frame: usize, layout: &Layout<'_>) -> Result<(), ControlError> {
         layout.frame_dofs(frame)?;
@@ -54,6 +55,26 @@ impl ElementLaw for ConstantWrench {
             clamped,
             degenerate: false,
         }
+    }
+
+    fn pose_impedance(_: &WrenchParams) -> Option<&CartesianParams> {
+        None
+    }
+
+    fn pose_impedance_mut(_: &mut WrenchParams) -> Option<&mut CartesianParams> {
+        None
+    }
+
+    fn joint_reference_mut(_: &mut WrenchParams) -> Option<JointReference<'_>> {
+        None
+    }
+
+    fn task_stiffness(_: &WrenchParams) -> Option<&Matrix6<f64>> {
+        None
+    }
+
+    fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
+        None
     }
 }
 

@@ -6,8 +6,8 @@ use crate::check::program::{ElementId, ObjectKind, PoseRef, RefBase};
 use crate::compile::schedule::Schedule;
 use crate::compile::trajectory::{RefState, Segment};
 use crate::control::Gains;
-use crate::control::{ControlData, ElementParams};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use crate::control::{ControlData, JointReference};
+use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// The named point of a scene object, in the robot base frame. A cloth's `corner(i)` counts
 /// counter-clockwise seen from above from (+x, +y): 0 = (+x, +y), 1 = (−x, +y), 2 = (−x, −y),
@@ -145,63 +145,54 @@ impl Schedule {
                 }
             }
             // Joint references.
-            if let Some(track) = sd.joints[e].as_ref() {
-                if track.n_knots > 0 {
-                    match &mut cdata.params[e] {
-                        ElementParams::Joint(j) | ElementParams::NullspaceProjection(j) => {
-                            super::moves::joint_path_eval(
-                                track,
-                                t,
-                                &mut j.reference,
-                                &mut j.reference_velocity,
-                            );
-                        }
-                        ElementParams::ImpedanceNullspace(nsp) => {
-                            let mut none = nalgebra::DVector::zeros(0);
-                            super::moves::joint_path_eval(track, t, &mut nsp.reference, &mut none);
-                        }
-                        _ => {}
-                    }
-                    continue;
-                }
-                let (s, ds) = if track.duration > 0.0 {
-                    track.profile.eval((t - track.start) / track.duration)
-                } else {
-                    (1.0, 0.0)
-                };
-                let rate = if track.duration > 0.0 && t - track.start < track.duration {
-                    ds / track.duration
-                } else {
-                    0.0
-                };
-                let (reference, velocity) = match &mut cdata.params[e] {
-                    ElementParams::Joint(j) | ElementParams::NullspaceProjection(j) => {
-                        (&mut j.reference, Some(&mut j.reference_velocity))
-                    }
-                    ElementParams::ImpedanceNullspace(n) => (&mut n.reference, None),
-                    _ => continue,
-                };
-                for i in 0..reference.len().min(track.to.len()) {
-                    reference[i] = track.from[i] + (track.to[i] - track.from[i]) * s;
-                }
-                if let Some(v) = velocity {
-                    for i in 0..v.len().min(track.to.len()) {
-                        v[i] = (track.to[i] - track.from[i]) * rate;
-                    }
-                }
+            if let Some(track) = sd.joints[e].as_ref()
+                && let Some(r) = cdata.params[e].joint_reference_mut()
+            {
+                write_joint_reference(track, t, r);
             }
         }
-        // Impedance-based nullspace terms reflect the current stiffness of their Cartesian element.
+        // Elements that reflect a task (impedance-based nullspaces) take its current stiffness.
         for (e, plan) in self.elements.iter().enumerate() {
-            if let Some(from) = plan.task_stiffness_from {
-                let k = match &cdata.params[from] {
-                    ElementParams::Cartesian(c) => c.stiffness,
-                    _ => continue,
-                };
-                if let ElementParams::ImpedanceNullspace(n) = &mut cdata.params[e] {
-                    n.task_stiffness = k;
-                }
+            if let Some(from) = plan.task_stiffness_from
+                && let Some(k) = cdata.params[from].task_stiffness().copied()
+                && let Some(n) = cdata.params[e].reflected_task_stiffness_mut()
+            {
+                *n = k;
             }
+        }
+    }
+}
+
+/// Writes joint track `track` at time `t` into a kind's joint reference: along its knots, or
+/// from its start to its target with the track's profile.
+fn write_joint_reference(track: &super::JointTrack, t: f64, r: JointReference<'_>) {
+    if track.n_knots > 0 {
+        match r.velocity {
+            Some(v) => super::moves::joint_path_eval(track, t, r.position, v),
+            None => {
+                let mut none = DVector::zeros(0);
+                super::moves::joint_path_eval(track, t, r.position, &mut none);
+            }
+        }
+        return;
+    }
+    let (s, ds) = if track.duration > 0.0 {
+        track.profile.eval((t - track.start) / track.duration)
+    } else {
+        (1.0, 0.0)
+    };
+    let rate = if track.duration > 0.0 && t - track.start < track.duration {
+        ds / track.duration
+    } else {
+        0.0
+    };
+    let reference = r.position;
+    for i in 0..reference.len().min(track.to.len()) {
+        reference[i] = track.from[i] + (track.to[i] - track.from[i]) * s;
+    }
+    if let Some(v) = r.velocity {
+        for i in 0..v.len().min(track.to.len()) {
+            v[i] = (track.to[i] - track.from[i]) * rate;
         }
     }
 }
