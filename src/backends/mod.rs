@@ -8,3 +8,5 @@ pub mod ros2_backend;
 pub mod sim;
 #[cfg(feature = "sim")]
 pub mod sim_backend;
+#[cfg(all(feature = "sim", feature = "ros2"))]
+pub mod sim_serve;
