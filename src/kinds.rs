@@ -7,6 +7,14 @@
 //! the two lists below into their module declarations, their enums and one dispatch each.
 //! Adding a kind: write the two modules and add a row to each list here.
 //!
+//! Everything the rest of the pipeline asks of a kind is an item of the kind's trait, with no
+//! default: `check::elements::ElementDef` (its keyword, properties, gains, reference, stability
+//! inputs, how it holds its arm, how it lowers) and `control::ElementLaw` (its checks and law,
+//! the pose or joint reference the sequencer writes, whether it needs force feedback, the task
+//! stiffness it holds or reflects). So a new kind that leaves a question out does not compile
+//! (the `compile_fail` doctest on `ElementLaw` shows it), and the generated dispatch asks every
+//! kind; nothing outside it matches on a kind.
+//!
 //! Names: a check kind is a script keyword and a `program::ElementKind` variant; a control kind
 //! is a law, a `control::ElementKind` variant, and its `NAME` is what `imp compile --emit json`
 //! prints. A keyword lowers to the law of the same name where there is one (`cartesian`,
