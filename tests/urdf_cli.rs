@@ -214,7 +214,7 @@ fn xacro_package(root: &Path) -> PathBuf {
 #[test]
 fn xacro_descriptions_expand_with_args_find_and_package_includes() {
     let root = scratch("xacro");
-    let arm = xacro_package(&root);
+    xacro_package(&root);
     let path = std::env::join_paths(
         std::iter::once(root.clone()).chain(robots::package_path().ros_package_path),
     )
