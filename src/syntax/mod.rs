@@ -3,6 +3,7 @@
 pub mod ast;
 pub mod names;
 pub mod parse;
+pub mod words;
 
 pub use ast::Ast;
 pub use parse::parse;

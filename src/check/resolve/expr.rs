@@ -12,6 +12,18 @@ use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr};
 use nalgebra::{UnitQuaternion, Vector3};
 
+/// The value functions `call` knows (`diag(...)`, `pose(...)`, ...); any other call is an
+/// unknown function (or a probe function, resolved as a probe).
+pub const FUNCTIONS: &[&str] = &[
+    "diag",
+    "matrix",
+    "quat_xyzw",
+    "rpy",
+    "pose",
+    "sqrt",
+    "identity",
+];
+
 impl Resolver<'_> {
     pub(super) fn arith_error(&mut self, e: ArithError, span: Span, op: &str) {
         let d = match e {
@@ -442,5 +454,31 @@ impl Resolver<'_> {
             out.push(self.scalar(a, dim, "this argument")?);
         }
         Some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FUNCTIONS;
+
+    #[test]
+    fn every_listed_function_is_known() {
+        for f in FUNCTIONS {
+            let r = crate::check::check(&format!("let x = {f}()\n"));
+            let unknown: Vec<_> = r
+                .diagnostics
+                .iter()
+                .filter(|d| d.message.contains("unknown function"))
+                .collect();
+            assert!(unknown.is_empty(), "{f}: {unknown:#?}");
+        }
+        let r = crate::check::check("let x = nonesuch()\n");
+        assert!(
+            r.diagnostics
+                .iter()
+                .any(|d| d.message.contains("unknown function")),
+            "{:#?}",
+            r.diagnostics
+        );
     }
 }

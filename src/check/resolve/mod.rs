@@ -26,6 +26,14 @@ mod sequence;
 mod stmt;
 mod task;
 
+pub use expr::FUNCTIONS;
+pub use probe::probe_functions;
+
+/// The kinds of `limit KIND VALUE` (`force`, `torque`, ...).
+pub fn limit_kinds() -> impl Iterator<Item = &'static str> {
+    task::LIMITS.iter().map(|l| l.0)
+}
+
 /// Side information the lints need that is not part of the program: spans of gain values.
 #[derive(Debug, Default)]
 pub struct SpanTable {

@@ -25,6 +25,11 @@ const PROBES: &[(&str, usize, &[&str])] = &[
 const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
 const VECTOR: &[&str] = &["x", "y", "z", "norm"];
 
+/// The probe functions' names (`tip_force`, `tension`, ...).
+pub fn probe_functions() -> impl Iterator<Item = &'static str> {
+    PROBES.iter().map(|p| p.0)
+}
+
 /// Whether `name` is a probe function such as `tip_force`.
 pub(super) fn is_probe_function(name: &str) -> bool {
     PROBES.iter().any(|p| p.0 == name)

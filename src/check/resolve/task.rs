@@ -16,6 +16,19 @@ use crate::syntax::ast::{self, Expr};
 use nalgebra::DVector;
 use std::collections::HashMap;
 
+/// The kinds of `limit KIND VALUE`: the word, what it limits and the value's dimension.
+pub(super) const LIMITS: &[(&str, LimitKind, Dim)] = &[
+    ("force", LimitKind::Force, Dim::FORCE),
+    ("torque", LimitKind::Torque, Dim::TORQUE),
+    ("joint_torque", LimitKind::JointTorque, Dim::TORQUE),
+    (
+        "joint_torque_rate",
+        LimitKind::JointTorqueRate,
+        Dim::TORQUE_RATE,
+    ),
+    ("force_rate", LimitKind::ForceRate, Dim::FORCE_RATE),
+];
+
 impl Resolver<'_> {
     pub(crate) fn limit_value(
         &mut self,
@@ -612,17 +625,10 @@ impl Resolver<'_> {
     }
 
     pub(super) fn limit(&mut self, l: &ast::LimitStmt, robot: &Robot) -> Option<Limit> {
-        let (kind, dim) = match l.kind.node.as_str() {
-            "force" => (LimitKind::Force, Dim::FORCE),
-            "torque" => (LimitKind::Torque, Dim::TORQUE),
-            "joint_torque" => (LimitKind::JointTorque, Dim::TORQUE),
-            "joint_torque_rate" => (LimitKind::JointTorqueRate, Dim::TORQUE_RATE),
-            "force_rate" => (LimitKind::ForceRate, Dim::FORCE_RATE),
-            other => {
-                let d = UnknownProperty::Limit { kind: other }.diag(l.kind.span);
-                self.push(d);
-                return None;
-            }
+        let Some(&(_, kind, dim)) = LIMITS.iter().find(|k| k.0 == l.kind.node) else {
+            let d = UnknownProperty::Limit { kind: &l.kind.node }.diag(l.kind.span);
+            self.push(d);
+            return None;
         };
         let value = self.limit_value(&l.value, dim, &format!("{} limit", l.kind.node));
         let Some(on) = &l.on else {

@@ -3,11 +3,13 @@
 
 use super::ast::*;
 use super::names::{describe_found, rule_phrase};
+use super::words::{self, Category};
 use crate::diagnostics::Diagnostic;
 use crate::span::{Span, Spanned};
 use pest::Parser as _;
 use pest::iterators::Pair;
 use pest::pratt_parser::{Assoc, Op, PrattParser};
+use std::sync::LazyLock;
 
 mod build;
 mod build_task;
@@ -24,24 +26,11 @@ pub struct ImpParser;
 /// Code of every syntax error.
 pub const SYNTAX_ERROR: &str = "imp::syntax-error";
 
-const ITEM_WORDS: &[&str] = &[
-    "let", "robot", "scene", "element", "probe", "task", "sequence", "include",
-];
-const TASK_WORDS: &[&str] = &["phase", "limit"];
-const STMT_WORDS: &[&str] = &[
-    "add",
-    "remove",
-    "retune",
-    "move",
-    "oscillate",
-    "grip",
-    "push",
-    "release",
-    "limit",
-    "when",
-    "spiral",
-    "lissajous",
-];
+/// The words that open an item, a task entry and a statement (see [`super::words`]); the
+/// recovery splits a script, a task and a phase at them.
+static ITEM_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::Item).collect());
+static TASK_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::TaskEntry).collect());
+static STMT_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::Statement).collect());
 
 /// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
 /// every item that parsed.
@@ -61,7 +50,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         );
         return (Ast::default(), diags);
     }
-    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS, ITEM_WORDS);
+    let pieces = split_at_words(src, 0, src.len(), &ITEM_WORDS, &ITEM_WORDS);
     if let Some(first) = pieces.first() {
         stray_text(
             src,

@@ -208,7 +208,7 @@ pub(super) fn recover_task(
                 .with_help("add a `}` at the end of the task"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS, &["phase"]);
+    let pieces = split_at_words(src, open + 1, body_end, &TASK_WORDS, &["phase"]);
     stray_text(
         src,
         open + 1,
@@ -293,7 +293,7 @@ pub(super) fn recover_phase(
                 .with_help("add a `}` at the end of the phase"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS, STMT_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, &STMT_WORDS, &STMT_WORDS);
     stray_text(
         src,
         open + 1,
@@ -461,8 +461,8 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
         word,
         ITEM_WORDS
             .iter()
-            .chain(STMT_WORDS)
-            .chain(TASK_WORDS)
+            .chain(STMT_WORDS.iter())
+            .chain(TASK_WORDS.iter())
             .copied(),
     )
     .filter(|s| *s != word);
@@ -496,11 +496,7 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
 /// "`push` is a keyword and cannot name a probe" when a name was expected at `at` and `word` is
 /// a keyword; what it would have named comes from the word before it.
 fn keyword_as_name(src: &str, at: usize, word: &str) -> Option<Diagnostic> {
-    let is_keyword = ImpParser::parse(Rule::keyword, word)
-        .ok()
-        .and_then(|mut p| p.next())
-        .is_some_and(|p| p.as_str().len() == word.len());
-    if word.is_empty() || !is_keyword {
+    if !crate::syntax::words::is_reserved(word) {
         return None;
     }
     let before = src[..at].trim_end();
