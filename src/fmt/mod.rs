@@ -4,7 +4,7 @@
 
 mod diff;
 mod layout;
-mod tokens;
+pub(crate) mod tokens;
 
 pub use diff::unified_diff;
 

@@ -190,15 +190,20 @@ fn lex_one(rest: &str, is_sign: bool) -> (Kind, usize) {
 
 /// The text of every comment in `src`, in order (for checking that formatting kept them all).
 pub fn comments(src: &str, tree: &Tree) -> Vec<String> {
+    all_tokens(src, tree)
+        .iter()
+        .filter(|t| t.kind == Kind::Comment)
+        .map(|t| t.text(src).trim_end().to_string())
+        .collect()
+}
+
+/// The tokens of every line of `src`, in order (none spans a line break).
+pub fn all_tokens(src: &str, tree: &Tree) -> Vec<Token> {
     let mut out = Vec::new();
     let mut at = 0;
     for line in src.split_inclusive('\n') {
         let end = at + line.trim_end_matches(['\n', '\r']).len();
-        for t in line_tokens(src, at, end, tree) {
-            if t.kind == Kind::Comment {
-                out.push(t.text(src).trim_end().to_string());
-            }
-        }
+        out.extend(line_tokens(src, at, end, tree));
         at += line.len();
     }
     out

@@ -1,56 +1,19 @@
-//! Completion: phase names after `goto`, property names inside an element's (or retune's) body,
-//! unit symbols after a number, element kinds after `element NAME =`, and otherwise the
-//! keywords and the names declared in the script.
+//! Completion: phase names after `goto`, sequences after `run`, limit kinds after `limit`,
+//! property names inside an element's (or retune's) body, units after a number, element kinds
+//! after `element NAME =`, probe functions after `probe NAME =`, and otherwise the names
+//! declared in the script, every keyword of [`words`], the element kinds and the functions.
 
 use super::names::{self, DefKind};
 use super::state::Doc;
 use crate::check::elements::{KEYWORDS as ELEMENT_KINDS, TABLES};
+use crate::check::resolve::{FUNCTIONS, limit_kinds, probe_functions};
 use crate::syntax::ast::Item;
+use crate::syntax::words::{self, Category};
 use lsp_types::{CompletionItem, CompletionItemKind};
 
-/// Unit symbols and the common compound units.
-const UNITS: &[&str] = &[
-    "N", "Nm", "Ns", "Nms", "N/m", "Nm/rad", "Ns/m", "Nms/rad", "kHz", "Hz", "kg", "g", "kg*m^2",
-    "m", "cm", "mm", "km", "m/s", "cm/s", "s", "ms", "min", "rad", "deg",
-];
-
-/// Words that start items and statements.
-const KEYWORDS: &[&str] = &[
-    "let",
-    "robot",
-    "scene",
-    "element",
-    "probe",
-    "task",
-    "phase",
-    "add",
-    "remove",
-    "retune",
-    "move",
-    "oscillate",
-    "grip",
-    "push",
-    "release",
-    "limit",
-    "when",
-    "on",
-    "then",
-    "goto",
-    "succeed",
-    "fail",
-    "repeat",
-    "for",
-    "until",
-    "timeout",
-    "over",
-    "to",
-    "by",
-    "through",
-    "at",
-    "after",
-    "amplitude",
-    "along",
-    "ramp",
+/// Compound units offered after a number besides the unit symbols of [`words`].
+const COMPOUND_UNITS: &[&str] = &[
+    "N/m", "Nm/rad", "Ns/m", "Nms/rad", "kg*m^2", "m/s", "cm/s", "mm/s", "rad/s", "deg/s",
 ];
 
 fn item(label: &str, kind: CompletionItemKind, detail: &str) -> CompletionItem {
@@ -76,17 +39,30 @@ pub fn complete(doc: &Doc, at: usize) -> Vec<CompletionItem> {
         .next()
         .unwrap_or("");
     let defs = names::definitions(&doc.ast);
-    if prev_word == "goto" {
-        return defs
-            .iter()
-            .filter(|d| d.kind == DefKind::Phase)
-            .map(|d| item(&d.name, CompletionItemKind::ENUM_MEMBER, "phase"))
-            .collect();
+    let declared = |kind: DefKind, as_kind: CompletionItemKind| -> Vec<CompletionItem> {
+        defs.iter()
+            .filter(|d| d.kind == kind)
+            .map(|d| item(&d.name, as_kind, kind.word()))
+            .collect()
+    };
+    match prev_word {
+        "goto" => return declared(DefKind::Phase, CompletionItemKind::ENUM_MEMBER),
+        "run" => return declared(DefKind::Sequence, CompletionItemKind::FUNCTION),
+        "limit" => {
+            return limit_kinds()
+                .map(|k| item(k, CompletionItemKind::ENUM_MEMBER, "limit kind"))
+                .collect();
+        }
+        _ => {}
     }
     if before.ends_with(|c: char| c.is_ascii_digit()) || before.ends_with(']') {
-        return UNITS
-            .iter()
+        return units()
             .map(|u| item(u, CompletionItemKind::UNIT, "unit"))
+            .collect();
+    }
+    if before.starts_with("probe") && before.ends_with('=') {
+        return probe_functions()
+            .map(|f| item(f, CompletionItemKind::FUNCTION, "probe function"))
             .collect();
     }
     if before.starts_with("element") && before.ends_with('=') {
@@ -115,16 +91,25 @@ pub fn complete(doc: &Doc, at: usize) -> Vec<CompletionItem> {
         .map(|d| item(&d.name, CompletionItemKind::VARIABLE, d.kind.word()))
         .collect();
     out.extend(
-        KEYWORDS
-            .iter()
-            .map(|k| item(k, CompletionItemKind::KEYWORD, "keyword")),
+        words::keywords().map(|w| item(w.text, CompletionItemKind::KEYWORD, w.category.describe())),
     );
     out.extend(
         ELEMENT_KINDS
             .iter()
             .map(|k| item(k, CompletionItemKind::CLASS, "element kind")),
     );
+    out.extend(
+        FUNCTIONS
+            .iter()
+            .map(|f| item(f, CompletionItemKind::FUNCTION, "function")),
+    );
+    out.extend(probe_functions().map(|f| item(f, CompletionItemKind::FUNCTION, "probe function")));
     out
+}
+
+/// The unit symbols, then the common compound units.
+fn units() -> impl Iterator<Item = &'static str> {
+    words::of(Category::Unit).chain(COMPOUND_UNITS.iter().copied())
 }
 
 /// The kind of the element whose `{ ... }` body holds byte `at`, or of the element a `retune`
@@ -167,4 +152,16 @@ fn element_body_kind(doc: &Doc, at: usize) -> Option<String> {
         return kind_of(first);
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_offered_unit_is_a_unit() {
+        for u in units() {
+            assert!(crate::check::units::parse_unit(u).is_ok(), "{u}");
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! outgoing messages (diagnostics, error messages).
 
 use super::state::{Doc, World};
-use super::{completion, diagnostics, hover, names, show_error, symbols, text};
+use super::{completion, diagnostics, hover, names, semantic, show_error, symbols, text};
 use lsp_server::{ErrorCode, Message, Notification, Request, Response};
 use lsp_types as lt;
 use serde::de::DeserializeOwned;
@@ -32,13 +32,36 @@ fn locate<'w>(
         .docs
         .get(uri.as_str())
         .ok_or_else(|| invalid(format!("`{}` is not open", uri.as_str())))?;
-    let at = doc.index.offset(&doc.text, pos).ok_or_else(|| {
+    Ok((doc, offset(doc, pos)?))
+}
+
+/// The byte offset of `pos` in `doc`.
+fn offset(doc: &Doc, pos: lt::Position) -> Result<usize, (i32, String)> {
+    doc.index.offset(&doc.text, pos).ok_or_else(|| {
         invalid(format!(
             "position {}:{} lies outside the document",
             pos.line, pos.character
         ))
-    })?;
-    Ok((doc, at))
+    })
+}
+
+/// The open document `uri`.
+fn open_doc<'w>(world: &'w World, uri: &lt::Uri) -> Result<&'w Doc, (i32, String)> {
+    world
+        .docs
+        .get(uri.as_str())
+        .ok_or_else(|| invalid("the document is not open"))
+}
+
+/// The semantic tokens that start inside the requested range.
+fn semantic_range(world: &World, req: &Request) -> Reply {
+    let p: lt::SemanticTokensRangeParams = params(req)?;
+    let doc = open_doc(world, &p.text_document.uri)?;
+    let (from, to) = (offset(doc, p.range.start)?, offset(doc, p.range.end)?);
+    json(lt::SemanticTokensRangeResult::Tokens(lt::SemanticTokens {
+        result_id: None,
+        data: semantic::encode(doc, from, to),
+    }))
 }
 
 /// Answers one request (not `initialize` or `shutdown`).
@@ -56,12 +79,19 @@ pub fn request(world: &World, req: &Request) -> Response {
             json(lt::CompletionResponse::Array(completion::complete(doc, at)))
         }),
         "textDocument/documentSymbol" => params::<lt::DocumentSymbolParams>(req).and_then(|p| {
-            let doc = world
-                .docs
-                .get(p.text_document.uri.as_str())
-                .ok_or_else(|| invalid("the document is not open"))?;
+            let doc = open_doc(world, &p.text_document.uri)?;
             json(lt::DocumentSymbolResponse::Nested(symbols::outline(doc)))
         }),
+        "textDocument/semanticTokens/full" => {
+            params::<lt::SemanticTokensParams>(req).and_then(|p| {
+                let doc = open_doc(world, &p.text_document.uri)?;
+                json(lt::SemanticTokensResult::Tokens(lt::SemanticTokens {
+                    result_id: None,
+                    data: semantic::encode(doc, 0, doc.text.len() + 1),
+                }))
+            })
+        }
+        "textDocument/semanticTokens/range" => semantic_range(world, req),
         "textDocument/formatting" => formatting(world, req),
         m => Err((
             ErrorCode::MethodNotFound as i32,
@@ -157,10 +187,7 @@ fn references(world: &World, req: &Request) -> Reply {
 
 fn formatting(world: &World, req: &Request) -> Reply {
     let p: lt::DocumentFormattingParams = params(req)?;
-    let doc = world
-        .docs
-        .get(p.text_document.uri.as_str())
-        .ok_or_else(|| invalid("the document is not open"))?;
+    let doc = open_doc(world, &p.text_document.uri)?;
     match crate::fmt::format_source(&doc.text) {
         Ok(out) if out == doc.text => json(Vec::<lt::TextEdit>::new()),
         Ok(out) => json(vec![lt::TextEdit {

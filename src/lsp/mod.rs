@@ -1,6 +1,6 @@
 //! `imp lsp`: a Language Server Protocol server over stdio (built on `lsp-server` and
 //! `lsp-types`). Diagnostics as `imp check` gives them, hover, go to definition, references,
-//! completion, the document outline and formatting through `imp fmt`. Bad input (malformed
+//! completion, semantic tokens, the document outline and formatting through `imp fmt`. Bad input (malformed
 //! JSON-RPC, unknown methods, a document closed twice, edits out of range) gets a protocol
 //! error or an error message, never a crash.
 
@@ -10,6 +10,7 @@ mod handlers;
 mod hover;
 mod includes;
 mod names;
+mod semantic;
 mod state;
 mod stiffness;
 mod symbols;
@@ -35,6 +36,9 @@ pub fn capabilities() -> lt::ServerCapabilities {
         references_provider: Some(lt::OneOf::Left(true)),
         document_symbol_provider: Some(lt::OneOf::Left(true)),
         document_formatting_provider: Some(lt::OneOf::Left(true)),
+        semantic_tokens_provider: Some(
+            lt::SemanticTokensServerCapabilities::SemanticTokensOptions(semantic::options()),
+        ),
         completion_provider: Some(lt::CompletionOptions {
             trigger_characters: Some(vec![" ".into()]),
             ..lt::CompletionOptions::default()
