@@ -436,6 +436,8 @@ fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
         "textDocument/references",
         "textDocument/documentSymbol",
         "textDocument/formatting",
+        "textDocument/semanticTokens/full",
+        "textDocument/semanticTokens/range",
     ];
     let mut answered = 0;
     let mut mirror = text.clone();
@@ -478,6 +480,12 @@ fn issue_15_lsp_answers_every_request_through_1000_random_edits() {
         let mut params = at(&uri, pos_of(&mirror, rng.random_range(0..=mirror.len())));
         params["context"] = json!({"includeDeclaration": true});
         params["options"] = json!({"tabSize": 4, "insertSpaces": true});
+        let (a, b) = (
+            rng.random_range(0..=mirror.len()),
+            rng.random_range(0..=mirror.len()),
+        );
+        params["range"] =
+            json!({"start": pos_of(&mirror, a.min(b)), "end": pos_of(&mirror, a.max(b))});
         let r = c.request(m, params);
         assert!(
             r.get("result").is_some() || r.get("error").is_some(),
@@ -538,4 +546,266 @@ fn issue_15_model_cache_reads_a_urdf_once_and_again_when_it_changes() {
     assert!(r2.model.is_some());
     assert_eq!(cache.loads(), 2);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The labels of a completion reply.
+fn labels(comp: &Value) -> Vec<&str> {
+    comp["result"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|i| i["label"].as_str()).collect())
+        .unwrap_or_default()
+}
+
+#[test]
+fn completion_offers_every_construct() {
+    let (uri, mut text) = shoeshine();
+    // A blank line in the buffing phase, one after `limit`, one after `run`, and a probe.
+    let buff = "phase buff for 20 s {\n";
+    let at_buff = text.find(buff).expect("buff") + buff.len();
+    text.insert_str(at_buff, "        \n");
+    let in_phase = at_buff + 8;
+    let task = "task shoeshine {\n";
+    let at_task = text.find(task).expect("task") + task.len();
+    text.insert_str(at_task, "    limit \n    run \n");
+    let after_limit = at_task + "    limit ".len();
+    let after_run = at_task + "    limit \n    run ".len();
+    text.push_str("probe extra = \n");
+    let after_probe = text.len() - 1;
+    let mut c = Client::start();
+    c.initialize();
+    let _ = open(&mut c, &uri, &text);
+    let complete = |c: &mut Client, at_byte: usize| {
+        c.request("textDocument/completion", at(&uri, pos_of(&text, at_byte)))
+    };
+    // In a phase: every item keyword, task entry and phase statement, the new ones too.
+    let comp = complete(&mut c, in_phase);
+    let got = labels(&comp);
+    for w in [
+        "let",
+        "element",
+        "sequence",
+        "include",
+        "phase",
+        "run",
+        "repeat",
+        "add",
+        "move",
+        "oscillate",
+        "spiral",
+        "lissajous",
+        "radius",
+        "turns",
+        "when",
+        "on",
+        "then",
+        "goto",
+        "amplitude",
+        "cartesian",
+        "tip_force",
+        "diag",
+        "hold_l",
+        "home",
+    ] {
+        assert!(got.contains(&w), "no `{w}` in {got:?}");
+    }
+    // Each keyword once, with its category.
+    let spiral: Vec<&Value> = comp["result"]
+        .as_array()
+        .map(|a| a.iter().filter(|i| i["label"] == "spiral").collect())
+        .unwrap_or_default();
+    assert_eq!(spiral.len(), 1, "{spiral:?}");
+    assert_eq!(spiral[0]["detail"], "phase statement", "{spiral:?}");
+    let limit_n = got.iter().filter(|l| **l == "limit").count();
+    assert_eq!(limit_n, 1, "{got:?}");
+    // After `limit`: the limit kinds; after `run`: the sequences; after `probe NAME =`: probes.
+    let got = labels(&complete(&mut c, after_limit)).join(" ");
+    assert_eq!(
+        got,
+        "force torque joint_torque joint_torque_rate force_rate"
+    );
+    assert_eq!(labels(&complete(&mut c, after_run)), vec!["prepare"]);
+    let comp = complete(&mut c, after_probe);
+    let got = labels(&comp);
+    assert!(
+        got.contains(&"tip_force") && got.contains(&"tension") && !got.contains(&"diag"),
+        "{got:?}"
+    );
+    // In an element's body: its kind's properties; after a number: units.
+    let stiff = "stiffness 40 N/m";
+    let at_stiff = text.find(stiff).expect("stiffness");
+    let comp = complete(&mut c, at_stiff);
+    let got = labels(&comp);
+    assert!(
+        got.contains(&"stiffness") && got.contains(&"damping"),
+        "{got:?}"
+    );
+    let comp = complete(&mut c, at_stiff + "stiffness 40 ".len());
+    let got = labels(&comp);
+    assert!(
+        got.contains(&"N/m") && got.contains(&"kHz") && got.contains(&"deg"),
+        "{got:?}"
+    );
+    assert_eq!(c.shutdown(), Some(0));
+}
+
+/// The semantic tokens of a reply, decoded: `(line, character, text, type, modifiers)`.
+fn decode<'t>(
+    text: &'t str,
+    reply: &Value,
+    types: &[String],
+    mods: &[String],
+) -> Vec<(u64, u64, &'t str, String, Vec<String>)> {
+    let data: Vec<u64> = reply["result"]["data"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_u64).collect())
+        .unwrap_or_default();
+    assert_eq!(data.len() % 5, 0, "{reply}");
+    let lines: Vec<&str> = text.lines().collect();
+    let (mut line, mut col) = (0, 0);
+    let mut out = Vec::new();
+    for t in data.chunks(5) {
+        if t[0] > 0 {
+            col = 0;
+        }
+        line += t[0];
+        col += t[1];
+        // ASCII lines in these tests: UTF-16 columns are byte columns.
+        let l = lines[line as usize];
+        let word = &l[col as usize..(col + t[2]) as usize];
+        let m = (0..mods.len())
+            .filter(|b| t[4] & (1 << b) != 0)
+            .map(|b| mods[b].clone())
+            .collect();
+        out.push((line, col, word, types[t[3] as usize].clone(), m));
+    }
+    out
+}
+
+#[test]
+fn semantic_tokens_classify_shoeshine() {
+    let (uri, text) = shoeshine();
+    let mut c = Client::start();
+    let init = c.initialize();
+    let legend = &init["result"]["capabilities"]["semanticTokensProvider"]["legend"];
+    let names = |k: &str| -> Vec<String> {
+        legend[k]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_str().map(String::from))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let (types, mods) = (names("tokenTypes"), names("tokenModifiers"));
+    assert!(
+        types.contains(&"keyword".into()) && mods.contains(&"declaration".into()),
+        "{init}"
+    );
+    let _ = open(&mut c, &uri, &text);
+    let r = c.request(
+        "textDocument/semanticTokens/full",
+        json!({"textDocument": {"uri": &uri}}),
+    );
+    let toks = decode(&text, &r, &types, &mods);
+    assert!(toks.len() > 500, "{}", toks.len());
+    let find = |needle: &str, nth: usize, offset: usize| {
+        let p = pos(&text, needle, nth, offset);
+        let (l, ch) = (p["line"].as_u64(), p["character"].as_u64());
+        toks.iter()
+            .find(|t| Some(t.0) == l && Some(t.1) == ch)
+            .cloned()
+            .unwrap_or_else(|| panic!("no token at {needle} #{nth} +{offset}: {p}"))
+    };
+    let check = |needle: &str, offset: usize, word: &str, ty: &str, m: &[&str]| {
+        let t = find(needle, 0, offset);
+        assert_eq!((t.2, t.3.as_str()), (word, ty), "{needle}: {t:?}");
+        assert_eq!(t.4, m, "{needle}: {t:?}");
+    };
+    check("phase buff", 0, "phase", "keyword", &[]);
+    check(
+        "phase buff",
+        6,
+        "buff",
+        "enumMember",
+        &["declaration", "definition"],
+    );
+    check("element hold_l", 0, "element", "keyword", &[]);
+    check(
+        "element hold_l",
+        8,
+        "hold_l",
+        "variable",
+        &["declaration", "definition"],
+    );
+    check("oscillate hold_l", 10, "hold_l", "variable", &[]);
+    check("oscillate hold_l", 0, "oscillate", "keyword", &[]);
+    check("hold_l.reference", 7, "reference", "property", &[]);
+    check("stiffness 40 N/m", 0, "stiffness", "property", &[]);
+    check("stiffness 40 N/m", 10, "40", "number", &[]);
+    check("stiffness 40 N/m", 13, "N/m", "unit", &[]);
+    check("run prepare", 0, "run", "keyword", &[]);
+    check("run prepare", 4, "prepare", "function", &[]);
+    check(
+        "sequence prepare",
+        9,
+        "prepare",
+        "function",
+        &["declaration", "definition"],
+    );
+    check(
+        "\"package://baxter",
+        0,
+        "\"package://baxter_description/urdf/baxter.urdf\"",
+        "string",
+        &[],
+    );
+    check(
+        "# Two-arm",
+        0,
+        "# Two-arm shoe shining with a cloth (thesis Ch. 5.2).",
+        "comment",
+        &[],
+    );
+    check("limit force", 6, "force", "enumMember", &[]);
+    check("sum(left)", 0, "sum", "function", &[]);
+    check(
+        "task shoeshine",
+        5,
+        "shoeshine",
+        "namespace",
+        &["declaration", "definition"],
+    );
+    // The range request: only the tokens of the buffing phase's first line.
+    let first = pos(&text, "oscillate hold_l", 0, 0);
+    let mut end = first.clone();
+    end["character"] = json!(200);
+    let line_end = text[text.find("oscillate hold_l").unwrap_or(0)..]
+        .find('\n')
+        .unwrap_or(0);
+    end["character"] = json!(first["character"].as_u64().unwrap_or(0) + line_end as u64);
+    let r = c.request(
+        "textDocument/semanticTokens/range",
+        json!({"textDocument": {"uri": &uri}, "range": {"start": first, "end": end}}),
+    );
+    let ranged = decode(&text, &r, &types, &mods);
+    let words: Vec<&str> = ranged.iter().map(|t| t.2).collect();
+    assert_eq!(
+        words,
+        [
+            "oscillate",
+            "hold_l",
+            "reference",
+            "hold_r",
+            "reference",
+            "amplitude",
+            "7",
+            "cm",
+            "at",
+            "1.25",
+            "Hz"
+        ],
+        "{ranged:?}"
+    );
+    assert_eq!(c.shutdown(), Some(0));
 }

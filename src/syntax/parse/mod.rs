@@ -296,4 +296,34 @@ mod tests {
             "`arm` is a keyword and cannot name a robot arm"
         );
     }
+
+    #[test]
+    fn contextual_words_still_name_things() {
+        // `sequence`, `include`, `run`, `spiral`, `lissajous` and `radius` are special only where
+        // they open their construct; elsewhere they are names, as before they were words.
+        let src = "let include = 2 s\nlet sequence = 1 cm\n\
+                   element spiral = cartesian(left) { stiffness 1 N/m }\n\
+                   probe lissajous = tip_force(left)\nprobe radius = tip_force(left)\n\
+                   task run {\n phase spiral for include {\n add spiral\n \
+                   move spiral.reference by [0, sequence, 0] over 1 s\n \
+                   spiral spiral.reference radius 1 cm turns 2 over 1 s in plane xy\n }\n \
+                   then goto spiral\n}\n";
+        let (ast, diags) = parse(src);
+        assert!(diags.is_empty(), "{diags:#?}");
+        assert_eq!(ast.items.len(), 6, "{:#?}", ast.items);
+        let Some(Item::Task(t)) = ast.items.last().map(|i| &i.node) else {
+            panic!("no task: {:#?}", ast.items)
+        };
+        assert_eq!(t.name.node, "run");
+        assert_eq!(t.phases[0].node.name.node, "spiral");
+        assert_eq!(t.phases[0].node.stmts.len(), 3, "{:#?}", t.phases[0]);
+        // A reserved word still cannot.
+        let (_, diags) = parse("let phase = 2 s\n");
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        // And the contextual words still open their items where they stand.
+        let (ast, diags) =
+            parse("let a = 1 cm\nsequence s(d: cm) { phase p for 1 s { } }\ninclude \"x.imp\"\n");
+        assert!(diags.is_empty(), "{diags:#?}");
+        assert_eq!(ast.items.len(), 3, "{:#?}", ast.items);
+    }
 }

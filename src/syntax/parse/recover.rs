@@ -86,10 +86,11 @@ pub fn split_at_words(
                     .rev()
                     .find(|b| *b != b' ' && *b != b'\t')
                     .is_none_or(|b| b == b'\n');
-                if depth > 0 && line_start && resync.contains(&word) {
+                let opens = opens_construct(word, &src[i..end]);
+                if depth > 0 && line_start && opens && resync.contains(&word) {
                     depth = 0;
                 }
-                if depth == 0 && prev_ok && words.contains(&word) {
+                if depth == 0 && prev_ok && opens && words.contains(&word) {
                     starts.push(s);
                 }
                 continue;
@@ -104,6 +105,27 @@ pub fn split_at_words(
         out.push((s, trim_end(src, s, e)));
     }
     out
+}
+
+/// Whether `word`, followed by `rest`, can open an item or a statement: a reserved word always
+/// does; a contextual word (see [`crate::syntax::words`]) only when a name or a string follows
+/// it that is not a reserved word, as in `sequence wipe(...)`, `include "x.imp"` or
+/// `spiral hold.reference ...`, so that `let include = 1 s`, `element spiral = ...` and
+/// `add spiral` keep `include` and `spiral` as names.
+fn opens_construct(word: &str, rest: &str) -> bool {
+    if crate::syntax::words::is_reserved(word) {
+        return true;
+    }
+    let next = rest.trim_start();
+    if next.starts_with('"') {
+        return true;
+    }
+    let name: &str = next
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .next()
+        .unwrap_or("");
+    name.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+        && !crate::syntax::words::is_reserved(name)
 }
 
 /// For recovery: the first `{` at depth 0 of a piece, and its last `}` if the piece ends with one.
