@@ -33,6 +33,13 @@ if [ ! -f "$venv/.imp-setup-pygls-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "pygls==2.1.1" "lsprotocol==2025.0.0"
     touch "$venv/.imp-setup-pygls-v1"
 fi
+# pytest-lsp (with pytest and pytest-asyncio) for the semantic tokens test
+# tests/peers/test_lsp_semantic_tokens.py (tests/lsp_pygls.rs).
+if [ ! -f "$venv/.imp-setup-pytest-lsp-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+        "pytest-lsp==1.0.1" "pytest==9.2.0" "pytest-asyncio==1.5.0"
+    touch "$venv/.imp-setup-pytest-lsp-v1"
+fi
 # vscode-textmate and vscode-oniguruma for the TextMate grammar test (tests/editor_grammar.rs),
 # where npm is present (the test says it is skipped where node is not).
 grammar_test="$root/editors/vscode/test"

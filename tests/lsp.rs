@@ -669,9 +669,19 @@ fn decode<'t>(
         }
         line += t[0];
         col += t[1];
-        // ASCII lines in these tests: UTF-16 columns are byte columns.
+        // Columns and lengths count UTF-16 units.
         let l = lines[line as usize];
-        let word = &l[col as usize..(col + t[2]) as usize];
+        let (mut units, mut start, mut end) = (0u64, l.len(), l.len());
+        for (i, ch) in l.char_indices() {
+            if units == col {
+                start = i;
+            }
+            if units == col + t[2] {
+                end = i;
+            }
+            units += ch.len_utf16() as u64;
+        }
+        let word = &l[start..end];
         let m = (0..mods.len())
             .filter(|b| t[4] & (1 << b) != 0)
             .map(|b| mods[b].clone())

@@ -48,3 +48,41 @@ fn issue_15_pygls_client_drives_imp_lsp_on_shoeshine() {
         "{seen}"
     );
 }
+
+/// Semantic tokens under pytest-lsp (`tests/peers/test_lsp_semantic_tokens.py`, installed by
+/// `scripts/setup.sh`): for the recorded capabilities of Neovim 0.10, Emacs 29.1's eglot and
+/// VS Code 1.65, the full and range requests decoded with the server's legend, given tokens at
+/// given positions of tasks/shoeshine.imp, and the token types against those each editor
+/// declares. The range test is skipped for the editors that do not ask for ranges (Neovim,
+/// eglot), the types test for the one that declares no semantic tokens (eglot 29.1).
+#[test]
+fn pytest_lsp_semantic_tokens_for_three_editors() {
+    let py = python();
+    let has = Command::new(&py)
+        .args(["-c", "import pytest_lsp"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        has,
+        "pytest-lsp is not installed in {}: run `bash scripts/setup.sh`",
+        py.display()
+    );
+    let out = Command::new(&py)
+        .args(["-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider"])
+        .args(["-o", "asyncio_default_fixture_loop_scope=function"])
+        .arg(Path::new(ROOT).join("tests/peers/test_lsp_semantic_tokens.py"))
+        .env("IMP_BINARY", env!("CARGO_BIN_EXE_imp"))
+        .env("IMP_SCRIPT", Path::new(ROOT).join("tasks/shoeshine.imp"))
+        .env("PYTHONDONTWRITEBYTECODE", "1")
+        .current_dir(Path::new(ROOT).join("tests/peers"))
+        .output()
+        .expect("run pytest");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "pytest failed ({:?}):\n{stdout}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("6 passed, 3 skipped"), "{stdout}");
+}

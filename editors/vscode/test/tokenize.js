@@ -46,7 +46,7 @@ async function main() {
   expect("phase", "phase home", "keyword.control.imp");
   expect("home", "phase home", "entity.name.imp");
   expect("move", "move hold_l.reference to start_l", "keyword.control.imp");
-  expect("min_jerk", "move hold_l.reference to start_l", "variable.other.imp");
+  expect("min_jerk", "move hold_l.reference to start_l", "keyword.control.imp");
   expect("N/m", "stiffness 40 N/m", "keyword.other.unit.imp");
   expect("40", "stiffness 40 N/m", "constant.numeric.imp");
   expect("kg*m^2", "armature left", "keyword.other.unit.imp");
