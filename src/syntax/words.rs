@@ -305,4 +305,21 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn the_language_reference_lists_the_reserved_words() {
+        let doc = include_str!("../../docs/language.md");
+        let start = doc
+            .find("Keywords (`")
+            .expect("the keyword list in docs/language.md")
+            + 11;
+        let end = start + doc[start..].find('`').expect("its closing backtick");
+        let listed: BTreeSet<&str> = doc[start..end].split_whitespace().collect();
+        let reserved: BTreeSet<&str> = WORDS
+            .iter()
+            .filter(|w| w.reserved)
+            .map(|w| w.text)
+            .collect();
+        assert_eq!(listed, reserved, "docs/language.md vs WORDS");
+    }
 }
