@@ -727,69 +727,48 @@ fn semantic_tokens_classify_shoeshine() {
             .cloned()
             .unwrap_or_else(|| panic!("no token at {needle} #{nth} +{offset}: {p}"))
     };
-    let check = |needle: &str, offset: usize, word: &str, ty: &str, m: &[&str]| {
+    const DECL: &[&str] = &["declaration", "definition"];
+    // (needle, offset into it, the token's text, type, modifiers)
+    let expected: &[(&str, usize, &str, &str, &[&str])] = &[
+        ("phase buff", 0, "phase", "keyword", &[]),
+        ("phase buff", 6, "buff", "enumMember", DECL),
+        ("element hold_l", 0, "element", "keyword", &[]),
+        ("element hold_l", 8, "hold_l", "variable", DECL),
+        ("oscillate hold_l", 10, "hold_l", "variable", &[]),
+        ("oscillate hold_l", 0, "oscillate", "keyword", &[]),
+        ("hold_l.reference", 7, "reference", "property", &[]),
+        ("stiffness 40 N/m", 0, "stiffness", "property", &[]),
+        ("stiffness 40 N/m", 10, "40", "number", &[]),
+        ("stiffness 40 N/m", 13, "N/m", "unit", &[]),
+        ("run prepare", 0, "run", "keyword", &[]),
+        ("run prepare", 4, "prepare", "function", &[]),
+        ("sequence prepare", 9, "prepare", "function", DECL),
+        (
+            "\"package://baxter",
+            0,
+            "\"package://baxter_description/urdf/baxter.urdf\"",
+            "string",
+            &[],
+        ),
+        (
+            "# Two-arm",
+            0,
+            "# Two-arm shoe shining with a cloth (thesis Ch. 5.2).",
+            "comment",
+            &[],
+        ),
+        ("limit force", 6, "force", "enumMember", &[]),
+        ("sum(left)", 0, "sum", "function", &[]),
+        ("task shoeshine", 5, "shoeshine", "namespace", DECL),
+    ];
+    for &(needle, offset, word, ty, m) in expected {
         let t = find(needle, 0, offset);
         assert_eq!((t.2, t.3.as_str()), (word, ty), "{needle}: {t:?}");
         assert_eq!(t.4, m, "{needle}: {t:?}");
-    };
-    check("phase buff", 0, "phase", "keyword", &[]);
-    check(
-        "phase buff",
-        6,
-        "buff",
-        "enumMember",
-        &["declaration", "definition"],
-    );
-    check("element hold_l", 0, "element", "keyword", &[]);
-    check(
-        "element hold_l",
-        8,
-        "hold_l",
-        "variable",
-        &["declaration", "definition"],
-    );
-    check("oscillate hold_l", 10, "hold_l", "variable", &[]);
-    check("oscillate hold_l", 0, "oscillate", "keyword", &[]);
-    check("hold_l.reference", 7, "reference", "property", &[]);
-    check("stiffness 40 N/m", 0, "stiffness", "property", &[]);
-    check("stiffness 40 N/m", 10, "40", "number", &[]);
-    check("stiffness 40 N/m", 13, "N/m", "unit", &[]);
-    check("run prepare", 0, "run", "keyword", &[]);
-    check("run prepare", 4, "prepare", "function", &[]);
-    check(
-        "sequence prepare",
-        9,
-        "prepare",
-        "function",
-        &["declaration", "definition"],
-    );
-    check(
-        "\"package://baxter",
-        0,
-        "\"package://baxter_description/urdf/baxter.urdf\"",
-        "string",
-        &[],
-    );
-    check(
-        "# Two-arm",
-        0,
-        "# Two-arm shoe shining with a cloth (thesis Ch. 5.2).",
-        "comment",
-        &[],
-    );
-    check("limit force", 6, "force", "enumMember", &[]);
-    check("sum(left)", 0, "sum", "function", &[]);
-    check(
-        "task shoeshine",
-        5,
-        "shoeshine",
-        "namespace",
-        &["declaration", "definition"],
-    );
+    }
     // The range request: only the tokens of the buffing phase's first line.
     let first = pos(&text, "oscillate hold_l", 0, 0);
     let mut end = first.clone();
-    end["character"] = json!(200);
     let line_end = text[text.find("oscillate hold_l").unwrap_or(0)..]
         .find('\n')
         .unwrap_or(0);
