@@ -268,19 +268,19 @@ impl Marks {
         let text = p.as_str();
         match rule {
             Rule::ident => {
+                let used = || {
+                    self.defs
+                        .get(text)
+                        .map_or((Ty::Variable, 0), |k| reference(*k))
+                };
                 let (ty, mods) = match parent {
                     Some(Rule::call) => {
                         let listed =
                             FUNCTIONS.contains(&text) || probe_functions().any(|f| f == text);
                         (Ty::Function, library(listed))
                     }
-                    Some(r) if first && declares(r).is_some() => {
-                        declares(r).unwrap_or((Ty::Variable, 0))
-                    }
-                    _ => self
-                        .defs
-                        .get(text)
-                        .map_or((Ty::Variable, 0), |k| reference(*k)),
+                    Some(r) if first => declares(r).unwrap_or_else(used),
+                    _ => used(),
                 };
                 return self.mark(s, e, ty, mods);
             }
