@@ -3,11 +3,13 @@
 
 use super::ast::*;
 use super::names::{describe_found, rule_phrase};
+use super::words::{self, Category};
 use crate::diagnostics::Diagnostic;
 use crate::span::{Span, Spanned};
 use pest::Parser as _;
 use pest::iterators::Pair;
 use pest::pratt_parser::{Assoc, Op, PrattParser};
+use std::sync::LazyLock;
 
 mod build;
 mod build_task;
@@ -24,24 +26,11 @@ pub struct ImpParser;
 /// Code of every syntax error.
 pub const SYNTAX_ERROR: &str = "imp::syntax-error";
 
-const ITEM_WORDS: &[&str] = &[
-    "let", "robot", "scene", "element", "probe", "task", "sequence", "include",
-];
-const TASK_WORDS: &[&str] = &["phase", "limit"];
-const STMT_WORDS: &[&str] = &[
-    "add",
-    "remove",
-    "retune",
-    "move",
-    "oscillate",
-    "grip",
-    "push",
-    "release",
-    "limit",
-    "when",
-    "spiral",
-    "lissajous",
-];
+/// The words that open an item, a task entry and a statement (see [`super::words`]); the
+/// recovery splits a script, a task and a phase at them.
+static ITEM_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::Item).collect());
+static TASK_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::TaskEntry).collect());
+static STMT_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::Statement).collect());
 
 /// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
 /// every item that parsed.
@@ -61,7 +50,7 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
         );
         return (Ast::default(), diags);
     }
-    let pieces = split_at_words(src, 0, src.len(), ITEM_WORDS, ITEM_WORDS);
+    let pieces = split_at_words(src, 0, src.len(), &ITEM_WORDS, &ITEM_WORDS);
     if let Some(first) = pieces.first() {
         stray_text(
             src,
@@ -306,5 +295,35 @@ mod tests {
             diags[0].message,
             "`arm` is a keyword and cannot name a robot arm"
         );
+    }
+
+    #[test]
+    fn contextual_words_still_name_things() {
+        // `sequence`, `include`, `run`, `spiral`, `lissajous` and `radius` are special only where
+        // they open their construct; elsewhere they are names, as before they were words.
+        let src = "let include = 2 s\nlet sequence = 1 cm\n\
+                   element spiral = cartesian(left) { stiffness 1 N/m }\n\
+                   probe lissajous = tip_force(left)\nprobe radius = tip_force(left)\n\
+                   task run {\n phase spiral for include {\n add spiral\n \
+                   move spiral.reference by [0, sequence, 0] over 1 s\n \
+                   spiral spiral.reference radius 1 cm turns 2 over 1 s in plane xy\n }\n \
+                   then goto spiral\n}\n";
+        let (ast, diags) = parse(src);
+        assert!(diags.is_empty(), "{diags:#?}");
+        assert_eq!(ast.items.len(), 6, "{:#?}", ast.items);
+        let Some(Item::Task(t)) = ast.items.last().map(|i| &i.node) else {
+            panic!("no task: {:#?}", ast.items)
+        };
+        assert_eq!(t.name.node, "run");
+        assert_eq!(t.phases[0].node.name.node, "spiral");
+        assert_eq!(t.phases[0].node.stmts.len(), 3, "{:#?}", t.phases[0]);
+        // A reserved word still cannot.
+        let (_, diags) = parse("let phase = 2 s\n");
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        // And the contextual words still open their items where they stand.
+        let (ast, diags) =
+            parse("let a = 1 cm\nsequence s(d: cm) { phase p for 1 s { } }\ninclude \"x.imp\"\n");
+        assert!(diags.is_empty(), "{diags:#?}");
+        assert_eq!(ast.items.len(), 3, "{:#?}", ast.items);
     }
 }

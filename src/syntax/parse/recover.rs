@@ -86,10 +86,11 @@ pub fn split_at_words(
                     .rev()
                     .find(|b| *b != b' ' && *b != b'\t')
                     .is_none_or(|b| b == b'\n');
-                if depth > 0 && line_start && resync.contains(&word) {
+                let opens = opens_construct(word, &src[i..end]);
+                if depth > 0 && line_start && opens && resync.contains(&word) {
                     depth = 0;
                 }
-                if depth == 0 && prev_ok && words.contains(&word) {
+                if depth == 0 && prev_ok && opens && words.contains(&word) {
                     starts.push(s);
                 }
                 continue;
@@ -104,6 +105,27 @@ pub fn split_at_words(
         out.push((s, trim_end(src, s, e)));
     }
     out
+}
+
+/// Whether `word`, followed by `rest`, can open an item or a statement: a reserved word always
+/// does; a contextual word (see [`crate::syntax::words`]) only when a name or a string follows
+/// it that is not a reserved word, as in `sequence wipe(...)`, `include "x.imp"` or
+/// `spiral hold.reference ...`, so that `let include = 1 s`, `element spiral = ...` and
+/// `add spiral` keep `include` and `spiral` as names.
+fn opens_construct(word: &str, rest: &str) -> bool {
+    if crate::syntax::words::is_reserved(word) {
+        return true;
+    }
+    let next = rest.trim_start();
+    if next.starts_with('"') {
+        return true;
+    }
+    let name: &str = next
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .next()
+        .unwrap_or("");
+    name.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+        && !crate::syntax::words::is_reserved(name)
 }
 
 /// For recovery: the first `{` at depth 0 of a piece, and its last `}` if the piece ends with one.
@@ -208,7 +230,7 @@ pub(super) fn recover_task(
                 .with_help("add a `}` at the end of the task"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, TASK_WORDS, &["phase"]);
+    let pieces = split_at_words(src, open + 1, body_end, &TASK_WORDS, &["phase"]);
     stray_text(
         src,
         open + 1,
@@ -293,7 +315,7 @@ pub(super) fn recover_phase(
                 .with_help("add a `}` at the end of the phase"),
         );
     }
-    let pieces = split_at_words(src, open + 1, body_end, STMT_WORDS, STMT_WORDS);
+    let pieces = split_at_words(src, open + 1, body_end, &STMT_WORDS, &STMT_WORDS);
     stray_text(
         src,
         open + 1,
@@ -461,8 +483,8 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
         word,
         ITEM_WORDS
             .iter()
-            .chain(STMT_WORDS)
-            .chain(TASK_WORDS)
+            .chain(STMT_WORDS.iter())
+            .chain(TASK_WORDS.iter())
             .copied(),
     )
     .filter(|s| *s != word);
@@ -496,11 +518,7 @@ pub(super) fn syntax_diag(src: &str, base: usize, e: &pest::error::Error<Rule>) 
 /// "`push` is a keyword and cannot name a probe" when a name was expected at `at` and `word` is
 /// a keyword; what it would have named comes from the word before it.
 fn keyword_as_name(src: &str, at: usize, word: &str) -> Option<Diagnostic> {
-    let is_keyword = ImpParser::parse(Rule::keyword, word)
-        .ok()
-        .and_then(|mut p| p.next())
-        .is_some_and(|p| p.as_str().len() == word.len());
-    if word.is_empty() || !is_keyword {
+    if !crate::syntax::words::is_reserved(word) {
         return None;
     }
     let before = src[..at].trim_end();
