@@ -115,6 +115,7 @@ pub const WORDS: &[Word] = &[
     c("armature", Robot),
     c("compensate", Robot),
     c("self_collision", Robot),
+    c("xacro_args", Robot),
     c("bridge", Robot),
     r("for", Clause),
     r("until", Clause),
