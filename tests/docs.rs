@@ -3,7 +3,8 @@
 //! development history (sessions, issue numbers, commit hashes).
 //!
 //! A block is a whole script unless its first line marks it:
-//! - `# fragment`: an excerpt that is not a whole script (not checked);
+//! - `# fragment` (or `# fragment: WHERE IT STANDS`): an excerpt that is not a whole script: it
+//!   must parse without a syntax error, unless it elides text with `...`;
 //! - `# fails: imp::CODE`: a script that must fail, with that code among its errors.
 //!
 //! A block naming the thesis's Baxter (`package://baxter_description/urdf/baxter.urdf`) must
@@ -83,7 +84,7 @@ fn imp_blocks(name: &str, text: &str) -> Vec<Block> {
 
 fn mark_of(body: &str) -> Mark {
     let first = body.lines().next().unwrap_or("").trim();
-    if first == "# fragment" {
+    if first == "# fragment" || first.starts_with("# fragment:") {
         Mark::Fragment
     } else if let Some(code) = first.strip_prefix("# fails:") {
         Mark::Fails(code.trim().to_string())
@@ -162,11 +163,25 @@ const HPP_URI: &str = "package://hpp-baxter/urdf/baxter.urdf";
 fn every_imp_block_in_the_docs_checks() {
     let mut problems = Vec::new();
     let mut checked = 0;
+    let mut fragments = 0;
     for page in pages() {
         let text = std::fs::read_to_string(&page).expect("a readable page");
         let dir = page.parent().expect("a folder").to_path_buf();
         for block in imp_blocks(&robots::rel(&page), &text) {
             if block.mark == Mark::Fragment {
+                // An excerpt still parses, unless it elides text with `...`.
+                if !block.text.contains("...") && !block.text.contains('…') {
+                    let (_, diags) = imp::syntax::parse(&block.text);
+                    if !diags.is_empty() {
+                        problems.push(format!(
+                            "{} is a fragment that does not parse (elide with `...` if it is \
+                             cut):\n{}",
+                            block.at,
+                            describe(&block, &diags)
+                        ));
+                    }
+                    fragments += 1;
+                }
                 continue;
             }
             checked += 1;
@@ -189,6 +204,7 @@ fn every_imp_block_in_the_docs_checks() {
         }
     }
     assert!(checked > 0, "no ```imp block found in the docs");
+    assert!(fragments > 0, "no fragment was parsed");
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
