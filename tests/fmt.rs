@@ -1,6 +1,7 @@
-//! `imp fmt` (issue 15): idempotent on every script in `tasks/` and `tests/ui/ok` and on 500
-//! mutated scripts that parse, meaning kept (`imp compile --emit json` before and after), every
-//! comment kept in order, and a script with syntax errors left untouched by the command.
+//! `imp fmt` (issue 15): the repository's scripts are in the canonical layout; idempotent on
+//! every script in `tasks/` and `tests/ui/ok` and on 500 mutated scripts that parse, meaning kept
+//! (`imp compile --emit json` before and after), every comment kept in order, and a script with
+//! syntax errors left untouched by the command.
 
 #[path = "support/mutate.rs"]
 mod mutate_support;
@@ -222,4 +223,22 @@ fn issue_15_fmt_cli_check_rewrite_and_broken_file() {
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     assert!(out.stdout.is_empty());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The repository's scripts are in the canonical layout: `imp fmt --check tasks/ tests/ui/ok/`
+/// exits 0 (it prints a diff and exits 1 otherwise; run `imp fmt` on the file it names).
+#[test]
+fn every_script_in_tasks_and_ui_ok_is_in_the_canonical_layout() {
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .current_dir(ROOT)
+        .args(["fmt", "--check", "tasks/", "tests/ui/ok/"])
+        .output()
+        .expect("run imp fmt --check");
+    assert!(
+        out.status.success(),
+        "imp fmt --check tasks/ tests/ui/ok/ exited {:?}:\n{}{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

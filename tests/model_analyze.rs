@@ -93,8 +93,11 @@ fn upper_left(v: &serde_json::Value, field: &str) -> f64 {
 /// printed (tolerance: half a unit in the last printed digit). The left arm of the same URDF is
 /// not an exact mirror of the right (inertias and mounts differ slightly): its stiffness and
 /// damping agree to the printed digits and its inertias to within 1%.
+///
+/// Ignored by default: `scripts/test.sh` runs it with `--ignored` where the thesis's file is found
+/// (its `thesis` line in `tests/baxter_dependent.txt`), and it fails where that file is missing.
 #[test]
-#[cfg_attr(not(imp_thesis_urdf), ignore = "needs the thesis's Baxter URDF")]
+#[ignore = "needs the thesis's Baxter URDF (scripts/test.sh runs it where that file is found)"]
 fn issue_3_thesis_expected_impedance_at_nominal_pose() {
     let urdf = thesis_baxter_urdf();
     let urdf = urdf.to_str().unwrap();

@@ -1,12 +1,17 @@
 //! Where the tests find robot models: `package://` lookup through `ROS_PACKAGE_PATH` and
 //! `AMENT_PREFIX_PATH`, as users do (`scripts/env.sh` sets them up), in one place.
 //!
-//! - The thesis's Baxter URDF is used where it is on the search path (the build script found it:
-//!   `cfg(imp_thesis_urdf)`); a test whose numbers belong to that exact file carries
-//!   `#[cfg_attr(not(imp_thesis_urdf), ignore = "needs the thesis's Baxter URDF")]`.
+//! - The thesis's Baxter URDF is used where it is on the search path ([`thesis_baxter`], looked
+//!   up when a test runs). A test whose numbers belong to that exact file carries
+//!   `#[ignore = "needs the thesis's Baxter URDF ..."]`, is listed as `thesis` in
+//!   `tests/baxter_dependent.txt`, and `scripts/test.sh` runs it (`--ignored`) where the file is
+//!   found; a plain `cargo test` reports it as ignored.
 //! - Otherwise the Baxter that `scripts/setup.sh` installs: `hpp-baxter`, then example-robot-data's.
 //! - `IMP_NO_SHARED=1` hides the thesis's file from this helper and from the `imp` processes the
 //!   tests start ([`apply_env`]), as on a fresh machine.
+//! - A test target that loads Baxter through this lookup is listed as `baxter` in
+//!   `tests/baxter_dependent.txt`, so that CI reruns it with the thesis's file hidden
+//!   (`tests/test_passes.rs` fails otherwise).
 #![allow(dead_code)]
 
 #[path = "thesis_urdf.rs"]
@@ -79,15 +84,23 @@ pub fn require(uri: &str) -> PathBuf {
     })
 }
 
-/// The thesis's Baxter URDF, where the build found it on the search path.
+/// The thesis's Baxter URDF, where `package://baxter_description/urdf/baxter.urdf` resolves on
+/// [`package_path`] to that exact file (never under `IMP_NO_SHARED=1`). Looked up once per test
+/// binary.
 pub fn thesis_baxter() -> Option<PathBuf> {
-    let p = env!("IMP_THESIS_URDF");
-    (!p.is_empty() && !thesis_urdf::thesis_hidden()).then(|| PathBuf::from(p))
+    static FOUND: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+    FOUND
+        .get_or_init(|| resolve(thesis_urdf::THESIS_URI).filter(|p| is_thesis_urdf(p)))
+        .clone()
 }
 
-/// The thesis's Baxter URDF, for a test marked `ignore` where it is absent.
+/// The thesis's Baxter URDF, for a test that is ignored by default and run with `--ignored`
+/// where the file is found (`scripts/test.sh`); fails where it is not.
 pub fn thesis_baxter_urdf() -> PathBuf {
-    thesis_baxter().expect("needs the thesis's Baxter URDF (see README, Tests)")
+    thesis_baxter().expect(
+        "needs the thesis's Baxter URDF on ROS_PACKAGE_PATH or AMENT_PREFIX_PATH \
+         (README, Robot models and the tests)",
+    )
 }
 
 /// The Baxter URDF the behaviour tests run on: the thesis's where available, else the one

@@ -1,7 +1,7 @@
-//! How the build script and the tests recognise the thesis's Baxter URDF: by the content of the
-//! file that `package://baxter_description/urdf/baxter.urdf` resolves to, never by where it lives.
+//! How the tests recognise the thesis's Baxter URDF: by the content of the file that
+//! `package://baxter_description/urdf/baxter.urdf` resolves to, never by where it lives.
 //!
-//! Included with `#[path]` by `build.rs` and by `tests/support/robots.rs`, so that both agree.
+//! Included with `#[path]` by `tests/support/robots.rs`.
 #![allow(dead_code)]
 
 use std::path::Path;
