@@ -492,9 +492,10 @@ fn the_scan_sees_the_lookup() {
         uses(&t("sim_dynamics"), &names, &scripts),
         Uses::Strong(_)
     ));
-    assert!(matches!(
+    // tests/shoeshine.rs runs tasks/shoeshine.imp, whose included setup names the thesis's URI.
+    assert!(!matches!(
         uses(&t("shoeshine"), &names, &scripts),
-        Uses::Weak(_)
+        Uses::None
     ));
     assert!(matches!(uses(&t("codes"), &names, &scripts), Uses::None));
     assert!(script_loads_baxter(
