@@ -163,7 +163,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 30);
+        assert_eq!(ALL.len(), 31);
     }
 
     #[test]
