@@ -78,7 +78,7 @@ impl PackagePath {
             }
         }
         for root in &self.ros_package_path {
-            if let Some(p) = find_ros_package(root, name, 0) {
+            if let Some(p) = find_ros_package(root, name) {
                 return Some(p);
             }
         }
@@ -95,25 +95,22 @@ impl PackagePath {
             }
         };
         for prefix in &self.ament_prefix_path {
-            let mut dirs: Vec<PathBuf> = std::fs::read_dir(prefix.join("share"))
-                .into_iter()
-                .flatten()
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_dir())
-                .collect();
-            dirs.sort();
-            for d in dirs {
+            for d in subdirs(&prefix.join("share")) {
                 if let Some(n) = d.file_name().and_then(|n| n.to_str()) {
                     add(n.to_string(), d.clone());
                 }
             }
         }
         for root in &self.ros_package_path {
-            let mut found = Vec::new();
-            list_ros_packages(root, 0, &mut found);
-            for (name, dir) in found {
-                add(name, dir);
-            }
+            walk_ros_packages(root, 0, &mut |dir| {
+                if let Some(n) = dir.file_name().and_then(|n| n.to_str()) {
+                    add(n.to_string(), dir.to_path_buf());
+                }
+                if let Some(declared) = declared_name(dir) {
+                    add(declared, dir.to_path_buf());
+                }
+                false
+            });
         }
         out
     }
@@ -159,21 +156,8 @@ impl PackagePath {
     }
 }
 
-/// The ROS 1 packages under `dir` (as [`find_ros_package`] finds them): each by its folder's
-/// name and by the `<name>` its package.xml declares.
-fn list_ros_packages(dir: &Path, depth: usize, out: &mut Vec<(String, PathBuf)>) {
-    if depth > 6 {
-        return;
-    }
-    if dir.join("package.xml").is_file() {
-        if let Some(n) = dir.file_name().and_then(|n| n.to_str()) {
-            out.push((n.to_string(), dir.to_path_buf()));
-        }
-        if let Some(declared) = declared_name(dir) {
-            out.push((declared, dir.to_path_buf()));
-        }
-        return;
-    }
+/// The sub-folders of `dir`, sorted (none when it cannot be read).
+fn subdirs(dir: &Path) -> Vec<PathBuf> {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
@@ -181,9 +165,21 @@ fn list_ros_packages(dir: &Path, depth: usize, out: &mut Vec<(String, PathBuf)>)
         .filter(|p| p.is_dir())
         .collect();
     entries.sort();
-    for e in entries {
-        list_ros_packages(&e, depth + 1, out);
+    entries
+}
+
+/// Visits each ROS 1 package under `dir` (a folder holding `package.xml`; packages do not nest),
+/// in sorted order, at most 6 folders down, until `visit` returns `true`; returns whether it did.
+fn walk_ros_packages(dir: &Path, depth: usize, visit: &mut dyn FnMut(&Path) -> bool) -> bool {
+    if depth > 6 {
+        return false;
     }
+    if dir.join("package.xml").is_file() {
+        return visit(dir);
+    }
+    subdirs(dir)
+        .iter()
+        .any(|d| walk_ros_packages(d, depth + 1, visit))
 }
 
 /// The `<name>` that `dir/package.xml` declares.
@@ -194,29 +190,19 @@ fn declared_name(dir: &Path) -> Option<String> {
     Some(x[s..e].trim().to_string())
 }
 
-/// A ROS 1 package is a folder holding `package.xml`; its name is the folder name (or the `<name>` in package.xml).
-fn find_ros_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
-    if depth > 6 {
-        return None;
-    }
-    if dir.join("package.xml").is_file() {
-        let folder_matches = dir.file_name().is_some_and(|f| f == name);
-        let declared = declared_name(dir);
-        if folder_matches || declared.as_deref() == Some(name) {
-            return Some(dir.to_path_buf());
+/// The ROS 1 package `name` under `dir`: a folder holding `package.xml`, named `name` or
+/// declaring it as its `<name>`.
+fn find_ros_package(dir: &Path, name: &str) -> Option<PathBuf> {
+    let mut found = None;
+    walk_ros_packages(dir, 0, &mut |pkg| {
+        let hit = pkg.file_name().is_some_and(|f| f == name)
+            || declared_name(pkg).as_deref() == Some(name);
+        if hit {
+            found = Some(pkg.to_path_buf());
         }
-        // A package does not nest other packages.
-        return None;
-    }
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_dir())
-        .collect();
-    entries.sort();
-    entries
-        .iter()
-        .find_map(|p| find_ros_package(p, name, depth + 1))
+        hit
+    });
+    found
 }
 
 #[cfg(test)]
