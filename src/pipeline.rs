@@ -45,6 +45,18 @@ pub struct Loaded {
     pub warnings: Vec<Diagnostic>,
 }
 
+/// A `--rate` the controller accepts: 1 Hz to 100 kHz, else `imp::bad-rate`.
+pub fn check_rate(rate: f64) -> Result<(), Diagnostic> {
+    if rate.is_finite() && (1.0..=100_000.0).contains(&rate) {
+        Ok(())
+    } else {
+        Err(Diagnostic::error(
+            "imp::bad-rate",
+            format!("--rate must be between 1 and 100000 Hz, got {rate}"),
+        ))
+    }
+}
+
 /// Reads, checks and compiles the script in `path`. On failure every diagnostic found so far is
 /// returned (warnings included), in the order found.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, Vec<Diagnostic>> {
@@ -92,11 +104,8 @@ pub fn load_source(
         return Err(diags);
     };
     if let Some(rate) = options.rate_hz {
-        if !(rate.is_finite() && (1.0..=100_000.0).contains(&rate)) {
-            diags.push(Diagnostic::error(
-                "imp::bad-rate",
-                format!("--rate must be between 1 and 100000 Hz, got {rate}"),
-            ));
+        if let Err(d) = check_rate(rate) {
+            diags.push(d);
             return Err(diags);
         }
         program.robot.rate_hz = rate;

@@ -37,11 +37,8 @@ pub struct NewArgs {
 /// Runs `imp new`. Exit code 0: written; 1: the description or the chain has errors; 2: bad usage
 /// (a description not found, an output that exists or cannot be written, a bad rate).
 pub fn run(args: &NewArgs) -> ExitCode {
-    if !(args.rate.is_finite() && (1.0..=100_000.0).contains(&args.rate)) {
-        eprintln!(
-            "error: --rate must be between 1 and 100000 Hz, got {}",
-            args.rate
-        );
+    if let Err(d) = crate::pipeline::check_rate(args.rate) {
+        eprint!("{}", d.render(args.width));
         return ExitCode::from(2);
     }
     if let Some(out) = &args.output
@@ -58,11 +55,7 @@ pub fn run(args: &NewArgs) -> ExitCode {
     let (path, model) = match super::urdf::load_description(&args.urdf, &args.xacro_arg, &packages)
     {
         Ok(m) => m,
-        Err(d) => {
-            eprint!("{}", d.render(args.width));
-            let missing = d.code == "imp::urdf-not-found" || d.code == "imp::urdf-unreadable";
-            return ExitCode::from(if missing { 2 } else { 1 });
-        }
+        Err(d) => return super::urdf::load_failed(&d, args.width),
     };
     let script_dir = args
         .output

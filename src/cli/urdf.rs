@@ -3,9 +3,9 @@
 
 use super::check::Format;
 use crate::diagnostics::Diagnostic;
-use crate::model::Model;
 use crate::model::resolve::PackagePath;
 use crate::model::survey::{ChainInfo, Survey, survey};
+use crate::model::{Model, resolve_description};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,12 +33,17 @@ pub fn load_description(
     xacro_args: &[String],
     packages: &PackagePath,
 ) -> Result<(PathBuf, Model), Diagnostic> {
-    let path = packages.resolve(uri, None).map_err(|e| {
-        Diagnostic::error("imp::urdf-not-found", format!("cannot find `{uri}`: {e}"))
-            .with_help(e.help())
-    })?;
+    let path = resolve_description(uri, packages)?;
     let model = Model::from_description(&path, xacro_args, packages)?;
     Ok((path, model))
+}
+
+/// Prints why a description did not load; the exit code: 2 when it was not found or could not
+/// be read, 1 when it has errors.
+pub fn load_failed(d: &Diagnostic, width: usize) -> ExitCode {
+    eprint!("{}", d.render(width));
+    let missing = d.code == "imp::urdf-not-found" || d.code == "imp::urdf-unreadable";
+    ExitCode::from(if missing { 2 } else { 1 })
 }
 
 /// Runs `imp urdf`. Exit code 0: printed; 1: the description has errors; 2: it was not found.
@@ -46,11 +51,7 @@ pub fn run(args: &UrdfArgs) -> ExitCode {
     let packages = PackagePath::from_env();
     let (path, model) = match load_description(&args.model, &args.xacro_arg, &packages) {
         Ok(m) => m,
-        Err(d) => {
-            eprint!("{}", d.render(args.width));
-            let missing = d.code == "imp::urdf-not-found" || d.code == "imp::urdf-unreadable";
-            return ExitCode::from(if missing { 2 } else { 1 });
-        }
+        Err(d) => return load_failed(&d, args.width),
     };
     let s = survey(&model);
     match args.format {

@@ -39,7 +39,7 @@ pub use kinematics::{
 };
 pub use spatial::Inertia;
 pub use tree::{LinkMass, LinkTree, TreeJoint, urdf_pose, urdf_pose_matrix};
-pub use urdf::{LoadOptions, find_element_span};
+pub use urdf::{LoadOptions, find_element_span, resolve_description};
 
 use nalgebra::{IsometryMatrix3, Vector3};
 

@@ -9,7 +9,7 @@ use crate::diagnostics::{Diagnostic, SourceFile};
 use crate::span::Span;
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3};
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Options for building a model.
@@ -81,15 +81,20 @@ impl Model {
         packages: &PackagePath,
         options: &LoadOptions,
     ) -> Result<Model, Diagnostic> {
-        let path = packages.resolve(uri, None).map_err(|e| {
-            Diagnostic::error(
-                "imp::urdf-not-found",
-                format!("cannot find URDF `{uri}`: {e}"),
-            )
-            .with_help(e.help())
-        })?;
+        let path = resolve_description(uri, packages)?;
         Self::from_urdf_file_with(&path, options)
     }
+}
+
+/// The file `uri` (`package://`, `file://` or a path) names, or `imp::urdf-not-found`.
+pub fn resolve_description(uri: &str, packages: &PackagePath) -> Result<PathBuf, Diagnostic> {
+    packages.resolve(uri, None).map_err(|e| {
+        Diagnostic::error(
+            "imp::urdf-not-found",
+            format!("cannot find URDF `{uri}`: {e}"),
+        )
+        .with_help(e.help())
+    })
 }
 
 /// The span of the opening tag `<tag ... name="name" ...>` in URDF text, if it can be found.
