@@ -12,7 +12,7 @@ use crate::model::analysis::{
     estimate_endpoint_inertia, estimate_joint_inertias, sampled_stability_margin,
 };
 use crate::model::resolve::PackagePath;
-use crate::model::survey::{StartPose, suggest_start};
+use crate::model::survey::{StartPose, full_q, suggest_start};
 use crate::model::{Data, Model, calc_forward_kinematics, calc_frame_placement};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt::Write as _;
@@ -200,12 +200,8 @@ pub fn starter(model: &Model, req: &StarterRequest) -> Result<Starter, Diagnosti
     let inertia = estimate_endpoint_inertia(model, &base, &req.tip).ok_or_else(no_dofs)?;
     let dt = 1.0 / req.rate_hz;
     let n = chain.num_dofs();
-    let mut q = vec![0.0; model.num_dofs()];
-    for (i, &d) in chain.dofs().iter().enumerate() {
-        q[d] = start.q[i];
-    }
     let mut data = Data::new(model);
-    calc_forward_kinematics(model, &mut data, &q);
+    calc_forward_kinematics(model, &mut data, &full_q(model, &chain, &start.q));
     let tip_body = model.frame(chain.tip()).body;
     let mut warnings = Vec::new();
     let place = place_table(model, req, &data, tip_body, &mut warnings);

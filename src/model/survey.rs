@@ -208,7 +208,7 @@ fn range(model: &Model, chain: &Chain, k: usize) -> Option<(f64, f64)> {
 }
 
 /// A full configuration with the chain's coordinates set to `qc` and every other one at 0.
-fn full_q(model: &Model, chain: &Chain, qc: &[f64]) -> Vec<f64> {
+pub fn full_q(model: &Model, chain: &Chain, qc: &[f64]) -> Vec<f64> {
     let mut q = vec![0.0; model.num_dofs()];
     for (k, &d) in chain.dofs().iter().enumerate() {
         q[d] = qc[k];
