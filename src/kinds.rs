@@ -18,7 +18,7 @@
 //! Names: a check kind is a script keyword and a `program::ElementKind` variant; a control kind
 //! is a law, a `control::ElementKind` variant, and its `NAME` is what `imp compile --emit json`
 //! prints. A keyword lowers to the law of the same name where there is one (`cartesian`,
-//! `joint`, `field`, `wrench`); otherwise its check module says which (`spring` → `two-frame`,
+//! `joint`, `field`, `wrench`); `force` lowers to `force-tracking`; otherwise its check module says which (`spring` → `two-frame`,
 //! `wall` → `field` with a plane, `nullspace` → `nullspace-projection` or `impedance-nullspace`
 //! by its `method`, `inertia` → `inertia-shaping`).
 //!
@@ -41,6 +41,7 @@ macro_rules! check_kinds {
             field: Field(Field);
             inertia: InertiaShaping(InertiaShaping);
             wrench: Wrench(WrenchElement);
+            force: ForceTracking(ForceElement);
         }
     };
 }
@@ -50,7 +51,7 @@ macro_rules! check_kinds {
 macro_rules! control_kinds {
     ($cb:ident) => {
         $cb! {
-            mods: cartesian, joint, two_frame, field, nullspace, inertia_shaping, wrench;
+            mods: cartesian, joint, two_frame, field, nullspace, inertia_shaping, wrench, force;
             /// A Cartesian 6-D spring-damper at a frame.
             Cartesian { frame } => CartesianSpringDamper;
             /// A joint spring-damper on a chain.
@@ -67,6 +68,8 @@ macro_rules! control_kinds {
             InertiaShaping { frame } => InertiaShaping;
             /// A constant wrench at a frame.
             Wrench { frame } => ConstantWrench;
+            /// Force tracking: moves another element's reference so the tip force tracks a target.
+            ForceTracking { frame } => ForceTracking;
         }
     };
 }

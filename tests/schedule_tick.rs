@@ -88,7 +88,10 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
     );
     let probes: Vec<f64> = vec![];
     let tick = |t: f64, sd: &mut ScheduleData, cdata: &mut ControlData, mdata: &mut Data| {
-        let signals = Signals { probes: &probes };
+        let signals = Signals {
+            probes: &probes,
+            tip_wrenches: &[],
+        };
         let started = s.calc_advance(sd, cdata, &signals, t);
         s.binding.calc_frames(&model, mdata, cdata).unwrap();
         cdata.active.copy_from_slice(&sd.active);

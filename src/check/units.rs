@@ -29,6 +29,8 @@ impl Dim {
     pub const INERTIA: Dim = Dim::new(2, 1, 0, 0);
     pub const FORCE_RATE: Dim = Dim::new(1, 1, -3, 0);
     pub const TORQUE_RATE: Dim = Dim::new(2, 1, -3, 0);
+    /// Reference speed per newton of force error (a force element's admittance), m/(s·N).
+    pub const ADMITTANCE: Dim = Dim::new(0, -1, 1, 0);
 
     pub const fn new(m: i8, kg: i8, s: i8, rad: i8) -> Dim {
         Dim { m, kg, s, rad }
@@ -86,6 +88,7 @@ impl fmt::Display for Dim {
             (Dim::INERTIA, "kg*m^2"),
             (Dim::FORCE_RATE, "N/s"),
             (Dim::TORQUE_RATE, "Nm/s"),
+            (Dim::ADMITTANCE, "m/s/N"),
         ];
         if let Some((_, n)) = NAMED.iter().find(|(d, _)| d == self) {
             return f.write_str(n);

@@ -41,6 +41,10 @@ pub const ALL: &[Code] = &[
     ),
     code("imp::safe-stop", "a run ended in a safe stop"),
     code(
+        "imp::no-force-sensor",
+        "a force element's arm has no force/torque reading on the backend the run uses",
+    ),
+    code(
         "imp::task-failed",
         "the task ended with `fail \"MESSAGE\"` (`imp run` exits with status 1)",
     ),

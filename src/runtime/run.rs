@@ -102,6 +102,7 @@ pub fn run(
     let joints: Vec<String> = model.dof_names().to_vec();
     backend.bind(&joints, schedule)?;
     let mut lp = Loop::new(schedule, model, opts, joints)?;
+    lp.require_force_sensors(backend)?;
     let mut t;
     loop {
         t = backend.time();
@@ -180,6 +181,10 @@ struct Loop<'a> {
     /// Force feedback, when an element needs it.
     feedback: Option<Feedback>,
     bar: Option<indicatif::ProgressBar>,
+    /// Each arm's sensed tip wrench this tick, for force elements (NaN where not read).
+    wrenches: Vec<[f64; 6]>,
+    /// The arms whose tip wrench a force element reads.
+    force_arms: Vec<bool>,
     wall0: Instant,
     ticks: u64,
     started: bool,
@@ -238,6 +243,8 @@ impl<'a> Loop<'a> {
             effort: model.effort_limits(),
             feedback: Feedback::new(schedule, model),
             bar: opts.progress.then(|| progress_bar(schedule)),
+            wrenches: vec![[f64::NAN; 6]; schedule.arms.len()],
+            force_arms: force_arms(schedule),
             wall0,
             ticks: 0,
             started: false,
@@ -294,6 +301,7 @@ impl<'a> Loop<'a> {
         }
         backend.calc_probes(schedule, &mut self.probes);
         calc_runtime_probes(schedule, &self.sd, &self.cdata, &mut self.probes);
+        self.read_force_sensors(backend, t);
         if !self.started {
             schedule.calc_start(&mut self.sd, &mut self.cdata, t);
             self.started = true;
@@ -303,6 +311,7 @@ impl<'a> Loop<'a> {
         } else {
             let signals = Signals {
                 probes: &self.probes,
+                tip_wrenches: &self.wrenches,
             };
             let started = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t);
             if let Some(end) = self.sd.last_end.take()
@@ -328,6 +337,53 @@ impl<'a> Loop<'a> {
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// Before the first tick: an arm that a force element reads must have a force/torque
+    /// reading on this backend, or the run does not start.
+    fn require_force_sensors(&mut self, backend: &mut dyn Backend) -> Result<(), Diagnostic> {
+        let mut w = [0.0; 6];
+        for (arm, _) in self.force_arms.iter().enumerate().filter(|(_, f)| **f) {
+            // A reading that has not arrived yet is the watchdog's business once the run ticks.
+            if let Ok(false) = backend.read_tip_wrench(arm, &mut w) {
+                let a = &self.schedule.arms[arm];
+                let element = self.schedule.elements.iter().find(|e| {
+                    e.arm == Some(arm) && e.initial.clone().force_tracking_mut().is_some()
+                });
+                let mut d = Diagnostic::error(
+                    "imp::no-force-sensor",
+                    format!(
+                        "the `{}` backend has no force/torque reading at arm `{}`'s tip, which a force element reads",
+                        backend.name(),
+                        a.name
+                    ),
+                )
+                .with_help("on ROS 2, name the arm's WrenchStamped topic (`--wrench-topic`, or `wrench` in the script's bridge block)");
+                if let Some(e) = element {
+                    d = d.with_label(e.span, "reads the tip force");
+                }
+                return Err(d.with_source(self.schedule.source.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the tip wrenches that force elements use; a backend fault starts the safe stop.
+    fn read_force_sensors(&mut self, backend: &mut dyn Backend, t: f64) {
+        for (arm, w) in self.wrenches.iter_mut().enumerate() {
+            if !self.force_arms[arm] {
+                continue;
+            }
+            match backend.read_tip_wrench(arm, w) {
+                Ok(true) => {}
+                Ok(false) => w.fill(f64::NAN),
+                Err(f) => {
+                    w.fill(f64::NAN);
+                    let message = f.to_string();
+                    self.stop.trigger(StopCause::Backend { message }, t);
+                }
+            }
+        }
     }
 
     fn start_phase_span(&mut self, k: usize, t: f64) {
@@ -617,6 +673,20 @@ fn calc_runtime_probes(
             _ => {}
         }
     }
+}
+
+/// Which arms a force element reads the tip wrench of.
+fn force_arms(schedule: &Schedule) -> Vec<bool> {
+    let mut out = vec![false; schedule.arms.len()];
+    for e in &schedule.elements {
+        if let Some(a) = e.arm
+            && e.initial.clone().force_tracking_mut().is_some()
+            && let Some(f) = out.get_mut(a)
+        {
+            *f = true;
+        }
+    }
+    out
 }
 
 /// x0 against x per axis, probes, torques and condition numbers, phases shaded.

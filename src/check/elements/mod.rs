@@ -66,6 +66,9 @@ pub enum GainKind {
     Joint(usize),
     /// One stiffness and one damping.
     Scalar,
+    /// A force element's target force (N) and admittance (m/(s·N)), each one value: the
+    /// first and second of the [`Gains`](crate::check::program::Gains) pair.
+    Force,
     /// Nothing to retune: the message and label of the error say why.
     None(&'static str, &'static str),
 }

@@ -27,6 +27,7 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
+use crate::check::elements::GainKind;
 use crate::check::program::Action;
 use crate::diagnostics::Diagnostic;
 
@@ -40,6 +41,8 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                 ..
             } = &a.node
                 && act.get(element.0).copied().unwrap_or(false)
+                // A force element's target is no gain: its admittance loop smooths a step.
+                && cx.program.elements[element.0].kind.gains() != GainKind::Force
             {
                 let name = &cx.program.elements[element.0].name.node;
                 out.push(

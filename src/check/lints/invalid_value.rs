@@ -129,6 +129,12 @@ pub enum InvalidValue<'a> {
     Plane { plane: &'a str },
     /// A pattern's size, turns or duration that is not positive.
     PatternSize { what: &'a str },
+    /// A force element's target that is not above 0 N.
+    ForceTarget { value: f64 },
+    /// A force element's direction of zero length.
+    ForceDirection,
+    /// `force(E)` on an element `E` of kind `kind`, which has no Cartesian reference to move.
+    ForceOn { kind: &'a str },
 }
 
 impl InvalidValue<'_> {
@@ -273,6 +279,18 @@ impl InvalidValue<'_> {
                 "not Cartesian",
             ),
             InvalidValue::ZeroNormal => s("a wall normal cannot be zero", "zero vector"),
+            InvalidValue::ForceTarget { value } => d(
+                format!("a force element's target must be above 0 N, found {value} N"),
+                "not a pushing force".into(),
+            )
+            .with_help("the target is the force the tip exerts along `direction`: write, e.g., `target 10 N`"),
+            InvalidValue::ForceDirection => s("a force direction cannot be zero", "zero vector")
+                .with_help("write the direction the tip pushes in, e.g. `direction [0, 0, -1]`"),
+            InvalidValue::ForceOn { kind } => d(
+                format!("`force(...)` moves a Cartesian element's reference; this is a `{kind}` element"),
+                "not a Cartesian element".into(),
+            )
+            .with_help("name a `cartesian` element, e.g. `element press = force(hold) { ... }`"),
             InvalidValue::RepeatCount { .. }
             | InvalidValue::ToolFrame
             | InvalidValue::Plane { .. }

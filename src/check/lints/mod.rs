@@ -12,6 +12,8 @@ pub mod bar_misfit;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
+pub mod force_loop;
+pub mod force_unreachable;
 pub mod gain_jump;
 pub mod inactive_element;
 pub mod indefinite_stiffness;
@@ -85,6 +87,8 @@ pub const ALL: &[&Lint] = &[
     &oscillation_cut::LINT,
     &bar_misfit::LINT,
     &start_pose::LINT,
+    &force_loop::LINT,
+    &force_unreachable::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -110,6 +114,8 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     oscillation_cut::run(cx, out);
     bar_misfit::run(cx, out);
     start_pose::run(cx, out);
+    force_loop::run(cx, out);
+    force_unreachable::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -163,7 +169,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 31);
+        assert_eq!(ALL.len(), 33);
     }
 
     #[test]

@@ -4,7 +4,7 @@ use super::{Resolver, closest, quote_list};
 use crate::check::elements;
 use crate::check::lints;
 use crate::check::lints::duplicate_name::DuplicateName;
-use crate::check::lints::invalid_value::InvalidRef;
+use crate::check::lints::invalid_value::{InvalidRef, InvalidValue};
 use crate::check::lints::missing_property::MissingProperty;
 use crate::check::lints::unknown_frame::UnknownFrame;
 use crate::check::lints::unknown_name::UnknownName;
@@ -259,6 +259,30 @@ impl Resolver<'_> {
         let d = InvalidRef::NotCartesianTip { kind }.diag(e.span);
         self.push(d);
         None
+    }
+
+    /// The element a `force(ELEMENT)` drives, which must be Cartesian, and its arm (from the
+    /// arm that element names; its own resolution reports a bad one).
+    pub(crate) fn force_target(&mut self, e: &Spanned<Expr>) -> (Option<ElementId>, ArmId) {
+        let Some(el) = self.element_expr(e) else {
+            return (None, ArmId(0));
+        };
+        let kind = self.element_kinds.get(el.0).map_or("", String::as_str);
+        if kind != "cartesian" {
+            let d = InvalidValue::ForceOn { kind }.diag(e.span);
+            self.push(d);
+            return (None, ArmId(0));
+        }
+        let arm = self
+            .element_first_arg
+            .get(el.0)
+            .and_then(|n| n.as_ref())
+            .and_then(|n| match self.names.get(n) {
+                Some((Entity::Arm(i), _)) => Some(ArmId(*i)),
+                _ => None,
+            })
+            .unwrap_or(ArmId(0));
+        (Some(el), arm)
     }
 
     pub(super) fn element_expr(&mut self, e: &Spanned<Expr>) -> Option<ElementId> {

@@ -57,6 +57,8 @@ pub struct Resolver<'a> {
     arm_joints: Vec<Vec<String>>,
     /// Kind word of each element as written (`cartesian`, `joint`...).
     element_kinds: Vec<String>,
+    /// The name of each element's first argument as written (`hand` of `cartesian(hand)`).
+    element_first_arg: Vec<Option<String>>,
     /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
     object_kinds: Vec<&'static str>,
     /// Names of items that did not parse: uses of them are not reported.
@@ -88,6 +90,7 @@ impl<'a> Resolver<'a> {
             broken: Vec::new(),
             object_kinds: Vec::new(),
             element_kinds: Vec::new(),
+            element_first_arg: Vec::new(),
         }
     }
 
@@ -142,6 +145,11 @@ impl<'a> Resolver<'a> {
                 Item::Element(e) => {
                     self.declare(&e.name, Entity::Element(n_el));
                     self.element_kinds.push(e.kind.node.clone());
+                    self.element_first_arg
+                        .push(match e.args.first().map(|a| &a.node) {
+                            Some(Expr::Name(n)) => Some(n.clone()),
+                            _ => None,
+                        });
                     n_el += 1;
                 }
                 Item::Probe(p) => {

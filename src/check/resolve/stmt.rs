@@ -170,7 +170,11 @@ impl Resolver<'_> {
                 continue;
             };
             let owner = format!("retune of `{}`", t.node);
-            let p = self.props(props, &["stiffness", "damping"], &owner);
+            let names: &[&str] = match element.kind.gains() {
+                GainKind::Force => &["target", "admittance"],
+                _ => &["stiffness", "damping"],
+            };
+            let p = self.props(props, names, &owner);
             let mut gains = Gains::default();
             let (ks, bs) = (
                 p.get("stiffness").map(|x| x.value.span),
@@ -206,6 +210,21 @@ impl Resolver<'_> {
                     gains.damping = p
                         .get("damping")
                         .and_then(|x| self.scalar(&x.value, Dim::LIN_DAMPING, "damping"))
+                        .map(|v| DMatrix::from_element(1, 1, v));
+                }
+                GainKind::Force => {
+                    gains.stiffness = p.get("target").and_then(|x| {
+                        let v = self.scalar(&x.value, Dim::FORCE, "target")?;
+                        if v <= 0.0 {
+                            let d = InvalidValue::ForceTarget { value: v }.diag(x.value.span);
+                            self.push(d);
+                            return None;
+                        }
+                        Some(DMatrix::from_element(1, 1, v))
+                    });
+                    gains.damping = p
+                        .get("admittance")
+                        .and_then(|x| self.scalar(&x.value, Dim::ADMITTANCE, "admittance"))
                         .map(|v| DMatrix::from_element(1, 1, v));
                 }
                 GainKind::None(message, label) => {

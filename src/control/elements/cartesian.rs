@@ -154,6 +154,10 @@ impl ElementLaw for CartesianSpringDamper {
     fn reflected_task_stiffness_mut(_: &mut CartesianParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut CartesianParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl_gains!(matrix CartesianParams: stiffness, damping);

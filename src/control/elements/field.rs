@@ -139,6 +139,10 @@ impl ElementLaw for UnilateralField {
     fn reflected_task_stiffness_mut(_: &mut FieldParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut FieldParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl_gains!(scalar FieldParams: stiffness, damping);

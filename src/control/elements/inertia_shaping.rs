@@ -212,6 +212,10 @@ impl ElementLaw for InertiaShaping {
     fn reflected_task_stiffness_mut(_: &mut InertiaShapingParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut InertiaShapingParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl_gains!(matrix InertiaShapingParams: impedance.stiffness, impedance.damping);

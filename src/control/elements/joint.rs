@@ -170,6 +170,10 @@ impl ElementLaw for JointSpringDamper {
     fn reflected_task_stiffness_mut(_: &mut JointParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut JointParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl Gains for JointParams {

@@ -305,7 +305,8 @@ impl Tick<'_> {
 ///
 /// ```
 /// use imp::control::elements::{
-///     CartesianParams, ElementLaw, ElementOutcome, JointReference, Layout, Tick, WrenchParams,
+///     CartesianParams, ElementLaw, ElementOutcome, ForceTrackingParams, JointReference, Layout,
+///     Tick, WrenchParams,
 /// };
 /// use imp::control::ControlError;
 /// use nalgebra::Matrix6;
@@ -346,6 +347,9 @@ impl Tick<'_> {
 ///     fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
 ///         None
 ///     }
+///     fn force_tracking_mut(_: &mut WrenchParams) -> Option<&mut ForceTrackingParams> {
+///         None
+///     }
 /// }
 /// ```
 ///
@@ -353,7 +357,8 @@ impl Tick<'_> {
 ///
 /// ```compile_fail,E0046
 /// use imp::control::elements::{
-///     CartesianParams, ElementLaw, ElementOutcome, Layout, Tick, WrenchParams,
+///     CartesianParams, ElementLaw, ElementOutcome, ForceTrackingParams, Layout, Tick,
+///     WrenchParams,
 /// };
 /// use imp::control::ControlError;
 /// use nalgebra::Matrix6;
@@ -389,6 +394,9 @@ impl Tick<'_> {
 ///         None
 ///     }
 ///     fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
+///         None
+///     }
+///     fn force_tracking_mut(_: &mut WrenchParams) -> Option<&mut ForceTrackingParams> {
 ///         None
 ///     }
 /// }
@@ -441,6 +449,9 @@ pub trait ElementLaw {
     /// its arm, every tick (`None`: it reflects none). Compile pairs it with that element and
     /// rejects it when its arm has none.
     fn reflected_task_stiffness_mut(p: &mut Self::Params) -> Option<&mut Matrix6<f64>>;
+    /// The force-tracking state the sequencer steps every tick from the sensed tip force,
+    /// moving the reference of the element it names (`None`: the kind tracks no force).
+    fn force_tracking_mut(p: &mut Self::Params) -> Option<&mut ForceTrackingParams>;
 }
 
 /// A kind's joint reference, as the sequencer writes it.
@@ -615,6 +626,13 @@ macro_rules! element_kinds {
             pub fn task_stiffness(&self) -> Option<&Matrix6<f64>> {
                 match self {
                     $( ElementParams::$V(p) => <$Law as ElementLaw>::task_stiffness(p), )+
+                }
+            }
+
+            /// [`ElementLaw::force_tracking_mut`].
+            pub fn force_tracking_mut(&mut self) -> Option<&mut ForceTrackingParams> {
+                match self {
+                    $( ElementParams::$V(p) => <$Law as ElementLaw>::force_tracking_mut(p), )+
                 }
             }
 

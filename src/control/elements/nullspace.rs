@@ -460,6 +460,10 @@ impl ElementLaw for NullspaceProjection {
     fn reflected_task_stiffness_mut(_: &mut JointParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut JointParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl ElementLaw for ImpedanceNullspace {
@@ -526,6 +530,10 @@ impl ElementLaw for ImpedanceNullspace {
 
     fn reflected_task_stiffness_mut(p: &mut ImpedanceNullspaceParams) -> Option<&mut Matrix6<f64>> {
         Some(&mut p.task_stiffness)
+    }
+
+    fn force_tracking_mut(_: &mut ImpedanceNullspaceParams) -> Option<&mut super::ForceTrackingParams> {
+        None
     }
 }
 

@@ -130,6 +130,10 @@ impl ElementLaw for TwoFrameSpring {
     fn reflected_task_stiffness_mut(_: &mut TwoFrameParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut TwoFrameParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 impl_gains!(scalar TwoFrameParams: stiffness, damping);

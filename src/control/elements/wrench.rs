@@ -76,6 +76,10 @@ impl ElementLaw for ConstantWrench {
     fn reflected_task_stiffness_mut(_: &mut WrenchParams) -> Option<&mut Matrix6<f64>> {
         None
     }
+
+    fn force_tracking_mut(_: &mut WrenchParams) -> Option<&mut super::ForceTrackingParams> {
+        None
+    }
 }
 
 /// A constant wrench has no stiffness or damping: its gains are empty (0×0) and a phase change

@@ -2,6 +2,7 @@
 //! transitions, moves, oscillations, references, timed events and conditions.
 
 mod conditions;
+mod force;
 mod moves;
 mod phase;
 mod references;
@@ -31,6 +32,9 @@ struct PoseTrack {
     /// The phase's `spiral` or `lissajous` (the last one written), and when it began.
     pattern: Option<(crate::check::program::Pattern, f64)>,
     state: RefState,
+    /// What the force elements driving this reference add to it now (m, base frame); the
+    /// reference the controller follows is `state` plus this.
+    force_offset: Vector3<f64>,
 }
 
 /// A joint reference as it evolves.
@@ -157,6 +161,9 @@ pub enum TaskOutcome {
 /// What the conditions of a phase can read each tick.
 pub struct Signals<'a> {
     pub probes: &'a [f64],
+    /// Each arm's tip wrench as its F/T sensor reads it (`[force; torque]`, base frame, the
+    /// wrench the world exerts on the tip), for the force elements; NaN where not read.
+    pub tip_wrenches: &'a [[f64; 6]],
 }
 
 impl Schedule {
@@ -221,6 +228,7 @@ impl Schedule {
                     oscillations: Vec::with_capacity(2 * max_osc.max(1)),
                     pattern: None,
                     state: rest,
+                    force_offset: Vector3::zeros(),
                 })
             })
             .collect();
@@ -297,9 +305,13 @@ impl Schedule {
         Some((osc.direction, track.state.position - offset))
     }
 
-    /// The current reference of Cartesian element `e` (its tip pose before it was switched on).
+    /// The current reference of Cartesian element `e` (its tip pose before it was switched on),
+    /// with what force elements add to it.
     pub fn reference_of(&self, sd: &ScheduleData, e: usize) -> Option<RefState> {
-        sd.poses.get(e)?.as_ref().map(|p| p.state)
+        sd.poses.get(e)?.as_ref().map(|p| RefState {
+            position: p.state.position + p.force_offset,
+            ..p.state
+        })
     }
 
     pub(super) fn tip_pose(&self, cdata: &ControlData, e: usize) -> Option<Isometry3<f64>> {

@@ -12,8 +12,18 @@ use crate::control::Gains;
 
 impl Schedule {
     /// Switches element `e` on at time `t`, taking its reference from the current state.
-    pub(super) fn activate(&self, sd: &mut ScheduleData, cdata: &ControlData, e: usize, t: f64) {
+    pub(super) fn activate(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &mut ControlData,
+        e: usize,
+        t: f64,
+    ) {
+        if sd.active[e] {
+            self.release_force(sd, cdata, e);
+        }
         sd.active[e] = true;
+        self.start_force(cdata, e);
         match &self.elements[e].reference {
             RefPlan::Pose(pr) => {
                 let (p, o) = self.resolve_pose(sd, cdata, e, pr);
@@ -110,7 +120,12 @@ impl Schedule {
         for a in &phase.actions {
             match &a.node {
                 Action::Add(ElementId(e)) => self.activate(sd, cdata, *e, t),
-                Action::Remove(ElementId(e)) => sd.active[*e] = false,
+                Action::Remove(ElementId(e)) => {
+                    if sd.active[*e] {
+                        self.release_force(sd, cdata, *e);
+                    }
+                    sd.active[*e] = false;
+                }
                 Action::Retune {
                     element: ElementId(e),
                     gains,
@@ -272,6 +287,7 @@ impl Schedule {
             }
         }
         self.calc_references(sd, cdata, t);
+        self.calc_force_tracking(sd, cdata, signals.tip_wrenches);
         started
     }
 }
