@@ -21,6 +21,36 @@ pub struct ObjectId(pub usize);
 /// Index into [`Program::probes`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ProbeId(pub usize);
+/// Index into [`Task::captures`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct CaptureId(pub usize);
+
+/// `capture NAME = SOURCE`: a value measured at run time, when a phase ends or starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureDef {
+    pub name: Spanned<String>,
+    pub source: CaptureSource,
+    pub span: Span,
+}
+
+/// What a capture measures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CaptureSource {
+    /// `tip_pose(ARM)`: the tip's position and orientation, base frame.
+    Pose { arm: ArmId },
+    /// `tip_position(ARM)`: the tip's position, base frame, m.
+    Position { arm: ArmId },
+    /// A scalar probe (`tip_force(hand).z`, a named probe), SI in `dim`.
+    Probe { probe: ProbeId, dim: crate::check::units::Dim },
+}
+
+/// Reading a capture as a number: the scalar itself (`axis` `None`), or one component of a
+/// captured position (`Some(0..3)` for `.x .y .z`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CaptureRead {
+    pub capture: CaptureId,
+    pub axis: Option<usize>,
+}
 
 /// A whole checked script.
 #[derive(Clone, Debug, PartialEq)]
@@ -291,6 +321,12 @@ pub enum RefBase {
     Element(ElementId),
     /// A point of a scene object, such as `cloth.corner(0)`, keeping the start orientation.
     ObjectPoint { object: ObjectId, index: usize },
+    /// A captured pose (`touched`), or only its position (`touched.position`, a captured
+    /// `tip_position`), which keeps the reference's orientation.
+    Capture {
+        capture: CaptureId,
+        position_only: bool,
+    },
 }
 
 /// A Cartesian reference: a base plus a translation offset (m, base frame).
@@ -416,6 +452,8 @@ pub struct Task {
     pub name: Spanned<String>,
     pub limits: Vec<Spanned<Limit>>,
     pub phases: Vec<Phase>,
+    /// Every `capture` of the task, in the order first written.
+    pub captures: Vec<CaptureDef>,
 }
 
 /// A saturation on some output.
@@ -557,11 +595,12 @@ pub enum Condition {
     Time(f64),
     /// Time since the task started is at least this, s (`elapsed > T`).
     Elapsed(f64),
-    /// A probe crosses a threshold (SI).
+    /// A probe crosses a threshold (SI): `threshold`, plus a captured value when `relative`.
     Probe {
         probe: ProbeId,
         above: bool,
         threshold: f64,
+        relative: Option<CaptureRead>,
     },
     /// The tip is within `within` m of the element's reference (`distance(E) > D` is
     /// `not distance(E) <= D`).
@@ -624,6 +663,8 @@ pub enum Action {
     },
     /// A limit that holds from this phase on.
     Limit(Limit),
+    /// `capture NAME = ...`: taken when the phase ends, or when it starts (`at start`).
+    Capture { capture: CaptureId, at_start: bool },
 }
 
 /// New gains for a retune; `None` keeps the old value. Sizes match the element kind

@@ -48,6 +48,13 @@ pub enum Value {
     Rot(UnitQuaternion<f64>),
     Pose(Pose),
     Ref(PoseRef),
+    /// A captured number, or a component of a captured position, plus `offset` (SI, in `dim`):
+    /// known only at run time.
+    Captured {
+        read: crate::check::program::CaptureRead,
+        offset: f64,
+        dim: Dim,
+    },
     /// A name that is not a constant (`reference`, `ground`, `time`...).
     Word(String),
     Entity(Entity),
@@ -68,6 +75,8 @@ impl Value {
             Value::Rot(_) => "a rotation".into(),
             Value::Pose(_) => "a pose".into(),
             Value::Ref(_) => "a reference".into(),
+            Value::Captured { dim, .. } if dim.is_none() => "a captured number".into(),
+            Value::Captured { dim, .. } => format!("a captured quantity in {dim}"),
             Value::Word(w) => format!("the name `{w}`"),
             Value::Entity(e) => e.describe().into(),
             Value::Bad => "an invalid value".into(),
@@ -143,6 +152,22 @@ pub fn add(a: &Value, b: &Value, sign: f64) -> Result<Value, ArithError> {
                 base: r.base.clone(),
                 offset: r.offset + sign * Value::as_vec3(y),
             })
+        }
+        (Value::Captured { read, offset, dim }, Value::Num(y)) => {
+            same_dim(*dim, y.dim)?;
+            Value::Captured {
+                read: *read,
+                offset: offset + sign * y.v,
+                dim: *dim,
+            }
+        }
+        (Value::Num(y), Value::Captured { read, offset, dim }) if sign > 0.0 => {
+            same_dim(*dim, y.dim)?;
+            Value::Captured {
+                read: *read,
+                offset: offset + y.v,
+                dim: *dim,
+            }
         }
         (Value::Pose(p), Value::Vector(y)) if y.len() == 3 => {
             for q in y {

@@ -95,6 +95,12 @@ impl Schedule {
         self.arms.get(a).map_or(Value::Null, |x| json!(x.name))
     }
 
+    fn capture_name(&self, c: usize) -> Value {
+        self.captures
+            .get(c)
+            .map_or(Value::Null, |x| json!(x.name.node))
+    }
+
     fn element_name(&self, e: usize) -> Value {
         self.elements.get(e).map_or(Value::Null, |x| json!(x.name))
     }
@@ -119,6 +125,14 @@ impl Schedule {
             RefBase::ObjectPoint { object, index } => {
                 json!({"kind": "object_point", "object": self.object_name(object.0), "index": index})
             }
+            RefBase::Capture {
+                capture,
+                position_only,
+            } => json!({
+                "kind": "capture",
+                "capture": self.capture_name(capture.0),
+                "position_only": position_only,
+            }),
         };
         json!({"base": base, "offset_m": v3(&r.offset)})
     }
@@ -151,10 +165,15 @@ impl Schedule {
                 probe,
                 above,
                 threshold,
+                relative,
             } => json!({
                 "probe": self.probe_name(probe.0),
                 "op": if *above { ">" } else { "<" },
                 "threshold": threshold,
+                "plus_capture": relative.map(|r| json!({
+                    "capture": self.capture_name(r.capture.0),
+                    "axis": r.axis.map(|i| ["x", "y", "z"][i]),
+                })),
             }),
             Condition::Distance { element, within } => {
                 json!({"distance": self.element_name(element.0), "within_m": within})
@@ -312,6 +331,10 @@ impl Schedule {
                 json!({"remove_object": self.object_name(object.0), "after_s": after})
             }
             Action::Limit(l) => json!({"limit": self.limit_json(l)}),
+            Action::Capture { capture, at_start } => json!({
+                "capture": self.capture_name(capture.0),
+                "when": if *at_start { "start" } else { "end" },
+            }),
         }
     }
 

@@ -7,7 +7,7 @@ use super::feedback::Feedback;
 use super::plots::{self, Figure};
 use super::record::{PhaseCode, RecordOptions, Recorder, fill_state};
 use super::safety::{SafeStop, StopCause, first_non_finite};
-use super::summary::{Outcome, PhaseSpan, ProbeTable, Safety, Summary};
+use super::summary::{CaptureRecord, Outcome, PhaseSpan, ProbeTable, Safety, Summary};
 use super::trace::{Trace, TraceWriter};
 use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
@@ -181,6 +181,8 @@ struct Loop<'a> {
     /// Force feedback, when an element needs it.
     feedback: Option<Feedback>,
     bar: Option<indicatif::ProgressBar>,
+    /// Every capture taken so far, for the summary.
+    captures: Vec<CaptureRecord>,
     /// Each arm's sensed tip wrench this tick, for force elements (NaN where not read).
     wrenches: Vec<[f64; 6]>,
     /// The arms whose tip wrench a force element reads.
@@ -243,6 +245,7 @@ impl<'a> Loop<'a> {
             effort: model.effort_limits(),
             feedback: Feedback::new(schedule, model),
             bar: opts.progress.then(|| progress_bar(schedule)),
+            captures: Vec::with_capacity(4 * schedule.captures.len()),
             wrenches: vec![[f64::NAN; 6]; schedule.arms.len()],
             force_arms: force_arms(schedule),
             wall0,
@@ -303,7 +306,12 @@ impl<'a> Loop<'a> {
         calc_runtime_probes(schedule, &self.sd, &self.cdata, &mut self.probes);
         self.read_force_sensors(backend, t);
         if !self.started {
-            schedule.calc_start(&mut self.sd, &mut self.cdata, t);
+            let signals = Signals {
+                probes: &self.probes,
+                tip_wrenches: &self.wrenches,
+            };
+            schedule.calc_start_with(&mut self.sd, &mut self.cdata, &signals, t);
+            self.log_captures();
             self.started = true;
             if !schedule.phases.is_empty() {
                 self.start_phase_span(0, t);
@@ -314,6 +322,7 @@ impl<'a> Loop<'a> {
                 tip_wrenches: &self.wrenches,
             };
             let started = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t);
+            self.log_captures();
             if let Some(end) = self.sd.last_end.take()
                 && let Some(last) = self.phases.last_mut()
             {
@@ -383,6 +392,37 @@ impl<'a> Loop<'a> {
                     self.stop.trigger(StopCause::Backend { message }, t);
                 }
             }
+        }
+    }
+
+    /// Appends the captures taken at this advance to the summary's list (at phase boundaries
+    /// only).
+    fn log_captures(&mut self) {
+        for &c in &self.sd.captured_now {
+            let (Some(def), Some(slot)) = (self.schedule.captures.get(c), self.sd.captures.get(c))
+            else {
+                continue;
+            };
+            let phase = self.schedule.phases.get(slot.phase);
+            let pose = !matches!(
+                def.source,
+                crate::check::program::CaptureSource::Probe { .. }
+            );
+            let q = slot.orientation.coords;
+            let p = slot.position;
+            self.captures.push(CaptureRecord {
+                name: def.name.node.clone(),
+                phase: phase.map(|p| p.name.clone()).unwrap_or_default(),
+                pass: phase.and_then(|p| p.pass),
+                t_s: slot.t,
+                value: (!pose).then_some(slot.value),
+                position_m: pose.then_some([p.x, p.y, p.z]),
+                orientation_xyzw: matches!(
+                    def.source,
+                    crate::check::program::CaptureSource::Pose { .. }
+                )
+                .then_some([q.x, q.y, q.z, q.w]),
+            });
         }
     }
 
@@ -574,6 +614,7 @@ impl<'a> Loop<'a> {
             rate_hz: schedule.rate_hz,
             phases: self.phases,
             probes: self.table.to_summary(&probe_names, &phase_names),
+            captures: std::mem::take(&mut self.captures),
             outcome: self.sd.outcome.map(|o| match o {
                 TaskOutcome::Succeeded => Outcome {
                     status: "succeeded",

@@ -71,6 +71,23 @@ impl PhaseSpan {
     }
 }
 
+/// One capture as it was taken: its name, the phase (and pass) that took it, when, and its
+/// value (a number in SI, or a pose as position and quaternion `[x, y, z, w]`).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct CaptureRecord {
+    pub name: String,
+    pub phase: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pass: Option<usize>,
+    pub t_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orientation_xyzw: Option<[f64; 4]>,
+}
+
 /// How the task ended: `{"status": "succeeded" | "failed", "message": ...}`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Outcome {
@@ -110,6 +127,9 @@ pub struct Summary {
     pub rate_hz: f64,
     pub phases: Vec<PhaseSpan>,
     pub probes: BTreeMap<String, ProbeSummary>,
+    /// Every capture taken, in order (a capture in a repeated phase once per pass).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub captures: Vec<CaptureRecord>,
     pub safety: Safety,
     /// How the task ended; absent when the run stopped before it did (`--max-time`, a safe stop).
     #[serde(skip_serializing_if = "Option::is_none")]

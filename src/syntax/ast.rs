@@ -325,6 +325,13 @@ pub enum Stmt {
         after: Option<Spanned<Expr>>,
     },
     Limit(LimitStmt),
+    /// `capture NAME = EXPR [at start|at end]`.
+    Capture {
+        name: Name,
+        value: Spanned<Expr>,
+        /// `at start`: taken when the phase starts, not when it ends.
+        at_start: bool,
+    },
 }
 
 /// `to`, `by` or `through`.

@@ -182,7 +182,7 @@ impl<'a> Tracker<'a> {
             RefBase::Fixed(p) => base * Point3::from(p.position),
             RefBase::Start => self.tip[a]?,
             RefBase::Element(e) => self.cart.get(e.0).copied().flatten()?,
-            RefBase::ObjectPoint { .. } => return None,
+            RefBase::ObjectPoint { .. } | RefBase::Capture { .. } => return None,
         };
         Some(at + base.rotation * r.offset)
     }

@@ -54,6 +54,8 @@ pub enum DuplicateName<'a> {
     Until,
     /// A property given twice in one element, object or limit.
     Property { name: &'a str, first: Span },
+    /// A capture name taken again for a different measurement.
+    Capture { name: &'a str, first: Span },
 }
 
 impl DuplicateName<'_> {
@@ -121,6 +123,12 @@ impl DuplicateName<'_> {
                 "given again here",
             )
             .with_label(*first, "first given here"),
+            DuplicateName::Capture { name, first } => d(
+                format!("capture `{name}` is taken again of something else"),
+                "measures something else here",
+            )
+            .with_label(*first, "first taken here")
+            .with_help("a name written in several phases is one capture: give each measurement its own name"),
         }
     }
 }

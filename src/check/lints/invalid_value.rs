@@ -129,6 +129,8 @@ pub enum InvalidValue<'a> {
     Plane { plane: &'a str },
     /// A pattern's size, turns or duration that is not positive.
     PatternSize { what: &'a str },
+    /// A `capture` of something that is no measurement.
+    CaptureSource,
     /// A force element's target that is not above 0 N.
     ForceTarget { value: f64 },
     /// A force element's direction of zero length.
@@ -284,6 +286,11 @@ impl InvalidValue<'_> {
                 "not a pushing force".into(),
             )
             .with_help("the target is the force the tip exerts along `direction`: write, e.g., `target 10 N`"),
+            InvalidValue::CaptureSource => s(
+                "a capture takes `tip_pose(ARM)`, `tip_position(ARM)` or a probe",
+                "not a measurement",
+            )
+            .with_help("write, e.g., `capture touched = tip_pose(hand)` or `capture z0 = tip_position(hand).z at start`"),
             InvalidValue::ForceDirection => s("a force direction cannot be zero", "zero vector")
                 .with_help("write the direction the tip pushes in, e.g. `direction [0, 0, -1]`"),
             InvalidValue::ForceOn { kind } => d(

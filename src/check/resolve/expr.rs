@@ -50,6 +50,9 @@ impl Resolver<'_> {
                 if let Some((ent, _)) = self.names.get(n) {
                     return Value::Entity(*ent);
                 }
+                if let Some(v) = self.capture_value(n) {
+                    return v;
+                }
                 if n == "start" {
                     return Value::Ref(PoseRef {
                         base: RefBase::Start,
@@ -189,6 +192,11 @@ impl Resolver<'_> {
         span: Span,
     ) -> Value {
         let b = self.eval(base);
+        if let (Value::Ref(r), None) = (&b, args)
+            && let Some(v) = self.capture_member(r, &name.node)
+        {
+            return v;
+        }
         match (&b, name.node.as_str(), args) {
             (Value::Entity(Entity::Element(i)), "reference", None) => {
                 let kind = self.element_kinds.get(*i).map_or("", String::as_str);

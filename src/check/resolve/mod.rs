@@ -15,6 +15,7 @@ pub use crate::syntax::names::closest;
 use std::collections::HashMap;
 
 mod bridge;
+mod capture;
 mod element;
 mod expr;
 mod pattern;
@@ -57,6 +58,8 @@ pub struct Resolver<'a> {
     arm_joints: Vec<Vec<String>>,
     /// Kind word of each element as written (`cartesian`, `joint`...).
     element_kinds: Vec<String>,
+    /// The task's captures by name: their index and what they measure.
+    captures: HashMap<String, (CaptureId, CaptureSource)>,
     /// The name of each element's first argument as written (`hand` of `cartesian(hand)`).
     element_first_arg: Vec<Option<String>>,
     /// Kind of each scene object (`cloth`, `table`...), once the scene is resolved.
@@ -91,6 +94,7 @@ impl<'a> Resolver<'a> {
             object_kinds: Vec::new(),
             element_kinds: Vec::new(),
             element_first_arg: Vec::new(),
+            captures: HashMap::new(),
         }
     }
 
@@ -249,6 +253,7 @@ impl<'a> Resolver<'a> {
                     name: Spanned::new(String::new(), NO_SPAN),
                     limits: Vec::new(),
                     phases: Vec::new(),
+                    captures: Vec::new(),
                 }
             }
         };

@@ -24,6 +24,13 @@ impl Resolver<'_> {
         match s {
             // Reactions are resolved with their phase (`task.rs`).
             Stmt::React { .. } => Vec::new(),
+            Stmt::Capture { name, at_start, .. } => match self.captures.get(&name.node) {
+                Some((id, _)) => vec![Action::Capture {
+                    capture: *id,
+                    at_start: *at_start,
+                }],
+                None => Vec::new(),
+            },
             Stmt::Add(names) => names
                 .iter()
                 .filter_map(|n| self.element_name(n))

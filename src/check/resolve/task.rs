@@ -79,6 +79,7 @@ impl Resolver<'_> {
             .iter()
             .filter_map(|l| self.limit(&l.node, robot).map(|x| Spanned::new(x, l.span)))
             .collect();
+        let captures = self.declare_captures(t, probes, objects);
         let mut phases = Vec::new();
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for ph in &t.phases {
@@ -108,6 +109,7 @@ impl Resolver<'_> {
             name: t.name.clone(),
             limits,
             phases,
+            captures,
         }
     }
 
@@ -515,9 +517,13 @@ impl Resolver<'_> {
                     Value::Entity(Entity::Probe(i)) => kind_of(self, i).map(|k| (i, k)),
                     _ => None,
                 };
-                let Value::Num(th) = threshold else {
-                    self.expected(rhs.span, "threshold", "a quantity", &threshold);
-                    return None;
+                let (th, relative) = match threshold {
+                    Value::Num(th) => (th, None),
+                    Value::Captured { read, offset, dim } => (crate::check::value::Q { v: offset, dim }, Some(read)),
+                    _ => {
+                        self.expected(rhs.span, "threshold", "a quantity", &threshold);
+                        return None;
+                    }
                 };
                 let Some((pi, kind)) = probe.filter(|(_, k)| k.is_force() || th.dim != Dim::FORCE)
                 else {
@@ -537,23 +543,7 @@ impl Resolver<'_> {
                     }
                     return None;
                 };
-                // A joint position is an angle, or a length for a prismatic joint.
-                let prismatic = |j: &str| {
-                    self.model.and_then(|m| m.dof_index(j)).is_some_and(|d| {
-                        let m = self.model.map(|m| m.dof_joint(d).kind);
-                        matches!(m, Some(crate::model::JointKind::Prismatic { .. }))
-                    })
-                };
-                let joint_dim = match &kind {
-                    ProbeKind::JointPosition { joint, .. } if prismatic(joint) => Dim::LENGTH,
-                    _ => Dim::ANGLE,
-                };
-                let want = match kind {
-                    ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
-                    ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => Dim::TORQUE,
-                    ProbeKind::JointPosition { .. } => joint_dim,
-                    _ => Dim::FORCE,
-                };
+                let want = self.probe_dim(&kind);
                 if th.dim != want {
                     let name = if inline {
                         probe_text(lhs)
@@ -570,6 +560,7 @@ impl Resolver<'_> {
                     probe: ProbeId(pi),
                     above,
                     threshold: th.v,
+                    relative,
                 })
             }
         }
@@ -584,7 +575,7 @@ impl Resolver<'_> {
     /// the inline probes (once per distinct signal) and its index returned (after the `named`
     /// probes). `None` when `e` is not a call of a probe function, `Some(None)` when it is one
     /// with an error (reported here).
-    fn inline_probe(
+    pub(super) fn inline_probe(
         &mut self,
         e: &Spanned<Expr>,
         named: usize,

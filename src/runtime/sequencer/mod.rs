@@ -1,12 +1,14 @@
 //! The tick-time sequencer of a compiled [`Schedule`]: per-tick state, phase starts and
 //! transitions, moves, oscillations, references, timed events and conditions.
 
+mod captures;
 mod conditions;
 mod force;
 mod moves;
 mod phase;
 mod references;
 
+pub use captures::CaptureSlot;
 pub use references::object_point;
 
 use crate::check::program::Action;
@@ -113,6 +115,10 @@ pub struct ScheduleData {
     /// Events that became due this tick.
     pub due: Vec<Event>,
     settle_since: Vec<Option<f64>>,
+    /// Each capture's value, once taken.
+    pub captures: Vec<CaptureSlot>,
+    /// The captures taken at the last advance (the runtime logs them).
+    pub captured_now: Vec<usize>,
 }
 
 /// How a phase ended.
@@ -283,6 +289,8 @@ impl Schedule {
                 pending: Vec::with_capacity(max_pending),
                 due: Vec::with_capacity(max_pending),
                 settle_since: vec![None; n],
+                captures: vec![CaptureSlot::EMPTY; self.captures.len()],
+                captured_now: Vec::with_capacity(2 * self.captures.len()),
             },
             cdata,
         ))

@@ -72,6 +72,7 @@ impl Schedule {
         &self,
         sd: &mut ScheduleData,
         cdata: &mut ControlData,
+        probes: &[f64],
         k: usize,
         t: f64,
     ) {
@@ -106,6 +107,7 @@ impl Schedule {
             sd.finished = true;
             return;
         };
+        self.take_captures(sd, cdata, probes, k, true, t);
         for (i, o) in self.objects.iter().enumerate() {
             if let ObjectKind::Bar {
                 attach_phase: Some(p),
@@ -219,7 +221,7 @@ impl Schedule {
                     sd.pending
                         .push((*after, Event::RemoveObject { object: object.0 }, false))
                 }
-                Action::Limit(_) => {}
+                Action::Limit(_) | Action::Capture { .. } => {}
             }
         }
     }
@@ -227,6 +229,23 @@ impl Schedule {
     /// Starts the task at time `t`: switches on the elements that are never added and runs phase 0.
     /// Call after the runtime has filled `cdata.q` and the frames once.
     pub fn calc_start(&self, sd: &mut ScheduleData, cdata: &mut ControlData, t: f64) {
+        let none = Signals {
+            probes: &[],
+            tip_wrenches: &[],
+        };
+        self.calc_start_with(sd, cdata, &none, t);
+    }
+
+    /// [`Schedule::calc_start`] with this tick's probes, which the first phase's `at start`
+    /// captures read.
+    pub fn calc_start_with(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &mut ControlData,
+        signals: &Signals,
+        t: f64,
+    ) {
+        sd.captured_now.clear();
         sd.now = t;
         sd.task_start = t;
         for e in self.ref_order.iter().copied() {
@@ -234,7 +253,7 @@ impl Schedule {
                 self.activate(sd, cdata, e, t);
             }
         }
-        self.start_phase(sd, cdata, 0, t);
+        self.start_phase(sd, cdata, signals.probes, 0, t);
         self.calc_references(sd, cdata, t);
     }
 
@@ -249,6 +268,7 @@ impl Schedule {
         t: f64,
     ) -> Option<usize> {
         sd.due.clear();
+        sd.captured_now.clear();
         sd.now = t;
         if sd.finished {
             return None;
@@ -259,6 +279,7 @@ impl Schedule {
                 sd.timed_out[sd.phase] = true;
             }
             sd.last_end = Some(end);
+            self.take_captures(sd, cdata, signals.probes, sd.phase, false, t);
             let next = match exit {
                 Exit::Next => sd.phase + 1,
                 Exit::Goto(k) => k,
@@ -272,7 +293,7 @@ impl Schedule {
                     return None;
                 }
             };
-            self.start_phase(sd, cdata, next, t);
+            self.start_phase(sd, cdata, signals.probes, next, t);
             if sd.finished {
                 sd.outcome = Some(TaskOutcome::Succeeded);
                 return None;

@@ -69,6 +69,19 @@ impl Schedule {
                     .unwrap_or(tip.translation.vector);
                 (p, tip.rotation)
             }
+            RefBase::Capture {
+                capture,
+                position_only,
+            } => match sd.captures.get(capture.0) {
+                Some(c) if c.set && *position_only => {
+                    let o = self
+                        .reference_of(sd, e)
+                        .map_or(tip.rotation, |r| r.orientation);
+                    (c.position, o)
+                }
+                Some(c) if c.set => (c.position, c.orientation),
+                _ => (tip.translation.vector, tip.rotation),
+            },
         };
         (p + pr.offset, o)
     }

@@ -469,6 +469,24 @@ impl Builder {
         match rule {
             Rule::when_stmt | Rule::on_stmt => self.react(it, span),
             Rule::add_stmt => Stmt::Add(self.names(it.next())),
+            Rule::capture_stmt => {
+                let mut name = Spanned::new(String::new(), span);
+                let mut value = Spanned::new(Expr::Error, span);
+                let mut at_start = false;
+                for q in it {
+                    match q.as_rule() {
+                        Rule::capture_kw => {}
+                        Rule::ident => name = self.name(q),
+                        Rule::capture_when => at_start = q.as_str().ends_with("start"),
+                        _ => value = self.expr(q),
+                    }
+                }
+                Stmt::Capture {
+                    name,
+                    value,
+                    at_start,
+                }
+            }
             Rule::remove_stmt => Stmt::Remove(self.names(it.next())),
             Rule::retune_stmt => {
                 let targets = self.names(it.next());
