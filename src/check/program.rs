@@ -41,7 +41,10 @@ pub enum CaptureSource {
     /// `tip_position(ARM)`: the tip's position, base frame, m.
     Position { arm: ArmId },
     /// A scalar probe (`tip_force(hand).z`, a named probe), SI in `dim`.
-    Probe { probe: ProbeId, dim: crate::check::units::Dim },
+    Probe {
+        probe: ProbeId,
+        dim: crate::check::units::Dim,
+    },
 }
 
 /// Reading a capture as a number: the scalar itself (`axis` `None`), or one component of a
@@ -664,7 +667,10 @@ pub enum Action {
     /// A limit that holds from this phase on.
     Limit(Limit),
     /// `capture NAME = ...`: taken when the phase ends, or when it starts (`at start`).
-    Capture { capture: CaptureId, at_start: bool },
+    Capture {
+        capture: CaptureId,
+        at_start: bool,
+    },
 }
 
 /// New gains for a retune; `None` keeps the old value. Sizes match the element kind

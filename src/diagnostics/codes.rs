@@ -41,10 +41,6 @@ pub const ALL: &[Code] = &[
     ),
     code("imp::safe-stop", "a run ended in a safe stop"),
     code(
-        "imp::no-force-sensor",
-        "a force element's arm has no force/torque reading on the backend the run uses",
-    ),
-    code(
         "imp::task-failed",
         "the task ended with `fail \"MESSAGE\"` (`imp run` exits with status 1)",
     ),
@@ -147,7 +143,7 @@ pub const ALL: &[Code] = &[
     ),
     code(
         "imp::no-force-sensor",
-        "an inertia element needs a tip force/torque sensor the backend does not have",
+        "an inertia or force element needs a tip force/torque reading the backend does not have",
     ),
     code(
         "imp::feedback",

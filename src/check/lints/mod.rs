@@ -9,6 +9,7 @@ pub mod asymmetric_stiffness;
 pub mod bad_bridge;
 pub mod bad_include;
 pub mod bar_misfit;
+pub mod capture_before_set;
 pub mod duplicate_name;
 pub mod endless_phase;
 pub mod force_condition_without_source;
@@ -89,6 +90,7 @@ pub const ALL: &[&Lint] = &[
     &start_pose::LINT,
     &force_loop::LINT,
     &force_unreachable::LINT,
+    &capture_before_set::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -116,6 +118,7 @@ pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     start_pose::run(cx, out);
     force_loop::run(cx, out);
     force_unreachable::run(cx, out);
+    capture_before_set::run(cx, out);
 }
 
 /// Which elements are active at the start of each phase (`result[phase][element]`).
@@ -169,7 +172,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 33);
+        assert_eq!(ALL.len(), 34);
     }
 
     #[test]

@@ -519,7 +519,9 @@ impl Resolver<'_> {
                 };
                 let (th, relative) = match threshold {
                     Value::Num(th) => (th, None),
-                    Value::Captured { read, offset, dim } => (crate::check::value::Q { v: offset, dim }, Some(read)),
+                    Value::Captured { read, offset, dim } => {
+                        (crate::check::value::Q { v: offset, dim }, Some(read))
+                    }
                     _ => {
                         self.expected(rhs.span, "threshold", "a quantity", &threshold);
                         return None;

@@ -59,7 +59,8 @@ impl Schedule {
             if s != at_start {
                 continue;
             }
-            let (Some(def), Some(slot)) = (self.captures.get(capture.0), sd.captures.get_mut(capture.0))
+            let (Some(def), Some(slot)) =
+                (self.captures.get(capture.0), sd.captures.get_mut(capture.0))
             else {
                 continue;
             };

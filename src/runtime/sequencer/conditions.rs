@@ -149,7 +149,8 @@ impl Schedule {
                 relative,
             } => {
                 let v = signals.probes.get(probe.0).copied().unwrap_or(f64::NAN);
-                let threshold = &(threshold + relative.map_or(0.0, |r| self.capture_number(sd, &r)));
+                let threshold =
+                    &(threshold + relative.map_or(0.0, |r| self.capture_number(sd, &r)));
                 v.is_finite()
                     && if *above {
                         v > *threshold
