@@ -45,7 +45,7 @@ impl Schedule {
             .zip(self.controllers[0].spec().elements.iter())
             .map(|(p, spec)| {
                 let (k, b) = p.initial.gains();
-                let v = json!({
+                let mut v = json!({
                     "name": p.name,
                     "line": line(p.span),
                     "kind": spec.kind.kind_name(),
@@ -55,6 +55,19 @@ impl Schedule {
                     "damping": mat(&b),
                     "reference": self.ref_json(&p.reference),
                 });
+                // A force element's two gains are its target and admittance: named as such.
+                if let Some(f) = p.initial.clone().force_tracking_mut() {
+                    v["stiffness"] = serde_json::Value::Null;
+                    v["damping"] = serde_json::Value::Null;
+                    v["force"] = json!({
+                        "drives": self.elements.get(f.element).map(|e| e.name.clone()),
+                        "target_n": f.target,
+                        "direction": [f.direction.x, f.direction.y, f.direction.z],
+                        "admittance_m_per_s_n": f.admittance,
+                        "max_speed_m_s": f.max_speed,
+                        "max_travel_m": f.max_travel,
+                    });
+                }
                 with_file(v, p.span)
             })
             .collect();
@@ -121,6 +134,15 @@ impl Schedule {
             "elements": elements,
             "saturation": saturation(spec),
             "phases": phases,
+            "captures": self.captures.iter().map(|c| with_file(json!({
+                "name": c.name.node,
+                "line": line(c.span),
+                "measures": match &c.source {
+                    crate::check::program::CaptureSource::Pose { arm } => json!({"tip_pose": self.arms.get(arm.0).map(|a| a.name.clone())}),
+                    crate::check::program::CaptureSource::Position { arm } => json!({"tip_position": self.arms.get(arm.0).map(|a| a.name.clone())}),
+                    crate::check::program::CaptureSource::Probe { probe, .. } => json!({"probe": self.probes.get(probe.0).map(|p| p.name.node.clone())}),
+                },
+            }), c.span)).collect::<Vec<_>>(),
             "probes": self.probes.iter().map(|p| with_file(json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)}), p.span)).collect::<Vec<_>>(),
             "objects": self.objects.iter().map(|o| with_file(json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)}), o.span)).collect::<Vec<_>>(),
         });
