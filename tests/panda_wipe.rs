@@ -58,10 +58,14 @@ fn issue_12_panda_wipe_presses_and_wipes_within_the_force_band() {
         "the press phase ran {:.2} s: the sensor never read 5 N",
         press.end_s - press.start_s
     );
+    // The force element holds 10 N: its mean within 0.3 N over the 6 s of wiping. The
+    // per-tick spread is wider than the loop: the simulated contact spikes for a few
+    // milliseconds as the stroke reverses (measured 7.1..14.3 N; see docs/measurements.md).
     let f = stats(&s, "press", "wipe");
     assert!(
-        f.min > 3.0 && f.max < 40.0,
-        "contact force during the wipe {:.1}..{:.1} N, wanted within 3..40 N",
+        (f.mean - 10.0).abs() < 0.3 && f.min > 6.5 && f.max < 16.0,
+        "contact force during the wipe: mean {:.2} N, {:.1}..{:.1} N",
+        f.mean,
         f.min,
         f.max
     );
