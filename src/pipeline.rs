@@ -20,6 +20,9 @@ pub struct LoadOptions {
     pub packages: PackagePath,
     /// Arguments for a `.xacro` description (`--xacro-arg name:=value`).
     pub xacro_args: Vec<String>,
+    /// `--set NAME=VALUE`: the script's params to set, as (name, value text); the text is
+    /// read as an expression in the script's units (`12cm`, `1200 N/m`, `[0.46, 0.0] m`).
+    pub params: Vec<(String, String)>,
 }
 
 impl Default for LoadOptions {
@@ -30,6 +33,7 @@ impl Default for LoadOptions {
             rate_hz: None,
             packages: PackagePath::from_env(),
             xacro_args: Vec::new(),
+            params: Vec::new(),
         }
     }
 }
@@ -94,6 +98,7 @@ pub fn load_source(
             base_dir,
             models: None,
             xacro_args: options.xacro_args.clone(),
+            params: options.params.clone(),
         },
     );
     let mut diags = checked.diagnostics;

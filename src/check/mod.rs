@@ -34,6 +34,8 @@ pub struct CheckResult {
     pub joined: Option<Arc<SourceFile>>,
     /// With includes: where each file starts in `joined`, and the file (the script first).
     pub files: Vec<(usize, Arc<SourceFile>)>,
+    /// The script's params with the values it was checked with (also when it has errors).
+    pub params: Vec<program::Param>,
 }
 
 /// The robot model a script is checked against, and where it was found. It dereferences to the
@@ -77,6 +79,9 @@ pub struct CheckOptions {
     /// Arguments for a `.xacro` description (`--xacro-arg name:=value`), after the robot
     /// block's own `xacro_args` (a later value of a name wins, as in xacro).
     pub xacro_args: Vec<String>,
+    /// `--set NAME=VALUE`: (name, value text) for the script's params; the value is read as
+    /// an expression in the script's units (a later pair for a name wins).
+    pub params: Vec<(String, String)>,
 }
 
 /// Checks `source` with the URDF search path from the environment.
@@ -107,6 +112,7 @@ pub fn check_file(
             base_dir: path.parent().map(Path::to_path_buf),
             models: None,
             xacro_args,
+            params: Vec::new(),
         },
     )
 }
@@ -139,6 +145,7 @@ fn check_here(main: &str, opts: &CheckOptions) -> CheckResult {
     let (ast, mut diags) = crate::syntax::parse(source);
     let model = load_model(&ast, opts, &mut diags);
     let mut r = resolve::Resolver::new(model.as_ref());
+    r.set_params(&opts.params);
     let program = r.program(&ast, source.chars().next().map_or(0, char::len_utf8));
     diags.append(&mut r.diags);
     let cx = lints::LintContext {
@@ -173,7 +180,9 @@ fn check_here(main: &str, opts: &CheckOptions) -> CheckResult {
         )
     });
     let ok = !diags.iter().any(Diagnostic::is_error);
+    let params = r.params().to_vec();
     CheckResult {
+        params,
         program: ok.then_some(program),
         diagnostics: diags,
         model,

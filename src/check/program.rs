@@ -30,6 +30,51 @@ pub struct Program {
     pub elements: Vec<Element>,
     pub probes: Vec<Probe>,
     pub task: Task,
+    /// The script's `param`s, in the order written, with the values the program was built with.
+    pub params: Vec<Param>,
+}
+
+/// A `param NAME = DEFAULT [in [LOW, HIGH]]`: a constant whose default `--set NAME=VALUE`
+/// may replace. Values are in SI, one entry for a number.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    pub name: Spanned<String>,
+    /// The default as written.
+    pub default: Vec<f64>,
+    /// The value the program was built with: the `--set` value, else the default.
+    pub value: Vec<f64>,
+    /// Whether the value is a vector (else one number).
+    pub vector: bool,
+    /// The dimension of every entry.
+    pub dim: crate::check::units::Dim,
+    /// Whether a `--set` gave the value.
+    pub set: bool,
+    /// `in [LOW, HIGH]`: the lowest and highest value of every entry.
+    pub bounds: Option<[f64; 2]>,
+    /// The whole `param` item.
+    pub span: Span,
+}
+
+impl Param {
+    /// `{"name", "unit", "default", "value", "set", "bounds"}`: values in SI in `unit` (`null`
+    /// for a plain number), a number or an array like the script's value.
+    pub fn to_json(&self) -> serde_json::Value {
+        let v = |x: &[f64]| {
+            if self.vector {
+                serde_json::json!(x)
+            } else {
+                serde_json::json!(x.first().copied().unwrap_or(0.0))
+            }
+        };
+        serde_json::json!({
+            "name": self.name.node,
+            "unit": (!self.dim.is_none()).then(|| self.dim.to_string()),
+            "default": v(&self.default),
+            "value": v(&self.value),
+            "set": self.set,
+            "bounds": self.bounds,
+        })
+    }
 }
 
 impl Program {

@@ -1,6 +1,7 @@
 //! `imp check FILE...`: lint scripts and print diagnostics (miette graphical or JSON).
 
-use crate::check::check_file;
+use crate::check::{CheckOptions, CheckResult, check_with};
+use crate::model::resolve::PackagePath;
 use crate::diagnostics::{Diagnostic, SourceFile, diagnostics_json};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +29,10 @@ pub struct CheckArgs {
     /// block's `xacro_args`).
     #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
     pub xacro_arg: Vec<String>,
+    /// Set a script's `param`, in the script's units: `--set table_z=12cm`,
+    /// `--set hole=[0.46,0.0]m` (repeatable; a later value of a name wins).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = super::script::parse_set)]
+    pub set: Vec<(String, String)>,
     /// Width of the human output in columns.
     #[arg(long, default_value_t = 100)]
     pub width: usize,
@@ -37,6 +42,7 @@ pub struct CheckArgs {
 pub fn run(args: &CheckArgs) -> ExitCode {
     let mut all: Vec<Diagnostic> = Vec::new();
     let mut unreadable = false;
+    let mut params: Vec<serde_json::Value> = Vec::new();
     if let Some(u) = args.urdf.as_ref().filter(|u| !u.is_file()) {
         eprintln!("error: --urdf `{}` is not a readable file", u.display());
         return ExitCode::from(2);
@@ -44,7 +50,19 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     for f in &args.files {
         match std::fs::read_to_string(f) {
             Ok(text) => {
-                let r = check_file(f, &text, args.urdf.clone(), args.xacro_arg.clone());
+                let r = check_with(
+                    &text,
+                    &CheckOptions {
+                        file_name: f.display().to_string(),
+                        urdf_override: args.urdf.clone(),
+                        packages: PackagePath::from_env(),
+                        base_dir: f.parent().map(std::path::Path::to_path_buf),
+                        models: None,
+                        xacro_args: args.xacro_arg.clone(),
+                        params: args.set.clone(),
+                    },
+                );
+                params.extend(params_json(f, &r));
                 all.extend(r.diagnostics);
             }
             Err(e) => {
@@ -60,7 +78,14 @@ pub fn run(args: &CheckArgs) -> ExitCode {
         }
     }
     match args.format {
-        Format::Json => super::print_stdout(&diagnostics_json(&all).to_string()),
+        Format::Json => {
+            let mut out = diagnostics_json(&all);
+            // Only scripts with params add the list (other output is unchanged).
+            if !params.is_empty() {
+                out["params"] = serde_json::Value::Array(params);
+            }
+            super::print_stdout(&out.to_string());
+        }
         Format::Human => {
             let mut last_file: Option<&str> = None;
             for d in &all {
@@ -86,4 +111,21 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// The params of a checked script for `--format json`: each with its file and line, and the
+/// value it was checked with.
+fn params_json(file: &std::path::Path, r: &CheckResult) -> Vec<serde_json::Value> {
+    let text = r.joined.as_ref().map(|j| j.text.clone());
+    r.params
+        .iter()
+        .map(|p| {
+            let mut v = p.to_json();
+            v["file"] = serde_json::json!(file.display().to_string());
+            if let Some(t) = &text {
+                v["line"] = serde_json::json!(crate::span::line_col(t, p.span.start as usize).0);
+            }
+            v
+        })
+        .collect()
 }

@@ -25,10 +25,21 @@ pub struct CompileArgs {
     /// block's `xacro_args`).
     #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
     pub xacro_arg: Vec<String>,
+    /// Set a script's `param`, in the script's units: `--set table_z=12cm`,
+    /// `--set hole=[0.46,0.0]m` (repeatable; a later value of a name wins).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = super::script::parse_set)]
+    pub set: Vec<(String, String)>,
 }
 
 pub fn run(args: &CompileArgs) -> ExitCode {
-    let loaded = match script::load(&args.file, args.urdf.clone(), &args.xacro_arg, None, 100) {
+    let loaded = match script::load(
+        &args.file,
+        args.urdf.clone(),
+        &args.xacro_arg,
+        None,
+        &args.set,
+        100,
+    ) {
         Ok(l) => l,
         Err(code) => return code,
     };

@@ -40,6 +40,10 @@ pub struct RunArgs {
     /// block's `xacro_args`).
     #[arg(long = "xacro-arg", value_name = "NAME:=VALUE")]
     pub xacro_arg: Vec<String>,
+    /// Set a script's `param`, in the script's units: `--set table_z=12cm`,
+    /// `--set hole=[0.46,0.0]m` (repeatable; a later value of a name wins).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = super::script::parse_set)]
+    pub set: Vec<(String, String)>,
     /// Record every N-th tick in the trace (default 10) and in the `--record` file (default 1).
     #[arg(long)]
     pub decimate: Option<usize>,
@@ -209,6 +213,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         args.urdf.clone(),
         &args.xacro_arg,
         args.rate,
+        &args.set,
         100,
     ) {
         Ok(l) => l,

@@ -19,6 +19,9 @@ pub struct SimServeArgs {
     /// Grippers and scripted disturbances are not served.
     #[arg(long, conflicts_with = "robot")]
     pub scene: Option<PathBuf>,
+    /// Set a param of the `--scene` script, in its units: `--set table_z=12cm` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = super::script::parse_set, requires = "scene")]
+    pub set: Vec<(String, String)>,
     /// States published (and simulator steps) per second.
     #[arg(long, default_value_t = 1000.0)]
     pub rate: f64,
@@ -139,7 +142,7 @@ fn load_robot(
     use crate::diagnostics::Diagnostic;
     let scene = match &args.scene {
         Some(path) => Some(
-            super::script::load(path, args.urdf.clone(), &[], None, 100).map_err(|_| {
+            super::script::load(path, args.urdf.clone(), &[], None, &args.set, 100).map_err(|_| {
                 Diagnostic::error(
                     "imp::bad-scene",
                     format!(

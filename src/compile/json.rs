@@ -127,6 +127,18 @@ impl Schedule {
         if let Some(b) = &self.robot.bridge {
             out["bridge"] = b.to_json();
         }
+        // Only scripts with params carry them (other scripts' output is unchanged).
+        if !self.params.is_empty() {
+            out["params"] = self
+                .params
+                .iter()
+                .map(|p| {
+                    let mut v = p.to_json();
+                    v["line"] = json!(line(p.span));
+                    with_file(v, p.span)
+                })
+                .collect();
+        }
         out
     }
 }

@@ -91,6 +91,8 @@ pub struct Schedule {
     /// Elements in an order where every followed reference comes before its followers.
     pub ref_order: Vec<usize>,
     pub max_waypoints: usize,
+    /// The script's params, with the values this schedule was compiled with.
+    pub params: Vec<prog::Param>,
 }
 
 /// The compiler's side of lowering an element: arm plans, and the chains and frame slots that
@@ -353,6 +355,7 @@ impl Schedule {
             objects: program.objects.clone(),
             ref_order,
             max_waypoints: max_waypoints(program),
+            params: program.params.clone(),
         })
     }
 

@@ -44,6 +44,31 @@ pub const ALL: &[Code] = &[
         "imp::task-failed",
         "the task ended with `fail \"MESSAGE\"` (`imp run` exits with status 1)",
     ),
+    // Script parameters (`param` and `--set`).
+    code(
+        "imp::unknown-param",
+        "`--set NAME=VALUE` names no param of the script",
+    ),
+    code(
+        "imp::set-let",
+        "`--set` names a `let`, which only a `param` would let it change",
+    ),
+    code(
+        "imp::bad-set-value",
+        "a `--set` value is not a number or vector in the script's units",
+    ),
+    code(
+        "imp::param-mismatch",
+        "a `--set` value has another unit or length than the param's default",
+    ),
+    code(
+        "imp::param-out-of-bounds",
+        "a param's default or `--set` value is outside its `in [LOW, HIGH]`",
+    ),
+    code(
+        "imp::bad-param",
+        "a param's default is not a number or vector, or its bounds are not `[LOW, HIGH]` in its unit",
+    ),
     // Robot models (URDF).
     code("imp::urdf-unreadable", "the URDF file cannot be read"),
     code(

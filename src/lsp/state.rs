@@ -46,6 +46,7 @@ impl World {
             base_dir: path.as_ref().and_then(|p| p.parent().map(PathBuf::from)),
             models: Some(self.models.clone()),
             xacro_args: Vec::new(),
+            params: Vec::new(),
         };
         let check = check_with(&text, &opts);
         let (ast, _) = crate::syntax::parse(&text);

@@ -516,6 +516,7 @@ impl<'a> Loop<'a> {
             wall_time_s: self.wall0.elapsed().as_secs_f64(),
             ticks: self.ticks,
             rate_hz: schedule.rate_hz,
+            params: schedule.params.iter().map(|p| p.to_json()).collect(),
             phases: self.phases,
             probes: self.table.to_summary(&probe_names, &phase_names),
             outcome: self.sd.outcome.map(|o| match o {

@@ -68,11 +68,20 @@ pub struct RunAt {
     pub span: Span,
 }
 
-/// `let NAME = EXPR`.
+/// `let NAME = EXPR`, or `param NAME = EXPR [in [LOW, HIGH]]` (then `param` is set).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LetItem {
     pub name: Name,
     pub value: Spanned<Expr>,
+    /// `Some` for a `param`: a constant whose default `--set NAME=VALUE` replaces.
+    pub param: Option<ParamDecl>,
+}
+
+/// What a `param` adds to a `let`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamDecl {
+    /// The expression after `in` (a two-entry vector: the lowest and highest value allowed).
+    pub bounds: Option<Spanned<Expr>>,
 }
 
 /// `robot NAME = urdf(...) { ... }`.

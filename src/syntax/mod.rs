@@ -6,4 +6,4 @@ pub mod parse;
 pub mod words;
 
 pub use ast::Ast;
-pub use parse::parse;
+pub use parse::{parse, parse_expr};

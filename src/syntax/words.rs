@@ -90,6 +90,7 @@ pub const WORDS: &[Word] = &[
     r("task", Item),
     c("sequence", Item),
     c("include", Item),
+    c("param", Item),
     r("phase", TaskEntry),
     r("limit", TaskEntry),
     r("repeat", TaskEntry),

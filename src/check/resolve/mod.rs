@@ -17,6 +17,7 @@ use std::collections::HashMap;
 mod bridge;
 mod element;
 mod expr;
+mod param;
 mod pattern;
 mod probe;
 mod quantity;
@@ -66,6 +67,11 @@ pub struct Resolver<'a> {
     /// Probes written inline in conditions (`tip_force(left).norm > 30 N`), appended after the
     /// named probes.
     inline_probes: Vec<Probe>,
+    /// `--set NAME=VALUE` pairs, and whether each named a param.
+    sets: Vec<(String, String)>,
+    sets_used: Vec<bool>,
+    /// The params found so far.
+    params: Vec<Param>,
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
@@ -88,6 +94,9 @@ impl<'a> Resolver<'a> {
             broken: Vec::new(),
             object_kinds: Vec::new(),
             element_kinds: Vec::new(),
+            sets: Vec::new(),
+            sets_used: Vec::new(),
+            params: Vec::new(),
         }
     }
 
@@ -252,6 +261,7 @@ impl<'a> Resolver<'a> {
             elements,
             probes,
             task,
+            params: self.params.clone(),
         }
     }
 
@@ -267,9 +277,11 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    /// Evaluates the `let` constants in order; a built-in name (`start`) or a name already taken
-    /// is reported.
+    /// Evaluates the `let` and `param` constants in order (a param's value may come from
+    /// `--set`); a built-in name (`start`) or a name already taken is reported, and so is a
+    /// `--set` that names no param.
     fn constants(&mut self, ast: &ast::Ast) {
+        self.params.clear();
         for item in &ast.items {
             if let Item::Let(l) = &item.node {
                 if l.name.node.is_empty() {
@@ -299,9 +311,14 @@ impl<'a> Resolver<'a> {
                     self.push(d);
                     continue;
                 }
+                let v = match &l.param {
+                    Some(decl) => self.param(l, decl, v, item.span),
+                    None => v,
+                };
                 self.lets.insert(l.name.node.clone(), (v, l.name.span));
             }
         }
+        self.unused_sets();
     }
 
     /// Points each bar bolted `from` a phase at that phase of `task`; unknown phases are reported.

@@ -37,6 +37,23 @@ impl Builder {
                     Item::Let(LetItem {
                         name: self.next_name(&mut it, span),
                         value: self.next_expr(&mut it, span),
+                        param: None,
+                    })
+                }
+                Rule::param_item => {
+                    // `param_kw`, the name, the default and the optional `param_bounds`.
+                    let mut it = i.into_inner();
+                    it.next();
+                    let name = self.next_name(&mut it, span);
+                    let value = self.next_expr(&mut it, span);
+                    let bounds = it
+                        .next()
+                        .and_then(|b| b.into_inner().next())
+                        .map(|e| self.expr(e));
+                    Item::Let(LetItem {
+                        name,
+                        value,
+                        param: Some(ParamDecl { bounds }),
                     })
                 }
                 Rule::probe_item => {
@@ -86,11 +103,13 @@ impl Builder {
                 _ => Item::Let(LetItem {
                     name: Spanned::new(String::new(), span),
                     value: Spanned::new(Expr::Error, span),
+                    param: None,
                 }),
             },
             None => Item::Let(LetItem {
                 name: Spanned::new(String::new(), span),
                 value: Spanned::new(Expr::Error, span),
+                param: None,
             }),
         };
         Spanned::new(node, span)

@@ -128,6 +128,26 @@ pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
     )
 }
 
+/// Parses `text` as one expression, such as the value of `--set k=1200 N/m`; the spans count
+/// from the start of `text`. A text that is not one expression gives the syntax error.
+pub fn parse_expr(text: &str) -> Result<Spanned<Expr>, Diagnostic> {
+    if let Some(at) = too_deep(text) {
+        return Err(Diagnostic::error(
+            SYNTAX_ERROR,
+            format!("brackets are nested more than {MAX_DEPTH} deep"),
+        )
+        .with_label(Span::from_range(at..at + 1), "too deep"));
+    }
+    let pairs = ImpParser::parse(Rule::single_expr, text).map_err(|e| syntax_diag(text, 0, &e))?;
+    let Some(expr) = pairs.into_iter().next().and_then(|p| p.into_inner().next()) else {
+        return Err(Diagnostic::error(SYNTAX_ERROR, "expected a value"));
+    };
+    if let Some(d) = oversized(&expr, 0) {
+        return Err(d);
+    }
+    Ok(Builder { base: 0 }.expr(expr))
+}
+
 /// Drops a diagnostic whose code, message and primary span repeat an earlier one.
 fn dedup_reports(diags: &mut Vec<Diagnostic>) {
     let mut seen: Vec<(String, String, Option<Span>)> = Vec::new();
