@@ -1,8 +1,9 @@
 //! `imp check FILE...`: lint scripts and print diagnostics (miette graphical or JSON).
 
 use crate::check::{CheckOptions, CheckResult, check_with};
-use crate::model::resolve::PackagePath;
 use crate::diagnostics::{Diagnostic, SourceFile, diagnostics_json};
+use crate::model::resolve::PackagePath;
+use crate::span::line_col;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -62,7 +63,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
                         params: args.set.clone(),
                     },
                 );
-                params.extend(params_json(f, &r));
+                params.extend(params_json(f, &text, &r));
                 all.extend(r.diagnostics);
             }
             Err(e) => {
@@ -113,18 +114,21 @@ pub fn run(args: &CheckArgs) -> ExitCode {
     }
 }
 
-/// The params of a checked script for `--format json`: each with its file and line, and the
-/// value it was checked with.
-fn params_json(file: &std::path::Path, r: &CheckResult) -> Vec<serde_json::Value> {
-    let text = r.joined.as_ref().map(|j| j.text.clone());
+/// The params of a checked script for `--format json`: each with the file and line it is
+/// declared on (an included file's own), and the value it was checked with.
+fn params_json(file: &std::path::Path, text: &str, r: &CheckResult) -> Vec<serde_json::Value> {
     r.params
         .iter()
         .map(|p| {
+            let at = p.span.start as usize;
+            let part = r.files.iter().rev().find(|(start, _)| *start <= at);
+            let (name, line) = match part {
+                Some((start, f)) => (f.name.clone(), line_col(&f.text, at - start).0),
+                None => (file.display().to_string(), line_col(text, at).0),
+            };
             let mut v = p.to_json();
-            v["file"] = serde_json::json!(file.display().to_string());
-            if let Some(t) = &text {
-                v["line"] = serde_json::json!(crate::span::line_col(t, p.span.start as usize).0);
-            }
+            v["file"] = serde_json::json!(name);
+            v["line"] = serde_json::json!(line);
             v
         })
         .collect()

@@ -142,15 +142,17 @@ fn load_robot(
     use crate::diagnostics::Diagnostic;
     let scene = match &args.scene {
         Some(path) => Some(
-            super::script::load(path, args.urdf.clone(), &[], None, &args.set, 100).map_err(|_| {
-                Diagnostic::error(
-                    "imp::bad-scene",
-                    format!(
-                        "the scene script `{}` did not load (see above)",
-                        path.display()
-                    ),
-                )
-            })?,
+            super::script::load(path, args.urdf.clone(), &[], None, &args.set, 100).map_err(
+                |_| {
+                    Diagnostic::error(
+                        "imp::bad-scene",
+                        format!(
+                            "the scene script `{}` did not load (see above)",
+                            path.display()
+                        ),
+                    )
+                },
+            )?,
         ),
         None => None,
     };

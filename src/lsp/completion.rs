@@ -88,7 +88,14 @@ pub fn complete(doc: &Doc, at: usize) -> Vec<CompletionItem> {
     }
     let mut out: Vec<CompletionItem> = defs
         .iter()
-        .map(|d| item(&d.name, CompletionItemKind::VARIABLE, d.kind.word()))
+        .map(|d| match d.kind {
+            DefKind::ScriptParam => item(
+                &d.name,
+                CompletionItemKind::VARIABLE,
+                &names::param_detail(&doc.ast, &doc.text, &d.name),
+            ),
+            k => item(&d.name, CompletionItemKind::VARIABLE, k.word()),
+        })
         .collect();
     out.extend(
         words::keywords().map(|w| item(w.text, CompletionItemKind::KEYWORD, w.category.describe())),

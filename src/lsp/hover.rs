@@ -214,6 +214,15 @@ fn name(doc: &Doc, at: usize) -> Option<(String, (usize, usize))> {
         let first = one_line(decl);
         md.push_str(&format!("\n```imp\n{first}\n```"));
     }
+    if def.kind == DefKind::ScriptParam
+        && let Some((default, bounds)) = names::param_default(&doc.ast, &doc.text, word)
+    {
+        md.push_str(&format!("\n\ndefault `{default}`"));
+        if let Some(b) = bounds {
+            md.push_str(&format!(", bounds `{b}`"));
+        }
+        md.push_str(&format!("; set it with `--set {word}=VALUE`"));
+    }
     let uses: Vec<usize> = names::occurrences(&doc.text, word)
         .into_iter()
         .filter(|&(s, _)| s != def.name_span.start as usize)

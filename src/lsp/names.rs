@@ -1,4 +1,4 @@
-//! The names a script declares (`let` constants, elements, probes, phases, arms, scene objects,
+//! The names a script declares (`let` constants, `param`s, elements, probes, phases, arms, scene objects,
 //! the robot, the task, sequences and their parameters) from the syntax tree, and where each name is written, from a scan of
 //! the words outside comments and strings.
 
@@ -19,6 +19,8 @@ pub enum DefKind {
     Phase,
     Sequence,
     Param,
+    /// A script's `param NAME = DEFAULT` (a constant `--set` can change).
+    ScriptParam,
 }
 
 impl DefKind {
@@ -34,6 +36,7 @@ impl DefKind {
             DefKind::Phase => "phase",
             DefKind::Sequence => "sequence",
             DefKind::Param => "sequence parameter",
+            DefKind::ScriptParam => "param",
         }
     }
 }
@@ -60,6 +63,7 @@ pub fn definitions(ast: &Ast) -> Vec<Def> {
     };
     for item in &ast.items {
         match &item.node {
+            Item::Let(l) if l.param.is_some() => def(&l.name, DefKind::ScriptParam, item.span),
             Item::Let(l) => def(&l.name, DefKind::Let, item.span),
             Item::Element(e) => def(&e.name, DefKind::Element, item.span),
             Item::Probe(p) => def(&p.name, DefKind::Probe, item.span),
@@ -93,6 +97,33 @@ pub fn definitions(ast: &Ast) -> Vec<Def> {
         }
     }
     out
+}
+
+/// A `param`'s default and bounds as written in `text` (`0.10 m`, `[0.1, 1.0]`), for hover,
+/// completion and the outline.
+pub fn param_default(ast: &Ast, text: &str, name: &str) -> Option<(String, Option<String>)> {
+    let cut = |s: Span| {
+        text.get(s.start as usize..s.end as usize)
+            .unwrap_or("")
+            .trim()
+            .to_string()
+    };
+    ast.items.iter().find_map(|i| match &i.node {
+        Item::Let(l) if l.name.node == name => l
+            .param
+            .as_ref()
+            .map(|p| (cut(l.value.span), p.bounds.as_ref().map(|b| cut(b.span)))),
+        _ => None,
+    })
+}
+
+/// The detail of a param for completion and the outline: `param, default 0.10 m in [..]`.
+pub fn param_detail(ast: &Ast, text: &str, name: &str) -> String {
+    match param_default(ast, text, name) {
+        Some((d, Some(b))) => format!("param, default {d} in {b}"),
+        Some((d, None)) => format!("param, default {d}"),
+        None => "param".into(),
+    }
 }
 
 /// The byte range of every word of `text` outside comments and strings, except those right

@@ -1,4 +1,4 @@
-//! The document outline: robot (with its arms), scene objects, constants, elements, probes and
+//! The document outline: robot (with its arms), scene objects, constants and params, elements, probes and
 //! the task with its phases.
 
 use super::names::{DefKind, definitions};
@@ -31,10 +31,15 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
             DefKind::Phase => SymbolKind::FUNCTION,
             DefKind::Sequence => SymbolKind::METHOD,
             DefKind::Param => SymbolKind::VARIABLE,
+            DefKind::ScriptParam => SymbolKind::PROPERTY,
+        };
+        let detail = match d.kind {
+            DefKind::ScriptParam => super::names::param_detail(&doc.ast, &doc.text, &d.name),
+            k => k.word().to_string(),
         };
         let sym = DocumentSymbol {
             name: d.name.clone(),
-            detail: Some(d.kind.word().to_string()),
+            detail: Some(detail),
             kind,
             tags: None,
             deprecated: None,

@@ -244,11 +244,17 @@ impl Resolver<'_> {
         let bounds = show_bounds(b, n.dim);
         let (message, label) = match flag {
             None => (
-                format!("the default of `{name}`, {}, is outside its bounds {bounds}", n.show()),
+                format!(
+                    "the default of `{name}`, {}, is outside its bounds {bounds}",
+                    n.show()
+                ),
                 "outside the bounds".to_string(),
             ),
             Some(flag) => (
-                format!("`{flag}`: {} is outside the bounds of `{name}`, {bounds}", n.show()),
+                format!(
+                    "`{flag}`: {} is outside the bounds of `{name}`, {bounds}",
+                    n.show()
+                ),
                 format!("`{name}` is declared here, with bounds {bounds}"),
             ),
         };
@@ -313,9 +319,7 @@ impl Resolver<'_> {
                 return None;
             }
         };
-        let mismatch = if got.vector != default.vector
-            || got.values.len() != default.values.len()
-        {
+        let mismatch = if got.vector != default.vector || got.values.len() != default.values.len() {
             Some("a value of another length")
         } else if got.dim != default.dim {
             Some("a value in another unit")
