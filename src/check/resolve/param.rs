@@ -24,8 +24,13 @@ impl Numbers {
             Value::Vector(qs) if !qs.is_empty() => (qs, true),
             other => return Err(other.describe()),
         };
-        let dim = qs[0].dim;
-        if qs.iter().any(|q| q.dim != dim) {
+        // Zero is zero in any unit: `[0, 0, 3 cm]` is a length.
+        let bare_zero = |q: &Q| q.v == 0.0 && q.dim.is_none();
+        let dim = qs
+            .iter()
+            .find(|q| !bare_zero(q))
+            .map_or(Dim::NONE, |q| q.dim);
+        if qs.iter().any(|q| q.dim != dim && !bare_zero(q)) {
             return Err("a vector whose entries are in different units".into());
         }
         Ok(Numbers {
@@ -312,6 +317,11 @@ impl Resolver<'_> {
             (None, v) => Numbers::of(v),
         };
         let got = match got {
+            // A plain zero (`--set lift=0`, `[0, 0]`) is zero in the default's unit.
+            Ok(n) if n.dim.is_none() && n.values.iter().all(|v| *v == 0.0) => Numbers {
+                dim: default.dim,
+                ..n
+            },
             Ok(n) => n,
             Err(why) => {
                 let d = malformed(why);
