@@ -93,6 +93,8 @@ pub struct Schedule {
     pub max_waypoints: usize,
     /// The task's captures (what each measures); their values are in the per-tick data.
     pub captures: Vec<prog::CaptureDef>,
+    /// The script's params, with the values this schedule was compiled with.
+    pub params: Vec<prog::Param>,
 }
 
 /// The compiler's side of lowering an element: arm plans, and the chains and frame slots that
@@ -356,6 +358,7 @@ impl Schedule {
             ref_order,
             max_waypoints: max_waypoints(program),
             captures: program.task.captures.clone(),
+            params: program.params.clone(),
         })
     }
 

@@ -18,6 +18,7 @@ mod bridge;
 mod capture;
 mod element;
 mod expr;
+mod param;
 mod pattern;
 mod probe;
 mod quantity;
@@ -71,6 +72,11 @@ pub struct Resolver<'a> {
     /// Probes written inline in conditions (`tip_force(left).norm > 30 N`), appended after the
     /// named probes.
     inline_probes: Vec<Probe>,
+    /// `--set NAME=VALUE` pairs, and whether each named a param.
+    sets: Vec<(String, String)>,
+    sets_used: Vec<bool>,
+    /// The params found so far.
+    params: Vec<Param>,
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
@@ -95,6 +101,9 @@ impl<'a> Resolver<'a> {
             element_kinds: Vec::new(),
             element_first_arg: Vec::new(),
             captures: HashMap::new(),
+            sets: Vec::new(),
+            sets_used: Vec::new(),
+            params: Vec::new(),
         }
     }
 
@@ -265,6 +274,7 @@ impl<'a> Resolver<'a> {
             elements,
             probes,
             task,
+            params: self.params.clone(),
         }
     }
 
@@ -280,9 +290,11 @@ impl<'a> Resolver<'a> {
         }
     }
 
-    /// Evaluates the `let` constants in order; a built-in name (`start`) or a name already taken
-    /// is reported.
+    /// Evaluates the `let` and `param` constants in order (a param's value may come from
+    /// `--set`); a built-in name (`start`) or a name already taken is reported, and so is a
+    /// `--set` that names no param.
     fn constants(&mut self, ast: &ast::Ast) {
+        self.params.clear();
         for item in &ast.items {
             if let Item::Let(l) = &item.node {
                 if l.name.node.is_empty() {
@@ -312,9 +324,14 @@ impl<'a> Resolver<'a> {
                     self.push(d);
                     continue;
                 }
+                let v = match &l.param {
+                    Some(decl) => self.param(l, decl, v, item.span),
+                    None => v,
+                };
                 self.lets.insert(l.name.node.clone(), (v, l.name.span));
             }
         }
+        self.unused_sets();
     }
 
     /// Points each bar bolted `from` a phase at that phase of `task`; unknown phases are reported.
