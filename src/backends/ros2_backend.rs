@@ -5,14 +5,13 @@ use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
-use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
 use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
 use crate::model::{
     Data, FrameId, Model, calc_frame_placement, calc_gravity, calc_joint_kinematics,
 };
-use crate::runtime::backend::{Backend, BackendFault};
+use crate::runtime::backend::{Backend, BackendFault, calc_wrench_probes};
 use crate::runtime::bridge_stats::BridgeStats;
 use crate::runtime::sequencer::Event;
 use std::borrow::Cow;
@@ -726,24 +725,7 @@ impl Backend for Ros2Backend {
     fn calc_probes(&mut self, schedule: &Schedule, out: &mut [f64]) {
         // No contact or cloth sensing on hardware; the runtime computes the model-based probes.
         // A force/torque sensor gives tip_force and tip_torque.
-        let mut w = [0.0; 6];
-        for (p, o) in schedule.probes.iter().zip(out.iter_mut()) {
-            match p.kind {
-                ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. } => *o = f64::NAN,
-                ProbeKind::TipForce { arm, component }
-                | ProbeKind::TipTorque { arm, component } => {
-                    let torque = matches!(p.kind, ProbeKind::TipTorque { .. });
-                    *o = match self.calc_tip_wrench(arm.0, &mut w) {
-                        Ok(true) => {
-                            let k = if torque { 3 } else { 0 };
-                            component.of(&nalgebra::Vector3::new(w[k], w[k + 1], w[k + 2]))
-                        }
-                        _ => f64::NAN,
-                    };
-                }
-                _ => {}
-            }
-        }
+        calc_wrench_probes(schedule, out, |arm, w| self.calc_tip_wrench(arm, w));
     }
 
     fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {

@@ -150,6 +150,14 @@ pub const ALL: &[Code] = &[
         "the dynamics for force feedback could not be computed",
     ),
     code("imp::report-plot", "a report plot cannot be drawn"),
+    code(
+        "imp::host-joints",
+        "an embedded controller's joint names do not fit the script's robot",
+    ),
+    code(
+        "imp::host-event",
+        "an embedded controller was scheduled an event only the host can carry out",
+    ),
     // Experiments.
     code("imp::sysid", "simulated system identification failed"),
     code("imp::singularity", "the singularity experiment failed"),

@@ -1,5 +1,6 @@
 //! The interface every robot backend implements for the tick loop: the simulator and the ROS 2 bridge alike.
 
+use crate::check::program::ProbeKind;
 use crate::compile::schedule::Schedule;
 use crate::diagnostics::Diagnostic;
 use crate::runtime::sequencer::Event;
@@ -73,5 +74,32 @@ pub trait Backend {
     /// Figures only a bridge to a real robot has.
     fn bridge_stats(&self) -> Option<BridgeStats> {
         None
+    }
+}
+
+/// Fills the `tip_force` and `tip_torque` probes from a force/torque sensor, `read` giving arm
+/// `arm`'s wrench as [`Backend::read_tip_wrench`] does, and sets the contact and cloth probes,
+/// which a real robot cannot measure, to NaN. Allocates nothing.
+pub fn calc_wrench_probes(
+    schedule: &Schedule,
+    out: &mut [f64],
+    mut read: impl FnMut(usize, &mut [f64; 6]) -> Result<bool, BackendFault>,
+) {
+    let mut w = [0.0; 6];
+    for (p, o) in schedule.probes.iter().zip(out.iter_mut()) {
+        match p.kind {
+            ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. } => *o = f64::NAN,
+            ProbeKind::TipForce { arm, component } | ProbeKind::TipTorque { arm, component } => {
+                let torque = matches!(p.kind, ProbeKind::TipTorque { .. });
+                *o = match read(arm.0, &mut w) {
+                    Ok(true) => {
+                        let k = if torque { 3 } else { 0 };
+                        component.of(&nalgebra::Vector3::new(w[k], w[k + 1], w[k + 2]))
+                    }
+                    _ => f64::NAN,
+                };
+            }
+            _ => {}
+        }
     }
 }

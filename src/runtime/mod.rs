@@ -4,6 +4,7 @@ pub mod backend;
 pub mod bridge_stats;
 pub mod columns;
 mod feedback;
+pub mod host;
 pub mod plots;
 pub mod record;
 pub mod run;

@@ -99,19 +99,56 @@ pub fn run(
     backend: &mut dyn Backend,
     opts: &RunOptions,
 ) -> Result<Summary, Diagnostic> {
-    let joints: Vec<String> = model.dof_names().to_vec();
-    backend.bind(&joints, schedule)?;
-    let mut lp = Loop::new(schedule, model, opts, joints)?;
-    let mut t;
+    let mut session = Session::new(schedule, model, backend, opts)?;
     loop {
-        t = backend.time();
+        let t = backend.time();
+        if session.tick(backend, t)?.is_break() {
+            break;
+        }
+    }
+    session.finish(backend)
+}
+
+/// The tick loop one tick at a time, for a host that owns the loop (the embedded controller):
+/// [`run`] is `new`, `tick` at the backend's time until it breaks, then `finish`.
+pub struct Session<'a> {
+    lp: Loop<'a>,
+    /// The time of the last tick.
+    t: f64,
+}
+
+impl<'a> Session<'a> {
+    /// Binds `backend` to the model's degrees of freedom and allocates everything the ticks use.
+    pub fn new(
+        schedule: &'a Schedule,
+        model: &'a Model,
+        backend: &mut dyn Backend,
+        opts: &'a RunOptions,
+    ) -> Result<Self, Diagnostic> {
+        let joints: Vec<String> = model.dof_names().to_vec();
+        backend.bind(&joints, schedule)?;
+        let lp = Loop::new(schedule, model, opts, joints)?;
+        Ok(Session { lp, t: 0.0 })
+    }
+
+    /// One tick at task time `t`: the loop's numbered steps. Breaks when the run is over (the
+    /// last phase ended, the safe stop's hold is over, `max_time`, or a backend that cannot go
+    /// on); the torques are then not written when the task ended before step 4.
+    pub fn tick(
+        &mut self,
+        backend: &mut dyn Backend,
+        t: f64,
+    ) -> Result<ControlFlow<()>, Diagnostic> {
+        let opts = self.lp.opts;
+        let lp = &mut self.lp;
+        self.t = t;
         // 1. State.
         if lp.read_state(backend, t).is_break() {
-            break;
+            return Ok(ControlFlow::Break(()));
         }
         // 2. Kinematics, probes and the schedule: phase transitions and timed events.
         if !lp.stop.safe.is_active() && lp.advance_schedule(backend, t).is_break() {
-            break;
+            return Ok(ControlFlow::Break(()));
         }
         // 3. Ctrl-C.
         if opts.interrupt.load(Ordering::Relaxed) && !lp.stop.safe.is_active() {
@@ -121,16 +158,64 @@ pub fn run(
         lp.calc_torques(t);
         // 5. Write.
         if lp.write_torques(backend, t).is_break() {
-            break;
+            return Ok(ControlFlow::Break(()));
         }
         // 6. Record: probe statistics, the trace row and the progress bar.
         lp.record(backend, t)?;
         // 7. Next tick, unless the run is over.
-        if lp.advance(backend, t).is_break() {
-            break;
-        }
+        Ok(lp.advance(backend, t))
     }
-    lp.finish(backend, t)
+
+    /// After the last tick: closes the phases and the trace, and writes the summary and the
+    /// plots.
+    pub fn finish(self, backend: &mut dyn Backend) -> Result<Summary, Diagnostic> {
+        self.lp.finish(backend, self.t)
+    }
+
+    /// The summary so far, as `finish` would give it after this tick (nothing is written).
+    pub fn summary(&self, backend: &dyn Backend) -> Summary {
+        self.lp.summary(backend, self.t)
+    }
+
+    /// The torques of the last tick, in the model's degree-of-freedom order.
+    pub fn tau(&self) -> &[f64] {
+        self.lp.cdata.tau.as_slice()
+    }
+
+    /// The index of the phase being run (the last one once the task has ended).
+    pub fn phase(&self) -> usize {
+        self.lp.sd.phase
+    }
+
+    /// How the task ended, once it has.
+    pub fn outcome(&self) -> Option<TaskOutcome> {
+        self.lp.sd.outcome
+    }
+
+    /// Whether a safe stop is running (or ran).
+    pub fn safe_stop(&self) -> bool {
+        self.lp.stop.safe.is_active()
+    }
+
+    /// Starts the safe stop at `t` for `cause`, a fault the host found (the first is reported).
+    pub fn trigger_safe_stop(&mut self, cause: StopCause, t: f64) {
+        self.lp.stop.trigger(cause, t);
+    }
+
+    /// The trace columns after `t` and `phase` (the names of [`Session::trace_row`]'s values).
+    pub fn trace_columns(&self) -> &[String] {
+        self.lp.columns.names()
+    }
+
+    /// The trace row of the last tick and its phase label, as `trace.csv` has them. Allocates
+    /// nothing.
+    pub fn trace_row(&mut self) -> (&str, &[f64]) {
+        let lp = &mut self.lp;
+        let phase_idx = lp.phase_idx();
+        lp.columns
+            .fill_row(lp.schedule, &lp.cdata, &lp.sd, &lp.probes, &mut lp.row);
+        (lp.phase_label(phase_idx), &lp.row)
+    }
 }
 
 /// The first fault of a run and the safe stop it triggers.
@@ -175,6 +260,8 @@ struct Loop<'a> {
     stop: Stop,
     saturation_events: u64,
     phases: Vec<PhaseSpan>,
+    /// The schedule's phase of each span in `phases`.
+    phase_ids: Vec<usize>,
     /// The URDF's effort limits, which bound the torque once g(q) is added.
     effort: Vec<f64>,
     /// Force feedback, when an element needs it.
@@ -235,6 +322,7 @@ impl<'a> Loop<'a> {
             stop,
             saturation_events: 0,
             phases: Vec::with_capacity(schedule.phases.len()),
+            phase_ids: Vec::with_capacity(schedule.phases.len()),
             effort: model.effort_limits(),
             feedback: Feedback::new(schedule, model),
             bar: opts.progress.then(|| progress_bar(schedule)),
@@ -331,13 +419,14 @@ impl<'a> Loop<'a> {
     }
 
     fn start_phase_span(&mut self, k: usize, t: f64) {
-        let name = &self.schedule.phases[k].name;
+        // The name is filled in by `summary` (a `String::new()` allocates nothing).
         self.phases.push(PhaseSpan {
             pass: self.schedule.phases[k].pass,
-            ..PhaseSpan::new(name.clone(), t)
+            ..PhaseSpan::new(String::new(), t)
         });
+        self.phase_ids.push(k);
         if let Some(b) = &self.bar {
-            b.set_message(name.clone());
+            b.set_message(self.schedule.phases[k].name.clone());
         }
     }
 
@@ -404,7 +493,7 @@ impl<'a> Loop<'a> {
     /// progress bar.
     fn record(&mut self, backend: &mut dyn Backend, t: f64) -> Result<(), Diagnostic> {
         let schedule = self.schedule;
-        let phase_idx = self.sd.phase.min(schedule.phases.len().saturating_sub(1));
+        let phase_idx = self.phase_idx();
         for (pi, v) in self.probes.iter().enumerate() {
             self.table.push(pi, phase_idx, *v);
         }
@@ -413,14 +502,7 @@ impl<'a> Loop<'a> {
         {
             self.columns
                 .fill_row(schedule, &self.cdata, &self.sd, &self.probes, &mut self.row);
-            let phase_name = if self.stop.safe.is_active() {
-                "safe-stop"
-            } else {
-                schedule
-                    .phases
-                    .get(phase_idx)
-                    .map_or("", |p| p.label.as_str())
-            };
+            let phase_name = phase_label(schedule, &self.stop, phase_idx);
             if let Err(e) = tr.write_row(t, phase_name, &self.row) {
                 return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
             }
@@ -433,6 +515,18 @@ impl<'a> Loop<'a> {
             b.set_position((t * 1000.0) as u64);
         }
         Ok(())
+    }
+
+    /// The phase being run, as an index into the schedule's phases.
+    fn phase_idx(&self) -> usize {
+        self.sd
+            .phase
+            .min(self.schedule.phases.len().saturating_sub(1))
+    }
+
+    /// The trace's phase column for phase `phase_idx`.
+    fn phase_label(&self, phase_idx: usize) -> &'a str {
+        phase_label(self.schedule, &self.stop, phase_idx)
     }
 
     /// The `--record` sample of this tick, when it is one to record. Allocates nothing.
@@ -491,9 +585,6 @@ impl<'a> Loop<'a> {
     /// the plots.
     fn finish(mut self, backend: &mut dyn Backend, t: f64) -> Result<Summary, Diagnostic> {
         let (schedule, opts) = (self.schedule, self.opts);
-        if let Some(last) = self.phases.last_mut() {
-            last.end_s = t;
-        }
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
         }
@@ -502,13 +593,41 @@ impl<'a> Loop<'a> {
         }
         drop(self.trace.take());
         let record = self.recorder.take().map(Recorder::finish);
+        let summary = Summary {
+            record,
+            ..self.summary(backend, t)
+        };
+        if let Some(dir) = &opts.report_dir {
+            let json = serde_json::to_string_pretty(&summary)
+                .map_err(|e| io_err("summary.json", std::io::Error::other(e)))?;
+            std::fs::write(dir.join("summary.json"), json)
+                .map_err(|e| io_err("summary.json", e))?;
+            write_plots(schedule, self.model, dir, &summary)
+                .map_err(|e| Diagnostic::error("imp::report-plot", e))?;
+        }
+        Ok(summary)
+    }
+
+    /// The summary after the tick at `t`, the phase being run ending at `t` (without the
+    /// recording's, which `finish` adds).
+    fn summary(&self, backend: &dyn Backend, t: f64) -> Summary {
+        let (schedule, opts) = (self.schedule, self.opts);
+        // The spans' names are filled here, not at the phase's start, so that a tick that starts
+        // a phase allocates nothing.
+        let mut phases = self.phases.clone();
+        for (span, &k) in phases.iter_mut().zip(&self.phase_ids) {
+            span.name.clone_from(&schedule.phases[k].name);
+        }
+        if let Some(last) = phases.last_mut() {
+            last.end_s = t;
+        }
         let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.label.clone()).collect();
         let probe_names: Vec<String> = schedule
             .probes
             .iter()
             .map(|p| p.name.node.clone())
             .collect();
-        let summary = Summary {
+        Summary {
             script: schedule.source.name.clone(),
             backend: backend.name().to_string(),
             seed: opts.seed,
@@ -516,7 +635,7 @@ impl<'a> Loop<'a> {
             wall_time_s: self.wall0.elapsed().as_secs_f64(),
             ticks: self.ticks,
             rate_hz: schedule.rate_hz,
-            phases: self.phases,
+            phases,
             probes: self.table.to_summary(&probe_names, &phase_names),
             outcome: self.sd.outcome.map(|o| match o {
                 TaskOutcome::Succeeded => Outcome {
@@ -539,17 +658,20 @@ impl<'a> Loop<'a> {
                 .map(|d| format!("{}: {}", d.code, d.message))
                 .collect(),
             bridge: backend.bridge_stats(),
-            record,
-        };
-        if let Some(dir) = &opts.report_dir {
-            let json = serde_json::to_string_pretty(&summary)
-                .map_err(|e| io_err("summary.json", std::io::Error::other(e)))?;
-            std::fs::write(dir.join("summary.json"), json)
-                .map_err(|e| io_err("summary.json", e))?;
-            write_plots(schedule, self.model, dir, &summary)
-                .map_err(|e| Diagnostic::error("imp::report-plot", e))?;
+            record: None,
         }
-        Ok(summary)
+    }
+}
+
+/// The trace's phase column: `safe-stop`, else the label of phase `phase_idx`.
+fn phase_label<'a>(schedule: &'a Schedule, stop: &Stop, phase_idx: usize) -> &'a str {
+    if stop.safe.is_active() {
+        "safe-stop"
+    } else {
+        schedule
+            .phases
+            .get(phase_idx)
+            .map_or("", |p| p.label.as_str())
     }
 }
 

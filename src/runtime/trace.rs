@@ -84,7 +84,8 @@ impl Drop for TraceWriter {
     }
 }
 
-fn fmt_f64(buf: &mut ryu::Buffer, v: f64) -> &str {
+/// A value as `trace.csv` writes it: ryu's shortest form, or `NaN`, `inf`, `-inf`.
+pub fn fmt_f64(buf: &mut ryu::Buffer, v: f64) -> &str {
     if v.is_finite() {
         buf.format_finite(v)
     } else if v.is_nan() {

@@ -27,7 +27,6 @@ end-of-run hold and after which the arm is left to itself).
 import argparse
 import json
 import os
-import re
 import signal
 import sys
 import time
@@ -44,24 +43,12 @@ from cyclonedds.topic import Topic  # noqa: E402
 try:
     import mujoco
     import numpy as np
+    from mujoco_urdf import compile_spec, load_spec
 except ImportError as e:
     sys.exit(f"mujoco_robot.py: cannot import mujoco ({e}); run `bash scripts/setup.sh`")
 
 
 TIP_RADIUS = 0.01
-
-
-def load_spec(urdf_path):
-    text = open(urdf_path).read()
-    text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
-    text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
-    return mujoco.MjSpec.from_string(text)
-
-
-def compile_spec(spec):
-    model = spec.compile()
-    model.opt.timestep = 1e-3
-    return model
 
 
 def add_table(spec, tip_body, tip_offset, tip_world, gap):
