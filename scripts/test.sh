@@ -37,7 +37,11 @@ fi
 # 6 min 22 s of a 20 min cold run here, since its dependencies (nalgebra, miette, serde_json)
 # unify to other features than the test build's and are compiled twice.
 cargo check --locked --no-default-features --bin imp
-cargo test --locked --all-targets "$@"
+# The workspace: imp and libimp (the C ABI). `cargo test` never builds libimp's cdylib, which its
+# C and C++ host tests link (libimp/tests/hosts.rs), so a build with the test profile makes it
+# first; every artifact of that build is the test build's, which then has nothing to compile.
+cargo build --locked --profile test --workspace --all-targets
+cargo test --locked --workspace --all-targets "$@"
 cargo test --locked --doc
 # The tests that need the thesis's exact Baxter URDF: run where the probe finds that file.
 probe=(cargo test --locked --quiet --test test_passes -- --ignored --exact thesis_urdf_is_found)

@@ -1,8 +1,8 @@
 //! The embedded controller: a [`Session`] of imp's tick loop on a [`HostBackend`], ticked by the host one call at a time, with the real-time checks of every tick and the trace ring.
 
-use crate::error::{fail, fail_owned, guard, warm_up};
-use crate::ring::TraceRing;
-use crate::*;
+use super::error::{fail, fail_owned, guard, warm_up};
+use super::ring::TraceRing;
+use super::*;
 use imp_core::runtime::host::{BAD_HOST_JOINTS, HostBackend};
 use imp_core::runtime::run::{RunOptions, Session};
 use imp_core::runtime::safety::StopCause;
@@ -20,7 +20,7 @@ const TRACE_DECIMATE: u64 = 10;
 /// A controller: one run of a program's task, driven by the host's ticks.
 pub struct ImpController {
     /// Set while a call uses `inner`; a second thread gets `IMP_ERR_BUSY`.
-    busy: AtomicBool,
+    pub(crate) busy: AtomicBool,
     /// Borrows from `shared`, so it is declared (and dropped) first.
     inner: UnsafeCell<Inner>,
     ring: TraceRing,
@@ -256,9 +256,16 @@ pub unsafe extern "C" fn imp_controller_tick(
     // SAFETY: the caller's contract, for every pointer.
     unsafe {
         with_controller(ctrl, |c, ring| {
-            let tau = (!tau_out.is_null() && n == c.backend.num_joints())
-                .then(|| std::slice::from_raw_parts_mut(tau_out, n));
-            let status = c.tick(ring, t, slice(q, n), slice(qd, n), n, wrenches, n_arms, tau);
+            let status = c.tick(
+                ring,
+                t,
+                slice(q, n),
+                slice(qd, n),
+                n,
+                wrenches,
+                n_arms,
+                tau_out,
+            );
             if let Some(p) = phase_out.as_mut() {
                 *p = c.session.phase() as i32;
             }
@@ -278,22 +285,27 @@ impl Inner {
         n: usize,
         wrenches: *const f64,
         n_arms: usize,
-        mut tau: Option<&mut [f64]>,
+        tau_out: *mut f64,
     ) -> ImpStatus {
-        if let Some(tau) = tau.as_deref_mut() {
+        let right_n = n == self.backend.num_joints();
+        // SAFETY: the caller gives `n` writable values; only the right number is written.
+        let tau = (!tau_out.is_null() && right_n)
+            .then(|| unsafe { std::slice::from_raw_parts_mut(tau_out, n) });
+        let tau = tau.map(|tau| {
             tau.fill(0.0);
-        }
+            tau
+        });
         match self.state {
             State::Created => return fail(IMP_ERR_ORDER, c"a tick before imp_controller_start"),
             State::Ended(_) => return fail(IMP_ERR_ORDER, c"a tick after the run ended"),
             State::Running => {}
         }
-        let (Some(q), Some(qd), Some(tau)) = (q, qd, tau) else {
-            return self.refuse(IMP_ERR_NULL, c"a null q, qd or tau_out (or n is wrong)");
-        };
-        if n != self.backend.num_joints() {
-            return self.refuse(IMP_ERR_LENGTH, c"n is not the number of joint names");
+        if q.is_none() || qd.is_none() || tau_out.is_null() {
+            return self.refuse(IMP_ERR_NULL, c"a null q, qd or tau_out");
         }
+        let (Some(q), Some(qd), Some(tau)) = (q, qd, tau) else {
+            return self.refuse(IMP_ERR_LENGTH, c"n is not the number of joint names");
+        };
         let wrenches = if wrenches.is_null() {
             None
         } else if n_arms != self.backend.num_arms() {

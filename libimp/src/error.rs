@@ -1,6 +1,6 @@
 //! The last error of each thread, and the panic guard every entry point runs in.
 
-use crate::{IMP_ERR_LOAD, IMP_ERR_PANIC, ImpStatus};
+use super::{IMP_ERR_LOAD, IMP_ERR_PANIC, ImpStatus};
 use imp_core::diagnostics::{Diagnostic, diagnostics_json};
 use std::borrow::Cow;
 use std::cell::RefCell;

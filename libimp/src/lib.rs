@@ -7,6 +7,8 @@
 mod controller;
 mod error;
 mod ring;
+#[cfg(test)]
+mod tests;
 
 pub use controller::*;
 pub use error::{imp_last_error, imp_last_error_json};

@@ -184,7 +184,7 @@ impl<'a> Session<'a> {
 
     /// The index of the phase being run (the last one once the task has ended).
     pub fn phase(&self) -> usize {
-        self.lp.sd.phase
+        self.lp.phase_idx()
     }
 
     /// How the task ended, once it has.
