@@ -289,12 +289,11 @@ impl Inner {
     ) -> ImpStatus {
         let right_n = n == self.backend.num_joints();
         // SAFETY: the caller gives `n` writable values; only the right number is written.
-        let tau = (!tau_out.is_null() && right_n)
+        let mut tau = (!tau_out.is_null() && right_n)
             .then(|| unsafe { std::slice::from_raw_parts_mut(tau_out, n) });
-        let tau = tau.map(|tau| {
+        if let Some(tau) = tau.as_deref_mut() {
             tau.fill(0.0);
-            tau
-        });
+        }
         match self.state {
             State::Created => return fail(IMP_ERR_ORDER, c"a tick before imp_controller_start"),
             State::Ended(_) => return fail(IMP_ERR_ORDER, c"a tick after the run ended"),

@@ -79,6 +79,26 @@ task t {{
     )
 }
 
+/// The program of `path`, which must load.
+fn program(path: &Path) -> *mut ImpProgram {
+    let (status, program) = load(path, None);
+    assert_eq!(status, IMP_OK, "{}", last_error());
+    program
+}
+
+/// The program of [`hold_script`].
+fn hold_program(name: &str, secs: f64) -> *mut ImpProgram {
+    program(&hold_script(name, secs))
+}
+
+/// Frees a controller and its program.
+fn free(ctrl: *mut ImpController, program: *mut ImpProgram) {
+    unsafe {
+        imp_controller_free(ctrl);
+        imp_program_free(program);
+    }
+}
+
 /// A started controller for the arm's seven joints.
 fn controller(program: *mut ImpProgram) -> *mut ImpController {
     let names: Vec<*const c_char> = ARM.iter().map(|s| s.as_ptr()).collect();
@@ -203,34 +223,13 @@ fn null_pointers_are_errors() {
 
 #[test]
 fn joint_names_the_arms_do_not_have_are_refused() {
-    let (status, program) = load(&hold_script("names", 0.1), None);
-    assert_eq!(status, IMP_OK, "{}", last_error());
+    let program = hold_program("names", 0.1);
     let mut ctrl = null_mut();
-    let cases: [&[&CStr]; 3] = [
-        // Unknown name.
-        &[
-            c"panda_joint1",
-            c"elbow",
-            c"panda_joint3",
-            c"panda_joint4",
-            c"panda_joint5",
-            c"panda_joint6",
-            c"panda_joint7",
-        ],
-        // An arm joint missing.
-        &ARM[..6],
-        // Twice.
-        &[
-            c"panda_joint1",
-            c"panda_joint1",
-            c"panda_joint2",
-            c"panda_joint3",
-            c"panda_joint4",
-            c"panda_joint5",
-            c"panda_joint6",
-            c"panda_joint7",
-        ],
-    ];
+    let mut unknown = ARM;
+    unknown[1] = c"elbow";
+    let twice: Vec<&CStr> = std::iter::once(ARM[0]).chain(ARM).collect();
+    // A name the URDF does not have, an arm joint missing, a joint twice.
+    let cases: [&[&CStr]; 3] = [&unknown, &ARM[..6], &twice];
     for names in cases {
         let ptrs: Vec<*const c_char> = names.iter().map(|s| s.as_ptr()).collect();
         let status = unsafe { imp_controller_new(program, ptrs.as_ptr(), ptrs.len(), &mut ctrl) };
@@ -274,94 +273,42 @@ fn joint_names_the_arms_do_not_have_are_refused() {
 
 #[test]
 fn wrong_lengths_non_finite_values_and_time_going_back_are_errors_that_latch_a_safe_stop() {
-    let (status, program) = load(&hold_script("lengths", 5.0), None);
-    assert_eq!(status, IMP_OK, "{}", last_error());
-    type Bad = fn(*mut ImpController, &mut [f64; 7]) -> ImpStatus;
+    let program = hold_program("lengths", 5.0);
+    let mut nan_q = READY;
+    nan_q[3] = f64::NAN;
+    let zero = [0.0; 7];
+    let inf_w = [0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0];
+    let two_arms = [0.0; 12];
+    // What each bad tick passes: t, q, qd (null: none), n, the wrenches and n_arms.
+    type Bad<'a> = (f64, &'a [f64; 7], *const f64, usize, &'a [f64], usize);
+    let (t, z) = (10.002, zero.as_ptr());
     let cases: [(&str, ImpStatus, Bad); 6] = [
-        ("n", IMP_ERR_LENGTH, |c, tau| unsafe {
-            imp_controller_tick(
-                c,
-                10.002,
-                READY.as_ptr(),
-                READY.as_ptr(),
-                6,
-                null(),
-                0,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
-        ("n_arms", IMP_ERR_LENGTH, |c, tau| unsafe {
-            let w = [0.0; 12];
-            imp_controller_tick(
-                c,
-                10.002,
-                READY.as_ptr(),
-                [0.0; 7].as_ptr(),
-                7,
-                w.as_ptr(),
-                2,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
-        ("NaN q", IMP_ERR_NON_FINITE, |c, tau| unsafe {
-            let mut q = READY;
-            q[3] = f64::NAN;
-            imp_controller_tick(
-                c,
-                10.002,
-                q.as_ptr(),
-                [0.0; 7].as_ptr(),
-                7,
-                null(),
-                0,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
-        ("inf wrench", IMP_ERR_NON_FINITE, |c, tau| unsafe {
-            let w = [0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0];
-            imp_controller_tick(
-                c,
-                10.002,
-                READY.as_ptr(),
-                [0.0; 7].as_ptr(),
-                7,
-                w.as_ptr(),
-                1,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
-        ("time back", IMP_ERR_TIME, |c, tau| unsafe {
-            imp_controller_tick(
-                c,
-                10.0005,
-                READY.as_ptr(),
-                [0.0; 7].as_ptr(),
-                7,
-                null(),
-                0,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
-        ("null qd", IMP_ERR_NULL, |c, tau| unsafe {
-            imp_controller_tick(
-                c,
-                10.002,
-                READY.as_ptr(),
-                null(),
-                7,
-                null(),
-                0,
-                tau.as_mut_ptr(),
-                null_mut(),
-            )
-        }),
+        ("n", IMP_ERR_LENGTH, (t, &READY, z, 6, &[], 0)),
+        ("n_arms", IMP_ERR_LENGTH, (t, &READY, z, 7, &two_arms, 2)),
+        ("NaN q", IMP_ERR_NON_FINITE, (t, &nan_q, z, 7, &[], 0)),
+        (
+            "inf wrench",
+            IMP_ERR_NON_FINITE,
+            (t, &READY, z, 7, &inf_w, 1),
+        ),
+        ("time back", IMP_ERR_TIME, (10.0005, &READY, z, 7, &[], 0)),
+        ("null qd", IMP_ERR_NULL, (t, &READY, null(), 7, &[], 0)),
     ];
-    for (what, want, bad) in cases {
+    let bad = |c, tau: &mut [f64; 7], (t, q, qd, n, w, n_arms): Bad| unsafe {
+        let w = if w.is_empty() { null() } else { w.as_ptr() };
+        imp_controller_tick(
+            c,
+            t,
+            q.as_ptr(),
+            qd,
+            n,
+            w,
+            n_arms,
+            tau.as_mut_ptr(),
+            null_mut(),
+        )
+    };
+    for (what, want, args) in cases {
         let ctrl = controller(program);
         assert_eq!(
             tick(ctrl, 10.0, &READY).0,
@@ -371,7 +318,7 @@ fn wrong_lengths_non_finite_values_and_time_going_back_are_errors_that_latch_a_s
         );
         assert_eq!(tick(ctrl, 10.001, &READY).0, IMP_RUNNING, "{what}");
         let mut tau = [f64::NAN; 7];
-        assert_eq!(bad(ctrl, &mut tau), want, "{what}");
+        assert_eq!(bad(ctrl, &mut tau, args), want, "{what}");
         assert!(!last_error().is_empty());
         if what != "n" {
             assert_eq!(tau, [0.0; 7], "{what}: a refused tick writes zero torques");
@@ -400,8 +347,7 @@ fn wrong_lengths_non_finite_values_and_time_going_back_are_errors_that_latch_a_s
 
 #[test]
 fn ticks_before_start_and_after_the_end_are_order_errors() {
-    let (status, program) = load(&hold_script("order", 0.02), None);
-    assert_eq!(status, IMP_OK, "{}", last_error());
+    let program = hold_program("order", 0.02);
     let names: Vec<*const c_char> = ARM.iter().map(|s| s.as_ptr()).collect();
     let mut ctrl = null_mut();
     unsafe {
@@ -468,15 +414,13 @@ fn ticks_before_start_and_after_the_end_are_order_errors() {
             "{text}"
         );
         assert!(lines[1].starts_with("0.0,stay,"));
-        imp_controller_free(ctrl);
-        imp_program_free(program);
     }
+    free(ctrl, program);
 }
 
 #[test]
 fn a_second_thread_gets_busy_and_racing_ticks_stay_consistent() {
-    let (status, program) = load(&hold_script("threads", 10.0), None);
-    assert_eq!(status, IMP_OK, "{}", last_error());
+    let program = hold_program("threads", 10.0);
     let ctrl = controller(program);
     // Held by another call: the tick is refused, nothing else happens.
     unsafe { &*ctrl }
@@ -505,16 +449,18 @@ fn a_second_thread_gets_busy_and_racing_ticks_stay_consistent() {
             });
         }
     });
-    unsafe {
-        imp_controller_free(ctrl);
-        imp_program_free(program);
-    }
+    free(ctrl, program);
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let n = counting_alloc::count_allocs(|| drop(std::hint::black_box(vec![1.0; 100])));
+    assert!(n >= 1, "the counting allocator must see a Vec allocation");
 }
 
 #[test]
 fn a_tick_allocates_nothing() {
-    let (status, program) = load(&root().join("tasks/panda_wipe.imp"), None);
-    assert_eq!(status, IMP_OK, "{}", last_error());
+    let program = self::program(&root().join("tasks/panda_wipe.imp"));
     let ctrl = controller(program);
     let mut buf = vec![0 as c_char; 1 << 20];
     let mut written = 0;
@@ -540,8 +486,5 @@ fn a_tick_allocates_nothing() {
     }
     let (_, _, phase) = tick(ctrl, 14.0, &READY);
     assert_eq!(phase, 1, "the run reached the press");
-    unsafe {
-        imp_controller_free(ctrl);
-        imp_program_free(program);
-    }
+    free(ctrl, program);
 }

@@ -89,6 +89,24 @@ fn check(cmd: &mut Command) -> String {
     text
 }
 
+/// `compiler` on examples/embed/`source` into `exe`, against include/imp.h and libimp.so, with
+/// `lib_dirs` also searched for libraries at link and at run time.
+fn compile(compiler: &str, source: &str, exe: &Path, lib_dirs: &[&Path]) -> Command {
+    let mut cmd = Command::new(compiler);
+    cmd.arg(root().join("examples/embed").join(source))
+        .arg("-I")
+        .arg(root().join("include"))
+        .arg("-o")
+        .arg(exe)
+        .arg("-limp");
+    for dir in std::iter::once(lib_dir().as_path()).chain(lib_dirs.iter().copied()) {
+        cmd.arg("-L")
+            .arg(dir)
+            .arg(format!("-Wl,-rpath,{}", dir.display()));
+    }
+    cmd
+}
+
 fn panda_urdf() -> PathBuf {
     LoadOptions::default()
         .packages
@@ -108,22 +126,14 @@ fn issue_25_minimal_c_host_compiles_with_gcc_and_runs_the_wipe() {
         docs.contains(&format!("```c\n{code}```")),
         "docs/embedding.md's C example is not examples/embed/minimal.c"
     );
-    let dir = out_dir("c");
-    let exe = dir.join("minimal");
-    let lib = lib_dir();
-    check(
-        Command::new("gcc")
-            .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic"])
-            .arg(root().join("examples/embed/minimal.c"))
-            .arg("-I")
-            .arg(root().join("include"))
-            .arg("-L")
-            .arg(&lib)
-            .arg("-limp")
-            .arg(format!("-Wl,-rpath,{}", lib.display()))
-            .arg("-o")
-            .arg(&exe),
-    );
+    let exe = out_dir("c").join("minimal");
+    check(compile("gcc", "minimal.c", &exe, &[]).args([
+        "-std=c11",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-pedantic",
+    ]));
     let text = check(Command::new(&exe).arg(root().join("tasks/panda_wipe.imp")));
     println!("{text}");
     assert!(text.contains("status 1 after"), "{text}");
@@ -154,24 +164,12 @@ fn issue_25_mujoco_panda_host_runs_the_wipe_in_process() {
             .arg(&model),
     );
     let exe = dir.join("mujoco_panda");
-    let lib = lib_dir();
     check(
-        Command::new("g++")
+        compile("g++", "mujoco_panda.cpp", &exe, &[&mujoco])
             .args(["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror"])
-            .arg(root().join("examples/embed/mujoco_panda.cpp"))
-            .arg("-I")
-            .arg(root().join("include"))
             .arg("-I")
             .arg(mujoco.join("include"))
-            .arg("-L")
-            .arg(&lib)
-            .arg("-limp")
-            .arg("-L")
-            .arg(&mujoco)
-            .arg(format!("-l:{libmujoco}"))
-            .arg(format!("-Wl,-rpath,{}:{}", lib.display(), mujoco.display()))
-            .arg("-o")
-            .arg(&exe),
+            .arg(format!("-l:{libmujoco}")),
     );
     let text = check(
         Command::new(&exe)
