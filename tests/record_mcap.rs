@@ -96,8 +96,14 @@ probe z = tip_position(left).z
 probe effort = joint_torque(left)
 task t {
     phase settle for 0.25 s { add hold }
-    phase reach for 0.4 s { move hold.reference by [0.05 m, 0, 0] over 0.4 s }
-    phase back for 0.3 s { move hold.reference by [-0.05 m, 0, 0] over 0.3 s }
+    phase reach for 0.4 s {
+        move hold.reference by [0.05 m, 0, 0] over 0.4 s
+        capture z_reached = z
+    }
+    phase back for 0.3 s {
+        capture out = tip_pose(left) at start
+        move hold.reference by [-0.05 m, 0, 0] over 0.3 s
+    }
 }
 "#;
 
@@ -295,6 +301,26 @@ fn issue_16_record_reads_back_in_mcap_and_rosbags_and_matches_the_run() {
     let (phases, want) = phases_of(&got, &s);
     assert_eq!(phases, want);
     assert_eq!(want.len(), 3);
+    // /imp/captures: each capture as summary.json lists it, at the tick it was taken.
+    let recorded: Vec<&Value> = got["mcap"]["captures"]
+        .as_array()
+        .expect("captures recorded")
+        .iter()
+        .map(|c| &c[1])
+        .collect();
+    let listed = s["captures"].as_array().expect("captures in the summary");
+    assert_eq!(recorded.len(), 2, "{recorded:?}");
+    for (r, l) in recorded.iter().zip(listed) {
+        assert_eq!(r["name"], l["name"]);
+        assert_eq!(r["phase"], l["phase"]);
+        for k in ["t_s", "value"] {
+            assert_eq!(r[k], l[k], "{k} of {}", l["name"]);
+        }
+        if let Some(p) = l["position_m"].as_array() {
+            assert_eq!(r["position_m"].as_array(), Some(p));
+            assert_eq!(r["orientation_xyzw"], l["orientation_xyzw"]);
+        }
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -565,3 +565,85 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// [`press_script`]'s robot with a force element: it lowers the tool onto the MuJoCo table
+/// until the bridge's WrenchStamped reads 3 N, then holds 10 N and wipes ±3 cm along y.
+fn force_script(dir: &Path, domain: u16) -> PathBuf {
+    let text = std::fs::read_to_string(press_script(dir, domain)).expect("press script");
+    let head = &text[..text.find("probe press").expect("probe line")];
+    let text = format!(
+        r#"{head}element f_press = force(hold) {{
+    target 10 N  direction [0, 0, -1]  admittance 20 mm/s/N  max_speed 1.5 cm/s  max_travel 6 cm
+}}
+probe press = tip_force(hand).z
+task press {{
+    phase settle for 0.5 s {{ add hold, posture }}
+    phase touch until press > 3 N timeout 5 s {{
+        add f_press
+        on timeout fail "the tool never touched the table"
+    }}
+    phase load for 1 s {{ }}
+    phase hold for 2 s {{ }}
+    phase wipe for 3 s {{ oscillate hold.reference amplitude 3 cm at 0.5 Hz along [0, 1, 0] ramp 0.5 s }}
+}}
+"#
+    );
+    let path = dir.join(format!("force{domain}.imp"));
+    std::fs::write(&path, text).expect("script");
+    path
+}
+
+#[test]
+fn issue_23_a_force_element_holds_10_n_on_the_mujoco_table() {
+    let Some(py) = python() else {
+        panic!(
+            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+        );
+    };
+    if reexec_in_netns(
+        "issue_23_a_force_element_holds_10_n_on_the_mujoco_table",
+        Duration::from_secs(300),
+    ) {
+        return;
+    }
+    let dir = tmp("force");
+    let sensor = [
+        "--table-gap",
+        "0.02",
+        "--wrench-topic",
+        "/ft/wrench",
+        "--wrench-frame",
+        "panda_link7",
+    ];
+    let robot = start_robot_with(&py, 87, &dir, &sensor);
+    let report = dir.join("report");
+    let out = wait_bounded(
+        start_run_from_block(&force_script(&dir, 87), &report),
+        Duration::from_secs(120),
+        "imp run",
+    );
+    let stderr = stderr_of(&out);
+    let served = stop_robot(robot, &dir);
+    println!("{stderr}\nMuJoCo robot: {served}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(report.join("summary.json")).expect("summary"),
+    )
+    .expect("summary json");
+    let stat = |phase: &str, what: &str| {
+        summary["probes"]["press"]["per_phase"][phase][what]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no {what} for {phase}: {summary}"))
+    };
+    let (hold, wipe) = (stat("hold", "mean"), stat("wipe", "mean"));
+    println!(
+        "MuJoCo table, force element at 10 N: hold mean {hold:.2} N ({:.2}..{:.2}), wipe mean {wipe:.2} N ({:.2}..{:.2})",
+        stat("hold", "min"),
+        stat("hold", "max"),
+        stat("wipe", "min"),
+        stat("wipe", "max")
+    );
+    assert!((hold - 10.0).abs() < 1.0, "hold mean {hold} N");
+    assert!((wipe - 10.0).abs() < 1.0, "wipe mean {wipe} N");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -21,6 +21,8 @@ pub enum DefKind {
     Param,
     /// A script's `param NAME = DEFAULT` (a constant `--set` can change).
     ScriptParam,
+    /// `capture NAME = MEASUREMENT` in a phase (its first occurrence).
+    Capture,
 }
 
 impl DefKind {
@@ -37,6 +39,7 @@ impl DefKind {
             DefKind::Sequence => "sequence",
             DefKind::Param => "sequence parameter",
             DefKind::ScriptParam => "param",
+            DefKind::Capture => "captured value",
         }
     }
 }
@@ -53,6 +56,7 @@ pub struct Def {
 /// Every declaration of the script, in source order.
 pub fn definitions(ast: &Ast) -> Vec<Def> {
     let mut out = Vec::new();
+    let mut captures: Vec<String> = Vec::new();
     let mut def = |name: &crate::syntax::ast::Name, kind, full: Span| {
         out.push(Def {
             name: name.node.clone(),
@@ -82,6 +86,17 @@ pub fn definitions(ast: &Ast) -> Vec<Def> {
                 def(&t.name, DefKind::Task, item.span);
                 for p in &t.phases {
                     def(&p.node.name, DefKind::Phase, p.span);
+                }
+                for p in &t.phases {
+                    for st in &p.node.stmts {
+                        if let crate::syntax::ast::Stmt::Capture { name, .. } = &st.node
+                            && !name.node.is_empty()
+                            && !captures.contains(&name.node)
+                        {
+                            captures.push(name.node.clone());
+                            def(name, DefKind::Capture, st.span);
+                        }
+                    }
                 }
             }
             Item::Sequence(s) => {
@@ -195,5 +210,22 @@ mod tests {
         let w: Vec<&str> = words(t).iter().map(|&(s, e)| &t[s..e]).collect();
         assert_eq!(w, ["let", "a", "b", "probe", "p", "a"]);
         assert_eq!(occurrences(t, "a").len(), 2);
+    }
+
+    #[test]
+    fn a_capture_is_declared_once_where_it_is_first_taken() {
+        let t = "task t {\n  phase a for 1 s { capture p = tip_pose(hand) }\n  phase b for 1 s { capture p = tip_pose(hand) }\n}\n";
+        let (ast, _) = crate::syntax::parse(t);
+        let caps: Vec<Def> = definitions(&ast)
+            .into_iter()
+            .filter(|d| d.kind == DefKind::Capture)
+            .collect();
+        assert_eq!(caps.len(), 1);
+        assert_eq!(
+            &t[caps[0].name_span.start as usize..caps[0].name_span.end as usize],
+            "p"
+        );
+        assert!(t[..caps[0].name_span.start as usize].ends_with("phase a for 1 s { capture "));
+        assert_eq!(DefKind::Capture.word(), "captured value");
     }
 }

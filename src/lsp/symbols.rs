@@ -1,5 +1,5 @@
 //! The document outline: robot (with its arms), scene objects, constants and params, elements, probes and
-//! the task with its phases.
+//! the task with its phases and captures.
 
 use super::names::{DefKind, definitions};
 use super::state::Doc;
@@ -32,6 +32,7 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
             DefKind::Sequence => SymbolKind::METHOD,
             DefKind::Param => SymbolKind::VARIABLE,
             DefKind::ScriptParam => SymbolKind::PROPERTY,
+            DefKind::Capture => SymbolKind::KEY,
         };
         let detail = match d.kind {
             DefKind::ScriptParam => super::names::param_detail(&doc.ast, &doc.text, &d.name),
@@ -57,6 +58,12 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
                     && range.end <= s.range.end
             }),
             DefKind::Param => out.iter_mut().rev().find(|s| s.kind == SymbolKind::METHOD),
+            // A capture goes under the task it is taken in.
+            DefKind::Capture => out.iter_mut().rev().find(|s| {
+                s.kind == SymbolKind::NAMESPACE
+                    && s.range.start <= range.start
+                    && range.end <= s.range.end
+            }),
             _ => None,
         };
         match parent {

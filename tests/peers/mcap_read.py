@@ -9,6 +9,7 @@ Output (JSON on stdout):
            its type and count; every message deserialized.
   joint_states: [[t_ns, [q...]], ...] and joint names;
   phases:  [[t_ns, text], ...] from /imp/phase;
+  captures: [[t_ns, {name, phase, t_s, value | position_m, orientation_xyzw}], ...] from /imp/captures;
   robot_description_len, static_frames;
   poses:   up to N [t_ns, q, [x, y, z], [qx, qy, qz, qw]]: the tip in the base frame, composed
            from /tf (that sample's message) and /tf_static;
@@ -100,6 +101,8 @@ def read_mcap(path, req):
                 out["joint_states"].append([message.log_time, list(msg.position)])
             elif channel.topic == "/imp/phase":
                 out["phases"].append([message.log_time, msg.data])
+            elif channel.topic == "/imp/captures":
+                out.setdefault("captures", []).append([message.log_time, json.loads(msg.data)])
             elif channel.topic == "/robot_description":
                 out["robot_description_len"] = len(msg.data)
             elif channel.topic == "/tf_static":

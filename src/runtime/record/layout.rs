@@ -39,6 +39,8 @@ pub struct Layout {
     pub root: String,
     /// Phase labels (`name` or `name#pass`), in schedule order.
     pub phases: Vec<String>,
+    /// The task's captures, by name (`/imp/captures` when there are any).
+    pub captures: Vec<String>,
 }
 
 impl Layout {
@@ -89,6 +91,11 @@ impl Layout {
             arms: schedule.arms.iter().map(|a| a.name.clone()).collect(),
             root: root_link(model),
             phases: schedule.phases.iter().map(|p| p.label.clone()).collect(),
+            captures: schedule
+                .captures
+                .iter()
+                .map(|c| c.name.node.clone())
+                .collect(),
         }
     }
 }

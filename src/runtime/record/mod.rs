@@ -62,6 +62,8 @@ pub struct Sample {
     /// Per arm: `[force; torque]` of its tip sensor, when the backend has one.
     pub wrenches: Vec<Option<[f64; 6]>>,
     pub phase: PhaseCode,
+    /// The captures taken at this tick: index into [`Layout::captures`] and the value.
+    pub captured: Vec<(usize, crate::runtime::sequencer::CaptureSlot)>,
 }
 
 impl Sample {
@@ -76,6 +78,7 @@ impl Sample {
             refs: vec![None; layout.refs.len()],
             wrenches: vec![None; layout.arms.len()],
             phase: PhaseCode::None,
+            captured: Vec::with_capacity(2 * layout.captures.len()),
         }
     }
 }
@@ -268,6 +271,14 @@ pub fn fill_state(
     s.qd.copy_from_slice(cdata.qdot.as_slice());
     s.tau.copy_from_slice(cdata.tau.as_slice());
     s.probes.copy_from_slice(probes);
+    s.captured.clear();
+    for &c in &sd.captured_now {
+        if let Some(slot) = sd.captures.get(c)
+            && s.captured.len() < s.captured.capacity()
+        {
+            s.captured.push((c, *slot));
+        }
+    }
     for (out, r) in s.refs.iter_mut().zip(&layout.refs) {
         *out = sd
             .active

@@ -67,6 +67,8 @@ pub(super) struct Writer {
     probes: Vec<Channel>,
     wrenches: Vec<(Channel, WrenchStamped)>,
     phase: (Channel, StringMsg),
+    /// `/imp/captures`, when the task has captures: one JSON text per capture taken.
+    captures: Option<(Channel, StringMsg)>,
 }
 
 fn add_channel(
@@ -133,6 +135,12 @@ impl Writer {
         let tf_static = add_channel(o, &mut s, &schema::TF_MESSAGE, "/tf_static", true)?;
         let description = add_channel(o, &mut s, &schema::STRING, "/robot_description", true)?;
         let phase = add_channel(o, &mut s, &schema::STRING, "/imp/phase", false)?;
+        let captures = if layout.captures.is_empty() {
+            None
+        } else {
+            let ch = add_channel(o, &mut s, &schema::STRING, "/imp/captures", false)?;
+            Some((ch, StringMsg::default()))
+        };
         let probes = layout
             .probes
             .iter()
@@ -180,6 +188,7 @@ impl Writer {
             probes,
             wrenches,
             phase: (phase, StringMsg::default()),
+            captures,
             layout,
             model,
             data,
@@ -341,6 +350,12 @@ impl Writer {
             };
             Self::put(out, buf, n, ch, t_ns, msg)?;
         }
+        if let Some((ch, msg)) = self.captures.as_mut() {
+            for (c, slot) in &s.captured {
+                msg.data = capture_text(self.layout.captures.get(*c), &self.layout.phases, slot);
+                Self::put(out, buf, n, ch, t_ns, msg)?;
+            }
+        }
         if self.last_phase != Some(s.phase) {
             self.last_phase = Some(s.phase);
             let (ch, msg) = &mut self.phase;
@@ -356,6 +371,29 @@ impl Writer {
         }
         Ok(())
     }
+}
+
+/// A capture as `/imp/captures` carries it: `{"name", "phase", "t_s", "value"}` for a number,
+/// `"position_m"` and `"orientation_xyzw"` for a pose (NaN parts are `null`).
+fn capture_text(
+    name: Option<&String>,
+    phases: &[String],
+    slot: &crate::runtime::sequencer::CaptureSlot,
+) -> String {
+    let num = |v: f64| serde_json::json!(v.is_finite().then_some(v));
+    let q = slot.orientation.coords;
+    let mut v = serde_json::json!({
+        "name": name,
+        "phase": phases.get(slot.phase),
+        "t_s": slot.t,
+    });
+    if slot.value.is_finite() || slot.position.x.is_nan() {
+        v["value"] = num(slot.value);
+    } else {
+        v["position_m"] = serde_json::json!([slot.position.x, slot.position.y, slot.position.z]);
+        v["orientation_xyzw"] = serde_json::json!([q.x, q.y, q.z, q.w]);
+    }
+    v.to_string()
 }
 
 /// An MCAP error with its causes (the I/O error under mcap's own message: "No space left on
