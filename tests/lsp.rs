@@ -798,3 +798,70 @@ fn semantic_tokens_classify_shoeshine() {
     );
     assert_eq!(c.shutdown(), Some(0));
 }
+
+/// A script's params in the editor: hover shows the default and bounds, completion and the
+/// outline carry them with their default.
+#[test]
+fn params_in_hover_completion_and_outline() {
+    let path = Path::new(ROOT).join("tests/ui/ok/params.imp");
+    let text = std::fs::read_to_string(&path).expect("fixture");
+    let uri = format!("file://{}", path.display());
+    let mut c = Client::start();
+    c.initialize();
+    let diags = open(&mut c, &uri, &text);
+    assert!(errors(&diags).is_empty(), "{diags:?}");
+    let hover = |c: &mut Client, needle: &str, offset: usize| {
+        let h = c.request(
+            "textDocument/hover",
+            at(&uri, pos(&text, needle, 0, offset)),
+        );
+        h["result"]["contents"]["value"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
+    };
+    // On a use of the param and on its declaration.
+    let md = hover(&mut c, "diag(k, k", 5);
+    assert!(md.contains("**param** `k`"), "{md}");
+    assert!(
+        md.contains("default `300 N/m`, bounds `[50, 1000] N/m`") && md.contains("--set k="),
+        "{md}"
+    );
+    let md = hover(&mut c, "param lift", 7);
+    assert!(
+        md.contains("default `[0, 0, 3 cm]`") && !md.contains("bounds"),
+        "{md}"
+    );
+    // `param` the keyword, and `param` the constant.
+    let md = hover(&mut c, "let param", 5);
+    assert!(md.contains("constant") && !md.contains("default `"), "{md}");
+    // Completion in a phase offers the params with their default.
+    let phase = "add hold\n";
+    let in_phase = text.find(phase).expect("phase") + phase.len();
+    let comp = c.request("textDocument/completion", at(&uri, pos_of(&text, in_phase)));
+    let items = comp["result"].as_array().expect("items");
+    let k = items.iter().find(|i| i["label"] == "k").expect("k offered");
+    assert_eq!(
+        k["detail"], "param, default 300 N/m in [50, 1000] N/m",
+        "{k}"
+    );
+    assert!(
+        items
+            .iter()
+            .any(|i| i["label"] == "param" && i["kind"] == 14),
+        "the keyword"
+    );
+    // The outline: each param, with its default.
+    let s = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": &uri}}),
+    );
+    let lift = s["result"]
+        .as_array()
+        .and_then(|a| a.iter().find(|x| x["name"] == "lift"))
+        .cloned()
+        .unwrap_or_default();
+    assert_eq!(lift["detail"], "param, default [0, 0, 3 cm]", "{s}");
+    assert_eq!(lift["kind"], 7, "a property: {s}");
+    assert_eq!(c.shutdown(), Some(0));
+}

@@ -358,10 +358,26 @@ fn the_cli_takes_set_and_shows_the_params_in_json() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("NAME=VALUE"), "{err}");
     // A script without params: its JSON is as before, and a `--set` names no param.
-    let (code, out, _) = imp(&["check", "tasks/hello.imp", "--format", "json"]);
-    assert_eq!(code, 0);
+    let lets = PRESS
+        .replace(
+            "param table_z = 0.10 m in [0 m, 0.3 m]",
+            "let table_z = 0.10 m",
+        )
+        .replace(
+            "param k_press = 800 N/m in [100, 3000] N/m",
+            "let k_press = 800 N/m",
+        )
+        .replace("param goal", "let goal");
+    let plain = dir.join("plain.imp");
+    std::fs::write(&plain, lets).unwrap();
+    let plain = plain.to_str().unwrap();
+    let (code, out, err) = imp(&["check", plain, "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
     assert!(!out.contains("\"params\""), "{out}");
-    let (code, _, err) = imp(&["check", "tasks/hello.imp", "--set", "x=1"]);
+    let (code, out, err) = imp(&["compile", plain]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("\"params\""), "{out}");
+    let (code, _, err) = imp(&["check", plain, "--set", "x=1"]);
     assert_eq!(code, 1);
     assert!(err.contains("declares no param"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
