@@ -11,8 +11,6 @@ use imp::pipeline::{LoadOptions, Loaded, load_source};
 use serde_json::Value;
 use std::path::Path;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
 /// A Panda pressing its hand down on a table whose top is `table_z` with a spring of
 /// `k_press`: the reference goes to 1 cm above the default table (the fingertips reach 1 cm
 /// below the TCP), so on the default table the hand presses with about k × 2 cm.
@@ -285,18 +283,7 @@ fn fmt_lays_out_param_lines_and_keeps_their_meaning() {
     assert_eq!(a.schedule.params[1].bounds, Some([100.0, 3000.0]));
 }
 
-fn imp(args: &[&str]) -> (i32, String, String) {
-    let out = robots::apply_env(&mut std::process::Command::new(env!("CARGO_BIN_EXE_imp")))
-        .args(args)
-        .current_dir(ROOT)
-        .output()
-        .expect("run imp");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use robots::run_imp as imp;
 
 fn script_file(dir: &Path) -> String {
     std::fs::create_dir_all(dir).unwrap();
@@ -383,8 +370,8 @@ fn the_cli_takes_set_and_shows_the_params_in_json() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Runs the script with `sets` and returns summary.json.
-fn run_press(dir: &Path, sets: &[&str]) -> Value {
+/// Runs the script with `sets` and returns summary.json and what `imp run` printed.
+fn run_press(dir: &Path, sets: &[&str]) -> (Value, String) {
     let f = script_file(dir);
     let report = dir.join("report");
     let mut args = vec!["run", f.as_str(), "--quiet", "--report"];
@@ -395,8 +382,10 @@ fn run_press(dir: &Path, sets: &[&str]) -> Value {
     }
     let (code, _, err) = imp(&args);
     assert_eq!(code, 0, "{err}");
-    serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
-        .expect("summary.json")
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
+            .expect("summary.json");
+    (summary, err)
 }
 
 fn rest(s: &Value, probe: &str) -> f64 {
@@ -408,9 +397,14 @@ fn rest(s: &Value, probe: &str) -> f64 {
 #[test]
 fn a_set_changes_the_run() {
     let base = std::env::temp_dir().join(format!("imp-params-run-{}", std::process::id()));
-    let default = run_press(&base.join("default"), &[]);
-    let low = run_press(&base.join("low"), &["table_z=5cm"]);
-    let stiff = run_press(&base.join("stiff"), &["k_press=1600N/m"]);
+    let (default, printed) = run_press(&base.join("default"), &[]);
+    assert!(!printed.contains("param "), "{printed}");
+    let (low, printed) = run_press(&base.join("low"), &["table_z=5cm"]);
+    assert!(
+        printed.contains("param table_z = 0.05 m (set; default 0.1 m)"),
+        "{printed}"
+    );
+    let (stiff, _) = run_press(&base.join("stiff"), &["k_press=1600N/m"]);
     // On the default table the hand rests on its top (the TCP about 1 cm above it) and presses
     // with about 800 N/m × 2 cm; 5 cm lower, it reaches its reference in the air.
     let (h, f) = (rest(&default, "height"), rest(&default, "press"));

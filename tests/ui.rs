@@ -234,18 +234,7 @@ fn issue_2_shoeshine_has_the_thesis_numbers() {
     );
 }
 
-fn imp(args: &[&str]) -> (i32, String, String) {
-    let out = robots::apply_env(&mut std::process::Command::new(env!("CARGO_BIN_EXE_imp")))
-        .args(args)
-        .current_dir(ROOT)
-        .output()
-        .expect("run imp");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use robots::run_imp as imp;
 
 #[test]
 fn issue_2_imp_check_exit_codes_and_json() {

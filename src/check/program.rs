@@ -55,7 +55,46 @@ pub struct Param {
     pub span: Span,
 }
 
+/// A number for a message, without float noise (`0.12`, not `0.12000000000000001`).
+pub fn num(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-4 {
+        return format!("{x:e}");
+    }
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+/// SI values in `dim` for a message: `0.1 m`, `[0.45, 0.02] m`, `0.5`.
+pub fn show(values: &[f64], vector: bool, dim: crate::check::units::Dim) -> String {
+    let unit = if dim.is_none() {
+        String::new()
+    } else {
+        format!(" {dim}")
+    };
+    if vector {
+        let entries: Vec<String> = values.iter().map(|v| num(*v)).collect();
+        format!("[{}]{unit}", entries.join(", "))
+    } else {
+        format!(
+            "{}{unit}",
+            values.first().map_or_else(String::new, |v| num(*v))
+        )
+    }
+}
+
 impl Param {
+    /// `table_z = 0.12 m (default 0.1 m)`, or `table_z = 0.1 m` when no `--set` gave it.
+    pub fn describe(&self) -> String {
+        let value = show(&self.value, self.vector, self.dim);
+        if self.set {
+            let default = show(&self.default, self.vector, self.dim);
+            format!("{} = {value} (set; default {default})", self.name.node)
+        } else {
+            format!("{} = {value}", self.name.node)
+        }
+    }
+
     /// `{"name", "unit", "default", "value", "set", "bounds"}`: values in SI in `unit` (`null`
     /// for a plain number), a number or an array like the script's value.
     pub fn to_json(&self) -> serde_json::Value {

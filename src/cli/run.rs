@@ -265,6 +265,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
                 summary.wall_time_s,
                 summary.safety.saturation_events
             );
+            for p in loaded.schedule.params.iter().filter(|p| p.set) {
+                eprintln!("  param {}", p.describe());
+            }
             for p in &summary.phases {
                 let name = match p.pass {
                     Some(k) => format!("{}#{k}", p.name),

@@ -145,6 +145,21 @@ pub fn apply_env(cmd: &mut Command) -> &mut Command {
         .env("AMENT_PREFIX_PATH", join(&pp.ament_prefix_path))
 }
 
+/// Runs the `imp` binary with `args` in the crate root, with the tests' search path: its exit
+/// code, stdout and stderr.
+pub fn run_imp(args: &[&str]) -> (i32, String, String) {
+    let out = apply_env(&mut Command::new(env!("CARGO_BIN_EXE_imp")))
+        .args(args)
+        .current_dir(crate_dir())
+        .output()
+        .expect("run imp");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 /// A path relative to the crate root, for display in messages.
 pub fn rel(p: &Path) -> String {
     p.strip_prefix(crate_dir())

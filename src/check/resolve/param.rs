@@ -2,7 +2,7 @@
 //! it, each value read with the script's own expression evaluator.
 
 use super::Resolver;
-use crate::check::program::Param;
+use crate::check::program::{Param, num, show};
 use crate::check::units::Dim;
 use crate::check::value::{Q, Value};
 use crate::diagnostics::Diagnostic;
@@ -66,30 +66,6 @@ impl Numbers {
         } else {
             format!("a number {unit}")
         }
-    }
-}
-
-/// A number for a message, without float noise (`0.12`, not `0.12000000000000001`).
-fn num(x: f64) -> String {
-    if x != 0.0 && x.abs() < 1e-4 {
-        return format!("{x:e}");
-    }
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
-
-fn show(values: &[f64], vector: bool, dim: Dim) -> String {
-    let unit = if dim.is_none() {
-        String::new()
-    } else {
-        format!(" {dim}")
-    };
-    if vector {
-        let entries: Vec<String> = values.iter().map(|v| num(*v)).collect();
-        format!("[{}]{unit}", entries.join(", "))
-    } else {
-        format!("{}{unit}", num(values[0]))
     }
 }
 
