@@ -432,3 +432,41 @@ fn a_set_changes_the_run() {
     assert_eq!(param(&stiff["params"], "k_press")["value"], 1600.0);
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// The object called `name` in a compiled schedule's JSON.
+fn object(json: &Value, name: &str) -> Value {
+    json["objects"]
+        .as_array()
+        .and_then(|a| a.iter().find(|o| o["name"] == name))
+        .map(|o| o["object"].clone())
+        .unwrap_or_else(|| panic!("no object {name}"))
+}
+
+/// The tasks' params move what they say they move, and only that: the wipe's table (not its
+/// approach) and the peg's hole.
+#[test]
+fn the_tasks_params_move_their_scene() {
+    let load_task = |path: &str, sets: &[(&str, &str)]| {
+        imp::pipeline::load(&robots::crate_dir().join(path), &options(sets))
+            .unwrap_or_else(|d| panic!("{path} {sets:?}: {d:#?}"))
+    };
+    let wipe = load_task("tasks/panda_wipe.imp", &[]);
+    let high = load_task("tasks/panda_wipe.imp", &[("table_z", "12cm")]);
+    let (a, b) = (
+        wipe.schedule.to_json(&wipe.model),
+        high.schedule.to_json(&high.model),
+    );
+    let z = |j: &Value| object(j, "top")["position_m"][2].as_f64().unwrap();
+    assert!((z(&a) - 0.075).abs() < 1e-12, "{}", z(&a));
+    assert!((z(&b) - 0.095).abs() < 1e-12, "{}", z(&b));
+    assert_eq!(
+        a["phases"], b["phases"],
+        "the approach does not know the table"
+    );
+    let peg = load_task("tasks/panda_peg.imp", &[("hole_offset", "[-5, 7] mm")]);
+    let j = peg.schedule.to_json(&peg.model);
+    assert_eq!(
+        object(&j, "fixture")["hole_m"],
+        serde_json::json!([-0.005, 0.007])
+    );
+}
