@@ -237,6 +237,7 @@ fn bad_bounds_and_defaults_are_errors_in_the_script() {
             "imp::param-out-of-bounds",
             "the default of `goal`",
         ),
+        ("param goal = gaol", "imp::unknown-name", "`gaol`"),
         (
             "param goal = pose([0.45, 0, 0.09] m, quat_xyzw(1, 0, 0, 0))",
             "imp::bad-param",
@@ -252,6 +253,20 @@ fn bad_bounds_and_defaults_are_errors_in_the_script() {
             "{line}: {errs:#?}"
         );
     }
+}
+
+#[test]
+fn a_set_of_a_param_that_does_not_parse_adds_no_error() {
+    let text = PRESS.replace("param k_press = 800 N/m", "param k_press = 800 N/m +");
+    let errs = match load_with(&text, &[("k_press", "900 N/m")]) {
+        Ok(_) => panic!("loaded"),
+        Err(d) => d,
+    };
+    assert_eq!(errs[0].code, "imp::syntax-error", "{errs:#?}");
+    assert!(
+        errs.iter().all(|d| d.code != "imp::unknown-param"),
+        "{errs:#?}"
+    );
 }
 
 #[test]

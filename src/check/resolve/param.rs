@@ -96,8 +96,14 @@ impl Resolver<'_> {
         default: Value,
         span: Span,
     ) -> Value {
-        if matches!(default, Value::Bad) {
-            return default;
+        match &default {
+            Value::Bad => return default,
+            Value::Word(w) => {
+                let w = w.clone();
+                self.unknown_name(&w, l.value.span);
+                return Value::Bad;
+            }
+            _ => {}
         }
         let name = &l.name.node;
         let numbers = match Numbers::of(&default) {
@@ -351,7 +357,8 @@ impl Resolver<'_> {
             .collect();
         let mut reported: Vec<String> = Vec::new();
         for (name, text) in unused {
-            if reported.contains(&name) {
+            // A param whose line did not parse has its syntax error already.
+            if reported.contains(&name) || self.broken.contains(&name) {
                 continue;
             }
             reported.push(name.clone());
