@@ -11,8 +11,6 @@ use imp::pipeline::{LoadOptions, Loaded, load_source};
 use serde_json::Value;
 use std::path::Path;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
 /// A Panda pressing its hand down on a table whose top is `table_z` with a spring of
 /// `k_press`: the reference goes to 1 cm above the default table (the fingertips reach 1 cm
 /// below the TCP), so on the default table the hand presses with about k × 2 cm.
@@ -239,6 +237,7 @@ fn bad_bounds_and_defaults_are_errors_in_the_script() {
             "imp::param-out-of-bounds",
             "the default of `goal`",
         ),
+        ("param goal = gaol", "imp::unknown-name", "`gaol`"),
         (
             "param goal = pose([0.45, 0, 0.09] m, quat_xyzw(1, 0, 0, 0))",
             "imp::bad-param",
@@ -254,6 +253,20 @@ fn bad_bounds_and_defaults_are_errors_in_the_script() {
             "{line}: {errs:#?}"
         );
     }
+}
+
+#[test]
+fn a_set_of_a_param_that_does_not_parse_adds_no_error() {
+    let text = PRESS.replace("param k_press = 800 N/m", "param k_press = 800 N/m +");
+    let errs = match load_with(&text, &[("k_press", "900 N/m")]) {
+        Ok(_) => panic!("loaded"),
+        Err(d) => d,
+    };
+    assert_eq!(errs[0].code, "imp::syntax-error", "{errs:#?}");
+    assert!(
+        errs.iter().all(|d| d.code != "imp::unknown-param"),
+        "{errs:#?}"
+    );
 }
 
 #[test]
@@ -285,18 +298,7 @@ fn fmt_lays_out_param_lines_and_keeps_their_meaning() {
     assert_eq!(a.schedule.params[1].bounds, Some([100.0, 3000.0]));
 }
 
-fn imp(args: &[&str]) -> (i32, String, String) {
-    let out = robots::apply_env(&mut std::process::Command::new(env!("CARGO_BIN_EXE_imp")))
-        .args(args)
-        .current_dir(ROOT)
-        .output()
-        .expect("run imp");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use robots::run_imp as imp;
 
 fn script_file(dir: &Path) -> String {
     std::fs::create_dir_all(dir).unwrap();
@@ -358,17 +360,33 @@ fn the_cli_takes_set_and_shows_the_params_in_json() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("NAME=VALUE"), "{err}");
     // A script without params: its JSON is as before, and a `--set` names no param.
-    let (code, out, _) = imp(&["check", "tasks/hello.imp", "--format", "json"]);
-    assert_eq!(code, 0);
+    let lets = PRESS
+        .replace(
+            "param table_z = 0.10 m in [0 m, 0.3 m]",
+            "let table_z = 0.10 m",
+        )
+        .replace(
+            "param k_press = 800 N/m in [100, 3000] N/m",
+            "let k_press = 800 N/m",
+        )
+        .replace("param goal", "let goal");
+    let plain = dir.join("plain.imp");
+    std::fs::write(&plain, lets).unwrap();
+    let plain = plain.to_str().unwrap();
+    let (code, out, err) = imp(&["check", plain, "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
     assert!(!out.contains("\"params\""), "{out}");
-    let (code, _, err) = imp(&["check", "tasks/hello.imp", "--set", "x=1"]);
+    let (code, out, err) = imp(&["compile", plain]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("\"params\""), "{out}");
+    let (code, _, err) = imp(&["check", plain, "--set", "x=1"]);
     assert_eq!(code, 1);
     assert!(err.contains("declares no param"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Runs the script with `sets` and returns summary.json.
-fn run_press(dir: &Path, sets: &[&str]) -> Value {
+/// Runs the script with `sets` and returns summary.json and what `imp run` printed.
+fn run_press(dir: &Path, sets: &[&str]) -> (Value, String) {
     let f = script_file(dir);
     let report = dir.join("report");
     let mut args = vec!["run", f.as_str(), "--quiet", "--report"];
@@ -379,8 +397,10 @@ fn run_press(dir: &Path, sets: &[&str]) -> Value {
     }
     let (code, _, err) = imp(&args);
     assert_eq!(code, 0, "{err}");
-    serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
-        .expect("summary.json")
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap())
+            .expect("summary.json");
+    (summary, err)
 }
 
 fn rest(s: &Value, probe: &str) -> f64 {
@@ -392,9 +412,14 @@ fn rest(s: &Value, probe: &str) -> f64 {
 #[test]
 fn a_set_changes_the_run() {
     let base = std::env::temp_dir().join(format!("imp-params-run-{}", std::process::id()));
-    let default = run_press(&base.join("default"), &[]);
-    let low = run_press(&base.join("low"), &["table_z=5cm"]);
-    let stiff = run_press(&base.join("stiff"), &["k_press=1600N/m"]);
+    let (default, printed) = run_press(&base.join("default"), &[]);
+    assert!(!printed.contains("param "), "{printed}");
+    let (low, printed) = run_press(&base.join("low"), &["table_z=5cm"]);
+    assert!(
+        printed.contains("param table_z = 0.05 m (set; default 0.1 m)"),
+        "{printed}"
+    );
+    let (stiff, _) = run_press(&base.join("stiff"), &["k_press=1600N/m"]);
     // On the default table the hand rests on its top (the TCP about 1 cm above it) and presses
     // with about 800 N/m × 2 cm; 5 cm lower, it reaches its reference in the air.
     let (h, f) = (rest(&default, "height"), rest(&default, "press"));
@@ -421,4 +446,42 @@ fn a_set_changes_the_run() {
     assert_eq!(param(&default["params"], "table_z")["set"], false);
     assert_eq!(param(&stiff["params"], "k_press")["value"], 1600.0);
     let _ = std::fs::remove_dir_all(&base);
+}
+
+/// The object called `name` in a compiled schedule's JSON.
+fn object(json: &Value, name: &str) -> Value {
+    json["objects"]
+        .as_array()
+        .and_then(|a| a.iter().find(|o| o["name"] == name))
+        .map(|o| o["object"].clone())
+        .unwrap_or_else(|| panic!("no object {name}"))
+}
+
+/// The tasks' params move what they say they move, and only that: the wipe's table (not its
+/// approach) and the peg's hole.
+#[test]
+fn the_tasks_params_move_their_scene() {
+    let load_task = |path: &str, sets: &[(&str, &str)]| {
+        imp::pipeline::load(&robots::crate_dir().join(path), &options(sets))
+            .unwrap_or_else(|d| panic!("{path} {sets:?}: {d:#?}"))
+    };
+    let wipe = load_task("tasks/panda_wipe.imp", &[]);
+    let high = load_task("tasks/panda_wipe.imp", &[("table_z", "12cm")]);
+    let (a, b) = (
+        wipe.schedule.to_json(&wipe.model),
+        high.schedule.to_json(&high.model),
+    );
+    let z = |j: &Value| object(j, "top")["position_m"][2].as_f64().unwrap();
+    assert!((z(&a) - 0.075).abs() < 1e-12, "{}", z(&a));
+    assert!((z(&b) - 0.095).abs() < 1e-12, "{}", z(&b));
+    assert_eq!(
+        a["phases"], b["phases"],
+        "the approach does not know the table"
+    );
+    let peg = load_task("tasks/panda_peg.imp", &[("hole_offset", "[-5, 7] mm")]);
+    let j = peg.schedule.to_json(&peg.model);
+    assert_eq!(
+        object(&j, "fixture")["hole_m"],
+        serde_json::json!([-0.005, 0.007])
+    );
 }

@@ -2,7 +2,7 @@
 //! it, each value read with the script's own expression evaluator.
 
 use super::Resolver;
-use crate::check::program::Param;
+use crate::check::program::{Param, num, show};
 use crate::check::units::Dim;
 use crate::check::value::{Q, Value};
 use crate::diagnostics::Diagnostic;
@@ -69,30 +69,6 @@ impl Numbers {
     }
 }
 
-/// A number for a message, without float noise (`0.12`, not `0.12000000000000001`).
-fn num(x: f64) -> String {
-    if x != 0.0 && x.abs() < 1e-4 {
-        return format!("{x:e}");
-    }
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
-
-fn show(values: &[f64], vector: bool, dim: Dim) -> String {
-    let unit = if dim.is_none() {
-        String::new()
-    } else {
-        format!(" {dim}")
-    };
-    if vector {
-        let entries: Vec<String> = values.iter().map(|v| num(*v)).collect();
-        format!("[{}]{unit}", entries.join(", "))
-    } else {
-        format!("{}{unit}", num(values[0]))
-    }
-}
-
 /// `[LOW, HIGH] UNIT` for a message.
 fn show_bounds(b: [f64; 2], dim: Dim) -> String {
     show(&b, true, dim)
@@ -120,8 +96,14 @@ impl Resolver<'_> {
         default: Value,
         span: Span,
     ) -> Value {
-        if matches!(default, Value::Bad) {
-            return default;
+        match &default {
+            Value::Bad => return default,
+            Value::Word(w) => {
+                let w = w.clone();
+                self.unknown_name(&w, l.value.span);
+                return Value::Bad;
+            }
+            _ => {}
         }
         let name = &l.name.node;
         let numbers = match Numbers::of(&default) {
@@ -375,7 +357,8 @@ impl Resolver<'_> {
             .collect();
         let mut reported: Vec<String> = Vec::new();
         for (name, text) in unused {
-            if reported.contains(&name) {
+            // A param whose line did not parse has its syntax error already.
+            if reported.contains(&name) || self.broken.contains(&name) {
                 continue;
             }
             reported.push(name.clone());
