@@ -224,7 +224,19 @@ task t {
 
 #[test]
 fn issue_4_ctrl_c_stops_safely_and_keeps_the_trace() {
-    let dir = tmp("sigint");
+    stops_safely_on("-INT", "interrupted by Ctrl-C");
+}
+
+#[test]
+fn issue_26_sigterm_and_sighup_stop_as_safely_as_ctrl_c() {
+    stops_safely_on("-TERM", "stopped by SIGTERM");
+    stops_safely_on("-HUP", "stopped by SIGHUP");
+}
+
+/// Runs hello.imp in real time, sends `signal` once it is under way, and checks the safe stop:
+/// exit status 1, `reason` in summary.json and on stderr, and every tick in the trace.
+fn stops_safely_on(signal: &str, reason: &str) {
+    let dir = tmp(&format!("sig{signal}"));
     let child = imp()
         .args([
             "run",
@@ -256,18 +268,18 @@ fn issue_4_ctrl_c_stops_safely_and_keeps_the_trace() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("Ctrl-C"), "{stderr}");
+    assert!(stderr.contains(reason), "{stderr}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["safety"]["safe_stop"], true);
-    assert_eq!(summary["safety"]["reason"], "interrupted by Ctrl-C");
+    assert_eq!(summary["safety"]["reason"], reason);
     let t_end = summary["sim_time_s"].as_f64().unwrap();
     assert!(t_end < 9.0, "stopped early, at {t_end} s");
     let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();

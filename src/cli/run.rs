@@ -235,6 +235,12 @@ pub fn run(args: &RunArgs) -> ExitCode {
         // A second handler cannot be installed in the same process (tests); the run then simply has no Ctrl-C.
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     }
+    // SIGTERM (a process manager, `kill`) and SIGHUP (a closed terminal) stop the run the same
+    // safe way, so that the robot is not left pushing.
+    let signal = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
+        let _ = signal_hook::flag::register_usize(sig, signal.clone(), sig as usize);
+    }
     let opts = RunOptions {
         report_dir: args.report.clone(),
         decimate: args.decimate.unwrap_or(10).max(1),
@@ -243,6 +249,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         progress: !args.quiet,
         seed: args.seed,
         interrupt,
+        signal,
         record,
         ..RunOptions::default()
     };

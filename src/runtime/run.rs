@@ -18,7 +18,7 @@ use crate::runtime::sequencer::{ScheduleData, Signals, TaskOutcome};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// How to run.
@@ -37,6 +37,9 @@ pub struct RunOptions {
     pub seed: u64,
     /// Set by Ctrl-C; the loop then stops safely.
     pub interrupt: Arc<AtomicBool>,
+    /// The number of a termination signal (SIGTERM, SIGHUP) that arrived, 0 for none; the loop
+    /// then stops safely as for Ctrl-C and names the signal.
+    pub signal: Arc<AtomicUsize>,
     /// Joint damping of the safe-stop hold, N·m·s/rad.
     pub hold_damping: f64,
     /// Also write the run as an MCAP file (`--record`).
@@ -53,6 +56,7 @@ impl Default for RunOptions {
             progress: false,
             seed: 0,
             interrupt: Arc::new(AtomicBool::new(false)),
+            signal: Arc::new(AtomicUsize::new(0)),
             hold_damping: 5.0,
             record: None,
         }
@@ -151,9 +155,13 @@ impl<'a> Session<'a> {
         if !lp.stop.safe.is_active() && lp.advance_schedule(backend, t).is_break() {
             return Ok(ControlFlow::Break(()));
         }
-        // 3. Ctrl-C.
-        if opts.interrupt.load(Ordering::Relaxed) && !lp.stop.safe.is_active() {
-            lp.stop.trigger(StopCause::Interrupted, t);
+        // 3. Ctrl-C, SIGTERM or SIGHUP.
+        if !lp.stop.safe.is_active() {
+            if opts.interrupt.load(Ordering::Relaxed) {
+                lp.stop.trigger(StopCause::Interrupted, t);
+            } else if let n @ 1.. = opts.signal.load(Ordering::Relaxed) {
+                lp.stop.trigger(StopCause::Signal { number: n as i32 }, t);
+            }
         }
         // 4. Composed, saturated torques (or the safe stop's).
         lp.calc_torques(t);

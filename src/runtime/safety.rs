@@ -1,4 +1,4 @@
-//! Safe stopping: on a fault or Ctrl-C the commanded torque ramps from the last good controller output to a damping-only hold.
+//! Safe stopping: on a fault, Ctrl-C, SIGTERM or SIGHUP the commanded torque ramps from the last good controller output to a damping-only hold.
 
 use crate::control::saturation::calc_damping_hold;
 
@@ -7,6 +7,9 @@ use crate::control::saturation::calc_damping_hold;
 pub enum StopCause {
     /// The user pressed Ctrl-C.
     Interrupted,
+    /// A termination signal arrived (SIGTERM from a process manager, SIGHUP from a closed
+    /// terminal): its number.
+    Signal { number: i32 },
     /// A NaN or Inf appeared; `what` names the element and the script line.
     NonFinite { what: String },
     /// The backend failed (lost robot, watchdog, simulator error).
@@ -17,9 +20,20 @@ impl StopCause {
     pub fn describe(&self) -> String {
         match self {
             StopCause::Interrupted => "interrupted by Ctrl-C".to_string(),
+            StopCause::Signal { number } => format!("stopped by {}", signal_name(*number)),
             StopCause::NonFinite { what } => format!("non-finite value in {what}"),
             StopCause::Backend { message } => message.clone(),
         }
+    }
+}
+
+/// `SIGTERM`, `SIGHUP`, or `signal N`.
+fn signal_name(n: i32) -> String {
+    match n {
+        1 => "SIGHUP".into(),
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
     }
 }
 
