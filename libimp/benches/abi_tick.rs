@@ -1,4 +1,4 @@
-//! Criterion: one control tick of tasks/panda_wipe.imp through the C ABI (`imp_controller_tick`: the checks, the in-use flag, the panic guard and the trace ring) beside the same tick as Rust calls it (`runtime::run::Session::tick` on a `HostBackend`). docs/measurements.md gives the ratio.
+//! Criterion: one control tick of tasks/panda_wipe.imp through the C ABI (`imp_controller_tick`: the checks, the in-use flag, the panic guard and the trace ring) beside the same tick as Rust calls it (`runtime::run::Session::tick` on a `HostBackend`, with the same trace row every 10th tick). docs/measurements.md gives the ratio.
 //!
 //! The ABI is compiled into this bench from libimp's sources (a cdylib has no Rust interface to
 //! link); the call is the same `extern "C"` function the shared library exports.
@@ -58,6 +58,10 @@ fn bench_rust(c: &mut Criterion) {
             backend.set_wrenches(Some(&w));
             let flow = session.tick(&mut backend, t).expect("tick");
             backend.torques(&mut tau);
+            // The trace row the ABI puts in its ring every 10th tick (`imp run` writes it).
+            if k.is_multiple_of(10) {
+                black_box(session.trace_row());
+            }
             k += 1;
             let _ = black_box((flow, &tau));
         })
