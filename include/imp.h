@@ -80,6 +80,15 @@ extern "C" {
 // `AMENT_PREFIX_PATH`. Never null.
 struct ImpOptions *imp_options_new(void);
 
+// Sets the script's `param` `name` to `value`, written in the script's own units (`"12 cm"`,
+// `"[0.46, 0.0] m"`), as `imp run --set name=value` does. The value is checked when the program
+// loads: an unknown name, a `let`, a malformed value, a wrong unit or a value outside the
+// param's bounds is an `IMP_ERR_LOAD` with the diagnostic.
+//
+// # Safety
+// `opts` comes from `imp_options_new`; `name` and `value` are NUL-terminated strings.
+ImpStatus imp_options_set_param(struct ImpOptions *opts, const char *name, const char *value);
+
 // Loads the robot from `urdf` (a path) instead of the script's candidates, as `--urdf` does.
 // A null `urdf` goes back to the script's.
 //

@@ -64,6 +64,8 @@ pub const IMP_ERR_OTHER: ImpStatus = -11;
 /// How to load a script: made by `imp_options_new`, freed by `imp_options_free`.
 pub struct ImpOptions {
     urdf: Option<PathBuf>,
+    /// `--set NAME=VALUE` pairs, in the order given (a later one of the same name wins).
+    params: Vec<(String, String)>,
 }
 
 /// A script that checked clean and compiled against its robot model.
@@ -84,7 +86,43 @@ pub(crate) struct Shared {
 /// `AMENT_PREFIX_PATH`. Never null.
 #[unsafe(no_mangle)]
 pub extern "C" fn imp_options_new() -> *mut ImpOptions {
-    Box::into_raw(Box::new(ImpOptions { urdf: None }))
+    Box::into_raw(Box::new(ImpOptions {
+        urdf: None,
+        params: Vec::new(),
+    }))
+}
+
+/// Sets the script's `param` `name` to `value`, written in the script's own units (`"12 cm"`,
+/// `"[0.46, 0.0] m"`), as `imp run --set name=value` does. The value is checked when the program
+/// loads: an unknown name, a `let`, a malformed value, a wrong unit or a value outside the
+/// param's bounds is an `IMP_ERR_LOAD` with the diagnostic.
+///
+/// # Safety
+/// `opts` comes from `imp_options_new`; `name` and `value` are NUL-terminated strings.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn imp_options_set_param(
+    opts: *mut ImpOptions,
+    name: *const c_char,
+    value: *const c_char,
+) -> ImpStatus {
+    guard(|| {
+        // SAFETY: the caller passes a live ImpOptions or null.
+        let Some(opts) = (unsafe { opts.as_mut() }) else {
+            return fail(IMP_ERR_NULL, c"imp_options_set_param: opts is null");
+        };
+        let (name, value) = match unsafe { (str_arg(name), str_arg(value)) } {
+            (Ok(Some(n)), Ok(Some(v))) => (n.to_string(), v.to_string()),
+            (Err(status), _) | (_, Err(status)) => return status,
+            _ => {
+                return fail(
+                    IMP_ERR_NULL,
+                    c"imp_options_set_param: name or value is null",
+                );
+            }
+        };
+        opts.params.push((name, value));
+        IMP_OK
+    })
 }
 
 /// Loads the robot from `urdf` (a path) instead of the script's candidates, as `--urdf` does.
@@ -149,9 +187,10 @@ pub unsafe extern "C" fn imp_program_load(
             Err(status) => return status,
         };
         // SAFETY: the caller passes null or a live ImpOptions.
-        let urdf = unsafe { opts.as_ref() }.and_then(|o| o.urdf.clone());
+        let o = unsafe { opts.as_ref() };
         let options = LoadOptions {
-            urdf,
+            urdf: o.and_then(|o| o.urdf.clone()),
+            params: o.map(|o| o.params.clone()).unwrap_or_default(),
             ..LoadOptions::default()
         };
         match pipeline::load(&path, &options) {

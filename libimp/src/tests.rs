@@ -174,6 +174,49 @@ fn a_script_that_does_not_check_is_a_load_error_with_its_diagnostics() {
 }
 
 #[test]
+fn params_set_through_the_options_reach_the_program_and_bad_ones_are_load_errors() {
+    let path = root().join("tasks/panda_wipe.imp");
+    let with = |name: &CStr, value: &CStr| -> (ImpStatus, *mut ImpProgram) {
+        let mut program = null_mut();
+        unsafe {
+            let opts = imp_options_new();
+            assert_eq!(
+                imp_options_set_param(opts, name.as_ptr(), value.as_ptr()),
+                IMP_OK
+            );
+            let status = imp_program_load(cpath(&path).as_ptr(), opts, &mut program);
+            imp_options_free(opts);
+            (status, program)
+        }
+    };
+    let (status, program) = with(c"table_z", c"12 cm");
+    assert_eq!(status, IMP_OK, "{}", last_error());
+    let p = unsafe { &*program };
+    let table_z = p
+        .shared
+        .loaded
+        .schedule
+        .params
+        .iter()
+        .find(|x| x.name.node == "table_z");
+    assert_eq!(table_z.map(|x| (x.value[0], x.set)), Some((0.12, true)));
+    unsafe { imp_program_free(program) };
+    let (status, program) = with(c"table_zz", c"12 cm");
+    assert_eq!(status, IMP_ERR_LOAD);
+    assert!(program.is_null());
+    assert!(
+        last_error().contains("imp::unknown-param"),
+        "{}",
+        last_error()
+    );
+    let (status, _) = with(c"table_z", c"12 N");
+    assert_eq!(status, IMP_ERR_LOAD);
+    assert!(
+        unsafe { imp_options_set_param(null_mut(), c"a".as_ptr(), c"1".as_ptr()) } == IMP_ERR_NULL
+    );
+}
+
+#[test]
 fn a_urdf_that_does_not_load_is_a_load_error() {
     let urdf = std::env::temp_dir().join(format!("libimp-{}-bad.urdf", std::process::id()));
     std::fs::write(&urdf, "<robot name='x'><link name='a'/><joint").unwrap();

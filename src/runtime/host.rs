@@ -16,6 +16,9 @@ pub struct HostBackend {
     tau: Vec<f64>,
     /// `[force; torque]` per arm, base frame, the world's wrench on the tip.
     wrenches: Vec<[f64; 6]>,
+    /// Whether the last tick passed wrenches. True until the first tick: a host is taken to
+    /// pass them with every tick, so a script with a force element may start; a tick without
+    /// them then stops it safely.
     has_wrench: bool,
     t: f64,
 }
@@ -35,7 +38,7 @@ impl HostBackend {
             qd: Vec::new(),
             tau: Vec::new(),
             wrenches: Vec::new(),
-            has_wrench: false,
+            has_wrench: true,
             t: 0.0,
         }
     }

@@ -481,7 +481,14 @@ impl<'a> Loop<'a> {
             }
             match backend.read_tip_wrench(arm, w) {
                 Ok(true) => {}
-                Ok(false) => w.fill(f64::NAN),
+                Ok(false) => {
+                    w.fill(f64::NAN);
+                    let message = format!(
+                        "no force/torque reading at arm `{}`'s tip, which a force element reads [imp::no-force-sensor]",
+                        self.schedule.arms[arm].name
+                    );
+                    self.stop.trigger(StopCause::Backend { message }, t);
+                }
                 Err(f) => {
                     w.fill(f64::NAN);
                     let message = f.to_string();
