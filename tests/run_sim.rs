@@ -386,3 +386,60 @@ task limits {
         "{peak:?}"
     );
 }
+
+/// The `policy` field (41st) of `/proc/PID/stat`: 1 is SCHED_FIFO.
+fn sched_policy(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    rest.split(' ').nth(41 - 3)?.parse().ok()
+}
+
+#[test]
+fn issue_26_rt_priority_puts_the_loop_on_sched_fifo_or_says_how_to_grant_it() {
+    let dir = tmp("rt");
+    // As root (CI, this machine) the request is granted: the ticking thread is SCHED_FIFO.
+    let is_root = std::fs::read_to_string("/proc/self/status").is_ok_and(|s| {
+        s.lines()
+            .any(|l| l.starts_with("Uid:") && l.split_whitespace().nth(1) == Some("0"))
+    });
+    let mut child = imp()
+        .args([
+            "run",
+            "tasks/hello.imp",
+            "--quiet",
+            "--realtime",
+            "--rt-priority",
+            "20",
+            "--cpu",
+            "0",
+            "--report",
+        ])
+        .arg(&dir)
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let mut policy = None;
+    while std::time::Instant::now() < deadline && child.try_wait().unwrap().is_none() {
+        let rows = std::fs::read_to_string(dir.join("trace.csv")).map_or(0, |t| t.lines().count());
+        if rows > 200 {
+            policy = sched_policy(child.id());
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if is_root {
+        assert_eq!(policy, Some(1), "the loop is not SCHED_FIFO: {stderr}");
+    } else {
+        assert!(
+            stderr.contains("imp::rt-setup") && stderr.contains("help"),
+            "{stderr}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

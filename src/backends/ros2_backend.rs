@@ -815,7 +815,9 @@ impl Backend for Ros2Backend {
         if now > deadline {
             // Late: count it and go on at the next tick of the fixed grid (no burst of ticks
             // to catch up, no drift of the grid).
-            self.bridge_mut()?.record_overrun();
+            let b = self.bridge_mut()?;
+            b.record_overrun();
+            b.record_wake(now - deadline);
             let late = (now - deadline).as_secs_f64();
             let skipped = (late / self.period.as_secs_f64()).floor() + 1.0;
             self.next_tick = deadline + self.period.mul_f64(skipped);
@@ -823,6 +825,8 @@ impl Backend for Ros2Backend {
             while Instant::now() < deadline {
                 std::thread::sleep(deadline - Instant::now());
             }
+            let late = Instant::now().saturating_duration_since(deadline);
+            self.bridge_mut()?.record_wake(late);
             self.next_tick = deadline + self.period;
         }
         self.now = self.origin.elapsed().as_secs_f64();

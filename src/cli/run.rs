@@ -57,6 +57,13 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run the control loop's thread at this SCHED_FIFO priority (1-99), with the process's
+    /// memory locked and its stack prefaulted (Linux; needs rtprio or CAP_SYS_NICE).
+    #[arg(long, value_name = "N")]
+    pub rt_priority: Option<i32>,
+    /// Pin the control loop's thread to this CPU (Linux).
+    #[arg(long, value_name = "K")]
+    pub cpu: Option<usize>,
     /// Control rate in Hz, overriding the script's `rate`.
     #[arg(long)]
     pub rate: Option<f64>,
@@ -251,6 +258,10 @@ pub fn run(args: &RunArgs) -> ExitCode {
         interrupt,
         signal,
         record,
+        rt: crate::runtime::rt::RtRequest {
+            priority: args.rt_priority,
+            cpu: args.cpu,
+        },
         ..RunOptions::default()
     };
     let result = match args.backend {

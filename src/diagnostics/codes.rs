@@ -41,6 +41,10 @@ pub const ALL: &[Code] = &[
     ),
     code("imp::safe-stop", "a run ended in a safe stop"),
     code(
+        "imp::rt-setup",
+        "`--rt-priority` or `--cpu` could not be applied (no permission, or out of range)",
+    ),
+    code(
         "imp::task-failed",
         "the task ended with `fail \"MESSAGE\"` (`imp run` exits with status 1)",
     ),

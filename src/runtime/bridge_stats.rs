@@ -169,6 +169,9 @@ pub struct BridgeStats {
     pub num_publish_would_block: u64,
     /// Ticks that took longer than the control period (reported by the caller).
     pub num_loop_overruns: u64,
+    /// How late the loop woke after each tick's deadline on the fixed grid: the loop period's
+    /// jitter (a late tick counts its whole lateness).
+    pub wake_lateness: DurationHistogram,
     pub num_watchdog_trips: u64,
     /// State samples from a writer other than the one states are taken from (each refused).
     pub num_foreign_state_samples: u64,
@@ -192,6 +195,7 @@ impl Default for BridgeStats {
             num_commands_published: 0,
             num_publish_would_block: 0,
             num_loop_overruns: 0,
+            wake_lateness: DurationHistogram::new(Duration::from_millis(50)),
             num_watchdog_trips: 0,
             num_foreign_state_samples: 0,
             security: None,
@@ -228,6 +232,9 @@ impl BridgeStats {
             "num_commands_published": self.num_commands_published,
             "num_publish_would_block": self.num_publish_would_block,
             "num_loop_overruns": self.num_loop_overruns,
+            "wake_late_p50_ms": ms(self.wake_lateness.median()),
+            "wake_late_p99_ms": ms(self.wake_lateness.p99()),
+            "wake_late_max_ms": ms(self.wake_lateness.max()),
             "num_watchdog_trips": self.num_watchdog_trips,
             "num_foreign_state_samples": self.num_foreign_state_samples,
             "security": self.security,
@@ -289,8 +296,12 @@ impl BridgeStats {
                 self.num_publish_would_block
             ),
             format!(
-                "loop overruns: {}, watchdog trips: {}",
-                self.num_loop_overruns, self.num_watchdog_trips
+                "loop overruns: {}, watchdog trips: {}; woke after the deadline by p50 {}, p99 {}, max {}",
+                self.num_loop_overruns,
+                self.num_watchdog_trips,
+                ms(self.wake_lateness.median()),
+                ms(self.wake_lateness.p99()),
+                ms(self.wake_lateness.max())
             ),
             format!(
                 "DDS Security: {}; states from other writers: {}",
@@ -306,10 +317,13 @@ impl BridgeStats {
 /// a run whose commands nobody consumed still shows what it sent.
 impl Serialize for BridgeStats {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("BridgeStats", 6)?;
+        let mut s = serializer.serialize_struct("BridgeStats", 9)?;
         s.serialize_field("state_age_median_ms", &Self::ms(self.state_age.median()))?;
         s.serialize_field("state_age_p99_ms", &Self::ms(self.state_age.p99()))?;
         s.serialize_field("loop_overruns", &self.num_loop_overruns)?;
+        s.serialize_field("wake_late_p50_ms", &Self::ms(self.wake_lateness.median()))?;
+        s.serialize_field("wake_late_p99_ms", &Self::ms(self.wake_lateness.p99()))?;
+        s.serialize_field("wake_late_max_ms", &Self::ms(self.wake_lateness.max()))?;
         s.serialize_field("watchdog_trips", &self.num_watchdog_trips)?;
         s.serialize_field("commands_published", &self.num_commands_published)?;
         s.serialize_field("command_topics", &self.command_topics_json())?;

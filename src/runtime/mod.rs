@@ -7,6 +7,7 @@ mod feedback;
 pub mod host;
 pub mod plots;
 pub mod record;
+pub mod rt;
 pub mod run;
 pub mod safety;
 pub mod sequencer;

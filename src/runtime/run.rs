@@ -40,6 +40,9 @@ pub struct RunOptions {
     /// The number of a termination signal (SIGTERM, SIGHUP) that arrived, 0 for none; the loop
     /// then stops safely as for Ctrl-C and names the signal.
     pub signal: Arc<AtomicUsize>,
+    /// Real-time scheduling of the thread that ticks (`--rt-priority`, `--cpu`), applied once
+    /// the loop's other threads exist.
+    pub rt: super::rt::RtRequest,
     /// Joint damping of the safe-stop hold, N·m·s/rad.
     pub hold_damping: f64,
     /// Also write the run as an MCAP file (`--record`).
@@ -57,6 +60,7 @@ impl Default for RunOptions {
             seed: 0,
             interrupt: Arc::new(AtomicBool::new(false)),
             signal: Arc::new(AtomicUsize::new(0)),
+            rt: super::rt::RtRequest::default(),
             hold_damping: 5.0,
             record: None,
         }
@@ -133,6 +137,7 @@ impl<'a> Session<'a> {
         backend.bind(&joints, schedule)?;
         let mut lp = Loop::new(schedule, model, opts, joints)?;
         lp.require_force_sensors(backend)?;
+        super::rt::apply(&opts.rt)?;
         Ok(Session { lp, t: 0.0 })
     }
 

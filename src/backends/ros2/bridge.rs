@@ -834,6 +834,11 @@ impl Bridge {
         self.stats.num_loop_overruns += 1;
     }
 
+    /// How late the loop woke after a tick's deadline.
+    pub fn record_wake(&mut self, late: std::time::Duration) {
+        self.stats.wake_lateness.record(late);
+    }
+
     pub fn stats(&self) -> &BridgeStats {
         &self.stats
     }
