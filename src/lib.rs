@@ -26,4 +26,6 @@ pub mod span;
 /// `imp new`'s starter scripts place their table with the simulator's collision shapes.
 #[cfg(feature = "sim")]
 pub mod starter;
+#[cfg(feature = "sim")]
+pub mod sweep;
 pub mod syntax;

@@ -23,6 +23,8 @@ pub struct LoadOptions {
     /// `--set NAME=VALUE`: the script's params to set, as (name, value text); the text is
     /// read as an expression in the script's units (`12cm`, `1200 N/m`, `[0.46, 0.0] m`).
     pub params: Vec<(String, String)>,
+    /// Models already loaded, shared between loads (a sweep's runs read a URDF once).
+    pub models: Option<crate::check::model_cache::ModelCache>,
 }
 
 impl Default for LoadOptions {
@@ -34,6 +36,7 @@ impl Default for LoadOptions {
             packages: PackagePath::from_env(),
             xacro_args: Vec::new(),
             params: Vec::new(),
+            models: None,
         }
     }
 }
@@ -96,7 +99,7 @@ pub fn load_source(
             urdf_override: options.urdf.clone(),
             packages: options.packages.clone(),
             base_dir,
-            models: None,
+            models: options.models.clone(),
             xacro_args: options.xacro_args.clone(),
             params: options.params.clone(),
         },

@@ -12,6 +12,8 @@ pub mod run;
 pub mod script;
 pub mod sim_serve;
 #[cfg(feature = "sim")]
+pub mod sweep;
+#[cfg(feature = "sim")]
 pub mod sysid;
 pub mod urdf;
 
@@ -50,6 +52,9 @@ pub enum Command {
     Run(run::RunArgs),
     /// Serve the Rapier simulator as a ROS 2 robot (joint states out, torque commands in).
     SimServe(sim_serve::SimServeArgs),
+    /// Run a script over a grid of its params and Monte Carlo draws: success rates with intervals.
+    #[cfg(feature = "sim")]
+    Sweep(sweep::SweepArgs),
     /// Identify endpoint stiffness, damping and inertia on the simulator (thesis Ch. 4).
     #[cfg(feature = "sim")]
     Sysid(sysid::SysidArgs),
@@ -89,6 +94,8 @@ pub fn main() -> ExitCode {
         Command::New(a) => new::run(&a),
         Command::Run(a) => run::run(&a),
         Command::SimServe(a) => sim_serve::run(&a),
+        #[cfg(feature = "sim")]
+        Command::Sweep(a) => sweep::run(&a),
         #[cfg(feature = "sim")]
         Command::Sysid(a) => sysid::run(&a),
         #[cfg(feature = "sim")]

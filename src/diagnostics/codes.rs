@@ -139,6 +139,28 @@ pub const ALL: &[Code] = &[
         "imp::collision-mesh-unreadable",
         "a URDF collision mesh cannot be read; the simulator leaves that link without collisions",
     ),
+    // `imp sweep`.
+    code(
+        "imp::sweep-unknown-param",
+        "a `--grid` or `--vary` names no param of the script",
+    ),
+    code(
+        "imp::sweep-bad-spec",
+        "a `--grid` or `--vary` is malformed: its range, list, distribution or entry",
+    ),
+    code(
+        "imp::sweep-unit",
+        "a `--grid` or `--vary` number has another unit than its param, or none where the param has one",
+    ),
+    code("imp::sweep-empty-grid", "a `--grid` holds no value"),
+    code(
+        "imp::sweep-redraw",
+        "a `--vary` distribution gave no draw within its param's bounds in 1000 tries",
+    ),
+    code(
+        "imp::sweep-out",
+        "the `--out` folder cannot be written, or holds another sweep",
+    ),
     // `imp analyze`.
     code("imp::analyze-bad-task", "an unknown task axis in `--task`"),
     code(
