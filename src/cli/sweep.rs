@@ -5,6 +5,7 @@ use super::script;
 use crate::diagnostics::Diagnostic;
 use crate::pipeline::LoadOptions;
 use crate::sweep::engine_local::{self, LocalOptions};
+use crate::sweep::slurm::{self, Shard, SlurmOptions};
 use crate::sweep::{Sweep, SweepArgs as Request, output};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -55,6 +56,45 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Where the runs run: this machine's cores, or a Slurm job array.
+    #[arg(long, value_enum, default_value_t = Engine::Local)]
+    pub engine: Engine,
+    /// Slurm: the array's shard count K (default: the runs left, at most 64).
+    #[arg(long)]
+    pub shards: Option<usize>,
+    /// Slurm: the partition.
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Slurm: each array task's time limit, in Slurm's spelling (`30`, `2:00:00`).
+    #[arg(long, value_name = "TIME")]
+    pub time: Option<String>,
+    /// Slurm: at most this many array tasks at once (`--array=0-K%M`).
+    #[arg(long, value_name = "M")]
+    pub array_max: Option<usize>,
+    /// Slurm: another `#SBATCH` line for the script, as `--sbatch-arg=--mem=2G` (repeatable).
+    #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+    pub sbatch_arg: Vec<String>,
+    /// Slurm: the `imp` the nodes run (default: this one's path, which the nodes must see).
+    #[arg(long, value_name = "PATH")]
+    pub imp: Option<PathBuf>,
+    /// Slurm: print the job id and return; `imp sweep --collect DIR` merges the rows later.
+    #[arg(long)]
+    pub no_wait: bool,
+    /// Merge a Slurm sweep's shards in DIR into runs.csv and summary.json.
+    #[arg(long, value_name = "DIR", conflicts_with = "file")]
+    pub collect: Option<PathBuf>,
+    /// Run only shard i of K (what each array task runs), into DIR/shards.
+    #[arg(long, value_name = "i/K", value_parser = crate::sweep::slurm::parse_shard)]
+    pub shard: Option<Shard>,
+}
+
+/// Where a sweep's runs run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Engine {
+    /// Threads of this process, `--jobs` at once.
+    Local,
+    /// A Slurm job array submitted with `sbatch`.
+    Slurm,
 }
 
 pub fn run(args: &SweepArgs) -> ExitCode {
@@ -73,10 +113,13 @@ fn bad_option(msg: String, help: &str) -> Vec<Diagnostic> {
 }
 
 fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
+    if let Some(dir) = &args.collect {
+        return collect(dir);
+    }
     let Some(file) = &args.file else {
         return Err(bad_option(
             "no script given".into(),
-            "imp sweep SCRIPT --out DIR ...",
+            "imp sweep SCRIPT --out DIR ..., or imp sweep --collect DIR",
         ));
     };
     let Some(out) = &args.out else {
@@ -110,44 +153,30 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
         xacro_args: args.xacro_arg.clone(),
         ..LoadOptions::default()
     };
+    if args.engine == Engine::Slurm && args.shard.is_none() {
+        // Before anything is read or written: without Slurm there is nothing to submit to.
+        slurm::require("sbatch").map_err(|d| vec![d])?;
+    }
     let sweep = Sweep::new(file, load, &request)?;
     let req = output::request(file, &request, args.urdf.as_deref(), &args.xacro_arg);
+    if let Some(shard) = args.shard {
+        return run_shard(args, &sweep, out, &req, shard);
+    }
+    if args.engine == Engine::Slurm {
+        return run_slurm(args, &sweep, out, &req);
+    }
     let mut rows = output::prepare(out, &sweep, &req, args.resume).map_err(|d| vec![d])?;
     let todo = output::missing(&sweep, &rows);
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-    }
-    let opts = LocalOptions {
-        jobs: args.jobs.unwrap_or_else(engine_local::default_jobs).max(1),
-        run_timeout: args.run_timeout.map(Duration::from_secs_f64),
-        interrupt,
-        progress: !args.quiet,
-    };
     eprintln!(
         "{}: {} runs ({} done before), {} at once",
         file.display(),
         sweep.plan.len(),
         rows.len(),
-        opts.jobs
+        jobs(args)
     );
-    let csv = out.join("runs.csv");
-    let mut appender = output::Appender::open(&csv, sweep.header())
-        .map_err(|e| vec![output::out_error(out, &e)])?;
-    let mut write_error = None;
-    let interrupted = engine_local::run_local(&sweep, &todo, &opts, |row| {
-        if let Err(e) = appender.push(&row) {
-            write_error.get_or_insert(e);
-        }
-        rows.push(row);
-    });
-    if let Some(e) = write_error {
-        return Err(vec![output::out_error(out, &e)]);
-    }
+    let interrupted = run_into(&sweep, &todo, args, out, &out.join("runs.csv"), &mut rows)?;
     let summary = output::finish(out, &sweep, &rows).map_err(|d| vec![d])?;
-    eprint!("{}", crate::sweep::report::table(&summary));
-    eprintln!("  written to {}", out.display());
+    print_summary(out, &summary);
     if interrupted {
         eprintln!(
             "interrupted: {} of {} runs done; `--resume` runs the rest",
@@ -157,4 +186,229 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn jobs(args: &SweepArgs) -> usize {
+    args.jobs.unwrap_or_else(engine_local::default_jobs).max(1)
+}
+
+/// The local engine's options, with Ctrl-C bound to their interrupt flag (once per process).
+fn local_options(args: &SweepArgs) -> LocalOptions {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    }
+    LocalOptions {
+        jobs: jobs(args),
+        run_timeout: args.run_timeout.map(Duration::from_secs_f64),
+        interrupt,
+        progress: !args.quiet,
+    }
+}
+
+/// Runs `todo` here, appending each row to `csv` and to `rows`; `true` when Ctrl-C cut it short.
+fn run_into(
+    sweep: &Sweep,
+    todo: &[usize],
+    args: &SweepArgs,
+    out: &std::path::Path,
+    csv: &std::path::Path,
+    rows: &mut Vec<crate::sweep::row::Row>,
+) -> Result<bool, Vec<Diagnostic>> {
+    let opts = local_options(args);
+    let mut appender = output::Appender::open(csv, sweep.header())
+        .map_err(|e| vec![output::out_error(out, &e)])?;
+    let mut write_error = None;
+    let interrupted = engine_local::run_local(sweep, todo, &opts, |row| {
+        if let Err(e) = appender.push(&row) {
+            write_error.get_or_insert(e);
+        }
+        rows.push(row);
+    });
+    match write_error {
+        Some(e) => Err(vec![output::out_error(out, &e)]),
+        None => Ok(interrupted),
+    }
+}
+
+fn print_summary(out: &std::path::Path, summary: &serde_json::Value) {
+    eprint!("{}", crate::sweep::report::table(summary));
+    eprintln!("  written to {}", out.display());
+}
+
+/// `--shard i/K`: one array task's share of the runs the folder lacks, into its shard file,
+/// then its done file.
+fn run_shard(
+    args: &SweepArgs,
+    sweep: &Sweep,
+    out: &std::path::Path,
+    req: &serde_json::Value,
+    shard: Shard,
+) -> Result<ExitCode, Vec<Diagnostic>> {
+    let recorded = std::fs::read_to_string(out.join("sweep.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    if recorded.as_ref() != Some(req) {
+        return Err(vec![
+            output::out_error(out, "it holds no sweep.json of this sweep").with_help(
+                "a shard runs in the --out folder its `imp sweep --engine slurm` prepared",
+            ),
+        ]);
+    }
+    std::fs::create_dir_all(slurm::shards_dir(out))
+        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    let csv = slurm::shard_csv(out, shard.i);
+    let mut rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
+    let todo = shard.select(&output::missing(sweep, &rows));
+    let interrupted = run_into(sweep, &todo, args, out, &csv, &mut rows)?;
+    if interrupted {
+        return Ok(ExitCode::from(130));
+    }
+    std::fs::write(slurm::done_file(out, shard.i), format!("{}\n", todo.len()))
+        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The command each array task runs: this sweep's flags with `--shard $SLURM_ARRAY_TASK_ID/K`.
+fn shard_command(
+    args: &SweepArgs,
+    file: &std::path::Path,
+    out: &std::path::Path,
+    k: usize,
+) -> Result<String, Vec<Diagnostic>> {
+    let imp = match &args.imp {
+        Some(p) => p.clone(),
+        None => std::env::current_exe().map_err(|e| {
+            vec![
+                Diagnostic::error(
+                    "imp::sweep-slurm",
+                    format!("cannot find this imp's path: {e}"),
+                )
+                .with_help("give the nodes' imp with --imp PATH"),
+            ]
+        })?,
+    };
+    let q = |s: &str| crate::sweep::shell_quote(s);
+    let path = |p: &std::path::Path| q(&p.display().to_string());
+    let mut c = format!("{} sweep {}", path(&imp), path(file));
+    for g in &args.grid {
+        c.push_str(&format!(" --grid {}", q(g)));
+    }
+    for v in &args.vary {
+        c.push_str(&format!(" --vary {}", q(v)));
+    }
+    c.push_str(&format!(" --runs {} --seed {}", args.runs, args.seed));
+    if let Some(t) = args.max_time {
+        c.push_str(&format!(" --max-time {t}"));
+    }
+    if let Some(t) = args.run_timeout {
+        c.push_str(&format!(" --run-timeout {t}"));
+    }
+    if let Some(u) = &args.urdf {
+        c.push_str(&format!(" --urdf {}", path(u)));
+    }
+    for x in &args.xacro_arg {
+        c.push_str(&format!(" --xacro-arg {}", q(x)));
+    }
+    c.push_str(&format!(
+        " --out {} --shard \"$SLURM_ARRAY_TASK_ID/{k}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --quiet",
+        path(out)
+    ));
+    Ok(c)
+}
+
+/// `--engine slurm`: the missing runs as a job array, followed to its end unless `--no-wait`,
+/// then merged.
+fn run_slurm(
+    args: &SweepArgs,
+    sweep: &Sweep,
+    out: &std::path::Path,
+    req: &serde_json::Value,
+) -> Result<ExitCode, Vec<Diagnostic>> {
+    let sbatch = slurm::require("sbatch").map_err(|d| vec![d])?;
+    output::prepare(out, sweep, req, args.resume).map_err(|d| vec![d])?;
+    let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
+    let todo = output::missing(sweep, &rows);
+    if todo.is_empty() {
+        eprintln!("every run has its row");
+        return collect_into(out, sweep, None, 0);
+    }
+    let k = args
+        .shards
+        .unwrap_or(todo.len().min(64))
+        .clamp(1, todo.len());
+    let shards = slurm::shards_dir(out);
+    std::fs::create_dir_all(&shards).map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    slurm::clear_done(out);
+    let file = args.file.as_deref().unwrap_or(std::path::Path::new(""));
+    let workdir =
+        std::env::current_dir().map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    let opts = SlurmOptions {
+        partition: args.partition.clone(),
+        time: args.time.clone(),
+        array_max: args.array_max,
+        sbatch_args: args.sbatch_arg.clone(),
+        shards: k,
+    };
+    let text = slurm::script(out, &workdir, &shard_command(args, file, out, k)?, &opts);
+    let script = out.join("sweep.sbatch");
+    std::fs::write(&script, text).map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    let job = slurm::submit(&sbatch, &script).map_err(|d| vec![d])?;
+    let meta = serde_json::json!({"job": job, "shards": k});
+    std::fs::write(out.join("slurm.json"), meta.to_string())
+        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
+    eprintln!("submitted job {job}: {} runs in {k} shards", todo.len());
+    if args.no_wait {
+        crate::cli::print_stdout(&job);
+        return Ok(ExitCode::SUCCESS);
+    }
+    slurm::follow(out, &job, k, !args.quiet);
+    collect_into(out, sweep, Some(&job), k)
+}
+
+/// Merges the shards into runs.csv and summary.json, naming the shards that did not finish.
+fn collect_into(
+    out: &std::path::Path,
+    sweep: &Sweep,
+    job: Option<&str>,
+    shards: usize,
+) -> Result<ExitCode, Vec<Diagnostic>> {
+    let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
+    let summary = output::finish(out, sweep, &rows).map_err(|d| vec![d])?;
+    print_summary(out, &summary);
+    let missing = sweep.plan.len() - rows.len();
+    if missing > 0 {
+        let failed = slurm::unfinished(out, job, shards);
+        eprintln!(
+            "error[imp::sweep-slurm]: {missing} of {} runs have no row; unfinished: {}",
+            sweep.plan.len(),
+            if failed.is_empty() {
+                "none named".to_string()
+            } else {
+                failed.join(", ")
+            }
+        );
+        eprintln!("  help: `--resume` with the same flags submits only the missing runs");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--collect DIR`: the sweep DIR's sweep.json describes, its shards merged.
+fn collect(dir: &std::path::Path) -> Result<ExitCode, Vec<Diagnostic>> {
+    let (script, request, urdf, xacro_args) = output::read_request(dir).map_err(|d| vec![d])?;
+    let load = LoadOptions {
+        urdf,
+        xacro_args,
+        ..LoadOptions::default()
+    };
+    let sweep = Sweep::new(&script, load, &request)?;
+    let meta: serde_json::Value = std::fs::read_to_string(dir.join("slurm.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let job = meta["job"].as_str().map(String::from);
+    let shards = meta["shards"].as_u64().unwrap_or(0) as usize;
+    collect_into(dir, &sweep, job.as_deref(), shards)
 }

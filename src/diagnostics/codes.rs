@@ -161,6 +161,14 @@ pub const ALL: &[Code] = &[
         "imp::sweep-out",
         "the `--out` folder cannot be written, or holds another sweep",
     ),
+    code(
+        "imp::sweep-no-sbatch",
+        "`--engine slurm` found no `sbatch` on the PATH",
+    ),
+    code(
+        "imp::sweep-slurm",
+        "Slurm refused the job array, or some of its shards left runs without a row",
+    ),
     // `imp analyze`.
     code("imp::analyze-bad-task", "an unknown task axis in `--task`"),
     code(

@@ -8,6 +8,7 @@ pub mod plan;
 pub mod plots;
 pub mod report;
 pub mod row;
+pub mod slurm;
 pub mod spec;
 
 use crate::diagnostics::Diagnostic;
