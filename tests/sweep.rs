@@ -162,21 +162,9 @@ fn resume_runs_only_the_missing_runs_and_a_used_folder_is_refused() {
     let (header, _) = row::read(&csv).unwrap();
     row::write(&csv, &header, &[full[1].clone(), full[3].clone()]).unwrap();
     std::fs::write(&csv, std::fs::read_to_string(&csv).unwrap() + "0,0,123").unwrap();
-    let r = imp(&[
-        "sweep",
-        SCRIPT,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        &args[0],
-        &args[1],
-        &args[2],
-        &args[3],
-        &args[4],
-        &args[5],
-        &args[6],
-        &args[7],
-    ]);
+    let mut again = vec!["sweep", SCRIPT, "--out", out.to_str().unwrap(), "--quiet"];
+    again.extend(args);
+    let r = imp(&again);
     assert!(!r.status.success());
     assert!(String::from_utf8_lossy(&r.stderr).contains("imp::sweep-out"));
     let resumed = sweep(&out, &[&args[..], &["--resume"]].concat());

@@ -48,8 +48,9 @@ pub struct Columns {
     pub captures: Vec<String>,
 }
 
-/// The columns that hold a run's figures, not its circumstances: all but `wall_s` and `host`.
-pub const CIRCUMSTANCES: [&str; 2] = ["wall_s", "host"];
+/// The columns that hold a run's circumstances, not its figures: its wall times (start to row,
+/// and the tick loop's alone) and the machine.
+pub const CIRCUMSTANCES: [&str; 3] = ["wall_s", "loop_wall_s", "host"];
 
 impl Columns {
     pub fn new(schedule: &Schedule, params: Vec<String>) -> Self {
@@ -92,7 +93,7 @@ impl Columns {
             }
         }
         h.extend(self.captures.iter().map(|c| format!("capture.{c}")));
-        h.extend(["wall_s", "host", "command"].map(String::from));
+        h.extend(["wall_s", "loop_wall_s", "host", "command"].map(String::from));
         h
     }
 }
@@ -164,6 +165,7 @@ impl Row {
             ),
         };
         self.ended(ending, &message, s.wall_time_s);
+        self.set_num("loop_wall_s", s.wall_time_s);
         if ending != Ending::Succeeded
             && let Some(p) = s.phases.last()
         {
