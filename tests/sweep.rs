@@ -228,6 +228,12 @@ fn summary_rates_and_intervals_match_the_rows_and_a_hand_computation() {
             "1",
             "--seed",
             "1",
+            "--plot",
+            "press",
+            "--report-worst",
+            "2",
+            "--rank-by",
+            "press.down.max",
         ],
     );
     let s: Value =
@@ -254,6 +260,30 @@ fn summary_rates_and_intervals_match_the_rows_and_a_hand_computation() {
     assert!((cells[0]["wilson95"][1].as_f64().unwrap() - 0.7935).abs() < 1e-4);
     assert_eq!(s["failed_most_in"]["phase"], "down");
     assert!(out.join("success_vs_table_z.svg").exists());
+    assert!(out.join("hist_press.svg").exists());
+    // The worst two: the failed run 0, then the success pressing hardest in `down`.
+    let hardest = if rows[1].get("press.down.max").parse::<f64>().unwrap()
+        >= rows[2].get("press.down.max").parse::<f64>().unwrap()
+    {
+        1
+    } else {
+        2
+    };
+    let mut dirs: Vec<String> = std::fs::read_dir(out.join("worst"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    dirs.sort();
+    let mut want = vec!["run-0".to_string(), format!("run-{hardest}")];
+    want.sort();
+    assert_eq!(dirs, want);
+    let text = std::fs::read_to_string(out.join("worst/run-0/summary.json")).unwrap();
+    let exact = raw_number(&text, &["probes", "height", "per_phase", "down", "min"]);
+    assert_eq!(
+        rows[0].get("height.down.min").parse::<f64>().unwrap(),
+        exact
+    );
+    assert!(out.join("worst/run-0/trace.csv").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -384,6 +414,13 @@ fn bad_flags_are_errors_before_any_run() {
         s.plan.sets(&run),
         [("goal".to_string(), "[0.307, 0, 0.2] m".to_string())]
     );
+    // --plot and --rank-by must name a probe or a column.
+    let r = imp(&["sweep", SCRIPT, "--out", "/nonexistent/x", "--plot", "pres"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("imp::bad-option") && err.contains("did you mean `press`"),
+        "{err}"
+    );
     // An --out under a file cannot be made.
     let file = tmp("out-file");
     std::fs::write(&file, "x").unwrap();
@@ -392,4 +429,42 @@ fn bad_flags_are_errors_before_any_run() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("imp::sweep-out"));
     let _ = std::fs::remove_file(&file);
+}
+
+#[test]
+fn ctrl_c_keeps_the_finished_rows_and_resume_runs_the_rest() {
+    let out = tmp("ctrl-c");
+    let o = out.to_str().unwrap();
+    let args = [
+        "sweep", SCRIPT, "--out", o, "--quiet", "--runs", "12", "--jobs", "1",
+    ];
+    let mut child = robots::apply_env(&mut Command::new(env!("CARGO_BIN_EXE_imp")))
+        .current_dir(ROOT)
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("runs.csv");
+    let t0 = std::time::Instant::now();
+    while row::read(&csv).map_or(0, |(_, r)| r.len()) < 2 {
+        assert!(t0.elapsed().as_secs() < 120, "no rows came");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let kept = row::read(&csv).unwrap().1;
+    assert!((2..12).contains(&kept.len()), "{} rows", kept.len());
+    assert!(out.join("summary.json").exists());
+    let all = sweep(&out, &["--runs", "12", "--jobs", "1", "--resume"]);
+    assert_eq!(all.len(), 12);
+    assert!(all.iter().enumerate().all(|(i, r)| r.index() == Some(i)));
+    for k in &kept {
+        assert!(all.contains(k), "a kept row changed: {k:?}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
 }

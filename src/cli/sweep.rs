@@ -5,6 +5,7 @@ use super::script;
 use crate::diagnostics::Diagnostic;
 use crate::pipeline::LoadOptions;
 use crate::sweep::engine_local::{self, LocalOptions};
+use crate::sweep::report;
 use crate::sweep::slurm::{self, Shard, SlurmOptions};
 use crate::sweep::{Sweep, SweepArgs as Request, output};
 use std::path::PathBuf;
@@ -56,6 +57,18 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// A histogram `hist_NAME.svg` of a probe (each run's largest `max` over the phases) or of a
+    /// runs.csv column such as `press.down.mean` (repeatable).
+    #[arg(long, value_name = "PROBE|COLUMN")]
+    pub plot: Vec<String>,
+    /// Write the full run report (trace, summary, plots) of the K worst runs into
+    /// DIR/worst/run-INDEX: the runs that did not succeed first, then by --rank-by.
+    #[arg(long, value_name = "K")]
+    pub report_worst: Option<usize>,
+    /// What ranks the worst runs after the failures: a probe or a runs.csv column, largest
+    /// first.
+    #[arg(long, value_name = "PROBE|COLUMN", requires = "report_worst")]
+    pub rank_by: Option<String>,
     /// Where the runs run: this machine's cores, or a Slurm job array.
     #[arg(long, value_enum, default_value_t = Engine::Local)]
     pub engine: Engine,
@@ -158,6 +171,7 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
         slurm::require("sbatch").map_err(|d| vec![d])?;
     }
     let sweep = Sweep::new(file, load, &request)?;
+    check_names(args, &sweep)?;
     let req = output::request(file, &request, args.urdf.as_deref(), &args.xacro_arg);
     if let Some(shard) = args.shard {
         return run_shard(args, &sweep, out, &req, shard);
@@ -177,6 +191,7 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
     let interrupted = run_into(&sweep, &todo, args, out, &out.join("runs.csv"), &mut rows)?;
     let summary = output::finish(out, &sweep, &rows).map_err(|d| vec![d])?;
     print_summary(out, &summary);
+    extras(args, out, &sweep, &rows)?;
     if interrupted {
         eprintln!(
             "interrupted: {} of {} runs done; `--resume` runs the rest",
@@ -232,8 +247,77 @@ fn run_into(
     }
 }
 
+/// `--plot` and `--rank-by` must name a probe or a runs.csv column: checked before any run.
+fn check_names(args: &SweepArgs, sweep: &Sweep) -> Result<(), Vec<Diagnostic>> {
+    let header = sweep.header();
+    for name in args.plot.iter().chain(&args.rank_by) {
+        if report::values(&header, &[], name).is_none() {
+            let probes = &sweep.columns.probes;
+            let help = match crate::syntax::names::closest(name, probes.iter().map(String::as_str))
+            {
+                Some(c) => format!("did you mean `{c}`?"),
+                None => format!(
+                    "the script's probes: {}; or a runs.csv column such as `{}.{}.mean`",
+                    probes.join(", "),
+                    probes.first().map_or("PROBE", String::as_str),
+                    sweep.columns.phases.first().map_or("PHASE", String::as_str)
+                ),
+            };
+            return Err(bad_option(
+                format!("`{name}` is neither a probe of the script nor a runs.csv column"),
+                &help,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `--plot` histograms and `--report-worst` reports, after the rows are in.
+fn extras(
+    args: &SweepArgs,
+    out: &std::path::Path,
+    sweep: &Sweep,
+    rows: &[crate::sweep::row::Row],
+) -> Result<(), Vec<Diagnostic>> {
+    let header = sweep.header();
+    let plot_err = |e: String| vec![Diagnostic::error("imp::report-plot", e)];
+    for name in &args.plot {
+        let v = report::values(&header, rows, name).unwrap_or_default();
+        let safe: String = name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        crate::sweep::plots::histogram(&out.join(format!("hist_{safe}.svg")), &v, name)
+            .map_err(plot_err)?;
+    }
+    let Some(k) = args.report_worst else {
+        return Ok(());
+    };
+    let rank = args
+        .rank_by
+        .as_ref()
+        .and_then(|c| report::values(&header, rows, c));
+    for index in report::worst(rows, rank.as_deref(), k) {
+        let dir = out.join("worst").join(format!("run-{index}"));
+        engine_local::report_run(sweep, index, &dir).map_err(|e| {
+            vec![Diagnostic::error(
+                "imp::report-io",
+                format!("run {index}: {e}"),
+            )]
+        })?;
+        eprintln!("  report of run {index} in {}", dir.display());
+    }
+    Ok(())
+}
+
 fn print_summary(out: &std::path::Path, summary: &serde_json::Value) {
-    eprint!("{}", crate::sweep::report::table(summary));
+    eprint!("{}", report::table(summary));
     eprintln!("  written to {}", out.display());
 }
 
@@ -364,7 +448,10 @@ fn run_slurm(
         return Ok(ExitCode::SUCCESS);
     }
     slurm::follow(out, &job, k, !args.quiet);
-    collect_into(out, sweep, Some(&job), k)
+    let code = collect_into(out, sweep, Some(&job), k)?;
+    let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
+    extras(args, out, sweep, &rows)?;
+    Ok(code)
 }
 
 /// Merges the shards into runs.csv and summary.json, naming the shards that did not finish.

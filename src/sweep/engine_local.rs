@@ -140,7 +140,7 @@ fn run_one(sweep: &Sweep, spec: &RunSpec, slot: &Slot) -> Row {
     if let Ok(mut g) = slot.started.lock() {
         *g = Some(t0);
     }
-    let result = catch_unwind(AssertUnwindSafe(|| simulate(sweep, spec, &slot.stop)));
+    let result = catch_unwind(AssertUnwindSafe(|| simulate(sweep, spec, &slot.stop, None)));
     if let Ok(mut g) = slot.started.lock() {
         *g = None;
     }
@@ -161,11 +161,20 @@ fn run_one(sweep: &Sweep, spec: &RunSpec, slot: &Slot) -> Row {
     row
 }
 
-/// The run itself, as `imp run --seed` runs it on the simulator.
+/// Runs run `index` again with its full report (trace, summary, plots) in `dir`.
+pub fn report_run(sweep: &Sweep, index: usize, dir: &std::path::Path) -> Result<(), String> {
+    let spec = sweep.plan.run(index).map_err(|d| d.message)?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    simulate(sweep, &spec, &stop, Some(dir.to_path_buf())).map(|_| ())
+}
+
+/// The run itself, as `imp run --seed` runs it on the simulator (`report`: `--report DIR`).
 fn simulate(
     sweep: &Sweep,
     spec: &RunSpec,
     stop: &Arc<AtomicBool>,
+    report: Option<std::path::PathBuf>,
 ) -> Result<crate::runtime::summary::Summary, String> {
     let loaded = sweep.load_run(spec).map_err(|d| {
         let d = crate::pipeline::first_error(d);
@@ -175,6 +184,7 @@ fn simulate(
         max_time: sweep.max_time,
         seed: spec.seed,
         interrupt: Arc::clone(stop),
+        report_dir: report,
         ..RunOptions::default()
     };
     let config = sim_config(&loaded.schedule, spec.seed, false);

@@ -85,6 +85,55 @@ pub fn draw_all(
     Ok(files)
 }
 
+/// Draws a histogram of `values` (20 bins) into `path`; non-finite values are left out.
+pub fn histogram(path: &Path, values: &[f64], label: &str) -> Result<(), String> {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return Err(format!("no number to plot for `{label}`"));
+    }
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(*x), h.max(*x))
+        });
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    };
+    const N: usize = 20;
+    let w = (hi - lo) / N as f64;
+    let mut counts = [0usize; N];
+    for x in &v {
+        counts[(((x - lo) / w) as usize).min(N - 1)] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
+    let err = |e: &dyn std::fmt::Display| format!("plot `{}`: {e}", path.display());
+    let root = SVGBackend::new(path, (800, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{label} over {} runs", v.len()), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, 0.0..top)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(label)
+        .y_desc("runs")
+        .draw()
+        .map_err(|e| err(&e))?;
+    let blue = RGBColor(31, 119, 180);
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = lo + i as f64 * w;
+            Rectangle::new([(x0, 0.0), (x0 + w, c as f64)], blue.mix(0.7).filled())
+        }))
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
+
 fn draw(path: &Path, pts: &[Point], x_label: &str) -> Result<(), Box<dyn std::error::Error>> {
     let (mut lo, mut hi) = (pts[0].0, pts[pts.len() - 1].0);
     let pad = if hi > lo {
@@ -163,6 +212,14 @@ mod tests {
         let files = draw_all(&dir, &rows, &[("k".into(), Some("m".into()))]).unwrap();
         let svg = std::fs::read_to_string(&files[0]).unwrap();
         assert!(svg.contains("<svg") && svg.contains("k (m)"));
+        let h = dir.join("h.svg");
+        histogram(&h, &[1.0, 2.0, 2.5, f64::NAN], "f").unwrap();
+        assert!(
+            std::fs::read_to_string(&h)
+                .unwrap()
+                .contains("f over 3 runs")
+        );
+        assert!(histogram(&h, &[f64::NAN], "f").is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -106,6 +106,55 @@ pub fn summary(sweep: &Sweep, rows: &[Row]) -> Value {
     })
 }
 
+/// The numbers of column `column` over `rows`, or, for a probe name, each row's largest `max`
+/// of that probe over the phases. `None` when the name is neither a column nor a probe.
+pub fn values(header: &[String], rows: &[Row], column: &str) -> Option<Vec<f64>> {
+    let cols: Vec<&String> = if header.iter().any(|h| h == column) {
+        header.iter().filter(|h| *h == column).collect()
+    } else {
+        let prefix = format!("{column}.");
+        header
+            .iter()
+            .filter(|h| {
+                h.starts_with(&prefix) && h.ends_with(".max") && h.matches('.').count() == 2
+            })
+            .collect()
+    };
+    if cols.is_empty() {
+        return None;
+    }
+    let v = rows
+        .iter()
+        .map(|r| {
+            cols.iter()
+                .filter_map(|c| r.get(c).parse::<f64>().ok())
+                .fold(f64::NAN, f64::max)
+        })
+        .collect();
+    Some(v)
+}
+
+/// The indices of the `k` worst rows: the ones that did not succeed first, then by `rank`'s
+/// value (`values`), largest first.
+pub fn worst(rows: &[Row], rank: Option<&[f64]>, k: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    let key = |i: usize| {
+        rank.and_then(|r| r.get(i).copied())
+            .filter(|v| v.is_finite())
+    };
+    order.sort_by(|&a, &b| {
+        let ok = |i: usize| rows[i].get("outcome") == "succeeded";
+        ok(a).cmp(&ok(b)).then_with(|| match (key(a), key(b)) {
+            (Some(x), Some(y)) => y.total_cmp(&x),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => std::cmp::Ordering::Equal,
+        })
+    });
+    order.truncate(k);
+    order.into_iter().filter_map(|i| rows[i].index()).collect()
+}
+
 /// The summary as a table for the terminal.
 pub fn table(summary: &Value) -> String {
     let pct = |v: &Value| {
@@ -151,6 +200,41 @@ pub fn table(summary: &Value) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn row(i: usize, outcome: &str, f: f64) -> Row {
+        let mut r = Row::default();
+        for (k, v) in [
+            ("index", i.to_string()),
+            ("outcome", outcome.into()),
+            ("f.a.max", f.to_string()),
+            ("f.b.max", (f - 1.0).to_string()),
+        ] {
+            r.fields.insert(k.into(), v);
+        }
+        r
+    }
+
+    #[test]
+    fn the_worst_are_failures_first_then_the_largest() {
+        let header: Vec<String> = ["index", "outcome", "f.a.max", "f.b.max"]
+            .map(String::from)
+            .to_vec();
+        let rows = vec![
+            row(0, "succeeded", 5.0),
+            row(1, "failed", 1.0),
+            row(2, "succeeded", 9.0),
+            row(3, "failed", 2.0),
+        ];
+        let v = values(&header, &rows, "f").unwrap();
+        assert_eq!(v, [5.0, 1.0, 9.0, 2.0]);
+        assert_eq!(
+            values(&header, &rows, "f.b.max").unwrap(),
+            [4.0, 0.0, 8.0, 1.0]
+        );
+        assert!(values(&header, &rows, "g").is_none());
+        assert_eq!(worst(&rows, Some(&v), 3), [3, 1, 2]);
+        assert_eq!(worst(&rows, None, 2), [1, 3]);
+    }
 
     #[test]
     fn wilson_matches_a_hand_computation() {
