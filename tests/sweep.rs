@@ -468,3 +468,18 @@ fn ctrl_c_keeps_the_finished_rows_and_resume_runs_the_rest() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_cells_runs_share_one_compile_when_nothing_is_drawn() {
+    let s = new_sweep(&["table_z=0.1 m, 0.2 m"], &[]).unwrap();
+    let load = |i: usize| s.load_run(&s.plan.run(i).unwrap()).unwrap();
+    // Runs 0-2 are cell 0, runs 3-5 cell 1.
+    assert!(std::sync::Arc::ptr_eq(&load(0), &load(2)));
+    assert!(!std::sync::Arc::ptr_eq(&load(0), &load(3)));
+    assert_eq!(load(3).schedule.params[0].value, [0.2]);
+    let drawn = new_sweep(&[], &[VARY]).unwrap();
+    let a = drawn.load_run(&drawn.plan.run(0).unwrap()).unwrap();
+    let b = drawn.load_run(&drawn.plan.run(1).unwrap()).unwrap();
+    assert!(!std::sync::Arc::ptr_eq(&a, &b));
+    assert_ne!(a.schedule.params[1].value, b.schedule.params[1].value);
+}

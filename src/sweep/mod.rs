@@ -15,7 +15,12 @@ use crate::diagnostics::Diagnostic;
 use crate::pipeline::{self, LoadOptions, Loaded};
 use plan::{Plan, RunSpec};
 use row::Columns;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// A run's `--set` pairs, what its compile depends on.
+type ParamSet = Vec<(String, String)>;
 
 /// A sweep ready to run: the script's text, read once, its plan and its columns.
 pub struct Sweep {
@@ -27,6 +32,9 @@ pub struct Sweep {
     /// `--max-time`: task time after which a run stops.
     pub max_time: Option<f64>,
     pub columns: Columns,
+    /// Compiled schedules by param set, when no param is drawn (a grid cell's runs, or a sweep
+    /// of seeds alone, differ only in their seed and share one compile).
+    compiled: Mutex<HashMap<ParamSet, Arc<Loaded>>>,
 }
 
 /// What a sweep varies and how often.
@@ -85,6 +93,7 @@ impl Sweep {
             plan,
             max_time: args.max_time,
             columns,
+            compiled: Mutex::new(HashMap::new()),
         })
     }
 
@@ -106,9 +115,31 @@ impl Sweep {
         )
     }
 
-    /// The script compiled with `run`'s params.
-    pub fn load_run(&self, run: &RunSpec) -> Result<Loaded, Vec<Diagnostic>> {
-        Self::load_with(&self.script, &self.text, &self.load, self.plan.sets(run))
+    /// The script compiled with `run`'s params: compiled once per grid cell when no param is
+    /// drawn and a cell has several runs (up to 4096 cells kept), else for each run.
+    pub fn load_run(&self, run: &RunSpec) -> Result<Arc<Loaded>, Vec<Diagnostic>> {
+        let sets = self.plan.sets(run);
+        let share =
+            self.plan.spec.vary.is_empty() && self.plan.runs > 1 && self.plan.spec.cells() <= 4096;
+        if share
+            && let Some(l) = self
+                .compiled
+                .lock()
+                .ok()
+                .and_then(|m| m.get(&sets).cloned())
+        {
+            return Ok(l);
+        }
+        let loaded = Arc::new(Self::load_with(
+            &self.script,
+            &self.text,
+            &self.load,
+            sets.clone(),
+        )?);
+        if share && let Ok(mut m) = self.compiled.lock() {
+            m.insert(sets, Arc::clone(&loaded));
+        }
+        Ok(loaded)
     }
 
     /// The `imp run` command that makes `run` again by itself.
