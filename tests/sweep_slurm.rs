@@ -320,8 +320,15 @@ fn a_job_array_of_four_shards_gives_the_local_rows() {
     );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
+    // The message names the shards without a done file (miette may wrap it).
+    let flat = err
+        .replace('│', " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
     assert!(
-        err.contains("imp::sweep-slurm") && err.contains("shard 3"),
+        flat.contains("imp::sweep-slurm")
+            && flat.contains(&format!("shard 3 (array task {job}_3: CANCELLED)")),
         "{err}"
     );
     let kept = figures(&cut.join("runs.csv"));

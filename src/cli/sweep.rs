@@ -6,7 +6,7 @@ use crate::diagnostics::Diagnostic;
 use crate::pipeline::LoadOptions;
 use crate::sweep::engine_local::{self, LocalOptions};
 use crate::sweep::report;
-use crate::sweep::slurm::{self, Shard, SlurmOptions};
+use crate::sweep::slurm::{self, Shard, SlurmOptions, Submission};
 use crate::sweep::{Sweep, SweepArgs as Request, output};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -174,7 +174,13 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
     check_names(args, &sweep)?;
     let req = output::request(file, &request, args.urdf.as_deref(), &args.xacro_arg);
     if let Some(shard) = args.shard {
-        return run_shard(args, &sweep, out, &req, shard);
+        let interrupted = slurm::run_shard(&sweep, out, &req, shard, &local_options(args))
+            .map_err(|d| vec![d])?;
+        return Ok(if interrupted {
+            ExitCode::from(130)
+        } else {
+            ExitCode::SUCCESS
+        });
     }
     if args.engine == Engine::Slurm {
         return run_slurm(args, &sweep, out, &req);
@@ -188,7 +194,9 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, Vec<Diagnostic>> {
         rows.len(),
         jobs(args)
     );
-    let interrupted = run_into(&sweep, &todo, args, out, &out.join("runs.csv"), &mut rows)?;
+    let csv = out.join("runs.csv");
+    let interrupted = output::run_to_csv(&sweep, &todo, &local_options(args), out, &csv, &mut rows)
+        .map_err(|d| vec![d])?;
     let summary = output::finish(out, &sweep, &rows).map_err(|d| vec![d])?;
     print_summary(out, &summary);
     extras(args, out, &sweep, &rows)?;
@@ -219,31 +227,6 @@ fn local_options(args: &SweepArgs) -> LocalOptions {
         run_timeout: args.run_timeout.map(Duration::from_secs_f64),
         interrupt,
         progress: !args.quiet,
-    }
-}
-
-/// Runs `todo` here, appending each row to `csv` and to `rows`; `true` when Ctrl-C cut it short.
-fn run_into(
-    sweep: &Sweep,
-    todo: &[usize],
-    args: &SweepArgs,
-    out: &std::path::Path,
-    csv: &std::path::Path,
-    rows: &mut Vec<crate::sweep::row::Row>,
-) -> Result<bool, Vec<Diagnostic>> {
-    let opts = local_options(args);
-    let mut appender = output::Appender::open(csv, sweep.header())
-        .map_err(|e| vec![output::out_error(out, &e)])?;
-    let mut write_error = None;
-    let interrupted = engine_local::run_local(sweep, todo, &opts, |row| {
-        if let Err(e) = appender.push(&row) {
-            write_error.get_or_insert(e);
-        }
-        rows.push(row);
-    });
-    match write_error {
-        Some(e) => Err(vec![output::out_error(out, &e)]),
-        None => Ok(interrupted),
     }
 }
 
@@ -321,46 +304,12 @@ fn print_summary(out: &std::path::Path, summary: &serde_json::Value) {
     eprintln!("  written to {}", out.display());
 }
 
-/// `--shard i/K`: one array task's share of the runs the folder lacks, into its shard file,
-/// then its done file.
-fn run_shard(
-    args: &SweepArgs,
-    sweep: &Sweep,
-    out: &std::path::Path,
-    req: &serde_json::Value,
-    shard: Shard,
-) -> Result<ExitCode, Vec<Diagnostic>> {
-    let recorded = std::fs::read_to_string(out.join("sweep.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    if recorded.as_ref() != Some(req) {
-        return Err(vec![
-            output::out_error(out, "it holds no sweep.json of this sweep").with_help(
-                "a shard runs in the --out folder its `imp sweep --engine slurm` prepared",
-            ),
-        ]);
-    }
-    std::fs::create_dir_all(slurm::shards_dir(out))
-        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
-    let csv = slurm::shard_csv(out, shard.i);
-    let mut rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
-    let todo = shard.select(&output::missing(sweep, &rows));
-    let interrupted = run_into(sweep, &todo, args, out, &csv, &mut rows)?;
-    if interrupted {
-        return Ok(ExitCode::from(130));
-    }
-    std::fs::write(slurm::done_file(out, shard.i), format!("{}\n", todo.len()))
-        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
-    Ok(ExitCode::SUCCESS)
-}
-
 /// The command each array task runs: this sweep's flags with `--shard $SLURM_ARRAY_TASK_ID/K`.
 fn shard_command(
     args: &SweepArgs,
     file: &std::path::Path,
     out: &std::path::Path,
-    k: usize,
-) -> Result<String, Vec<Diagnostic>> {
+) -> Result<impl Fn(usize) -> String, Vec<Diagnostic>> {
     let imp = match &args.imp {
         Some(p) => p.clone(),
         None => std::env::current_exe().map_err(|e| {
@@ -395,11 +344,12 @@ fn shard_command(
     for x in &args.xacro_arg {
         c.push_str(&format!(" --xacro-arg {}", q(x)));
     }
-    c.push_str(&format!(
-        " --out {} --shard \"$SLURM_ARRAY_TASK_ID/{k}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --quiet",
-        path(out)
-    ));
-    Ok(c)
+    c.push_str(&format!(" --out {}", path(out)));
+    Ok(move |k: usize| {
+        format!(
+            "{c} --shard \"$SLURM_ARRAY_TASK_ID/{k}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --quiet"
+        )
+    })
 }
 
 /// `--engine slurm`: the missing runs as a job array, followed to its end unless `--no-wait`,
@@ -410,22 +360,8 @@ fn run_slurm(
     out: &std::path::Path,
     req: &serde_json::Value,
 ) -> Result<ExitCode, Vec<Diagnostic>> {
-    let sbatch = slurm::require("sbatch").map_err(|d| vec![d])?;
-    output::prepare(out, sweep, req, args.resume).map_err(|d| vec![d])?;
-    let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
-    let todo = output::missing(sweep, &rows);
-    if todo.is_empty() {
-        eprintln!("every run has its row");
-        return collect_into(out, sweep, None, 0);
-    }
-    let k = args
-        .shards
-        .unwrap_or(todo.len().min(64))
-        .clamp(1, todo.len());
-    let shards = slurm::shards_dir(out);
-    std::fs::create_dir_all(&shards).map_err(|e| vec![output::out_error(out, &e.to_string())])?;
-    slurm::clear_done(out);
     let file = args.file.as_deref().unwrap_or(std::path::Path::new(""));
+    let command = shard_command(args, file, out)?;
     let workdir =
         std::env::current_dir().map_err(|e| vec![output::out_error(out, &e.to_string())])?;
     let opts = SlurmOptions {
@@ -433,53 +369,37 @@ fn run_slurm(
         time: args.time.clone(),
         array_max: args.array_max,
         sbatch_args: args.sbatch_arg.clone(),
-        shards: k,
+        shards: args.shards,
     };
-    let text = slurm::script(out, &workdir, &shard_command(args, file, out, k)?, &opts);
-    let script = out.join("sweep.sbatch");
-    std::fs::write(&script, text).map_err(|e| vec![output::out_error(out, &e.to_string())])?;
-    let job = slurm::submit(&sbatch, &script).map_err(|d| vec![d])?;
-    let meta = serde_json::json!({"job": job, "shards": k});
-    std::fs::write(out.join("slurm.json"), meta.to_string())
-        .map_err(|e| vec![output::out_error(out, &e.to_string())])?;
-    eprintln!("submitted job {job}: {} runs in {k} shards", todo.len());
-    if args.no_wait {
-        crate::cli::print_stdout(&job);
-        return Ok(ExitCode::SUCCESS);
+    let submitted = slurm::submit_sweep(sweep, out, req, args.resume, &opts, &workdir, command)
+        .map_err(|d| vec![d])?;
+    if let Submission::Submitted { job, shards, runs } = &submitted {
+        eprintln!("submitted job {job}: {runs} runs in {shards} shards");
+        if args.no_wait {
+            crate::cli::print_stdout(job);
+            return Ok(ExitCode::SUCCESS);
+        }
+        slurm::follow(out, job, *shards, !args.quiet);
+    } else {
+        eprintln!("every run has its row");
     }
-    slurm::follow(out, &job, k, !args.quiet);
-    let code = collect_into(out, sweep, Some(&job), k)?;
+    let code = collect_into(out, sweep)?;
     let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
     extras(args, out, sweep, &rows)?;
     Ok(code)
 }
 
 /// Merges the shards into runs.csv and summary.json, naming the shards that did not finish.
-fn collect_into(
-    out: &std::path::Path,
-    sweep: &Sweep,
-    job: Option<&str>,
-    shards: usize,
-) -> Result<ExitCode, Vec<Diagnostic>> {
-    let rows = slurm::merge(out, sweep).map_err(|d| vec![d])?;
-    let summary = output::finish(out, sweep, &rows).map_err(|d| vec![d])?;
-    print_summary(out, &summary);
-    let missing = sweep.plan.len() - rows.len();
-    if missing > 0 {
-        let failed = slurm::unfinished(out, job, shards);
-        eprintln!(
-            "error[imp::sweep-slurm]: {missing} of {} runs have no row; unfinished: {}",
-            sweep.plan.len(),
-            if failed.is_empty() {
-                "none named".to_string()
-            } else {
-                failed.join(", ")
-            }
-        );
-        eprintln!("  help: `--resume` with the same flags submits only the missing runs");
-        return Ok(ExitCode::from(1));
+fn collect_into(out: &std::path::Path, sweep: &Sweep) -> Result<ExitCode, Vec<Diagnostic>> {
+    let c = slurm::collect(out, sweep).map_err(|d| vec![d])?;
+    print_summary(out, &c.summary);
+    match c.missing {
+        Some(d) => {
+            script::print_diagnostics(&[d], 100);
+            Ok(ExitCode::from(1))
+        }
+        None => Ok(ExitCode::SUCCESS),
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// `--collect DIR`: the sweep DIR's sweep.json describes, its shards merged.
@@ -491,11 +411,5 @@ fn collect(dir: &std::path::Path) -> Result<ExitCode, Vec<Diagnostic>> {
         ..LoadOptions::default()
     };
     let sweep = Sweep::new(&script, load, &request)?;
-    let meta: serde_json::Value = std::fs::read_to_string(dir.join("slurm.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-    let job = meta["job"].as_str().map(String::from);
-    let shards = meta["shards"].as_u64().unwrap_or(0) as usize;
-    collect_into(dir, &sweep, job.as_deref(), shards)
+    collect_into(dir, &sweep)
 }

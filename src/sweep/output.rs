@@ -153,6 +153,30 @@ impl Appender {
     }
 }
 
+/// Runs `todo` on the local engine, appending each row to `csv` (of the folder `out`) and to
+/// `rows`; `true` when Ctrl-C cut it short.
+pub fn run_to_csv(
+    sweep: &Sweep,
+    todo: &[usize],
+    opts: &super::engine_local::LocalOptions,
+    out: &Path,
+    csv: &Path,
+    rows: &mut Vec<Row>,
+) -> Result<bool, Diagnostic> {
+    let mut appender = Appender::open(csv, sweep.header()).map_err(|e| out_error(out, &e))?;
+    let mut write_error = None;
+    let interrupted = super::engine_local::run_local(sweep, todo, opts, |row| {
+        if let Err(e) = appender.push(&row) {
+            write_error.get_or_insert(e);
+        }
+        rows.push(row);
+    });
+    match write_error {
+        Some(e) => Err(out_error(out, &e)),
+        None => Ok(interrupted),
+    }
+}
+
 /// Sorts runs.csv, writes summary.json and the plots, and returns the summary.
 pub fn finish(dir: &Path, sweep: &Sweep, rows: &[Row]) -> Result<Value, Diagnostic> {
     let io = |e: String| Diagnostic::error("imp::report-io", e);

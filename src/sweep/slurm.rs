@@ -4,8 +4,11 @@
 //! the shards' rows merged into runs.csv.
 
 use super::Sweep;
+use super::engine_local::LocalOptions;
+use super::output::{self, out_error};
 use super::row::{self, Row};
 use crate::diagnostics::Diagnostic;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -51,8 +54,8 @@ pub struct SlurmOptions {
     pub array_max: Option<usize>,
     /// More `#SBATCH` lines, as given (`--mem=2G`).
     pub sbatch_args: Vec<String>,
-    /// The shard count K.
-    pub shards: usize,
+    /// The shard count K (default: the runs to do, at most 64).
+    pub shards: Option<usize>,
 }
 
 /// The folder of the shards' rows, done files and Slurm logs.
@@ -101,14 +104,20 @@ pub fn require(program: &str) -> Result<PathBuf, Diagnostic> {
 
 /// The sbatch script: one array task per shard, each running `shard_command` with
 /// `$SLURM_ARRAY_TASK_ID` as its shard, from `workdir`.
-pub fn script(out: &Path, workdir: &Path, shard_command: &str, opts: &SlurmOptions) -> String {
+pub fn script(
+    out: &Path,
+    workdir: &Path,
+    shard_command: &str,
+    opts: &SlurmOptions,
+    shards: usize,
+) -> String {
     let logs = shards_dir(out).join("slurm-%A_%a.out");
     let mut s = String::from("#!/bin/bash\n");
     s.push_str("#SBATCH --job-name=imp-sweep\n");
     let limit = opts.array_max.map_or(String::new(), |m| format!("%{m}"));
     s.push_str(&format!(
         "#SBATCH --array=0-{}{limit}\n",
-        opts.shards.saturating_sub(1)
+        shards.saturating_sub(1)
     ));
     s.push_str(&format!("#SBATCH --output={}\n", logs.display()));
     s.push_str(&format!("#SBATCH --chdir={}\n", workdir.display()));
@@ -194,10 +203,24 @@ pub fn task_states(job: &str) -> Vec<(usize, String)> {
                 .find_map(|w| w.strip_prefix(k).map(String::from))
         };
         if let (Some(t), Some(s)) = (field("ArrayTaskId="), field("JobState=")) {
-            out.extend(t.parse().ok().map(|t| (t, s)));
+            out.extend(task_ids(&t).into_iter().map(|t| (t, s.clone())));
         }
     }
     out
+}
+
+/// The task ids of `scontrol`'s `ArrayTaskId=`: `3`, or for tasks that never started a list of
+/// ranges with an optional throttle, `1-3,5%2`.
+fn task_ids(text: &str) -> Vec<usize> {
+    let list = text.split('%').next().unwrap_or("");
+    let mut ids = Vec::new();
+    for part in list.split(',') {
+        let (a, b) = part.split_once('-').unwrap_or((part, part));
+        if let (Ok(a), Ok(b)) = (a.parse::<usize>(), b.parse::<usize>()) {
+            ids.extend(a..=b.min(a + 100_000));
+        }
+    }
+    ids
 }
 
 /// The shards without a done file, each with its array task's state when Slurm still has it.
@@ -245,4 +268,140 @@ pub fn merge(out: &Path, sweep: &Sweep) -> Result<Vec<Row>, Diagnostic> {
     rows.dedup_by_key(|r| r.index());
     rows.retain(|r| r.index().is_some_and(|i| i < sweep.plan.len()));
     Ok(rows)
+}
+
+/// `--shard i/K`: one array task's share of the runs the folder `out` lacks, into its shard
+/// file, then its done file. `request` must be the folder's sweep.json. `true` when Ctrl-C (or
+/// Slurm's cancel) cut it short, and then there is no done file.
+pub fn run_shard(
+    sweep: &Sweep,
+    out: &Path,
+    request: &Value,
+    shard: Shard,
+    opts: &LocalOptions,
+) -> Result<bool, Diagnostic> {
+    let recorded = std::fs::read_to_string(out.join("sweep.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+    if recorded.as_ref() != Some(request) {
+        return Err(
+            out_error(out, "it holds no sweep.json of this sweep").with_help(
+                "a shard runs in the --out folder its `imp sweep --engine slurm` prepared",
+            ),
+        );
+    }
+    std::fs::create_dir_all(shards_dir(out)).map_err(|e| out_error(out, &e.to_string()))?;
+    let mut rows = merge(out, sweep)?;
+    let todo = shard.select(&output::missing(sweep, &rows));
+    let csv = shard_csv(out, shard.i);
+    if output::run_to_csv(sweep, &todo, opts, out, &csv, &mut rows)? {
+        return Ok(true);
+    }
+    std::fs::write(done_file(out, shard.i), format!("{}\n", todo.len()))
+        .map_err(|e| out_error(out, &e.to_string()))?;
+    Ok(false)
+}
+
+/// What `submit_sweep` did.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Submission {
+    /// Every run already has its row: nothing was submitted.
+    Complete,
+    /// The job array `job` of `shards` tasks runs `runs` runs.
+    Submitted {
+        job: String,
+        shards: usize,
+        runs: usize,
+    },
+}
+
+/// Prepares `out` (with `resume`, keeping its rows and its shards'), writes `out/sweep.sbatch`
+/// for the runs without a row, whose tasks run `shard_command(K)` from `workdir`, and submits it
+/// with `sbatch` (which must be on the PATH).
+pub fn submit_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    request: &Value,
+    resume: bool,
+    opts: &SlurmOptions,
+    workdir: &Path,
+    shard_command: impl Fn(usize) -> String,
+) -> Result<Submission, Diagnostic> {
+    let sbatch = require("sbatch")?;
+    output::prepare(out, sweep, request, resume)?;
+    let todo = output::missing(sweep, &merge(out, sweep)?);
+    if todo.is_empty() {
+        return Ok(Submission::Complete);
+    }
+    let k = opts
+        .shards
+        .unwrap_or(todo.len().min(64))
+        .clamp(1, todo.len());
+    let io = |e: std::io::Error| out_error(out, &e.to_string());
+    std::fs::create_dir_all(shards_dir(out)).map_err(io)?;
+    clear_done(out);
+    let path = out.join("sweep.sbatch");
+    std::fs::write(&path, script(out, workdir, &shard_command(k), opts, k)).map_err(io)?;
+    let job = submit(&sbatch, &path)?;
+    let meta = serde_json::json!({"job": job, "shards": k});
+    std::fs::write(out.join("slurm.json"), meta.to_string()).map_err(io)?;
+    Ok(Submission::Submitted {
+        job,
+        shards: k,
+        runs: todo.len(),
+    })
+}
+
+/// A merge of the folder's rows: runs.csv and summary.json rewritten from runs.csv and every
+/// shard's file, the summary, and, when runs still lack a row, the error naming the shards that
+/// did not finish (from `out/slurm.json`'s job).
+pub struct Collected {
+    pub rows: Vec<Row>,
+    pub summary: Value,
+    pub missing: Option<Diagnostic>,
+}
+
+/// Merges the shards of the sweep in `out` (see [`Collected`]).
+pub fn collect(out: &Path, sweep: &Sweep) -> Result<Collected, Diagnostic> {
+    let rows = merge(out, sweep)?;
+    let summary = output::finish(out, sweep, &rows)?;
+    let meta: Value = std::fs::read_to_string(out.join("slurm.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let lacking = sweep.plan.len() - rows.len();
+    let missing = (lacking > 0).then(|| {
+        let shards = meta["shards"].as_u64().unwrap_or(0) as usize;
+        let failed = unfinished(out, meta["job"].as_str(), shards);
+        let named = if failed.is_empty() {
+            "no shard is named".to_string()
+        } else {
+            format!("unfinished: {}", failed.join(", "))
+        };
+        slurm_error(format!(
+            "{lacking} of {} runs have no row; {named}",
+            sweep.plan.len()
+        ))
+        .with_help("`--resume` with the same flags submits only the missing runs")
+    });
+    Ok(Collected {
+        rows,
+        summary,
+        missing,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_and_task_ids_read() {
+        assert_eq!(parse_shard("2/4"), Ok(Shard { i: 2, k: 4 }));
+        assert!(parse_shard("4/4").is_err() && parse_shard("x").is_err());
+        assert_eq!(Shard { i: 1, k: 3 }.select(&[0, 1, 2, 3, 4, 7]), [1, 4, 7]);
+        assert_eq!(task_ids("3"), [3]);
+        assert_eq!(task_ids("1-3,5%2"), [1, 2, 3, 5]);
+        assert!(task_ids("(null)").is_empty());
+    }
 }
