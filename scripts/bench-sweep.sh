@@ -2,18 +2,25 @@
 # The local sweep engine's figures for docs/measurements.md: a run's overhead beyond its tick
 # loop (compiling the script with the run's params, building the simulator, the row) and the
 # whole sweep's per run (process start, model load, report), and the throughput of --jobs 2
-# against --jobs 1. Usage: scripts/bench-sweep.sh [IMP] [RUNS] [SCRIPT]
+# against --jobs 1. Usage: scripts/bench-sweep.sh [IMP] [RUNS] [SCRIPT [VARY]]; the default
+# script's runs each draw k_press, so that every run compiles the script with its own value.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh >/dev/null
 imp=${1:-target/release/imp}
 runs=${2:-16}
 script=${3:-tests/fixtures/sweep_press.imp}
+vary=()
+if [ $# -ge 4 ]; then
+    vary=(--vary "$4")
+elif [ $# -lt 3 ]; then
+    vary=(--vary 'k_press ~ uniform(600 N/m, 1000 N/m)')
+fi
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for jobs in 1 2; do
     t0=$(date +%s.%N)
-    "$imp" sweep "$script" --runs "$runs" --seed 1 --jobs "$jobs" --out "$out/j$jobs" --quiet 2>/dev/null
+    "$imp" sweep "$script" --runs "$runs" --seed 1 --jobs "$jobs" "${vary[@]}" --out "$out/j$jobs" --quiet 2>/dev/null
     t1=$(date +%s.%N)
     python3 - "$out/j$jobs/runs.csv" "$t0" "$t1" "$jobs" <<'PY'
 import csv, sys
