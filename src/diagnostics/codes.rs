@@ -183,6 +183,10 @@ pub const ALL: &[Code] = &[
         "imp::host-event",
         "an embedded controller was scheduled an event only the host can carry out",
     ),
+    code(
+        "imp::host-tick",
+        "a host's tick was refused: a wrong length, a non-finite value, or time that did not advance",
+    ),
     // Experiments.
     code("imp::sysid", "simulated system identification failed"),
     code("imp::singularity", "the singularity experiment failed"),
