@@ -58,6 +58,11 @@ if [ ! -f "$venv/.imp-setup-xacro-v1" ]; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "xacro==2.2.0"
     touch "$venv/.imp-setup-xacro-v1"
 fi
+# maturin builds the Python package impscript (pyproject.toml) into the venv for its tests.
+if [ ! -f "$venv/.imp-setup-maturin-v1" ]; then
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin==1.16.0"
+    touch "$venv/.imp-setup-maturin-v1"
+fi
 # hpp-baxter's URDF resolves as package://hpp-baxter/urdf/baxter.urdf through AMENT_PREFIX_PATH,
 # the Panda as package://example-robot-data/robots/panda_description/urdf/panda.urdf.
 prefix="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/cmeel.prefix"

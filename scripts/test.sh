@@ -43,6 +43,11 @@ cargo check --locked --no-default-features --bin imp
 cargo build --locked --profile test --workspace --all-targets
 cargo test --locked --workspace --all-targets "$@"
 cargo test --locked --doc
+# The Python package: `maturin develop` builds it into .venv with the debug profile in the same
+# target dir (no second release build), then its tests run, the `imp` binary built above beside
+# it (for the trace that `Program.run` must reproduce).
+VIRTUAL_ENV="$root/.venv" "$root/.venv/bin/maturin" develop --locked --quiet
+"$root/.venv/bin/python" -m pytest -q -p no:cacheprovider impscript/tests
 # The tests that need the thesis's exact Baxter URDF: run where the probe finds that file.
 probe=(cargo test --locked --quiet --test test_passes -- --ignored --exact thesis_urdf_is_found)
 if "${probe[@]}" >/dev/null 2>&1; then
