@@ -186,8 +186,10 @@ def test_a_mujoco_loop_completes_the_wipe_with_controller_tick(wipe):
             wipe_force.append(wrench[2])
         assert d.time < 60, "the task did not end"
     summary = ctrl.summary()
-    print("\nMuJoCo loop: %s after %.3f s; mean wipe force %.2f N; tool at most %.2f mm into "
-          "the table" % (ctrl.status, d.time, np.mean(wipe_force), -1e3 * min(clearance, 0)))
+    probe = summary["probes"]["press"]["per_phase"]["wipe"]["mean"]
+    print("\nMuJoCo loop: %s after %.3f s; wipe force (tip_force z, mean over the wipe) %.2f N "
+          "(the host's wrench %.2f N); tool at most %.2f mm into the table"
+          % (ctrl.status, d.time, probe, np.mean(wipe_force), -1e3 * min(clearance, 0)))
     assert ctrl.status == "succeeded", summary["safety"]
     assert summary["outcome"]["status"] == "succeeded"
     press = next(p for p in summary["phases"] if p["name"] == "press")
