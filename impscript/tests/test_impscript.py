@@ -212,25 +212,32 @@ def test_bad_joint_names_raise_value_error(wipe):
 
 def test_bad_arrays_raise_value_error_and_latch_the_safe_stop(wipe):
     ctrl = wipe.controller(PANDA)
-    q, qd = np.array(READY, dtype=float), np.zeros(7)
+    q, qd, w = np.array(READY, dtype=float), np.zeros(7), np.zeros(6)
     with pytest.raises(ValueError, match="imp::host-tick.*6 values"):
-        ctrl.tick(0.0, q[:6], qd)
+        ctrl.tick(0.0, q[:6], qd, w)
     assert ctrl.status == "ready"
-    ctrl.tick(0.0, q, qd)
+    ctrl.tick(0.0, q, qd, w)
     assert ctrl.status == "running" and ctrl.phase == "approach"
     with pytest.raises(ValueError, match="NaN"):
-        ctrl.tick(0.001, np.where(np.arange(7) == 2, np.nan, q), qd)
-    tau = ctrl.tick(0.002, q, qd)
+        ctrl.tick(0.001, np.where(np.arange(7) == 2, np.nan, q), qd, w)
+    tau = ctrl.tick(0.002, q, qd, w)
     assert ctrl.status == "safe-stop" and tau.shape == (7,) and np.isfinite(tau).all()
     assert "NaN" in ctrl.summary()["safety"]["reason"]
     with pytest.raises(ValueError, match="wrench"):
         ctrl.tick(0.003, q, qd, np.zeros(5))
     with pytest.raises(ValueError, match="backwards"):
-        ctrl.tick(0.001, q, qd)
+        ctrl.tick(0.001, q, qd, w)
     with pytest.raises(ValueError):
-        ctrl.tick(0.004, q, "not numbers")
+        ctrl.tick(0.004, q, "not numbers", w)
     # Lists work as well as arrays.
-    assert len(ctrl.tick(0.005, list(q), [0.0] * 7)) == 7
+    assert len(ctrl.tick(0.005, list(q), [0.0] * 7, [0.0] * 6)) == 7
+
+
+def test_a_force_script_ticked_without_a_wrench_stops_safely(wipe):
+    ctrl = wipe.controller(PANDA)
+    ctrl.tick(0.0, READY, [0.0] * 7)
+    assert ctrl.status == "safe-stop"
+    assert "imp::no-force-sensor" in ctrl.summary()["safety"]["reason"]
 
 
 def test_a_controller_stays_on_its_thread(wipe):
