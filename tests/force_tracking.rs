@@ -42,6 +42,28 @@ fn issue_23_the_wipe_reaches_its_force_on_a_table_2_cm_off() {
             "table top at {z}: the wipe held a mean of {:.2} N",
             f.mean
         );
+        // `remove f_press` leaves its offset in hold's reference: the lift's 10 cm move starts
+        // from the pressed reference, not from where the force element found it.
+        let last_z0 = |phase: &str| -> f64 {
+            let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+            let mut lines = trace.lines();
+            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let (ip, iz) = (
+                header.iter().position(|c| *c == "phase").unwrap(),
+                header.iter().position(|c| *c == "hand.x0.z").unwrap(),
+            );
+            lines
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .filter(|r| r[ip] == phase)
+                .map(|r| r[iz].parse::<f64>().unwrap())
+                .last()
+                .unwrap()
+        };
+        let (pressed, lifted) = (last_z0("wipe"), last_z0("lift"));
+        assert!(
+            (lifted - pressed - 0.10).abs() < 1e-3,
+            "{z}: the reference went from {pressed:.4} m to {lifted:.4} m in the lift"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }
