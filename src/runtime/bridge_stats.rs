@@ -404,16 +404,20 @@ mod tests {
     }
 
     #[test]
-    fn run_summary_form_has_six_figures() {
+    fn run_summary_form_has_nine_figures() {
         let mut s = BridgeStats::default();
         let j = serde_json::to_value(&s).unwrap();
         assert!(j["state_age_median_ms"].is_null());
         assert_eq!(j["watchdog_trips"], 0);
         s.state_age.record(Duration::from_micros(1500));
         s.num_loop_overruns = 2;
+        s.wake_lateness.record(Duration::from_micros(40));
+        s.wake_lateness.record(Duration::from_micros(900));
         let j = serde_json::to_value(&s).unwrap();
-        assert_eq!(j.as_object().unwrap().len(), 6);
+        assert_eq!(j.as_object().unwrap().len(), 9);
         assert!((j["state_age_median_ms"].as_f64().unwrap() - 1.5).abs() < 2e-3);
         assert_eq!(j["loop_overruns"], 2);
+        assert!((j["wake_late_max_ms"].as_f64().unwrap() - 0.9).abs() < 1e-9);
+        assert!(j["wake_late_p50_ms"].as_f64().unwrap() <= 0.041);
     }
 }
