@@ -24,6 +24,14 @@ const JOINTS: &str =
 const TIP_OFFSET: &str = "0,0,0.2104";
 const WATCHDOG_MS: f64 = 150.0;
 
+/// The MuJoCo robots of this file run one at a time: each is a 1 kHz simulator beside a 1 kHz
+/// imp loop, and two pairs on a 2-core machine miss most of their ticks (thousands of loop
+/// overruns, wrenches at a quarter of their rate), which measures the machine, not imp.
+fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -171,6 +179,7 @@ fn stop_robot(child: Child, dir: &Path) -> serde_json::Value {
 
 #[test]
 fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
@@ -238,6 +247,7 @@ fn assert_reached(served: &serde_json::Value) {
 
 #[test]
 fn issue_13_bridge_block_alone_configures_the_run() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
@@ -315,6 +325,7 @@ fn issue_13_bridge_block_alone_configures_the_run() {
 
 #[test]
 fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
@@ -372,6 +383,7 @@ fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
 
 #[test]
 fn issue_13_required_joint_absent_stops_before_motion() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
@@ -481,6 +493,7 @@ fn press_rows(trace: &Path) -> Vec<(f64, f64)> {
 
 #[test]
 fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_watchdog() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
@@ -595,6 +608,7 @@ task press {{
 
 #[test]
 fn issue_23_a_force_element_holds_10_n_on_the_mujoco_table() {
+    let _one_at_a_time = one_robot_at_a_time();
     let Some(py) = python() else {
         panic!(
             "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
