@@ -24,6 +24,14 @@ const PANDA_JOINTS: &str =
     "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7";
 const BAXTER_LEFT: &str = "left_s0,left_s1,left_e0,left_e1,left_w0,left_w1,left_w2";
 const STEP: &str = "tests/fixtures/ros2_step.imp";
+
+/// The simulated robots of this file run one at a time: a 1 kHz `imp sim-serve` beside a 1 kHz
+/// imp loop is a core's work, and two pairs on a 2-core machine miss ticks (the safe-stop test
+/// then sees a quarter of the commands arrive), which measures the machine, not imp.
+fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE.lock().unwrap_or_else(|e| e.into_inner())
+}
 /// As in tests/ros2_e2e.rs: survives a descheduled process on this shared machine.
 const WATCHDOG_MS: &str = "150";
 
@@ -141,6 +149,7 @@ fn stop_sim_serve(child: Child, dir: &Path, tag: &str) -> serde_json::Value {
 
 #[test]
 fn issue_13_start_far_from_the_robot_stops_before_any_torque() {
+    let _one_at_a_time = one_robot_at_a_time();
     if reexec_in_netns(
         "issue_13_start_far_from_the_robot_stops_before_any_torque",
         Duration::from_secs(180),
@@ -289,6 +298,7 @@ fn stop_under_gravity(domain: u16, dir: &Path, script: &Path) -> (f64, String) {
 
 #[test]
 fn issue_13_safe_stop_keeps_gravity_so_the_arm_does_not_fall() {
+    let _one_at_a_time = one_robot_at_a_time();
     if reexec_in_netns(
         "issue_13_safe_stop_keeps_gravity_so_the_arm_does_not_fall",
         Duration::from_secs(240),
@@ -323,6 +333,7 @@ fn num_guids(text: &str) -> usize {
 
 #[test]
 fn issue_13_a_second_robot_on_the_domain_stops_the_run() {
+    let _one_at_a_time = one_robot_at_a_time();
     if reexec_in_netns(
         "issue_13_a_second_robot_on_the_domain_stops_the_run",
         Duration::from_secs(240),
@@ -380,6 +391,7 @@ fn issue_13_a_second_robot_on_the_domain_stops_the_run() {
 
 #[test]
 fn issue_13_a_second_commander_stops_the_run() {
+    let _one_at_a_time = one_robot_at_a_time();
     use imp::backends::ros2::bridge::create_publisher;
     use imp::backends::ros2::msg::Float64MultiArray;
     if reexec_in_netns(
@@ -475,6 +487,7 @@ fn probe_script(dir: &Path) -> PathBuf {
 
 #[test]
 fn issue_13_wrench_topic_feeds_tip_force_and_a_silent_sensor_trips_the_watchdog() {
+    let _one_at_a_time = one_robot_at_a_time();
     if reexec_in_netns(
         "issue_13_wrench_topic_feeds_tip_force_and_a_silent_sensor_trips_the_watchdog",
         Duration::from_secs(240),
