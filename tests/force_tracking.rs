@@ -56,7 +56,7 @@ fn issue_23_the_wipe_reaches_its_force_on_a_table_2_cm_off() {
                 .map(|l| l.split(',').collect::<Vec<_>>())
                 .filter(|r| r[ip] == phase)
                 .map(|r| r[iz].parse::<f64>().unwrap())
-                .last()
+                .next_back()
                 .unwrap()
         };
         let (pressed, lifted) = (last_z0("wipe"), last_z0("lift"));
