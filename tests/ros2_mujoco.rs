@@ -23,6 +23,15 @@ const JOINTS: &str =
 /// MuJoCo fuses the fixed links into panda_link7.
 const TIP_OFFSET: &str = "0,0,0.2104";
 const WATCHDOG_MS: f64 = 150.0;
+/// The MuJoCo peer's table 2 cm below the tool and its wrist sensor on `/ft/wrench`.
+const TABLE_SENSOR: [&str; 6] = [
+    "--table-gap",
+    "0.02",
+    "--wrench-topic",
+    "/ft/wrench",
+    "--wrench-frame",
+    "panda_link7",
+];
 
 /// The MuJoCo robots of this file run one at a time: each is a 1 kHz simulator beside a 1 kHz
 /// imp loop, and two pairs on a 2-core machine miss most of their ticks (thousands of loop
@@ -506,14 +515,7 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
         return;
     }
     let dir = tmp("press");
-    let sensor = [
-        "--table-gap",
-        "0.02",
-        "--wrench-topic",
-        "/ft/wrench",
-        "--wrench-frame",
-        "panda_link7",
-    ];
+    let sensor = TABLE_SENSOR;
     let robot = start_robot_with(&py, 85, &dir, &sensor);
     let report = dir.join("report");
     let out = wait_bounded(
@@ -621,14 +623,7 @@ fn issue_23_a_force_element_holds_10_n_on_the_mujoco_table() {
         return;
     }
     let dir = tmp("force");
-    let sensor = [
-        "--table-gap",
-        "0.02",
-        "--wrench-topic",
-        "/ft/wrench",
-        "--wrench-frame",
-        "panda_link7",
-    ];
+    let sensor = TABLE_SENSOR;
     let robot = start_robot_with(&py, 87, &dir, &sensor);
     let report = dir.join("report");
     let out = wait_bounded(
