@@ -29,7 +29,9 @@ list=tests/baxter_dependent.txt
 if [ "$baxter_only" = 1 ]; then
     # `baxter KIND NAME` -> `--KIND NAME`: the targets whose results depend on the Baxter loaded.
     mapfile -t targets < <(awk '$1 == "baxter" { print "--" $2; print $3 }' "$list")
-    cargo test --locked "${targets[@]}" "$@"
+    # `--workspace`, as in the full run: a root-only `cargo test` unifies the dependencies'
+    # features differently now that the workspace has members, and would rebuild them.
+    cargo test --locked --workspace "${targets[@]}" "$@"
     exit 0
 fi
 # A script-checking build without the simulator and the ROS 2 bridge must keep compiling.
@@ -49,12 +51,12 @@ cargo test --locked --doc
 VIRTUAL_ENV="$root/.venv" "$root/.venv/bin/maturin" develop --locked --quiet
 "$root/.venv/bin/python" -m pytest -q -p no:cacheprovider impscript/tests
 # The tests that need the thesis's exact Baxter URDF: run where the probe finds that file.
-probe=(cargo test --locked --quiet --test test_passes -- --ignored --exact thesis_urdf_is_found)
+probe=(cargo test --locked --workspace --quiet --test test_passes -- --ignored --exact thesis_urdf_is_found)
 if "${probe[@]}" >/dev/null 2>&1; then
     mapfile -t thesis < <(awk '$1 == "thesis" { print $2, $3, $4 }' "$list")
     for line in "${thesis[@]}"; do
         read -r kind name test <<<"$line"
-        cargo test --locked "--$kind" "$name" -- --ignored --exact "$test"
+        cargo test --locked --workspace "--$kind" "$name" -- --ignored --exact "$test"
     done
 elif [ "$require_thesis" = 1 ]; then
     echo "test.sh: the thesis's Baxter URDF is not on the search path (--require-thesis)" >&2
