@@ -84,6 +84,10 @@ pub struct Ros2Settings {
     pub keystore: Option<std::path::PathBuf>,
     /// The keystore's enclave; `None`: `ROS_SECURITY_ENCLAVE_OVERRIDE`, else `/imp`.
     pub enclave: Option<String>,
+    /// Simulation time: `/clock` is the run's clock and the loop ticks once per new state.
+    pub sim_time: bool,
+    /// Under simulation time, the longest wall-clock silence of `/clock`.
+    pub clock_timeout: Duration,
 }
 
 impl Default for Ros2Settings {
@@ -106,6 +110,8 @@ impl Default for Ros2Settings {
             require_joints: Vec::new(),
             keystore: None,
             enclave: None,
+            sim_time: false,
+            clock_timeout: crate::backends::ros2::sim_clock::DEFAULT_CLOCK_TIMEOUT,
         }
     }
 }
@@ -210,6 +216,12 @@ impl Ros2Settings {
         c.gripper_topics = self.gripper_topics.clone();
         c.watchdog.timeout = self.watchdog;
         c.max_state_age = self.max_state_age;
+        c.sim_clock = self
+            .sim_time
+            .then(|| crate::backends::ros2::sim_clock::SimClockConfig {
+                wall_timeout: self.clock_timeout,
+                ..Default::default()
+            });
         Ok(())
     }
 }
@@ -326,6 +338,10 @@ pub struct Ros2Backend {
     gravity_hold: bool,
     /// g(q) of the driven joints at the newest state.
     g_driven: Vec<f64>,
+    /// Simulation time: `/clock` at tick 0, ns.
+    clock_origin_ns: u64,
+    /// Simulation time: the read with which `advance` found the new state, for the next tick.
+    pending: Option<crate::backends::ros2::StateRead>,
 }
 
 impl Ros2Backend {
@@ -351,6 +367,8 @@ impl Ros2Backend {
             tips: Vec::new(),
             gravity_hold: false,
             g_driven: Vec::new(),
+            clock_origin_ns: 0,
+            pending: None,
         }
     }
 
@@ -553,6 +571,16 @@ impl Backend for Ros2Backend {
         let mut bridge = Bridge::new(config)?;
         let wait = self.settings.connect_timeout;
         let topic = self.settings.state_topic.clone();
+        if !bridge.wait_for_clock(wait) {
+            return Err(Diagnostic::error(
+                crate::backends::ros2::sim_clock::CLOCK_STOPPED,
+                format!(
+                    "simulation time was asked for, but nothing arrived on `/clock` within {:.1} s",
+                    wait.as_secs_f64()
+                ),
+            )
+            .with_help("start the simulator with its clock publisher (gz_ros2_control / ros_gz_bridge's /clock, MuJoCo's), or drop --use-sim-time / `clock sim`"));
+        }
         if !bridge.wait_for_peers(wait) {
             let help = match &bridge.config().security {
                 None => "start the robot (or `imp sim-serve`) on the same DDS domain (--domain / ROS_DOMAIN_ID) and with the same --commands mapping".to_string(),
@@ -618,6 +646,7 @@ impl Backend for Ros2Backend {
         self.origin = Instant::now();
         self.next_tick = self.origin + period;
         self.now = 0.0;
+        self.clock_origin_ns = bridge.now_ns();
         bridge.reset_watchdog();
         self.bridge = Some(bridge);
         Ok(())
@@ -634,7 +663,10 @@ impl Backend for Ros2Backend {
                 "the ROS 2 backend was used before bind",
             ));
         };
-        let read = bridge.read_state().map_err(fault)?;
+        let read = match self.pending.take() {
+            Some(r) => r,
+            None => bridge.read_state().map_err(fault)?,
+        };
         if let Some((topic, silence)) = bridge.silent_wrench(self.settings.watchdog) {
             // A stale force/torque sensor trips the watchdog like a stale state.
             let message = format!(
@@ -810,6 +842,15 @@ impl Backend for Ros2Backend {
     }
 
     fn advance(&mut self) -> Result<(), BackendFault> {
+        if self.settings.sim_time {
+            // Simulation time: one tick per new state, at `/clock`'s time.
+            let b = self.bridge_mut()?;
+            let read = b.wait_for_new_state().map_err(fault)?;
+            let t = b.now_ns().saturating_sub(self.clock_origin_ns) as f64 * 1e-9;
+            self.pending = Some(read);
+            self.now = self.now.max(t);
+            return Ok(());
+        }
         let deadline = self.next_tick;
         let now = Instant::now();
         if now > deadline {

@@ -214,6 +214,8 @@ pub struct BridgeSettings {
     pub domain: Option<u16>,
     /// `commands effort` or `commands baxter`.
     pub commands: Option<String>,
+    /// `clock sim` or `clock wall`.
+    pub clock: Option<String>,
     /// `state_topic "/joint_states"`.
     pub state_topic: Option<String>,
     /// `effort_topic "/topic"`: one forward effort controller for the whole robot.

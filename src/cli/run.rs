@@ -107,6 +107,15 @@ pub struct RunArgs {
     /// `--backend ros2`: seconds to wait for the robot and its first state.
     #[arg(long, default_value_t = 10.0)]
     pub connect_timeout: f64,
+    /// `--backend ros2`: run on simulation time, ROS 2's `use_sim_time` (default: the script's
+    /// `clock sim`): `/clock` (rosgraph_msgs/Clock) is the run's clock, for phases, the watchdog
+    /// and the state age, and the loop ticks once per new state.
+    #[arg(long)]
+    pub use_sim_time: bool,
+    /// `--backend ros2` on simulation time: the longest wall-clock silence of `/clock`, ms,
+    /// before the safe stop (default 500).
+    #[arg(long)]
+    pub clock_timeout_ms: Option<f64>,
 }
 
 /// How torques go out over ROS 2.
@@ -423,6 +432,10 @@ fn run_ros2(
     if let Some(v) = args.max_state_age_ms {
         let age = ms("--max-state-age-ms", v, true)?;
         settings.max_state_age = (!age.is_zero()).then_some(age);
+    }
+    settings.sim_time |= args.use_sim_time;
+    if let Some(v) = args.clock_timeout_ms {
+        settings.clock_timeout = ms("--clock-timeout-ms", v, false)?;
     }
     let wait = args.connect_timeout;
     if !(wait.is_finite() && wait > 0.0 && wait < 3.6e3) {

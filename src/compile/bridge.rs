@@ -28,6 +28,8 @@ pub struct BridgePlan {
     pub keystore: Option<String>,
     /// `enclave "/imp"`: the keystore's enclave.
     pub enclave: Option<String>,
+    /// `clock sim` (`Some(false)`: `clock wall`): run on simulation time from `/clock`.
+    pub sim_clock: Option<bool>,
 }
 
 impl BridgePlan {
@@ -50,6 +52,7 @@ impl BridgePlan {
             "require_joints": self.require_joints,
             "keystore": self.keystore,
             "enclave": self.enclave,
+            "clock": self.sim_clock.map(|s| if s { "sim" } else { "wall" }),
         })
     }
 }
@@ -77,5 +80,6 @@ pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
         require_joints: b.require_joints.clone(),
         keystore: b.keystore.clone(),
         enclave: b.enclave.clone(),
+        sim_clock: b.clock.as_deref().map(|c| c == "sim"),
     }
 }

@@ -255,6 +255,14 @@ pub const ALL: &[Code] = &[
         "a second writer publishes on a topic the bridge takes from one writer only",
     ),
     code(
+        "imp::ros2-robot-restarted",
+        "the robot's state writer was replaced mid-run (a restarted driver or simulator)",
+    ),
+    code(
+        "imp::ros2-clock-stopped",
+        "under simulation time, `/clock` stopped or never started",
+    ),
+    code(
         "imp::ros2-security",
         "a DDS Security keystore, enclave or file cannot be used, or its permissions refuse a topic",
     ),

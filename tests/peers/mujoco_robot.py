@@ -22,6 +22,13 @@ stops publishing --wrench-for seconds (wall time) after the first command, if gi
 mean world-frame contact force over the 0.5 s of simulation that end 0.3 s before the last
 command arrived (`contact_force_world`: while the task still ran, before imp's 0.2 s
 end-of-run hold and after which the arm is left to itself).
+
+With --publish-clock it publishes `rosgraph_msgs/Clock` on /clock (the simulation time, before
+each state) and steps once per state (behind its pace it runs slower, as a simulator's real-time
+factor drops, instead of several steps on one command), and --rtf F runs the simulation at F times real time (0.25: four wall-clock
+milliseconds per 1 ms step). With --path-every N the stats hold `path`: every N steps after
+the first command, `[simulation time s, tip x, y, z]`. faulty_writer.py adds faults of the
+peer's own state writes (delay, reordering, duplicates, a restarted writer).
 """
 
 import argparse
@@ -39,6 +46,9 @@ from cyclonedds.domain import Domain, DomainParticipant  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+import faulty_writer  # noqa: E402
 
 try:
     import mujoco
@@ -49,6 +59,11 @@ except ImportError as e:
 
 
 TIP_RADIUS = 0.01
+
+
+@dataclass
+class Clock_(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
+    clock: Time_
 
 
 def add_table(spec, tip_body, tip_offset, tip_world, gap):
@@ -119,6 +134,10 @@ def main():
     ap.add_argument("--wrench-frame-id")
     ap.add_argument("--wrench-every", type=int, default=2)
     ap.add_argument("--wrench-for", type=float)
+    ap.add_argument("--publish-clock", action="store_true")
+    ap.add_argument("--rtf", type=float, default=1.0, help="real-time factor")
+    ap.add_argument("--path-every", type=int)
+    faulty_writer.add_arguments(ap)
     args = ap.parse_args()
 
     spec = load_spec(args.urdf)
@@ -148,8 +167,13 @@ def main():
 
     domain = Domain(args.domain, LOOPBACK_CONFIG)
     dp = DomainParticipant(args.domain)
-    writer = DataWriter(dp, Topic(dp, "rt" + args.state_topic, JointState_),
-                        qos=reliable_qos(10))
+    writer = faulty_writer.FaultyWriter(dp, Topic(dp, "rt" + args.state_topic, JointState_),
+                                        reliable_qos(10), args)
+    clock_writer = None
+    if args.publish_clock:
+        clock_writer = DataWriter(dp, Topic(dp, "rt/clock", Clock_), qos=reliable_qos(10))
+    step_wall = model.opt.timestep / args.rtf
+    path = []
     reader = DataReader(dp, Topic(dp, "rt" + args.command_topic, Float64MultiArray_),
                         qos=reliable_qos(1000))
     wrench_writer = None
@@ -183,21 +207,33 @@ def main():
             last_command_sim = data.time
             tau[:] = msg.data
             held = False
-        due = int((time.monotonic() - origin) / model.opt.timestep)
+            writer.on_first_command()
+        due = int((time.monotonic() - origin) / step_wall)
         k = max(due - counts["num_steps"], 1)
+        if args.publish_clock and k > 1:
+            # A simulator with a clock steps once per state, as gz_ros2_control updates once
+            # per step: a loop that falls behind runs slower than real time, not in bursts.
+            counts["num_slipped_steps"] += k - 1
+            origin += (k - 1) * step_wall
+            k = 1
         if k > 20:  # a stall: drop the time rather than run a burst on one torque
             counts["num_slipped_steps"] += k - 20
-            origin += (k - 20) * model.opt.timestep
+            origin += (k - 20) * step_wall
             k = 20
         if held:
-            origin += k * model.opt.timestep
+            origin += k * step_wall
         else:
             for _ in range(k):
                 data.qfrc_applied[:] = 0.0
                 data.qfrc_applied[driven] = tau
                 mujoco.mj_step(model, data)
-            counts["num_steps"] += k
+                counts["num_steps"] += 1
+                if args.path_every and counts["num_steps"] % args.path_every == 0:
+                    path.append([data.time] + tip_position())
         sim_ns = int(round(data.time * 1e9))
+        if clock_writer is not None:
+            clock_writer.write(Clock_(clock=Time_(sec=sim_ns // 1_000_000_000,
+                                                  nanosec=sim_ns % 1_000_000_000)))
         writer.write(JointState_(
             header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000, nanosec=sim_ns % 1_000_000_000),
                            frame_id=""),
@@ -225,19 +261,26 @@ def main():
                     wrench=Wrench_(force=Vector3_(*map(float, f_body)),
                                    torque=Vector3_(*map(float, t_body)))))
                 counts["num_wrenches"] += 1
-        pause = origin + (counts["num_steps"] + 1) * model.opt.timestep - time.monotonic()
+        writer.pump()
+        pause = origin + (counts["num_steps"] + 1) * step_wall - time.monotonic()
+        if writer.queue:  # a delayed state is due before the next step
+            pause = min(pause, writer.queue[0][0] - time.monotonic())
         if pause > 0:
             time.sleep(pause)
     counts["sim_time_s"] = data.time
     counts["tip_start"] = tip_start
     counts["tip"] = tip_position()
+    counts.update(writer.counts)
+    if args.path_every:
+        counts["path"] = path
     window = [f for t, f in recent_forces
               if last_command_sim - 0.8 <= t <= last_command_sim - 0.3]
     if window:
         counts["contact_force_world"] = [float(v) for v in np.mean(window, axis=0)]
     with open(args.stats, "w") as f:
         json.dump(counts, f)
-    print(f"mujoco_robot: {json.dumps(counts)}", file=sys.stderr, flush=True)
+    brief = {k: v for k, v in counts.items() if k != "path"}
+    print(f"mujoco_robot: {json.dumps(brief)}", file=sys.stderr, flush=True)
     del domain
 
 

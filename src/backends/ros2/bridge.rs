@@ -7,6 +7,7 @@ use super::msg::{
     system_now_nanos,
 };
 use super::security::{SECURITY, Security};
+use super::sim_clock::SimClock;
 use super::state::{JointSample, JointStateMapper};
 use super::watchdog::{Watchdog, WatchdogStatus, calc_safe_torque};
 use super::wrench::WrenchIn;
@@ -32,6 +33,8 @@ pub const WATCHDOG_TRIPPED: &str = "imp::ros2-watchdog";
 pub const BAD_COMMAND: &str = "imp::ros2-bad-command";
 /// Diagnostic code for a second writer on a topic the bridge trusts one writer on.
 pub const SECOND_WRITER: &str = "imp::ros2-second-writer";
+/// Diagnostic code when the robot's state writer is replaced mid-run (a restarted driver).
+pub const ROBOT_RESTARTED: &str = "imp::ros2-robot-restarted";
 
 /// QoS of every bridge endpoint: Reliable, KeepLast(`depth`), volatile, and writers that fail
 /// at once instead of blocking when the send window is full.
@@ -226,6 +229,8 @@ pub struct Bridge {
     state_writer: Option<Gid>,
     /// Each arm's force/torque sensor input (script arm order; `None`: no sensor).
     wrenches: Vec<Option<WrenchIn>>,
+    /// Simulation time: `/clock` is the bridge's clock (`None`: the monotonic wall clock).
+    clock: Option<SimClock>,
 }
 
 impl Bridge {
@@ -285,6 +290,10 @@ impl Bridge {
                 None => None,
             });
         }
+        let clock = match &config.sim_clock {
+            Some(c) => Some(SimClock::new(&mut node, c.clone(), depth)?),
+            None => None,
+        };
         let n = config.joint_names.len();
         let origin = Instant::now();
         let stats = BridgeStats {
@@ -300,6 +309,7 @@ impl Bridge {
             .with_ignore_unknown(config.ignore_other_joints),
             state_writer: None,
             wrenches,
+            clock,
             sample: JointSample::zeros(n),
             scratch: JointSample::zeros(n),
             has_sample: false,
@@ -327,9 +337,39 @@ impl Bridge {
         self.config.joint_names.len()
     }
 
-    /// Nanoseconds on the bridge's monotonic clock (the watchdog's clock).
+    /// Nanoseconds on the bridge's clock (the watchdog's): the monotonic wall clock, or under
+    /// simulation time the newest `/clock` time (0 before the first one).
     pub fn now_ns(&self) -> u64 {
-        self.origin.elapsed().as_nanos().min(u64::MAX as u128) as u64
+        match &self.clock {
+            Some(c) => c.now_ns().unwrap_or(0),
+            None => self.origin.elapsed().as_nanos().min(u64::MAX as u128) as u64,
+        }
+    }
+
+    /// Whether the bridge runs on simulation time (`/clock`).
+    pub fn sim_time(&self) -> bool {
+        self.clock.is_some()
+    }
+
+    /// Under simulation time, waits up to `timeout` for the first `/clock` message; returns
+    /// whether one came (always `true` on the wall clock).
+    pub fn wait_for_clock(&mut self, timeout: Duration) -> bool {
+        let Some(c) = self.clock.as_mut() else {
+            return true;
+        };
+        let deadline = Instant::now() + timeout;
+        loop {
+            c.rearm();
+            c.poll();
+            if c.now_ns().is_some() {
+                c.rearm();
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
     }
 
     /// Whether a peer publishes states and every command topic has a subscriber (as far as
@@ -385,6 +425,10 @@ impl Bridge {
     /// Takes every state DDS has delivered, keeps the newest, and steps the watchdog, at the
     /// current time.
     pub fn read_state(&mut self) -> Result<StateRead, Diagnostic> {
+        // Under simulation time a silent `/clock` (wall clock) latches the safe state.
+        if self.clock.as_mut().is_some_and(SimClock::poll) {
+            self.trip_watchdog();
+        }
         let now = self.now_ns();
         self.read_state_at(now, system_now_nanos())
     }
@@ -441,8 +485,13 @@ impl Bridge {
         if let Some((msg, received)) = newest {
             match self.mapper.calc_sample(&msg, &mut self.scratch) {
                 Ok(()) => {
-                    // Arrival on the monotonic clock: now minus how long ago DDS received it.
-                    let since = wall_ns.saturating_sub(received).clamp(0, now_ns as i64) as u64;
+                    // Arrival on the monotonic clock: now minus how long ago DDS received it;
+                    // under simulation time, `/clock` minus the state's stamp.
+                    let since = if self.clock.is_some() {
+                        now_ns.saturating_sub(self.scratch.stamp_ns.max(0) as u64)
+                    } else {
+                        wall_ns.saturating_sub(received).clamp(0, now_ns as i64) as u64
+                    };
                     let a = Duration::from_nanos(since);
                     if self.has_sample && self.scratch.stamp_ns < self.sample.stamp_ns {
                         self.stats.num_states_out_of_order += 1;
@@ -470,6 +519,8 @@ impl Bridge {
             }
         }
         if let Some(d) = writer_error {
+            // Never go on with another robot's states: latch the hold at once.
+            self.trip_watchdog();
             error = Some(d);
         }
         for w in self.wrenches.iter_mut().flatten() {
@@ -758,6 +809,24 @@ impl Bridge {
                 None
             }
             Some(first) if first == gid => None,
+            Some(first)
+                if !self
+                    .discovered_writers(&self.config.state_topic)
+                    .contains(&first) =>
+            {
+                // The first writer is gone and another one speaks: the robot's driver (or
+                // simulator) was restarted. Its state need not continue the old one's.
+                self.stats.num_foreign_state_samples += 1;
+                Some(Diagnostic::error(
+                    ROBOT_RESTARTED,
+                    format!(
+                        "the robot's state writer on `{}` changed mid-run: states came from {first:?}, which is gone, and now from {}; the robot was held in the safe state and the run stopped",
+                        self.config.state_topic,
+                        self.describe_writer(gid)
+                    ),
+                )
+                .with_help("the robot driver or simulator was restarted (a new DDS writer): check why, bring the robot to rest, and start a new run"))
+            }
             Some(first) => {
                 self.stats.num_foreign_state_samples += 1;
                 Some(
@@ -779,6 +848,9 @@ impl Bridge {
     /// Why the watchdog is latched, as an error to stop the run with (`None` while it is not).
     pub fn trip_diagnostic(&self) -> Option<Diagnostic> {
         let at = self.watchdog.tripped_at_ns()?;
+        if let Some(d) = self.clock.as_ref().and_then(SimClock::stall_diagnostic) {
+            return Some(d);
+        }
         let silence = Duration::from_nanos(at.saturating_sub(self.watchdog.last_fresh_ns()));
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         let s = &self.stats;
@@ -825,6 +897,9 @@ impl Bridge {
 
     /// Clears the latch for a new run. DDS events never call this.
     pub fn reset_watchdog(&mut self) {
+        if let Some(c) = self.clock.as_mut() {
+            c.rearm();
+        }
         let now = self.now_ns();
         self.watchdog.reset(now);
     }

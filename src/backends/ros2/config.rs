@@ -141,6 +141,9 @@ pub struct BridgeConfig {
     pub control_period: Duration,
     /// KeepLast depth of the state reader and the command writers.
     pub history_depth: usize,
+    /// Simulation time: `/clock` is the clock of the watchdog and the state age (`None`: the
+    /// wall clock).
+    pub sim_clock: Option<super::sim_clock::SimClockConfig>,
 }
 
 impl BridgeConfig {
@@ -167,6 +170,7 @@ impl BridgeConfig {
             limits: TorqueLimits::unlimited(n),
             control_period: Duration::from_millis(1),
             history_depth: 10,
+            sim_clock: None,
         }
     }
 

@@ -47,6 +47,7 @@ pub mod msg;
 pub mod robot;
 pub mod script_settings;
 pub mod security;
+pub mod sim_clock;
 pub mod state;
 pub mod watchdog;
 pub mod wrench;

@@ -265,6 +265,18 @@ impl RosMessage for Float64 {
     const TYPE: &'static str = "Float64";
 }
 
+/// `rosgraph_msgs/msg/Clock`: `builtin_interfaces/Time clock`, the simulation time on `/clock`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+
+impl Message for Clock {}
+impl RosMessage for Clock {
+    const PACKAGE: &'static str = "rosgraph_msgs";
+    const TYPE: &'static str = "Clock";
+}
+
 /// `std_msgs/msg/String`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StringMsg {

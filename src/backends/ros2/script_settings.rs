@@ -51,6 +51,9 @@ impl Ros2Settings {
         if let Some(k) = &plan.keystore {
             self.keystore = Some(k.into());
         }
+        if let Some(sim) = plan.sim_clock {
+            self.sim_time = sim;
+        }
         if let Some(e) = &plan.enclave {
             self.enclave = Some(e.clone());
         }

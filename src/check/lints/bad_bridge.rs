@@ -73,6 +73,7 @@ pub enum BadBridge<'a> {
 pub const SETTINGS: &[&str] = &[
     "domain",
     "commands",
+    "clock",
     "state_topic",
     "effort_topic",
     "effort_joints",

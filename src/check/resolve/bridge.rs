@@ -145,6 +145,7 @@ impl Resolver<'_> {
             "commands" => {
                 out.commands = self.word(v, &["effort", "baxter"], "`commands`");
             }
+            "clock" => out.clock = self.word(v, &["wall", "sim"], "`clock`"),
             "state_topic" => out.state_topic = self.topic(v, claims),
             "effort_topic" => {
                 if let Some(t) = self.topic(v, claims) {
