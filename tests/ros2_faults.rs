@@ -130,18 +130,28 @@ struct Figures {
     run_s: f64,
 }
 
-fn run_with(fault: Fault, name: &str) -> Figures {
+/// The step task through `fault`. With `sim`, on simulation time (the peer publishes /clock
+/// and steps once per state): a loaded machine then slows the simulation down instead of making
+/// the peer skip steps, so that tool paths compare at equal simulation times.
+fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
     let py = python();
     let dir = tmp(name);
     clear_network_faults();
-    let robot = start_robot(&py, DOMAIN, &dir, &fault.peer_args());
+    let mut peer = fault.peer_args();
+    // A restart quicker than the watchdog is the case the writer check is for (a slower one
+    // trips the watchdog first): 1 s there, as DDS discovery of the new writer takes a while.
+    let wd = if matches!(fault, Fault::Restart) {
+        "1000"
+    } else {
+        WATCHDOG_MS
+    };
+    let mut args = vec!["--watchdog-ms", wd, "--max-state-age-ms", wd];
+    if sim {
+        peer.push("--publish-clock");
+        args.push("--use-sim-time");
+    }
+    let robot = start_robot(&py, DOMAIN, &dir, &peer);
     let report = dir.join("report");
-    let args = [
-        "--watchdog-ms",
-        WATCHDOG_MS,
-        "--max-state-age-ms",
-        WATCHDOG_MS,
-    ];
     match fault {
         Fault::Loss(p) => {
             nft_table();
@@ -170,14 +180,14 @@ fn run_with(fault: Fault, name: &str) -> Figures {
     }
     let run = start_run(&step_script(&dir, ""), DOMAIN, &report, &args);
     if let Fault::Partition(ms) = fault {
-        // Mid-way through the step (its 0.5 s move starts at 0.3 s).
+        // Mid-way through the step (its 0.5 s move starts at 0.3 s): 0.6 s after the loop
+        // opened its trace.
         let trace = report.join("trace.csv");
         assert!(
-            wait_until(Duration::from_secs(60), || {
-                std::fs::read_to_string(&trace).is_ok_and(|s| s.lines().count() > 500)
-            }),
+            wait_until(Duration::from_secs(60), || trace.exists()),
             "the run did not get going"
         );
+        std::thread::sleep(Duration::from_millis(600));
         nft_table();
         nft_rule("meta l4proto udp drop");
         std::thread::sleep(Duration::from_millis(ms));
@@ -259,10 +269,10 @@ fn issue_26_loss_and_peer_faults_keep_the_tool_on_its_path() {
     ) {
         return;
     }
-    let base = run_with(Fault::None, "base");
+    let base = run_with(Fault::None, "base", true);
     assert_eq!(base.exit, Some(0), "{}", base.stderr);
     for fault in [Fault::Loss(5), Fault::Delay, Fault::Reorder] {
-        let f = run_with(fault, "fault");
+        let f = run_with(fault, "fault", true);
         assert_within_1_cm_or_stopped(&f, &base);
         if let Fault::Reorder = fault {
             // The peer's late samples reached the bridge and were dropped as out of order.
@@ -280,7 +290,7 @@ fn issue_26_partition_longer_than_the_state_age_latches_the_stop() {
     ) {
         return;
     }
-    let f = run_with(Fault::Partition(300), "partition");
+    let f = run_with(Fault::Partition(300), "partition", false);
     // 300 ms without states > 150 ms: the watchdog tripped, and the stop held after the
     // network came back (the run ended on the trip, not on the task).
     assert_eq!(f.exit, Some(1), "{}", f.stderr);
@@ -302,7 +312,7 @@ fn issue_26_restarted_robot_writer_is_a_safe_stop() {
     ) {
         return;
     }
-    let f = run_with(Fault::Restart, "restart");
+    let f = run_with(Fault::Restart, "restart", false);
     assert_eq!(f.exit, Some(1), "{}", f.stderr);
     assert!(
         f.stderr.contains("imp::ros2-robot-restarted") && f.stderr.contains("changed mid-run"),
@@ -325,7 +335,7 @@ fn issue_26_fault_figures() {
     if reexec_in_netns("issue_26_fault_figures", Duration::from_secs(900)) {
         return;
     }
-    let base = run_with(Fault::None, "base");
+    let base = run_with(Fault::None, "base", true);
     let faults = [
         Fault::None,
         Fault::Loss(1),
@@ -339,7 +349,10 @@ fn issue_26_fault_figures() {
     ];
     let mut rows = Vec::new();
     for fault in faults {
-        let f = run_with(fault, "figures");
+        // The partition and the restart on the wall clock, as on hardware (under simulation
+        // time a partition also stops /clock, and the wall limit on /clock catches it).
+        let sim = !matches!(fault, Fault::Partition(_) | Fault::Restart);
+        let f = run_with(fault, "figures", sim);
         let stop = match f.exit {
             Some(0) => "no".to_string(),
             _ => f

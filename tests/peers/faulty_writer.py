@@ -69,9 +69,8 @@ class FaultyWriter:
         now = time.monotonic()
         if self.restart_at is not None and not self.restarted and now >= self.restart_at:
             self.restarted = True
-            self.writer = None  # deleting the reader's matched writer, as a dying driver does
-            import gc
-            gc.collect()
+            old, self.writer = self.writer, None
+            old.__del__()  # dds_delete: the writer goes away, as a stopping driver's does
             time.sleep(0.05)
             self.writer = DataWriter(self.dp, self.topic, qos=self.qos)
             self.counts["num_writer_restarts"] += 1

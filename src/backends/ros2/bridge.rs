@@ -799,6 +799,30 @@ impl Bridge {
         Ok(())
     }
 
+    /// When the first state writer is gone from discovery and another one is there (a driver
+    /// restarted slower than the watchdog), the error that says so.
+    fn restart_diagnostic(&self) -> Option<Diagnostic> {
+        let first = self.state_writer?;
+        let writers = self.discovered_writers(&self.config.state_topic);
+        if writers.contains(&first) {
+            return None;
+        }
+        let new = writers.into_iter().next()?;
+        Some(self.restarted(first, new))
+    }
+
+    fn restarted(&self, first: Gid, new: Gid) -> Diagnostic {
+        Diagnostic::error(
+            ROBOT_RESTARTED,
+            format!(
+                "the robot's state writer on `{}` changed mid-run: states came from {first:?}, which is gone, and now from {}; the robot was held in the safe state and the run stopped",
+                self.config.state_topic,
+                self.describe_writer(new)
+            ),
+        )
+        .with_help("the robot driver or simulator was restarted (a new DDS writer): check why, bring the robot to rest, and start a new run")
+    }
+
     /// Latches the first writer of the state topic; a sample from any other writer is the
     /// error (the sample is not used).
     fn check_state_writer(&mut self, info: &MessageInfo) -> Option<Diagnostic> {
@@ -817,15 +841,7 @@ impl Bridge {
                 // The first writer is gone and another one speaks: the robot's driver (or
                 // simulator) was restarted. Its state need not continue the old one's.
                 self.stats.num_foreign_state_samples += 1;
-                Some(Diagnostic::error(
-                    ROBOT_RESTARTED,
-                    format!(
-                        "the robot's state writer on `{}` changed mid-run: states came from {first:?}, which is gone, and now from {}; the robot was held in the safe state and the run stopped",
-                        self.config.state_topic,
-                        self.describe_writer(gid)
-                    ),
-                )
-                .with_help("the robot driver or simulator was restarted (a new DDS writer): check why, bring the robot to rest, and start a new run"))
+                Some(self.restarted(first, gid))
             }
             Some(first) => {
                 self.stats.num_foreign_state_samples += 1;
@@ -849,6 +865,9 @@ impl Bridge {
     pub fn trip_diagnostic(&self) -> Option<Diagnostic> {
         let at = self.watchdog.tripped_at_ns()?;
         if let Some(d) = self.clock.as_ref().and_then(SimClock::stall_diagnostic) {
+            return Some(d);
+        }
+        if let Some(d) = self.restart_diagnostic() {
             return Some(d);
         }
         let silence = Duration::from_nanos(at.saturating_sub(self.watchdog.last_fresh_ns()));
