@@ -16,7 +16,7 @@ mod ros2_support;
 mod mujoco_panda;
 
 use mujoco_panda::*;
-use ros2_support::{reexec_in_netns, stderr_of, wait_bounded, wait_until};
+use ros2_support::{reexec_in_netns, reexec_in_netns_args, stderr_of, wait_bounded, wait_until};
 use std::process::Command;
 use std::time::Duration;
 
@@ -332,7 +332,11 @@ fn issue_26_restarted_robot_writer_is_a_safe_stop() {
 #[ignore = "measurement: scripts/measure-faults.sh"]
 fn issue_26_fault_figures() {
     let _one = one_robot_at_a_time();
-    if reexec_in_netns("issue_26_fault_figures", Duration::from_secs(900)) {
+    if reexec_in_netns_args(
+        "issue_26_fault_figures",
+        Duration::from_secs(900),
+        &["--ignored"],
+    ) {
         return;
     }
     let base = run_with(Fault::None, "base", true);
@@ -355,13 +359,13 @@ fn issue_26_fault_figures() {
         let f = run_with(fault, "figures", sim);
         let stop = match f.exit {
             Some(0) => "no".to_string(),
+            // The cause's code, the `[imp::...]` that ends the safe-stop message.
             _ => f
                 .stderr
-                .split_whitespace()
-                .find(|w| w.starts_with("imp::"))
-                .unwrap_or("yes")
-                .trim_matches(|c: char| !c.is_alphanumeric() && c != ':' && c != '-')
-                .to_string(),
+                .rsplit("[imp::")
+                .next()
+                .and_then(|c| c.split(']').next())
+                .map_or("yes".to_string(), |c| format!("`imp::{c}`")),
         };
         rows.push(format!(
             "| {} | {} | {:.2} | {} | {} | {} | {:.2} |",

@@ -29,6 +29,12 @@ fn netns_available() -> bool {
 /// or when namespaces are unavailable (then the test runs here, DDS bound to 127.0.0.1 by the
 /// bridge's `loopback_only`).
 pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
+    reexec_in_netns_args(name, timeout, &[])
+}
+
+/// [`reexec_in_netns`] with more test-harness arguments for the child (`--ignored` for an
+/// ignored measurement).
+pub fn reexec_in_netns_args(name: &str, timeout: Duration, extra: &[&str]) -> bool {
     if std::env::var_os(CHILD_ENV).is_some() {
         return false;
     }
@@ -46,6 +52,7 @@ pub fn reexec_in_netns(name: &str, timeout: Duration) -> bool {
         .args(["-n", "sh", "-c", "ip link set lo up && exec \"$@\"", "sh"])
         .arg(exe)
         .args([name, "--exact", "--nocapture", "--test-threads=1"])
+        .args(extra)
         .env(CHILD_ENV, "1")
         .stdout(Stdio::piped())
         .spawn()
