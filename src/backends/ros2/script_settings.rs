@@ -88,9 +88,12 @@ mod tests {
             wrench_topics: vec![("hand".into(), "/ft".into())],
             max_state_age: Some(Duration::ZERO),
             require_joints: vec!["panda_finger_joint1".into()],
+            sim_clock: Some(true),
             ..BridgePlan::default()
         };
+        assert!(!s.sim_time);
         s.apply_plan(&plan);
+        assert!(s.sim_time);
         assert_eq!(s.domain_id, Some(9));
         assert_eq!(s.state_topic, "/panda/joint_states");
         assert_eq!(s.effort_topics, ["hand=/hand/commands"]);
