@@ -44,6 +44,9 @@ class FaultyWriter:
 
     def write(self, sample):
         a = self.args
+        if not (a.delay_ms or a.jitter_ms or a.reorder or a.duplicate):
+            self.writer.write(sample)  # no fault of the writes: straight through
+            return
         now = time.monotonic()
         delay = a.delay_ms + (self.rng.uniform(-a.jitter_ms, a.jitter_ms) if a.jitter_ms else 0.0)
         if delay > 0:
