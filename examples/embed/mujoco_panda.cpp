@@ -25,6 +25,12 @@ namespace {
 // The robot starts at franka_ros's ready pose (the script's `start`).
 const double kReady[7] = {0, -0.785, 0, -2.356, 0, 1.571, 0.785};
 
+// The wrist sensor's first-order low-pass time constant, as a force/torque sensor filters its
+// reading. MuJoCo's contact between the rigid tool sphere and the table chatters at this
+// stiffness: it is made one step in four to six, with impulses of about 70 N, so the raw
+// reading is an impulse train whose time average is the force actually held.
+const double kSensorTau = 0.005;
+
 struct Tool {
   int geom = -1;
   double radius = 0;
@@ -133,7 +139,8 @@ int main(int argc, char** argv) {
 
   std::ofstream trace(out_dir + "/trace.csv");
   std::vector<char> buf(1 << 16);
-  double wrench[6] = {0, 0, 0, 0, 0, 0};
+  double wrench[6] = {0, 0, 0, 0, 0, 0}, raw[6];
+  const double alpha = m->opt.timestep / (kSensorTau + m->opt.timestep);
   double min_clearance = INFINITY, wipe_force_sum = 0, tick_s_max = 0, tick_s_sum = 0;
   long wipe_ticks = 0, ticks = 0;
   ImpStatus status = IMP_RUNNING;
@@ -160,12 +167,13 @@ int main(int argc, char** argv) {
     mju_zero(d->qfrc_applied, m->nv);
     for (size_t i = 0; i < n; ++i) d->qfrc_applied[vadr[i]] = tau[i] + d->qfrc_bias[vadr[i]];
     mj_step2(m, d);
-    tool_wrench(m, d, tool, wrench);
+    tool_wrench(m, d, tool, raw);
+    for (int k = 0; k < 6; ++k) wrench[k] += alpha * (raw[k] - wrench[k]);
     double bottom = d->geom_xpos[3 * tool.geom + 2] - tool.radius;
     if (bottom - tool.table_top < min_clearance) min_clearance = bottom - tool.table_top;
     const char* name = imp_controller_phase_name(ctrl, phase);
     if (status == IMP_RUNNING && name && std::string(name) == "wipe") {
-      wipe_force_sum += wrench[2];
+      wipe_force_sum += raw[2];  // the force held: the unfiltered contact force's mean
       ++wipe_ticks;
     }
     if (ticks % 100 == 0 && !drain(ctrl, trace, buf)) return 1;

@@ -171,6 +171,10 @@ def test_a_mujoco_loop_completes_the_wipe_with_controller_tick(wipe):
     table_top = d.geom_xpos[table][2] + m.geom_size[table][2]
 
     ctrl = wipe.controller(names)
+    # The wrist sensor low-passes the contact force (time constant 5 ms), as a force/torque
+    # sensor does: MuJoCo's rigid sphere-on-table contact chatters (made one step in four to
+    # six, ~70 N impulses), and the force held is the raw force's time average.
+    alpha = m.opt.timestep / (0.005 + m.opt.timestep)
     wrench = np.zeros(6)
     clearance, wipe_force = np.inf, []
     while ctrl.status in ("ready", "running", "safe-stop"):
@@ -180,22 +184,24 @@ def test_a_mujoco_loop_completes_the_wipe_with_controller_tick(wipe):
         # The host cancels gravity, as a Franka does: panda_wipe.imp does not `compensate gravity`.
         d.qfrc_applied[vadr] = tau + d.qfrc_bias[vadr]
         mujoco.mj_step2(m, d)
-        wrench = tool_wrench(mujoco, m, d, tool)
+        raw = tool_wrench(mujoco, m, d, tool)
+        wrench += alpha * (raw - wrench)
         clearance = min(clearance, d.geom_xpos[tool][2] - TOOL_RADIUS - table_top)
         if ctrl.status == "running" and ctrl.phase == "wipe":
-            wipe_force.append(wrench[2])
+            wipe_force.append(raw[2])
         assert d.time < 60, "the task did not end"
     summary = ctrl.summary()
     probe = summary["probes"]["press"]["per_phase"]["wipe"]["mean"]
     print("\nMuJoCo loop: %s after %.3f s; wipe force (tip_force z, mean over the wipe) %.2f N "
-          "(the host's wrench %.2f N); tool at most %.2f mm into the table"
+          "(the table's contact force %.2f N); tool at most %.2f mm into the table"
           % (ctrl.status, d.time, probe, np.mean(wipe_force), -1e3 * min(clearance, 0)))
     assert ctrl.status == "succeeded", summary["safety"]
     assert summary["outcome"]["status"] == "succeeded"
     press = next(p for p in summary["phases"] if p["name"] == "press")
     assert press["ended_by"] == "condition", press
     assert clearance > -0.003, clearance
-    assert np.mean(wipe_force) > 3.0
+    # The script's `wipe_force` is 10 N.
+    assert abs(np.mean(wipe_force) - 10.0) < 1.0, np.mean(wipe_force)
     # After the end: zero torques, the status stays.
     assert not ctrl.tick(d.time + 1.0, d.qpos[qadr], d.qvel[vadr]).any()
     assert ctrl.status == "succeeded"

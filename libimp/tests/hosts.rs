@@ -231,14 +231,22 @@ fn issue_25_mujoco_panda_host_runs_the_wipe_in_process() {
     let host_force = summary["probes"]["press"]["per_phase"]["wipe"]["mean"]
         .as_f64()
         .unwrap();
+    // What the table felt: the host's unfiltered contact force, averaged over the wipe.
+    let held = host["wipe_force_mean_n"].as_f64().unwrap();
     println!(
-        "wipe force (tip_force z, mean over the wipe): MuJoCo host {host_force:.2} N, imp run (Rapier) {sim_force:.2} N; \
-         tool at most {:.2} mm into the table; {:.1} us per tick (libimp debug build)",
+        "wipe force (mean over the wipe): MuJoCo contact {held:.2} N (imp's filtered reading \
+         {host_force:.2} N), imp run (Rapier) {sim_force:.2} N; tool at most {:.2} mm into the \
+         table; {:.1} us per tick (libimp debug build)",
         -1e3 * clearance.min(0.0),
         host["tick_us_mean"].as_f64().unwrap()
     );
+    // The script's `wipe_force` is 10 N.
     assert!(
-        host_force > 3.0,
-        "the tool does not press during the wipe: {host_force} N"
+        (held - 10.0).abs() < 1.0,
+        "the MuJoCo wipe held {held:.2} N, not 10 N"
+    );
+    assert!(
+        (sim_force - 10.0).abs() < 1.0,
+        "imp run's wipe held {sim_force:.2} N, not 10 N"
     );
 }
