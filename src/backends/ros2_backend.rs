@@ -774,6 +774,13 @@ impl Backend for Ros2Backend {
             )),
             // On a real robot a bolted bar is bolted by hand: nothing to send.
             Event::Attach { .. } => Ok(()),
+            Event::GripWidth { arm, .. } => Err(BackendFault::new(
+                "imp::ros2::no-gripper-action",
+                format!(
+                    "the script drives arm `{}`'s gripper to a width, which the ROS 2 backend cannot send yet (help: run it with `--backend sim`, or use `grip ARM open|close`)",
+                    arm_name(*arm)
+                ),
+            )),
             Event::RemoveObject { object } => Err(BackendFault::new(
                 SIM_ONLY_EVENT,
                 format!(

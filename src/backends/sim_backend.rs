@@ -1,5 +1,6 @@
 //! The Rapier simulator as a tick-loop backend: builds the script's scene, maps probes and events onto the simulator, and steps it once per tick.
 
+use crate::backends::sim::fingers::FingerState;
 use crate::backends::sim::{
     BarSpec, ClothSpec, Contactor as SimContactor, Disturbance, ObjectId as SimObject, PlateSpec,
     RigidSpec, ShapeSpec, SimConfig, SimWorld,
@@ -30,6 +31,18 @@ pub struct SimBackend {
     sim_tau: Vec<f64>,
     /// What the run noticed without stopping (a bar bolted at the wrong length).
     warnings: Vec<Diagnostic>,
+    /// Each arm's parallel gripper, where its URDF has finger joints.
+    fingers: Vec<Option<SimFingers>>,
+    /// The `--input` values to play into the script's inputs.
+    inputs: crate::runtime::input_plan::InputPlayer,
+}
+
+/// A parallel gripper of the simulated robot: its fingers' state, and the link and axis
+/// (in that link's frame) they move along.
+struct SimFingers {
+    state: FingerState,
+    parent: String,
+    axis: nalgebra::Vector3<f64>,
 }
 
 /// How far (m) the hands may be from a bar's length when it bolts before a warning (the
@@ -84,7 +97,35 @@ impl SimBackend {
             sim_qd: Vec::new(),
             sim_tau: Vec::new(),
             warnings: Vec::new(),
+            fingers: Vec::new(),
+            inputs: Default::default(),
         }
+    }
+
+    /// Plays these `--input` values into the script's inputs, each from its time on.
+    pub fn with_inputs(mut self, samples: Vec<crate::check::program::InputSample>) -> Self {
+        self.inputs = crate::runtime::input_plan::InputPlayer::new(samples);
+        self
+    }
+
+    /// Moves every parallel gripper on by one step: a gripper whose fingers close on an
+    /// object with the force reached takes hold of it.
+    fn step_fingers(&mut self) -> Result<(), BackendFault> {
+        let dt = self.world.dt();
+        for (arm, f) in self.fingers.iter_mut().enumerate() {
+            let (Some(f), Some(tip)) = (f.as_mut(), self.tips.get(arm)) else {
+                continue;
+            };
+            if f.state.reached || f.state.grasped {
+                continue;
+            }
+            let axis = self.world.frame_pose(&f.parent).map_err(fault)?.rotation * f.axis;
+            let object = self.world.object_width_at(tip, &axis).map_err(fault)?;
+            if f.state.step(dt, object) {
+                self.world.set_gripper(tip, true).map_err(fault)?;
+            }
+        }
+        Ok(())
     }
 
     /// Starts the robot at these joint positions (bound joint order) instead of all zeros.
@@ -416,6 +457,17 @@ impl Backend for SimBackend {
         }
         self.bind_joints(joints)?;
         self.tips = schedule.arms.iter().map(|a| a.tip.clone()).collect();
+        self.fingers = schedule
+            .grippers
+            .iter()
+            .map(|g| {
+                g.as_ref().map(|g| SimFingers {
+                    state: FingerState::at(g.rest_width),
+                    parent: g.parent.clone(),
+                    axis: g.fingers.first().map_or(nalgebra::Vector3::y(), |f| f.axis),
+                })
+            })
+            .collect();
         // A force/torque sensor at every arm's tip, for `tip_force` and force feedback.
         for tip in &self.tips {
             self.world
@@ -482,6 +534,14 @@ impl Backend for SimBackend {
                         .map_or(f64::NAN, |w| component.of(&w.torque)),
                     None => f64::NAN,
                 },
+                ProbeKind::GripperWidth { arm } => match self.fingers.get(arm.0) {
+                    Some(Some(f)) => f.state.width,
+                    _ => f64::NAN,
+                },
+                ProbeKind::Grasped { arm } => match self.fingers.get(arm.0) {
+                    Some(Some(f)) => f64::from(u8::from(f.state.grasped)),
+                    _ => f64::NAN,
+                },
                 ProbeKind::GripForce { arm, component } => match self.tips.get(arm.0) {
                     Some(tip) => self
                         .world
@@ -526,6 +586,22 @@ impl Backend for SimBackend {
                     .set_gripper(&t, *close)
                     .map(|_| ())
                     .map_err(fault)
+            }
+            Event::GripWidth { arm, command } => {
+                let t = tip(*arm)?;
+                let Some(Some(f)) = self.fingers.get_mut(*arm) else {
+                    return Err(BackendFault::new(
+                        "imp::no-fingers",
+                        format!("arm {arm}'s URDF has no finger joints to drive to a width"),
+                    ));
+                };
+                // Opening lets go of what the fingers held.
+                let opens = command.width > f.state.width;
+                f.state.command(command.width, command.speed, command.force);
+                if opens {
+                    self.world.set_gripper(&t, false).map_err(fault)?;
+                }
+                Ok(())
             }
             Event::Push {
                 arm,
@@ -578,7 +654,18 @@ impl Backend for SimBackend {
         self.world.set_torques(&self.sim_tau).map_err(fault)
     }
 
+    fn read_inputs(
+        &mut self,
+        _schedule: &Schedule,
+        t: f64,
+        slots: &mut [crate::runtime::sequencer::InputSlot],
+    ) -> Result<(), BackendFault> {
+        self.inputs.play(t, slots);
+        Ok(())
+    }
+
     fn advance(&mut self) -> Result<(), BackendFault> {
+        self.step_fingers()?;
         self.world.step().map_err(fault)
     }
 }

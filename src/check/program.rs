@@ -65,6 +65,78 @@ pub struct Program {
     pub task: Task,
     /// The script's `param`s, in the order written, with the values the program was built with.
     pub params: Vec<Param>,
+    /// The script's `input`s, in the order written.
+    pub inputs: Vec<InputDef>,
+}
+
+/// Index into [`Program::inputs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct InputId(pub usize);
+
+/// What an input carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum InputKind {
+    /// `std_msgs/Bool`: a condition.
+    Bool,
+    /// `std_msgs/Float64`: a plain number.
+    Float,
+    /// `geometry_msgs/PoseStamped`: a pose in the robot's base frame.
+    Pose,
+}
+
+impl InputKind {
+    /// The word the script writes (`bool`, `float`, `pose`).
+    pub fn word(self) -> &'static str {
+        match self {
+            InputKind::Bool => "bool",
+            InputKind::Float => "float",
+            InputKind::Pose => "pose",
+        }
+    }
+
+    /// The ROS 2 message type it is read from.
+    pub fn ros2_type(self) -> &'static str {
+        match self {
+            InputKind::Bool => "std_msgs/msg/Bool",
+            InputKind::Float => "std_msgs/msg/Float64",
+            InputKind::Pose => "geometry_msgs/msg/PoseStamped",
+        }
+    }
+}
+
+/// `input NAME = ros2 KIND "TOPIC" [max_age T]`: a value from outside the robot, read each tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputDef {
+    pub name: Spanned<String>,
+    pub kind: InputKind,
+    pub topic: Spanned<String>,
+    /// `max_age`, s: older than this, the input is stale (`None`: stale only before the first).
+    pub max_age: Option<f64>,
+    pub span: Span,
+}
+
+/// One `--input NAME=VALUE@TIME`: the value input `input` takes from time `t` (s) on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputSample {
+    pub input: InputId,
+    pub t: f64,
+    pub value: InputValue,
+}
+
+/// A value an input takes: a bool (1 or 0) or float, or a position (m, base frame; the
+/// orientation of such a pose is the base frame's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InputValue {
+    Number(f64),
+    Position(Vector3<f64>),
+}
+
+/// Reading an input as a number: a float input (`axis` `None`), or one coordinate of a pose
+/// input's position (`Some(0..3)` for `.x .y .z`), m.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InputRead {
+    pub input: InputId,
+    pub axis: Option<usize>,
 }
 
 /// A `param NAME = DEFAULT [in [LOW, HIGH]]`: a constant whose default `--set NAME=VALUE`
@@ -414,6 +486,9 @@ pub enum RefBase {
         capture: CaptureId,
         position_only: bool,
     },
+    /// A pose input as it is when the move starts (`target`), or only its position
+    /// (`target.position`).
+    Input { input: InputId, position_only: bool },
 }
 
 /// A Cartesian reference: a base plus a translation offset (m, base frame).
@@ -476,6 +551,11 @@ pub enum ProbeKind {
     },
     /// Joint torques commanded on an arm, Nm.
     JointTorque { arm: ArmId },
+    /// The width between the fingers of the arm's parallel gripper, m.
+    GripperWidth { arm: ArmId },
+    /// 1 while the arm's gripper holds something (its fingers stalled short of the commanded
+    /// width with the commanded force reached), else 0.
+    Grasped { arm: ArmId },
     /// The position of one joint of an arm (rad, or m for a prismatic joint). `dof` is the
     /// model's coordinate, filled in by the compiler (`None` in a checked program).
     JointPosition {
@@ -698,6 +778,17 @@ pub enum Condition {
         within: f64,
         speed: f64,
     },
+    /// A bool input holds (`go`); false before its first message.
+    InputTrue(InputId),
+    /// A float input, or a pose input's coordinate, crosses a threshold (SI); false before
+    /// the first message.
+    InputCompare {
+        read: InputRead,
+        above: bool,
+        threshold: f64,
+    },
+    /// `stale(NAME)`: the input has never arrived, or is older than its `max_age`.
+    Stale(InputId),
 }
 
 /// A statement of a phase, evaluated.
@@ -730,6 +821,13 @@ pub enum Action {
         /// Delay from the phase start, s.
         after: f64,
     },
+    /// `grip ARM width W speed V force F`: a parallel gripper driven to a width.
+    GripWidth {
+        arm: ArmId,
+        command: GripCommand,
+        /// Delay from the phase start, s.
+        after: f64,
+    },
     /// Simulator only: an external force on the arm's tip.
     Push {
         arm: ArmId,
@@ -757,12 +855,26 @@ pub enum Action {
     },
 }
 
+/// What a parallel gripper is told: the width between its fingers (m), how fast they move
+/// (m/s) and the most force they squeeze with (N).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GripCommand {
+    pub width: f64,
+    pub speed: f64,
+    pub force: f64,
+}
+
 /// New gains for a retune; `None` keeps the old value. Sizes match the element kind
 /// (6×6 Cartesian, `num_dof²` joint/nullspace, 1×1 for springs, walls and fields).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Gains {
     pub stiffness: Option<DMatrix<f64>>,
     pub damping: Option<DMatrix<f64>>,
+    /// A float input the new stiffness is scaled by (`stiffness knob * kx`), read when the
+    /// retune starts.
+    pub stiffness_scale: Option<InputId>,
+    /// The same for the damping.
+    pub damping_scale: Option<InputId>,
 }
 
 /// A reference move.

@@ -20,6 +20,8 @@ pub enum Entity {
     Object(usize),
     Probe(usize),
     Robot,
+    /// An `input` item (a bool input evaluates to this; the others to a value).
+    Input(usize),
 }
 
 impl Entity {
@@ -30,6 +32,7 @@ impl Entity {
             Entity::Object(_) => "a scene object",
             Entity::Probe(_) => "a probe",
             Entity::Robot => "the robot",
+            Entity::Input(_) => "a bool input",
         }
     }
 }
@@ -55,6 +58,11 @@ pub enum Value {
         offset: f64,
         dim: Dim,
     },
+    /// A float input, or a coordinate of a pose input (SI, in `dim`): known only at run time.
+    Input {
+        read: crate::check::program::InputRead,
+        dim: Dim,
+    },
     /// A name that is not a constant (`reference`, `ground`, `time`...).
     Word(String),
     Entity(Entity),
@@ -77,6 +85,8 @@ impl Value {
             Value::Ref(_) => "a reference".into(),
             Value::Captured { dim, .. } if dim.is_none() => "a captured number".into(),
             Value::Captured { dim, .. } => format!("a captured quantity in {dim}"),
+            Value::Input { read, .. } if read.axis.is_none() => "a float input".into(),
+            Value::Input { .. } => "a coordinate of a pose input".into(),
             Value::Word(w) => format!("the name `{w}`"),
             Value::Entity(e) => e.describe().into(),
             Value::Bad => "an invalid value".into(),

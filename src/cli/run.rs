@@ -44,6 +44,11 @@ pub struct RunArgs {
     /// `--set hole=[0.46,0.0]m` (repeatable; a later value of a name wins).
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = super::script::parse_set)]
     pub set: Vec<(String, String)>,
+    /// Drive a script's `input` on the simulator: `--input go=true@3s`,
+    /// `--input target=[0.5,0,0.2]m@1s`, `--input knob=0.8@2s` (repeatable: several for one
+    /// name make a sequence; without `@TIME`, from the start).
+    #[arg(long = "input", value_name = "NAME=VALUE@TIME")]
+    pub input: Vec<String>,
     /// Record every N-th tick in the trace (default 10) and in the `--record` file (default 1).
     #[arg(long)]
     pub decimate: Option<usize>,
@@ -229,6 +234,13 @@ pub fn run(args: &RunArgs) -> ExitCode {
     if args.compensate_gravity {
         loaded.schedule.robot.compensate_gravity = true;
     }
+    let inputs = match input_samples(args, &loaded) {
+        Ok(s) => s,
+        Err(diags) => {
+            script::print_diagnostics(&diags, 100);
+            return ExitCode::from(1);
+        }
+    };
     let record = match record_options(args, &loaded) {
         Ok(r) => r,
         Err(d) => {
@@ -265,7 +277,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         ..RunOptions::default()
     };
     let result = match args.backend {
-        BackendKind::Sim => run_sim(&loaded, &opts, args.no_armature),
+        BackendKind::Sim => run_sim(&loaded, &opts, args.no_armature, inputs),
         BackendKind::Ros2 => run_ros2(&loaded, &opts, args),
     };
     match result {
@@ -365,15 +377,39 @@ fn record_options(
     }))
 }
 
+/// The `--input` values, read against the script's inputs; on ROS 2 they come from their
+/// topics, so `--input` there is refused.
+fn input_samples(
+    args: &RunArgs,
+    loaded: &script::Loaded,
+) -> Result<Vec<crate::check::program::InputSample>, Vec<crate::diagnostics::Diagnostic>> {
+    if !args.input.is_empty() && !matches!(args.backend, BackendKind::Sim) {
+        return Err(vec![
+            crate::diagnostics::Diagnostic::error(
+                "imp::bad-option",
+                "`--input` drives inputs on the simulator only",
+            )
+            .with_help("on ROS 2 each input is read from the topic its `input` item names"),
+        ]);
+    }
+    crate::check::resolve::read_input_flags(&loaded.program, &args.input).map_err(|ds| {
+        ds.into_iter()
+            .map(|d| d.with_source(loaded.source.clone()))
+            .collect()
+    })
+}
+
 #[cfg(feature = "sim")]
 fn run_sim(
     loaded: &script::Loaded,
     opts: &RunOptions,
     no_armature: bool,
+    inputs: Vec<crate::check::program::InputSample>,
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
     use crate::backends::sim_backend::{SimBackend, sim_config};
     let config = sim_config(&loaded.schedule, opts.seed, no_armature);
-    let mut backend = SimBackend::from_model(&loaded.model, &loaded.urdf_path, config)?;
+    let mut backend =
+        SimBackend::from_model(&loaded.model, &loaded.urdf_path, config)?.with_inputs(inputs);
     crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts)
 }
 
@@ -382,6 +418,7 @@ fn run_sim(
     _: &script::Loaded,
     _: &RunOptions,
     _: bool,
+    _: Vec<crate::check::program::InputSample>,
 ) -> Result<crate::runtime::summary::Summary, crate::diagnostics::Diagnostic> {
     Err(crate::diagnostics::Diagnostic::error(
         "imp::backend-unavailable",

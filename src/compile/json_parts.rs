@@ -95,6 +95,12 @@ impl Schedule {
         self.arms.get(a).map_or(Value::Null, |x| json!(x.name))
     }
 
+    fn input_name(&self, i: usize) -> Value {
+        self.inputs
+            .get(i)
+            .map_or(Value::Null, |x| json!(x.name.node))
+    }
+
     fn capture_name(&self, c: usize) -> Value {
         self.captures
             .get(c)
@@ -131,6 +137,14 @@ impl Schedule {
             } => json!({
                 "kind": "capture",
                 "capture": self.capture_name(capture.0),
+                "position_only": position_only,
+            }),
+            RefBase::Input {
+                input,
+                position_only,
+            } => json!({
+                "kind": "input",
+                "input": self.input_name(input.0),
                 "position_only": position_only,
             }),
         };
@@ -187,6 +201,18 @@ impl Schedule {
                 "within_m": within,
                 "speed_m_s": speed,
             }),
+            Condition::InputTrue(i) => json!({"input": self.input_name(i.0)}),
+            Condition::InputCompare {
+                read,
+                above,
+                threshold,
+            } => json!({
+                "input": self.input_name(read.input.0),
+                "axis": read.axis.map(|i| ["x", "y", "z"][i]),
+                "op": if *above { ">" } else { "<" },
+                "threshold": threshold,
+            }),
+            Condition::Stale(i) => json!({"stale": self.input_name(i.0)}),
         }
     }
 
@@ -311,6 +337,17 @@ impl Schedule {
                 "action": if *close { "close" } else { "open" },
                 "after_s": after,
             }),
+            Action::GripWidth {
+                arm,
+                command,
+                after,
+            } => json!({
+                "grip": self.arm_name(arm.0),
+                "width_m": command.width,
+                "speed_m_s": command.speed,
+                "force_n": command.force,
+                "after_s": after,
+            }),
             Action::Push {
                 arm,
                 force,
@@ -371,6 +408,8 @@ impl Schedule {
                 arm_probe("tip_position", arm.0, Some(*component))
             }
             ProbeKind::JointTorque { arm } => arm_probe("joint_torque", arm.0, None),
+            ProbeKind::GripperWidth { arm } => arm_probe("gripper_width", arm.0, None),
+            ProbeKind::Grasped { arm } => arm_probe("grasped", arm.0, None),
             ProbeKind::JointPosition { arm, joint, .. } => {
                 json!({"kind": "joint_position", "arm": self.arm_name(arm.0), "joint": joint})
             }

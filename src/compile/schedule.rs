@@ -95,6 +95,10 @@ pub struct Schedule {
     pub captures: Vec<prog::CaptureDef>,
     /// The script's params, with the values this schedule was compiled with.
     pub params: Vec<prog::Param>,
+    /// The script's inputs; their values are in the per-tick data, written by the backend.
+    pub inputs: Vec<prog::InputDef>,
+    /// Each arm's parallel gripper, from the URDF's finger joints (`None`: no finger joints).
+    pub grippers: Vec<Option<crate::model::fingers::Fingers>>,
 }
 
 /// The compiler's side of lowering an element: arm plans, and the chains and frame slots that
@@ -358,6 +362,13 @@ impl Schedule {
             ref_order,
             max_waypoints: max_waypoints(program),
             captures: program.task.captures.clone(),
+            inputs: program.inputs.clone(),
+            grippers: program
+                .robot
+                .arms
+                .iter()
+                .map(|a| crate::model::fingers::Fingers::find(model, &a.tip.node))
+                .collect(),
             params: program.params.clone(),
         })
     }

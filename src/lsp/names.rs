@@ -23,6 +23,8 @@ pub enum DefKind {
     ScriptParam,
     /// `capture NAME = MEASUREMENT` in a phase (its first occurrence).
     Capture,
+    /// `input NAME = ros2 KIND "TOPIC"`.
+    Input,
 }
 
 impl DefKind {
@@ -40,6 +42,7 @@ impl DefKind {
             DefKind::Param => "sequence parameter",
             DefKind::ScriptParam => "param",
             DefKind::Capture => "captured value",
+            DefKind::Input => "input",
         }
     }
 }
@@ -71,6 +74,7 @@ pub fn definitions(ast: &Ast) -> Vec<Def> {
             Item::Let(l) => def(&l.name, DefKind::Let, item.span),
             Item::Element(e) => def(&e.name, DefKind::Element, item.span),
             Item::Probe(p) => def(&p.name, DefKind::Probe, item.span),
+            Item::Input(i) => def(&i.name, DefKind::Input, item.span),
             Item::Robot(r) => {
                 def(&r.name, DefKind::Robot, item.span);
                 for a in &r.arms {

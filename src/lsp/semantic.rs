@@ -233,7 +233,9 @@ fn declares(rule: Rule) -> Option<(Ty, u32)> {
 /// How a name declared as `kind` is highlighted where it is used.
 fn reference(kind: DefKind) -> (Ty, u32) {
     match kind {
-        DefKind::Let | DefKind::ScriptParam | DefKind::Capture => (Ty::Variable, READONLY),
+        DefKind::Let | DefKind::ScriptParam | DefKind::Capture | DefKind::Input => {
+            (Ty::Variable, READONLY)
+        }
         DefKind::Element | DefKind::Probe | DefKind::Object => (Ty::Variable, 0),
         DefKind::Robot | DefKind::Arm | DefKind::Task => (Ty::Namespace, 0),
         DefKind::Phase => (Ty::EnumMember, 0),

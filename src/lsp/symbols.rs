@@ -33,6 +33,7 @@ pub fn outline(doc: &Doc) -> Vec<DocumentSymbol> {
             DefKind::Param => SymbolKind::VARIABLE,
             DefKind::ScriptParam => SymbolKind::PROPERTY,
             DefKind::Capture => SymbolKind::KEY,
+            DefKind::Input => SymbolKind::INTERFACE,
         };
         let detail = match d.kind {
             DefKind::ScriptParam => super::names::param_detail(&doc.ast, &doc.text, &d.name),

@@ -21,6 +21,7 @@ pub mod analysis;
 mod chain;
 mod data;
 mod dynamics;
+pub mod fingers;
 mod kinematics;
 pub mod linalg;
 pub mod resolve;

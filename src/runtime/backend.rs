@@ -55,6 +55,19 @@ pub trait Backend {
         Ok(false)
     }
 
+    /// Writes the newest value of each of the schedule's inputs into `slots` (one per
+    /// `Schedule::inputs`) at time `t`: messages that arrived, or `--input` values whose time
+    /// has come. A backend that reads no inputs leaves them as they are (never received).
+    fn read_inputs(
+        &mut self,
+        schedule: &Schedule,
+        t: f64,
+        slots: &mut [crate::runtime::sequencer::InputSlot],
+    ) -> Result<(), BackendFault> {
+        let _ = (schedule, t, slots);
+        Ok(())
+    }
+
     /// Carries out a scheduled event (grippers, disturbances).
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault>;
 

@@ -28,6 +28,13 @@ enum Source {
         arm: usize,
     },
     Probe(usize),
+    /// An input's value (`axis` `None`), or a coordinate of a pose input; NaN before the first.
+    Input {
+        input: usize,
+        axis: Option<usize>,
+    },
+    /// How old an input's newest value is, s (NaN before the first).
+    InputAge(usize),
 }
 
 /// The trace's columns for one schedule: their names and sources, in row order.
@@ -42,7 +49,8 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 
 impl Columns {
     /// The table: every degree of freedom's q, qd and tau, then per arm its tip x, y, z, its
-    /// reference x0.x, x0.y, x0.z and its condition number, then every probe.
+    /// reference x0.x, x0.y, x0.z and its condition number, then every probe, then every input
+    /// (`input.NAME`, or `input.NAME.x .y .z` for a pose) and its age (`input.NAME.age`).
     pub fn new(schedule: &Schedule, model: &Model) -> Columns {
         let mut table: Vec<(String, Source)> = Vec::new();
         let dofs = model.dof_names();
@@ -75,6 +83,18 @@ impl Columns {
         }
         for (i, p) in schedule.probes.iter().enumerate() {
             table.push((format!("probe.{}", p.name.node), Source::Probe(i)));
+        }
+        for (input, d) in schedule.inputs.iter().enumerate() {
+            let name = &d.name.node;
+            if d.kind == crate::check::program::InputKind::Pose {
+                for (axis, ax) in AXES.iter().enumerate() {
+                    let axis = Some(axis);
+                    table.push((format!("input.{name}.{ax}"), Source::Input { input, axis }));
+                }
+            } else {
+                table.push((format!("input.{name}"), Source::Input { input, axis: None }));
+            }
+            table.push((format!("input.{name}.age"), Source::InputAge(input)));
         }
         let arm_refs = (0..schedule.arms.len())
             .map(|ai| {
@@ -124,6 +144,14 @@ impl Columns {
                     calc_condition_number(&cdata.frames[schedule.arms[arm].tip_slot].jacobian)
                 }
                 Source::Probe(i) => probes[i],
+                Source::Input { input, axis } => match sd.inputs.get(input) {
+                    Some(s) if s.received => axis.map_or(s.value, |a| s.position[a]),
+                    _ => f64::NAN,
+                },
+                Source::InputAge(input) => match sd.inputs.get(input) {
+                    Some(s) if s.received => sd.now - s.stamp,
+                    _ => f64::NAN,
+                },
             };
         }
     }

@@ -403,6 +403,10 @@ impl<'a> Loop<'a> {
             let message = f.to_string();
             self.stop.trigger(StopCause::Backend { message }, t);
         }
+        if let Err(f) = backend.read_inputs(schedule, t, &mut self.sd.inputs) {
+            let message = f.to_string();
+            self.stop.trigger(StopCause::Backend { message }, t);
+        }
         backend.calc_probes(schedule, &mut self.probes);
         calc_runtime_probes(schedule, &self.sd, &self.cdata, &mut self.probes);
         self.read_force_sensors(backend, t);

@@ -38,6 +38,20 @@ pub enum Item {
     Sequence(SequenceItem),
     /// `include "FILE"` (the checker reads the file and adds its items).
     Include(Spanned<String>),
+    /// `input NAME = ros2 KIND "TOPIC" [max_age T]`.
+    Input(InputItem),
+}
+
+/// `input NAME = SOURCE KIND "TOPIC" [max_age T]`: a value from outside the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputItem {
+    pub name: Name,
+    /// Where it comes from: `ros2`.
+    pub source: Name,
+    /// `bool`, `float` or `pose`.
+    pub kind: Name,
+    pub topic: Spanned<String>,
+    pub max_age: Option<Spanned<Expr>>,
 }
 
 /// `sequence NAME(PARAM: UNIT, ...) { phase ... }`.
@@ -316,6 +330,14 @@ pub enum Stmt {
     Grip {
         arm: Name,
         close: Spanned<bool>,
+        after: Option<Spanned<Expr>>,
+    },
+    /// `grip ARM width W [speed V] [force F] [after T]`: a parallel gripper driven to a width.
+    GripWidth {
+        arm: Name,
+        width: Spanned<Expr>,
+        speed: Option<Spanned<Expr>>,
+        force: Option<Spanned<Expr>>,
         after: Option<Spanned<Expr>>,
     },
     Push {

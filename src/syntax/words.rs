@@ -158,6 +158,12 @@ pub const WORDS: &[Word] = &[
     r("goto", Outcome),
     r("succeed", Outcome),
     r("fail", Outcome),
+    // Inputs from outside, and a parallel gripper's width.
+    c("input", Item),
+    c("max_age", Clause),
+    c("width", Clause),
+    c("speed", Clause),
+    c("force", Clause),
     c("Nms", Unit),
     c("Nm", Unit),
     c("Ns", Unit),

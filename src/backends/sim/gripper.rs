@@ -127,7 +127,7 @@ impl SimWorld {
 
     /// Loose rigid objects (dynamic, not held elsewhere) whose collider is within `radius` of
     /// `point`, in object order.
-    fn rigid_within(
+    pub(crate) fn rigid_within(
         &self,
         point: Point3<f64>,
         radius: f64,

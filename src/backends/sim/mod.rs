@@ -47,6 +47,7 @@ mod cloth;
 mod collide;
 mod contact;
 mod convert;
+pub mod fingers;
 mod gripper;
 mod robot;
 mod scene;

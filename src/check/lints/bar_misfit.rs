@@ -182,7 +182,9 @@ impl<'a> Tracker<'a> {
             RefBase::Fixed(p) => base * Point3::from(p.position),
             RefBase::Start => self.tip[a]?,
             RefBase::Element(e) => self.cart.get(e.0).copied().flatten()?,
-            RefBase::ObjectPoint { .. } | RefBase::Capture { .. } => return None,
+            RefBase::ObjectPoint { .. } | RefBase::Capture { .. } | RefBase::Input { .. } => {
+                return None;
+            }
         };
         Some(at + base.rotation * r.offset)
     }

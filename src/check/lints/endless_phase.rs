@@ -50,6 +50,8 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
             // `not C` holds while C cannot, and C may later fail: assume it can end.
             Condition::Not(_) | Condition::Elapsed(_) => true,
             Condition::Time(_) | Condition::Probe { .. } => true,
+            // What comes from outside can always change.
+            Condition::InputTrue(_) | Condition::InputCompare { .. } | Condition::Stale(_) => true,
             Condition::Distance { element, .. } | Condition::Settled { element, .. } => {
                 during.get(element.0).copied().unwrap_or(false)
             }

@@ -181,7 +181,10 @@ impl Resolver<'_> {
         match kind {
             ProbeKind::JointPosition { joint, .. } if prismatic(joint) => Dim::LENGTH,
             ProbeKind::JointPosition { .. } => Dim::ANGLE,
-            ProbeKind::Stroke { .. } | ProbeKind::TipPosition { .. } => Dim::LENGTH,
+            ProbeKind::Stroke { .. }
+            | ProbeKind::TipPosition { .. }
+            | ProbeKind::GripperWidth { .. } => Dim::LENGTH,
+            ProbeKind::Grasped { .. } => Dim::NONE,
             ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => Dim::TORQUE,
             _ => Dim::FORCE,
         }

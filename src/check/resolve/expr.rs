@@ -48,7 +48,8 @@ impl Resolver<'_> {
                     return v.clone();
                 }
                 if let Some((ent, _)) = self.names.get(n) {
-                    return Value::Entity(*ent);
+                    let ent = *ent;
+                    return self.input_value(ent).unwrap_or(Value::Entity(ent));
                 }
                 if let Some(v) = self.capture_value(n) {
                     return v;
@@ -87,6 +88,9 @@ impl Resolver<'_> {
                         self.unknown_name(&w, s);
                         return Value::Bad;
                     }
+                }
+                if let Some(v) = self.input_arith(*op, (&a, &b), (lhs.span, rhs.span)) {
+                    return v;
                 }
                 let r = match op {
                     ast::BinOp::Add => value::add(&a, &b, 1.0),
@@ -193,7 +197,9 @@ impl Resolver<'_> {
     ) -> Value {
         let b = self.eval(base);
         if let (Value::Ref(r), None) = (&b, args)
-            && let Some(v) = self.capture_member(r, &name.node)
+            && let Some(v) = self
+                .capture_member(r, &name.node)
+                .or_else(|| self.input_member(r, &name.node))
         {
             return v;
         }

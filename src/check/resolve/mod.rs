@@ -18,6 +18,9 @@ mod bridge;
 mod capture;
 mod element;
 mod expr;
+mod grip;
+mod input;
+mod input_flag;
 mod param;
 mod pattern;
 mod probe;
@@ -29,6 +32,7 @@ mod stmt;
 mod task;
 
 pub use expr::FUNCTIONS;
+pub use input_flag::read_input_flags;
 pub use probe::probe_functions;
 
 /// The kinds of `limit KIND VALUE` (`force`, `torque`, ...).
@@ -77,6 +81,8 @@ pub struct Resolver<'a> {
     sets_used: Vec<bool>,
     /// The params found so far.
     params: Vec<Param>,
+    /// The kind of each `input` item, in the order written (`None`: an unknown kind word).
+    input_kinds: Vec<Option<InputKind>>,
 }
 
 const NO_SPAN: Span = Span::new(0, 0);
@@ -104,6 +110,7 @@ impl<'a> Resolver<'a> {
             sets: Vec::new(),
             sets_used: Vec::new(),
             params: Vec::new(),
+            input_kinds: Vec::new(),
         }
     }
 
@@ -168,6 +175,10 @@ impl<'a> Resolver<'a> {
                 Item::Probe(p) => {
                     self.declare(&p.name, Entity::Probe(n_pr));
                     n_pr += 1;
+                }
+                Item::Input(i) => {
+                    self.declare(&i.name, Entity::Input(self.input_kinds.len()));
+                    self.input_kinds.push(Self::input_kind_word(&i.kind.node));
                 }
                 Item::Task(t) => tasks.push((t, item.span)),
                 Item::Let(_) | Item::Sequence(_) | Item::Include(_) => {}
@@ -234,6 +245,14 @@ impl<'a> Resolver<'a> {
                 arm.num_dof = dof.unwrap_or(0);
             }
         }
+        let mut inputs = Vec::new();
+        for item in &ast.items {
+            if let Item::Input(i) = &item.node
+                && let Some(def) = self.input_item(i, item.span)
+            {
+                inputs.push(def);
+            }
+        }
         let mut probes = Vec::new();
         for item in &ast.items {
             if let Item::Probe(p) = &item.node {
@@ -275,6 +294,7 @@ impl<'a> Resolver<'a> {
             probes,
             task,
             params: self.params.clone(),
+            inputs,
         }
     }
 

@@ -21,6 +21,8 @@ const PROBES: &[(&str, usize, &[&str])] = &[
     ("tip_position", 1, VECTOR),
     ("joint_torque", 1, &[]),
     ("joint_position", 2, &[]),
+    ("gripper_width", 1, &[]),
+    ("grasped", 1, &[]),
 ];
 const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
 const VECTOR: &[&str] = &["x", "y", "z", "norm"];
@@ -162,6 +164,8 @@ impl Resolver<'_> {
                     "tip_torque" => ProbeKind::TipTorque { arm, component },
                     "grip_force" => ProbeKind::GripForce { arm, component },
                     "tip_position" => ProbeKind::TipPosition { arm, component },
+                    "gripper_width" => ProbeKind::GripperWidth { arm },
+                    "grasped" => ProbeKind::Grasped { arm },
                     _ => ProbeKind::JointTorque { arm },
                 })
             }

@@ -114,6 +114,27 @@ impl Resolver<'_> {
                     .into_iter()
                     .collect()
             }
+            Stmt::GripWidth {
+                arm,
+                width,
+                speed,
+                force,
+                after,
+            } => {
+                let after = self.after(after);
+                let Some(a) = self.arm_name(arm) else {
+                    return Vec::new();
+                };
+                let values = (width, speed.as_ref(), force.as_ref());
+                self.grip_command(a, robot, values, span)
+                    .map(|command| Action::GripWidth {
+                        arm: a,
+                        command,
+                        after,
+                    })
+                    .into_iter()
+                    .collect()
+            }
             Stmt::Push {
                 arm,
                 force,
@@ -190,23 +211,26 @@ impl Resolver<'_> {
             match element.kind.gains() {
                 GainKind::Cartesian => {
                     gains.stiffness = p.get("stiffness").and_then(|x| {
-                        self.cart_gain(
-                            &x.value,
-                            Dim::LIN_STIFFNESS,
-                            Dim::ROT_STIFFNESS,
-                            "stiffness",
-                        )
+                        let (scale, value) = self.gain_scale(&x.value).unwrap_or((None, &x.value));
+                        gains.stiffness_scale = scale;
+                        self.cart_gain(value, Dim::LIN_STIFFNESS, Dim::ROT_STIFFNESS, "stiffness")
                     });
                     gains.damping = p.get("damping").and_then(|x| {
-                        self.cart_gain(&x.value, Dim::LIN_DAMPING, Dim::ROT_DAMPING, "damping")
+                        let (scale, value) = self.gain_scale(&x.value).unwrap_or((None, &x.value));
+                        gains.damping_scale = scale;
+                        self.cart_gain(value, Dim::LIN_DAMPING, Dim::ROT_DAMPING, "damping")
                     });
                 }
                 GainKind::Joint(n) => {
                     gains.stiffness = p.get("stiffness").and_then(|x| {
-                        self.gain(&x.value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
+                        let (scale, value) = self.gain_scale(&x.value).unwrap_or((None, &x.value));
+                        gains.stiffness_scale = scale;
+                        self.gain(value, n, &|_| Dim::ROT_STIFFNESS, "joint stiffness")
                     });
                     gains.damping = p.get("damping").and_then(|x| {
-                        self.gain(&x.value, n, &|_| Dim::ROT_DAMPING, "joint damping")
+                        let (scale, value) = self.gain_scale(&x.value).unwrap_or((None, &x.value));
+                        gains.damping_scale = scale;
+                        self.gain(value, n, &|_| Dim::ROT_DAMPING, "joint damping")
                     });
                 }
                 GainKind::Scalar => {

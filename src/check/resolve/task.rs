@@ -430,6 +430,17 @@ impl Resolver<'_> {
                 let x = self.condition(inner, probes, objects)?;
                 Some(Condition::Not(Box::new(Spanned::new(x, inner.span))))
             }
+            ast::Condition::Test(e) if let Some(c) = self.input_test(e) => c,
+            ast::Condition::Test(e) if matches!(&e.node, Expr::Call { callee, .. } if callee.node == "grasped") =>
+            {
+                let probe = self.inline_probe(e, probes.len(), objects)??;
+                Some(Condition::Probe {
+                    probe: ProbeId(probe),
+                    above: true,
+                    threshold: 0.5,
+                    relative: None,
+                })
+            }
             ast::Condition::Test(e) => match &e.node {
                 Expr::Call { callee, args, .. } if callee.node == "settled" && !args.is_empty() => {
                     let el = self.cartesian_element(&args[0])?;
@@ -470,6 +481,9 @@ impl Resolver<'_> {
         objects: &[SceneObject],
     ) -> Option<Condition> {
         let above = matches!(op.node, ast::CmpOp::Gt | ast::CmpOp::Ge);
+        if let Some(c) = self.input_comparison(lhs, above, rhs) {
+            return c;
+        }
         match &lhs.node {
             Expr::Name(n) if (n == "time" || n == "elapsed") && !self.is_defined(n) => {
                 let t = self.duration(rhs, n)?;

@@ -158,6 +158,21 @@ impl Schedule {
                         v < *threshold
                     }
             }
+            Condition::InputTrue(i) => self.input_true(sd, *i),
+            Condition::InputCompare {
+                read,
+                above,
+                threshold,
+            } => {
+                let v = self.input_number(sd, read);
+                v.is_finite()
+                    && if *above {
+                        v > *threshold
+                    } else {
+                        v < *threshold
+                    }
+            }
+            Condition::Stale(i) => self.input_stale(sd, *i, t),
             Condition::Distance { element, within } => self
                 .distance(sd, cdata, element.0)
                 .is_some_and(|d| d <= *within),

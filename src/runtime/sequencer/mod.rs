@@ -4,11 +4,13 @@
 mod captures;
 mod conditions;
 mod force;
+mod inputs;
 mod moves;
 mod phase;
 mod references;
 
 pub use captures::CaptureSlot;
+pub use inputs::InputSlot;
 pub use references::object_point;
 
 use crate::check::program::Action;
@@ -72,6 +74,11 @@ pub enum Event {
         arm: usize,
         close: bool,
     },
+    /// Drive the arm's parallel gripper to a width, with a speed and a force limit.
+    GripWidth {
+        arm: usize,
+        command: crate::check::program::GripCommand,
+    },
     Push {
         arm: usize,
         force: Vector3<f64>,
@@ -119,6 +126,8 @@ pub struct ScheduleData {
     pub captures: Vec<CaptureSlot>,
     /// The captures taken at the last advance (the runtime logs them).
     pub captured_now: Vec<usize>,
+    /// Each input's newest value, written by the backend before each tick.
+    pub inputs: Vec<InputSlot>,
 }
 
 /// How a phase ended.
@@ -291,6 +300,7 @@ impl Schedule {
                 settle_since: vec![None; n],
                 captures: vec![CaptureSlot::EMPTY; self.captures.len()],
                 captured_now: Vec::with_capacity(2 * self.captures.len()),
+                inputs: vec![InputSlot::EMPTY; self.inputs.len()],
             },
             cdata,
         ))

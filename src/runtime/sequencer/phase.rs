@@ -133,19 +133,29 @@ impl Schedule {
                     gains,
                     over,
                 } => {
+                    // A gain scaled by an input that has not arrived (or is not a finite,
+                    // non-negative number) stays as it is.
+                    let ks = self.gain_scale(sd, gains.stiffness_scale);
+                    let bs = self.gain_scale(sd, gains.damping_scale);
                     let g = &mut sd.gains[*e];
                     cdata.params[*e].read_gains_into(&mut g.from_k, &mut g.from_b);
                     if let Some(k) = &gains.stiffness
                         && k.shape() == g.to_k.shape()
+                        && ks.is_finite()
+                        && ks >= 0.0
                     {
                         g.to_k.copy_from(k);
+                        g.to_k.scale_mut(ks);
                     } else {
                         g.to_k.copy_from(&g.from_k);
                     }
                     if let Some(b) = &gains.damping
                         && b.shape() == g.to_b.shape()
+                        && bs.is_finite()
+                        && bs >= 0.0
                     {
                         g.to_b.copy_from(b);
+                        g.to_b.scale_mut(bs);
                     } else {
                         g.to_b.copy_from(&g.from_b);
                     }
@@ -192,6 +202,18 @@ impl Schedule {
                     Event::Grip {
                         arm: arm.0,
                         close: *close,
+                    },
+                    false,
+                )),
+                Action::GripWidth {
+                    arm,
+                    command,
+                    after,
+                } => sd.pending.push((
+                    *after,
+                    Event::GripWidth {
+                        arm: arm.0,
+                        command: *command,
                     },
                     false,
                 )),

@@ -82,6 +82,22 @@ impl Schedule {
                 Some(c) if c.set => (c.position, c.orientation),
                 _ => (tip.translation.vector, tip.rotation),
             },
+            // Before its first message a pose input leaves the reference where it is.
+            RefBase::Input {
+                input,
+                position_only,
+            } => {
+                let here = self
+                    .reference_of(sd, e)
+                    .map_or((tip.translation.vector, tip.rotation), |r| {
+                        (r.position, r.orientation)
+                    });
+                match sd.inputs.get(input.0) {
+                    Some(s) if s.received && *position_only => (s.position, here.1),
+                    Some(s) if s.received => (s.position, s.orientation),
+                    _ => return here,
+                }
+            }
         };
         (p + pr.offset, o)
     }

@@ -56,6 +56,29 @@ impl Builder {
                         param: Some(ParamDecl { bounds }),
                     })
                 }
+                Rule::input_item => {
+                    // `input_kw`, the name, the source and kind words, the topic, `max_age`.
+                    let mut it = i.into_inner();
+                    it.next();
+                    let name = self.next_name(&mut it, span);
+                    let source = self.next_name(&mut it, span);
+                    let kind = self.next_name(&mut it, span);
+                    let topic = it
+                        .next()
+                        .map(|s| self.string(s))
+                        .unwrap_or(Spanned::new(String::new(), span));
+                    let max_age = it
+                        .next()
+                        .and_then(|m| m.into_inner().nth(1))
+                        .map(|e| self.expr(e));
+                    Item::Input(InputItem {
+                        name,
+                        source,
+                        kind,
+                        topic,
+                        max_age,
+                    })
+                }
                 Rule::probe_item => {
                     let mut it = i.into_inner();
                     Item::Probe(ProbeItem {
@@ -417,6 +440,33 @@ impl Builder {
             .unwrap_or_default()
     }
 
+    /// `width W [speed V] [force F]` of a `grip`: the three values (each clause's first pair is
+    /// its word).
+    #[allow(clippy::type_complexity)]
+    fn grip_width(
+        &self,
+        p: Pair<Rule>,
+        fallback: Span,
+    ) -> (Spanned<Expr>, Option<Spanned<Expr>>, Option<Spanned<Expr>>) {
+        let mut it = p.into_inner();
+        it.next();
+        let width = self.next_expr(&mut it, fallback);
+        let (mut speed, mut force) = (None, None);
+        for c in it {
+            let rule = c.as_rule();
+            let sp = self.span(&c);
+            let mut inner = c.into_inner();
+            inner.next();
+            let e = self.next_expr(&mut inner, sp);
+            if rule == Rule::grip_speed {
+                speed = Some(e);
+            } else {
+                force = Some(e);
+            }
+        }
+        (width, speed, force)
+    }
+
     pub(super) fn clause(&self, p: Pair<Rule>) -> Spanned<Expr> {
         let sp = self.span(&p);
         let mut it = p.into_inner();
@@ -608,6 +658,26 @@ impl Builder {
                 }
             }
             Rule::spiral_stmt | Rule::lissajous_stmt => self.pattern(rule, it, span),
+            Rule::grip_stmt
+                if it
+                    .clone()
+                    .nth(1)
+                    .is_some_and(|p| p.as_rule() == Rule::grip_width) =>
+            {
+                let arm = self.next_name(&mut it, span);
+                let (width, speed, force) = match it.next() {
+                    Some(w) => self.grip_width(w, span),
+                    None => (Spanned::new(Expr::Error, span), None, None),
+                };
+                let after = it.next().map(|a| self.clause(a));
+                Stmt::GripWidth {
+                    arm,
+                    width,
+                    speed,
+                    force,
+                    after,
+                }
+            }
             Rule::grip_stmt => {
                 let arm = self.next_name(&mut it, span);
                 let close = it
