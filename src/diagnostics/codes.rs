@@ -73,6 +73,35 @@ pub const ALL: &[Code] = &[
         "imp::bad-param",
         "a param's default is not a number or vector, or its bounds are not `[LOW, HIGH]` in its unit",
     ),
+    // Inputs from outside and parallel grippers.
+    code(
+        "imp::bad-input",
+        "an `input` has an unknown source or type, a bad topic or a bad `max_age`",
+    ),
+    code(
+        "imp::input-type",
+        "an input stands where its type does not fit (a condition, a number, arithmetic)",
+    ),
+    code(
+        "imp::unknown-input",
+        "`--input NAME=VALUE@TIME` names no input of the script",
+    ),
+    code(
+        "imp::bad-input-value",
+        "an `--input` value does not fit the input's type, or its time is not a duration",
+    ),
+    code(
+        "imp::no-fingers",
+        "`grip ARM width ...` on an arm whose URDF has no finger joints",
+    ),
+    code(
+        "imp::grip-out-of-range",
+        "a `grip` width, speed or force outside what the finger joints allow",
+    ),
+    code(
+        "imp::ros2::no-gripper-action",
+        "`grip ARM width ...` reached the ROS 2 backend, which cannot send it yet",
+    ),
     // Robot models (URDF).
     code("imp::urdf-unreadable", "the URDF file cannot be read"),
     code(

@@ -84,17 +84,12 @@ impl Columns {
         for (i, p) in schedule.probes.iter().enumerate() {
             table.push((format!("probe.{}", p.name.node), Source::Probe(i)));
         }
-        for (input, d) in schedule.inputs.iter().enumerate() {
-            let name = &d.name.node;
-            if d.kind == crate::check::program::InputKind::Pose {
-                for (axis, ax) in AXES.iter().enumerate() {
-                    let axis = Some(axis);
-                    table.push((format!("input.{name}.{ax}"), Source::Input { input, axis }));
-                }
-            } else {
-                table.push((format!("input.{name}"), Source::Input { input, axis: None }));
-            }
-            table.push((format!("input.{name}.age"), Source::InputAge(input)));
+        for c in crate::runtime::sequencer::input_channels(schedule) {
+            let (input, axis) = (c.input, c.axis);
+            table.push((format!("input.{}", c.name), Source::Input { input, axis }));
+        }
+        for (i, d) in schedule.inputs.iter().enumerate() {
+            table.push((format!("input.{}.age", d.name.node), Source::InputAge(i)));
         }
         let arm_refs = (0..schedule.arms.len())
             .map(|ai| {
@@ -144,10 +139,7 @@ impl Columns {
                     calc_condition_number(&cdata.frames[schedule.arms[arm].tip_slot].jacobian)
                 }
                 Source::Probe(i) => probes[i],
-                Source::Input { input, axis } => match sd.inputs.get(input) {
-                    Some(s) if s.received => axis.map_or(s.value, |a| s.position[a]),
-                    _ => f64::NAN,
-                },
+                Source::Input { input, axis } => sd.input_reading(input, axis),
                 Source::InputAge(input) => match sd.inputs.get(input) {
                     Some(s) if s.received => sd.now - s.stamp,
                     _ => f64::NAN,

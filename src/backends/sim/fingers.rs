@@ -155,7 +155,7 @@ mod tests {
         // 4 cm at 5 cm/s, then 20 N at 4000 N/m × 5 cm/s = 200 N/s.
         let mut g = FingerState::at(0.08);
         g.command(0.01, 0.05, 20.0);
-        let mut t = 0.0;
+        let mut t: f64 = 0.0;
         while !g.step(0.001, Some(0.04)) {
             t += 0.001;
         }

@@ -41,6 +41,8 @@ pub struct Layout {
     pub phases: Vec<String>,
     /// The task's captures, by name (`/imp/captures` when there are any).
     pub captures: Vec<String>,
+    /// The inputs' readings, each on `/imp/input/<name>` (`target.x` on `/imp/input/target/x`).
+    pub inputs: Vec<crate::runtime::sequencer::InputChannel>,
 }
 
 impl Layout {
@@ -96,6 +98,7 @@ impl Layout {
                 .iter()
                 .map(|c| c.name.node.clone())
                 .collect(),
+            inputs: crate::runtime::sequencer::input_channels(schedule),
         }
     }
 }

@@ -64,6 +64,8 @@ pub struct Sample {
     pub phase: PhaseCode,
     /// The captures taken at this tick: index into [`Layout::captures`] and the value.
     pub captured: Vec<(usize, crate::runtime::sequencer::CaptureSlot)>,
+    /// Per [`Layout::inputs`]: the input's reading (NaN before its first value).
+    pub inputs: Vec<f64>,
 }
 
 impl Sample {
@@ -79,6 +81,7 @@ impl Sample {
             wrenches: vec![None; layout.arms.len()],
             phase: PhaseCode::None,
             captured: Vec::with_capacity(2 * layout.captures.len()),
+            inputs: vec![f64::NAN; layout.inputs.len()],
         }
     }
 }
@@ -271,6 +274,9 @@ pub fn fill_state(
     s.qd.copy_from_slice(cdata.qdot.as_slice());
     s.tau.copy_from_slice(cdata.tau.as_slice());
     s.probes.copy_from_slice(probes);
+    for (out, c) in s.inputs.iter_mut().zip(&layout.inputs) {
+        *out = sd.input_reading(c.input, c.axis);
+    }
     s.captured.clear();
     for &c in &sd.captured_now {
         if let Some(slot) = sd.captures.get(c)

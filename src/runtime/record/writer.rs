@@ -65,6 +65,8 @@ pub(super) struct Writer {
     /// One single-transform message per reference frame, on `/tf`.
     refs: Vec<TFMessage>,
     probes: Vec<Channel>,
+    /// `/imp/input/...`, one per [`Layout::inputs`].
+    inputs: Vec<Channel>,
     wrenches: Vec<(Channel, WrenchStamped)>,
     phase: (Channel, StringMsg),
     /// `/imp/captures`, when the task has captures: one JSON text per capture taken.
@@ -154,6 +156,14 @@ impl Writer {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let inputs = layout
+            .inputs
+            .iter()
+            .map(|c| {
+                let topic = format!("/imp/input/{}", c.name.replace('.', "/"));
+                add_channel(o, &mut s, &schema::FLOAT64, &topic, false)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let mut wrenches = Vec::with_capacity(layout.arms.len());
         for a in &layout.arms {
             let topic = format!("/imp/tip_wrench/{a}");
@@ -186,6 +196,7 @@ impl Writer {
             description,
             refs,
             probes,
+            inputs,
             wrenches,
             phase: (phase, StringMsg::default()),
             captures,
@@ -331,6 +342,9 @@ impl Writer {
             Self::put(out, buf, n, ch, t_ns, msg)?;
         }
         for (ch, v) in self.probes.iter_mut().zip(&s.probes) {
+            Self::put(out, buf, n, ch, t_ns, &Float64 { data: *v })?;
+        }
+        for (ch, v) in self.inputs.iter_mut().zip(&s.inputs) {
             Self::put(out, buf, n, ch, t_ns, &Float64 { data: *v })?;
         }
         for ((ch, msg), w) in self.wrenches.iter_mut().zip(&s.wrenches) {

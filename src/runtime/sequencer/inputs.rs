@@ -51,16 +51,54 @@ impl InputSlot {
     }
 }
 
+/// One recorded reading of an input: its name (`go`, or `target.x` for a coordinate of a
+/// pose), the input and the axis.
+#[derive(Clone, Debug)]
+pub struct InputChannel {
+    pub name: String,
+    pub input: usize,
+    pub axis: Option<usize>,
+}
+
+/// The readings the trace and the recording keep of the schedule's inputs: a bool or float
+/// input's value, a pose input's x, y and z.
+pub fn input_channels(schedule: &Schedule) -> Vec<InputChannel> {
+    let mut out = Vec::new();
+    for (input, d) in schedule.inputs.iter().enumerate() {
+        let name = &d.name.node;
+        if d.kind == crate::check::program::InputKind::Pose {
+            for (axis, ax) in ["x", "y", "z"].iter().enumerate() {
+                out.push(InputChannel {
+                    name: format!("{name}.{ax}"),
+                    input,
+                    axis: Some(axis),
+                });
+            }
+        } else {
+            out.push(InputChannel {
+                name: name.clone(),
+                input,
+                axis: None,
+            });
+        }
+    }
+    out
+}
+
+impl ScheduleData {
+    /// A reading of input `input` (`axis` of a pose's position), NaN before its first value.
+    pub fn input_reading(&self, input: usize, axis: Option<usize>) -> f64 {
+        match self.inputs.get(input) {
+            Some(s) if s.received => axis.map_or(s.value, |a| s.position[a]),
+            _ => f64::NAN,
+        }
+    }
+}
+
 impl Schedule {
     /// An input read as a number (NaN before the first message).
     pub(super) fn input_number(&self, sd: &ScheduleData, read: &InputRead) -> f64 {
-        match sd.inputs.get(read.input.0) {
-            Some(s) if s.received => match read.axis {
-                None => s.value,
-                Some(i) => s.position[i],
-            },
-            _ => f64::NAN,
-        }
+        sd.input_reading(read.input.0, read.axis)
     }
 
     /// Whether a bool input holds at this tick (false before its first message).

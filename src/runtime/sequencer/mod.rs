@@ -10,7 +10,7 @@ mod phase;
 mod references;
 
 pub use captures::CaptureSlot;
-pub use inputs::InputSlot;
+pub use inputs::{InputChannel, InputSlot, input_channels};
 pub use references::object_point;
 
 use crate::check::program::Action;
