@@ -256,14 +256,14 @@ fn grip_width_is_checked_against_the_fingers() {
     // An arm whose tip has no finger joints: the UR5.
     let ur5 = r#"
 robot ur = urdf("package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf") {
-    arm arm = chain(base_link -> tool0)
+    arm tool = chain(base_link -> tool0)
 }
-element hold = cartesian(arm) {
+element hold = cartesian(tool) {
     stiffness diag(1000 N/m, 1000 N/m, 1000 N/m, 50 Nm/rad, 50 Nm/rad, 50 Nm/rad)
     damping diag(60 Ns/m, 60 Ns/m, 60 Ns/m, 2 Nms/rad, 2 Nms/rad, 2 Nms/rad)
     reference start
 }
-task t { phase a for 1 s { add hold  grip arm width 4 cm force 10 N } }
+task t { phase a for 1 s { add hold  grip tool width 4 cm force 10 N } }
 "#;
     let d = check_text(ur5);
     let nf: Vec<_> = d.iter().filter(|d| d.code == "imp::no-fingers").collect();
