@@ -219,6 +219,15 @@ fn a_bad_input_declaration_is_reported() {
     let text = format!("{text}task t {{ phase a for 1 s {{ add hold }} }}");
     let d = check_text(&text);
     assert!(d.iter().any(|d| d.code == "imp::bad-input"), "{d:?}");
+    // `start` is the language's own name (`reference start`): an input cannot take it.
+    let text = PANDA.replace("input go =", "input start =");
+    let text = format!("{text}task t {{ phase a for 1 s {{ add hold }} }}");
+    let d = check_text(&text);
+    assert!(
+        d.iter()
+            .any(|d| d.code == "imp::duplicate-name" && d.message.contains("start")),
+        "{d:?}"
+    );
 }
 
 #[test]

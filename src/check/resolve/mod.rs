@@ -177,7 +177,13 @@ impl<'a> Resolver<'a> {
                     n_pr += 1;
                 }
                 Item::Input(i) => {
-                    self.declare(&i.name, Entity::Input(self.input_kinds.len()));
+                    // `start` is the language's own; an input cannot take it.
+                    if BUILTIN_NAMES.contains(&i.name.node.as_str()) {
+                        let d = DuplicateName::Builtin { name: &i.name.node }.diag(i.name.span);
+                        self.push(d);
+                    } else {
+                        self.declare(&i.name, Entity::Input(self.input_kinds.len()));
+                    }
                     self.input_kinds.push(Self::input_kind_word(&i.kind.node));
                 }
                 Item::Task(t) => tasks.push((t, item.span)),
