@@ -45,7 +45,7 @@ impl Fingers {
             .iter()
             .filter(|j| {
                 matches!(j.joint_type, urdf_rs::JointType::Prismatic)
-                    && hand.iter().any(|l| *l == j.parent.link)
+                    && hand.contains(&j.parent.link)
             })
             .collect();
         let driver = prismatic

@@ -39,9 +39,7 @@ impl Resolver<'_> {
             None => Some(None),
         };
         let (w, v, f) = (w?, v?, f?);
-        let Some(arm_decl) = robot.arms.get(arm.0) else {
-            return None;
-        };
+        let arm_decl = robot.arms.get(arm.0)?;
         let Some(model) = self.model else {
             return Some(GripCommand {
                 width: w,
