@@ -547,6 +547,19 @@ impl Backend for Ros2Backend {
     }
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
+        // Inputs are not subscribed to yet: a script waiting on one would wait for ever.
+        if let Some(i) = schedule.inputs.first() {
+            return Err(Diagnostic::error(
+                "imp::ros2::no-inputs",
+                format!(
+                    "the script reads input `{}` from `{}`, and the ROS 2 backend does not subscribe to inputs yet",
+                    i.name.node, i.topic.node
+                ),
+            )
+            .with_label(i.span, "an input")
+            .with_source(schedule.source.clone())
+            .with_help("run it on the simulator with `--input NAME=VALUE@TIME`"));
+        }
         let period = Duration::from_secs_f64(schedule.dt());
         let driven = Driven::of_schedule(schedule, joints);
         let config = self.settings.bridge_config(&driven, period)?;

@@ -99,6 +99,10 @@ pub const ALL: &[Code] = &[
         "a `grip` width, speed or force outside what the finger joints allow",
     ),
     code(
+        "imp::ros2::no-inputs",
+        "a script with inputs reached the ROS 2 backend, which does not subscribe to them yet",
+    ),
+    code(
         "imp::ros2::no-gripper-action",
         "`grip ARM width ...` reached the ROS 2 backend, which cannot send it yet",
     ),
