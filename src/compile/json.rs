@@ -143,6 +143,14 @@ impl Schedule {
                     crate::check::program::CaptureSource::Probe { probe, .. } => json!({"probe": self.probes.get(probe.0).map(|p| p.name.node.clone())}),
                 },
             }), c.span)).collect::<Vec<_>>(),
+            "inputs": self.inputs.iter().map(|i| with_file(json!({
+                "name": i.name.node,
+                "line": line(i.span),
+                "type": i.kind.word(),
+                "message": i.kind.ros2_type(),
+                "topic": i.topic.node,
+                "max_age_s": i.max_age,
+            }), i.span)).collect::<Vec<_>>(),
             "probes": self.probes.iter().map(|p| with_file(json!({"name": p.name.node, "line": line(p.span), "signal": self.probe_json(&p.kind)}), p.span)).collect::<Vec<_>>(),
             "objects": self.objects.iter().map(|o| with_file(json!({"name": o.name.node, "line": line(o.span), "object": self.object_json(&o.kind)}), o.span)).collect::<Vec<_>>(),
         });
