@@ -541,6 +541,72 @@ pub struct Task {
     pub phases: Vec<Phase>,
     /// Every `capture` of the task, in the order first written.
     pub captures: Vec<CaptureDef>,
+    /// The `parallel` blocks, in order; their phases are runs of [`Task::phases`].
+    pub blocks: Vec<ParallelBlock>,
+    /// Task-wide `when COND OUTCOME` guards, checked every tick in every phase and branch.
+    pub guards: Vec<Reaction>,
+}
+
+/// `parallel [race] { branch NAME { ... } ... }`: branches whose phases run side by side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParallelBlock {
+    /// `race`: the block ends when its first branch ends (else when every branch has).
+    pub race: bool,
+    pub branches: Vec<Branch>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// One branch of a parallel block: the phases `first..end` of [`Task::phases`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Branch {
+    pub name: Spanned<String>,
+    pub first: usize,
+    pub end: usize,
+}
+
+impl ParallelBlock {
+    /// The first phase of the block (that of its first branch).
+    pub fn first(&self) -> usize {
+        self.branches.first().map_or(0, |b| b.first)
+    }
+
+    /// The phase after the block (the phase count: the task ends).
+    pub fn end(&self) -> usize {
+        self.branches.last().map_or(0, |b| b.end)
+    }
+}
+
+impl Task {
+    /// The block and branch (indices into [`Task::blocks`] and its branches) phase `k` is in.
+    pub fn branch_of(&self, k: usize) -> Option<(usize, usize)> {
+        self.blocks.iter().enumerate().find_map(|(bi, b)| {
+            let j = b
+                .branches
+                .iter()
+                .position(|br| (br.first..br.end).contains(&k))?;
+            Some((bi, j))
+        })
+    }
+
+    /// Where a phase that ends and goes on goes (`None`: the task ends). The last phase of a
+    /// branch goes on to the phase after its block.
+    pub fn next_phase(&self, k: usize) -> Option<usize> {
+        let next = match self.branch_of(k) {
+            Some((bi, j)) if self.blocks[bi].branches[j].end == k + 1 => self.blocks[bi].end(),
+            _ => k + 1,
+        };
+        (next < self.phases.len()).then_some(next)
+    }
+
+    /// The phases that start together when phase `k` starts: all first phases of a block's
+    /// branches when `k` is the block's first phase, else `k` alone.
+    pub fn starting_with(&self, k: usize) -> Vec<usize> {
+        match self.blocks.iter().find(|b| b.first() == k) {
+            Some(b) => b.branches.iter().map(|br| br.first).collect(),
+            None => vec![k],
+        }
+    }
 }
 
 /// A saturation on some output.
@@ -598,6 +664,9 @@ pub struct Phase {
     /// The last phase of a pass of `repeat until COND max N` (but the last pass): when the
     /// phase ends and would go on to the next phase, and COND holds, the loop is left.
     pub loop_exit: Option<LoopExit>,
+    /// The phase's branch of a parallel block, as written (block index, branch index in the
+    /// task); [`Task::blocks`] holds the phase ranges.
+    pub branch: Option<(usize, usize)>,
     pub span: Span,
 }
 
@@ -639,6 +708,20 @@ pub struct Reaction {
     pub outcome: Outcome,
     /// The whole statement.
     pub span: Span,
+}
+
+impl Action {
+    /// The element this action acts on (adds, removes, retunes or moves), if any.
+    pub fn element(&self) -> Option<usize> {
+        match self {
+            Action::Add(e) | Action::Remove(e) => Some(e.0),
+            Action::Retune { element, .. }
+            | Action::Move { element, .. }
+            | Action::Oscillate { element, .. }
+            | Action::Pattern { element, .. } => Some(element.0),
+            _ => None,
+        }
+    }
 }
 
 impl Phase {

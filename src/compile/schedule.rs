@@ -64,6 +64,31 @@ pub struct PhasePlan {
     pub loop_exit: Option<prog::LoopExit>,
     /// The phase's name, with `#PASS` in a `repeat` block (the trace's phase column).
     pub label: String,
+    /// The branch (index into [`Schedule::branches`]) of a phase in a parallel block.
+    pub branch: Option<usize>,
+}
+
+/// One branch of a parallel block: its phases are `first..end` of [`Schedule::phases`].
+#[derive(Clone, Debug)]
+pub struct BranchPlan {
+    pub name: String,
+    /// Index into [`Schedule::blocks`].
+    pub block: usize,
+    pub first: usize,
+    pub end: usize,
+}
+
+/// A parallel block: branches (`first..end` of [`Schedule::branches`]) that run side by side.
+#[derive(Clone, Debug)]
+pub struct BlockPlan {
+    /// The block ends when its first branch ends (else when every branch has).
+    pub race: bool,
+    pub branches: std::ops::Range<usize>,
+    /// The first phase of the block and the phase after it (their count: the task ends).
+    pub first_phase: usize,
+    pub end_phase: usize,
+    /// The trace's phase column while the block runs (`parallel`, `parallel_2`, ...).
+    pub label: String,
 }
 
 /// The compiled task: immutable, shared by every backend.
@@ -95,6 +120,13 @@ pub struct Schedule {
     pub captures: Vec<prog::CaptureDef>,
     /// The script's params, with the values this schedule was compiled with.
     pub params: Vec<prog::Param>,
+    /// The parallel blocks and their branches, in script order.
+    pub blocks: Vec<BlockPlan>,
+    pub branches: Vec<BranchPlan>,
+    /// The branch whose phases act on each element (`None`: no branch does).
+    pub element_branch: Vec<Option<usize>>,
+    /// Task-wide `when` guards, checked every tick before the phases' own ends.
+    pub guards: Vec<prog::Reaction>,
 }
 
 /// The compiler's side of lowering an element: arm plans, and the chains and frame slots that
@@ -359,7 +391,12 @@ impl Schedule {
             max_waypoints: max_waypoints(program),
             captures: program.task.captures.clone(),
             params: program.params.clone(),
-        })
+            blocks: Vec::new(),
+            branches: Vec::new(),
+            element_branch: Vec::new(),
+            guards: program.task.guards.clone(),
+        }
+        .with_branches(program))
     }
 
     /// The line and text of a span of the script, for fault messages (`shoeshine.imp:42`).
@@ -677,8 +714,49 @@ fn phase_plans(program: &Program) -> Vec<PhasePlan> {
                 Some(k) => format!("{}#{k}", p.name.node),
                 None => p.name.node.clone(),
             },
+            branch: None,
         })
         .collect()
+}
+
+impl Schedule {
+    /// Fills in the parallel blocks, their branches and which branch owns each element.
+    fn with_branches(mut self, program: &Program) -> Schedule {
+        self.element_branch = vec![None; self.elements.len()];
+        for (bi, b) in program.task.blocks.iter().enumerate() {
+            let start = self.branches.len();
+            for br in &b.branches {
+                let gi = self.branches.len();
+                for k in br.first..br.end {
+                    self.phases[k].branch = Some(gi);
+                    for a in &self.phases[k].actions {
+                        if let Some(e) = a.node.element()
+                            && let Some(x) = self.element_branch.get_mut(e)
+                        {
+                            *x = Some(gi);
+                        }
+                    }
+                }
+                self.branches.push(BranchPlan {
+                    name: br.name.node.clone(),
+                    block: bi,
+                    first: br.first,
+                    end: br.end,
+                });
+            }
+            self.blocks.push(BlockPlan {
+                race: b.race,
+                branches: start..self.branches.len(),
+                first_phase: b.first(),
+                end_phase: b.end(),
+                label: match bi {
+                    0 => "parallel".to_string(),
+                    k => format!("parallel_{}", k + 1),
+                },
+            });
+        }
+        self
+    }
 }
 
 /// Followed references first; a cycle of elements following each other is an error.

@@ -290,6 +290,8 @@ struct Loop<'a> {
     wall0: Instant,
     ticks: u64,
     started: bool,
+    /// Counts the phase changes (for the recording's `/imp/phase` in a parallel block).
+    generation: u64,
 }
 
 impl<'a> Loop<'a> {
@@ -310,8 +312,17 @@ impl<'a> Loop<'a> {
             Some(dir) => {
                 std::fs::create_dir_all(dir).map_err(|e| io_err("the report folder", e))?;
                 Some(
-                    TraceWriter::create(&dir.join("trace.csv"), columns.names(), 200)
-                        .map_err(|e| io_err("trace.csv", e))?,
+                    TraceWriter::create_with_branches(
+                        &dir.join("trace.csv"),
+                        columns.names(),
+                        &schedule
+                            .branches
+                            .iter()
+                            .map(|b| b.name.clone())
+                            .collect::<Vec<_>>(),
+                        200,
+                    )
+                    .map_err(|e| io_err("trace.csv", e))?,
                 )
             }
             None => None,
@@ -352,6 +363,7 @@ impl<'a> Loop<'a> {
             wall0,
             ticks: 0,
             started: false,
+            generation: 0,
         })
     }
 
@@ -415,26 +427,41 @@ impl<'a> Loop<'a> {
             self.log_captures();
             self.started = true;
             if !schedule.phases.is_empty() {
-                self.start_phase_span(0, t);
+                match schedule.blocks.iter().find(|b| b.first_phase == 0) {
+                    Some(b) => {
+                        for gi in b.branches.clone() {
+                            self.start_phase_span(schedule.branches[gi].first, t);
+                        }
+                    }
+                    None => self.start_phase_span(0, t),
+                }
             }
         } else {
             let signals = Signals {
                 probes: &self.probes,
                 tip_wrenches: &self.wrenches,
             };
-            let started = schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t);
+            schedule.calc_advance(&mut self.sd, &mut self.cdata, &signals, t);
             self.log_captures();
-            if let Some(end) = self.sd.last_end.take()
-                && let Some(last) = self.phases.last_mut()
-            {
-                last.end_s = t;
-                last.ended_by = Some(end.by.as_str());
-                last.reaction_line = end
-                    .reaction
-                    .map(|s| crate::span::line_col(&schedule.source.text, s.start as usize).0);
+            self.sd.last_end = None;
+            for i in 0..self.sd.ended.len() {
+                let end = self.sd.ended[i];
+                let open = (0..self.phases.len())
+                    .rev()
+                    .find(|&j| self.phase_ids[j] == end.phase && self.phases[j].ended_by.is_none());
+                if let Some(span) = open.map(|j| &mut self.phases[j]) {
+                    span.end_s = t;
+                    span.ended_by = Some(end.by.as_str());
+                    span.reaction_line = end
+                        .reaction
+                        .map(|s| crate::span::line_col(&schedule.source.text, s.start as usize).0);
+                }
             }
-            if let Some(k) = started {
-                self.start_phase_span(k, t);
+            for i in 0..self.sd.started.len() {
+                self.start_phase_span(self.sd.started[i], t);
+            }
+            if !self.sd.ended.is_empty() || !self.sd.started.is_empty() {
+                self.generation += 1;
             }
             if self.sd.finished {
                 return ControlFlow::Break(());
@@ -614,16 +641,33 @@ impl<'a> Loop<'a> {
     fn record(&mut self, backend: &mut dyn Backend, t: f64) -> Result<(), Diagnostic> {
         let schedule = self.schedule;
         let phase_idx = self.phase_idx();
-        for (pi, v) in self.probes.iter().enumerate() {
-            self.table.push(pi, phase_idx, *v);
+        if self.sd.block.is_some() {
+            // In a parallel block: the phase of each running branch.
+            for lane in self.sd.lanes.iter().filter(|l| l.running) {
+                for (pi, v) in self.probes.iter().enumerate() {
+                    self.table.push(pi, lane.phase, *v);
+                }
+            }
+        } else {
+            for (pi, v) in self.probes.iter().enumerate() {
+                self.table.push(pi, phase_idx, *v);
+            }
         }
         if self.ticks.is_multiple_of(self.opts.decimate.max(1) as u64)
             && let Some(tr) = self.trace.as_mut()
         {
             self.columns
                 .fill_row(schedule, &self.cdata, &self.sd, &self.probes, &mut self.row);
-            let phase_name = phase_label(schedule, &self.stop, phase_idx);
-            if let Err(e) = tr.write_row(t, phase_name, &self.row) {
+            let phase_name = phase_label(schedule, &self.sd, &self.stop, phase_idx);
+            let lanes = self
+                .sd
+                .lanes
+                .iter()
+                .map(|l| match schedule.phases.get(l.phase) {
+                    Some(p) if l.running => p.label.as_str(),
+                    _ => "",
+                });
+            if let Err(e) = tr.write_row_branches(t, phase_name, lanes, &self.row) {
                 return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
             }
         }
@@ -646,7 +690,7 @@ impl<'a> Loop<'a> {
 
     /// The trace's phase column for phase `phase_idx`.
     fn phase_label(&self, phase_idx: usize) -> &'a str {
-        phase_label(self.schedule, &self.stop, phase_idx)
+        phase_label(self.schedule, &self.sd, &self.stop, phase_idx)
     }
 
     /// The `--record` sample of this tick, when it is one to record. Allocates nothing.
@@ -658,6 +702,8 @@ impl<'a> Loop<'a> {
             PhaseCode::SafeStop
         } else if self.phases.is_empty() {
             PhaseCode::None
+        } else if self.sd.block.is_some() {
+            PhaseCode::Branches(self.generation)
         } else {
             PhaseCode::Phase(phase_idx)
         };
@@ -737,8 +783,16 @@ impl<'a> Loop<'a> {
         let mut phases = self.phases.clone();
         for (span, &k) in phases.iter_mut().zip(&self.phase_ids) {
             span.name.clone_from(&schedule.phases[k].name);
+            span.branch = schedule.phases[k]
+                .branch
+                .map(|b| schedule.branches[b].name.clone());
+            if span.ended_by.is_none() {
+                span.end_s = t;
+            }
         }
-        if let Some(last) = phases.last_mut() {
+        if schedule.blocks.is_empty()
+            && let Some(last) = phases.last_mut()
+        {
             last.end_s = t;
         }
         let phase_names: Vec<String> = schedule.phases.iter().map(|p| p.label.clone()).collect();
@@ -785,10 +839,18 @@ impl<'a> Loop<'a> {
     }
 }
 
-/// The trace's phase column: `safe-stop`, else the label of phase `phase_idx`.
-fn phase_label<'a>(schedule: &'a Schedule, stop: &Stop, phase_idx: usize) -> &'a str {
+/// The trace's phase column: `safe-stop`, else the label of the parallel block running, else
+/// the label of phase `phase_idx`.
+fn phase_label<'a>(
+    schedule: &'a Schedule,
+    sd: &ScheduleData,
+    stop: &Stop,
+    phase_idx: usize,
+) -> &'a str {
     if stop.safe.is_active() {
         "safe-stop"
+    } else if let Some(b) = sd.block.and_then(|b| schedule.blocks.get(b)) {
+        b.label.as_str()
     } else {
         schedule
             .phases

@@ -48,13 +48,16 @@ pub struct PhaseSpan {
     pub pass: Option<usize>,
     pub start_s: f64,
     pub end_s: f64,
-    /// How the phase ended: `duration`, `condition`, `timeout` or `reaction` (absent when the
-    /// run stopped during it).
+    /// How the phase ended: `duration`, `condition`, `timeout`, `reaction` or `cut` (another
+    /// branch ended its parallel block), absent when the run stopped during it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ended_by: Option<&'static str>,
     /// The script line of the `when` statement that ended it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reaction_line: Option<usize>,
+    /// The branch of a parallel block the phase ran in.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub branch: Option<String>,
 }
 
 impl PhaseSpan {
@@ -67,6 +70,7 @@ impl PhaseSpan {
             end_s: start_s,
             ended_by: None,
             reaction_line: None,
+            branch: None,
         }
     }
 }

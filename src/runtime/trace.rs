@@ -4,10 +4,12 @@ use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::Path;
 
-/// Writes `trace.csv`: a header of column names, then rows of `time, phase, values...`.
+/// Writes `trace.csv`: a header of column names, then rows of `time, phase, values...` (with
+/// parallel blocks, `time, phase, phase.BRANCH..., values...`).
 pub struct TraceWriter {
     out: csv::Writer<BufWriter<File>>,
     num_values: usize,
+    num_branches: usize,
     rows_since_flush: usize,
     flush_every: usize,
     num_rows: u64,
@@ -16,17 +18,31 @@ pub struct TraceWriter {
 impl TraceWriter {
     /// Creates the file and writes the header `t,phase,<columns...>`.
     pub fn create(path: &Path, columns: &[String], flush_every: usize) -> io::Result<Self> {
+        Self::create_with_branches(path, columns, &[], flush_every)
+    }
+
+    /// [`TraceWriter::create`] with a `phase.BRANCH` column after `phase` for each branch of
+    /// the task's parallel blocks.
+    pub fn create_with_branches(
+        path: &Path,
+        columns: &[String],
+        branches: &[String],
+        flush_every: usize,
+    ) -> io::Result<Self> {
         let file = File::create(path)?;
         let mut out = csv::WriterBuilder::new()
             .flexible(false)
             .from_writer(BufWriter::with_capacity(1 << 16, file));
+        let branch_cols: Vec<String> = branches.iter().map(|b| format!("phase.{b}")).collect();
         let mut header = vec!["t", "phase"];
+        header.extend(branch_cols.iter().map(String::as_str));
         header.extend(columns.iter().map(String::as_str));
         out.write_record(&header).map_err(io::Error::other)?;
         out.flush()?;
         Ok(TraceWriter {
             out,
             num_values: columns.len(),
+            num_branches: branches.len(),
             rows_since_flush: 0,
             flush_every: flush_every.max(1),
             num_rows: 0,
@@ -39,6 +55,18 @@ impl TraceWriter {
 
     /// Appends one row. `values` must have one entry per column. Allocates nothing.
     pub fn write_row(&mut self, t: f64, phase: &str, values: &[f64]) -> io::Result<()> {
+        self.write_row_branches(t, phase, std::iter::empty(), values)
+    }
+
+    /// Appends one row with each branch's phase label (`""` for a branch not running).
+    /// Allocates nothing.
+    pub fn write_row_branches<'s>(
+        &mut self,
+        t: f64,
+        phase: &str,
+        branches: impl Iterator<Item = &'s str>,
+        values: &[f64],
+    ) -> io::Result<()> {
         if values.len() != self.num_values {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -54,6 +82,14 @@ impl TraceWriter {
             .write_field(fmt_f64(&mut buf, t))
             .map_err(io::Error::other)?;
         self.out.write_field(phase).map_err(io::Error::other)?;
+        let mut n = 0;
+        for b in branches.take(self.num_branches) {
+            self.out.write_field(b).map_err(io::Error::other)?;
+            n += 1;
+        }
+        for _ in n..self.num_branches {
+            self.out.write_field("").map_err(io::Error::other)?;
+        }
         for &v in values {
             self.out
                 .write_field(fmt_f64(&mut buf, v))
@@ -103,6 +139,9 @@ pub struct Trace {
     pub columns: Vec<String>,
     pub t: Vec<f64>,
     pub phase: Vec<String>,
+    /// The `phase.BRANCH` columns of a task with parallel blocks: each branch's name and its
+    /// phase label per row (empty while the branch does not run).
+    pub branches: Vec<(String, Vec<String>)>,
     pub values: Vec<Vec<f64>>,
 }
 
@@ -110,10 +149,22 @@ impl Trace {
     pub fn read(path: &Path) -> io::Result<Trace> {
         let mut rdr = csv::Reader::from_path(path).map_err(io::Error::other)?;
         let headers = rdr.headers().map_err(io::Error::other)?.clone();
-        let columns: Vec<String> = headers.iter().skip(2).map(str::to_string).collect();
+        let nb = headers
+            .iter()
+            .skip(2)
+            .take_while(|h| h.starts_with("phase."))
+            .count();
+        let skip = 2 + nb;
+        let columns: Vec<String> = headers.iter().skip(skip).map(str::to_string).collect();
         let mut tr = Trace {
             values: vec![Vec::new(); columns.len()],
             columns,
+            branches: headers
+                .iter()
+                .skip(2)
+                .take(nb)
+                .map(|h| (h["phase.".len()..].to_string(), Vec::new()))
+                .collect(),
             ..Trace::default()
         };
         for rec in rdr.records() {
@@ -128,8 +179,11 @@ impl Trace {
             };
             tr.t.push(num(rec.get(0).unwrap_or(""))?);
             tr.phase.push(rec.get(1).unwrap_or("").to_string());
+            for (i, (_, col)) in tr.branches.iter_mut().enumerate() {
+                col.push(rec.get(i + 2).unwrap_or("").to_string());
+            }
             for (i, col) in tr.values.iter_mut().enumerate() {
-                col.push(num(rec.get(i + 2).unwrap_or(""))?);
+                col.push(num(rec.get(i + skip).unwrap_or(""))?);
             }
         }
         Ok(tr)

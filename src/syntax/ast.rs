@@ -64,7 +64,33 @@ pub struct RunAt {
     pub args: Vec<Spanned<Expr>>,
     /// The `repeat` block the `run` stands in, if any.
     pub repeat: Option<Repeat>,
+    /// The branch of a `parallel` block the `run` stands in, if any.
+    pub branch: Option<BranchAt>,
     /// The whole statement.
+    pub span: Span,
+}
+
+/// Where a phase stands in a `parallel` block: the block and the branch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BranchAt {
+    /// Which block (numbered from 0 in the task).
+    pub block: usize,
+    /// Which branch (numbered from 0 in the task, over every block).
+    pub index: usize,
+    /// The branch's name.
+    pub name: Name,
+    /// `parallel race`: the block ends when its first branch ends.
+    pub race: bool,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// `parallel [race] { branch NAME { ... } ... }` as written (its phases are in
+/// [`TaskItem::phases`], marked with their [`BranchAt`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParallelDecl {
+    pub race: bool,
+    pub branches: Vec<Name>,
     pub span: Span,
 }
 
@@ -186,6 +212,10 @@ pub struct TaskItem {
     pub phases: Vec<Spanned<PhaseDecl>>,
     /// `run SEQUENCE(ARGS)` statements, by where they stand among the phases.
     pub runs: Vec<RunAt>,
+    /// `parallel` blocks, in the order written.
+    pub blocks: Vec<ParallelDecl>,
+    /// Task-wide `when COND OUTCOME` guards (each a [`Stmt::React`]).
+    pub guards: Vec<Spanned<Stmt>>,
 }
 
 /// `phase NAME for .. until .. timeout .. { ... }`.
@@ -200,6 +230,8 @@ pub struct PhaseDecl {
     pub then: Option<Spanned<Outcome>>,
     /// The `repeat` block the phase stands in, if any.
     pub repeat: Option<Repeat>,
+    /// The branch of a `parallel` block the phase stands in, if any.
+    pub branch: Option<BranchAt>,
     /// A phase of a sequence run by `run`: each parameter and the argument it is bound to.
     pub bind: Vec<(Name, Spanned<Expr>)>,
 }

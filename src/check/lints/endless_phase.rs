@@ -67,8 +67,13 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let active = super::active_at_phase_start(cx.program);
-    for (ph, act) in cx.program.task.phases.iter().zip(&active) {
-        if can_end(ph, act) {
+    let task = &cx.program.task;
+    for (k, (ph, act)) in task.phases.iter().zip(&active).enumerate() {
+        // In a `parallel race` a branch may be endless: another branch ends the block.
+        let racing = task
+            .branch_of(k)
+            .is_some_and(|(bi, _)| task.blocks[bi].race);
+        if racing || can_end(ph, act) {
             continue;
         }
         let d = if ph.until.is_some() {

@@ -27,6 +27,7 @@ pub mod negative_damping;
 pub mod no_nullspace;
 pub mod oscillation_cut;
 pub mod oscillation_exceeds_saturation;
+pub mod parallel_conflict;
 pub mod reference_cycle;
 pub mod reference_jump;
 pub mod start_pose;
@@ -91,6 +92,7 @@ pub const ALL: &[&Lint] = &[
     &force_loop::LINT,
     &force_unreachable::LINT,
     &capture_before_set::LINT,
+    &parallel_conflict::LINT,
 ];
 
 /// What the program-level lints look at.
@@ -172,7 +174,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 34);
+        assert_eq!(ALL.len(), 35);
     }
 
     #[test]

@@ -35,14 +35,14 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use super::unreachable_phase::{reachable, successors};
+use super::unreachable_phase::{reachable, starts, successors};
 use crate::diagnostics::Diagnostic;
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let phases = &cx.program.task.phases;
     let succ = successors(cx.program);
     let n = succ.len();
-    let seen = reachable(&succ);
+    let seen = reachable(&succ, &starts(cx.program));
     // reach[i][j]: phase j can follow phase i (after one or more transitions).
     let mut reach = vec![vec![false; n]; n];
     for i in 0..n {
@@ -67,7 +67,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
                 let to = match ph.end_outcome(true).map(|o| o.0) {
                     Some(crate::check::program::Outcome::Goto(j)) => Some(*j),
                     Some(_) => None,
-                    None => (k + 1 < n).then_some(k + 1),
+                    None => cx.program.task.next_phase(k),
                 };
                 to.is_none_or(|j| !cycle.contains(&j))
             }

@@ -6,7 +6,9 @@ use crate::diagnostics::Severity;
 
 /// # What it does
 /// Flags phases that no run of the task can start: it follows the phases in order and every
-/// jump (`when ... goto`, `on timeout`, `on done`, `then`), from the first phase. A phase after
+/// jump (`when ... goto`, `on timeout`, `on done`, `then`, a task-wide guard's `goto`), from
+/// the first phase; a parallel block starts the first phase of each branch, and the last phase
+/// of a branch goes on to the phase after the block. A phase after
 /// one that cannot end, or after a phase that always jumps elsewhere, is never reached.
 ///
 /// # Why is this bad?
@@ -39,17 +41,23 @@ pub fn successors(program: &Program) -> Vec<Vec<Option<usize>>> {
     let active = super::active_at_phase_start(program);
     let phases = &program.task.phases;
     let n = phases.len();
+    let task = &program.task;
     let exit = |k: usize, o: Option<&Outcome>| match o {
         Some(Outcome::Goto(j)) => Some(*j),
         Some(Outcome::Succeed | Outcome::Fail(_)) => None,
-        None => (k + 1 < n).then_some(k + 1),
+        None => task.next_phase(k).filter(|j| *j < n),
     };
     phases
         .iter()
         .zip(&active)
         .enumerate()
         .map(|(k, (ph, act))| {
-            let mut out = Vec::new();
+            // A task-wide guard can end any phase.
+            let mut out: Vec<Option<usize>> = task
+                .guards
+                .iter()
+                .map(|g| exit(k, Some(&g.outcome)))
+                .collect();
             for r in &ph.reactions {
                 if let Trigger::When(_) = r.trigger {
                     out.push(exit(k, Some(&r.outcome)));
@@ -63,18 +71,36 @@ pub fn successors(program: &Program) -> Vec<Vec<Option<usize>>> {
                     out.push(exit(k, ph.end_outcome(false).map(|o| o.0)));
                 }
             }
-            out
+            // Starting a parallel block starts the first phase of each of its branches.
+            out.into_iter()
+                .flat_map(|j| match j {
+                    Some(j) => task.starting_with(j).into_iter().map(Some).collect(),
+                    None => vec![None],
+                })
+                .collect()
         })
         .collect()
 }
 
+/// The phases the task starts with: the first, or every branch's first when the task opens
+/// with a parallel block.
+pub fn starts(program: &Program) -> Vec<usize> {
+    if program.task.phases.is_empty() {
+        Vec::new()
+    } else {
+        program.task.starting_with(0)
+    }
+}
+
 /// Which phases a run of the task can start (from the first one).
-pub fn reachable(succ: &[Vec<Option<usize>>]) -> Vec<bool> {
+pub fn reachable(succ: &[Vec<Option<usize>>], starts: &[usize]) -> Vec<bool> {
     let mut seen = vec![false; succ.len()];
     let mut stack = Vec::new();
-    if !succ.is_empty() {
-        seen[0] = true;
-        stack.push(0);
+    for &k in starts {
+        if let Some(s) = seen.get_mut(k) {
+            *s = true;
+            stack.push(k);
+        }
     }
     while let Some(k) = stack.pop() {
         for j in succ[k].iter().flatten() {
@@ -93,7 +119,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     let active = super::active_at_phase_start(cx.program);
     let phases = &cx.program.task.phases;
     let succ = successors(cx.program);
-    let seen = reachable(&succ);
+    let seen = reachable(&succ, &starts(cx.program));
     let stuck = phases
         .iter()
         .zip(&active)

@@ -18,6 +18,7 @@ mod bridge;
 mod capture;
 mod element;
 mod expr;
+mod parallel;
 mod param;
 mod pattern;
 mod probe;
@@ -263,6 +264,8 @@ impl<'a> Resolver<'a> {
                     limits: Vec::new(),
                     phases: Vec::new(),
                     captures: Vec::new(),
+                    blocks: Vec::new(),
+                    guards: Vec::new(),
                 }
             }
         };

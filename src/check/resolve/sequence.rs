@@ -26,6 +26,8 @@ impl Resolver<'_> {
             limits: t.limits.clone(),
             phases: Vec::with_capacity(t.phases.len()),
             runs: Vec::new(),
+            blocks: t.blocks.clone(),
+            guards: t.guards.clone(),
         };
         let mut calls: HashMap<String, usize> = HashMap::new();
         let mut runs = t.runs.iter().peekable();
@@ -55,8 +57,11 @@ impl Resolver<'_> {
                 let Some(bind) = self.arguments(seq, r) else {
                     continue;
                 };
-                out.phases
-                    .extend(run_phases(seq, &suffix, &bind, r.repeat.as_ref()));
+                let mut phases = run_phases(seq, &suffix, &bind, r.repeat.as_ref());
+                for ph in &mut phases {
+                    ph.node.branch = r.branch.clone();
+                }
+                out.phases.extend(phases);
             }
             if let Some(ph) = t.phases.get(k) {
                 out.phases.push(ph.clone());

@@ -105,12 +105,16 @@ impl Resolver<'_> {
             });
         }
         let phases = self.unroll(t, phases, probes, objects);
-        Task {
+        let mut task = Task {
             name: t.name.clone(),
             limits,
             phases,
             captures,
-        }
+            blocks: Vec::new(),
+            guards: Vec::new(),
+        };
+        self.parallel(t, &mut task, elements, (probes, objects));
+        task
     }
 
     pub(super) fn duration(&mut self, e: &Spanned<Expr>, what: &str) -> Option<f64> {
@@ -193,6 +197,7 @@ impl Resolver<'_> {
             then: None,
             pass: None,
             loop_exit: None,
+            branch: ph.branch.as_ref().map(|b| (b.block, b.index)),
             span,
         }
     }
@@ -320,7 +325,7 @@ impl Resolver<'_> {
 
     /// The phase's `when` and `on` statements and its `then`, with every `goto` target resolved
     /// against the task's phase `names`.
-    fn reactions(
+    pub(super) fn reactions(
         &mut self,
         ph: &ast::PhaseDecl,
         names: &[&str],

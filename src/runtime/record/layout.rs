@@ -41,6 +41,8 @@ pub struct Layout {
     pub phases: Vec<String>,
     /// The task's captures, by name (`/imp/captures` when there are any).
     pub captures: Vec<String>,
+    /// The parallel blocks' branch names, in schedule order.
+    pub branches: Vec<String>,
 }
 
 impl Layout {
@@ -91,6 +93,7 @@ impl Layout {
             arms: schedule.arms.iter().map(|a| a.name.clone()).collect(),
             root: root_link(model),
             phases: schedule.phases.iter().map(|p| p.label.clone()).collect(),
+            branches: schedule.branches.iter().map(|b| b.name.clone()).collect(),
             captures: schedule
                 .captures
                 .iter()

@@ -46,6 +46,9 @@ pub enum PhaseCode {
     Phase(usize),
     /// The safe stop's hold.
     SafeStop,
+    /// A parallel block runs; the number changes whenever a branch's phase does, and
+    /// [`Sample::lanes`] has each branch's phase.
+    Branches(u64),
 }
 
 /// One recorded tick. Its vectors are sized once; filling it allocates nothing.
@@ -64,6 +67,9 @@ pub struct Sample {
     pub phase: PhaseCode,
     /// The captures taken at this tick: index into [`Layout::captures`] and the value.
     pub captured: Vec<(usize, crate::runtime::sequencer::CaptureSlot)>,
+    /// Per [`Layout::branches`]: the phase (index into [`Layout::phases`]) the branch runs,
+    /// `usize::MAX` when it runs none.
+    pub lanes: Vec<usize>,
 }
 
 impl Sample {
@@ -79,6 +85,7 @@ impl Sample {
             wrenches: vec![None; layout.arms.len()],
             phase: PhaseCode::None,
             captured: Vec::with_capacity(2 * layout.captures.len()),
+            lanes: vec![usize::MAX; layout.branches.len()],
         }
     }
 }
@@ -271,6 +278,9 @@ pub fn fill_state(
     s.qd.copy_from_slice(cdata.qdot.as_slice());
     s.tau.copy_from_slice(cdata.tau.as_slice());
     s.probes.copy_from_slice(probes);
+    for (out, lane) in s.lanes.iter_mut().zip(&sd.lanes) {
+        *out = if lane.running { lane.phase } else { usize::MAX };
+    }
     s.captured.clear();
     for &c in &sd.captured_now {
         if let Some(slot) = sd.captures.get(c)

@@ -360,11 +360,24 @@ impl Writer {
             self.last_phase = Some(s.phase);
             let (ch, msg) = &mut self.phase;
             msg.data.clear();
-            msg.data.push_str(match s.phase {
-                PhaseCode::None => "",
-                PhaseCode::Phase(k) => self.layout.phases.get(k).map_or("", String::as_str),
-                PhaseCode::SafeStop => "safe-stop",
-            });
+            let phases = &self.layout.phases;
+            match s.phase {
+                PhaseCode::None => {}
+                PhaseCode::Phase(k) => msg.data.push_str(phases.get(k).map_or("", String::as_str)),
+                PhaseCode::SafeStop => msg.data.push_str("safe-stop"),
+                // `BRANCH:PHASE` of each running branch, as in `left:reach_l right:grasp_r`.
+                PhaseCode::Branches(_) => {
+                    for (b, &k) in self.layout.branches.iter().zip(&s.lanes) {
+                        let Some(p) = phases.get(k) else { continue };
+                        if !msg.data.is_empty() {
+                            msg.data.push(' ');
+                        }
+                        msg.data.push_str(b);
+                        msg.data.push(':');
+                        msg.data.push_str(p);
+                    }
+                }
+            }
             if s.phase != PhaseCode::None {
                 Self::put(out, buf, n, ch, t_ns, msg)?;
             }

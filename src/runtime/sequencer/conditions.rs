@@ -19,7 +19,7 @@ pub(super) enum Exit {
     Fail(Span),
 }
 
-fn exit_of(o: &Outcome, at: Span) -> Exit {
+pub(super) fn exit_of(o: &Outcome, at: Span) -> Exit {
     match o {
         Outcome::Goto(k) => Exit::Goto(*k),
         Outcome::Succeed => Exit::Succeed,
@@ -30,6 +30,14 @@ fn exit_of(o: &Outcome, at: Span) -> Exit {
 impl Schedule {
     /// The message of the `fail` written at `at` in phase `phase`.
     pub fn fail_message(&self, phase: usize, at: Span) -> &str {
+        if let Some(Outcome::Fail(m)) = self
+            .guards
+            .iter()
+            .find(|g| g.span == at)
+            .map(|g| &g.outcome)
+        {
+            return m;
+        }
         let Some(ph) = self.phases.get(phase) else {
             return "";
         };

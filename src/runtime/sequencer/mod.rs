@@ -1,6 +1,7 @@
 //! The tick-time sequencer of a compiled [`Schedule`]: per-tick state, phase starts and
 //! transitions, moves, oscillations, references, timed events and conditions.
 
+mod branches;
 mod captures;
 mod conditions;
 mod force;
@@ -8,6 +9,7 @@ mod moves;
 mod phase;
 mod references;
 
+pub use branches::Lane;
 pub use captures::CaptureSlot;
 pub use references::object_point;
 
@@ -119,6 +121,16 @@ pub struct ScheduleData {
     pub captures: Vec<CaptureSlot>,
     /// The captures taken at the last advance (the runtime logs them).
     pub captured_now: Vec<usize>,
+    /// Each branch's timeline (one per [`Schedule::branches`]).
+    pub lanes: Vec<Lane>,
+    /// The parallel block running (then `phase` is the block's first phase).
+    pub block: Option<usize>,
+    /// The branch whose state is in `phase`, `phase_start` and `pending` just now.
+    lane: Option<usize>,
+    /// The phases that ended at the last advance, in order (the runtime takes them).
+    pub ended: Vec<PhaseEnd>,
+    /// The phases that started at the last advance, in order.
+    pub started: Vec<usize>,
 }
 
 /// How a phase ended.
@@ -132,6 +144,9 @@ pub enum EndedBy {
     Timeout,
     /// A `when` statement held (its span is in [`PhaseEnd::reaction`]).
     Reaction,
+    /// Another branch of its parallel block ended the block (a `race` won, a `goto` out of
+    /// the block, `succeed` or `fail`).
+    Cut,
 }
 
 impl EndedBy {
@@ -142,6 +157,7 @@ impl EndedBy {
             EndedBy::Condition => "condition",
             EndedBy::Timeout => "timeout",
             EndedBy::Reaction => "reaction",
+            EndedBy::Cut => "cut",
         }
     }
 }
@@ -287,10 +303,19 @@ impl Schedule {
                 joints,
                 gains,
                 pending: Vec::with_capacity(max_pending),
-                due: Vec::with_capacity(max_pending),
+                due: Vec::with_capacity(max_pending * (1 + self.branches.len())),
                 settle_since: vec![None; n],
                 captures: vec![CaptureSlot::EMPTY; self.captures.len()],
                 captured_now: Vec::with_capacity(2 * self.captures.len()),
+                lanes: self
+                    .branches
+                    .iter()
+                    .map(|b| Lane::new(b.first, max_pending))
+                    .collect(),
+                block: None,
+                lane: None,
+                ended: Vec::with_capacity(self.branches.len() + 2),
+                started: Vec::with_capacity(self.branches.len() + 2),
             },
             cdata,
         ))

@@ -1,6 +1,6 @@
 //! Starting the task and its phases, switching elements on, and advancing to the next phase.
 
-use super::conditions::Exit;
+pub(super) use super::conditions::Exit;
 use super::{Event, ScheduleData, Signals, TaskOutcome};
 use crate::check::program::{Action, ElementId, JointRef, ObjectKind, RefBase};
 use crate::compile::schedule::{RefPlan, Schedule};
@@ -11,6 +11,47 @@ use crate::control::ControlData;
 use crate::control::Gains;
 
 impl Schedule {
+    /// What every phase start does before its statements: its clock and timed events restart,
+    /// and the oscillations and patterns of the phase before end. In a branch, this touches
+    /// only the elements the branch acts on.
+    pub(super) fn start_phase_bare(&self, sd: &mut ScheduleData, t: f64) {
+        sd.phase_start = t;
+        sd.pending.clear();
+        let lane = sd.lane;
+        let owned = |e: usize| lane.is_none_or(|l| self.element_branch.get(e) == Some(&Some(l)));
+        for (e, s) in sd.settle_since.iter_mut().enumerate() {
+            if owned(e) {
+                *s = None;
+            }
+        }
+        // Oscillations and patterns belong to the phase that started them: a pattern ends at
+        // once, an oscillation fades out over its ramp (at once without one). A move of the
+        // new phase starts from the centre, without their offsets (those of the reference as
+        // last evaluated, at `sd.now`).
+        let now = sd.now;
+        for (e, track) in sd.poses.iter_mut().enumerate() {
+            let Some(track) = track.as_mut().filter(|_| owned(e)) else {
+                continue;
+            };
+            if let Some((pat, t0)) = track.pattern.take() {
+                let (dp, dv) = crate::compile::trajectory::pattern_eval(&pat, now - t0);
+                track.state.position -= dp;
+                track.state.linear_velocity -= dv;
+            }
+            for (osc, t0) in &mut track.oscillations {
+                let (dp, dv) = osc.eval(now - *t0);
+                track.state.position -= dp;
+                track.state.linear_velocity -= dv;
+                if osc.end.is_infinite() {
+                    osc.end = t - *t0;
+                }
+            }
+            track
+                .oscillations
+                .retain(|(osc, t0)| osc.ramp > 0.0 && !osc.done(t - t0));
+        }
+    }
+
     /// Switches element `e` on at time `t`, taking its reference from the current state.
     pub(super) fn activate(
         &self,
@@ -77,32 +118,7 @@ impl Schedule {
         t: f64,
     ) {
         sd.phase = k;
-        sd.phase_start = t;
-        sd.pending.clear();
-        sd.settle_since.iter_mut().for_each(|s| *s = None);
-        // Oscillations and patterns belong to the phase that started them: a pattern ends at
-        // once, an oscillation fades out over its ramp (at once without one). A move of the
-        // new phase starts from the centre, without their offsets (those of the reference as
-        // last evaluated, at `sd.now`).
-        let now = sd.now;
-        for track in sd.poses.iter_mut().flatten() {
-            if let Some((pat, t0)) = track.pattern.take() {
-                let (dp, dv) = crate::compile::trajectory::pattern_eval(&pat, now - t0);
-                track.state.position -= dp;
-                track.state.linear_velocity -= dv;
-            }
-            for (osc, t0) in &mut track.oscillations {
-                let (dp, dv) = osc.eval(now - *t0);
-                track.state.position -= dp;
-                track.state.linear_velocity -= dv;
-                if osc.end.is_infinite() {
-                    osc.end = t - *t0;
-                }
-            }
-            track
-                .oscillations
-                .retain(|(osc, t0)| osc.ramp > 0.0 && !osc.done(t - t0));
-        }
+        self.start_phase_bare(sd, t);
         let Some(phase) = self.phases.get(k) else {
             sd.finished = true;
             return;
@@ -253,13 +269,15 @@ impl Schedule {
                 self.activate(sd, cdata, e, t);
             }
         }
-        self.start_phase(sd, cdata, signals.probes, 0, t);
+        self.enter(sd, cdata, signals.probes, 0, t);
+        sd.started.clear();
         self.calc_references(sd, cdata, t);
     }
 
-    /// Advances the schedule to time `t`: phase transitions, gain ramps, references and timed
-    /// events (left in `sd.due`). Returns the index of a phase that just started, if any.
-    /// Allocates nothing.
+    /// Advances the schedule to time `t`: the task-wide guards, phase transitions (of every
+    /// branch of a parallel block), gain ramps, references and timed events (left in
+    /// `sd.due`). The phases that ended and started are in `sd.ended` and `sd.started`; returns
+    /// the last one that started, if any. Allocates nothing.
     pub fn calc_advance(
         &self,
         sd: &mut ScheduleData,
@@ -269,46 +287,62 @@ impl Schedule {
     ) -> Option<usize> {
         sd.due.clear();
         sd.captured_now.clear();
+        sd.ended.clear();
+        sd.started.clear();
         sd.now = t;
         if sd.finished {
             return None;
         }
-        let mut started = None;
-        if let Some((end, exit)) = self.phase_exit(sd, cdata, signals, t) {
-            if end.by == super::EndedBy::Timeout {
-                sd.timed_out[sd.phase] = true;
-            }
-            sd.last_end = Some(end);
-            self.take_captures(sd, cdata, signals.probes, sd.phase, false, t);
-            let next = match exit {
-                Exit::Next => sd.phase + 1,
-                Exit::Goto(k) => k,
-                Exit::Succeed => self.phases.len(),
-                Exit::Fail(at) => {
-                    sd.outcome = Some(TaskOutcome::Failed {
-                        phase: sd.phase,
-                        at,
-                    });
-                    sd.finished = true;
-                    return None;
-                }
+        if let Some((span, exit)) = self.guard_exit(sd, cdata, signals, t) {
+            self.cut_all(sd, cdata, signals.probes, Some(span), t);
+            self.follow_exit(sd, cdata, signals.probes, exit, t);
+        } else if let Some(b) = sd.block {
+            self.advance_block(sd, cdata, signals, b, t);
+        } else if let Some((end, exit)) = self.phase_exit(sd, cdata, signals, t) {
+            self.end_phase(sd, cdata, signals.probes, end, t);
+            let exit = match exit {
+                Exit::Next => Exit::Goto(sd.phase + 1),
+                e => e,
             };
-            self.start_phase(sd, cdata, signals.probes, next, t);
-            if sd.finished {
-                sd.outcome = Some(TaskOutcome::Succeeded);
-                return None;
-            }
-            started = Some(next);
+            self.follow_exit(sd, cdata, signals.probes, exit, t);
         }
-        let tp = t - sd.phase_start;
-        for (after, ev, fired) in sd.pending.iter_mut() {
-            if !*fired && tp + 1e-12 >= *after {
-                *fired = true;
-                sd.due.push(*ev);
-            }
+        sd.last_end = sd.ended.last().copied();
+        if sd.finished {
+            return None;
         }
+        self.fire_pending(sd, t);
         self.calc_references(sd, cdata, t);
         self.calc_force_tracking(sd, cdata, signals.tip_wrenches);
-        started
+        sd.started.last().copied()
+    }
+
+    /// Where the task goes from the main line: a phase (or a parallel block), or its end.
+    pub(super) fn follow_exit(
+        &self,
+        sd: &mut ScheduleData,
+        cdata: &mut ControlData,
+        probes: &[f64],
+        exit: Exit,
+        t: f64,
+    ) {
+        match exit {
+            Exit::Fail(at) => {
+                sd.outcome = Some(TaskOutcome::Failed {
+                    phase: sd.phase,
+                    at,
+                });
+                sd.finished = true;
+            }
+            Exit::Next | Exit::Goto(_) | Exit::Succeed => {
+                let k = match exit {
+                    Exit::Goto(k) => k,
+                    _ => self.phases.len(),
+                };
+                self.enter(sd, cdata, probes, k, t);
+                if sd.finished {
+                    sd.outcome = Some(TaskOutcome::Succeeded);
+                }
+            }
+        }
     }
 }

@@ -289,6 +289,7 @@ impl Builder {
             stmts: Vec::new(),
             then: None,
             repeat: None,
+            branch: None,
             bind: Vec::new(),
         };
         for part in it {

@@ -15,6 +15,8 @@ impl Builder {
             limits: Vec::new(),
             phases: Vec::new(),
             runs: Vec::new(),
+            blocks: Vec::new(),
+            guards: Vec::new(),
         };
         let mut groups = 0;
         for entry in it {
@@ -55,6 +57,11 @@ impl Builder {
                         }
                     }
                 }
+                Rule::parallel_block => self.parallel(e, sp, &mut task),
+                Rule::when_stmt => {
+                    let guard = self.stmt_inner(e);
+                    task.guards.push(Spanned::new(guard, sp));
+                }
                 _ => {
                     if let Stmt::Limit(l) = self.stmt_inner(e) {
                         task.limits.push(Spanned::new(l, sp));
@@ -63,6 +70,54 @@ impl Builder {
             }
         }
         Item::Task(task)
+    }
+
+    /// `parallel [race] { branch NAME { ... } ... }`: its phases and runs go into the task,
+    /// each marked with its branch.
+    fn parallel(&self, p: Pair<Rule>, span: Span, task: &mut TaskItem) {
+        let block = task.blocks.len();
+        let first_branch: usize = task.blocks.iter().map(|b| b.branches.len()).sum();
+        let mut decl = ParallelDecl {
+            race: false,
+            branches: Vec::new(),
+            span,
+        };
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::race_kw => decl.race = true,
+                Rule::branch_block => {
+                    let mut parts = q.into_inner();
+                    parts.next();
+                    let name = self.next_name(&mut parts, span);
+                    let at = BranchAt {
+                        block,
+                        index: first_branch + decl.branches.len(),
+                        name: name.clone(),
+                        race: decl.race,
+                        span,
+                    };
+                    decl.branches.push(name);
+                    for r in parts {
+                        let rs = self.span(&r);
+                        match r.as_rule() {
+                            Rule::phase => {
+                                let mut ph = self.phase(r);
+                                ph.node.branch = Some(at.clone());
+                                task.phases.push(ph);
+                            }
+                            Rule::run_stmt => {
+                                let mut run = self.run(r, rs, task.phases.len(), None);
+                                run.branch = Some(at.clone());
+                                task.runs.push(run);
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        task.blocks.push(decl);
     }
 
     /// The pass count of a `repeat` block (its `max` with `until`) and its `until` condition.
@@ -103,6 +158,7 @@ impl Builder {
             sequence,
             args,
             repeat,
+            branch: None,
             span,
         }
     }

@@ -212,6 +212,13 @@ pub(super) fn recover_task(
         return None;
     }
     let (open, close) = outer_braces(src, start, end)?;
+    // Nor `parallel` blocks and task-wide `when` guards.
+    let body = open + 1..close.unwrap_or(end);
+    if !split_at_words(src, body.start, body.end, &["when"], &[]).is_empty()
+        || has_parallel(&src[body])
+    {
+        return None;
+    }
     let mut buf = String::new();
     let header = parse_header(src, start, open, Rule::single_item, &mut buf, diags)?;
     let b = Builder { base: start };
@@ -284,6 +291,18 @@ pub(super) fn recover_task(
         Item::Task(task),
         Span::from_range(start..trim_end(src, start, end)),
     ))
+}
+
+/// Whether `text` has a `parallel {` or `parallel race` block opening.
+fn has_parallel(text: &str) -> bool {
+    text.match_indices("parallel").any(|(i, _)| {
+        let before_ok = text[..i]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'));
+        let rest = text[i + "parallel".len()..].trim_start();
+        before_ok && (rest.starts_with('{') || rest.starts_with("race"))
+    })
 }
 
 pub(super) fn recover_phase(
