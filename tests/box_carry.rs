@@ -1,7 +1,9 @@
-//! `tasks/baxter_box_carry.imp` in the simulator: Baxter squeezes a 2 kg box between its hands
-//! with the spring between them, lifts it off the bench, carries it 15 cm sideways and sets it
-//! down. The box never touches the bench while carried (it did not slip out), the wrist sensors
-//! show the squeeze, and at the end the box rests on the bench again with its weight.
+//! `tasks/baxter_box_carry.imp` in the simulator: Baxter's hands close in on a 2 kg box in a
+//! parallel block (each on its own timing), squeeze it with the spring between them, lift it off
+//! the bench, carry it 15 cm sideways and set it down. The box never touches the bench while
+//! carried (it did not slip out), the wrist sensors show the squeeze, and at the end the box
+//! rests on the bench again with its weight. With a low threshold, the task-wide overload guard
+//! fails the task.
 #![cfg(feature = "sim")]
 
 #[path = "support/robots.rs"]
@@ -10,7 +12,7 @@ mod robots;
 mod sim_task;
 
 use imp::runtime::run::{RunOptions, run};
-use sim_task::{load_script, sim_backend};
+use sim_task::{load_script, load_script_with, sim_backend};
 use std::path::Path;
 
 const WEIGHT: f64 = 2.0 * 9.81;
@@ -73,12 +75,86 @@ fn issue_12_baxter_carries_a_2_kg_box_between_its_hands() {
     };
     let moved = y_at("set_down") - y_at("squeeze");
     assert!((moved - 0.15).abs() < 0.01, "the hands moved {moved:.3} m");
+    // The approach: each branch's phase on its own timing, the squeeze after the slower one.
+    let span = |name: &str| {
+        s.phases
+            .iter()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("no phase {name}: {:?}", s.phases))
+    };
+    let (al, ar, sq) = (span("approach_l"), span("approach_r"), span("squeeze"));
+    assert_eq!(al.branch.as_deref(), Some("left_hand"));
+    assert_eq!(ar.branch.as_deref(), Some("right_hand"));
+    assert_eq!(sq.branch, None);
+    for (p, end) in [(al, 2.2), (ar, 3.0)] {
+        assert!((p.start_s - 1.0).abs() < 1e-6, "{p:?}");
+        assert!((p.end_s - end).abs() < 2e-3, "{p:?}");
+        assert_eq!(p.ended_by, Some("duration"), "{p:?}");
+    }
+    assert!((sq.start_s - 3.0).abs() < 2e-3, "{sq:?}");
+    // The trace: a phase column per branch; the left branch is over while the right one runs.
+    let (il, ir) = (col("phase.left_hand"), col("phase.right_hand"));
+    let at = |t: f64| {
+        rows.iter()
+            .find(|r| r[0].parse::<f64>().unwrap() >= t)
+            .unwrap()
+    };
+    assert_eq!(
+        [at(1.5)[ip], at(1.5)[il], at(1.5)[ir]],
+        ["parallel", "approach_l", "approach_r"]
+    );
+    assert_eq!(
+        [at(2.5)[ip], at(2.5)[il], at(2.5)[ir]],
+        ["parallel", "", "approach_r"]
+    );
+    assert_eq!([at(3.5)[ip], at(3.5)[il], at(3.5)[ir]], ["squeeze", "", ""]);
+    // Each hand went 1 cm in on its own timing: the left one is there at 2.2 s, the right one
+    // (1.8 s long) is still on its way.
+    let iry = col("right.y");
+    let y = |r: &Vec<&str>, i: usize| -> f64 { r[i].parse().unwrap() };
+    let (l0, r0) = (y(at(1.0), iy), y(at(1.0), iry));
+    let (dl, dr) = (y(at(2.2), iy) - l0, y(at(2.2), iry) - r0);
+    assert!((dl + 0.01).abs() < 3e-3, "left hand at 2.2 s: {dl:.4} m");
+    assert!(dr > 0.002 && dr < 0.008, "right hand at 2.2 s: {dr:.4} m");
+    let dr = y(at(2.95), iry) - r0;
+    assert!((dr - 0.01).abs() < 3e-3, "right hand at 2.95 s: {dr:.4} m");
+    assert_eq!(s.outcome.as_ref().map(|o| o.status), Some("succeeded"));
     let last: f64 = rows.last().unwrap()[ib].parse().unwrap();
     assert!(
         (last - WEIGHT).abs() < 0.1 * WEIGHT,
         "at the end the box rests with {last:.2} N"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn issue_27_the_overload_guard_fails_the_box_carry() {
+    // The squeeze holds the box with about 38 N on each hand: an overload threshold of 30 N is
+    // crossed while the squeeze stiffens, and the task-wide guard ends it there.
+    let loaded = load_script_with(
+        Path::new("tasks/baxter_box_carry.imp"),
+        &[("overload", "30 N")],
+    );
+    let mut backend = sim_backend(&loaded, 0);
+    let opts = RunOptions {
+        max_time: Some(8.0),
+        ..RunOptions::default()
+    };
+    let s = run(&loaded.schedule, &loaded.model, &mut backend, &opts).expect("run");
+    let outcome = s.outcome.as_ref().expect("an outcome");
+    assert_eq!(outcome.status, "failed");
+    assert_eq!(outcome.message.as_deref(), Some("overload"));
+    let last = s.phases.last().unwrap();
+    assert_eq!(last.name, "squeeze", "{:?}", s.phases);
+    assert_eq!(last.ended_by, Some("reaction"));
+    let text = std::fs::read_to_string("tasks/baxter_box_carry.imp").unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("fail \"overload\""))
+        .unwrap()
+        + 1;
+    assert_eq!(last.reaction_line, Some(line));
+    assert!(last.end_s > 3.0 && last.end_s < 5.0, "{last:?}");
 }
 
 /// The centimetres in a bar-misfit message ("... hands about 27.6 cm apart ..." or "... hands

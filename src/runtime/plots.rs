@@ -187,6 +187,7 @@ mod tests {
             columns: vec!["a".into(), "b".into()],
             t: (0..100).map(|i| i as f64 * 0.01).collect(),
             phase: vec!["p".into(); 100],
+            branches: Vec::new(),
             values: vec![
                 (0..100).map(|i| (i as f64 * 0.1).sin()).collect(),
                 vec![2.0; 100],

@@ -23,6 +23,22 @@ pub fn load_script(path: &Path) -> Loaded {
     }
 }
 
+/// [`load_script`] with `--set NAME=VALUE` params.
+pub fn load_script_with(path: &Path, params: &[(&str, &str)]) -> Loaded {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    let opts = LoadOptions {
+        params: params
+            .iter()
+            .map(|(n, v)| (n.to_string(), v.to_string()))
+            .collect(),
+        ..options()
+    };
+    match load(&path, &opts) {
+        Ok(l) => l,
+        Err(d) => panic!("{} does not load: {d:?}", path.display()),
+    }
+}
+
 /// Loads the script text `text`, named `name` in diagnostics, with relative paths from `base`
 /// (none: the current folder), failing with its diagnostics if it does not load.
 pub fn load_text(name: &str, text: String, base: Option<PathBuf>) -> Loaded {
