@@ -44,11 +44,15 @@ task t {
 "#;
 
 fn load() -> (Schedule, Model) {
+    load_text(SCRIPT)
+}
+
+fn load_text(script: &str) -> (Schedule, Model) {
     let options = LoadOptions {
         packages: robots::package_path(),
         ..LoadOptions::default()
     };
-    let loaded = pipeline::load_source("tick.imp", SCRIPT.to_string(), None, &options)
+    let loaded = pipeline::load_source("tick.imp", script.to_string(), None, &options)
         .unwrap_or_else(|diags| {
             let text: Vec<String> = diags.iter().map(|d| d.render(100)).collect();
             panic!("{}", text.join("\n"))
@@ -56,11 +60,10 @@ fn load() -> (Schedule, Model) {
     (loaded.schedule, loaded.model)
 }
 
-#[test]
-fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
-    let (s, model) = load();
-    let (mut sd, mut cdata) = s.make_data().unwrap();
-    let mut mdata = Data::new(&model);
+/// Fresh schedule and model data with both arms at Table 4.2's nominal angles, frames computed.
+fn nominal(s: &Schedule, model: &Model) -> (ScheduleData, ControlData, Data) {
+    let (sd, mut cdata) = s.make_data().unwrap();
+    let mut mdata = Data::new(model);
     // A plausible arm pose: Table 4.2's nominal angles on both arms.
     let q_l = [-0.0820, 0.2963, -1.3254, 1.7641, 0.4177, -1.1360, -1.7603];
     let q_r = [0.0820, 0.2963, 1.3254, 1.7641, -0.4177, -1.1360, 1.7603];
@@ -72,8 +75,15 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
         cdata.q[model.dof_index(&format!("right_{j}")).unwrap()] = q_r[i];
     }
     s.binding
-        .calc_frames(&model, &mut mdata, &mut cdata)
+        .calc_frames(model, &mut mdata, &mut cdata)
         .unwrap();
+    (sd, cdata, mdata)
+}
+
+#[test]
+fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
+    let (s, model) = load();
+    let (mut sd, mut cdata, mut mdata) = nominal(&s, &model);
     s.calc_start(&mut sd, &mut cdata, 0.0);
     let hold_l = s.elements.iter().position(|e| e.name == "hold_l").unwrap();
     let tension_l = s
@@ -138,6 +148,72 @@ fn schedule_ticks_move_retune_follow_and_allocate_nothing() {
     });
     assert_eq!(n, 0, "{n} allocations in 140 ticks");
     assert!(sd.finished || sd.phase == 1);
+}
+
+/// Branches that start, move on, end and race, under a task-wide guard.
+const PARALLEL: &str = r#"
+robot baxter = urdf("package://baxter_description/urdf/baxter.urdf", "package://hpp-baxter/urdf/baxter.urdf") {
+    arm left  = chain(base -> left_gripper)
+    arm right = chain(base -> right_gripper)
+    rate 1 kHz
+}
+let k = diag(500 N/m, 300 N/m, 500 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)
+let b = diag(10 Ns/m, 10 Ns/m, 10 Ns/m, 0.3 Nms/rad, 0.5 Nms/rad, 0.8 Nms/rad)
+element hold_l = cartesian(left)  { stiffness k  damping b  reference start }
+element hold_r = cartesian(right) { stiffness k  damping b  reference start }
+task t {
+    when elapsed > 5 s fail "late"
+    phase one for 0.1 s { add hold_l, hold_r }
+    parallel {
+        branch l {
+            phase l1 for 0.1 s { move hold_l.reference by [0, 0, 2 cm] over 0.1 s }
+            phase l2 for 0.1 s { oscillate hold_l.reference amplitude 1 cm at 2 Hz along [0, 1, 0] ramp 0.05 s }
+        }
+        branch r { phase r1 for 0.3 s { move hold_r.reference by [0, 0, 2 cm] over 0.3 s } }
+    }
+    parallel race {
+        branch a { phase a1 for 0.1 s { } }
+        branch c { phase c1 { retune hold_r { stiffness k } over 0.2 s } }
+    }
+    phase last for 0.1 s { }
+}
+"#;
+
+#[test]
+fn schedule_ticks_through_parallel_branches_allocate_nothing() {
+    let (s, model) = load_text(PARALLEL);
+    let (mut sd, mut cdata, mut mdata) = nominal(&s, &model);
+    s.calc_start(&mut sd, &mut cdata, 0.0);
+    let probes: Vec<f64> = vec![];
+    let mut starts = Vec::with_capacity(64);
+    let mut run = |from: usize, to: usize, starts: &mut Vec<usize>| {
+        for i in from..=to {
+            let signals = Signals {
+                probes: &probes,
+                tip_wrenches: &[],
+            };
+            s.calc_advance(&mut sd, &mut cdata, &signals, i as f64 * 1e-3);
+            starts.extend_from_slice(&sd.started);
+            s.binding
+                .calc_frames(&model, &mut mdata, &mut cdata)
+                .unwrap();
+            cdata.active.copy_from_slice(&sd.active);
+            s.controller(sd.phase).calc_torques(&mut cdata).unwrap();
+        }
+        sd.finished
+    };
+    // Warm up one tick, then count through both blocks and the end of the task.
+    run(1, 1, &mut starts);
+    let n = counting_alloc::count_allocs(|| {
+        assert!(run(2, 700, &mut starts), "the task ends");
+    });
+    assert_eq!(n, 0, "{n} allocations through the parallel blocks");
+    let names: Vec<&str> = starts.iter().map(|&k| s.phases[k].name.as_str()).collect();
+    assert_eq!(names, ["l1", "r1", "l2", "a1", "c1", "last"]);
+    assert_eq!(
+        sd.outcome,
+        Some(imp::runtime::sequencer::TaskOutcome::Succeeded)
+    );
 }
 
 #[test]

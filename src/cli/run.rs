@@ -331,9 +331,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
             if let Some(o) = &summary.outcome
                 && o.status == "failed"
             {
-                let phase = summary.phases.last().map_or("", |p| p.name.as_str());
                 eprintln!(
-                    "error[imp::task-failed]: the task failed in phase `{phase}`: {}",
+                    "error[imp::task-failed]: the task failed in {}: {}",
+                    failed_in(&summary.phases),
                     o.message.as_deref().unwrap_or("")
                 );
                 return ExitCode::from(1);
@@ -585,4 +585,27 @@ mod tests {
         assert_eq!(s.state_topic, "/joint_states");
         assert!(s.effort_topics.is_empty());
     }
+}
+
+/// Where a task failed: `phase `NAME``, or in a parallel block the phases of the branches that
+/// ended with it (`phases `press` (branch `contact`), `wait` (branch `watchdog`)`).
+fn failed_in(phases: &[crate::runtime::summary::PhaseSpan]) -> String {
+    let Some(last) = phases.last() else {
+        return "phase ``".to_string();
+    };
+    if last.branch.is_none() {
+        return format!("phase `{}`", last.name);
+    }
+    let with: Vec<String> = phases
+        .iter()
+        .filter(|p| p.branch.is_some() && p.end_s == last.end_s && p.ended_by.is_some())
+        .map(|p| {
+            format!(
+                "`{}` (branch `{}`)",
+                p.name,
+                p.branch.as_deref().unwrap_or("")
+            )
+        })
+        .collect();
+    format!("phases {}", with.join(", "))
 }
