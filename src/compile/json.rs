@@ -103,6 +103,10 @@ impl Schedule {
                 if let Some(k) = p.pass {
                     ph["pass"] = json!(k);
                 }
+                // Only phases of parallel blocks carry their branch.
+                if let Some(b) = p.branch.and_then(|b| self.branches.get(b)) {
+                    ph["branch"] = json!(b.name);
+                }
                 if let Some(le) = &p.loop_exit {
                     ph["repeat_until"] = json!({
                         "line": line(le.until.span),
@@ -148,6 +152,29 @@ impl Schedule {
         });
         if let Some(b) = &self.robot.bridge {
             out["bridge"] = b.to_json();
+        }
+        // Only scripts with guards or parallel blocks carry them.
+        if !self.guards.is_empty() {
+            out["guards"] = self
+                .guards
+                .iter()
+                .map(|r| self.reaction_json(r, line(r.span)))
+                .collect();
+        }
+        if !self.blocks.is_empty() {
+            out["parallel"] = self
+                .blocks
+                .iter()
+                .map(|b| {
+                    json!({
+                        "race": b.race,
+                        "branches": self.branches[b.branches.clone()].iter().map(|br| json!({
+                            "name": br.name,
+                            "phases": self.phases[br.first..br.end].iter().map(|p| p.label.clone()).collect::<Vec<_>>(),
+                        })).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
         }
         // Only scripts with params carry them (other scripts' output is unchanged).
         if !self.params.is_empty() {
