@@ -156,18 +156,18 @@ fn issue_27_a_race_ends_with_its_first_branch() {
             phase swing { oscillate hold_r.reference amplitude 1 cm at 1 Hz along [0, 1, 0] ramp 0.2 s }
         }
     }
-    phase after for 0.5 s { }
+    phase later for 0.5 s { }
 }",
     );
     assert_eq!(s.outcome.as_ref().map(|o| o.status), Some("succeeded"));
-    let (wait, swing, after) = (span(&s, "wait"), span(&s, "swing"), span(&s, "after"));
+    let (wait, swing, later) = (span(&s, "wait"), span(&s, "swing"), span(&s, "later"));
     assert_eq!(wait.ended_by, Some("duration"));
     // The endless branch is cut when the timer ends, and the task goes on.
     assert_eq!(swing.ended_by, Some("cut"), "{swing:?}");
     assert!(close(swing.end_s, 1.5), "{swing:?}");
     assert!(
-        close(after.start_s, 1.5) && close(after.end_s, 2.0),
-        "{after:?}"
+        close(later.start_s, 1.5) && close(later.end_s, 2.0),
+        "{later:?}"
     );
     let i = row(&tr, 1.0);
     assert_eq!(
