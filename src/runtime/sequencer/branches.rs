@@ -173,18 +173,12 @@ impl Schedule {
             }
             lane.running = false;
             lane.pending.clear();
-            let phase = lane.phase;
-            self.end_phase(
-                sd,
-                cdata,
-                probes,
-                PhaseEnd {
-                    phase,
-                    by,
-                    reaction,
-                },
-                t,
-            );
+            let end = PhaseEnd {
+                phase: lane.phase,
+                by,
+                reaction,
+            };
+            self.end_phase(sd, cdata, probes, end, t);
         }
     }
 
@@ -201,18 +195,12 @@ impl Schedule {
         match sd.block {
             Some(bi) => self.cut_lanes(sd, cdata, probes, bi, by, reaction, t),
             None => {
-                let phase = sd.phase;
-                self.end_phase(
-                    sd,
-                    cdata,
-                    probes,
-                    PhaseEnd {
-                        phase,
-                        by,
-                        reaction,
-                    },
-                    t,
-                );
+                let end = PhaseEnd {
+                    phase: sd.phase,
+                    by,
+                    reaction,
+                };
+                self.end_phase(sd, cdata, probes, end, t);
             }
         }
     }
