@@ -610,3 +610,66 @@ fn issue_16_record_on_the_ros2_backend() {
     assert_eq!(want.len(), 2);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn issue_27_imp_phase_names_each_branch_s_phase() {
+    let dir = tmp("branches");
+    let script = dir.join("two.imp");
+    std::fs::write(
+        &script,
+        r#"robot baxter = urdf("package://hpp-baxter/urdf/baxter.urdf") {
+    arm left = chain(base -> left_gripper)
+    arm right = chain(base -> right_gripper)
+    rate 1 kHz
+}
+let k = diag(300 N/m, 300 N/m, 300 N/m, 5 Nm/rad, 5 Nm/rad, 5 Nm/rad)
+let b = diag(20 Ns/m, 20 Ns/m, 20 Ns/m, 0.3 Nms/rad, 0.3 Nms/rad, 0.3 Nms/rad)
+element hold_l = cartesian(left) { stiffness k  damping b  reference start }
+element hold_r = cartesian(right) { stiffness k  damping b  reference start }
+task two {
+    phase settle for 0.2 s { add hold_l, hold_r }
+    parallel {
+        branch l { phase up_l for 0.2 s { move hold_l.reference by [0, 0, 1 cm] over 0.2 s }  phase wait_l for 0.1 s {} }
+        branch r { phase up_r for 0.5 s { move hold_r.reference by [0, 0, 1 cm] over 0.5 s } }
+    }
+    phase rest for 0.1 s {}
+}
+"#,
+    )
+    .unwrap();
+    let file = dir.join("run.mcap");
+    let out = imp()
+        .arg("run")
+        .arg(&script)
+        .args(["--quiet", "--decimate", "50", "--urdf"])
+        .arg(robots::hpp_baxter_urdf())
+        .arg("--record")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got = read_back(&file, "base", "left_gripper", 1);
+    let phases: Vec<(f64, String)> = got["mcap"]["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let t = r[0].as_u64().unwrap() as f64 * 1e-9;
+            ((t * 1e3).round() / 1e3, r[1].as_str().unwrap().to_string())
+        })
+        .collect();
+    let want = [
+        (0.0, "settle"),
+        (0.2, "l:up_l r:up_r"),
+        (0.4, "l:wait_l r:up_r"),
+        (0.5, "r:up_r"),
+        (0.7, "rest"),
+    ];
+    let want: Vec<(f64, String)> = want.iter().map(|(t, s)| (*t, s.to_string())).collect();
+    assert_eq!(phases, want);
+    std::fs::remove_dir_all(&dir).ok();
+}
