@@ -21,6 +21,7 @@ mod expr;
 mod grip;
 mod input;
 mod input_flag;
+mod parallel;
 mod param;
 mod pattern;
 mod probe;
@@ -288,6 +289,8 @@ impl<'a> Resolver<'a> {
                     limits: Vec::new(),
                     phases: Vec::new(),
                     captures: Vec::new(),
+                    blocks: Vec::new(),
+                    guards: Vec::new(),
                 }
             }
         };

@@ -43,6 +43,8 @@ pub struct Layout {
     pub captures: Vec<String>,
     /// The inputs' readings, each on `/imp/input/<name>` (`target.x` on `/imp/input/target/x`).
     pub inputs: Vec<crate::runtime::sequencer::InputChannel>,
+    /// The parallel blocks' branch names, in schedule order.
+    pub branches: Vec<String>,
 }
 
 impl Layout {
@@ -93,6 +95,7 @@ impl Layout {
             arms: schedule.arms.iter().map(|a| a.name.clone()).collect(),
             root: root_link(model),
             phases: schedule.phases.iter().map(|p| p.label.clone()).collect(),
+            branches: schedule.branches.iter().map(|b| b.name.clone()).collect(),
             captures: schedule
                 .captures
                 .iter()

@@ -46,6 +46,9 @@ pub enum PhaseCode {
     Phase(usize),
     /// The safe stop's hold.
     SafeStop,
+    /// A parallel block runs; the number changes whenever a branch's phase does, and
+    /// [`Sample::lanes`] has each branch's phase.
+    Branches(u64),
 }
 
 /// One recorded tick. Its vectors are sized once; filling it allocates nothing.
@@ -66,6 +69,9 @@ pub struct Sample {
     pub captured: Vec<(usize, crate::runtime::sequencer::CaptureSlot)>,
     /// Per [`Layout::inputs`]: the input's reading (NaN before its first value).
     pub inputs: Vec<f64>,
+    /// Per [`Layout::branches`]: the phase (index into [`Layout::phases`]) the branch runs,
+    /// `usize::MAX` when it runs none.
+    pub lanes: Vec<usize>,
 }
 
 impl Sample {
@@ -82,6 +88,7 @@ impl Sample {
             phase: PhaseCode::None,
             captured: Vec::with_capacity(2 * layout.captures.len()),
             inputs: vec![f64::NAN; layout.inputs.len()],
+            lanes: vec![usize::MAX; layout.branches.len()],
         }
     }
 }
@@ -276,6 +283,9 @@ pub fn fill_state(
     s.probes.copy_from_slice(probes);
     for (out, c) in s.inputs.iter_mut().zip(&layout.inputs) {
         *out = sd.input_reading(c.input, c.axis);
+    }
+    for (out, lane) in s.lanes.iter_mut().zip(&sd.lanes) {
+        *out = if lane.running { lane.phase } else { usize::MAX };
     }
     s.captured.clear();
     for &c in &sd.captured_now {
