@@ -1,7 +1,9 @@
 //! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
 
-use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, WATCHDOG_TRIPPED};
+use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATCHDOG_TRIPPED};
 use crate::backends::ros2::driven::effort_mapping;
+use crate::backends::ros2::fault::{self, TestFault, write_fails};
+use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
@@ -11,7 +13,9 @@ use crate::diagnostics::Diagnostic;
 use crate::model::{
     Data, FrameId, Model, calc_frame_placement, calc_gravity, calc_joint_kinematics,
 };
-use crate::runtime::backend::{Backend, BackendFault, calc_wrench_probes};
+use crate::runtime::backend::{
+    BRIDGE_FIGURES, Backend, BackendFault, BridgeFigures, FinalStop, calc_wrench_probes,
+};
 use crate::runtime::bridge_stats::BridgeStats;
 use crate::runtime::sequencer::Event;
 use std::borrow::Cow;
@@ -21,10 +25,6 @@ use std::time::{Duration, Instant};
 pub const SIM_ONLY_EVENT: &str = "imp::ros2-sim-only-event";
 /// Fault code of a gripper action without a configured topic.
 pub const NO_GRIPPER_TOPIC: &str = "imp::ros2-no-gripper-topic";
-/// How long [`Ros2Backend::finish`] keeps DDS up after the last command.
-pub const FINISH_LINGER: Duration = Duration::from_millis(200);
-/// How long [`Ros2Backend::finish_holding`] waits after its very last command.
-pub const FINISH_DELIVERY: Duration = Duration::from_millis(50);
 /// Diagnostic code when no robot answers at start-up.
 pub const NO_ROBOT: &str = "imp::ros2-no-robot";
 /// How long `bind` keeps listening after the first state for a second writer of the states.
@@ -326,6 +326,14 @@ pub struct Ros2Backend {
     gravity_hold: bool,
     /// g(q) of the driven joints at the newest state.
     g_driven: Vec<f64>,
+    /// `IMP_TEST_FAULT`'s fault (a test hook), read at bind.
+    test_fault: Option<TestFault>,
+    /// Publishes the test hook has failed so far.
+    injected_failures: u64,
+    /// Commands that could not be published during the run.
+    write_errors: u64,
+    /// Whether the final stop ran (it runs once).
+    stopped: bool,
 }
 
 impl Ros2Backend {
@@ -351,6 +359,10 @@ impl Ros2Backend {
             tips: Vec::new(),
             gravity_hold: false,
             g_driven: Vec::new(),
+            test_fault: None,
+            injected_failures: 0,
+            write_errors: 0,
+            stopped: false,
         }
     }
 
@@ -419,63 +431,36 @@ impl Ros2Backend {
             .map_or(serde_json::Value::Null, |b| b.stats().summary_json())
     }
 
-    /// Leaves the robot with zero torque commanded (the latched hold if the watchdog tripped),
-    /// so a forward command controller does not keep applying the last controller torque.
-    pub fn finish(&mut self) -> Result<(), Diagnostic> {
-        self.finish_holding(None)
-    }
-
-    /// [`Ros2Backend::finish`], but with `gravity` (the model of a robot that does not cancel
-    /// gravity itself) the last command is g(q) at the last measured state, so a forward effort
-    /// controller that keeps its last command holds the arm up instead of dropping it.
-    pub fn finish_holding(&mut self, gravity: Option<&Model>) -> Result<(), Diagnostic> {
-        let Some(model) = gravity.filter(|m| m.num_dofs() == self.rest_q.len()) else {
-            if let Some(b) = self.bridge.as_mut() {
-                b.send_torque(&self.zeros)?;
-                // ros2-client exposes no wait for acknowledgements: give the reliable writers a
-                // moment to deliver this last command before the participant goes away (the
-                // e2e test lost the final Baxter command without it).
-                std::thread::sleep(FINISH_LINGER);
-            }
-            return Ok(());
-        };
-        // With gravity: while the last commands are delivered, keep holding closed-loop
-        // (damping plus g(q) of each new state), so that the arm is at rest when only the
-        // feed-forward g(q) of the last state is left.
-        let (Some(driven), Some(bridge)) = (self.driven.as_ref(), self.bridge.as_mut()) else {
-            return Ok(());
-        };
-        let mut data = Data::new(model);
-        let effort = model.effort_limits();
-        let mut q = self.rest_q.clone();
-        let mut tau = self.zeros.clone();
-        let b = self.settings.hold_damping;
-        let end = Instant::now() + FINISH_LINGER;
-        loop {
-            let _ = bridge.read_state();
-            let last = Instant::now() >= end;
-            if let Some(s) = bridge.state() {
-                for (k, &dof) in driven.dofs.iter().enumerate() {
-                    q[dof] = s.q[k];
-                }
-                calc_joint_kinematics(model, &mut data, &q);
-                let g = calc_gravity(model, &mut data);
-                for (k, &dof) in driven.dofs.iter().enumerate() {
-                    let limit = effort.get(dof).copied().unwrap_or(f64::INFINITY);
-                    // The very last command is g alone: damping on a velocity nobody updates
-                    // any more would push the arm.
-                    let damping = if last { 0.0 } else { b * s.qd[k] };
-                    tau[k] = (g[dof] - damping).clamp(-limit, limit);
-                }
-            }
-            bridge.send_torque(&tau)?;
-            if last {
-                break;
-            }
-            std::thread::sleep(self.period.min(Duration::from_millis(2)));
+    /// The final stop (see [`crate::backends::ros2::final_stop`]): damps the arm to rest and
+    /// leaves g(q) at the rest pose with `compensate gravity`, else zero torque. Runs once;
+    /// `None` before `bind`.
+    pub fn finish(&mut self) -> Option<FinalStop> {
+        if self.stopped {
+            return None;
         }
-        std::thread::sleep(FINISH_DELIVERY);
-        Ok(())
+        let (Some(driven), Some(bridge)) = (self.driven.as_ref(), self.bridge.as_mut()) else {
+            return None;
+        };
+        self.stopped = true;
+        let q = if self.q_full.len() == self.rest_q.len() {
+            self.q_full.clone()
+        } else {
+            self.rest_q.clone()
+        };
+        let origin = self.origin;
+        let task_time = move || origin.elapsed().as_secs_f64();
+        let plan = StopPlan {
+            driven,
+            gravity: self.model.as_ref().filter(|_| self.gravity_hold),
+            q,
+            damping: self.settings.hold_damping,
+            fresh_for: self.settings.watchdog,
+            period: self.period,
+            fault: self.test_fault,
+            task_time: &task_time,
+            injected: &mut self.injected_failures,
+        };
+        Some(run_final_stop(bridge, plan))
     }
 
     /// The first wrench topic whose newest reading names a frame the model does not have.
@@ -613,6 +598,7 @@ impl Backend for Ros2Backend {
             .clone()
             .unwrap_or_else(|| vec![0.0; joints.len()]);
         self.rest_q.resize(joints.len(), 0.0);
+        self.test_fault = fault::from_env()?;
         self.driven = Some(driven);
         self.period = period;
         self.origin = Instant::now();
@@ -797,16 +783,34 @@ impl Backend for Ros2Backend {
         for (slot, &dof) in self.tau_driven.iter_mut().zip(&driven.dofs) {
             *slot = tau.get(dof).copied().unwrap_or(f64::NAN);
         }
+        if let Some(TestFault::Panic { at }) = self.test_fault
+            && self.now >= at
+        {
+            panic!("{} injected a panic at {at} s (a test hook)", fault::ENV);
+        }
+        if write_fails(self.test_fault, self.now, self.injected_failures) {
+            self.injected_failures += 1;
+            self.write_errors += 1;
+            return Err(BackendFault::new(
+                PUBLISH_FAILED,
+                format!(
+                    "cannot publish the command: {} injected a write error at {:.3} s (a test hook)",
+                    fault::ENV,
+                    self.now
+                ),
+            ));
+        }
         let Some(bridge) = self.bridge.as_mut() else {
             return Err(BackendFault::new(
                 DDS_SETUP,
                 "the ROS 2 backend was used before bind",
             ));
         };
-        bridge
-            .send_torque(&self.tau_driven)
-            .map(|_| ())
-            .map_err(fault)
+        let sent = bridge.send_torque(&self.tau_driven).map(|_| ());
+        if sent.is_err() {
+            self.write_errors += 1;
+        }
+        sent.map_err(fault)
     }
 
     fn advance(&mut self) -> Result<(), BackendFault> {
@@ -835,6 +839,28 @@ impl Backend for Ros2Backend {
 
     fn bridge_stats(&self) -> Option<BridgeStats> {
         Some(self.bridge.as_ref()?.stats().clone())
+    }
+
+    fn bridge_figures(&self) -> Option<BridgeFigures> {
+        let b = self.bridge.as_ref()?;
+        let s = b.stats();
+        let mut values = [0.0; BRIDGE_FIGURES.len()];
+        let figures = [
+            s.num_states_received as f64,
+            s.num_states_stale as f64,
+            s.num_commands_published as f64,
+            s.num_publish_would_block as f64,
+            self.write_errors as f64,
+            s.num_loop_overruns as f64,
+            s.num_watchdog_trips as f64,
+            b.since_fresh().as_secs_f64() * 1e3,
+        ];
+        values.copy_from_slice(&figures);
+        Some(BridgeFigures { values })
+    }
+
+    fn final_stop(&mut self) -> Option<FinalStop> {
+        self.finish()
     }
 }
 
@@ -917,6 +943,6 @@ mod tests {
         assert!(b.write_torques(&[0.0; 2]).is_err());
         assert!(b.bridge_stats().is_none());
         assert!(b.stats_json().is_null());
-        assert!(b.finish().is_ok());
+        assert!(b.finish().is_none());
     }
 }

@@ -321,6 +321,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
                     );
                 }
             }
+            if let Some(f) = &summary.safety.final_stop {
+                eprintln!("  final stop: {}", f.description);
+            }
             if summary.safety.safe_stop {
                 eprintln!(
                     "error[imp::safe-stop]: the run stopped safely: {}",
@@ -458,14 +461,11 @@ fn run_ros2(
     }
     settings.hold_damping = opts.hold_damping;
     let mut backend = Ros2Backend::new(settings).with_model(loaded.model.clone());
+    // The run ends with the bridge's final stop, whatever ended it (the loop catches a panic
+    // in a tick); `finish` here only covers a run that failed before its loop.
     let result = crate::runtime::run::run(&loaded.schedule, &loaded.model, &mut backend, opts);
-    let gravity = loaded
-        .schedule
-        .robot
-        .compensate_gravity
-        .then_some(&loaded.model);
-    if let Err(d) = backend.finish_holding(gravity) {
-        script::print_diagnostics(&[d], 100);
+    if let Some(f) = backend.finish() {
+        eprintln!("  final stop: {}", f.description);
     }
     if let Some(b) = backend.bridge() {
         for line in b.stats().summary_lines() {

@@ -75,7 +75,53 @@ pub trait Backend {
     fn bridge_stats(&self) -> Option<BridgeStats> {
         None
     }
+
+    /// The bridge's figures that a recording samples during the run (cheap to take; `None`
+    /// for a backend without a bridge).
+    fn bridge_figures(&self) -> Option<BridgeFigures> {
+        None
+    }
+
+    /// The final sequence after the last tick, whatever ended the run: a real robot is brought
+    /// to rest and left with a command that holds it there. Returns what was sent (`None`: the
+    /// backend has nothing to send, as the simulator).
+    fn final_stop(&mut self) -> Option<FinalStop> {
+        None
+    }
 }
+
+/// What [`Backend::final_stop`] sent.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FinalStop {
+    /// One line: how the robot was brought to rest and what command was left with it.
+    pub description: String,
+    /// Seconds spent damping to rest (0 when there was no fresh state to damp with).
+    pub damped_s: f64,
+    /// Whether the joint speeds fell below the rest threshold before the sequence ended.
+    pub at_rest: bool,
+    /// Commands of the sequence that could not be published (each was retried next period).
+    pub write_errors: u64,
+    /// Whether the last command, the one the robot's controller keeps, was published.
+    pub last_delivered: bool,
+}
+
+/// A few of a bridge's counters and figures, for `--record`'s `/imp/bridge/*` channels.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BridgeFigures {
+    pub values: [f64; BRIDGE_FIGURES.len()],
+}
+
+/// The names of [`BridgeFigures::values`], each recorded on `/imp/bridge/NAME`.
+pub const BRIDGE_FIGURES: [&str; 8] = [
+    "states_received",
+    "states_stale",
+    "commands_published",
+    "publish_would_block",
+    "write_errors",
+    "loop_overruns",
+    "watchdog_trips",
+    "since_fresh_state_ms",
+];
 
 /// Fills the `tip_force` and `tip_torque` probes from a force/torque sensor, `read` giving arm
 /// `arm`'s wrench as [`Backend::read_tip_wrench`] does, and sets the contact and cloth probes,

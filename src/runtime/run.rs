@@ -108,13 +108,39 @@ pub fn run(
     opts: &RunOptions,
 ) -> Result<Summary, Diagnostic> {
     let mut session = Session::new(schedule, model, backend, opts)?;
+    let mut failed = None;
     loop {
         let t = backend.time();
-        if session.tick(backend, t)?.is_break() {
-            break;
+        // A panic in a tick is caught so that the backend's final stop still runs and the
+        // report is still written; the run then ends as a safe stop naming the panic.
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| session.tick(backend, t))) {
+            Ok(Ok(flow)) if flow.is_break() => break,
+            Ok(Ok(_)) => {}
+            Ok(Err(d)) => {
+                failed = Some(d);
+                break;
+            }
+            Err(payload) => {
+                let message = panic_message(payload.as_ref());
+                session.lp.stop.record(StopCause::Panic { message });
+                break;
+            }
         }
     }
-    session.finish(backend)
+    let summary = session.finish(backend);
+    match failed {
+        Some(d) => Err(d),
+        None => summary,
+    }
+}
+
+/// The text of a caught panic's payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_string())
 }
 
 /// The tick loop one tick at a time, for a host that owns the loop (the embedded controller):
@@ -290,6 +316,8 @@ struct Loop<'a> {
     wall0: Instant,
     ticks: u64,
     started: bool,
+    /// Whether the recording has the stop cause as an event.
+    cause_noted: bool,
 }
 
 impl<'a> Loop<'a> {
@@ -352,6 +380,7 @@ impl<'a> Loop<'a> {
             wall0,
             ticks: 0,
             started: false,
+            cause_noted: false,
         })
     }
 
@@ -654,6 +683,13 @@ impl<'a> Loop<'a> {
         let Some(rec) = self.recorder.as_mut() else {
             return;
         };
+        rec.watch_bridge(t, backend.bridge_figures(), false);
+        if !self.cause_noted
+            && let Some(c) = &self.stop.cause
+        {
+            rec.event(t, format!("stop: {}", c.describe()));
+            self.cause_noted = true;
+        }
         let phase = if self.stop.safe.is_active() {
             PhaseCode::SafeStop
         } else if self.phases.is_empty() {
@@ -708,15 +744,27 @@ impl<'a> Loop<'a> {
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
         }
+        // The robot first: the final stop runs before anything is written.
+        let final_stop = backend.final_stop();
+        if let Some(rec) = self.recorder.as_mut() {
+            rec.watch_bridge(t, backend.bridge_figures(), true);
+            if let Some(c) = self.stop.cause.as_ref().filter(|_| !self.cause_noted) {
+                rec.event(t, format!("stop: {}", c.describe()));
+            }
+            if let Some(f) = &final_stop {
+                rec.event(t, format!("final stop: {}", f.description));
+            }
+        }
         if let Some(tr) = self.trace.as_mut() {
             tr.flush().map_err(|e| io_err("trace.csv", e))?;
         }
         drop(self.trace.take());
         let record = self.recorder.take().map(Recorder::finish);
-        let summary = Summary {
+        let mut summary = Summary {
             record,
             ..self.summary(backend, t)
         };
+        summary.safety.final_stop = final_stop;
         if let Some(dir) = &opts.report_dir {
             let json = serde_json::to_string_pretty(&summary)
                 .map_err(|e| io_err("summary.json", std::io::Error::other(e)))?;
@@ -773,6 +821,7 @@ impl<'a> Loop<'a> {
                 saturation_events: self.saturation_events,
                 safe_stop: self.stop.cause.is_some(),
                 reason: self.stop.cause.as_ref().map(StopCause::describe),
+                final_stop: None,
             },
             warnings: backend
                 .warnings()

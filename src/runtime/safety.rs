@@ -14,6 +14,8 @@ pub enum StopCause {
     NonFinite { what: String },
     /// The backend failed (lost robot, watchdog, simulator error).
     Backend { message: String },
+    /// The tick panicked; the panic was caught so that the backend's final stop still ran.
+    Panic { message: String },
 }
 
 impl StopCause {
@@ -23,6 +25,9 @@ impl StopCause {
             StopCause::Signal { number } => format!("stopped by {}", signal_name(*number)),
             StopCause::NonFinite { what } => format!("non-finite value in {what}"),
             StopCause::Backend { message } => message.clone(),
+            StopCause::Panic { message } => {
+                format!("a panic in the control loop: {message}")
+            }
         }
     }
 }

@@ -114,6 +114,9 @@ pub struct Safety {
     pub safe_stop: bool,
     /// Why the run stopped early, naming the element and script line where one is to blame.
     pub reason: Option<String>,
+    /// What the backend's final sequence sent after the last tick (a real robot only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_stop: Option<crate::runtime::backend::FinalStop>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq, Default)]

@@ -119,6 +119,11 @@ def main():
     ap.add_argument("--wrench-frame-id")
     ap.add_argument("--wrench-every", type=int, default=2)
     ap.add_argument("--wrench-for", type=float)
+    ap.add_argument("--mute-states-at", type=float,
+                    help="stop publishing states this many seconds (wall) after the first "
+                         "command, still applying commands: a robot whose states are lost")
+    ap.add_argument("--mute-states-for", type=float,
+                    help="publish states again after this many seconds (default: never)")
     args = ap.parse_args()
 
     spec = load_spec(args.urdf)
@@ -169,6 +174,12 @@ def main():
               "num_slipped_steps": 0, "num_wrenches": 0}
     tau = np.zeros(len(driven))
     held = True
+    # The tip every 10 ms (wall time) and the wall time of the last command, for the motion
+    # after the commander went away (`drift_2s_m`).
+    tip_track = []
+    last_command_wall = None
+    first_command_wall = None
+    last_command = None
     print("mujoco_robot: ready", file=sys.stderr, flush=True)
     start = time.monotonic()
     origin = start
@@ -181,6 +192,10 @@ def main():
                 continue
             counts["num_commands"] += 1
             last_command_sim = data.time
+            last_command_wall = time.monotonic()
+            if first_command_wall is None:
+                first_command_wall = last_command_wall
+            last_command = [float(v) for v in msg.data]
             tau[:] = msg.data
             held = False
         due = int((time.monotonic() - origin) / model.opt.timestep)
@@ -197,15 +212,25 @@ def main():
                 data.qfrc_applied[driven] = tau
                 mujoco.mj_step(model, data)
             counts["num_steps"] += k
+        now = time.monotonic()
+        if not held and (not tip_track or now - tip_track[-1][0] >= 0.01):
+            tip_track.append((now, tip_position()))
         sim_ns = int(round(data.time * 1e9))
-        writer.write(JointState_(
+        muted = (args.mute_states_at is not None and first_command_wall is not None
+                 and now - first_command_wall >= args.mute_states_at
+                 and (args.mute_states_for is None
+                      or now - first_command_wall < args.mute_states_at + args.mute_states_for))
+        if muted:
+            counts["num_muted_states"] = counts.get("num_muted_states", 0) + 1
+        else:
+          writer.write(JointState_(
             header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000, nanosec=sim_ns % 1_000_000_000),
                            frame_id=""),
             name=names,
             position=[float(data.qpos[a]) for a in qadr],
             velocity=[float(data.qvel[a]) for a in vadr],
             effort=[]))
-        counts["num_states"] += 1
+          counts["num_states"] += 1
         if args.table_gap is not None:
             world, f_body, t_body = tip_contact(model, data, frame_body)
             if not held:
@@ -228,6 +253,13 @@ def main():
         pause = origin + (counts["num_steps"] + 1) * model.opt.timestep - time.monotonic()
         if pause > 0:
             time.sleep(pause)
+    if last_command_wall is not None:
+        after = [p for t, p in tip_track if last_command_wall <= t <= last_command_wall + 2.0]
+        if after:
+            p0 = np.array(after[0])
+            counts["drift_2s_m"] = float(max(np.linalg.norm(np.array(p) - p0) for p in after))
+            counts["watched_after_last_command_s"] = float(tip_track[-1][0] - last_command_wall)
+        counts["last_command"] = last_command
     counts["sim_time_s"] = data.time
     counts["tip_start"] = tip_start
     counts["tip"] = tip_position()

@@ -226,6 +226,8 @@ pub struct Bridge {
     state_writer: Option<Gid>,
     /// Each arm's force/torque sensor input (script arm order; `None`: no sensor).
     wrenches: Vec<Option<WrenchIn>>,
+    /// Set during [`Bridge::send_final`]: the latched hold does not replace the torque.
+    final_override: bool,
 }
 
 impl Bridge {
@@ -300,6 +302,7 @@ impl Bridge {
             .with_ignore_unknown(config.ignore_other_joints),
             state_writer: None,
             wrenches,
+            final_override: false,
             sample: JointSample::zeros(n),
             scratch: JointSample::zeros(n),
             has_sample: false,
@@ -511,7 +514,7 @@ impl Bridge {
             )
             .with_help("give one torque per model joint, in the model's joint order"));
         }
-        let safe = self.watchdog.is_safe();
+        let safe = self.watchdog.is_safe() && !self.final_override;
         let input: &[f64] = if safe {
             let qd: &[f64] = if self.has_sample {
                 &self.sample.qd
@@ -566,6 +569,21 @@ impl Bridge {
             published: all_ok,
             limits,
         })
+    }
+
+    /// Publishes `tau` (model joint order) after the limits, also while the watchdog is
+    /// latched: the final stop's commands (damping from fresh states, then g(q) alone) replace
+    /// the latched hold, whose damping would act on a velocity nobody updates any more.
+    pub fn send_final(&mut self, tau: &[f64]) -> Result<SendReport, Diagnostic> {
+        self.final_override = true;
+        let report = self.send_torque(tau);
+        self.final_override = false;
+        report
+    }
+
+    /// How long ago the last fresh state was accepted (the watchdog's clock).
+    pub fn since_fresh(&self) -> Duration {
+        Duration::from_nanos(self.now_ns().saturating_sub(self.watchdog.last_fresh_ns()))
     }
 
     /// The torque of the last [`Bridge::send_torque`] call, after the safe state and limits.

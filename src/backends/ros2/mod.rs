@@ -43,6 +43,8 @@
 pub mod bridge;
 pub mod config;
 pub mod driven;
+pub mod fault;
+pub mod final_stop;
 pub mod msg;
 pub mod robot;
 pub mod script_settings;

@@ -16,6 +16,7 @@ use crate::compile::schedule::Schedule;
 use crate::control::ControlData;
 use crate::diagnostics::Diagnostic;
 use crate::model::Model;
+use crate::runtime::backend::{BRIDGE_FIGURES, BridgeFigures};
 use crate::runtime::sequencer::ScheduleData;
 use layout::Layout;
 use serde::Serialize;
@@ -98,6 +99,24 @@ pub struct RecordSummary {
     pub error: Option<String>,
 }
 
+/// Something recorded besides the ticks: the bridge's figures (10 times a second) and its fault
+/// events, on `/imp/bridge/*`. Rare, so it may allocate.
+#[derive(Clone, Debug)]
+pub enum Note {
+    /// The figures at task time `t`, one per [`BRIDGE_FIGURES`] name.
+    Figures(f64, BridgeFigures),
+    /// A fault event at task time `t`: a watchdog trip, an overrun burst, a write error, the
+    /// stop cause, the final stop.
+    Event(f64, String),
+}
+
+/// Notes waiting for the writer before new ones are dropped (a burst of events).
+pub const NOTE_QUEUE: usize = 256;
+/// Task time between two recorded samples of the bridge's figures, s.
+pub const FIGURES_EVERY_S: f64 = 0.1;
+/// Overruns within one figures period that make an `overrun burst` event.
+pub const OVERRUN_BURST: f64 = 5.0;
+
 /// What the writer thread reports when it ends.
 #[derive(Debug, Default)]
 struct WriterReport {
@@ -116,6 +135,9 @@ pub struct Recorder {
     samples: u64,
     dropped: u64,
     last_phase: Option<PhaseCode>,
+    notes: Option<SyncSender<Note>>,
+    /// The last figures recorded and when, to find events between two of them.
+    last_figures: Option<(f64, BridgeFigures)>,
 }
 
 /// Creates (truncates) `path` to check that it is writable, before a run starts.
@@ -156,7 +178,8 @@ impl Recorder {
             let _ = free_tx.try_send(Box::new(Sample::new(&layout)));
         }
         let (queue, rx) = sync_channel(POOL_SIZE);
-        let thread = spawn_writer(file, &layout, model, opts, rx, free_tx)?;
+        let (notes, notes_rx) = sync_channel(NOTE_QUEUE);
+        let thread = spawn_writer(file, &layout, model, opts, (rx, notes_rx), free_tx)?;
         Ok(Recorder {
             layout,
             decimate: opts.decimate.max(1) as u64,
@@ -167,7 +190,64 @@ impl Recorder {
             samples: 0,
             dropped: 0,
             last_phase: None,
+            notes: Some(notes),
+            last_figures: None,
         })
+    }
+
+    /// Records the fault event `text` at task time `t` on `/imp/bridge/events` (dropped, not
+    /// waited for, when the writer is far behind).
+    pub fn event(&mut self, t: f64, text: String) {
+        if let Some(n) = &self.notes {
+            let _ = n.try_send(Note::Event(t, text));
+        }
+    }
+
+    /// Samples the bridge's figures at task time `t` when a figures period has passed since the
+    /// last (or always with `force`), and records as events what changed between the two: new
+    /// watchdog trips, write errors, and an overrun burst.
+    pub fn watch_bridge(&mut self, t: f64, figures: Option<BridgeFigures>, force: bool) {
+        let Some(now) = figures else { return };
+        if !force
+            && self
+                .last_figures
+                .is_some_and(|(t0, _)| t - t0 < FIGURES_EVERY_S)
+        {
+            return;
+        }
+        let before = self
+            .last_figures
+            .map_or([0.0; BRIDGE_FIGURES.len()], |(_, f)| f.values);
+        let change = |name: &str| {
+            BRIDGE_FIGURES
+                .iter()
+                .position(|n| *n == name)
+                .map_or(0.0, |i| now.values[i] - before[i])
+        };
+        let (trips, errors, overruns) = (
+            change("watchdog_trips"),
+            change("write_errors"),
+            change("loop_overruns"),
+        );
+        if trips > 0.0 {
+            self.event(t, format!("watchdog trip ({trips} since the last figures)"));
+        }
+        if errors > 0.0 {
+            self.event(
+                t,
+                format!("write error: {errors} commands could not be published"),
+            );
+        }
+        if overruns >= OVERRUN_BURST {
+            self.event(
+                t,
+                format!("overrun burst: {overruns} ticks over their period since the last figures"),
+            );
+        }
+        if let Some(n) = &self.notes {
+            let _ = n.try_send(Note::Figures(t, now));
+        }
+        self.last_figures = Some((t, now));
     }
 
     pub fn layout(&self) -> &Layout {
@@ -206,6 +286,7 @@ impl Recorder {
     /// Closes the queue, waits for the writer to finish the file and returns the figures.
     pub fn finish(mut self) -> RecordSummary {
         drop(self.queue.take());
+        drop(self.notes.take());
         let report = match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(_)) => WriterReport {
@@ -230,7 +311,7 @@ fn spawn_writer(
     layout: &Arc<Layout>,
     model: &Model,
     opts: &RecordOptions,
-    rx: Receiver<Box<Sample>>,
+    rx: (Receiver<Box<Sample>>, Receiver<Note>),
     free_tx: SyncSender<Box<Sample>>,
 ) -> Result<JoinHandle<WriterReport>, Diagnostic> {
     let w = writer::Writer::new(file, layout.clone(), model.clone(), opts.urdf.clone())
@@ -247,7 +328,7 @@ fn spawn_writer(
     _: &Arc<Layout>,
     _: &Model,
     _: &RecordOptions,
-    _: Receiver<Box<Sample>>,
+    _: (Receiver<Box<Sample>>, Receiver<Note>),
     _: SyncSender<Box<Sample>>,
 ) -> Result<JoinHandle<WriterReport>, Diagnostic> {
     Err(Diagnostic::error(

@@ -4,12 +4,13 @@
 
 use super::layout::{Layout, TfEdge};
 use super::schema::{self, MsgDef};
-use super::{PhaseCode, Sample, WriterReport};
+use super::{Note, PhaseCode, Sample, WriterReport};
 use crate::backends::ros2::msg::{
     Float64, Header, JointState, Quaternion, StringMsg, TFMessage, Time, Transform,
     TransformStamped, Vector3, Wrench, WrenchStamped, write_cdr,
 };
 use crate::model::{Data, Model, calc_forward_kinematics};
+use crate::runtime::backend::BRIDGE_FIGURES;
 use nalgebra::UnitQuaternion;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -69,6 +70,12 @@ pub(super) struct Writer {
     phase: (Channel, StringMsg),
     /// `/imp/captures`, when the task has captures: one JSON text per capture taken.
     captures: Option<(Channel, StringMsg)>,
+    /// Schema ids by type name, for the channels added on the first note.
+    schemas: BTreeMap<&'static str, u16>,
+    /// `/imp/bridge/NAME` per bridge figure, once the first figures came.
+    bridge: Option<Vec<Channel>>,
+    /// `/imp/bridge/events`, once the first event came.
+    events: Option<Channel>,
 }
 
 fn add_channel(
@@ -189,6 +196,9 @@ impl Writer {
             wrenches,
             phase: (phase, StringMsg::default()),
             captures,
+            schemas: s,
+            bridge: None,
+            events: None,
             layout,
             model,
             data,
@@ -204,7 +214,7 @@ impl Writer {
     /// the queue; then finishes the file. After a write error the rest is returned unwritten.
     pub(super) fn run(
         mut self,
-        rx: Receiver<Box<Sample>>,
+        (rx, notes): (Receiver<Box<Sample>>, Receiver<Note>),
         free: SyncSender<Box<Sample>>,
     ) -> WriterReport {
         let started = self.write_latched();
@@ -212,13 +222,28 @@ impl Writer {
         // Polled rather than blocking on `recv`: a receiver parked in `recv` makes every send
         // a futex wake-up, a system call on the tick thread for each sample.
         loop {
+            while let Ok(n) = notes.try_recv() {
+                if self.error.is_none() {
+                    let r = self.write_note(&n);
+                    self.note(r);
+                }
+            }
             let s = match rx.try_recv() {
                 Ok(s) => s,
                 Err(TryRecvError::Empty) => {
                     std::thread::sleep(POLL);
                     continue;
                 }
-                Err(TryRecvError::Disconnected) => break,
+                Err(TryRecvError::Disconnected) => {
+                    // The notes sent last (the final stop's) come after the last sample.
+                    while let Ok(n) = notes.try_recv() {
+                        if self.error.is_none() {
+                            let r = self.write_note(&n);
+                            self.note(r);
+                        }
+                    }
+                    break;
+                }
             };
             if self.error.is_none() {
                 let r = self.write_sample(&s);
@@ -235,6 +260,47 @@ impl Writer {
             messages: self.messages,
             error: self.error,
         }
+    }
+
+    /// Writes a bridge note, adding its channels the first time.
+    fn write_note(&mut self, note: &Note) -> Result<(), String> {
+        let (out, buf, n) = (&mut self.out, &mut self.buf, &mut self.messages);
+        match note {
+            Note::Figures(t, f) => {
+                if self.bridge.is_none() {
+                    let chs = BRIDGE_FIGURES
+                        .iter()
+                        .map(|name| {
+                            let topic = format!("/imp/bridge/{name}");
+                            add_channel(out, &mut self.schemas, &schema::FLOAT64, &topic, false)
+                        })
+                        .collect::<Result<Vec<_>, _>>()?;
+                    self.bridge = Some(chs);
+                }
+                let t_ns = (t.max(0.0) * 1e9).round() as u64;
+                for (ch, v) in self.bridge.iter_mut().flatten().zip(f.values) {
+                    Self::put(out, buf, n, ch, t_ns, &Float64 { data: v })?;
+                }
+            }
+            Note::Event(t, text) => {
+                if self.events.is_none() {
+                    let topic = "/imp/bridge/events";
+                    self.events = Some(add_channel(
+                        out,
+                        &mut self.schemas,
+                        &schema::STRING,
+                        topic,
+                        false,
+                    )?);
+                }
+                let t_ns = (t.max(0.0) * 1e9).round() as u64;
+                let msg = StringMsg { data: text.clone() };
+                if let Some(ch) = self.events.as_mut() {
+                    Self::put(out, buf, n, ch, t_ns, &msg)?;
+                }
+            }
+        }
+        Ok(())
     }
 
     fn note(&mut self, r: Result<(), String>) {

@@ -1,0 +1,433 @@
+//! Every exit path of `imp run --backend ros2 --compensate-gravity` against an independent
+//! robot whose controller keeps the last command it received: a Franka Panda simulated by
+//! MuJoCo with gravity on (`tests/peers/mujoco_robot.py`). Mid-way through a ±8 cm sway the run
+//! ends by task end, `fail`, a watchdog trip (the states pause for 300 ms), SIGINT, SIGTERM,
+//! SIGHUP, a panic in the tick, a write error (both through the `IMP_TEST_FAULT` test hook) or
+//! a lost robot (the states stop for good). Each must exit with its code and message, write
+//! its report, and leave the tool still: it moves less than 3 cm in the 2 s after the last
+//! command the robot received.
+#![cfg(all(feature = "sim", feature = "ros2"))]
+
+#[path = "support/robots.rs"]
+mod robots;
+
+mod ros2_support;
+
+use ros2_support::{
+    reexec_in_netns, signal, stderr_of, stop_with_sigint, wait_bounded, wait_until,
+};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+const JOINTS: &str =
+    "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7";
+const TIP_OFFSET: &str = "0,0,0.2104";
+const WATCHDOG_MS: f64 = 150.0;
+/// The bound on the tool's motion in the 2 s after the robot's last command.
+const MAX_DRIFT_M: f64 = 0.03;
+/// Task time at which a path is triggered: mid-way through the swing back.
+const TRIGGER_S: f64 = 1.5;
+
+/// One 1 kHz simulator beside one 1 kHz loop at a time (as in tests/ros2_mujoco.rs).
+fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python() -> PathBuf {
+    let py = std::env::var_os("IMP_PYTHON").map_or(root().join(".venv/bin/python"), PathBuf::from);
+    let ok = Command::new(&py)
+        .args(["-c", "import mujoco, cyclonedds"])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
+    );
+    py
+}
+
+/// The sway: out by 8 cm in y, then back through the start, ending mid-swing at 1.9 s (with
+/// `then fail` when `fail`).
+fn sway_script(dir: &Path, fail: bool) -> PathBuf {
+    let q: Vec<String> = READY.iter().map(|v| v.to_string()).collect();
+    let end = if fail {
+        " then fail \"stopped mid-swing\""
+    } else {
+        ""
+    };
+    let text = format!(
+        r#"robot panda = urdf("{uri}") {{
+    arm hand = chain(panda_link0 -> panda_hand_tcp)
+    rate 1 kHz
+    start hand = [{q}] rad
+}}
+element hold = cartesian(hand) {{
+    stiffness diag(800 N/m, 800 N/m, 800 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
+    damping   diag(60 Ns/m, 60 Ns/m, 60 Ns/m, 2 Nms/rad, 2 Nms/rad, 2 Nms/rad)
+    reference start
+}}
+element posture = joint(hand) {{
+    stiffness 0.5 Nm/rad
+    damping 1 Nms/rad
+    reference start
+}}
+task sway {{
+    phase settle for 0.3 s {{ add hold, posture }}
+    phase out for 0.8 s {{ move hold.reference by [0, 8 cm, 0] over 0.8 s }}
+    phase back for 0.8 s {{ move hold.reference by [0, -16 cm, 0] over 1.6 s }}{end}
+}}
+"#,
+        uri = robots::PANDA_URI,
+        q = q.join(", ")
+    );
+    let path = dir.join(if fail { "sway_fail.imp" } else { "sway.imp" });
+    std::fs::write(&path, text).expect("script");
+    path
+}
+
+fn start_robot(py: &Path, domain: u16, dir: &Path, extra: &[String]) -> Child {
+    let log = dir.join("robot.log");
+    let initial: Vec<String> = JOINTS
+        .split(',')
+        .zip(READY)
+        .map(|(j, q)| format!("{j}={q}"))
+        .collect();
+    let child = Command::new(py)
+        .arg(root().join("tests/peers/mujoco_robot.py"))
+        .arg("--urdf")
+        .arg(robots::panda_urdf())
+        .args(["--domain", &domain.to_string(), "--joints", JOINTS])
+        .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
+        .args(extra)
+        .arg("--stats")
+        .arg(dir.join("robot.json"))
+        .arg("--initial-q")
+        .args(&initial)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).expect("log"))
+        .spawn()
+        .expect("start the MuJoCo robot");
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            std::fs::read_to_string(&log).is_ok_and(|s| s.contains("mujoco_robot: ready"))
+        }),
+        "the MuJoCo robot did not come up: {}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    child
+}
+
+/// How a path is brought about.
+#[derive(Clone, Copy, Debug)]
+enum Trigger {
+    /// Nothing: the script ends (or fails) by itself.
+    None,
+    /// `kill -SIG` at [`TRIGGER_S`].
+    Signal(&'static str),
+    /// `IMP_TEST_FAULT`.
+    Fault(&'static str),
+    /// The peer stops its states at [`TRIGGER_S`] for this long (`None`: for good).
+    Mute(Option<f64>),
+}
+
+struct Path_ {
+    name: &'static str,
+    fail: bool,
+    trigger: Trigger,
+    code: i32,
+    /// What stderr must say.
+    message: &'static str,
+    record: bool,
+}
+
+const PATHS: [Path_; 9] = [
+    Path_ {
+        name: "task end",
+        fail: false,
+        trigger: Trigger::None,
+        code: 0,
+        message: "final stop: damped",
+        record: false,
+    },
+    Path_ {
+        name: "fail",
+        fail: true,
+        trigger: Trigger::None,
+        code: 1,
+        message: "error[imp::task-failed]",
+        record: false,
+    },
+    Path_ {
+        name: "watchdog trip",
+        fail: false,
+        trigger: Trigger::Mute(Some(0.3)),
+        code: 1,
+        message: "imp::ros2-watchdog",
+        record: true,
+    },
+    Path_ {
+        name: "SIGINT",
+        fail: false,
+        trigger: Trigger::Signal("-INT"),
+        code: 1,
+        message: "interrupted by Ctrl-C",
+        record: false,
+    },
+    Path_ {
+        name: "SIGTERM",
+        fail: false,
+        trigger: Trigger::Signal("-TERM"),
+        code: 1,
+        message: "stopped by SIGTERM",
+        record: false,
+    },
+    Path_ {
+        name: "SIGHUP",
+        fail: false,
+        trigger: Trigger::Signal("-HUP"),
+        code: 1,
+        message: "stopped by SIGHUP",
+        record: false,
+    },
+    Path_ {
+        name: "panic",
+        fail: false,
+        trigger: Trigger::Fault("panic@1.5s"),
+        code: 1,
+        message: "a panic in the control loop",
+        record: false,
+    },
+    Path_ {
+        name: "write error",
+        fail: false,
+        trigger: Trigger::Fault("write-error@1.5s+300ms"),
+        code: 1,
+        message: "imp::ros2-publish",
+        record: true,
+    },
+    Path_ {
+        name: "lost robot",
+        fail: false,
+        trigger: Trigger::Mute(None),
+        code: 1,
+        message: "imp::ros2-watchdog",
+        record: false,
+    },
+];
+
+/// What one path did.
+struct Seen {
+    name: &'static str,
+    code: Option<i32>,
+    drift_m: f64,
+    watched_s: f64,
+    problems: Vec<String>,
+}
+
+fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
+    let dir = std::env::temp_dir().join(format!(
+        "imp-ros2-stop-{}-{}",
+        std::process::id(),
+        p.name.replace(' ', "-")
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut extra = Vec::new();
+    if let Trigger::Mute(d) = p.trigger {
+        extra.extend(["--mute-states-at".to_string(), TRIGGER_S.to_string()]);
+        if let Some(d) = d {
+            extra.extend(["--mute-states-for".to_string(), d.to_string()]);
+        }
+    }
+    let robot = start_robot(py, domain, &dir, &extra);
+    let report = dir.join("report");
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut c);
+    c.current_dir(root())
+        .arg("run")
+        .arg(sway_script(&dir, p.fail))
+        .args([
+            "--backend",
+            "ros2",
+            "--quiet",
+            "--loopback-only",
+            "--compensate-gravity",
+        ])
+        .args(["--domain", &domain.to_string(), "--decimate", "1"])
+        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
+        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
+        .arg("--report")
+        .arg(&report)
+        .env_remove("IMP_TEST_FAULT")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    if p.record {
+        c.arg("--record").arg(dir.join("run.mcap"));
+    }
+    if let Trigger::Fault(f) = p.trigger {
+        c.env("IMP_TEST_FAULT", f);
+    }
+    let run = c.spawn().expect("imp run");
+    if let Trigger::Signal(sig) = p.trigger {
+        let trace = report.join("trace.csv");
+        let rows = (TRIGGER_S * 1000.0) as usize;
+        assert!(
+            wait_until(Duration::from_secs(60), || {
+                std::fs::read_to_string(&trace).is_ok_and(|s| s.lines().count() > rows)
+            }),
+            "{}: the run did not get going",
+            p.name
+        );
+        signal(&run, sig);
+    }
+    let out = wait_bounded(run, Duration::from_secs(60), "imp run");
+    // Watch the robot for 2 s after imp exited.
+    std::thread::sleep(Duration::from_millis(2300));
+    stop_with_sigint(robot, "the MuJoCo robot");
+    let served: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("robot.json")).expect("stats"))
+            .expect("JSON");
+    let stderr = stderr_of(&out);
+    println!("--- {}:\n{stderr}\nMuJoCo robot: {served}", p.name);
+    let mut problems = Vec::new();
+    if out.status.code() != Some(p.code) {
+        problems.push(format!("exit {:?}, not {}", out.status.code(), p.code));
+    }
+    if !stderr.contains(p.message) {
+        problems.push(format!("stderr lacks `{}`", p.message));
+    }
+    if !stderr.contains("final stop:") {
+        problems.push("no final stop line".into());
+    }
+    for f in ["summary.json", "trace.csv", "bridge.json"] {
+        if !report.join(f).exists() {
+            problems.push(format!("no {f}"));
+        }
+    }
+    let drift_m = served["drift_2s_m"].as_f64().unwrap_or(f64::NAN);
+    let watched_s = served["watched_after_last_command_s"]
+        .as_f64()
+        .unwrap_or(0.0);
+    if !(drift_m < MAX_DRIFT_M) {
+        problems.push(format!(
+            "the tool moved {drift_m} m in the 2 s after the last command"
+        ));
+    }
+    if watched_s < 2.0 {
+        problems.push(format!(
+            "the robot was watched only {watched_s} s after the last command"
+        ));
+    }
+    if p.record {
+        problems.extend(check_recording(&dir.join("run.mcap"), p.name));
+    }
+    if problems.is_empty() {
+        std::fs::remove_dir_all(&dir).ok();
+    }
+    Seen {
+        name: p.name,
+        code: out.status.code(),
+        drift_m,
+        watched_s,
+        problems,
+    }
+}
+
+/// The recording has the bridge's figures and its fault events on `/imp/bridge/*`, read back
+/// with the PyPI `mcap` reader.
+fn check_recording(path: &Path, name: &str) -> Vec<String> {
+    let code = r#"
+import json, sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+counts, events = {}, []
+with open(sys.argv[1], "rb") as f:
+    for schema, channel, message, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        if channel.topic.startswith("/imp/bridge/"):
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/imp/bridge/events":
+                events.append(decoded.data)
+print(json.dumps({"counts": counts, "events": events}))
+"#;
+    let out = Command::new(python())
+        .args(["-c", code])
+        .arg(path)
+        .output()
+        .expect("python");
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!(
+        "{name} recording: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return vec![format!("cannot read the recording: {text}")];
+    };
+    let mut problems = Vec::new();
+    // 10 figures a second over about 2 s of run.
+    for topic in [
+        "/imp/bridge/commands_published",
+        "/imp/bridge/since_fresh_state_ms",
+    ] {
+        if v["counts"][topic].as_u64() < Some(10) {
+            problems.push(format!(
+                "the recording has too few {topic}: {}",
+                v["counts"]
+            ));
+        }
+    }
+    let events: Vec<&str> = v["events"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|e| e.as_str()).collect())
+        .unwrap_or_default();
+    let want: &[&str] = match name {
+        "watchdog trip" => &["watchdog trip", "stop: ", "final stop: damped"],
+        _ => &["write error", "stop: cannot publish", "final stop: damped"],
+    };
+    for w in want {
+        if !events.iter().any(|e| e.starts_with(w)) {
+            problems.push(format!("no `{w}` event in {events:?}"));
+        }
+    }
+    problems
+}
+
+#[test]
+fn every_exit_path_leaves_the_mujoco_panda_still() {
+    let _one = one_robot_at_a_time();
+    let py = python();
+    if reexec_in_netns(
+        "every_exit_path_leaves_the_mujoco_panda_still",
+        Duration::from_secs(400),
+    ) {
+        return;
+    }
+    let seen: Vec<Seen> = PATHS
+        .iter()
+        .enumerate()
+        .map(|(k, p)| run_path(&py, p, 90 + k as u16))
+        .collect();
+    println!("path            exit  tool motion in the 2 s after the last command");
+    for s in &seen {
+        println!(
+            "{:<15} {:>4?}  {:>6.1} mm (watched {:.1} s) {}",
+            s.name,
+            s.code,
+            s.drift_m * 1e3,
+            s.watched_s,
+            s.problems.join("; ")
+        );
+    }
+    let failed: Vec<String> = seen
+        .iter()
+        .filter(|s| !s.problems.is_empty())
+        .map(|s| format!("{}: {}", s.name, s.problems.join("; ")))
+        .collect();
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
