@@ -451,7 +451,8 @@ impl Ros2Backend {
         let task_time = move || origin.elapsed().as_secs_f64();
         let plan = StopPlan {
             driven,
-            gravity: self.model.as_ref().filter(|_| self.gravity_hold),
+            model: self.model.as_ref(),
+            gravity: self.gravity_hold,
             q,
             damping: self.settings.hold_damping,
             fresh_for: self.settings.watchdog,

@@ -6,7 +6,7 @@
 use super::bridge::Bridge;
 use super::driven::Driven;
 use super::fault::{TestFault, write_fails};
-use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics};
+use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics, calc_mass_matrix};
 use crate::runtime::backend::FinalStop;
 use std::time::{Duration, Instant};
 
@@ -27,8 +27,10 @@ pub const DELIVERY: Duration = Duration::from_millis(50);
 /// What the final stop works with.
 pub struct StopPlan<'a> {
     pub driven: &'a Driven,
-    /// The model of a robot that does not cancel gravity itself (`compensate gravity`).
-    pub gravity: Option<&'a Model>,
+    /// The script's model: it bounds each joint's damping by its inertia.
+    pub model: Option<&'a Model>,
+    /// The robot does not cancel gravity itself (`compensate gravity`): hold with g(q).
+    pub gravity: bool,
     /// The loop's newest state in model order (joints the bridge does not drive keep theirs).
     pub q: Vec<f64>,
     /// Damping, N·m·s/rad per joint.
@@ -48,6 +50,7 @@ pub struct StopPlan<'a> {
 pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
     let StopPlan {
         driven,
+        model,
         gravity,
         mut q,
         damping,
@@ -57,10 +60,19 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
         task_time,
         injected,
     } = plan;
-    let mut data = gravity.map(Data::new);
-    let effort = gravity.map(Model::effort_limits);
+    let model = model.filter(|m| m.num_dofs() == q.len());
+    let mut data = model.map(Data::new);
+    let effort = model.map(Model::effort_limits);
+    let gravity = model.filter(|_| gravity);
     let n = driven.names.len();
-    let (mut tau, mut g) = (vec![0.0; n], vec![0.0; n]);
+    let (mut tau, mut g, mut gains) = (vec![0.0; n], vec![0.0; n], vec![damping; n]);
+    // The longest recent delay between a state and the command made from it, s: the loop's
+    // own period when it keeps up, more on a loaded machine.
+    let mut delay = period.as_secs_f64();
+    let mut last_iter = Instant::now();
+    let mut last_fresh = last_iter
+        .checked_sub(bridge.since_fresh())
+        .unwrap_or(last_iter);
     let mut write_errors = 0u64;
     let mut send = |bridge: &mut Bridge, tau: &[f64]| -> bool {
         if write_fails(fault, task_time(), *injected) {
@@ -79,10 +91,14 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
     let start = Instant::now();
     let (mut rest_since, mut damped, mut at_rest) = (None::<Instant>, Duration::ZERO, false);
     loop {
-        let _ = bridge.read_state();
+        // The watchdog stops counting fresh states once latched: count them here.
+        if bridge.read_state().is_ok_and(|r| r.fresh) {
+            last_fresh = Instant::now();
+        }
         let now = Instant::now();
         let elapsed = now - start;
-        let fresh = bridge.state().is_some() && bridge.since_fresh() <= fresh_for;
+        let age = now - last_fresh;
+        let fresh = bridge.state().is_some() && age <= fresh_for;
         if let Some(s) = bridge.state() {
             for (k, &dof) in driven.dofs.iter().enumerate() {
                 if let Some(slot) = q.get_mut(dof) {
@@ -90,6 +106,11 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
                 }
             }
         }
+        let iter = now - last_iter;
+        last_iter = now;
+        delay = (0.95 * delay)
+            .max(iter.as_secs_f64() + age.as_secs_f64())
+            .max(period.as_secs_f64());
         calc_hold(
             gravity,
             data.as_mut(),
@@ -98,6 +119,7 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
             effort.as_deref(),
             &mut g,
         );
+        calc_gains(model, data.as_mut(), &q, driven, damping, delay, &mut gains);
         match bridge.state().filter(|_| fresh) {
             Some(s) => {
                 damped = elapsed;
@@ -108,8 +130,8 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
                     None
                 };
                 at_rest = rest_since.is_some_and(|r| now - r >= REST_FOR);
-                for ((t, g), qd) in tau.iter_mut().zip(&g).zip(&s.qd) {
-                    *t = g - damping * qd;
+                for (((t, g), qd), b) in tau.iter_mut().zip(&g).zip(&s.qd).zip(&gains) {
+                    *t = g - b * qd;
                 }
                 clamp(&mut tau, driven, effort.as_deref());
             }
@@ -192,6 +214,32 @@ fn calc_hold(
         }
     }
     clamp(out, driven, effort);
+}
+
+/// Each driven joint's damping: `damping`, but at most `0.5 M_ii / delay`, so that a light
+/// joint (a wrist) is not pushed past rest by a command made from a state `delay` old (the
+/// discrete damping `b Δt / M` must stay well below 2). Without a model, `damping` for all.
+fn calc_gains(
+    model: Option<&Model>,
+    data: Option<&mut Data>,
+    q: &[f64],
+    driven: &Driven,
+    damping: f64,
+    delay: f64,
+    out: &mut [f64],
+) {
+    out.fill(damping);
+    let (Some(model), Some(data)) = (model, data) else {
+        return;
+    };
+    calc_joint_kinematics(model, data, q);
+    let m = calc_mass_matrix(model, data);
+    for (b, &dof) in out.iter_mut().zip(&driven.dofs) {
+        let bound = 0.5 * m[(dof, dof)] / delay.max(1e-4);
+        if bound.is_finite() {
+            *b = b.min(bound);
+        }
+    }
 }
 
 fn clamp(tau: &mut [f64], driven: &Driven, effort: Option<&[f64]>) {
