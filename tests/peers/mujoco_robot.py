@@ -138,6 +138,11 @@ def main():
     ap.add_argument("--rtf", type=float, default=1.0, help="real-time factor")
     ap.add_argument("--path-every", type=int)
     faulty_writer.add_arguments(ap)
+    ap.add_argument("--mute-states-at", type=float,
+                    help="stop publishing states this many seconds (wall) after the first "
+                         "command, still applying commands: a robot whose states are lost")
+    ap.add_argument("--mute-states-for", type=float,
+                    help="publish states again after this many seconds (default: never)")
     args = ap.parse_args()
 
     spec = load_spec(args.urdf)
@@ -185,6 +190,12 @@ def main():
     recent_forces = []
     first_command = None
     last_command_sim = 0.0
+    # The tip every 10 ms (wall time) and the wall time of the last command, for the motion
+    # after the commander went away (`drift_2s_m`).
+    tip_track = []
+    last_command_wall = None
+    first_command_wall = None
+    last_command = None
 
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
@@ -205,6 +216,10 @@ def main():
                 continue
             counts["num_commands"] += 1
             last_command_sim = data.time
+            last_command_wall = time.monotonic()
+            if first_command_wall is None:
+                first_command_wall = last_command_wall
+            last_command = [float(v) for v in msg.data]
             tau[:] = msg.data
             held = False
             writer.on_first_command()
@@ -230,18 +245,28 @@ def main():
                 counts["num_steps"] += 1
                 if args.path_every and counts["num_steps"] % args.path_every == 0:
                     path.append([data.time] + tip_position())
+        now = time.monotonic()
+        if not held and (not tip_track or now - tip_track[-1][0] >= 0.01):
+            tip_track.append((now, tip_position()))
         sim_ns = int(round(data.time * 1e9))
         if clock_writer is not None:
             clock_writer.write(Clock_(clock=Time_(sec=sim_ns // 1_000_000_000,
                                                   nanosec=sim_ns % 1_000_000_000)))
-        writer.write(JointState_(
-            header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000, nanosec=sim_ns % 1_000_000_000),
-                           frame_id=""),
-            name=names,
-            position=[float(data.qpos[a]) for a in qadr],
-            velocity=[float(data.qvel[a]) for a in vadr],
-            effort=[]))
-        counts["num_states"] += 1
+        muted = (args.mute_states_at is not None and first_command_wall is not None
+                 and now - first_command_wall >= args.mute_states_at
+                 and (args.mute_states_for is None
+                      or now - first_command_wall < args.mute_states_at + args.mute_states_for))
+        if muted:
+            counts["num_muted_states"] = counts.get("num_muted_states", 0) + 1
+        else:
+            writer.write(JointState_(
+                header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000, nanosec=sim_ns % 1_000_000_000),
+                               frame_id=""),
+                name=names,
+                position=[float(data.qpos[a]) for a in qadr],
+                velocity=[float(data.qvel[a]) for a in vadr],
+                effort=[]))
+            counts["num_states"] += 1
         if args.table_gap is not None:
             world, f_body, t_body = tip_contact(model, data, frame_body)
             if not held:
@@ -273,6 +298,13 @@ def main():
     counts.update(writer.counts)
     if args.path_every:
         counts["path"] = path
+    if last_command_wall is not None:
+        after = [p for t, p in tip_track if last_command_wall <= t <= last_command_wall + 2.0]
+        if after:
+            p0 = np.array(after[0])
+            counts["drift_2s_m"] = float(max(np.linalg.norm(np.array(p) - p0) for p in after))
+            counts["watched_after_last_command_s"] = float(tip_track[-1][0] - last_command_wall)
+        counts["last_command"] = last_command
     window = [f for t, f in recent_forces
               if last_command_sim - 0.8 <= t <= last_command_sim - 0.3]
     if window:

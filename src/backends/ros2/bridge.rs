@@ -231,6 +231,8 @@ pub struct Bridge {
     wrenches: Vec<Option<WrenchIn>>,
     /// Simulation time: `/clock` is the bridge's clock (`None`: the monotonic wall clock).
     clock: Option<SimClock>,
+    /// Set during [`Bridge::send_final`]: the latched hold does not replace the torque.
+    final_override: bool,
 }
 
 impl Bridge {
@@ -310,6 +312,7 @@ impl Bridge {
             state_writer: None,
             wrenches,
             clock,
+            final_override: false,
             sample: JointSample::zeros(n),
             scratch: JointSample::zeros(n),
             has_sample: false,
@@ -562,7 +565,7 @@ impl Bridge {
             )
             .with_help("give one torque per model joint, in the model's joint order"));
         }
-        let safe = self.watchdog.is_safe();
+        let safe = self.watchdog.is_safe() && !self.final_override;
         let input: &[f64] = if safe {
             let qd: &[f64] = if self.has_sample {
                 &self.sample.qd
@@ -617,6 +620,21 @@ impl Bridge {
             published: all_ok,
             limits,
         })
+    }
+
+    /// Publishes `tau` (model joint order) after the limits, also while the watchdog is
+    /// latched: the final stop's commands (damping from fresh states, then g(q) alone) replace
+    /// the latched hold, whose damping would act on a velocity nobody updates any more.
+    pub fn send_final(&mut self, tau: &[f64]) -> Result<SendReport, Diagnostic> {
+        self.final_override = true;
+        let report = self.send_torque(tau);
+        self.final_override = false;
+        report
+    }
+
+    /// How long ago the last fresh state was accepted (the watchdog's clock).
+    pub fn since_fresh(&self) -> Duration {
+        Duration::from_nanos(self.now_ns().saturating_sub(self.watchdog.last_fresh_ns()))
     }
 
     /// The torque of the last [`Bridge::send_torque`] call, after the safe state and limits.
