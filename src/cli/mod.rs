@@ -16,6 +16,8 @@ pub mod sweep;
 #[cfg(feature = "sim")]
 pub mod sysid;
 pub mod urdf;
+#[cfg(feature = "ros2")]
+pub mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -63,6 +65,9 @@ pub enum Command {
     Reproduce(sysid::ReproduceArgs),
     /// What a robot description holds: tree, joints, links, chains and start poses.
     Urdf(urdf::UrdfArgs),
+    /// Serve an MCAP recording to Foxglove (Foxglove WebSocket), with play, pause and seek.
+    #[cfg(feature = "ros2")]
+    View(view::ViewArgs),
 }
 
 /// Writes `text` and a newline to stdout. A closed pipe (`imp compile x.imp | head`) is not an
@@ -101,5 +106,7 @@ pub fn main() -> ExitCode {
         #[cfg(feature = "sim")]
         Command::Reproduce(a) => sysid::run_reproduce(&a),
         Command::Urdf(a) => urdf::run(&a),
+        #[cfg(feature = "ros2")]
+        Command::View(a) => view::run(&a),
     }
 }

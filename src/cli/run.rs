@@ -51,6 +51,16 @@ pub struct RunArgs {
     /// /robot_description), for Foxglove and `ros2 bag play`.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Serve the run as it happens over the Foxglove WebSocket protocol, on `[ADDR:]PORT`
+    /// (alone: 127.0.0.1:8765), with the channels of `--record`. Put it after the script:
+    /// `imp run task.imp --live`.
+    #[arg(
+        long,
+        value_name = "[ADDR:]PORT",
+        num_args = 0..=1,
+        default_missing_value = crate::runtime::live::DEFAULT_ADDR
+    )]
+    pub live: Option<String>,
     /// Stop after this many seconds of task time.
     #[arg(long)]
     pub max_time: Option<f64>,
@@ -229,7 +239,10 @@ pub fn run(args: &RunArgs) -> ExitCode {
     if args.compensate_gravity {
         loaded.schedule.robot.compensate_gravity = true;
     }
-    let record = match record_options(args, &loaded) {
+    let (record, live) = match record_options(args, &loaded).and_then(|r| {
+        let l = live_options(args, &loaded)?;
+        Ok((r, l))
+    }) {
         Ok(r) => r,
         Err(d) => {
             script::print_diagnostics(&[d], 100);
@@ -258,6 +271,7 @@ pub fn run(args: &RunArgs) -> ExitCode {
         interrupt,
         signal,
         record,
+        live,
         rt: crate::runtime::rt::RtRequest {
             priority: args.rt_priority,
             cpu: args.cpu,
@@ -321,6 +335,17 @@ pub fn run(args: &RunArgs) -> ExitCode {
                     );
                 }
             }
+            if let Some(l) = &summary.live {
+                eprintln!(
+                    "  served {} ({} messages, {} samples, {} dropped; {} clients, {} messages dropped for slow clients)",
+                    l.path,
+                    l.messages,
+                    l.samples,
+                    l.dropped,
+                    l.clients.unwrap_or(0),
+                    l.client_dropped.unwrap_or(0)
+                );
+            }
             if summary.safety.safe_stop {
                 eprintln!(
                     "error[imp::safe-stop]: the run stopped safely: {}",
@@ -362,6 +387,29 @@ fn record_options(
         path: path.clone(),
         decimate: args.decimate.unwrap_or(1).max(1),
         urdf,
+    }))
+}
+
+/// `--live`: starts the server before anything runs, so that a port in use is an error
+/// before the first tick.
+fn live_options(
+    args: &RunArgs,
+    loaded: &script::Loaded,
+) -> Result<Option<crate::runtime::live::LiveOptions>, crate::diagnostics::Diagnostic> {
+    use crate::runtime::live::{LiveOptions, LiveServer, mesh_base, parse_addr};
+    let Some(text) = &args.live else {
+        return Ok(None);
+    };
+    let addr = parse_addr(text)?;
+    let server = LiveServer::start(addr, mesh_base(&loaded.urdf_path))?;
+    eprintln!(
+        "serving the run on {} (Foxglove: Open connection, Foxglove WebSocket)",
+        server.url()
+    );
+    Ok(Some(LiveOptions {
+        server: Arc::new(server),
+        decimate: args.decimate.unwrap_or(1).max(1),
+        urdf: Some(loaded.model.urdf_text().clone()),
     }))
 }
 

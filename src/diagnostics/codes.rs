@@ -201,6 +201,10 @@ pub const ALL: &[Code] = &[
         "the `--record` MCAP file cannot be created or written",
     ),
     code(
+        "imp::live-io",
+        "the `--live` or `imp view` server cannot listen on its address",
+    ),
+    code(
         "imp::no-force-sensor",
         "an inertia or force element needs a tip force/torque reading the backend does not have",
     ),

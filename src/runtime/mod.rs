@@ -5,6 +5,7 @@ pub mod bridge_stats;
 pub mod columns;
 mod feedback;
 pub mod host;
+pub mod live;
 pub mod plots;
 pub mod record;
 pub mod rt;

@@ -47,6 +47,8 @@ pub struct RunOptions {
     pub hold_damping: f64,
     /// Also write the run as an MCAP file (`--record`).
     pub record: Option<RecordOptions>,
+    /// Also serve the run over the Foxglove WebSocket protocol (`--live`).
+    pub live: Option<super::live::LiveOptions>,
 }
 
 impl Default for RunOptions {
@@ -63,6 +65,7 @@ impl Default for RunOptions {
             rt: super::rt::RtRequest::default(),
             hold_damping: 5.0,
             record: None,
+            live: None,
         }
     }
 }
@@ -271,6 +274,8 @@ struct Loop<'a> {
     table: ProbeTable,
     trace: Option<TraceWriter>,
     recorder: Option<Recorder>,
+    /// The `--live` server's side of the loop, a recorder of its own.
+    live: Option<Recorder>,
     stop: Stop,
     saturation_events: u64,
     phases: Vec<PhaseSpan>,
@@ -320,6 +325,10 @@ impl<'a> Loop<'a> {
             Some(r) => Some(Recorder::start(r, schedule, model)?),
             None => None,
         };
+        let live = match &opts.live {
+            Some(l) => Some(super::live::start_recorder(l, schedule, model)?),
+            None => None,
+        };
         let stop = Stop {
             cause: None,
             safe: SafeStop::new(n, opts.hold_damping, 0.2, 0.5),
@@ -339,6 +348,7 @@ impl<'a> Loop<'a> {
             table,
             trace,
             recorder,
+            live,
             stop,
             saturation_events: 0,
             phases: Vec::with_capacity(schedule.phases.len()),
@@ -649,11 +659,12 @@ impl<'a> Loop<'a> {
         phase_label(self.schedule, &self.stop, phase_idx)
     }
 
-    /// The `--record` sample of this tick, when it is one to record. Allocates nothing.
+    /// The `--record` and `--live` samples of this tick, when it is one to send. Allocates
+    /// nothing.
     fn record_sample(&mut self, backend: &mut dyn Backend, t: f64, phase_idx: usize) {
-        let Some(rec) = self.recorder.as_mut() else {
+        if self.recorder.is_none() && self.live.is_none() {
             return;
-        };
+        }
         let phase = if self.stop.safe.is_active() {
             PhaseCode::SafeStop
         } else if self.phases.is_empty() {
@@ -661,17 +672,22 @@ impl<'a> Loop<'a> {
         } else {
             PhaseCode::Phase(phase_idx)
         };
-        if !rec.wants(self.ticks, phase) {
-            return;
-        }
         let (schedule, cdata, sd, probes) = (self.schedule, &self.cdata, &self.sd, &self.probes);
-        rec.push(phase, |s, layout| {
-            fill_state(s, layout, t, schedule, cdata, sd, probes);
-            for (arm, out) in s.wrenches.iter_mut().enumerate() {
-                let mut w = [0.0; 6];
-                *out = matches!(backend.read_tip_wrench(arm, &mut w), Ok(true)).then_some(w);
+        for rec in [self.recorder.as_mut(), self.live.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            if !rec.wants(self.ticks, phase) {
+                continue;
             }
-        });
+            rec.push(phase, |s, layout| {
+                fill_state(s, layout, t, schedule, cdata, sd, probes);
+                for (arm, out) in s.wrenches.iter_mut().enumerate() {
+                    let mut w = [0.0; 6];
+                    *out = matches!(backend.read_tip_wrench(arm, &mut w), Ok(true)).then_some(w);
+                }
+            });
+        }
     }
 
     /// Step 7: ends the loop when the safe stop is over, `max_time` is reached or the backend
@@ -713,8 +729,14 @@ impl<'a> Loop<'a> {
         }
         drop(self.trace.take());
         let record = self.recorder.take().map(Recorder::finish);
+        let live = self.live.take().map(Recorder::finish).map(|mut l| {
+            l.clients = opts.live.as_ref().map(|o| o.server.clients());
+            l.client_dropped = opts.live.as_ref().map(|o| o.server.client_dropped());
+            l
+        });
         let summary = Summary {
             record,
+            live,
             ..self.summary(backend, t)
         };
         if let Some(dir) = &opts.report_dir {
@@ -781,6 +803,7 @@ impl<'a> Loop<'a> {
                 .collect(),
             bridge: backend.bridge_stats(),
             record: None,
+            live: None,
         }
     }
 }

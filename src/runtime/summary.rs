@@ -143,6 +143,9 @@ pub struct Summary {
     /// The `--record` MCAP file: samples written and dropped, messages, a write error.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub record: Option<super::record::RecordSummary>,
+    /// The `--live` server: its address, samples sent and dropped, messages, clients.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub live: Option<super::record::RecordSummary>,
     /// The script's params and the values the run used (`name`, `unit`, `default`, `value`,
     /// `set`, `bounds`, as in `imp compile --emit json`); absent when it declares none.
     #[serde(skip_serializing_if = "Vec::is_empty")]

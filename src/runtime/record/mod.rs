@@ -10,7 +10,7 @@
 pub mod layout;
 pub mod schema;
 #[cfg(feature = "ros2")]
-mod writer;
+pub mod writer;
 
 use crate::compile::schedule::Schedule;
 use crate::control::ControlData;
@@ -83,9 +83,10 @@ impl Sample {
     }
 }
 
-/// The recording's figures in `summary.json`.
+/// The recording's (or the live server's) figures in `summary.json`.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct RecordSummary {
+    /// The MCAP file, or the live server's `ws://` address.
     pub path: String,
     /// Ticks handed to the writer.
     pub samples: u64,
@@ -93,6 +94,12 @@ pub struct RecordSummary {
     pub dropped: u64,
     /// Messages written.
     pub messages: u64,
+    /// `--live`: the clients that connected during the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clients: Option<u64>,
+    /// `--live`: messages dropped for clients that read too slowly (counted per client).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub client_dropped: Option<u64>,
     /// The first write error (a full disk); the file then ends at its last complete chunk.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -100,7 +107,7 @@ pub struct RecordSummary {
 
 /// What the writer thread reports when it ends.
 #[derive(Debug, Default)]
-struct WriterReport {
+pub struct WriterReport {
     messages: u64,
     error: Option<String>,
 }
@@ -109,7 +116,7 @@ struct WriterReport {
 pub struct Recorder {
     layout: Arc<Layout>,
     decimate: u64,
-    path: PathBuf,
+    label: String,
     free: Receiver<Box<Sample>>,
     queue: Option<SyncSender<Box<Sample>>>,
     thread: Option<JoinHandle<WriterReport>>,
@@ -141,26 +148,66 @@ impl Recorder {
         schedule: &Schedule,
         model: &Model,
     ) -> Result<Recorder, Diagnostic> {
-        if !cfg!(feature = "ros2") {
-            return Err(Diagnostic::error(
+        let unavailable = || {
+            Diagnostic::error(
                 "imp::backend-unavailable",
                 "this `imp` was built without the ROS 2 messages that --record writes",
             )
-            .with_help("rebuild with `--features ros2`"));
+            .with_help("rebuild with `--features ros2`")
+        };
+        if !cfg!(feature = "ros2") {
+            return Err(unavailable());
         }
         let file = std::fs::File::create(&opts.path).map_err(|e| open_error(&opts.path, &e))?;
         let layout = Arc::new(Layout::new(schedule, model));
+        let label = opts.path.display().to_string();
+        Recorder::with_writer(layout, opts.decimate, label, |layout, rx, free| {
+            #[cfg(feature = "ros2")]
+            {
+                let out = writer::McapOut::new(file)
+                    .map_err(|e| open_error(&opts.path, &std::io::Error::other(e)))?;
+                spawn_writer(
+                    out,
+                    layout,
+                    model,
+                    opts.urdf.clone(),
+                    rx,
+                    free,
+                    "imp-record",
+                )
+                .map_err(|e| open_error(&opts.path, &e))
+            }
+            #[cfg(not(feature = "ros2"))]
+            {
+                let _ = (file, layout, rx, free);
+                Err(unavailable())
+            }
+        })
+    }
+
+    /// Starts the writer thread `spawn` makes, with a pool of samples for `layout`, recording
+    /// every `decimate`-th tick; `label` names the output in the summary.
+    pub fn with_writer(
+        layout: Arc<Layout>,
+        decimate: usize,
+        label: String,
+        spawn: impl FnOnce(
+            &Arc<Layout>,
+            Receiver<Box<Sample>>,
+            SyncSender<Box<Sample>>,
+        ) -> Result<JoinHandle<WriterReport>, Diagnostic>,
+    ) -> Result<Recorder, Diagnostic> {
         let (free_tx, free) = sync_channel(POOL_SIZE);
         for _ in 0..POOL_SIZE {
             // The pool's capacity is POOL_SIZE, so none of these sends can fail.
             let _ = free_tx.try_send(Box::new(Sample::new(&layout)));
         }
         let (queue, rx) = sync_channel(POOL_SIZE);
-        let thread = spawn_writer(file, &layout, model, opts, rx, free_tx)?;
+        let thread = spawn(&layout, rx, free_tx)?;
         Ok(Recorder {
             layout,
-            decimate: opts.decimate.max(1) as u64,
-            path: opts.path.clone(),
+            decimate: decimate.max(1) as u64,
+            label,
             free,
             queue: Some(queue),
             thread: Some(thread),
@@ -215,45 +262,34 @@ impl Recorder {
             None => WriterReport::default(),
         };
         RecordSummary {
-            path: self.path.display().to_string(),
+            path: self.label,
             samples: self.samples,
             dropped: self.dropped,
             messages: report.messages,
+            clients: None,
+            client_dropped: None,
             error: report.error,
         }
     }
 }
 
+/// Starts thread `name` that encodes the samples from `rx` into `out` and returns them to the
+/// pool `free`.
 #[cfg(feature = "ros2")]
-fn spawn_writer(
-    file: std::fs::File,
+pub fn spawn_writer<O: writer::Out + Send + 'static>(
+    out: O,
     layout: &Arc<Layout>,
     model: &Model,
-    opts: &RecordOptions,
+    urdf: Option<Arc<str>>,
     rx: Receiver<Box<Sample>>,
-    free_tx: SyncSender<Box<Sample>>,
-) -> Result<JoinHandle<WriterReport>, Diagnostic> {
-    let w = writer::Writer::new(file, layout.clone(), model.clone(), opts.urdf.clone())
-        .map_err(|e| open_error(&opts.path, &std::io::Error::other(e)))?;
+    free: SyncSender<Box<Sample>>,
+    name: &str,
+) -> std::io::Result<JoinHandle<WriterReport>> {
+    let w = writer::Writer::new(out, layout.clone(), model.clone(), urdf)
+        .map_err(std::io::Error::other)?;
     std::thread::Builder::new()
-        .name("imp-record".into())
-        .spawn(move || w.run(rx, free_tx))
-        .map_err(|e| open_error(&opts.path, &e))
-}
-
-#[cfg(not(feature = "ros2"))]
-fn spawn_writer(
-    _: std::fs::File,
-    _: &Arc<Layout>,
-    _: &Model,
-    _: &RecordOptions,
-    _: Receiver<Box<Sample>>,
-    _: SyncSender<Box<Sample>>,
-) -> Result<JoinHandle<WriterReport>, Diagnostic> {
-    Err(Diagnostic::error(
-        "imp::backend-unavailable",
-        "this `imp` was built without the ROS 2 bridge",
-    ))
+        .name(name.into())
+        .spawn(move || w.run(rx, free))
 }
 
 /// Fills `s` from the loop's state at `t`; the tip wrenches are read by the caller.

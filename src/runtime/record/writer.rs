@@ -1,6 +1,7 @@
-//! The recording's writer thread: one MCAP channel per topic with its `ros2msg` schema, the
-//! link frames from the model's forward kinematics, and each sample's messages CDR-encoded
-//! into one reused buffer and written in chunks.
+//! The recording's writer thread: one channel per topic with its `ros2msg` schema, the link
+//! frames from the model's forward kinematics, and each sample's messages CDR-encoded into one
+//! reused buffer and handed to an [`Out`]: the MCAP file ([`McapOut`], written in chunks) or the
+//! live server (`runtime::live`).
 
 use super::layout::{Layout, TfEdge};
 use super::schema::{self, MsgDef};
@@ -37,7 +38,84 @@ fn qos(latched: bool) -> BTreeMap<String, String> {
     BTreeMap::from([("offered_qos_profiles".to_string(), yaml)])
 }
 
-type Mcap = mcap::Writer<BufWriter<File>>;
+/// Where the encoded messages go: an MCAP file or the live server.
+pub trait Out {
+    /// Declares a topic of type `def`; `latched` topics (`/tf_static`, `/robot_description`)
+    /// are the ones a late subscriber needs. Returns the channel's id for [`Out::write`].
+    fn add_channel(
+        &mut self,
+        def: &'static MsgDef,
+        topic: &str,
+        latched: bool,
+    ) -> Result<u16, String>;
+    /// One CDR-encoded message on channel `ch` at `t_ns` (simulation time).
+    fn write(&mut self, ch: u16, seq: u32, t_ns: u64, data: &[u8]) -> Result<(), String>;
+    /// After the last message.
+    fn finish(&mut self) -> Result<(), String>;
+}
+
+/// The MCAP file: chunks of uncompressed messages, one schema per message type.
+pub struct McapOut {
+    out: mcap::Writer<BufWriter<File>>,
+    schemas: BTreeMap<&'static str, u16>,
+}
+
+impl McapOut {
+    pub fn new(file: File) -> Result<McapOut, String> {
+        let options = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("imp ", env!("CARGO_PKG_VERSION")))
+            .compression(None)
+            .chunk_size(Some(CHUNK_SIZE));
+        let out = options
+            .create(BufWriter::new(file))
+            .map_err(|e| e.to_string())?;
+        Ok(McapOut {
+            out,
+            schemas: BTreeMap::new(),
+        })
+    }
+}
+
+impl Out for McapOut {
+    fn add_channel(
+        &mut self,
+        def: &'static MsgDef,
+        topic: &str,
+        latched: bool,
+    ) -> Result<u16, String> {
+        let schema = match self.schemas.get(def.name) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .out
+                    .add_schema(&def.schema_name(), "ros2msg", def.full_text().as_bytes())
+                    .map_err(|e| e.to_string())?;
+                self.schemas.insert(def.name, id);
+                id
+            }
+        };
+        self.out
+            .add_channel(schema, topic, "cdr", &qos(latched))
+            .map_err(|e| e.to_string())
+    }
+
+    fn write(&mut self, ch: u16, seq: u32, t_ns: u64, data: &[u8]) -> Result<(), String> {
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: seq,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        self.out
+            .write_to_known_channel(&header, data)
+            .map_err(|e| describe(&e))
+    }
+
+    fn finish(&mut self) -> Result<(), String> {
+        self.out.finish().map(drop).map_err(|e| describe(&e))
+    }
+}
 
 /// A channel and its sequence counter.
 struct Channel {
@@ -45,10 +123,10 @@ struct Channel {
     seq: u32,
 }
 
-/// The writer: the MCAP file, its channels, and one persistent message per topic that each
+/// The writer: the output, its channels, and one persistent message per topic that each
 /// sample overwrites in place.
-pub(super) struct Writer {
-    out: Mcap,
+pub(super) struct Writer<O: Out> {
+    out: O,
     layout: Arc<Layout>,
     model: Model,
     data: Data,
@@ -71,26 +149,13 @@ pub(super) struct Writer {
     captures: Option<(Channel, StringMsg)>,
 }
 
-fn add_channel(
-    out: &mut Mcap,
-    schemas: &mut BTreeMap<&'static str, u16>,
+fn add_channel<O: Out>(
+    out: &mut O,
     def: &'static MsgDef,
     topic: &str,
     latched: bool,
 ) -> Result<Channel, String> {
-    let schema = match schemas.get(def.name) {
-        Some(&id) => id,
-        None => {
-            let id = out
-                .add_schema(&def.schema_name(), "ros2msg", def.full_text().as_bytes())
-                .map_err(|e| e.to_string())?;
-            schemas.insert(def.name, id);
-            id
-        }
-    };
-    let id = out
-        .add_channel(schema, topic, "cdr", &qos(latched))
-        .map_err(|e| e.to_string())?;
+    let id = out.add_channel(def, topic, latched)?;
     Ok(Channel { id, seq: 0 })
 }
 
@@ -112,52 +177,35 @@ fn transform(parent: &str, child: &str) -> TransformStamped {
     }
 }
 
-impl Writer {
+impl<O: Out> Writer<O> {
     pub(super) fn new(
-        file: File,
+        mut out: O,
         layout: Arc<Layout>,
         model: Model,
         urdf: Option<Arc<str>>,
-    ) -> Result<Writer, String> {
-        let options = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("imp ", env!("CARGO_PKG_VERSION")))
-            .compression(None)
-            .chunk_size(Some(CHUNK_SIZE));
-        let mut out = options
-            .create(BufWriter::new(file))
-            .map_err(|e| e.to_string())?;
-        let mut s = BTreeMap::new();
+    ) -> Result<Writer<O>, String> {
         let o = &mut out;
-        let joint_states = add_channel(o, &mut s, &schema::JOINT_STATE, "/joint_states", false)?;
-        let torque = add_channel(o, &mut s, &schema::JOINT_STATE, "/imp/torque", false)?;
-        let tf = add_channel(o, &mut s, &schema::TF_MESSAGE, "/tf", false)?;
-        let tf_static = add_channel(o, &mut s, &schema::TF_MESSAGE, "/tf_static", true)?;
-        let description = add_channel(o, &mut s, &schema::STRING, "/robot_description", true)?;
-        let phase = add_channel(o, &mut s, &schema::STRING, "/imp/phase", false)?;
+        let joint_states = add_channel(o, &schema::JOINT_STATE, "/joint_states", false)?;
+        let torque = add_channel(o, &schema::JOINT_STATE, "/imp/torque", false)?;
+        let tf = add_channel(o, &schema::TF_MESSAGE, "/tf", false)?;
+        let tf_static = add_channel(o, &schema::TF_MESSAGE, "/tf_static", true)?;
+        let description = add_channel(o, &schema::STRING, "/robot_description", true)?;
+        let phase = add_channel(o, &schema::STRING, "/imp/phase", false)?;
         let captures = if layout.captures.is_empty() {
             None
         } else {
-            let ch = add_channel(o, &mut s, &schema::STRING, "/imp/captures", false)?;
+            let ch = add_channel(o, &schema::STRING, "/imp/captures", false)?;
             Some((ch, StringMsg::default()))
         };
         let probes = layout
             .probes
             .iter()
-            .map(|p| {
-                add_channel(
-                    o,
-                    &mut s,
-                    &schema::FLOAT64,
-                    &format!("/imp/probe/{p}"),
-                    false,
-                )
-            })
+            .map(|p| add_channel(o, &schema::FLOAT64, &format!("/imp/probe/{p}"), false))
             .collect::<Result<Vec<_>, _>>()?;
         let mut wrenches = Vec::with_capacity(layout.arms.len());
         for a in &layout.arms {
             let topic = format!("/imp/tip_wrench/{a}");
-            let ch = add_channel(o, &mut s, &schema::WRENCH_STAMPED, &topic, false)?;
+            let ch = add_channel(o, &schema::WRENCH_STAMPED, &topic, false)?;
             let mut msg = WrenchStamped::default();
             msg.header.frame_id = layout.root.clone();
             wrenches.push((ch, msg));
@@ -228,7 +276,7 @@ impl Writer {
             let _ = free.send(s);
         }
         if self.error.is_none() {
-            let r = self.out.finish().map(drop).map_err(|e| describe(&e));
+            let r = self.out.finish();
             self.note(r);
         }
         WriterReport {
@@ -244,7 +292,7 @@ impl Writer {
     }
 
     fn put<T: Serialize>(
-        out: &mut Mcap,
+        out: &mut O,
         buf: &mut Vec<u8>,
         messages: &mut u64,
         ch: &mut Channel,
@@ -252,14 +300,7 @@ impl Writer {
         msg: &T,
     ) -> Result<(), String> {
         write_cdr(buf, msg)?;
-        let header = mcap::records::MessageHeader {
-            channel_id: ch.id,
-            sequence: ch.seq,
-            log_time: t_ns,
-            publish_time: t_ns,
-        };
-        out.write_to_known_channel(&header, buf)
-            .map_err(|e| describe(&e))?;
+        out.write(ch.id, ch.seq, t_ns, buf)?;
         ch.seq = ch.seq.wrapping_add(1);
         *messages += 1;
         Ok(())

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The cost of `imp run --live` with one client connected, for docs/measurements.md: the run's
+# wall_time_s (its tick loop, from summary.json) with `--live 0` and tests/peers/foxglove_client.py
+# subscribed to every channel, against the same run without it, alternated, RUNS pairs.
+# Usage: scripts/bench-live.sh [IMP] [RUNS] [SCRIPT]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh >/dev/null
+imp=${1:-target/release/imp}
+runs=${2:-5}
+script=${3:-tasks/panda_wipe.imp}
+py=.venv/bin/python
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+wall() { python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["wall_time_s"], s.get("live", {}).get("client_dropped", ""), s.get("live", {}).get("dropped", ""), s["ticks"])' "$1/summary.json"; }
+for i in $(seq "$runs"); do
+    "$imp" run "$script" --quiet --report "$out/off$i" 2>/dev/null
+    "$imp" run "$script" --quiet --report "$out/on$i" --live 0 2>"$out/err$i" &
+    pid=$!
+    url=""
+    for _ in $(seq 200); do
+        url=$(grep -o 'ws://[0-9.:]*' "$out/err$i" || true)
+        [ -n "$url" ] && break
+        sleep 0.02
+    done
+    echo "{\"url\": \"$url\", \"mode\": \"subscribe\", \"all\": true, \"timeout\": 120}" \
+        | "$py" tests/peers/foxglove_client.py > "$out/client$i.json" &
+    cpid=$!
+    wait "$pid"
+    wait "$cpid"
+    read -r off _ _ ticks < <(wall "$out/off$i")
+    read -r on cdrop drop _ < <(wall "$out/on$i")
+    got=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1])); print(sum(c["counts"].values()))' "$out/client$i.json")
+    python3 -c "import sys; off, on = float(sys.argv[1]), float(sys.argv[2]); print(f'run {sys.argv[3]}: {sys.argv[4]} ticks, without {off:.3f} s, with --live and a client {on:.3f} s: x{on / off:.2f}; client got {sys.argv[5]} messages, dropped for it {sys.argv[6]}, at the queue {sys.argv[7]}')" \
+        "$off" "$on" "$i" "$ticks" "$got" "$cdrop" "$drop"
+done
