@@ -12,7 +12,7 @@ script=${3:-tasks/panda_wipe.imp}
 py=.venv/bin/python
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-wall() { python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["wall_time_s"], s.get("live", {}).get("client_dropped", ""), s.get("live", {}).get("dropped", ""), s["ticks"])' "$1/summary.json"; }
+wall() { python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); l = s.get("live", {}); print(s["wall_time_s"], l.get("client_dropped", "-"), l.get("dropped", "-"), s["ticks"])' "$1/summary.json"; }
 for i in $(seq "$runs"); do
     "$imp" run "$script" --quiet --report "$out/off$i" 2>/dev/null
     "$imp" run "$script" --quiet --report "$out/on$i" --live 0 2>"$out/err$i" &

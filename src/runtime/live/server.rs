@@ -35,10 +35,13 @@ pub struct Playback {
     pub handler: Box<PlaybackFn>,
 }
 
+/// A latched channel's last message and its log time.
+type LastMessage = (Arc<RawChannel>, Vec<u8>, u64);
+
 /// The last message of each latched channel, sent to a client when it subscribes.
 #[derive(Default)]
 struct Latch {
-    last: Mutex<HashMap<ChannelId, (Arc<RawChannel>, Vec<u8>, u64)>>,
+    last: Mutex<HashMap<ChannelId, LastMessage>>,
     clients: AtomicU64,
     /// Subscriptions made so far, by any client.
     subscriptions: AtomicU64,
