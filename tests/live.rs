@@ -305,9 +305,14 @@ fn a_stalled_client_changes_nothing_and_its_drops_are_counted() {
     );
     let s = summary(&with);
     assert_eq!(s["live"]["clients"], 1);
-    let dropped = s["live"]["client_dropped"].as_u64().unwrap();
+    // Where the stall shows depends on the machine's load: on a quiet machine the client's own
+    // queue fills (`client_dropped`); on a loaded one the sending thread falls behind first and
+    // the recorder drops whole samples (`dropped`). Either way the drops are counted, and the
+    // trace above is untouched.
+    let client_dropped = s["live"]["client_dropped"].as_u64().unwrap();
+    let dropped = s["live"]["dropped"].as_u64().unwrap();
     assert!(
-        dropped > 0,
+        client_dropped + dropped > 0,
         "the stalled client's drops are counted: {}",
         s["live"]
     );
