@@ -267,10 +267,11 @@ fn step_through_sim_serve(domain: u16, commands: &str, robot: &[&str]) {
     let topics = &summary["bridge"]["command_topics"];
     assert_eq!(topics.as_array().map(Vec::len), Some(1), "{summary}");
     assert_eq!(topics[0]["joints"], serde_json::json!(left), "{summary}");
-    // The summary is written before the bridge's last (zero) command at the end of the run.
+    // The final stop (damping to rest, then the last command) runs before the summary is
+    // written, so the summary counts every command the bridge published.
     assert_eq!(
         summary["bridge"]["commands_published"].as_u64(),
-        Some(published - 1)
+        Some(published)
     );
     assert!(
         stderr.contains(&format!("{published} published on `"))
