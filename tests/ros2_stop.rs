@@ -13,46 +13,23 @@ mod robots;
 
 mod ros2_support;
 
+#[path = "support/mujoco_panda.rs"]
+mod mujoco_panda;
+
+use mujoco_panda::{READY, one_robot_at_a_time, python, root, spawn_robot};
 use ros2_support::{
     reexec_in_netns, signal, stderr_of, stop_with_sigint, wait_bounded, wait_until,
 };
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
-const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
-const JOINTS: &str =
-    "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7";
-const TIP_OFFSET: &str = "0,0,0.2104";
 const WATCHDOG_MS: f64 = 150.0;
 /// The bound on the tool's motion in the 2 s after the robot's last command, which the
 /// table marks (see the note in `run_path`).
 const MAX_DRIFT_M: f64 = 0.03;
 /// Task time at which a path is triggered: mid-way through the swing back.
 const TRIGGER_S: f64 = 1.5;
-
-/// One 1 kHz simulator beside one 1 kHz loop at a time (as in tests/ros2_mujoco.rs).
-fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    ONE.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python() -> PathBuf {
-    let py = std::env::var_os("IMP_PYTHON").map_or(root().join(".venv/bin/python"), PathBuf::from);
-    let ok = Command::new(&py)
-        .args(["-c", "import mujoco, cyclonedds"])
-        .status()
-        .is_ok_and(|s| s.success());
-    assert!(
-        ok,
-        "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-    );
-    py
-}
 
 /// How the sway script ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,38 +78,6 @@ task sway {{
     let path = dir.join(format!("sway_{end:?}.imp"));
     std::fs::write(&path, text).expect("script");
     path
-}
-
-fn start_robot(py: &Path, domain: u16, dir: &Path, extra: &[String]) -> Child {
-    let log = dir.join("robot.log");
-    let initial: Vec<String> = JOINTS
-        .split(',')
-        .zip(READY)
-        .map(|(j, q)| format!("{j}={q}"))
-        .collect();
-    let child = Command::new(py)
-        .arg(root().join("tests/peers/mujoco_robot.py"))
-        .arg("--urdf")
-        .arg(robots::panda_urdf())
-        .args(["--domain", &domain.to_string(), "--joints", JOINTS])
-        .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
-        .args(extra)
-        .arg("--stats")
-        .arg(dir.join("robot.json"))
-        .arg("--initial-q")
-        .args(&initial)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).expect("log"))
-        .spawn()
-        .expect("start the MuJoCo robot");
-    assert!(
-        wait_until(Duration::from_secs(60), || {
-            std::fs::read_to_string(&log).is_ok_and(|s| s.contains("mujoco_robot: ready"))
-        }),
-        "the MuJoCo robot did not come up: {}",
-        std::fs::read_to_string(&log).unwrap_or_default()
-    );
-    child
 }
 
 /// How a path is brought about.
@@ -257,7 +202,8 @@ fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
             extra.extend(["--mute-states-for".to_string(), d.to_string()]);
         }
     }
-    let robot = start_robot(py, domain, &dir, &extra);
+    let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+    let robot = spawn_robot(py, domain, &dir, &extra);
     let report = dir.join("report");
     let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
     robots::apply_env(&mut c);

@@ -86,6 +86,16 @@ task step {{
 /// Starts the MuJoCo Panda at the ready pose on `domain` (recording the tool path every 10
 /// steps) with `extra` options, and waits for its ready line.
 pub fn start_robot(py: &Path, domain: u16, dir: &Path, extra: &[&str]) -> Child {
+    let with_path: Vec<&str> = ["--path-every", "10"]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect();
+    spawn_robot(py, domain, dir, &with_path)
+}
+
+/// Starts the MuJoCo Panda at the ready pose on `domain` with `extra` options (and nothing
+/// else), and waits for its ready line; its stats go to `dir/robot.json`.
+pub fn spawn_robot(py: &Path, domain: u16, dir: &Path, extra: &[&str]) -> Child {
     let log = dir.join("robot.log");
     let initial: Vec<String> = JOINTS
         .split(',')
@@ -98,7 +108,6 @@ pub fn start_robot(py: &Path, domain: u16, dir: &Path, extra: &[&str]) -> Child 
         .arg(robots::panda_urdf())
         .args(["--domain", &domain.to_string(), "--joints", JOINTS])
         .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
-        .args(["--path-every", "10"])
         .args(extra)
         .arg("--stats")
         .arg(dir.join("robot.json"))
