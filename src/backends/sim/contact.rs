@@ -343,6 +343,18 @@ impl SimWorld {
             s.raw = raw;
             s.filtered.force += (raw.force - s.filtered.force) * alpha;
             s.filtered.torque += (raw.torque - s.filtered.torque) * alpha;
+            // A decay towards zero would stop at the smallest subnormal (5e-324), which then
+            // reads as a force in the reports and costs subnormal arithmetic: flush it.
+            for v in s
+                .filtered
+                .force
+                .iter_mut()
+                .chain(s.filtered.torque.iter_mut())
+            {
+                if v.is_subnormal() {
+                    *v = 0.0;
+                }
+            }
         }
     }
 
