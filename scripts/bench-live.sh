@@ -2,13 +2,17 @@
 # The cost of `imp run --live` with one client connected, for docs/measurements.md: the run's
 # wall_time_s (its tick loop, from summary.json) with `--live 0` and tests/peers/foxglove_client.py
 # subscribed to every channel, against the same run without it, alternated, RUNS pairs.
-# Usage: scripts/bench-live.sh [IMP] [RUNS] [SCRIPT]
+# Usage: scripts/bench-live.sh [IMP] [RUNS] [SCRIPT] [TOPICS]
+# TOPICS: the client's subscriptions, comma-separated (default: every channel); `none` runs
+# `--live` with no client connected. DECODE=0 in the environment: the client counts the messages
+# it receives without decoding them (the server's cost, not a Python decoder's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh >/dev/null
 imp=${1:-target/release/imp}
 runs=${2:-5}
-script=${3:-tasks/panda_wipe.imp}
+script=${3:-scripts/bench/ur5_live.imp}
+topics=${4:-}
 py=.venv/bin/python
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -23,11 +27,18 @@ for i in $(seq "$runs"); do
         [ -n "$url" ] && break
         sleep 0.02
     done
-    echo "{\"url\": \"$url\", \"mode\": \"subscribe\", \"all\": true, \"timeout\": 120}" \
-        | "$py" tests/peers/foxglove_client.py > "$out/client$i.json" &
-    cpid=$!
+    if [ "$topics" = none ]; then
+        echo '{"counts": {}}' > "$out/client$i.json"
+        cpid=""
+    else
+        if [ -z "$topics" ]; then sub='"all": true'; else
+            sub="\"topics\": [$(echo "$topics" | sed 's/[^,]*/"&"/g')]"; fi
+        echo "{\"url\": \"$url\", \"mode\": \"subscribe\", $sub, \"decode\": $([ "${DECODE:-1}" = 0 ] && echo false || echo true), \"timeout\": 120}" \
+            | "$py" tests/peers/foxglove_client.py > "$out/client$i.json" &
+        cpid=$!
+    fi
     wait "$pid"
-    wait "$cpid"
+    [ -n "$cpid" ] && wait "$cpid"
     read -r off _ _ ticks < <(wall "$out/off$i")
     read -r on cdrop drop _ < <(wall "$out/on$i")
     got=$(python3 -c 'import json,sys; c=json.load(open(sys.argv[1])); print(sum(c["counts"].values()))' "$out/client$i.json")

@@ -4,10 +4,10 @@
 Input (JSON on stdin):
   {"url": "ws://127.0.0.1:PORT", "mode": MODE, "topics": [TOPIC...], "timeout": S,
    "subprotocol": "foxglove.websocket.v1" (default) | "foxglove.sdk.v1", "asset": bool,
-   "all": bool, "later": [TOPIC...], "later_after_s": S}
+   "all": bool, "later": [TOPIC...], "later_after_s": S, "decode": bool (default true)}
 Modes:
   subscribe: connects (retrying until the server is up), subscribes to `topics` (every
-             channel with "all": true) as they are advertised, decodes every message until the server closes or `timeout`; with
+             channel with "all": true) as they are advertised, decodes every message (only counts them with "decode": false) until the server closes or `timeout`; with
              "asset", fetches the first `package://` mesh of /robot_description.
   stall:     connects, subscribes to every channel, prints {"subscribed": N}, then stops
              reading for `timeout` seconds.
@@ -120,8 +120,10 @@ async def subscribe(req):
                 continue
             sub, t_ns = struct.unpack_from("<IQ", frame, 1)
             topic, dec = by_sub[sub]
-            m = dec(frame[13:])
             out["counts"][topic] = out["counts"].get(topic, 0) + 1
+            if not req.get("decode", True):
+                continue
+            m = dec(frame[13:])
             if topic == "/joint_states":
                 out["joint_states"].append([t_ns, stamp_ns(m), list(m.position)])
                 out["joint_names"] = list(m.name)
