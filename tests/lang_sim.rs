@@ -720,13 +720,16 @@ task t {
     for (_, r) in &rows {
         assert_eq!(r["probe.elbow"], r["q.left_e1"], "{r:?}");
     }
-    // Per tick (the summary): below the threshold all through `bend`, just short of it at its
-    // end, and past it from the first tick after (the tick whose measurement ended the phase).
+    // Per tick (the summary): `bend` holds the reading that ended it, just past the threshold
+    // (the elbow moves about 0.5 mrad a tick), and `rest` starts past it.
     let stats = &s["probes"]["elbow"]["per_phase"];
     let bend_max = stats["bend"]["max"].as_f64().expect("bend max");
     let rest_min = stats["rest"]["min"].as_f64().expect("rest min");
-    assert!(bend_max <= 0.6 && bend_max > 0.598, "bend max {bend_max}");
-    assert!(rest_min > 0.6, "rest min {rest_min}");
+    assert!(bend_max > 0.6 && bend_max < 0.602, "bend max {bend_max}");
+    assert!(
+        rest_min > 0.6 && rest_min >= bend_max,
+        "rest min {rest_min}"
+    );
     let start = stats["bend"]["min"].as_f64().expect("bend min");
     assert!(start.abs() < 0.05, "the elbow started bent: {start}");
     let end = phases[1]["end_s"].as_f64().expect("end");

@@ -185,8 +185,13 @@ impl<'a> Session<'a> {
         if lp.read_state(backend, t).is_break() {
             return Ok(ControlFlow::Break(()));
         }
-        // 2. Kinematics, probes and the schedule: phase transitions and timed events.
-        if !lp.stop.safe.is_active() && lp.advance_schedule(backend, t).is_break() {
+        // 2. Kinematics, probes and the schedule: phase transitions and timed events. The tick
+        // that ends the task is the last in the statistics and the trace.
+        if lp.stop.safe.is_active() {
+            lp.note_measured();
+        } else if lp.advance_schedule(backend, t).is_break() {
+            lp.push_stats();
+            lp.write_row(t, true)?;
             return Ok(ControlFlow::Break(()));
         }
         // 3. Ctrl-C, SIGTERM or SIGHUP.
@@ -298,6 +303,10 @@ struct Loop<'a> {
     row: Vec<f64>,
     probes: Vec<f64>,
     table: ProbeTable,
+    /// The phases the tick's probe readings belong to: those running when they were read,
+    /// before the schedule advanced on them (a phase's statistics include the reading that
+    /// ended it). One per running branch inside a parallel block.
+    measured: Vec<usize>,
     trace: Option<TraceWriter>,
     recorder: Option<Recorder>,
     /// The `--live` server's side of the loop, a recorder of its own.
@@ -385,6 +394,7 @@ impl<'a> Loop<'a> {
             row,
             probes,
             table,
+            measured: Vec::with_capacity(schedule.branches.len().max(1)),
             trace,
             recorder,
             live,
@@ -469,6 +479,7 @@ impl<'a> Loop<'a> {
             schedule.calc_start_with(&mut self.sd, &mut self.cdata, &signals, t);
             self.log_captures();
             self.started = true;
+            self.note_measured();
             if !schedule.phases.is_empty() {
                 match schedule.blocks.iter().find(|b| b.first_phase == 0) {
                     Some(b) => {
@@ -480,6 +491,7 @@ impl<'a> Loop<'a> {
                 }
             }
         } else {
+            self.note_measured();
             let signals = Signals {
                 probes: &self.probes,
                 tip_wrenches: &self.wrenches,
@@ -682,38 +694,9 @@ impl<'a> Loop<'a> {
     /// Step 6: probe statistics, every n-th tick a trace row and a recorded sample, and the
     /// progress bar.
     fn record(&mut self, backend: &mut dyn Backend, t: f64) -> Result<(), Diagnostic> {
-        let schedule = self.schedule;
         let phase_idx = self.phase_idx();
-        if self.sd.block.is_some() {
-            // In a parallel block: the phase of each running branch.
-            for lane in self.sd.lanes.iter().filter(|l| l.running) {
-                for (pi, v) in self.probes.iter().enumerate() {
-                    self.table.push(pi, lane.phase, *v);
-                }
-            }
-        } else {
-            for (pi, v) in self.probes.iter().enumerate() {
-                self.table.push(pi, phase_idx, *v);
-            }
-        }
-        if self.ticks.is_multiple_of(self.opts.decimate.max(1) as u64)
-            && let Some(tr) = self.trace.as_mut()
-        {
-            self.columns
-                .fill_row(schedule, &self.cdata, &self.sd, &self.probes, &mut self.row);
-            let phase_name = phase_label(schedule, &self.sd, &self.stop, phase_idx);
-            let lanes = self
-                .sd
-                .lanes
-                .iter()
-                .map(|l| match schedule.phases.get(l.phase) {
-                    Some(p) if l.running => p.label.as_str(),
-                    _ => "",
-                });
-            if let Err(e) = tr.write_row_branches(t, phase_name, lanes, &self.row) {
-                return Err(io_err("trace.csv", e).with_source(schedule.source.clone()));
-            }
-        }
+        self.push_stats();
+        self.write_row(t, false)?;
         self.record_sample(backend, t, phase_idx);
         self.ticks += 1;
         if let Some(b) = &self.bar
@@ -722,6 +705,52 @@ impl<'a> Loop<'a> {
             b.set_position((t * 1000.0) as u64);
         }
         Ok(())
+    }
+
+    /// Notes the phases running now, which this tick's probe readings belong to.
+    fn note_measured(&mut self) {
+        self.measured.clear();
+        if self.sd.block.is_some() {
+            let running = self.sd.lanes.iter().filter(|l| l.running);
+            self.measured.extend(running.map(|l| l.phase));
+        } else {
+            self.measured.push(self.phase_idx());
+        }
+    }
+
+    /// Adds the tick's probe readings to the statistics of the phases they were read in.
+    fn push_stats(&mut self) {
+        for &phase in &self.measured {
+            for (pi, v) in self.probes.iter().enumerate() {
+                self.table.push(pi, phase, *v);
+            }
+        }
+    }
+
+    /// The tick's trace row, every n-th tick or when `last`.
+    fn write_row(&mut self, t: f64, last: bool) -> Result<(), Diagnostic> {
+        let schedule = self.schedule;
+        let due = self.ticks.is_multiple_of(self.opts.decimate.max(1) as u64);
+        let phase_idx = match last {
+            true => self.measured.first().copied().unwrap_or(0),
+            false => self.phase_idx(),
+        };
+        let Some(tr) = self.trace.as_mut().filter(|_| due || last) else {
+            return Ok(());
+        };
+        self.columns
+            .fill_row(schedule, &self.cdata, &self.sd, &self.probes, &mut self.row);
+        let phase_name = phase_label(schedule, &self.sd, &self.stop, phase_idx);
+        let lanes = self
+            .sd
+            .lanes
+            .iter()
+            .map(|l| match schedule.phases.get(l.phase) {
+                Some(p) if l.running => p.label.as_str(),
+                _ => "",
+            });
+        tr.write_row_branches(t, phase_name, lanes, &self.row)
+            .map_err(|e| io_err("trace.csv", e).with_source(schedule.source.clone()))
     }
 
     /// The phase being run, as an index into the schedule's phases.
