@@ -4,6 +4,9 @@ use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATC
 use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::fault::{self, TestFault, write_fails};
 use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
+use crate::backends::ros2::gripper_action::{
+    GRIP_NEEDS_WIDTH, GRIPPER_FAILED, GripperActionConfig, GripperActions, GripperOptions,
+};
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
@@ -69,6 +72,9 @@ pub struct Ros2Settings {
     pub wrench_topics: Vec<String>,
     /// Gripper command topics, indexed by arm (the script's arm order).
     pub gripper_topics: Vec<String>,
+    /// Arms whose gripper is a ROS 2 action, and the settings the actions share.
+    pub gripper_actions: Vec<GripperActionConfig>,
+    pub gripper_options: GripperOptions,
     pub watchdog: Duration,
     /// States older than this are rejected; `None` disables the check.
     pub max_state_age: Option<Duration>,
@@ -102,6 +108,8 @@ impl Default for Ros2Settings {
             start_tolerance: 0.1,
             wrench_topics: Vec::new(),
             gripper_topics: Vec::new(),
+            gripper_actions: Vec::new(),
+            gripper_options: GripperOptions::default(),
             watchdog: Duration::from_millis(20),
             max_state_age: Some(Duration::from_millis(20)),
             hold_damping: 5.0,
@@ -350,6 +358,8 @@ pub struct Ros2Backend {
     write_errors: u64,
     /// Whether the final stop ran (it runs once).
     stopped: bool,
+    /// The arms' gripper actions (empty without `gripper_action` / `grasp_action`).
+    grippers: GripperActions,
 }
 
 impl Ros2Backend {
@@ -381,6 +391,7 @@ impl Ros2Backend {
             injected_failures: 0,
             write_errors: 0,
             stopped: false,
+            grippers: GripperActions::default(),
         }
     }
 
@@ -613,6 +624,9 @@ impl Backend for Ros2Backend {
             bridge.stats(),
             &topic,
         )?;
+        let arms: Vec<String> = schedule.arms.iter().map(|a| a.name.clone()).collect();
+        self.grippers =
+            crate::backends::ros2::gripper_action::open(&mut bridge, &self.settings, &arms)?;
         // One robot only: listen a little longer for a second writer of the states (its
         // samples, or discovery) and look for another commander, before any torque is sent.
         let settle = Instant::now() + WRITER_SETTLE.max(period * 5);
@@ -687,6 +701,9 @@ impl Backend for Ros2Backend {
                 format!("{m} (help: {WRENCH_FRAME_HELP})"),
             ));
         }
+        self.grippers
+            .poll(self.now)
+            .map_err(|e| BackendFault::new(GRIPPER_FAILED, e))?;
         self.num_ticks += 1;
         if self.num_ticks.is_multiple_of(WRITER_CHECK_TICKS) {
             bridge.check_writers().map_err(fault)?;
@@ -758,6 +775,11 @@ impl Backend for Ros2Backend {
         // No contact or cloth sensing on hardware; the runtime computes the model-based probes.
         // A force/torque sensor gives tip_force and tip_torque.
         calc_wrench_probes(schedule, out, |arm, w| self.calc_tip_wrench(arm, w));
+        self.grippers.fill_probes(schedule, out);
+    }
+
+    fn warnings(&self) -> Vec<Diagnostic> {
+        self.grippers.warnings().to_vec()
     }
 
     fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
@@ -772,6 +794,13 @@ impl Backend for Ros2Backend {
                 .map_or_else(|| format!("#{a}"), |x| x.name.clone())
         };
         match event {
+            Event::Grip { arm, .. } if self.grippers.has(*arm) => Err(BackendFault::new(
+                GRIP_NEEDS_WIDTH,
+                format!(
+                    "arm `{}`'s gripper is a ROS 2 action, which needs a width (help: write `grip {0} width W speed V force F`)",
+                    arm_name(*arm)
+                ),
+            )),
             Event::Grip { arm, close } => {
                 let name = arm_name(*arm);
                 let num = self.settings.gripper_topics.len();
@@ -806,10 +835,15 @@ impl Backend for Ros2Backend {
             )),
             // On a real robot a bolted bar is bolted by hand: nothing to send.
             Event::Attach { .. } => Ok(()),
+            Event::GripWidth { arm, command } if self.grippers.has(*arm) => self
+                .grippers
+                .command(*arm, command)
+                .map(|_| ())
+                .map_err(|e| BackendFault::new(GRIPPER_FAILED, e)),
             Event::GripWidth { arm, .. } => Err(BackendFault::new(
                 "imp::ros2::no-gripper-action",
                 format!(
-                    "the script drives arm `{}`'s gripper to a width, which the ROS 2 backend cannot send yet (help: run it with `--backend sim`, or use `grip ARM open|close`)",
+                    "the script drives arm `{}`'s gripper to a width, and no gripper action is configured for it (help: add `gripper_action ARM = \"/ACTION\"` or `grasp_action ARM = \"/ACTION\"` to the bridge block, or use `grip ARM open|close` with --gripper-topic)",
                     arm_name(*arm)
                 ),
             )),

@@ -542,6 +542,11 @@ impl Backend for SimBackend {
                     Some(Some(f)) => f64::from(u8::from(f.state.grasped)),
                     _ => f64::NAN,
                 },
+                // The simulated fingers carry out every command.
+                ProbeKind::GripFailed { arm } => match self.fingers.get(arm.0) {
+                    Some(Some(_)) => 0.0,
+                    _ => f64::NAN,
+                },
                 ProbeKind::GripForce { arm, component } => match self.tips.get(arm.0) {
                     Some(tip) => self
                         .world

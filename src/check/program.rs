@@ -310,6 +310,18 @@ pub struct BridgeSettings {
     pub keystore: Option<String>,
     /// `enclave "/imp"`: the keystore's enclave.
     pub enclave: Option<String>,
+    /// `gripper_action ARM = "/action"` (control_msgs GripperCommand) and `grasp_action ARM =
+    /// "/action"` (franka_msgs Grasp): `(arm, action, is_grasp)` of each arm's gripper.
+    pub gripper_actions: Vec<(String, String, bool)>,
+    /// `gripper_timeout 2 s`: how long a gripper goal may go unanswered, in seconds.
+    pub gripper_timeout_s: Option<f64>,
+    /// `grasp_epsilon 5 mm`: the Grasp goal's inner and outer epsilon, m.
+    pub grasp_epsilon: Option<f64>,
+    /// `gripper_position width` or `gripper_position half_width`: what GripperCommand's
+    /// `position` carries.
+    pub gripper_position: Option<String>,
+    /// `rmw cyclonedds` or `rmw fastrtps`: how action requests and replies are framed.
+    pub rmw: Option<String>,
     pub span: Span,
 }
 
@@ -558,6 +570,10 @@ pub enum ProbeKind {
     /// 1 while the arm's gripper holds something (its fingers stalled short of the commanded
     /// width with the commanded force reached), else 0.
     Grasped { arm: ArmId },
+    /// Why the arm's newest gripper goal failed: 0 while none did, 1 rejected, 2 aborted,
+    /// 3 cancelled, 4 no answer within the bridge's `gripper_timeout` (ROS 2 gripper actions;
+    /// the simulator's grippers do not fail).
+    GripFailed { arm: ArmId },
     /// The position of one joint of an arm (rad, or m for a prismatic joint). `dof` is the
     /// model's coordinate, filled in by the compiler (`None` in a checked program).
     JointPosition {

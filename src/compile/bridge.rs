@@ -30,6 +30,16 @@ pub struct BridgePlan {
     pub enclave: Option<String>,
     /// `clock sim` (`Some(false)`: `clock wall`): run on simulation time from `/clock`.
     pub sim_clock: Option<bool>,
+    /// `(ARM, ACTION, is_grasp)` of each arm's gripper action (GripperCommand, or franka_msgs
+    /// Grasp).
+    pub gripper_actions: Vec<(String, String, bool)>,
+    pub gripper_timeout: Option<Duration>,
+    /// m.
+    pub grasp_epsilon: Option<f64>,
+    /// `gripper_position half_width` (`Some(false)`: `width`).
+    pub gripper_half_width: Option<bool>,
+    /// `rmw fastrtps` (`Some(false)`: `rmw cyclonedds`).
+    pub rmw_fastrtps: Option<bool>,
 }
 
 impl BridgePlan {
@@ -53,6 +63,17 @@ impl BridgePlan {
             "keystore": self.keystore,
             "enclave": self.enclave,
             "clock": self.sim_clock.map(|s| if s { "sim" } else { "wall" }),
+            "gripper_actions": self.gripper_actions.iter().map(|(arm, action, grasp)| {
+                serde_json::json!({
+                    "arm": arm,
+                    "action": action,
+                    "type": if *grasp { "franka_msgs/action/Grasp" } else { "control_msgs/action/GripperCommand" },
+                })
+            }).collect::<Vec<_>>(),
+            "gripper_timeout_s": self.gripper_timeout.map(|d| d.as_secs_f64()),
+            "grasp_epsilon_m": self.grasp_epsilon,
+            "gripper_position": self.gripper_half_width.map(|h| if h { "half_width" } else { "width" }),
+            "rmw": self.rmw_fastrtps.map(|f| if f { "fastrtps" } else { "cyclonedds" }),
         })
     }
 }
@@ -81,5 +102,10 @@ pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
         keystore: b.keystore.clone(),
         enclave: b.enclave.clone(),
         sim_clock: b.clock.as_deref().map(|c| c == "sim"),
+        gripper_actions: b.gripper_actions.clone(),
+        gripper_timeout: secs(b.gripper_timeout_s),
+        grasp_epsilon: b.grasp_epsilon,
+        gripper_half_width: b.gripper_position.as_deref().map(|p| p == "half_width"),
+        rmw_fastrtps: b.rmw.as_deref().map(|r| r == "fastrtps"),
     }
 }

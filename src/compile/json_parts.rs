@@ -410,6 +410,7 @@ impl Schedule {
             ProbeKind::JointTorque { arm } => arm_probe("joint_torque", arm.0, None),
             ProbeKind::GripperWidth { arm } => arm_probe("gripper_width", arm.0, None),
             ProbeKind::Grasped { arm } => arm_probe("grasped", arm.0, None),
+            ProbeKind::GripFailed { arm } => arm_probe("grip_failed", arm.0, None),
             ProbeKind::JointPosition { arm, joint, .. } => {
                 json!({"kind": "joint_position", "arm": self.arm_name(arm.0), "joint": joint})
             }

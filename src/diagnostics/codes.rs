@@ -104,7 +104,7 @@ pub const ALL: &[Code] = &[
     ),
     code(
         "imp::ros2::no-gripper-action",
-        "`grip ARM width ...` reached the ROS 2 backend, which cannot send it yet",
+        "`grip ARM width ...` on ROS 2 for an arm with no gripper action in the bridge block",
     ),
     // Robot models (URDF).
     code("imp::urdf-unreadable", "the URDF file cannot be read"),
@@ -331,6 +331,18 @@ pub const ALL: &[Code] = &[
     code(
         "imp::ros2-no-gripper-topic",
         "a grip action without a configured gripper topic",
+    ),
+    code(
+        "imp::ros2-no-gripper-server",
+        "a configured gripper action server was not discovered at start-up",
+    ),
+    code(
+        "imp::ros2-gripper-failed",
+        "a gripper action goal was rejected, aborted, cancelled or not answered, or could not be sent or read",
+    ),
+    code(
+        "imp::ros2-grip-needs-width",
+        "`grip ARM open|close` on an arm whose gripper is a ROS 2 action",
     ),
     // The controller (built from a compiled schedule; these are faults of the library API or of
     // imp itself, since the checker rejects such scripts first).

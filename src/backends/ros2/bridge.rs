@@ -336,6 +336,16 @@ impl Bridge {
         &self.config
     }
 
+    /// The bridge's node, for endpoints other modules own (gripper action clients).
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
+    /// The DDS context, for discovery queries.
+    pub fn context(&self) -> &Context {
+        &self.context
+    }
+
     pub fn num_joints(&self) -> usize {
         self.config.joint_names.len()
     }

@@ -1,8 +1,10 @@
 //! The script's `bridge ros2 { ... }` block applied to the backend's settings (command-line
 //! flags are applied after it, so they override it).
 
+use crate::backends::ros2::gripper_action::{GripperActionConfig, GripperKind};
 use crate::backends::ros2_backend::{CommandKind, Ros2Settings};
 use crate::compile::bridge::BridgePlan;
+use ros2_client::ServiceMapping;
 
 impl Ros2Settings {
     /// The settings a script's `bridge ros2` block gives; the others stay as they are.
@@ -57,6 +59,35 @@ impl Ros2Settings {
         if let Some(e) = &plan.enclave {
             self.enclave = Some(e.clone());
         }
+        for (arm, action, grasp) in &plan.gripper_actions {
+            self.gripper_actions.retain(|g| g.arm != *arm);
+            self.gripper_actions.push(GripperActionConfig {
+                arm: arm.clone(),
+                action: action.clone(),
+                kind: if *grasp {
+                    GripperKind::FrankaGrasp
+                } else {
+                    GripperKind::Command
+                },
+            });
+        }
+        let g = &mut self.gripper_options;
+        if let Some(t) = plan.gripper_timeout {
+            g.goal_timeout = t;
+        }
+        if let Some(e) = plan.grasp_epsilon {
+            g.grasp_epsilon = e;
+        }
+        if let Some(h) = plan.gripper_half_width {
+            g.half_width = h;
+        }
+        if let Some(f) = plan.rmw_fastrtps {
+            g.mapping = if f {
+                ServiceMapping::Enhanced
+            } else {
+                ServiceMapping::Cyclone
+            };
+        }
         for j in &plan.require_joints {
             if !self.require_joints.contains(j) {
                 self.require_joints.push(j.clone());
@@ -89,6 +120,9 @@ mod tests {
             max_state_age: Some(Duration::ZERO),
             require_joints: vec!["panda_finger_joint1".into()],
             sim_clock: Some(true),
+            gripper_actions: vec![("hand".into(), "/panda_gripper/grasp".into(), true)],
+            gripper_timeout: Some(Duration::from_millis(500)),
+            rmw_fastrtps: Some(true),
             ..BridgePlan::default()
         };
         assert!(!s.sim_time);
@@ -101,6 +135,11 @@ mod tests {
         assert_eq!(s.max_state_age, None);
         assert_eq!(s.watchdog, Ros2Settings::default().watchdog);
         assert_eq!(s.require_joints, ["panda_finger_joint1"]);
+        assert_eq!(s.gripper_actions[0].kind, GripperKind::FrankaGrasp);
+        assert_eq!(s.gripper_actions[0].action, "/panda_gripper/grasp");
+        assert_eq!(s.gripper_options.goal_timeout, Duration::from_millis(500));
+        assert_eq!(s.gripper_options.mapping, ServiceMapping::Enhanced);
+        assert!(!s.gripper_options.half_width);
         s.set_wrench_topic("hand", "/other");
         assert_eq!(s.wrench_topics, ["hand=/other"]);
         let baxter = BridgePlan {

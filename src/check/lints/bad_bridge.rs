@@ -84,6 +84,12 @@ pub const SETTINGS: &[&str] = &[
     "require_joint",
     "keystore",
     "enclave",
+    "gripper_action",
+    "grasp_action",
+    "gripper_timeout",
+    "grasp_epsilon",
+    "gripper_position",
+    "rmw",
 ];
 
 impl BadBridge<'_> {

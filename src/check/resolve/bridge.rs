@@ -13,7 +13,7 @@ use crate::span::{Span, Spanned};
 use crate::syntax::ast::{self, Expr};
 
 /// The settings that are written once per arm (`SETTING ARM = VALUE`).
-const PER_ARM: &[&str] = &["wrench_topic"];
+const PER_ARM: &[&str] = &["wrench_topic", "gripper_action", "grasp_action"];
 /// The settings that may be given either way.
 const EITHER: &[&str] = &["effort_topic"];
 /// The settings that may be given more than once.
@@ -184,6 +184,33 @@ impl Resolver<'_> {
                         }
                     });
             }
+            "gripper_action" | "grasp_action" => {
+                if let (Some(t), Some(a)) = (self.topic(v, claims), arm) {
+                    let grasp = s.name.node == "grasp_action";
+                    out.gripper_actions.push((a, t, grasp));
+                }
+            }
+            "gripper_timeout" => {
+                out.gripper_timeout_s = self.bridge_time(v, "the gripper timeout", false)
+            }
+            "grasp_epsilon" => {
+                if let Some(x) = self.scalar(v, Dim::LENGTH, "the grasp epsilon") {
+                    if x >= 0.0 && x.is_finite() {
+                        out.grasp_epsilon = Some(x);
+                    } else {
+                        let d = InvalidValue::Bound {
+                            what: "the grasp epsilon",
+                            want: "zero or more",
+                        }
+                        .diag(v.span);
+                        self.push(d);
+                    }
+                }
+            }
+            "gripper_position" => {
+                out.gripper_position = self.word(v, &["width", "half_width"], "`gripper_position`")
+            }
+            "rmw" => out.rmw = self.word(v, &["cyclonedds", "fastrtps"], "`rmw`"),
             "watchdog" => out.watchdog_s = self.bridge_time(v, "the watchdog", false),
             "max_state_age" => {
                 out.max_state_age_s = self.bridge_time(v, "the largest state age", true)
@@ -323,6 +350,16 @@ impl Resolver<'_> {
                 || out.effort_joints.is_some())
         {
             Some("`commands baxter` takes no `effort_topic` or `effort_joints` (Baxter's limbs are commanded by joint name)".to_string())
+        } else if let Some((a, _, _)) = out
+            .gripper_actions
+            .iter()
+            .enumerate()
+            .find(|(k, (a, _, _))| out.gripper_actions[..*k].iter().any(|o| o.0 == *a))
+            .map(|(_, g)| g)
+        {
+            Some(format!(
+                "arm `{a}` has both a `gripper_action` and a `grasp_action` (one gripper action per arm)"
+            ))
         } else if out.effort_topic.is_some() && !out.arm_effort_topics.is_empty() {
             Some("`effort_topic` is given both for the whole robot and per arm".to_string())
         } else if !out.arm_effort_topics.is_empty() && out.effort_joints.is_some() {

@@ -184,7 +184,7 @@ impl Resolver<'_> {
             ProbeKind::Stroke { .. }
             | ProbeKind::TipPosition { .. }
             | ProbeKind::GripperWidth { .. } => Dim::LENGTH,
-            ProbeKind::Grasped { .. } => Dim::NONE,
+            ProbeKind::Grasped { .. } | ProbeKind::GripFailed { .. } => Dim::NONE,
             ProbeKind::JointTorque { .. } | ProbeKind::TipTorque { .. } => Dim::TORQUE,
             _ => Dim::FORCE,
         }

@@ -23,6 +23,7 @@ const PROBES: &[(&str, usize, &[&str])] = &[
     ("joint_position", 2, &[]),
     ("gripper_width", 1, &[]),
     ("grasped", 1, &[]),
+    ("grip_failed", 1, &[]),
 ];
 const FORCE: &[&str] = &["x", "y", "z", "normal", "tangential", "norm"];
 const VECTOR: &[&str] = &["x", "y", "z", "norm"];
@@ -166,6 +167,7 @@ impl Resolver<'_> {
                     "tip_position" => ProbeKind::TipPosition { arm, component },
                     "gripper_width" => ProbeKind::GripperWidth { arm },
                     "grasped" => ProbeKind::Grasped { arm },
+                    "grip_failed" => ProbeKind::GripFailed { arm },
                     _ => ProbeKind::JointTorque { arm },
                 })
             }

@@ -436,7 +436,7 @@ impl Resolver<'_> {
                 Some(Condition::Not(Box::new(Spanned::new(x, inner.span))))
             }
             ast::Condition::Test(e) if let Some(c) = self.input_test(e) => c,
-            ast::Condition::Test(e) if matches!(&e.node, Expr::Call { callee, .. } if callee.node == "grasped") =>
+            ast::Condition::Test(e) if matches!(&e.node, Expr::Call { callee, .. } if callee.node == "grasped" || callee.node == "grip_failed") =>
             {
                 let probe = self.inline_probe(e, probes.len(), objects)??;
                 Some(Condition::Probe {
