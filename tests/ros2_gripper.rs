@@ -12,7 +12,7 @@ mod robots;
 
 mod ros2_support;
 
-use ros2_support::{reexec_in_netns, signal, stop_with_sigint, wait_bounded, wait_until};
+use ros2_support::{reexec_in_netns, stop_with_sigint, wait_bounded, wait_until};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -26,16 +26,17 @@ const READY: &str = "0, -0.785, 0, -2.356, 0, 1.571, 0.785";
 const WATCHDOG_MS: &str = "150";
 
 /// Closes the gripper to 1 cm: reaching it goes on to `reached`, a grasp to `holding`, a
-/// failed goal fails the task.
+/// failed goal to `refused`, which fails the task.
 const CLOSE: &str = r#"
     phase close until gripper_width(hand) < 1.2 cm timeout 4 s {
         grip hand width 1 cm speed 5 cm/s force 20 N
         when grasped(hand) goto holding
-        when grip_failed(hand) fail "the gripper did not take the goal"
+        when grip_failed(hand) goto refused
         on timeout fail "the gripper did not close"
     }
     phase reached for 0.2 s {} then succeed
     phase holding for 0.2 s {} then succeed
+    phase refused for 0.1 s {} then fail "the gripper did not take the goal"
 "#;
 
 /// A second grip while the first is under way: the first goal is cancelled.
@@ -92,7 +93,7 @@ element posture = joint(hand) {{
 probe width = gripper_width(hand)
 probe held = grasped(hand)
 probe failed = grip_failed(hand)
-task grip {{
+task gripping {{
     phase settle for 0.3 s {{ add hold, posture }}
 {phases}
 }}
@@ -140,6 +141,7 @@ fn start_peer(mode: &str) -> (Child, BufReader<std::process::ChildStdout>) {
         .arg(ros2_support::peer_script("gripper_server.py"))
         .args(["--domain", &DOMAIN.to_string(), "--action", ACTION])
         .args(["--mode", mode, "--seconds", "60"])
+        .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
         .expect("start the gripper server");
@@ -150,9 +152,9 @@ fn start_peer(mode: &str) -> (Child, BufReader<std::process::ChildStdout>) {
     (child, out)
 }
 
-/// Stops the server and returns its report.
-fn stop_peer(child: Child, mut out: BufReader<std::process::ChildStdout>) -> serde_json::Value {
-    signal(&child, "-INT");
+/// Stops the server (closes its stdin) and returns its report.
+fn stop_peer(mut child: Child, mut out: BufReader<std::process::ChildStdout>) -> serde_json::Value {
+    drop(child.stdin.take());
     let mut rest = String::new();
     out.read_to_string(&mut rest).expect("peer report");
     let status = wait_bounded(child, Duration::from_secs(10), "the gripper server").status;
@@ -255,11 +257,14 @@ fn run(script: &Path, dir: &Path, tag: &str) -> Run {
     }
 }
 
-/// Runs `script` against a server in `mode`; returns the run and the server's report.
+/// Runs `script` against a server in `mode` and a fresh `imp sim-serve` (a robot left by the
+/// previous run's final stop drifts from the start); returns the run and the server's report.
 fn against(mode: &str, script: &Path, dir: &Path, tag: &str) -> (Run, serde_json::Value) {
+    let serve = start_sim_serve(dir, script);
     let (peer, out) = start_peer(mode);
     let r = run(script, dir, tag);
     let report = stop_peer(peer, out);
+    stop_with_sigint(serve, "imp sim-serve");
     println!(
         "{tag}: exit {:?}, phases {}, outcome {}, warnings {}, failed max {}, held max {}, width last {}, peer {report}",
         r.code,
@@ -273,12 +278,14 @@ fn against(mode: &str, script: &Path, dir: &Path, tag: &str) -> (Run, serde_json
     (r, report)
 }
 
-/// A failed goal: the `when grip_failed` reaction fails the task, with `grip_failed` at `code`
+/// A failed goal: the `when grip_failed` reaction goes to `refused`, which fails the task, with
+/// `grip_failed` at `code`
 /// and a warning that says `why`.
 fn assert_failed(r: &Run, code: f64, why: &str) {
     assert_eq!(r.code, Some(1), "{}", r.stderr);
     assert_eq!(r.phase("close")["ended_by"], "reaction", "{}", r.summary);
     assert_eq!(r.summary["outcome"]["status"], "failed", "{}", r.summary);
+    assert!(r.ran("refused"), "{}", r.summary);
     assert!(!r.ran("reached") && !r.ran("holding"), "{}", r.summary);
     assert_eq!(r.last("failed"), code, "grip_failed in the trace");
     assert_eq!(r.max("held"), 0.0);
@@ -299,7 +306,6 @@ fn gripper_action_goals_reach_the_script_as_conditions() {
     }
     let dir = tmp("modes");
     let close = script(&dir, "close", CLOSE);
-    let serve = start_sim_serve(&dir, &close);
 
     // Reached: the width condition ends the phase; nothing failed, nothing held.
     let (r, peer) = against("reach", &close, &dir, "reach");
@@ -355,6 +361,5 @@ fn gripper_action_goals_reach_the_script_as_conditions() {
         "the first goal ended CANCELED: {peer}"
     );
 
-    stop_with_sigint(serve, "imp sim-serve");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -23,13 +23,13 @@ Modes, for every goal:
   cancel  accept; the server cancels the goal itself after 0.1 s: CANCELED
   silent  never answer anything
 A cancel_goal request cancels a goal under way (CANCELED). Prints `{"ready": true}` once its
-endpoints exist, and on SIGINT / SIGTERM (or after `--seconds`) a JSON report of the goals,
+endpoints exist, and when its stdin closes (or after `--seconds`) a JSON report of the goals,
 cancels and results.
 """
 
 import argparse
 import json
-import signal
+import select
 import sys
 import time
 from dataclasses import dataclass
@@ -155,6 +155,11 @@ class CancelGoalResponse(IdlStruct, typename="action_msgs::srv::dds_::CancelGoal
     goals_canceling: sequence[GoalInfo_]
 
 
+def take(reader, typ):
+    """The data samples waiting on `reader` (not the invalid samples of a writer that left)."""
+    return [s for s in reader.take(N=10) if isinstance(s, typ)]
+
+
 def now_stamp():
     ns = time.time_ns()
     return Time_(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
@@ -222,7 +227,7 @@ class Server:
                                        "reached_goal": g.result.reached_goal})
 
     def take_goals(self):
-        for req in self.goal_req.take(N=10):
+        for req in take(self.goal_req, SendGoalRequest):
             gid = bytes(req.goal_id.uuid)
             cmd = req.goal.command
             self.report["goals"].append({"position": cmd.position, "max_effort": cmd.max_effort})
@@ -237,7 +242,7 @@ class Server:
                 self.publish_status()
 
     def take_requests(self):
-        for req in self.result_req.take(N=10):
+        for req in take(self.result_req, GetResultRequest):
             g = self.goals.get(bytes(req.goal_id.uuid))
             if g is None:
                 continue
@@ -245,7 +250,7 @@ class Server:
                 self.send_result(req.header, g)
             else:
                 g.result_headers.append(req.header)
-        for req in self.cancel_req.take(N=10):
+        for req in take(self.cancel_req, CancelGoalRequest):
             self.report["cancels"] += 1
             if self.args.mode == "silent":
                 continue
@@ -292,13 +297,12 @@ class Server:
                                        reached_goal=False)))
 
     def run(self):
-        stop = []
-        signal.signal(signal.SIGINT, lambda *_: stop.append(1))
-        signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
         print(json.dumps({"ready": True}))
         sys.stdout.flush()
         deadline = time.monotonic() + self.args.seconds
-        while not stop and time.monotonic() < deadline:
+        while time.monotonic() < deadline:
+            if select.select([sys.stdin], [], [], 0)[0] and not sys.stdin.readline().strip():
+                break  # stdin closed (or an empty line): stop
             self.take_goals()
             self.take_requests()
             self.step()
