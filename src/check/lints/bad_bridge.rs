@@ -67,6 +67,8 @@ pub enum BadBridge<'a> {
     /// `effort_topic` given both for the whole robot and per arm, or per arm for some arms
     /// only, or together with `commands baxter`.
     Mapping { why: &'a str },
+    /// An arm given both a `gripper_action` and a `grasp_action`.
+    GripperTwice { arm: &'a str },
 }
 
 /// The settings a `bridge ros2` block knows.
@@ -164,6 +166,10 @@ impl BadBridge<'_> {
                 .diag(format!("the effort command mapping is ambiguous: {why}"))
                 .with_label(span, "here")
                 .with_help("give one `effort_topic \"/topic\"` for the whole robot, or `effort_topic ARM = \"/topic\"` for every arm"),
+            BadBridge::GripperTwice { arm } => LINT
+                .diag(format!("arm `{arm}` has both a `gripper_action` and a `grasp_action`"))
+                .with_label(span, "the second gripper action")
+                .with_help("an arm's gripper speaks one action: `gripper_action` for control_msgs/action/GripperCommand, `grasp_action` for franka_msgs/action/Grasp"),
         }
     }
 }

@@ -185,7 +185,12 @@ impl Resolver<'_> {
                     });
             }
             "gripper_action" | "grasp_action" => {
-                if let (Some(t), Some(a)) = (self.topic(v, claims), arm) {
+                if let Some(a) = &arm
+                    && out.gripper_actions.iter().any(|g| g.0 == *a)
+                {
+                    let d = BadBridge::GripperTwice { arm: a }.diag(s.name.span);
+                    self.push(d);
+                } else if let (Some(t), Some(a)) = (self.topic(v, claims), arm) {
                     let grasp = s.name.node == "grasp_action";
                     out.gripper_actions.push((a, t, grasp));
                 }
@@ -350,16 +355,6 @@ impl Resolver<'_> {
                 || out.effort_joints.is_some())
         {
             Some("`commands baxter` takes no `effort_topic` or `effort_joints` (Baxter's limbs are commanded by joint name)".to_string())
-        } else if let Some((a, _, _)) = out
-            .gripper_actions
-            .iter()
-            .enumerate()
-            .find(|(k, (a, _, _))| out.gripper_actions[..*k].iter().any(|o| o.0 == *a))
-            .map(|(_, g)| g)
-        {
-            Some(format!(
-                "arm `{a}` has both a `gripper_action` and a `grasp_action` (one gripper action per arm)"
-            ))
         } else if out.effort_topic.is_some() && !out.arm_effort_topics.is_empty() {
             Some("`effort_topic` is given both for the whole robot and per arm".to_string())
         } else if !out.arm_effort_topics.is_empty() && out.effort_joints.is_some() {
