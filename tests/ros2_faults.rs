@@ -22,6 +22,8 @@ use std::time::Duration;
 
 const WATCHDOG_MS: &str = "150";
 const DOMAIN: u16 = 93;
+/// The peer's command timeout in the rate-limit runs, s.
+const COMMAND_TIMEOUT_S: &str = "0.1";
 
 /// One fault of the network or of the robot's writer.
 #[derive(Clone, Copy, Debug)]
@@ -59,6 +61,8 @@ impl Fault {
 
     fn peer_args(self) -> Vec<&'static str> {
         match self {
+            // A robot-side command timeout: commands that stop arriving make the robot hold.
+            Fault::Rate(_) => vec!["--command-timeout", COMMAND_TIMEOUT_S],
             Fault::Delay => vec!["--delay-ms", "2", "--jitter-ms", "1"],
             Fault::Reorder => vec!["--reorder", "10"],
             Fault::Duplicate => vec!["--duplicate", "10"],
@@ -128,6 +132,8 @@ struct Figures {
     path: Vec<(f64, [f64; 3])>,
     /// Simulation time the tool path covers while imp still commanded (the run's end).
     run_s: f64,
+    /// Why the robot started its own hold (`command timeout`), if it did.
+    robot_hold: Option<String>,
 }
 
 /// The step task through `fault`. With `sim`, on simulation time (the peer publishes /clock
@@ -210,6 +216,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         out_of_order: bridge["num_states_out_of_order"].as_u64().unwrap_or(0),
         path: tool_path(&served),
         run_s: summary["sim_time_s"].as_f64().unwrap_or(0.0),
+        robot_hold: served["hold_reason"].as_str().map(str::to_string),
         stderr,
     };
     println!(
@@ -244,7 +251,10 @@ fn deviation(f: &Figures, base: &Figures) -> f64 {
 fn assert_within_1_cm_or_stopped(f: &Figures, base: &Figures) {
     let dev = deviation(f, base);
     println!("{}: {:.2} mm from the fault-free path", f.fault, dev * 1e3);
-    if f.exit == Some(0) {
+    if let Some(why) = &f.robot_hold {
+        // The robot stopped following the commands and held on its own.
+        println!("{}: the robot held on its own ({why})", f.fault);
+    } else if f.exit == Some(0) {
         assert!(
             dev < 0.01,
             "{}: the tool left the path by {dev} m without a stop",
@@ -279,6 +289,21 @@ fn issue_26_loss_and_peer_faults_keep_the_tool_on_its_path() {
             assert!(f.out_of_order > 0, "{f:?}");
         }
     }
+}
+
+#[test]
+fn issue_26_rate_limit_ends_in_the_robots_own_hold_or_on_the_path() {
+    let _one = one_robot_at_a_time();
+    if reexec_in_netns(
+        "issue_26_rate_limit_ends_in_the_robots_own_hold_or_on_the_path",
+        Duration::from_secs(300),
+    ) {
+        return;
+    }
+    let base = run_with(Fault::None, "base", true);
+    assert_eq!(base.exit, Some(0), "{}", base.stderr);
+    let f = run_with(Fault::Rate(2000), "rate", true);
+    assert_within_1_cm_or_stopped(&f, &base);
 }
 
 #[test]
@@ -357,8 +382,9 @@ fn issue_26_fault_figures() {
         // time a partition also stops /clock, and the wall limit on /clock catches it).
         let sim = !matches!(fault, Fault::Partition(_) | Fault::Restart);
         let f = run_with(fault, "figures", sim);
-        let stop = match f.exit {
-            Some(0) => "no".to_string(),
+        let stop = match (f.exit, &f.robot_hold) {
+            (_, Some(why)) => format!("the robot's own hold ({why})"),
+            (Some(0), None) => "no".to_string(),
             // The cause's code, the `[imp::...]` that ends the safe-stop message.
             _ => f
                 .stderr

@@ -4,8 +4,11 @@
 //! ends by task end, `fail`, a watchdog trip (the states pause for 300 ms), SIGINT, SIGTERM,
 //! SIGHUP, a panic in the tick, a write error (both through the `IMP_TEST_FAULT` test hook) or
 //! a lost robot (the states stop for good). Each must exit with its code and message, write
-//! its report, and leave the tool still: it moves less than 3 cm in the 2 s after the last
-//! command the robot received.
+//! its report, and, with the script's `hold_controller`, hand the arm over to the robot's own
+//! hold (the peer serves ros2_control's switch service) and leave the tool still: it moves less
+//! than 3 cm in the 2 s after the last command the robot received. One run without the
+//! hand-over prints how far g(q) alone lets the arm drift; a refused and an unanswered switch
+//! must fall back to g(q) and say so.
 #![cfg(all(feature = "sim", feature = "ros2"))]
 
 #[path = "support/robots.rs"]
@@ -42,8 +45,12 @@ enum End {
     Long,
 }
 
-/// The sway: out by 8 cm in y, then back through the start.
-fn sway_script(dir: &Path, end: End) -> PathBuf {
+/// The robot's own hold controller the peer serves.
+const HOLD: &str = "joint_hold_controller";
+
+/// The sway: out by 8 cm in y, then back through the start; with `handover` the bridge block
+/// names the robot's hold controller.
+fn sway_script(dir: &Path, end: End, handover: bool) -> PathBuf {
     let q: Vec<String> = READY.iter().map(|v| v.to_string()).collect();
     let (back_s, tail) = match end {
         End::MidSwing => (0.8, ""),
@@ -54,7 +61,7 @@ fn sway_script(dir: &Path, end: End) -> PathBuf {
         r#"robot panda = urdf("{uri}") {{
     arm hand = chain(panda_link0 -> panda_hand_tcp)
     rate 1 kHz
-    start hand = [{q}] rad
+    start hand = [{q}] rad{bridge}
 }}
 element hold = cartesian(hand) {{
     stiffness diag(800 N/m, 800 N/m, 800 N/m, 30 Nm/rad, 30 Nm/rad, 30 Nm/rad)
@@ -73,7 +80,12 @@ task sway {{
 }}
 "#,
         uri = robots::PANDA_URI,
-        q = q.join(", ")
+        q = q.join(", "),
+        bridge = if handover {
+            format!("\n    bridge ros2 {{\n        hold_controller \"{HOLD}\"\n    }}")
+        } else {
+            String::new()
+        }
     );
     let path = dir.join(format!("sway_{end:?}.imp"));
     std::fs::write(&path, text).expect("script");
@@ -101,6 +113,8 @@ struct Path_ {
     /// What stderr must say.
     message: &'static str,
     record: bool,
+    /// The script names the robot's hold controller.
+    handover: bool,
 }
 
 const PATHS: [Path_; 9] = [
@@ -111,6 +125,7 @@ const PATHS: [Path_; 9] = [
         code: 0,
         message: "final stop: damped",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "fail",
@@ -119,6 +134,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "error[imp::task-failed]",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "watchdog trip",
@@ -127,6 +143,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "imp::ros2-watchdog",
         record: true,
+        handover: true,
     },
     Path_ {
         name: "SIGINT",
@@ -135,6 +152,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "interrupted by Ctrl-C",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "SIGTERM",
@@ -143,6 +161,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "stopped by SIGTERM",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "SIGHUP",
@@ -151,6 +170,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "stopped by SIGHUP",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "panic",
@@ -159,6 +179,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "a panic in the control loop",
         record: false,
+        handover: true,
     },
     Path_ {
         name: "write error",
@@ -167,6 +188,7 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "imp::ros2-publish",
         record: true,
+        handover: true,
     },
     Path_ {
         name: "lost robot",
@@ -175,8 +197,20 @@ const PATHS: [Path_; 9] = [
         code: 1,
         message: "imp::ros2-watchdog",
         record: false,
+        handover: true,
     },
 ];
+
+/// Task end without the hand-over: g(q) alone, whose drift is printed, not bounded.
+const NO_HANDOVER: Path_ = Path_ {
+    name: "no hand-over",
+    end: End::MidSwing,
+    trigger: Trigger::None,
+    code: 0,
+    message: "then left g(q) at the rest pose",
+    record: false,
+    handover: false,
+};
 
 /// What one path did.
 struct Seen {
@@ -187,7 +221,9 @@ struct Seen {
     problems: Vec<String>,
 }
 
-fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
+/// Runs path `p` against the peer, whose switch service answers as `reply` says (`accept`,
+/// `refuse`, `none`); returns what it saw, and the run's stderr and the peer's stats.
+fn run_path(py: &Path, p: &Path_, domain: u16, reply: &str) -> (Seen, String, serde_json::Value) {
     let dir = std::env::temp_dir().join(format!(
         "imp-ros2-stop-{}-{}",
         std::process::id(),
@@ -195,7 +231,10 @@ fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
     ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let mut extra = Vec::new();
+    let mut extra: Vec<String> = ["--hold-controller", HOLD, "--switch-reply", reply]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     if let Trigger::Mute(d) = p.trigger {
         extra.extend(["--mute-states-at".to_string(), TRIGGER_S.to_string()]);
         if let Some(d) = d {
@@ -209,7 +248,7 @@ fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
     robots::apply_env(&mut c);
     c.current_dir(root())
         .arg("run")
-        .arg(sway_script(&dir, p.end))
+        .arg(sway_script(&dir, p.end, p.handover))
         .args([
             "--backend",
             "ros2",
@@ -280,8 +319,21 @@ fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
     let watched_s = served["watched_after_last_command_s"]
         .as_f64()
         .unwrap_or(0.0);
-    // The 3 cm bound is measured and printed, not asserted: g(q) alone does not keep this
-    // frictionless simulated Panda still (docs/robots.md, *The final stop*).
+    // With the hand-over the robot's own hold keeps the arm still: the 3 cm bound. Without it
+    // the drift is printed, not bounded: g(q) alone does not keep this frictionless simulated
+    // Panda still (docs/robots.md, *The final stop*).
+    if p.handover && reply == "accept" {
+        let want = format!("switched to the robot's hold controller `{HOLD}`");
+        if !stderr.contains(&want) {
+            problems.push(format!("stderr lacks `{want}`"));
+        }
+        if served["hold_reason"] != "switch" {
+            problems.push(format!("the robot did not hold: {}", served["hold_reason"]));
+        }
+        if drift_m.is_nan() || drift_m >= MAX_DRIFT_M {
+            problems.push(format!("the tool moved {:.1} mm", drift_m * 1e3));
+        }
+    }
     if watched_s < 2.0 {
         problems.push(format!(
             "the robot was watched only {watched_s} s after the last command"
@@ -293,13 +345,14 @@ fn run_path(py: &Path, p: &Path_, domain: u16) -> Seen {
     if problems.is_empty() {
         std::fs::remove_dir_all(&dir).ok();
     }
-    Seen {
+    let seen = Seen {
         name: p.name,
         code: out.status.code(),
         drift_m,
         watched_s,
         problems,
-    }
+    };
+    (seen, stderr, served)
 }
 
 /// The recording has the bridge's figures and its fault events on `/imp/bridge/*`, read back
@@ -372,8 +425,9 @@ fn every_exit_path_leaves_the_mujoco_panda_still() {
     }
     let seen: Vec<Seen> = PATHS
         .iter()
+        .chain([&NO_HANDOVER])
         .enumerate()
-        .map(|(k, p)| run_path(&py, p, 90 + k as u16))
+        .map(|(k, p)| run_path(&py, p, 90 + k as u16, "accept").0)
         .collect();
     println!("path            exit  tool motion in the 2 s after the last command");
     for s in &seen {
@@ -382,10 +436,10 @@ fn every_exit_path_leaves_the_mujoco_panda_still() {
             s.name,
             s.code,
             s.drift_m * 1e3,
-            if s.drift_m < MAX_DRIFT_M {
-                ""
-            } else {
-                " (over 3 cm)"
+            match (s.drift_m < MAX_DRIFT_M, s.name == NO_HANDOVER.name) {
+                (true, _) => "",
+                (false, true) => " (over 3 cm: g(q) alone, no hand-over)",
+                (false, false) => " (over 3 cm)",
             },
             s.watched_s,
             s.problems.join("; ")
@@ -397,4 +451,84 @@ fn every_exit_path_leaves_the_mujoco_panda_still() {
         .map(|s| format!("{}: {}", s.name, s.problems.join("; ")))
         .collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+/// A switch the controller manager does not carry out: the final stop falls back to g(q), says
+/// so on stderr (a warning with its code and the final stop line) and in `summary.json`, and the
+/// robot got the switch request and then the g(q) command.
+fn check_fallback(reply: &str, says: &str) {
+    let py = python();
+    let p = Path_ {
+        name: if reply == "refuse" {
+            "refused switch"
+        } else {
+            "unanswered switch"
+        },
+        message: "final stop: damped",
+        ..NO_HANDOVER
+    };
+    let p = Path_ {
+        handover: true,
+        ..p
+    };
+    let domain = if reply == "refuse" { 88 } else { 89 };
+    let (seen, stderr, served) = run_path(&py, &p, domain, reply);
+    let mut problems = seen.problems;
+    for want in [
+        says,
+        "so left g(q) at the rest pose",
+        "warning: imp::ros2-hold-switch: ",
+    ] {
+        if !stderr.contains(want) {
+            problems.push(format!("stderr lacks `{want}`"));
+        }
+    }
+    if served["num_switch_requests"] != 1 {
+        problems.push(format!("{} switch requests", served["num_switch_requests"]));
+    }
+    if served["last_switch"]["deactivate"][0] != "effort_controller"
+        || served["last_switch"]["activate"][0] != HOLD
+        || served["last_switch"]["strictness"] != 2
+    {
+        problems.push(format!("the request was {}", served["last_switch"]));
+    }
+    if !served["hold_reason"].is_null() {
+        problems.push(format!("the robot held anyway: {}", served["hold_reason"]));
+    }
+    println!(
+        "{}: the tool moved {:.1} mm in the 2 s after the last command (g(q) alone)",
+        p.name,
+        seen.drift_m * 1e3
+    );
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn a_refused_switch_falls_back_to_g_of_q() {
+    let _one = one_robot_at_a_time();
+    if reexec_in_netns(
+        "a_refused_switch_falls_back_to_g_of_q",
+        Duration::from_secs(120),
+    ) {
+        return;
+    }
+    check_fallback(
+        "refuse",
+        "the controller manager refused the switch to `joint_hold_controller`",
+    );
+}
+
+#[test]
+fn an_unanswered_switch_falls_back_to_g_of_q_after_its_timeout() {
+    let _one = one_robot_at_a_time();
+    if reexec_in_netns(
+        "an_unanswered_switch_falls_back_to_g_of_q_after_its_timeout",
+        Duration::from_secs(120),
+    ) {
+        return;
+    }
+    check_fallback(
+        "none",
+        "the controller manager did not answer the switch to `joint_hold_controller` within 500 ms",
+    );
 }

@@ -4,6 +4,7 @@ use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATC
 use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::fault::{self, TestFault, write_fails};
 use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
+use crate::backends::ros2::handover::Handover;
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
@@ -88,6 +89,10 @@ pub struct Ros2Settings {
     pub sim_time: bool,
     /// Under simulation time, the longest wall-clock silence of `/clock`.
     pub clock_timeout: Duration,
+    /// The robot's own hold controller the final stop switches to after the damping.
+    pub hold_controller: Option<String>,
+    /// How long the final stop waits for the controller manager to answer that switch.
+    pub switch_timeout: Duration,
 }
 
 impl Default for Ros2Settings {
@@ -112,6 +117,8 @@ impl Default for Ros2Settings {
             enclave: None,
             sim_time: false,
             clock_timeout: crate::backends::ros2::sim_clock::DEFAULT_CLOCK_TIMEOUT,
+            hold_controller: None,
+            switch_timeout: crate::backends::ros2::handover::DEFAULT_SWITCH_TIMEOUT,
         }
     }
 }
@@ -350,6 +357,8 @@ pub struct Ros2Backend {
     write_errors: u64,
     /// Whether the final stop ran (it runs once).
     stopped: bool,
+    /// The switch to the robot's own hold (`hold_controller`), made at bind.
+    handover: Option<Handover>,
 }
 
 impl Ros2Backend {
@@ -381,6 +390,7 @@ impl Ros2Backend {
             injected_failures: 0,
             write_errors: 0,
             stopped: false,
+            handover: None,
         }
     }
 
@@ -478,6 +488,7 @@ impl Ros2Backend {
             fault: self.test_fault,
             task_time: &task_time,
             injected: &mut self.injected_failures,
+            handover: self.handover.as_ref(),
         };
         Some(run_final_stop(bridge, plan))
     }
@@ -622,6 +633,10 @@ impl Backend for Ros2Backend {
         }
         bridge.check_writers()?;
         self.wait_for_wrenches(&mut bridge)?;
+        if let Some(c) = &self.settings.hold_controller {
+            let (timeout, wait) = (self.settings.switch_timeout, self.settings.connect_timeout);
+            self.handover = Some(Handover::connect(&mut bridge, c, timeout, wait)?);
+        }
         self.tips = schedule
             .arms
             .iter()

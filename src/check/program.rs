@@ -288,6 +288,10 @@ pub struct BridgeSettings {
     pub commands: Option<String>,
     /// `clock sim` or `clock wall`.
     pub clock: Option<String>,
+    /// `hold_controller "NAME"`: the robot's own hold controller the final stop switches to.
+    pub hold_controller: Option<String>,
+    /// `switch_timeout 500 ms`, s.
+    pub switch_timeout_s: Option<f64>,
     /// `state_topic "/joint_states"`.
     pub state_topic: Option<String>,
     /// `effort_topic "/topic"`: one forward effort controller for the whole robot.

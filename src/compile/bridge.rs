@@ -30,6 +30,10 @@ pub struct BridgePlan {
     pub enclave: Option<String>,
     /// `clock sim` (`Some(false)`: `clock wall`): run on simulation time from `/clock`.
     pub sim_clock: Option<bool>,
+    /// `hold_controller "NAME"`: the robot's own hold the final stop switches to.
+    pub hold_controller: Option<String>,
+    /// `switch_timeout 500 ms`: how long the final stop waits for that switch.
+    pub switch_timeout: Option<Duration>,
 }
 
 impl BridgePlan {
@@ -53,6 +57,8 @@ impl BridgePlan {
             "keystore": self.keystore,
             "enclave": self.enclave,
             "clock": self.sim_clock.map(|s| if s { "sim" } else { "wall" }),
+            "hold_controller": self.hold_controller,
+            "switch_timeout_s": self.switch_timeout.map(|d| d.as_secs_f64()),
         })
     }
 }
@@ -81,5 +87,7 @@ pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
         keystore: b.keystore.clone(),
         enclave: b.enclave.clone(),
         sim_clock: b.clock.as_deref().map(|c| c == "sim"),
+        hold_controller: b.hold_controller.clone(),
+        switch_timeout: secs(b.switch_timeout_s),
     }
 }

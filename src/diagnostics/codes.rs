@@ -296,6 +296,10 @@ pub const ALL: &[Code] = &[
         "the robot's state writer was replaced mid-run (a restarted driver or simulator)",
     ),
     code(
+        "imp::ros2-hold-switch",
+        "the hand-over to the robot's own hold controller cannot be set up or did not happen",
+    ),
+    code(
         "imp::ros2-clock-stopped",
         "under simulation time, `/clock` stopped or never started",
     ),

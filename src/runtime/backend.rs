@@ -114,8 +114,15 @@ pub struct FinalStop {
     pub at_rest: bool,
     /// Commands of the sequence that could not be published (each was retried next period).
     pub write_errors: u64,
-    /// Whether the last command, the one the robot's controller keeps, was published.
+    /// Whether the last command, the one the robot's controller keeps, was published (after
+    /// a hand-over: whether the switch happened).
     pub last_delivered: bool,
+    /// The robot's own hold controller the final stop switched to (`hold_controller`), when
+    /// the controller manager switched.
+    pub hold_controller: Option<String>,
+    /// `code: message` when the sequence fell short of what was asked for (a refused or
+    /// unanswered switch): it joins the run's warnings.
+    pub warning: Option<String>,
 }
 
 /// A few of a bridge's counters and figures, for `--record`'s `/imp/bridge/*` channels.

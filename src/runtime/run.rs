@@ -851,6 +851,9 @@ impl<'a> Loop<'a> {
             live,
             ..self.summary(backend, t)
         };
+        if let Some(w) = final_stop.as_ref().and_then(|f| f.warning.clone()) {
+            summary.warnings.push(w);
+        }
         summary.safety.final_stop = final_stop;
         if let Some(dir) = &opts.report_dir {
             let json = serde_json::to_string_pretty(&summary)

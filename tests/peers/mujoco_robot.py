@@ -28,7 +28,11 @@ each state) and steps once per state (behind its pace it runs slower, as a simul
 factor drops, instead of several steps on one command), and --rtf F runs the simulation at F times real time (0.25: four wall-clock
 milliseconds per 1 ms step). With --path-every N the stats hold `path`: every N steps after
 the first command, `[simulation time s, tip x, y, z]`. faulty_writer.py adds faults of the
-peer's own state writes (delay, reordering, duplicates, a restarted writer).
+peer's own state writes (delay, reordering, duplicates, a restarted writer). With
+--hold-controller NAME it serves ros2_control's /controller_manager/switch_controller, and a
+switch to NAME (away from the effort controller) starts the robot's own position hold
+(controller_manager.py; --switch-reply refuse / none to refuse or ignore switches);
+--command-timeout S starts that hold when no command came for S seconds.
 """
 
 import argparse
@@ -49,6 +53,7 @@ from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 import faulty_writer  # noqa: E402
+import controller_manager  # noqa: E402
 
 try:
     import mujoco
@@ -138,6 +143,7 @@ def main():
     ap.add_argument("--rtf", type=float, default=1.0, help="real-time factor")
     ap.add_argument("--path-every", type=int)
     faulty_writer.add_arguments(ap)
+    controller_manager.add_arguments(ap)
     ap.add_argument("--mute-states-at", type=float,
                     help="stop publishing states this many seconds (wall) after the first "
                          "command, still applying commands: a robot whose states are lost")
@@ -160,6 +166,7 @@ def main():
     qadr = [model.jnt_qposadr[j] for j in range(model.njnt)]
     vadr = [model.jnt_dofadr[j] for j in range(model.njnt)]
     driven = [vadr[names.index(j)] for j in args.joints.split(",")]
+    driven_q = [qadr[names.index(j)] for j in args.joints.split(",")]
     tip_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.tip_body)
     tip_offset = np.array([float(v) for v in args.tip_offset.split(",")])
 
@@ -181,6 +188,7 @@ def main():
     path = []
     reader = DataReader(dp, Topic(dp, "rt" + args.command_topic, Float64MultiArray_),
                         qos=reliable_qos(1000))
+    manager = controller_manager.ControllerManager(dp, args, model, data, driven, driven_q)
     wrench_writer = None
     if args.wrench_topic:
         wrench_writer = DataWriter(dp, Topic(dp, "rt" + args.wrench_topic, WrenchStamped_),
@@ -214,6 +222,9 @@ def main():
             if len(msg.data) != len(driven) or not all(np.isfinite(msg.data)):
                 counts["num_refused"] += 1
                 continue
+            if manager.holding:  # the effort controller is inactive
+                manager.counts["num_commands_ignored"] += 1
+                continue
             counts["num_commands"] += 1
             last_command_sim = data.time
             last_command_wall = time.monotonic()
@@ -223,6 +234,7 @@ def main():
             tau[:] = msg.data
             held = False
             writer.on_first_command()
+        manager.poll(time.monotonic(), last_command_wall)
         due = int((time.monotonic() - origin) / step_wall)
         k = max(due - counts["num_steps"], 1)
         if args.publish_clock and k > 1:
@@ -240,7 +252,7 @@ def main():
         else:
             for _ in range(k):
                 data.qfrc_applied[:] = 0.0
-                data.qfrc_applied[driven] = tau
+                data.qfrc_applied[driven] = manager.hold_torque() if manager.holding else tau
                 mujoco.mj_step(model, data)
                 counts["num_steps"] += 1
                 if args.path_every and counts["num_steps"] % args.path_every == 0:
@@ -296,6 +308,7 @@ def main():
     counts["tip_start"] = tip_start
     counts["tip"] = tip_position()
     counts.update(writer.counts)
+    counts.update(manager.counts)
     if args.path_every:
         counts["path"] = path
     if last_command_wall is not None:

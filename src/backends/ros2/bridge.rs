@@ -715,6 +715,21 @@ impl Bridge {
         self.state_writer
     }
 
+    /// The bridge's node, for further endpoints on the same participant (a service client).
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
+    /// Other participants' readers that DDS discovery knows on the DDS topic `dds_topic`.
+    pub fn discovered_readers(&self, dds_topic: &str) -> usize {
+        self.context
+            .domain_participant()
+            .discovered_readers()
+            .iter()
+            .filter(|r| r.subscription_topic_data.topic_name == dds_topic)
+            .count()
+    }
+
     /// Other participants' writers that DDS discovery knows on `topic`.
     pub fn discovered_writers(&self, topic: &str) -> Vec<Gid> {
         let dds_name = format!("rt/{}", topic.strip_prefix('/').unwrap_or(topic));

@@ -54,6 +54,12 @@ impl Ros2Settings {
         if let Some(sim) = plan.sim_clock {
             self.sim_time = sim;
         }
+        if let Some(c) = &plan.hold_controller {
+            self.hold_controller = Some(c.clone());
+        }
+        if let Some(t) = plan.switch_timeout {
+            self.switch_timeout = t;
+        }
         if let Some(e) = &plan.enclave {
             self.enclave = Some(e.clone());
         }
@@ -89,9 +95,12 @@ mod tests {
             max_state_age: Some(Duration::ZERO),
             require_joints: vec!["panda_finger_joint1".into()],
             sim_clock: Some(true),
+            hold_controller: Some("joint_hold_controller".into()),
+            switch_timeout: Some(Duration::from_millis(300)),
             ..BridgePlan::default()
         };
         assert!(!s.sim_time);
+        assert_eq!(s.hold_controller, None);
         s.apply_plan(&plan);
         assert!(s.sim_time);
         assert_eq!(s.domain_id, Some(9));
@@ -101,6 +110,8 @@ mod tests {
         assert_eq!(s.max_state_age, None);
         assert_eq!(s.watchdog, Ros2Settings::default().watchdog);
         assert_eq!(s.require_joints, ["panda_finger_joint1"]);
+        assert_eq!(s.hold_controller.as_deref(), Some("joint_hold_controller"));
+        assert_eq!(s.switch_timeout, Duration::from_millis(300));
         s.set_wrench_topic("hand", "/other");
         assert_eq!(s.wrench_topics, ["hand=/other"]);
         let baxter = BridgePlan {

@@ -84,6 +84,8 @@ pub const SETTINGS: &[&str] = &[
     "require_joint",
     "keystore",
     "enclave",
+    "hold_controller",
+    "switch_timeout",
 ];
 
 impl BadBridge<'_> {

@@ -185,6 +185,16 @@ impl Resolver<'_> {
                     });
             }
             "watchdog" => out.watchdog_s = self.bridge_time(v, "the watchdog", false),
+            "hold_controller" => {
+                out.hold_controller = self.bridge_string(
+                    v,
+                    "the hold controller",
+                    "a quoted controller name such as \"joint_hold_controller\"",
+                )
+            }
+            "switch_timeout" => {
+                out.switch_timeout_s = self.bridge_time(v, "the switch timeout", false)
+            }
             "max_state_age" => {
                 out.max_state_age_s = self.bridge_time(v, "the largest state age", true)
             }
