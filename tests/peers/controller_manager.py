@@ -93,7 +93,7 @@ class ControllerManager:
         if self.holding:
             return
         self.hold_q = np.array([self.data.qpos[a] for a in self.qpos])
-        m = np.array([self.data.qM[self.model.dof_Madr[d]] for d in self.dofs])
+        m = np.array([self.model.dof_M0[d] for d in self.dofs])  # diagonal inertia at qpos0
         w = 2 * np.pi * HOLD_HZ
         self.kp, self.kd = m * w * w, 2 * m * w
         self.counts["hold_reason"] = reason

@@ -233,9 +233,10 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
         damper.step(bridge);
         let elapsed = damper.elapsed();
         // Without states there is nothing to damp with: the robot's own hold, which reads its
-        // own encoders, takes over at once rather than a blind g(q).
+        // own encoders, takes over at once rather than a blind g(q) (the effort controller it
+        // replaces needs no superseding command).
         let blind = handover.is_some() && !damper.fresh;
-        if (elapsed >= DAMP_MIN && (damper.at_rest || blind)) || elapsed >= DAMP_MAX {
+        if blind || (elapsed >= DAMP_MIN && damper.at_rest) || elapsed >= DAMP_MAX {
             break;
         }
         sender.send(bridge, &damper.tau);
