@@ -6,7 +6,8 @@
 //! a lost robot (the states stop for good). Each must exit with its code and message, write
 //! its report, and, with the script's `hold_controller`, hand the arm over to the robot's own
 //! hold (the peer serves ros2_control's switch service) and leave the tool still: it moves less
-//! than 3 cm in the 2 s after the last command the robot received. One run without the
+//! than 3 cm in the 2 s after the last command the robot received (on the paths whose final
+//! stop has states to damp with; the two without print it). One run without the
 //! hand-over prints how far g(q) alone lets the arm drift; a refused and an unanswered switch
 //! must fall back to g(q) and say so.
 #![cfg(all(feature = "sim", feature = "ros2"))]
@@ -330,7 +331,11 @@ fn run_path(py: &Path, p: &Path_, domain: u16, reply: &str) -> (Seen, String, se
         if served["hold_reason"] != "switch" {
             problems.push(format!("the robot did not hold: {}", served["hold_reason"]));
         }
-        if drift_m.is_nan() || drift_m >= MAX_DRIFT_M {
+        // Without states (a watchdog trip while they are paused, a lost robot) imp cannot
+        // damp: the hold catches an arm that fell for the watchdog's time, and how far it goes
+        // is printed, not bounded (docs/robots.md, *The final stop*).
+        let blind = matches!(p.trigger, Trigger::Mute(_));
+        if !blind && (drift_m.is_nan() || drift_m >= MAX_DRIFT_M) {
             problems.push(format!("the tool moved {:.1} mm", drift_m * 1e3));
         }
     }
@@ -402,7 +407,8 @@ print(json.dumps({"counts": counts, "events": events}))
         .map(|a| a.iter().filter_map(|e| e.as_str()).collect())
         .unwrap_or_default();
     let want: &[&str] = match name {
-        "watchdog trip" => &["watchdog trip", "stop: ", "final stop: damped"],
+        // The states are still paused when the final stop starts: it hands over at once.
+        "watchdog trip" => &["watchdog trip", "stop: ", "final stop: no fresh state"],
         _ => &["write error", "stop: cannot publish", "final stop: damped"],
     };
     for w in want {
