@@ -7,6 +7,7 @@ use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
 use crate::backends::ros2::gripper_action::{
     GRIP_NEEDS_WIDTH, GRIPPER_FAILED, GripperActionConfig, GripperActions, GripperOptions,
 };
+use crate::backends::ros2::handover::Handover;
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
@@ -94,6 +95,10 @@ pub struct Ros2Settings {
     pub sim_time: bool,
     /// Under simulation time, the longest wall-clock silence of `/clock`.
     pub clock_timeout: Duration,
+    /// The robot's own hold controller the final stop switches to after the damping.
+    pub hold_controller: Option<String>,
+    /// How long the final stop waits for the controller manager to answer that switch.
+    pub switch_timeout: Duration,
 }
 
 impl Default for Ros2Settings {
@@ -120,6 +125,8 @@ impl Default for Ros2Settings {
             enclave: None,
             sim_time: false,
             clock_timeout: crate::backends::ros2::sim_clock::DEFAULT_CLOCK_TIMEOUT,
+            hold_controller: None,
+            switch_timeout: crate::backends::ros2::handover::DEFAULT_SWITCH_TIMEOUT,
         }
     }
 }
@@ -360,6 +367,8 @@ pub struct Ros2Backend {
     stopped: bool,
     /// The arms' gripper actions (empty without `gripper_action` / `grasp_action`).
     grippers: GripperActions,
+    /// The switch to the robot's own hold (`hold_controller`), made at bind.
+    handover: Option<Handover>,
 }
 
 impl Ros2Backend {
@@ -392,6 +401,7 @@ impl Ros2Backend {
             write_errors: 0,
             stopped: false,
             grippers: GripperActions::default(),
+            handover: None,
         }
     }
 
@@ -489,6 +499,7 @@ impl Ros2Backend {
             fault: self.test_fault,
             task_time: &task_time,
             injected: &mut self.injected_failures,
+            handover: self.handover.as_ref(),
         };
         Some(run_final_stop(bridge, plan))
     }
@@ -636,6 +647,10 @@ impl Backend for Ros2Backend {
         }
         bridge.check_writers()?;
         self.wait_for_wrenches(&mut bridge)?;
+        if let Some(c) = &self.settings.hold_controller {
+            let (timeout, wait) = (self.settings.switch_timeout, self.settings.connect_timeout);
+            self.handover = Some(Handover::connect(&mut bridge, c, timeout, wait)?);
+        }
         self.tips = schedule
             .arms
             .iter()

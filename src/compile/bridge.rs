@@ -40,6 +40,10 @@ pub struct BridgePlan {
     pub gripper_half_width: Option<bool>,
     /// `rmw fastrtps` (`Some(false)`: `rmw cyclonedds`).
     pub rmw_fastrtps: Option<bool>,
+    /// `hold_controller "NAME"`: the robot's own hold the final stop switches to.
+    pub hold_controller: Option<String>,
+    /// `switch_timeout 500 ms`: how long the final stop waits for that switch.
+    pub switch_timeout: Option<Duration>,
 }
 
 impl BridgePlan {
@@ -74,6 +78,8 @@ impl BridgePlan {
             "grasp_epsilon_m": self.grasp_epsilon,
             "gripper_position": self.gripper_half_width.map(|h| if h { "half_width" } else { "width" }),
             "rmw": self.rmw_fastrtps.map(|f| if f { "fastrtps" } else { "cyclonedds" }),
+            "hold_controller": self.hold_controller,
+            "switch_timeout_s": self.switch_timeout.map(|d| d.as_secs_f64()),
         })
     }
 }
@@ -107,5 +113,7 @@ pub fn plan_bridge(b: &BridgeSettings) -> BridgePlan {
         grasp_epsilon: b.grasp_epsilon,
         gripper_half_width: b.gripper_position.as_deref().map(|p| p == "half_width"),
         rmw_fastrtps: b.rmw.as_deref().map(|r| r == "fastrtps"),
+        hold_controller: b.hold_controller.clone(),
+        switch_timeout: secs(b.switch_timeout_s),
     }
 }

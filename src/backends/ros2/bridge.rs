@@ -336,7 +336,8 @@ impl Bridge {
         &self.config
     }
 
-    /// The bridge's node, for endpoints other modules own (gripper action clients).
+    /// The bridge's node, for endpoints other modules own (gripper action clients, the
+    /// hold switch's service client, input subscriptions).
     pub fn node_mut(&mut self) -> &mut Node {
         &mut self.node
     }
@@ -723,6 +724,16 @@ impl Bridge {
     /// The writer states are taken from (the first one heard from), once one was heard.
     pub fn state_writer(&self) -> Option<Gid> {
         self.state_writer
+    }
+
+    /// Other participants' readers that DDS discovery knows on the DDS topic `dds_topic`.
+    pub fn discovered_readers(&self, dds_topic: &str) -> usize {
+        self.context
+            .domain_participant()
+            .discovered_readers()
+            .iter()
+            .filter(|r| r.subscription_topic_data.topic_name == dds_topic)
+            .count()
     }
 
     /// Other participants' writers that DDS discovery knows on `topic`.

@@ -46,6 +46,7 @@ pub mod driven;
 pub mod fault;
 pub mod final_stop;
 pub mod gripper_action;
+pub mod handover;
 pub mod msg;
 pub mod robot;
 pub mod script_settings;

@@ -56,6 +56,12 @@ impl Ros2Settings {
         if let Some(sim) = plan.sim_clock {
             self.sim_time = sim;
         }
+        if let Some(c) = &plan.hold_controller {
+            self.hold_controller = Some(c.clone());
+        }
+        if let Some(t) = plan.switch_timeout {
+            self.switch_timeout = t;
+        }
         if let Some(e) = &plan.enclave {
             self.enclave = Some(e.clone());
         }
@@ -123,9 +129,12 @@ mod tests {
             gripper_actions: vec![("hand".into(), "/panda_gripper/grasp".into(), true)],
             gripper_timeout: Some(Duration::from_millis(500)),
             rmw_fastrtps: Some(true),
+            hold_controller: Some("joint_hold_controller".into()),
+            switch_timeout: Some(Duration::from_millis(300)),
             ..BridgePlan::default()
         };
         assert!(!s.sim_time);
+        assert_eq!(s.hold_controller, None);
         s.apply_plan(&plan);
         assert!(s.sim_time);
         assert_eq!(s.domain_id, Some(9));
@@ -140,6 +149,8 @@ mod tests {
         assert_eq!(s.gripper_options.goal_timeout, Duration::from_millis(500));
         assert_eq!(s.gripper_options.mapping, ServiceMapping::Enhanced);
         assert!(!s.gripper_options.half_width);
+        assert_eq!(s.hold_controller.as_deref(), Some("joint_hold_controller"));
+        assert_eq!(s.switch_timeout, Duration::from_millis(300));
         s.set_wrench_topic("hand", "/other");
         assert_eq!(s.wrench_topics, ["hand=/other"]);
         let baxter = BridgePlan {

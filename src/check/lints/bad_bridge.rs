@@ -92,6 +92,8 @@ pub const SETTINGS: &[&str] = &[
     "grasp_epsilon",
     "gripper_position",
     "rmw",
+    "hold_controller",
+    "switch_timeout",
 ];
 
 impl BadBridge<'_> {
