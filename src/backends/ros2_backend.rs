@@ -4,6 +4,7 @@ use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATC
 use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::fault::{self, TestFault, write_fails};
 use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
+use crate::backends::ros2::inputs::{Inputs, Kinematics};
 use crate::backends::ros2::security::resolve_security_from_env;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
@@ -350,6 +351,8 @@ pub struct Ros2Backend {
     write_errors: u64,
     /// Whether the final stop ran (it runs once).
     stopped: bool,
+    /// The script's inputs' subscriptions (made at bind).
+    inputs: Inputs,
 }
 
 impl Ros2Backend {
@@ -381,6 +384,7 @@ impl Ros2Backend {
             injected_failures: 0,
             write_errors: 0,
             stopped: false,
+            inputs: Inputs::default(),
         }
     }
 
@@ -551,23 +555,12 @@ impl Backend for Ros2Backend {
     }
 
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
-        // Inputs are not subscribed to yet: a script waiting on one would wait for ever.
-        if let Some(i) = schedule.inputs.first() {
-            return Err(Diagnostic::error(
-                "imp::ros2::no-inputs",
-                format!(
-                    "the script reads input `{}` from `{}`, and the ROS 2 backend does not subscribe to inputs yet",
-                    i.name.node, i.topic.node
-                ),
-            )
-            .with_label(i.span, "an input")
-            .with_source(schedule.source.clone())
-            .with_help("run it on the simulator with `--input NAME=VALUE@TIME`"));
-        }
         let period = Duration::from_secs_f64(schedule.dt());
         let driven = Driven::of_schedule(schedule, joints);
         let config = self.settings.bridge_config(&driven, period)?;
         let mut bridge = Bridge::new(config)?;
+        let depth = bridge.config().history_depth;
+        self.inputs = Inputs::new(bridge.node_mut(), &schedule.inputs, depth)?;
         let wait = self.settings.connect_timeout;
         let topic = self.settings.state_topic.clone();
         if !bridge.wait_for_clock(wait) {
@@ -762,6 +755,24 @@ impl Backend for Ros2Backend {
 
     fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {
         self.calc_tip_wrench(arm, out)
+    }
+
+    fn read_inputs(
+        &mut self,
+        _schedule: &Schedule,
+        t: f64,
+        slots: &mut [crate::runtime::sequencer::InputSlot],
+    ) -> Result<(), BackendFault> {
+        let kin = match (self.model.as_ref(), self.mdata.as_mut()) {
+            (Some(model), Some(data)) => Some(Kinematics {
+                model,
+                data,
+                q: &self.q_full,
+                done: &mut self.kinematics_done,
+            }),
+            _ => None,
+        };
+        self.inputs.poll(t, kin, slots).map_err(fault)
     }
 
     fn apply(&mut self, schedule: &Schedule, event: &Event) -> Result<(), BackendFault> {

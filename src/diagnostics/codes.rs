@@ -99,10 +99,6 @@ pub const ALL: &[Code] = &[
         "a `grip` width, speed or force outside what the finger joints allow",
     ),
     code(
-        "imp::ros2::no-inputs",
-        "a script with inputs reached the ROS 2 backend, which does not subscribe to them yet",
-    ),
-    code(
         "imp::ros2::no-gripper-action",
         "`grip ARM width ...` reached the ROS 2 backend, which cannot send it yet",
     ),
@@ -306,6 +302,14 @@ pub const ALL: &[Code] = &[
     code(
         "imp::ros2-bad-wrench",
         "a force/torque reading cannot be used: unknown frame, NaN, or undecodable",
+    ),
+    code(
+        "imp::ros2-bad-input",
+        "an input's message cannot be used: undecodable, NaN, or a zero quaternion",
+    ),
+    code(
+        "imp::ros2-input-frame",
+        "a pose input's header.frame_id is empty or not a link of the script's robot",
     ),
     code(
         "imp::ros2-bad-joint-state",

@@ -336,6 +336,11 @@ impl Bridge {
         &self.config
     }
 
+    /// The bridge's node, for more endpoints on the same participant (the script's inputs).
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
     pub fn num_joints(&self) -> usize {
         self.config.joint_names.len()
     }

@@ -45,6 +45,7 @@ pub mod config;
 pub mod driven;
 pub mod fault;
 pub mod final_stop;
+pub mod inputs;
 pub mod msg;
 pub mod robot;
 pub mod script_settings;

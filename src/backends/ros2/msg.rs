@@ -265,6 +265,58 @@ impl RosMessage for Float64 {
     const TYPE: &'static str = "Float64";
 }
 
+/// `std_msgs/msg/Bool`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Bool {
+    pub data: bool,
+}
+
+impl Message for Bool {}
+impl RosMessage for Bool {
+    const PACKAGE: &'static str = "std_msgs";
+    const TYPE: &'static str = "Bool";
+}
+
+/// `geometry_msgs/msg/Point`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl Message for Point {}
+impl RosMessage for Point {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Point";
+}
+
+/// `geometry_msgs/msg/Pose`: `Point position`, `Quaternion orientation`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+
+impl Message for Pose {}
+impl RosMessage for Pose {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "Pose";
+}
+
+/// `geometry_msgs/msg/PoseStamped`: the pose of something in `header.frame_id`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+
+impl Message for PoseStamped {}
+impl RosMessage for PoseStamped {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const TYPE: &'static str = "PoseStamped";
+}
+
 /// `rosgraph_msgs/msg/Clock`: `builtin_interfaces/Time clock`, the simulation time on `/clock`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Clock {
