@@ -6,6 +6,7 @@ pub mod columns;
 mod feedback;
 pub mod host;
 pub mod input_plan;
+pub mod input_tally;
 pub mod live;
 pub mod plots;
 pub mod record;

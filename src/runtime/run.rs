@@ -4,6 +4,7 @@ use super::backend::Backend;
 use super::columns::Columns;
 pub use super::columns::trace_columns;
 use super::feedback::Feedback;
+use super::input_tally::InputTally;
 use super::plots::{self, Figure};
 use super::record::{PhaseCode, RecordOptions, Recorder, fill_state};
 use super::safety::{SafeStop, StopCause, first_non_finite};
@@ -325,6 +326,7 @@ struct Loop<'a> {
     generation: u64,
     /// Whether the recording has the stop cause as an event.
     cause_noted: bool,
+    input_tally: InputTally,
 }
 
 impl<'a> Loop<'a> {
@@ -403,6 +405,7 @@ impl<'a> Loop<'a> {
             started: false,
             generation: 0,
             cause_noted: false,
+            input_tally: InputTally::new(schedule),
         })
     }
 
@@ -458,6 +461,7 @@ impl<'a> Loop<'a> {
             let message = f.to_string();
             self.stop.trigger(StopCause::Backend { message }, t);
         }
+        self.input_tally.update(schedule, &self.sd, t);
         backend.calc_probes(schedule, &mut self.probes);
         calc_runtime_probes(schedule, &self.sd, &self.cdata, &mut self.probes);
         self.read_force_sensors(backend, t);
@@ -899,6 +903,7 @@ impl<'a> Loop<'a> {
             ticks: self.ticks,
             rate_hz: schedule.rate_hz,
             params: schedule.params.iter().map(|p| p.to_json()).collect(),
+            inputs: self.input_tally.records(schedule),
             phases,
             probes: self.table.to_summary(&probe_names, &phase_names),
             captures: self.capture_records(),

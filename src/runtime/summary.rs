@@ -157,6 +157,10 @@ pub struct Summary {
     /// `set`, `bounds`, as in `imp compile --emit json`); absent when it declares none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub params: Vec<serde_json::Value>,
+    /// Each `input`: its type and topic, values taken, first and last arrival, stale share;
+    /// absent when the script declares none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<super::input_tally::InputRecord>,
 }
 
 /// A probes × phases table of running statistics, allocated once before the loop.
