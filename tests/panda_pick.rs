@@ -129,6 +129,50 @@ fn panda_pick_waits_for_go_reaches_the_target_grasps_and_places() {
     assert!((after.mean - 0.981).abs() < 0.05, "{after:?}");
     assert_eq!(trace.at("probe.held", phase("retreat").end_s), 0.0);
     assert!((trace.at("probe.width", phase("retreat").end_s) - 0.08).abs() < 1e-6);
+    // summary.json's inputs: the flags' values, when they came, how long each was stale.
+    let input = |name: &str| {
+        s.inputs
+            .iter()
+            .find(|i| i.name == name)
+            .unwrap_or_else(|| panic!("no input {name} in {:?}", s.inputs))
+    };
+    let go = input("go");
+    assert_eq!((go.kind, go.topic.as_str()), ("bool", "/operator/go"));
+    assert_eq!(
+        (go.values, go.first_s, go.last_s),
+        (2, Some(1.0), Some(4.0))
+    );
+    let target = input("target");
+    assert_eq!((target.kind, target.max_age_s), ("pose", None));
+    assert_eq!(
+        (target.values, target.first_s, target.last_s),
+        (1, Some(1.5), Some(1.5))
+    );
+    // Without a max_age an input is stale only before its first value: 1 s and 1.5 s of the run.
+    for (i, from) in [(go, 1.0), (target, 1.5)] {
+        let want = from / s.sim_time_s;
+        assert!((i.stale_share - want).abs() < 1e-3, "{i:?}, want {want}");
+    }
+}
+
+#[test]
+fn an_input_flag_for_a_name_the_script_lacks_stops_imp_run() {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_imp"));
+    robots::apply_env(&mut cmd);
+    let out = cmd
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["run", "tasks/panda_pick.imp", "--quiet"])
+        .args(["--input", "goo=true@3s", "--max-time", "0.1"])
+        .output()
+        .expect("imp run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("imp::unknown-input"), "{stderr}");
+    assert!(
+        stderr.contains("`--input goo=true@3s`: the script has no input `goo`"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("did you mean `go`?"), "{stderr}");
 }
 
 fn check_text(text: &str) -> Vec<imp::diagnostics::Diagnostic> {
