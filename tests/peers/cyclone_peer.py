@@ -13,6 +13,14 @@ Modes:
                                rt/effort_controller/commands, and print as JSON how many states it
                                sent, how many commands it read and the most readers / writers it
                                was ever matched with
+  inputs --domain D --plan JSON
+                               a script's inputs: wait for the first command on
+                               rt/effort_controller/commands (the run's first tick), then publish
+                               each entry of the plan, a JSON list of {"topic", "type" (bool,
+                               float or pose), "value" (true, 0.5, [x, y, z] or
+                               [x, y, z, qx, qy, qz, qw]), "frame" (a pose's header.frame_id),
+                               "from", "until" (s after that first command)}, at --rate Hz while
+                               from <= t < until; print as JSON how many of each it sent
 """
 
 import argparse
@@ -112,6 +120,43 @@ class JointCommand_(IdlStruct, typename="baxter_core_msgs::msg::dds_::JointComma
     mode: int32
     command: sequence[float64]
     names: sequence[str]
+
+
+@dataclass
+class Bool_(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
+    data: bool
+
+
+@dataclass
+class Float64_(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
+    data: float64
+
+
+@dataclass
+class Point_(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion_(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose_(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point_
+    orientation: Quaternion_
+
+
+@dataclass
+class PoseStamped_(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header_
+    pose: Pose_
 
 
 def sample_messages():
@@ -248,6 +293,63 @@ def cmd_intruder(args):
     del domain
 
 
+def input_message(entry):
+    """The ROS 2 message of one plan entry, stamped now."""
+    kind, value = entry["type"], entry["value"]
+    if kind == "bool":
+        return Bool_(data=bool(value))
+    if kind == "float":
+        return Float64_(data=float(value))
+    x, y, z, *q = [float(v) for v in value]
+    qx, qy, qz, qw = q if q else (0.0, 0.0, 0.0, 1.0)
+    now = time.time_ns()
+    return PoseStamped_(
+        header=Header_(stamp=Time_(sec=now // 1_000_000_000, nanosec=now % 1_000_000_000),
+                       frame_id=entry.get("frame", "")),
+        pose=Pose_(position=Point_(x=x, y=y, z=z),
+                   orientation=Quaternion_(x=qx, y=qy, z=qz, w=qw)))
+
+
+def cmd_inputs(args):
+    domain = Domain(args.domain, LOOPBACK_CONFIG)
+    dp = DomainParticipant(args.domain)
+    plan = json.loads(args.plan)
+    types = {"bool": Bool_, "float": Float64_, "pose": PoseStamped_}
+    writers = {}
+    for e in plan:
+        if e["topic"] not in writers:
+            topic = Topic(dp, "rt" + e["topic"], types[e["type"]])
+            writers[e["topic"]] = DataWriter(dp, topic, qos=reliable_qos(10))
+    commands = DataReader(dp, Topic(dp, "rt/effort_controller/commands", Float64MultiArray_),
+                          qos=reliable_qos(1000))
+    deadline = time.monotonic() + args.timeout
+    while not commands.take(N=100):
+        if time.monotonic() > deadline:
+            sys.exit("cyclone_peer.py: no command arrived in time")
+        time.sleep(0.001)
+    t0 = time.monotonic()
+    matched = {t: w.get_publication_matched_status().current_count for t, w in writers.items()}
+    sent = [0] * len(plan)
+    end = max(e["until"] for e in plan)
+    k = 0
+    while True:
+        t = time.monotonic() - t0
+        if t >= end:
+            break
+        for i, e in enumerate(plan):
+            if e["from"] <= t < e["until"]:
+                writers[e["topic"]].write(input_message(e))
+                sent[i] += 1
+        commands.take(N=100)
+        k += 1
+        pause = t0 + k / args.rate - time.monotonic()
+        if pause > 0:
+            time.sleep(pause)
+    print(json.dumps({"sent": sent, "matched_at_start": matched}))
+    sys.stdout.flush()
+    del domain
+
+
 def main():
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="mode", required=True)
@@ -264,9 +366,16 @@ def main():
     i.add_argument("--joints", required=True)
     i.add_argument("--position", type=float, required=True)
     i.add_argument("--seconds", type=float, required=True)
+    n = sub.add_parser("inputs")
+    n.add_argument("--domain", type=int, required=True)
+    n.add_argument("--plan", required=True)
+    n.add_argument("--rate", type=float, default=50.0)
+    n.add_argument("--timeout", type=float, default=60.0)
     args = ap.parse_args()
     if args.mode == "samples":
         cmd_samples()
+    elif args.mode == "inputs":
+        cmd_inputs(args)
     elif args.mode == "intruder":
         cmd_intruder(args)
     else:
