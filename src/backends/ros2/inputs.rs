@@ -82,8 +82,10 @@ impl Inputs {
     }
 
     /// Takes every message that arrived on each input and writes the newest into its slot,
-    /// arrived at `t` (s on the run clock). Does not block; without messages it allocates
-    /// nothing. A pose in another link's frame needs `kin`.
+    /// arrived at `t` (s on the run clock). Does not block. Without messages it allocates
+    /// nothing of its own: ros2-client's `Subscription::take` allocates once per call (its
+    /// `try_take_one`), as for the bridge's state and wrench readers, so one per input per tick
+    /// (tests/ros2_inputs.rs measures it). A pose in another link's frame needs `kin`.
     pub fn poll(
         &mut self,
         t: f64,
@@ -211,8 +213,8 @@ impl InputIn {
     }
 }
 
-/// Takes every message that arrived on `sub`; returns the newest. Allocates nothing when none
-/// did.
+/// Takes every message that arrived on `sub`; returns the newest. Adds no allocation to
+/// ros2-client's `take`.
 fn newest<M: 'static + serde::de::DeserializeOwned>(
     sub: &Subscription<M>,
 ) -> Result<Option<M>, String> {
