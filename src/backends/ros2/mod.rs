@@ -47,6 +47,7 @@ pub mod fault;
 pub mod final_stop;
 pub mod gripper_action;
 pub mod handover;
+pub mod inputs;
 pub mod msg;
 pub mod robot;
 pub mod script_settings;
