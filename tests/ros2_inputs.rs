@@ -308,10 +308,14 @@ fn inputs_from_a_cyclone_peer_drive_the_reach_and_its_stale_reaction() {
     // per second of the run since the last message.
     let j = time.len() - 1;
     println!("target age {:.4} s at {:.4} s", age[j], time[j]);
-    // The trace's last row is the tick before the reaction's; at the reaction's tick the age
-    // had passed max_age.
+    // The trace's last row is the reaction's tick, where the age had just passed max_age.
     let at_stale = age[j] + (stale_at - time[j]);
-    assert!(age[j] <= 0.3 + 1e-9, "age {} at {} s", age[j], time[j]);
+    assert!(
+        (time[j] - stale_at).abs() < 1e-6 && age[j] > 0.3,
+        "age {} at {} s, the reaction at {stale_at} s",
+        age[j],
+        time[j]
+    );
     assert!(
         at_stale > 0.3 && at_stale < 0.4,
         "age {at_stale} at {stale_at} s"

@@ -83,7 +83,11 @@ task sway {{
         uri = robots::PANDA_URI,
         q = q.join(", "),
         bridge = if handover {
-            format!("\n    bridge ros2 {{\n        hold_controller \"{HOLD}\"\n    }}")
+            // A generous switch timeout: a peer stepping a falling arm on a loaded machine has
+            // answered in up to tens of milliseconds, and once not within 500 ms.
+            format!(
+                "\n    bridge ros2 {{\n        hold_controller \"{HOLD}\"\n        switch_timeout 2 s\n    }}"
+            )
         } else {
             String::new()
         }
@@ -548,6 +552,6 @@ fn an_unanswered_switch_falls_back_to_g_of_q_after_its_timeout() {
     }
     check_fallback(
         "none",
-        "the controller manager did not answer the switch to `joint_hold_controller` within 500 ms",
+        "the controller manager did not answer the switch to `joint_hold_controller` within 2000 ms",
     );
 }
