@@ -195,6 +195,8 @@ impl<'a> Session<'a> {
         } else if lp.advance_schedule(backend, t).is_break() {
             lp.push_stats();
             lp.write_row(t, true)?;
+            let phase = lp.measured.first().copied().unwrap_or(0);
+            lp.record_sample(backend, t, phase, true);
             return Ok(ControlFlow::Break(()));
         }
         // 3. Ctrl-C, SIGTERM or SIGHUP.

@@ -205,42 +205,30 @@ async fn pump(
     }
 }
 
-/// The most bytes of queued frames written to a client in one write.
-const BATCH_BYTES: usize = 256 * 1024;
-
-/// Writes the queued frames to the client until the queue is closed and empty: every frame
-/// waiting (up to [`BATCH_BYTES`]) in one write, so that a client that keeps up costs a system
-/// call per batch, not per message.
+/// Writes the queued frames to the client until the queue is closed and empty.
 async fn drain(
     mut to: tokio::net::tcp::OwnedWriteHalf,
     queue: &Mutex<Queue>,
     ready: &Notify,
     counts: &Counts,
 ) -> std::io::Result<()> {
-    let mut batch: Vec<u8> = Vec::with_capacity(BATCH_BYTES);
     loop {
-        let closed = {
+        let next = {
             let mut q = queue.lock().unwrap_or_else(PoisonError::into_inner);
-            while let Some(f) = q.frames.front() {
-                if !batch.is_empty() && batch.len() + f.len() > BATCH_BYTES {
-                    break;
-                }
-                batch.extend_from_slice(f);
-                let n = f.len();
-                q.bytes -= n;
-                q.frames.pop_front();
+            let f = q.frames.pop_front();
+            if let Some(f) = &f {
+                q.bytes -= f.len();
             }
-            q.closed
+            (f, q.closed)
         };
-        if !batch.is_empty() {
-            let r = to.write_all(&batch).await;
-            counts.queued.fetch_sub(batch.len(), Ordering::Relaxed);
-            batch.clear();
-            r?;
-        } else if closed {
-            return to.shutdown().await;
-        } else {
-            ready.notified().await;
+        match next {
+            (Some(f), _) => {
+                let r = to.write_all(&f).await;
+                counts.queued.fetch_sub(f.len(), Ordering::Relaxed);
+                r?;
+            }
+            (None, true) => return to.shutdown().await,
+            (None, false) => ready.notified().await,
         }
     }
 }

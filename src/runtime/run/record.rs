@@ -19,7 +19,7 @@ impl<'a> Loop<'a> {
         let phase_idx = self.phase_idx();
         self.push_stats();
         self.write_row(t, false)?;
-        self.record_sample(backend, t, phase_idx);
+        self.record_sample(backend, t, phase_idx, false);
         self.ticks += 1;
         if let Some(b) = &self.bar
             && self.ticks.is_multiple_of(100)
@@ -82,7 +82,13 @@ impl<'a> Loop<'a> {
 
     /// The `--record` and `--live` samples of this tick, when it is one to send. Allocates
     /// nothing.
-    pub(super) fn record_sample(&mut self, backend: &mut dyn Backend, t: f64, phase_idx: usize) {
+    pub(super) fn record_sample(
+        &mut self,
+        backend: &mut dyn Backend,
+        t: f64,
+        phase_idx: usize,
+        last: bool,
+    ) {
         if self.recorder.is_none() && self.live.is_none() {
             return;
         }
@@ -118,7 +124,7 @@ impl<'a> Loop<'a> {
             .into_iter()
             .flatten()
         {
-            if !rec.wants(self.ticks, phase) {
+            if !last && !rec.wants(self.ticks, phase) {
                 continue;
             }
             rec.push(phase, |s, layout| {
