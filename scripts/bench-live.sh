@@ -5,7 +5,8 @@
 # Usage: scripts/bench-live.sh [IMP] [RUNS] [SCRIPT] [TOPICS]
 # TOPICS: the client's subscriptions, comma-separated (default: every channel); `none` runs
 # `--live` with no client connected. DECODE=0 in the environment: the client counts the messages
-# it receives without decoding them (the server's cost, not a Python decoder's).
+# it receives without decoding them (the server's cost, not a Python decoder's). ARGS in the
+# environment: more `imp run` options for both runs (ARGS="--decimate 1": every tick).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh >/dev/null
@@ -18,8 +19,10 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 wall() { python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); l = s.get("live", {}); print(s["wall_time_s"], l.get("client_dropped", "-"), l.get("dropped", "-"), s["ticks"])' "$1/summary.json"; }
 for i in $(seq "$runs"); do
-    "$imp" run "$script" --quiet --report "$out/off$i" 2>/dev/null
-    "$imp" run "$script" --quiet --report "$out/on$i" --live 0 2>"$out/err$i" &
+    # shellcheck disable=SC2086
+    "$imp" run "$script" --quiet --report "$out/off$i" ${ARGS:-} 2>/dev/null
+    # shellcheck disable=SC2086
+    "$imp" run "$script" --quiet --report "$out/on$i" ${ARGS:-} --live 0 2>"$out/err$i" &
     pid=$!
     url=""
     for _ in $(seq 200); do

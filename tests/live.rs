@@ -219,7 +219,7 @@ fn a_live_client_sees_the_trace_the_phases_and_the_robot() {
     let names: Vec<String> = serde_json::from_value(got["joint_names"].clone()).unwrap();
     let trace = trace_q(&report, &names);
     let js = got["joint_states"].as_array().unwrap();
-    assert!(js.len() > 500, "{} joint states", js.len());
+    assert!(js.len() > 100, "{} joint states", js.len());
     let mut matched = 0;
     for m in js {
         let (t_ns, stamp) = (m[0].as_u64().unwrap(), m[1].as_u64().unwrap());
@@ -236,15 +236,16 @@ fn a_live_client_sees_the_trace_the_phases_and_the_robot() {
             matched += 1;
         }
     }
-    // trace.csv keeps every 10th tick; the client gets every tick.
+    // The client gets the trace's rows (every 10th tick), and the tick of each phase change.
+    let changes = got["phases"].as_array().unwrap().len();
     assert!(
-        matched * 10 >= js.len() - 20,
-        "{matched} of {} matched",
+        matched + changes >= js.len() && matched > 100,
+        "{matched} of {} matched ({changes} phase changes)",
         js.len()
     );
     check_phases(&got);
     let probe = got["probes"]["/imp/probe/z"].as_array().unwrap();
-    assert!(probe.len() > 500 && probe.iter().all(|p| p[1].as_f64().unwrap().is_finite()));
+    assert!(probe.len() > 100 && probe.iter().all(|p| p[1].as_f64().unwrap().is_finite()));
     assert!(got["tf_static_frames"].as_u64().unwrap() > 0);
     assert!(got["robot_description_len"].as_u64().unwrap() > 1000);
 
@@ -282,10 +283,13 @@ fn a_stalled_client_changes_nothing_and_its_drops_are_counted() {
     let dir = tmp("stall");
     let file = long_script(&dir);
     let alone = dir.join("alone");
+    // Every tick is sent, so that the stalled client's queue fills.
     let (code, _, err) = robots::run_imp(&[
         "run",
         file.to_str().unwrap(),
         "--quiet",
+        "--decimate",
+        "1",
         "--report",
         alone.to_str().unwrap(),
     ]);
@@ -294,7 +298,7 @@ fn a_stalled_client_changes_nothing_and_its_drops_are_counted() {
     let port = free_port();
     let mut stall = client(json!({"url": url(port), "mode": "stall", "timeout": 120}));
     let_clients_start();
-    run_live(&file, &with, port, &[]);
+    run_live(&file, &with, port, &["--decimate", "1"]);
     let _ = stall.kill();
     let got: Value = serde_json::from_slice(&stall.wait_with_output().unwrap().stdout).unwrap();
     assert!(got["subscribed"].as_u64().unwrap() > 5, "{got}");

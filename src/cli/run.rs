@@ -49,7 +49,8 @@ pub struct RunArgs {
     /// name make a sequence; without `@TIME`, from the start).
     #[arg(long = "input", value_name = "NAME=VALUE@TIME")]
     pub input: Vec<String>,
-    /// Record every N-th tick in the trace (default 10) and in the `--record` file (default 1).
+    /// Record every N-th tick in the trace and send it `--live` (default 10), and in the
+    /// `--record` file (default 1).
     #[arg(long)]
     pub decimate: Option<usize>,
     /// Also write the run as an MCAP file of ROS 2 messages (/joint_states, /tf, probes, phases,
@@ -454,7 +455,9 @@ fn live_options(
     );
     Ok(Some(LiveOptions {
         server: Arc::new(server),
-        decimate: args.decimate.unwrap_or(1).max(1),
+        // The trace's rows: a viewer draws at tens of hertz, and every tick of a 1 kHz loop
+        // would cost the run a third of its speed on a 2-core machine (docs/measurements.md).
+        decimate: args.decimate.unwrap_or(10).max(1),
         urdf: Some(loaded.model.urdf_text().clone()),
     }))
 }
