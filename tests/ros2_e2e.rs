@@ -28,23 +28,12 @@ const LEFT_CONTROLLER: [&str; 2] = [
 /// for tens of ms; 150 ms survives that and still lets the kill test bound the trip time.
 const WATCHDOG_MS: f64 = 150.0;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn imp() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    robots::apply_env(&mut c);
-    c.env_remove("ROS_DOMAIN_ID");
-    c.current_dir(root());
-    c
+    robots::imp_command()
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imp-ros2-e2e-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    robots::fresh_dir("ros2-e2e", name)
 }
 
 /// Starts `imp sim-serve` on `domain` with `--commands commands` and `robot` (e.g. `--robot

@@ -32,23 +32,12 @@ fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
     ONE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn imp() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    robots::apply_env(&mut c);
-    c.env_remove("ROS_DOMAIN_ID");
-    c.current_dir(root());
-    c
+    robots::imp_command()
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imp-ros2-inputs-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    robots::fresh_dir("ros2-inputs", name)
 }
 
 /// The pick's reach: wait for `go` and a fresh `target`, move there, fail when it goes stale.

@@ -36,22 +36,15 @@ fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
 const WATCHDOG_MS: &str = "150";
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    robots::crate_dir()
 }
 
 fn imp() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    robots::apply_env(&mut c);
-    c.env_remove("ROS_DOMAIN_ID");
-    c.current_dir(root());
-    c
+    robots::imp_command()
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imp-ros2-robots-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    robots::fresh_dir("ros2-robots", name)
 }
 
 /// A Panda holding its ready pose (its `start`) for `seconds`, with or without `compensate

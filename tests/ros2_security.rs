@@ -26,7 +26,7 @@ const FAKE_Q: f64 = 1.0;
 const ROGUE_E1: f64 = 0.5;
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    robots::crate_dir()
 }
 
 fn imp() -> Command {
@@ -45,10 +45,7 @@ fn imp() -> Command {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imp-ros2-sec-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    robots::fresh_dir("ros2-sec", name)
 }
 
 /// The openssl recipe of `docs/robots.md` (the `sh` block after its marker comment).

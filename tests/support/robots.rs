@@ -145,6 +145,24 @@ pub fn apply_env(cmd: &mut Command) -> &mut Command {
         .env("AMENT_PREFIX_PATH", join(&pp.ament_prefix_path))
 }
 
+/// The `imp` binary in the crate root with the tests' search path, and without the caller's
+/// `ROS_DOMAIN_ID` (each ROS 2 test names its own domain).
+pub fn imp_command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
+    apply_env(&mut c);
+    c.env_remove("ROS_DOMAIN_ID");
+    c.current_dir(crate_dir());
+    c
+}
+
+/// A fresh, empty temporary directory `imp-PREFIX-PID-NAME`.
+pub fn fresh_dir(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("imp-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
 /// Runs the `imp` binary with `args` in the crate root, with the tests' search path: its exit
 /// code, stdout and stderr.
 pub fn run_imp(args: &[&str]) -> (i32, String, String) {
