@@ -11,17 +11,17 @@ mod robots;
 
 mod ros2_support;
 
-use ros2_support::{reexec_in_netns, stderr_of, stop_with_sigint, wait_bounded, wait_until};
+#[path = "support/mujoco_panda.rs"]
+mod mujoco_panda;
+
+use mujoco_panda::{
+    JOINTS, READY, one_robot_at_a_time, python, root, spawn_robot, stop_robot, tmp,
+};
+use ros2_support::{reexec_in_netns, stderr_of, wait_bounded, wait_until};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
-const JOINTS: &str =
-    "panda_joint1,panda_joint2,panda_joint3,panda_joint4,panda_joint5,panda_joint6,panda_joint7";
-/// panda_link7 to panda_hand_tcp in the URDF (link8 0.107 m, hand_tcp 0.1034 m, both along z):
-/// MuJoCo fuses the fixed links into panda_link7.
-const TIP_OFFSET: &str = "0,0,0.2104";
 const WATCHDOG_MS: f64 = 150.0;
 /// The MuJoCo peer's table 2 cm below the tool and its wrist sensor on `/ft/wrench`.
 const TABLE_SENSOR: [&str; 6] = [
@@ -32,35 +32,6 @@ const TABLE_SENSOR: [&str; 6] = [
     "--wrench-frame",
     "panda_link7",
 ];
-
-/// The MuJoCo robots of this file run one at a time: each is a 1 kHz simulator beside a 1 kHz
-/// imp loop, and two pairs on a 2-core machine miss most of their ticks (thousands of loop
-/// overruns, wrenches at a quarter of their rate), which measures the machine, not imp.
-fn one_robot_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    ONE.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python() -> Option<PathBuf> {
-    let venv = root().join(".venv/bin/python");
-    let py = std::env::var_os("IMP_PYTHON").map_or(venv, PathBuf::from);
-    let ok = Command::new(&py)
-        .args(["-c", "import mujoco, cyclonedds"])
-        .status()
-        .is_ok_and(|s| s.success());
-    ok.then_some(py)
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("imp-ros2-mujoco-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
-}
 
 fn script(dir: &Path) -> PathBuf {
     script_with(dir, "")
@@ -102,64 +73,24 @@ task reach {{
 
 /// Starts the MuJoCo robot at the ready pose and waits for its ready line.
 fn start_robot(py: &Path, domain: u16, dir: &Path) -> Child {
-    start_robot_with(py, domain, dir, &[])
+    spawn_robot(py, domain, dir, &[])
 }
 
-/// [`start_robot`] with more arguments for the peer.
-fn start_robot_with(py: &Path, domain: u16, dir: &Path, extra: &[&str]) -> Child {
-    let log = dir.join("robot.log");
-    let initial: Vec<String> = JOINTS
-        .split(',')
-        .zip(READY)
-        .map(|(j, q)| format!("{j}={q}"))
-        .collect();
-    let child = Command::new(py)
-        .arg(root().join("tests/peers/mujoco_robot.py"))
-        .arg("--urdf")
-        .arg(robots::panda_urdf())
-        .args(["--domain", &domain.to_string(), "--joints", JOINTS])
-        .args(["--tip-body", "panda_link7", "--tip-offset", TIP_OFFSET])
-        .args(extra)
-        .arg("--stats")
-        .arg(dir.join("robot.json"))
-        .arg("--initial-q")
-        .args(&initial)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).expect("log"))
-        .spawn()
-        .expect("start the MuJoCo robot");
-    assert!(
-        wait_until(Duration::from_secs(60), || {
-            std::fs::read_to_string(&log).is_ok_and(|s| s.contains("mujoco_robot: ready"))
-        }),
-        "the MuJoCo robot did not come up: {}",
-        std::fs::read_to_string(&log).unwrap_or_default()
-    );
-    child
-}
-
+/// `imp run --backend ros2 --compensate-gravity` with the tests' watchdog and state age.
 fn start_run(script: &Path, domain: u16, report: &Path) -> Child {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_imp"));
-    robots::apply_env(&mut c);
-    c.current_dir(root())
-        .arg("run")
-        .arg(script)
-        .args([
-            "--backend",
-            "ros2",
-            "--quiet",
-            "--loopback-only",
+    let ms = WATCHDOG_MS.to_string();
+    mujoco_panda::start_run(
+        script,
+        domain,
+        report,
+        &[
             "--compensate-gravity",
-        ])
-        .args(["--domain", &domain.to_string(), "--decimate", "1"])
-        .args(["--watchdog-ms", &WATCHDOG_MS.to_string()])
-        .args(["--max-state-age-ms", &WATCHDOG_MS.to_string()])
-        .arg("--report")
-        .arg(report)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("imp run")
+            "--watchdog-ms",
+            &ms,
+            "--max-state-age-ms",
+            &ms,
+        ],
+    )
 }
 
 /// `imp run --backend ros2` with no bridge settings on the command line (they come from the
@@ -180,20 +111,10 @@ fn start_run_from_block(script: &Path, report: &Path) -> Child {
         .expect("imp run")
 }
 
-fn stop_robot(child: Child, dir: &Path) -> serde_json::Value {
-    stop_with_sigint(child, "the MuJoCo robot");
-    serde_json::from_str(&std::fs::read_to_string(dir.join("robot.json")).expect("stats"))
-        .expect("JSON")
-}
-
 #[test]
 fn issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_13_panda_in_mujoco_reaches_10_cm_in_xyz_within_1_cm",
         Duration::from_secs(240),
@@ -257,11 +178,7 @@ fn assert_reached(served: &serde_json::Value) {
 #[test]
 fn issue_13_bridge_block_alone_configures_the_run() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_13_bridge_block_alone_configures_the_run",
         Duration::from_secs(240),
@@ -270,7 +187,7 @@ fn issue_13_bridge_block_alone_configures_the_run() {
     }
     let dir = tmp("block");
     // Nothing on the default domain or topics: the run finds this robot only through the block.
-    let robot = start_robot_with(
+    let robot = spawn_robot(
         &py,
         83,
         &dir,
@@ -335,11 +252,7 @@ fn issue_13_bridge_block_alone_configures_the_run() {
 #[test]
 fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_13_killed_mujoco_robot_trips_the_watchdog",
         Duration::from_secs(240),
@@ -393,11 +306,7 @@ fn issue_13_killed_mujoco_robot_trips_the_watchdog() {
 #[test]
 fn issue_13_required_joint_absent_stops_before_motion() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_13_required_joint_absent_stops_before_motion",
         Duration::from_secs(240),
@@ -503,11 +412,7 @@ fn press_rows(trace: &Path) -> Vec<(f64, f64)> {
 #[test]
 fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_watchdog() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_watchdog",
         Duration::from_secs(300),
@@ -516,7 +421,7 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
     }
     let dir = tmp("press");
     let sensor = TABLE_SENSOR;
-    let robot = start_robot_with(&py, 85, &dir, &sensor);
+    let robot = spawn_robot(&py, 85, &dir, &sensor);
     let report = dir.join("report");
     let out = wait_bounded(
         start_run_from_block(&press_script(&dir, 85), &report),
@@ -556,7 +461,7 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
         .copied()
         .chain(["--wrench-for", "1.5"])
         .collect();
-    let robot = start_robot_with(&py, 86, &dir, &silent);
+    let robot = spawn_robot(&py, 86, &dir, &silent);
     let report = dir.join("report-silent");
     let out = wait_bounded(
         start_run_from_block(&press_script(&dir, 86), &report),
@@ -611,11 +516,7 @@ task press {{
 #[test]
 fn issue_23_a_force_element_holds_10_n_on_the_mujoco_table() {
     let _one_at_a_time = one_robot_at_a_time();
-    let Some(py) = python() else {
-        panic!(
-            "the MuJoCo peer needs `mujoco` and `cyclonedds` in .venv: run `bash scripts/setup.sh`"
-        );
-    };
+    let py = python();
     if reexec_in_netns(
         "issue_23_a_force_element_holds_10_n_on_the_mujoco_table",
         Duration::from_secs(300),
@@ -624,7 +525,7 @@ fn issue_23_a_force_element_holds_10_n_on_the_mujoco_table() {
     }
     let dir = tmp("force");
     let sensor = TABLE_SENSOR;
-    let robot = start_robot_with(&py, 87, &dir, &sensor);
+    let robot = spawn_robot(&py, 87, &dir, &sensor);
     let report = dir.join("report");
     let out = wait_bounded(
         start_run_from_block(&force_script(&dir, 87), &report),
