@@ -9,12 +9,15 @@
 mod robots;
 #[path = "support/sim_task.rs"]
 mod sim_task;
+#[path = "support/trace_csv.rs"]
+mod trace_csv;
 
 use imp::check::resolve::read_input_flags;
 use imp::pipeline::{LoadOptions, load_source};
 use imp::runtime::run::{RunOptions, run};
 use sim_task::{load_script, sim_backend};
 use std::path::Path;
+use trace_csv::Trace;
 
 /// Runs the pick with these `--input` flags and returns the summary and the trace's rows by
 /// column name.
@@ -30,49 +33,6 @@ fn run_pick(flags: &[&str], dir: &Path) -> (imp::runtime::summary::Summary, Trac
     };
     let s = run(&loaded.schedule, &loaded.model, &mut backend, &opts).expect("run");
     (s, Trace::read(&dir.join("trace.csv")))
-}
-
-struct Trace {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Trace {
-    fn read(path: &Path) -> Trace {
-        let text = std::fs::read_to_string(path).expect("trace.csv");
-        let mut lines = text.lines();
-        let names = lines
-            .next()
-            .expect("header")
-            .split(',')
-            .map(String::from)
-            .collect();
-        let rows = lines
-            .map(|l| {
-                l.split(',')
-                    .map(|x| x.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        Trace { names, rows }
-    }
-
-    fn col(&self, name: &str) -> usize {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name}: {:?}", self.names))
-    }
-
-    /// The value of column `name` at the last row at or before time `t`.
-    fn at(&self, name: &str, t: f64) -> f64 {
-        let (c, tc) = (self.col(name), self.col("t"));
-        self.rows
-            .iter()
-            .take_while(|r| r[tc] <= t + 1e-9)
-            .last()
-            .map_or(f64::NAN, |r| r[c])
-    }
 }
 
 #[test]
@@ -104,7 +64,7 @@ fn panda_pick_waits_for_go_reaches_the_target_grasps_and_places() {
     assert_eq!(trace.at("input.go", 4.5), 1.0);
     assert!(trace.at("input.target.x", 1.4).is_nan());
     assert_eq!(trace.at("input.target.x", 1.6), 0.5);
-    // The TCP came down over the target: 4 cm above the block's centre.
+    // The TCP came down over the target: 1.5 cm above the block's centre, where the pads hold.
     let reach_end = phase("descend").end_s;
     let (x, y, z) = (
         trace.at("hand.x", reach_end),
@@ -112,7 +72,7 @@ fn panda_pick_waits_for_go_reaches_the_target_grasps_and_places() {
         trace.at("hand.z", reach_end),
     );
     println!("over the block at ({x:.4}, {y:.4}, {z:.4}) m");
-    assert!((x - 0.5).abs() < 0.005 && y.abs() < 0.005 && (z - 0.115).abs() < 0.005);
+    assert!((x - 0.5).abs() < 0.005 && y.abs() < 0.005 && (z - 0.09).abs() < 0.005);
     // The grasp: the fingers close from 8 cm at 5 cm/s and stop on the 4 cm block, then squeeze
     // up to 20 N: about 0.8 s + 0.1 s.
     let grasp = phase("grasp");

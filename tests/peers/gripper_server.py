@@ -25,6 +25,9 @@ Modes, for every goal:
 A cancel_goal request cancels a goal under way (CANCELED). Prints `{"ready": true}` once its
 endpoints exist, and when its stdin closes (or after `--seconds`) a JSON report of the goals,
 cancels and results.
+
+`ActionServer` is the action's DDS side alone, for a peer whose fingers are simulated
+(mujoco_gripper.py, in the MuJoCo Panda).
 """
 
 import argparse
@@ -177,12 +180,13 @@ class Goal:
         self.result_headers = []
 
 
-class Server:
-    def __init__(self, args):
-        self.args = args
-        self.domain = Domain(args.domain, LOOPBACK_CONFIG)
-        dp = DomainParticipant(args.domain)
-        base = args.action.strip("/") + "/_action/"
+class ActionServer:
+    """The DDS side of a GripperCommand action server on participant `dp`: the goal, result and
+    cancel services, feedback and status, and the goals' bookkeeping. What the fingers do is the
+    caller's (the modes below, or mujoco_gripper.py's MuJoCo fingers)."""
+
+    def __init__(self, dp, action):
+        base = action.strip("/") + "/_action/"
         qos = reliable_qos(100)
 
         def reader(name, typ):
@@ -197,24 +201,25 @@ class Server:
         self.result_rep = writer("rr/", "get_resultReply", GetResultResponse)
         self.cancel_req = reader("cancel_goal", CancelGoalRequest)
         self.cancel_rep = writer("rr/", "cancel_goalReply", CancelGoalResponse)
-        self.feedback = writer("rt/", "feedback", FeedbackMessage)
+        self.feedback_writer = writer("rt/", "feedback", FeedbackMessage)
         self.status = writer("rt/", "status", GoalStatusArray_)
-        self.width = args.start
         self.goals = {}
-        self.report = {"mode": args.mode, "goals": [], "cancels": 0, "results": [],
-                       "feedback": 0}
-        self.last_step = time.monotonic()
-        self.last_feedback = 0.0
+        self.report = {"goals": [], "cancels": 0, "results": [], "feedback": 0}
 
     def publish_status(self):
         self.status.write(GoalStatusArray_(status_list=[
             GoalStatus_(goal_info=GoalInfo_(goal_id=UUID_(uuid=list(g.goal_id)), stamp=g.stamp),
                         status=g.status) for g in self.goals.values()]))
 
-    def finish(self, g, status, stalled, reached):
+    def active(self):
+        """The goals under way (accepted, no result yet)."""
+        return [g for g in self.goals.values() if g.result is None]
+
+    def finish(self, g, status, position, effort, stalled, reached):
+        """Ends goal `g` with `status` and this result, answering its result requests."""
         g.status = status
-        g.result = Result_(position=self.width, effort=g.effort if stalled else 0.0,
-                           stalled=stalled, reached_goal=reached)
+        g.result = Result_(position=position, effort=effort, stalled=stalled,
+                           reached_goal=reached)
         self.publish_status()
         for h in g.result_headers:
             self.send_result(h, g)
@@ -223,25 +228,39 @@ class Server:
     def send_result(self, header, g):
         self.result_rep.write(GetResultResponse(header=header, status=g.status, result=g.result))
         self.report["results"].append({"status": g.status, "position": g.result.position,
-                                       "stalled": g.result.stalled,
+                                       "effort": g.result.effort, "stalled": g.result.stalled,
                                        "reached_goal": g.result.reached_goal})
 
-    def take_goals(self):
+    def feedback(self, g, position, effort):
+        self.report["feedback"] += 1
+        self.feedback_writer.write(FeedbackMessage(
+            goal_id=UUID_(uuid=list(g.goal_id)),
+            feedback=Feedback_(position=position, effort=effort, stalled=False,
+                               reached_goal=False)))
+
+    def take_goals(self, decide):
+        """Answers the goals that came: `decide(command)` is True (accept), False (reject) or None
+        (no answer). Returns the accepted goals."""
+        accepted = []
         for req in take(self.goal_req, SendGoalRequest):
-            gid = bytes(req.goal_id.uuid)
             cmd = req.goal.command
             self.report["goals"].append({"position": cmd.position, "max_effort": cmd.max_effort})
-            if self.args.mode == "silent":
+            verdict = decide(cmd)
+            if verdict is None:
                 continue
-            accepted = self.args.mode != "reject"
             stamp = now_stamp()
-            self.goal_rep.write(SendGoalResponse(header=req.header, accepted=accepted,
+            self.goal_rep.write(SendGoalResponse(header=req.header, accepted=verdict,
                                                  stamp=stamp))
-            if accepted:
-                self.goals[gid] = Goal(gid, cmd.position, cmd.max_effort, stamp)
+            if verdict:
+                g = Goal(bytes(req.goal_id.uuid), cmd.position, cmd.max_effort, stamp)
+                self.goals[g.goal_id] = g
                 self.publish_status()
+                accepted.append(g)
+        return accepted
 
-    def take_requests(self):
+    def take_requests(self, on_cancel, answer_cancels=True):
+        """Answers result requests (now, or when the goal ends) and cancel requests; a goal under
+        way that is cancelled goes to `on_cancel(goal)`, which must finish it."""
         for req in take(self.result_req, GetResultRequest):
             g = self.goals.get(bytes(req.goal_id.uuid))
             if g is None:
@@ -252,7 +271,7 @@ class Server:
                 g.result_headers.append(req.header)
         for req in take(self.cancel_req, CancelGoalRequest):
             self.report["cancels"] += 1
-            if self.args.mode == "silent":
+            if not answer_cancels:
                 continue
             g = self.goals.get(bytes(req.goal_info.goal_id.uuid))
             if g is None:
@@ -265,15 +284,30 @@ class Server:
             self.cancel_rep.write(CancelGoalResponse(header=req.header, return_code=code,
                                                      goals_canceling=canceling))
             if code == 0:
-                self.finish(g, CANCELED, False, False)
+                on_cancel(g)
+
+
+class Server:
+    """The test server of this file: fingers without physics, moving at `--speed`, each goal
+    ending as `--mode` says."""
+
+    def __init__(self, args):
+        self.args = args
+        self.domain = Domain(args.domain, LOOPBACK_CONFIG)
+        self.action = ActionServer(DomainParticipant(args.domain), args.action)
+        self.action.report["mode"] = args.mode
+        self.width = args.start
+        self.last_step = time.monotonic()
+        self.last_feedback = 0.0
+
+    def finish(self, g, status, stalled, reached):
+        self.action.finish(g, status, self.width, g.effort if stalled else 0.0, stalled, reached)
 
     def step(self):
         now = time.monotonic()
         dt, self.last_step = now - self.last_step, now
         mode = self.args.mode
-        for g in self.goals.values():
-            if g.result is not None:
-                continue
+        for g in self.action.active():
             age = now - g.start
             if mode in ("abort", "cancel") and age > 0.1:
                 self.finish(g, ABORTED if mode == "abort" else CANCELED, False, False)
@@ -290,25 +324,24 @@ class Server:
             self.width += move if stop > self.width else -move
             if now - self.last_feedback > 0.01:
                 self.last_feedback = now
-                self.report["feedback"] += 1
-                self.feedback.write(FeedbackMessage(
-                    goal_id=UUID_(uuid=list(g.goal_id)),
-                    feedback=Feedback_(position=self.width, effort=0.0, stalled=False,
-                                       reached_goal=False)))
+                self.action.feedback(g, self.width, 0.0)
 
     def run(self):
         print(json.dumps({"ready": True}))
         sys.stdout.flush()
+        mode = self.args.mode
+        decide = {"silent": lambda _: None, "reject": lambda _: False}.get(mode, lambda _: True)
         deadline = time.monotonic() + self.args.seconds
         while time.monotonic() < deadline:
             if select.select([sys.stdin], [], [], 0)[0] and not sys.stdin.readline().strip():
                 break  # stdin closed (or an empty line): stop
-            self.take_goals()
-            self.take_requests()
+            self.action.take_goals(decide)
+            self.action.take_requests(lambda g: self.finish(g, CANCELED, False, False),
+                                      answer_cancels=mode != "silent")
             self.step()
             time.sleep(0.002)
-        self.report["width"] = self.width
-        print(json.dumps(self.report))
+        self.action.report["width"] = self.width
+        print(json.dumps(self.action.report))
         sys.stdout.flush()
 
 

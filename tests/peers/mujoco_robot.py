@@ -33,6 +33,12 @@ peer's own state writes (delay, reordering, duplicates, a restarted writer). Wit
 switch to NAME (away from the effort controller) starts the robot's own position hold
 (controller_manager.py; --switch-reply refuse / none to refuse or ignore switches);
 --command-timeout S starts that hold when no command came for S seconds.
+
+For a pick (mujoco_gripper.py): --gripper-action NAME gives the fingers the URDF's collision
+boxes and a force-limited position servo, served as control_msgs/action/GripperCommand on NAME;
+--table x,y,z,sx,sy,sz and --block x,y,z,sx,sy,sz,mass add a fixed table and a free block (the
+stats then hold the block's final pose, contacts and highest point). The block's free joint is
+not a joint of the published JointState.
 """
 
 import argparse
@@ -59,6 +65,7 @@ try:
     import mujoco
     import numpy as np
     from mujoco_urdf import compile_spec, load_spec
+    import mujoco_gripper
 except ImportError as e:
     sys.exit(f"mujoco_robot.py: cannot import mujoco ({e}); run `bash scripts/setup.sh`")
 
@@ -144,6 +151,7 @@ def main():
     ap.add_argument("--path-every", type=int)
     faulty_writer.add_arguments(ap)
     controller_manager.add_arguments(ap)
+    mujoco_gripper.add_arguments(ap)
     ap.add_argument("--mute-states-at", type=float,
                     help="stop publishing states this many seconds (wall) after the first "
                          "command, still applying commands: a robot whose states are lost")
@@ -152,6 +160,8 @@ def main():
     args = ap.parse_args()
 
     spec = load_spec(args.urdf)
+    if mujoco_gripper.wanted(args):
+        mujoco_gripper.add_world(spec, args, args.urdf)
     model = compile_spec(spec)
     data = mujoco.MjData(model)
     if args.table_gap is not None:
@@ -167,6 +177,7 @@ def main():
     vadr = [model.jnt_dofadr[j] for j in range(model.njnt)]
     driven = [vadr[names.index(j)] for j in args.joints.split(",")]
     driven_q = [qadr[names.index(j)] for j in args.joints.split(",")]
+    published = [j for j in range(model.njnt) if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
     tip_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, args.tip_body)
     tip_offset = np.array([float(v) for v in args.tip_offset.split(",")])
 
@@ -189,6 +200,7 @@ def main():
     reader = DataReader(dp, Topic(dp, "rt" + args.command_topic, Float64MultiArray_),
                         qos=reliable_qos(1000))
     manager = controller_manager.ControllerManager(dp, args, model, data, driven, driven_q)
+    hand = mujoco_gripper.Hand(dp, model, data, args) if mujoco_gripper.wanted(args) else None
     wrench_writer = None
     if args.wrench_topic:
         wrench_writer = DataWriter(dp, Topic(dp, "rt" + args.wrench_topic, WrenchStamped_),
@@ -235,6 +247,8 @@ def main():
             held = False
             writer.on_first_command()
         manager.poll(time.monotonic(), last_command_wall)
+        if hand is not None:
+            hand.poll()
         due = int((time.monotonic() - origin) / step_wall)
         k = max(due - counts["num_steps"], 1)
         if args.publish_clock and k > 1:
@@ -253,7 +267,11 @@ def main():
             for _ in range(k):
                 data.qfrc_applied[:] = 0.0
                 data.qfrc_applied[driven] = manager.hold_torque() if manager.holding else tau
+                if hand is not None:
+                    hand.apply()
                 mujoco.mj_step(model, data)
+                if hand is not None:
+                    hand.after_step()
                 counts["num_steps"] += 1
                 if args.path_every and counts["num_steps"] % args.path_every == 0:
                     path.append([data.time] + tip_position())
@@ -274,9 +292,9 @@ def main():
             writer.write(JointState_(
                 header=Header_(stamp=Time_(sec=sim_ns // 1_000_000_000, nanosec=sim_ns % 1_000_000_000),
                                frame_id=""),
-                name=names,
-                position=[float(data.qpos[a]) for a in qadr],
-                velocity=[float(data.qvel[a]) for a in vadr],
+                name=[names[j] for j in published],
+                position=[float(data.qpos[qadr[j]]) for j in published],
+                velocity=[float(data.qvel[vadr[j]]) for j in published],
                 effort=[]))
             counts["num_states"] += 1
         if args.table_gap is not None:
@@ -309,6 +327,8 @@ def main():
     counts["tip"] = tip_position()
     counts.update(writer.counts)
     counts.update(manager.counts)
+    if hand is not None:
+        counts.update(hand.stats())
     if args.path_every:
         counts["path"] = path
     if last_command_wall is not None:
@@ -324,7 +344,7 @@ def main():
         counts["contact_force_world"] = [float(v) for v in np.mean(window, axis=0)]
     with open(args.stats, "w") as f:
         json.dump(counts, f)
-    brief = {k: v for k, v in counts.items() if k != "path"}
+    brief = {k: v for k, v in counts.items() if k not in ("path", "block_path")}
     print(f"mujoco_robot: {json.dumps(brief)}", file=sys.stderr, flush=True)
     del domain
 
