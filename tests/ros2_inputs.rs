@@ -120,19 +120,6 @@ fn start_sim_serve(domain: u16, dir: &Path, script: &Path) -> Child {
     child
 }
 
-/// The Cyclone DDS peer publishing `plan` (see cyclone_peer.py `inputs`).
-fn start_peer(domain: u16, plan: &serde_json::Value) -> Child {
-    Command::new(ros2_support::python_with_cyclonedds())
-        .arg(ros2_support::peer_script("cyclone_peer.py"))
-        .args(["inputs", "--domain", &domain.to_string()])
-        .arg("--plan")
-        .arg(plan.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start cyclone_peer.py inputs")
-}
-
 /// `imp run SCRIPT --backend ros2 --report DIR --record DIR/run.mcap`, waited for.
 fn run(script: &Path, domain: u16, report: &Path) -> std::process::Output {
     std::fs::create_dir_all(report).expect("report dir");
@@ -239,7 +226,7 @@ fn inputs_from_a_cyclone_peer_drive_the_reach_and_its_stale_reaction() {
         {"topic": "/perception/object", "type": "pose", "value": target,
          "frame": "/panda_link0", "from": 0.5, "until": 4.5},
     ]);
-    let peer = start_peer(91, &plan);
+    let peer = ros2_support::start_inputs_peer(91, &plan);
     let report = dir.join("report");
     let out = run(&script, 91, &report);
     let stderr = stderr_of(&out);
@@ -400,7 +387,7 @@ fn a_pose_in_an_unknown_frame_makes_a_safe_stop() {
         {"topic": "/perception/object", "type": "pose", "value": [0.35, 0.0, 0.3],
          "frame": "camera_color_optical_frame", "from": 0.5, "until": 5.0},
     ]);
-    let peer = start_peer(92, &plan);
+    let peer = ros2_support::start_inputs_peer(92, &plan);
     let report = dir.join("report");
     let out = run(&script, 92, &report);
     let stderr = stderr_of(&out);

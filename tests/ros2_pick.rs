@@ -25,7 +25,7 @@ use imp::check::program::ObjectKind;
 use mujoco_panda::*;
 use ros2_support::{reexec_in_netns, stderr_of, wait_bounded};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::Duration;
 use trace_csv::Trace;
 
@@ -76,22 +76,14 @@ fn scene_flags(loaded: &imp::pipeline::Loaded) -> (Vec<String>, [f64; 3]) {
 
 /// cyclone_peer.py `inputs`: `go` false, then true 1.5 s after the run's first command; the
 /// block's pose in panda_link0 from 0.5 s.
-fn start_inputs(py: &Path, target: [f64; 3]) -> Child {
+fn start_inputs(target: [f64; 3]) -> Child {
     let plan = serde_json::json!([
         {"topic": "/operator/go", "type": "bool", "value": false, "from": 0.0, "until": 1.5},
         {"topic": "/operator/go", "type": "bool", "value": true, "from": 1.5, "until": 12.0},
         {"topic": "/perception/object", "type": "pose", "value": target,
          "frame": "panda_link0", "from": 0.5, "until": 12.0},
     ]);
-    Command::new(py)
-        .arg(ros2_support::peer_script("cyclone_peer.py"))
-        .args(["inputs", "--domain", &DOMAIN.to_string()])
-        .arg("--plan")
-        .arg(plan.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start cyclone_peer.py inputs")
+    ros2_support::start_inputs_peer(DOMAIN, &plan)
 }
 
 fn phase<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
@@ -121,7 +113,7 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
     flags.extend(["--gripper-action".to_string(), ACTION.to_string()]);
     let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
     let robot = spawn_robot(&py, DOMAIN, &dir, &flags);
-    let inputs = start_inputs(&py, block);
+    let inputs = start_inputs(block);
     let report = dir.join("report");
     let run = start_run(
         Path::new("tasks/panda_pick.imp"),

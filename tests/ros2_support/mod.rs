@@ -189,3 +189,17 @@ pub fn stop_with_sigint(child: Child, what: &str) -> Output {
 pub fn stderr_of(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).to_string()
 }
+
+/// cyclone_peer.py `inputs` on `domain`, publishing `plan` (a script's inputs: see its
+/// docstring), its stdout and stderr piped.
+pub fn start_inputs_peer(domain: u16, plan: &serde_json::Value) -> Child {
+    Command::new(python_with_cyclonedds())
+        .arg(peer_script("cyclone_peer.py"))
+        .args(["inputs", "--domain", &domain.to_string()])
+        .arg("--plan")
+        .arg(plan.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start cyclone_peer.py inputs")
+}
