@@ -7,6 +7,11 @@
 //! --compensate-gravity` must wait for `go`, reach the block, close on it until `grasped` (the
 //! action's stalled result), carry it and put it down: MuJoCo's own block must end where the task
 //! puts it, at rest and upright on the table.
+//!
+//! The run is on simulation time (the peer publishes `/clock` and steps once per state;
+//! `--use-sim-time`), so that a loaded machine slows the simulation down instead of starving the
+//! 1 kHz loop. On the wall clock the pick passes as well when the machine has the cores for it,
+//! but with one more busy process beside it the loop ran at 180 Hz and the wrist oscillated.
 #![cfg(all(feature = "sim", feature = "ros2"))]
 
 #[path = "support/robots.rs"]
@@ -111,6 +116,7 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
     let loaded = sim_task::load_script(Path::new("tasks/panda_pick.imp"));
     let (mut flags, block) = scene_flags(&loaded);
     flags.extend(["--gripper-action".to_string(), ACTION.to_string()]);
+    flags.push("--publish-clock".to_string());
     let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
     let robot = spawn_robot(&py, DOMAIN, &dir, &flags);
     let inputs = start_inputs(block);
@@ -121,6 +127,7 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
         &report,
         &[
             "--compensate-gravity",
+            "--use-sim-time",
             "--watchdog-ms",
             "150",
             "--max-state-age-ms",

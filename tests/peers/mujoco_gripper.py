@@ -15,9 +15,11 @@ successor parallel_gripper_controller): `reached_goal` (SUCCEEDED) once the gap 
 --gripper-stall-velocity for --gripper-stall-timeout (simulation time) short of the goal, here
 also with both fingers at the force limit (the message's "exerting max effort and not moving"):
 ABORTED, or SUCCEEDED with --gripper-allow-stalling. A result's `position` is the gap and its
-`effort` the fingers' force. After a goal the servo keeps its setpoint and force limit (the
-controller keeps commanding the last goal): a grasped block stays squeezed. A new goal preempts
-the one under way (CANCELED), and a cancelled goal holds the fingers where they are.
+`effort` the fingers' force. MuJoCo makes the URDF's `<mimic>` a joint equality, so the two
+fingers move together, as the Panda's do. After a goal the servo keeps its setpoint and force
+limit (the controller keeps commanding the last goal): a grasped block stays squeezed. A new
+goal preempts the one under way (CANCELED), and a cancelled goal holds the fingers where they
+are.
 """
 
 import math
@@ -35,9 +37,11 @@ HOLD_EFFORT = 10.0
 # How often the action's requests are taken (wall clock), s.
 POLL_PERIOD = 0.005
 # The contacts of the pads and the block: stiffer than MuJoCo's default (solref 0.02 s, solimp
-# 0.9 / 0.95), under which 20 N pressed the pads 3.2 mm into the block and the held block crept
-# down through the pads at about 4 mm/s until it fell out; with these, 0.1 mm, and MuJoCo's
-# noslip solver (below) removes the creep of its soft friction.
+# 0.9 / 0.95), under which 20 N pressed the pads 3.2 mm into the block and the lifted block crept
+# down through the pads at about 3.5 mm/s (MuJoCo's soft friction: 8 contacts each carrying
+# 0.12 N of its weight against 5 N of normal force, far inside the friction cone) until it fell
+# out during the carry. These stiffer contacts press 0.1 mm and creep 0.7 mm/s; MuJoCo's noslip
+# solver (below) removes the creep.
 CONTACT_SOLREF = [0.004, 1.0]
 CONTACT_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]
 NOSLIP_ITERATIONS = 3
@@ -221,8 +225,8 @@ class Hand:
 
     def poll(self):
         """Goals, result and cancel requests, feedback (between steps)."""
-        if self.block is not None and self.data.time >= (len(self.block_path) * self.args.block_every
-                                                          * self.model.opt.timestep):
+        every = self.args.block_every * self.model.opt.timestep
+        if self.block is not None and self.data.time >= len(self.block_path) * every:
             self.block_path.append([self.data.time] + self.block_pose()["position"])
         if self.server is None or time.monotonic() - self.last_poll < POLL_PERIOD:
             return
