@@ -165,6 +165,20 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert_eq!(summary["outcome"]["status"], "succeeded", "{summary}");
     assert_eq!(summary["safety"]["safe_stop"], false, "{summary}");
+    // The task's `on_table` probe reads the simulator's contacts: on a robot it is NaN, which
+    // the run says before it starts, and the report keeps.
+    assert!(
+        stderr.contains("imp::ros2-sim-only-probe") && stderr.contains("probe `on_table`"),
+        "{stderr}"
+    );
+    assert!(
+        summary["warnings"]
+            .as_array()
+            .is_some_and(|w| w.iter().any(|w| w
+                .as_str()
+                .is_some_and(|w| w.starts_with("imp::ros2-sim-only-probe: probe `on_table`")))),
+        "{summary}"
+    );
     let names: Vec<&str> = summary["phases"]
         .as_array()
         .expect("phases")

@@ -372,6 +372,8 @@ pub struct Ros2Backend {
     handover: Option<Handover>,
     /// The script's inputs' subscriptions (made at bind).
     inputs: Inputs,
+    /// The probes this backend cannot measure (made at bind).
+    sim_only: Vec<Diagnostic>,
 }
 
 impl Ros2Backend {
@@ -406,6 +408,7 @@ impl Ros2Backend {
             grippers: GripperActions::default(),
             handover: None,
             inputs: Inputs::default(),
+            sim_only: Vec::new(),
         }
     }
 
@@ -579,6 +582,7 @@ impl Backend for Ros2Backend {
     fn bind(&mut self, joints: &[String], schedule: &Schedule) -> Result<(), Diagnostic> {
         let period = Duration::from_secs_f64(schedule.dt());
         let driven = Driven::of_schedule(schedule, joints);
+        self.sim_only = crate::runtime::backend::sim_only_probe_warnings(schedule);
         let config = self.settings.bridge_config(&driven, period)?;
         let mut bridge = Bridge::new(config)?;
         let depth = bridge.config().history_depth;
@@ -787,7 +791,8 @@ impl Backend for Ros2Backend {
     }
 
     fn warnings(&self) -> Vec<Diagnostic> {
-        self.grippers.warnings().to_vec()
+        let grippers = self.grippers.warnings().iter();
+        self.sim_only.iter().chain(grippers).cloned().collect()
     }
 
     fn read_tip_wrench(&mut self, arm: usize, out: &mut [f64; 6]) -> Result<bool, BackendFault> {

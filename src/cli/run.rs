@@ -561,6 +561,11 @@ fn run_ros2(
         }
     }
     settings.hold_damping = opts.hold_damping;
+    // Said before anything moves: a condition on such a probe never holds on a robot.
+    super::script::print_diagnostics(
+        &crate::runtime::backend::sim_only_probe_warnings(&loaded.schedule),
+        100,
+    );
     let mut backend = Ros2Backend::new(settings).with_model(loaded.model.clone());
     // The run ends with the bridge's final stop, whatever ended it (the loop catches a panic
     // in a tick); `finish` here only covers a run that failed before its loop.

@@ -337,6 +337,10 @@ pub const ALL: &[Code] = &[
         "a script event (push, release, remove) that only the simulator can perform",
     ),
     code(
+        "imp::ros2-sim-only-probe",
+        "a probe of the simulator's scene (contact force, cloth tension) in a run on a robot",
+    ),
+    code(
         "imp::ros2-no-gripper-topic",
         "a grip action without a configured gripper topic",
     ),

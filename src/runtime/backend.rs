@@ -143,6 +143,37 @@ pub const BRIDGE_FIGURES: [&str; 8] = [
     "since_fresh_state_ms",
 ];
 
+/// Code of the warning for a probe that reads the simulator's scene on a backend that has none.
+pub const SIM_ONLY_PROBE: &str = "imp::ros2-sim-only-probe";
+
+/// One warning per probe that reads the simulator's scene (a contact force between objects, a
+/// cloth's tension), which a robot cannot measure: [`calc_wrench_probes`] sets it to NaN, and
+/// a condition on it never holds.
+pub fn sim_only_probe_warnings(schedule: &Schedule) -> Vec<Diagnostic> {
+    let probes = schedule.probes.iter().filter(|p| {
+        matches!(
+            p.kind,
+            ProbeKind::ContactForce { .. } | ProbeKind::ClothTension { .. }
+        )
+    });
+    probes
+        .map(|p| {
+            Diagnostic::warning(
+                SIM_ONLY_PROBE,
+                format!(
+                    "probe `{}` reads the simulator's scene: on a robot it reads NaN, and a condition on it never holds",
+                    p.name.node
+                ),
+            )
+            .with_label(p.span, "measured only in the simulator")
+            .with_help(
+                "on a robot, sense the force at the tool (`tip_force(ARM)` with the bridge's `wrench_topic`), or keep this probe for simulator runs",
+            )
+            .with_source(schedule.source.clone())
+        })
+        .collect()
+}
+
 /// Fills the `tip_force` and `tip_torque` probes from a force/torque sensor, `read` giving arm
 /// `arm`'s wrench as [`Backend::read_tip_wrench`] does, and sets the contact and cloth probes,
 /// which a real robot cannot measure, to NaN. Allocates nothing.
