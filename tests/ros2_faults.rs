@@ -125,6 +125,7 @@ struct Figures {
     exit: Option<i32>,
     stderr: String,
     missed: i64,
+    stale_holds: u64,
     state_age_p99_ms: f64,
     overruns: u64,
     trips: u64,
@@ -210,6 +211,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         fault: fault.label(),
         exit: out.status.code(),
         missed: n(&bridge["num_commands_published"]) - n(&served["num_commands"]),
+        stale_holds: bridge["num_stale_holds"].as_u64().unwrap_or(0),
         state_age_p99_ms: bridge["state_age_p99_ms"].as_f64().unwrap_or(f64::NAN),
         overruns: bridge["num_loop_overruns"].as_u64().unwrap_or(0),
         trips: bridge["num_watchdog_trips"].as_u64().unwrap_or(0),
@@ -220,7 +222,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         stderr,
     };
     println!(
-        "{}: exit {:?}, missed {}, age p99 {:.2} ms, overruns {}, trips {}, out of order {}\n{}\nrobot: {}",
+        "{}: exit {:?}, missed {}, age p99 {:.2} ms, overruns {}, trips {}, out of order {}, stale holds {}\n{}\nrobot: {}",
         f.fault,
         f.exit,
         f.missed,
@@ -228,6 +230,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         f.overruns,
         f.trips,
         f.out_of_order,
+        f.stale_holds,
         f.stderr,
         served.as_object().map_or(String::new(), |o| {
             o.iter()

@@ -994,6 +994,11 @@ impl Bridge {
         self.stats.num_loop_overruns += 1;
     }
 
+    /// Counts a tick commanded with the stale hold.
+    pub fn record_stale_hold(&mut self) {
+        self.stats.num_stale_holds += 1;
+    }
+
     /// How late the loop woke after a tick's deadline.
     pub fn record_wake(&mut self, late: std::time::Duration) {
         self.stats.wake_lateness.record(late);
