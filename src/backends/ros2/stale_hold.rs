@@ -79,18 +79,8 @@ impl StaleHold {
 
 #[cfg(test)]
 mod tests {
+    use super::super::final_stop::tests::PENDULUM;
     use super::*;
-
-    /// One revolute joint about z carrying 2 kg at 0.5 m: M = 0.01 + 2 · 0.5² = 0.51 kg·m².
-    const ROD: &str = r#"<robot name="rod">
-  <link name="base"/>
-  <link name="rod">
-    <inertial><origin xyz="0.5 0 0"/><mass value="2"/>
-      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
-  </link>
-  <joint name="j" type="revolute"><parent link="base"/><child link="rod"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="12" velocity="2"/></joint>
-</robot>"#;
 
     const MS: Duration = Duration::from_millis(1);
 
@@ -103,7 +93,8 @@ mod tests {
 
     #[test]
     fn brakes_the_model_to_rest_then_holds() {
-        let model = Model::from_urdf_str(ROD, "rod.urdf").expect("urdf");
+        // M = 0.51 kg·m² about the pendulum's joint.
+        let model = Model::from_urdf_str(PENDULUM, "pendulum.urdf").expect("urdf");
         let mut data = Data::new(&model);
         let mut hold = StaleHold::default();
         let mut out = [f64::NAN];
