@@ -7,8 +7,10 @@ use std::time::Duration;
 
 /// Control periods the newest state may be old before the loop stops pushing with torques
 /// made from it. A controller's torque from an old state is open loop: mid-swing it keeps
-/// pushing an arm that has moved on, for as long as the watchdog waits.
-pub const STALE_HOLD_PERIODS: u32 = 10;
+/// pushing an arm that has moved on, for as long as the watchdog waits. Shorter stalls of the
+/// states (a loaded machine, a robot that itself stalled and then catches up on the last
+/// command) keep the controller's torque.
+pub const STALE_HOLD_PERIODS: u32 = 20;
 /// The brake stops the arm's velocity at the last state in this long.
 pub const BRAKE_TIME: Duration = Duration::from_millis(50);
 
@@ -85,10 +87,10 @@ mod tests {
     const MS: Duration = Duration::from_millis(1);
 
     #[test]
-    fn stale_after_ten_periods() {
-        assert!(!StaleHold::is_stale(10 * MS, MS));
-        assert!(StaleHold::is_stale(11 * MS, MS));
-        assert!(!StaleHold::is_stale(15 * MS, 2 * MS));
+    fn stale_after_twenty_periods() {
+        assert!(!StaleHold::is_stale(20 * MS, MS));
+        assert!(StaleHold::is_stale(21 * MS, MS));
+        assert!(!StaleHold::is_stale(30 * MS, 2 * MS));
     }
 
     #[test]
@@ -112,16 +114,16 @@ mod tests {
             );
             out[0]
         };
-        let first = at(&mut hold, 11 * MS, 0.4, &mut data);
+        let first = at(&mut hold, 21 * MS, 0.4, &mut data);
         assert!((first - (1.5 - 4.08)).abs() < 1e-9, "{first}");
         // The brake is kept from the hold's start (a later velocity does not change it) ...
-        let later = at(&mut hold, 59 * MS, -3.0, &mut data);
+        let later = at(&mut hold, 69 * MS, -3.0, &mut data);
         assert!((later - first).abs() < 1e-12, "{later}");
         // ... and ends after BRAKE_TIME: the hold alone.
-        assert_eq!(at(&mut hold, 61 * MS, 0.4, &mut data), 1.5);
+        assert_eq!(at(&mut hold, 71 * MS, 0.4, &mut data), 1.5);
         // A fresh state ends the hold; the next one brakes on its own velocity.
         hold.clear();
-        let again = at(&mut hold, 11 * MS, -0.4, &mut data);
+        let again = at(&mut hold, 21 * MS, -0.4, &mut data);
         assert!((again - (1.5 + 4.08)).abs() < 1e-9, "{again}");
     }
 
@@ -135,7 +137,7 @@ mod tests {
             &[0, 1],
             &[1.0, 1.0],
             &[2.0, -1.0],
-            20 * MS,
+            30 * MS,
             MS,
             &mut out,
         );
