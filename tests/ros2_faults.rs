@@ -288,9 +288,10 @@ fn assert_within_1_cm_or_stopped(f: &Figures, base: &Figures) {
 #[ignore = "5% loss misses 1 cm at times against a default Cyclone DDS peer: run with --ignored"]
 fn issue_26_loss_and_peer_faults_keep_the_tool_on_its_path() {
     let _one = one_robot_at_a_time();
-    if reexec_in_netns(
+    if reexec_in_netns_args(
         "issue_26_loss_and_peer_faults_keep_the_tool_on_its_path",
         Duration::from_secs(300),
+        &["--include-ignored"],
     ) {
         return;
     }
