@@ -125,7 +125,6 @@ struct Figures {
     exit: Option<i32>,
     stderr: String,
     missed: i64,
-    stale_holds: u64,
     state_age_p99_ms: f64,
     overruns: u64,
     trips: u64,
@@ -211,7 +210,6 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         fault: fault.label(),
         exit: out.status.code(),
         missed: n(&bridge["num_commands_published"]) - n(&served["num_commands"]),
-        stale_holds: bridge["num_stale_holds"].as_u64().unwrap_or(0),
         state_age_p99_ms: bridge["state_age_p99_ms"].as_f64().unwrap_or(f64::NAN),
         overruns: bridge["num_loop_overruns"].as_u64().unwrap_or(0),
         trips: bridge["num_watchdog_trips"].as_u64().unwrap_or(0),
@@ -222,7 +220,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         stderr,
     };
     println!(
-        "{}: exit {:?}, missed {}, age p99 {:.2} ms, overruns {}, trips {}, out of order {}, stale holds {}\n{}\nrobot: {}",
+        "{}: exit {:?}, missed {}, age p99 {:.2} ms, overruns {}, trips {}, out of order {}\n{}\nrobot: {}",
         f.fault,
         f.exit,
         f.missed,
@@ -230,7 +228,6 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
         f.overruns,
         f.trips,
         f.out_of_order,
-        f.stale_holds,
         f.stderr,
         served.as_object().map_or(String::new(), |o| {
             o.iter()
@@ -250,10 +247,9 @@ fn deviation(f: &Figures, base: &Figures) -> f64 {
 }
 
 /// The bound every fault must keep: a run that was not stopped stayed within 1 cm of the
-/// fault-free path. 5 % loss misses that target at times (0.1-16.5 mm measured): the peer's
-/// Cyclone DDS asks for a lost command again only after its `NackDelay` (100 ms), and the
-/// robot steps on the old torque meanwhile (docs/measurements.md). It is held to 2 cm here
-/// and its figure printed.
+/// fault-free path. 5 % loss misses that target at times (2.5-10.3 mm measured: a lost state
+/// waits for its repair while the peer steps on the old torque; docs/measurements.md), so it
+/// is held to 2 cm here and its figure printed.
 fn assert_within_1_cm_or_stopped(f: &Figures, base: &Figures) {
     let dev = deviation(f, base);
     let bound = if f.fault.starts_with("5% loss") {
@@ -281,11 +277,11 @@ fn assert_within_1_cm_or_stopped(f: &Figures, base: &Figures) {
     }
 }
 
-// Ignored in the default run: under 5% loss one run in about thirteen left the path by more
-// than 1 cm (a lost command waits up to 100 ms at the peer, see above); docs/measurements.md
-// has the figures. Run it alone with `cargo test --test ros2_faults -- --ignored loss_and_peer`.
+// Ignored in the default run: on this 2-core machine it failed in about one run in three (5%
+// loss past the bound, or a fault run that wrote no report); docs/measurements.md has the
+// figures. Run it alone with `cargo test --test ros2_faults -- --ignored loss_and_peer`.
 #[test]
-#[ignore = "5% loss misses 1 cm at times against a default Cyclone DDS peer: run with --ignored"]
+#[ignore = "flaky on a loaded 2-core machine: run alone with --ignored"]
 fn issue_26_loss_and_peer_faults_keep_the_tool_on_its_path() {
     let _one = one_robot_at_a_time();
     if reexec_in_netns_args(

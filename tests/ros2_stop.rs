@@ -6,9 +6,8 @@
 //! a lost robot (the states stop for good). Each must exit with its code and message, write
 //! its report, and, with the script's `hold_controller`, hand the arm over to the robot's own
 //! hold (the peer serves ros2_control's switch service) and leave the tool still: it moves less
-//! than 3 cm in the 2 s after the last command the robot received (also on the two paths
-//! without states, where the stale hold brakes the arm before the hand-over; a damping that
-//! ended without reaching rest is printed, not bounded). One run without the
+//! than 3 cm in the 2 s after the last command the robot received (on the paths whose final
+//! stop has states to damp with; the two without print it). One run without the
 //! hand-over prints how far g(q) alone lets the arm drift; a refused and an unanswered switch
 //! must fall back to g(q) and say so.
 #![cfg(all(feature = "sim", feature = "ros2"))]
@@ -337,23 +336,23 @@ fn run_path(py: &Path, p: &Path_, domain: u16, reply: &str) -> (Seen, String, se
             problems.push(format!("the robot did not hold: {}", served["hold_reason"]));
         }
         // Without states (a watchdog trip while they are paused, a lost robot) imp cannot
-        // damp: the stale hold brakes the arm as the model saw it at the last state, and the
-        // robot's hold, switched to at once, catches what is left: bounded too. When the
-        // damping ended after 1.5 s without reaching rest (a loaded machine) the hold catches
-        // a moving arm: printed, not bounded.
+        // damp: the hold catches an arm that fell for the watchdog's time, and how far it goes
+        // is printed, not bounded (docs/robots.md, *The final stop*).
+        // Likewise when the damping ended after 1.5 s without reaching rest (a loaded
+        // machine): the hold then catches a moving arm.
         let blind = matches!(p.trigger, Trigger::Mute(_));
         let summary: serde_json::Value = std::fs::read_to_string(report.join("summary.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
             .unwrap_or_default();
         let at_rest = summary["safety"]["final_stop"]["at_rest"] == true;
-        if !blind && !at_rest {
+        if !at_rest {
             println!(
                 "{}: the damping did not reach rest: drift not bounded",
                 p.name
             );
         }
-        if (blind || at_rest) && (drift_m.is_nan() || drift_m >= MAX_DRIFT_M) {
+        if !blind && at_rest && (drift_m.is_nan() || drift_m >= MAX_DRIFT_M) {
             problems.push(format!("the tool moved {:.1} mm", drift_m * 1e3));
         }
     }

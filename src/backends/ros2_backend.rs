@@ -10,7 +10,6 @@ use crate::backends::ros2::gripper_action::{
 use crate::backends::ros2::handover::Handover;
 use crate::backends::ros2::inputs::{Inputs, Kinematics};
 use crate::backends::ros2::security::resolve_security_from_env;
-use crate::backends::ros2::stale_hold::StaleHold;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
 use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
 use crate::compile::schedule::Schedule;
@@ -357,9 +356,6 @@ pub struct Ros2Backend {
     gravity_hold: bool,
     /// g(q) of the driven joints at the newest state.
     g_driven: Vec<f64>,
-    /// The command while the newest state is too old to control with, and its brake.
-    stale: StaleHold,
-    tau_stale: Vec<f64>,
     /// Simulation time: `/clock` at tick 0, ns.
     clock_origin_ns: u64,
     /// Simulation time: the read with which `advance` found the new state, for the next tick.
@@ -405,8 +401,6 @@ impl Ros2Backend {
             tips: Vec::new(),
             gravity_hold: false,
             g_driven: Vec::new(),
-            stale: StaleHold::default(),
-            tau_stale: Vec::new(),
             clock_origin_ns: 0,
             pending: None,
             test_fault: None,
@@ -936,37 +930,7 @@ impl Backend for Ros2Backend {
                 "the ROS 2 backend was used before bind",
             ));
         };
-        // The newest state is too old to control with: the stale hold instead (the watchdog's
-        // latch, once it trips, replaces both).
-        let since = bridge.since_fresh();
-        let tau = match bridge.state() {
-            Some(s) if StaleHold::is_stale(since, self.period) => {
-                let hold = if self.gravity_hold {
-                    &self.g_driven
-                } else {
-                    &self.zeros
-                };
-                self.tau_stale.resize(hold.len(), 0.0);
-                let model = self.model.as_ref().zip(self.mdata.as_mut());
-                self.stale.calc(
-                    model,
-                    &self.q_full,
-                    &driven.dofs,
-                    &s.qd,
-                    hold,
-                    since,
-                    self.period,
-                    &mut self.tau_stale,
-                );
-                bridge.record_stale_hold();
-                &self.tau_stale
-            }
-            _ => {
-                self.stale.clear();
-                &self.tau_driven
-            }
-        };
-        let sent = bridge.send_torque(tau).map(|_| ());
+        let sent = bridge.send_torque(&self.tau_driven).map(|_| ());
         if sent.is_err() {
             self.write_errors += 1;
         }

@@ -175,9 +175,6 @@ pub struct BridgeStats {
     pub num_watchdog_trips: u64,
     /// State samples from a writer other than the one states are taken from (each refused).
     pub num_foreign_state_samples: u64,
-    /// Ticks commanded with the stale hold instead of the controller's torque: the newest
-    /// state was older than `STALE_HOLD_PERIODS` control periods (the watchdog not yet tripped).
-    pub num_stale_holds: u64,
     /// DDS Security: `enclave /imp of keystore DIR`; `None`: unsecured.
     pub security: Option<String>,
 }
@@ -201,7 +198,6 @@ impl Default for BridgeStats {
             wake_lateness: DurationHistogram::new(Duration::from_millis(50)),
             num_watchdog_trips: 0,
             num_foreign_state_samples: 0,
-            num_stale_holds: 0,
             security: None,
         }
     }
@@ -241,7 +237,6 @@ impl BridgeStats {
             "wake_late_max_ms": ms(self.wake_lateness.max()),
             "num_watchdog_trips": self.num_watchdog_trips,
             "num_foreign_state_samples": self.num_foreign_state_samples,
-            "num_stale_holds": self.num_stale_holds,
             "security": self.security,
         })
     }
@@ -301,10 +296,9 @@ impl BridgeStats {
                 self.num_publish_would_block
             ),
             format!(
-                "loop overruns: {}, watchdog trips: {}, stale-hold ticks: {}; woke after the deadline by p50 {}, p99 {}, max {}",
+                "loop overruns: {}, watchdog trips: {}; woke after the deadline by p50 {}, p99 {}, max {}",
                 self.num_loop_overruns,
                 self.num_watchdog_trips,
-                self.num_stale_holds,
                 ms(self.wake_lateness.median()),
                 ms(self.wake_lateness.p99()),
                 ms(self.wake_lateness.max())

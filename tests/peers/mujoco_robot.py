@@ -221,10 +221,7 @@ def main():
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     counts = {"num_steps": 0, "num_states": 0, "num_commands": 0, "num_refused": 0,
-              "num_slipped_steps": 0, "num_wrenches": 0,
-              # The most steps between two commands (lost ones wait for their repair).
-              "max_command_gap_steps": 0}
-    last_command_step = 0
+              "num_slipped_steps": 0, "num_wrenches": 0}
     tau = np.zeros(len(driven))
     held = True
     print("mujoco_robot: ready", file=sys.stderr, flush=True)
@@ -241,10 +238,6 @@ def main():
                 manager.counts["num_commands_ignored"] += 1
                 continue
             counts["num_commands"] += 1
-            gap = counts["num_steps"] - last_command_step
-            if first_command_wall is not None and gap > counts["max_command_gap_steps"]:
-                counts["max_command_gap_steps"] = gap
-            last_command_step = counts["num_steps"]
             last_command_sim = data.time
             last_command_wall = time.monotonic()
             if first_command_wall is None:

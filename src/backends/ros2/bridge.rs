@@ -38,9 +38,8 @@ pub const SECOND_WRITER: &str = "imp::ros2-second-writer";
 /// Diagnostic code when the robot's state writer is replaced mid-run (a restarted driver).
 pub const ROBOT_RESTARTED: &str = "imp::ros2-robot-restarted";
 
-/// QoS of the bridge's commands and of every other endpoint but the sensor readers: Reliable,
-/// KeepLast(`depth`), volatile, and writers that fail at once instead of blocking when the
-/// send window is full.
+/// QoS of every bridge endpoint: Reliable, KeepLast(`depth`), volatile, and writers that fail
+/// at once instead of blocking when the send window is full.
 pub fn bridge_qos(depth: usize) -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::Fail)
@@ -48,15 +47,6 @@ pub fn bridge_qos(depth: usize) -> QosProfile {
         .history(History::KeepLast {
             depth: depth.max(1),
         })
-}
-
-/// QoS of the readers of streams where only the newest sample counts (the robot's joint
-/// states, `/clock`): ROS 2's sensor-data QoS, best-effort, KeepLast(`depth`), volatile. A
-/// best-effort reader matches reliable and best-effort writers alike, and a lost sample is
-/// skipped: the next one, a period later, is used, instead of every later one waiting for the
-/// lost one's repair (a reliable reader delivers in order).
-pub fn sensor_qos(depth: usize) -> QosProfile {
-    bridge_qos(depth).reliability_best_effort()
 }
 
 /// Creates a DDS context on `domain_id`; with `loopback_only` it only uses and advertises
@@ -160,23 +150,7 @@ pub fn create_subscription<M: RosMessage + 'static>(
     topic: &str,
     depth: usize,
 ) -> Result<Subscription<M>, Diagnostic> {
-    subscribe(node, topic, bridge_qos(depth))
-}
-
-/// A subscription on `topic` with [`sensor_qos`].
-pub fn create_sensor_subscription<M: RosMessage + 'static>(
-    node: &mut Node,
-    topic: &str,
-    depth: usize,
-) -> Result<Subscription<M>, Diagnostic> {
-    subscribe(node, topic, sensor_qos(depth))
-}
-
-fn subscribe<M: RosMessage + 'static>(
-    node: &mut Node,
-    topic: &str,
-    qos: QosProfile,
-) -> Result<Subscription<M>, Diagnostic> {
+    let qos = bridge_qos(depth);
     let t = node
         .create_topic(&topic_name(topic)?, M::type_name(), &qos)
         .map_err(|e| endpoint_error(format!("cannot create topic `{topic}`: {e}")))?;
@@ -272,8 +246,7 @@ impl Bridge {
             create_secure_context(domain_id, config.loopback_only, config.security.as_ref())?;
         let mut node = create_node(&context, &config.node_name)?;
         let depth = config.history_depth;
-        let states =
-            create_sensor_subscription::<JointState>(&mut node, &config.state_topic, depth)?;
+        let states = create_subscription::<JointState>(&mut node, &config.state_topic, depth)?;
         let index_of = |names: &[String]| -> Vec<usize> {
             names
                 .iter()
@@ -823,11 +796,6 @@ impl Bridge {
     /// Counts a control tick that took longer than its period.
     pub fn record_overrun(&mut self) {
         self.stats.num_loop_overruns += 1;
-    }
-
-    /// Counts a tick commanded with the stale hold.
-    pub fn record_stale_hold(&mut self) {
-        self.stats.num_stale_holds += 1;
     }
 
     /// How late the loop woke after a tick's deadline.

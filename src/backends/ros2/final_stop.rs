@@ -373,12 +373,11 @@ fn clamp(tau: &mut [f64], driven: &Driven, effort: Option<&[f64]>) {
 }
 
 #[cfg(test)]
-pub(super) mod tests {
+mod tests {
     use super::*;
 
-    /// One revolute joint about y carrying 2 kg at 0.5 m along x: g = m g l cos q, and
-    /// M = 0.01 + 2 · 0.5² = 0.51 kg·m².
-    pub(in crate::backends::ros2) const PENDULUM: &str = r#"<robot name="pendulum">
+    /// One revolute joint about y carrying 2 kg at 0.5 m along x: g = m g l cos q.
+    const PENDULUM: &str = r#"<robot name="pendulum">
   <link name="base"/>
   <link name="rod">
     <inertial><origin xyz="0.5 0 0"/><mass value="2"/>

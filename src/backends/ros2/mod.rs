@@ -53,7 +53,6 @@ pub mod robot;
 pub mod script_settings;
 pub mod security;
 pub mod sim_clock;
-pub mod stale_hold;
 pub mod state;
 pub mod watchdog;
 pub mod wrench;

@@ -1,7 +1,7 @@
 //! Simulation time for the bridge: the `/clock` reader (`rosgraph_msgs/Clock`) whose newest
 //! time is the run's clock, with the wall-clock limit on `/clock` itself.
 
-use super::bridge::create_sensor_subscription;
+use super::bridge::create_subscription;
 use super::msg::Clock;
 use crate::diagnostics::Diagnostic;
 use ros2_client::{Node, Subscription};
@@ -45,7 +45,7 @@ pub struct SimClock {
 
 impl SimClock {
     pub fn new(node: &mut Node, config: SimClockConfig, depth: usize) -> Result<Self, Diagnostic> {
-        let reader = create_sensor_subscription::<Clock>(node, &config.topic, depth)?;
+        let reader = create_subscription::<Clock>(node, &config.topic, depth)?;
         Ok(SimClock {
             config,
             reader,
