@@ -65,7 +65,6 @@ try:
     import mujoco
     import numpy as np
     from mujoco_urdf import compile_spec, load_spec
-    import mujoco_gripper
 except ImportError as e:
     sys.exit(f"mujoco_robot.py: cannot import mujoco ({e}); run `bash scripts/setup.sh`")
 
@@ -151,7 +150,12 @@ def main():
     ap.add_argument("--path-every", type=int)
     faulty_writer.add_arguments(ap)
     controller_manager.add_arguments(ap)
-    mujoco_gripper.add_arguments(ap)
+    # The pick's hand and world, loaded only when asked for: without them the robot is
+    # stepped and published as before.
+    pick = any(a.split("=")[0] in ("--gripper-action", "--table", "--block") for a in sys.argv)
+    if pick:
+        import mujoco_gripper
+        mujoco_gripper.add_arguments(ap)
     ap.add_argument("--mute-states-at", type=float,
                     help="stop publishing states this many seconds (wall) after the first "
                          "command, still applying commands: a robot whose states are lost")
@@ -160,7 +164,7 @@ def main():
     args = ap.parse_args()
 
     spec = load_spec(args.urdf)
-    if mujoco_gripper.wanted(args):
+    if pick and mujoco_gripper.wanted(args):
         mujoco_gripper.add_world(spec, args, args.urdf)
     model = compile_spec(spec)
     data = mujoco.MjData(model)
@@ -200,7 +204,7 @@ def main():
     reader = DataReader(dp, Topic(dp, "rt" + args.command_topic, Float64MultiArray_),
                         qos=reliable_qos(1000))
     manager = controller_manager.ControllerManager(dp, args, model, data, driven, driven_q)
-    hand = mujoco_gripper.Hand(dp, model, data, args) if mujoco_gripper.wanted(args) else None
+    hand = mujoco_gripper.Hand(dp, model, data, args) if pick and mujoco_gripper.wanted(args) else None
     wrench_writer = None
     if args.wrench_topic:
         wrench_writer = DataWriter(dp, Topic(dp, "rt" + args.wrench_topic, WrenchStamped_),
