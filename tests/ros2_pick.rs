@@ -221,15 +221,6 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
     }
     assert_eq!(trace.at("probe.held", end), 0.0);
     assert!((trace.at("probe.width", end) - 0.08).abs() < 0.002);
-    // The finger joints are not driven, but the robot's joint states carry them: the trace's
-    // columns show each finger at half the width, not the start value.
-    for (t, width) in [(carried, grasped_width), (end, 0.08)] {
-        let finger = trace.at("q.panda_finger_joint1", t);
-        assert!(
-            (finger - width / 2.0).abs() < 0.002,
-            "finger at {finger} m at {t} s, the width {width} m"
-        );
-    }
 
     // MuJoCo's block: lifted off the table, then at rest and upright on it where the task puts
     // it down (the table's top is at 5 cm: the block's centre at 7.5 cm).

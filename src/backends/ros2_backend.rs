@@ -1,7 +1,7 @@
 //! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATCHDOG_TRIPPED};
-use crate::backends::ros2::driven::{OtherJoints, effort_mapping};
+use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::fault::{self, TestFault, write_fails};
 use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
 use crate::backends::ros2::gripper_action::{
@@ -336,8 +336,6 @@ pub struct Ros2Backend {
     zeros: Vec<f64>,
     /// The joints the bridge drives, and their model DOFs.
     driven: Option<Driven>,
-    /// Where the non-driven joints on the wire go in the loop's state (made at bind).
-    others: OtherJoints,
     /// The loop's state for joints the bridge does not drive (their start, else 0).
     rest_q: Vec<f64>,
     /// The driven joints' torques, gathered from the loop's model-order vector.
@@ -411,7 +409,6 @@ impl Ros2Backend {
             handover: None,
             inputs: Inputs::default(),
             sim_only: Vec::new(),
-            others: OtherJoints::default(),
         }
     }
 
@@ -670,7 +667,6 @@ impl Backend for Ros2Backend {
             .unwrap_or_else(|| vec![0.0; joints.len()]);
         self.rest_q.resize(joints.len(), 0.0);
         self.test_fault = fault::from_env()?;
-        self.others = OtherJoints::new(joints);
         self.driven = Some(driven);
         self.period = period;
         self.origin = Instant::now();
@@ -763,8 +759,6 @@ impl Backend for Ros2Backend {
             q[dof] = s.q[k];
             qd[dof] = s.qd[k];
         }
-        let (names, positions) = bridge.other_joints();
-        self.others.place(names, positions, q);
         if self.model.is_some() {
             self.q_full.clear();
             self.q_full.extend_from_slice(q);

@@ -560,14 +560,6 @@ impl Bridge {
         }
     }
 
-    /// The non-driven joints seen on the wire so far, and the newest position of each.
-    pub fn other_joints(&self) -> (&[String], &[f64]) {
-        (
-            self.mapper.skipped_joints(),
-            self.mapper.skipped_positions(),
-        )
-    }
-
     /// The newest accepted state, in model joint order (`None` before the first one). Stale
     /// and malformed states never replace it.
     pub fn state(&self) -> Option<&JointSample> {

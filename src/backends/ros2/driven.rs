@@ -56,43 +56,6 @@ impl Driven {
     }
 }
 
-/// The model's joints that come on the wire but are not driven (fingers, a head): their newest
-/// positions go into the state the loop reads, so that the trace and the kinematics show where
-/// they are rather than where they started.
-#[derive(Clone, Debug, Default)]
-pub struct OtherJoints {
-    dof_names: Vec<String>,
-    /// The model DOF of each skipped name on the wire, in the mapper's order (`None`: not a
-    /// joint of the model).
-    dofs: Vec<Option<usize>>,
-}
-
-impl OtherJoints {
-    /// `dof_names` is the model's DOF order.
-    pub fn new(dof_names: &[String]) -> OtherJoints {
-        OtherJoints {
-            dof_names: dof_names.to_vec(),
-            dofs: Vec::new(),
-        }
-    }
-
-    /// Writes the newest finite position of each skipped joint `names[k]` (`positions[k]`)
-    /// into `q`, model order. Allocates only when a new name has shown up on the wire.
-    pub fn place(&mut self, names: &[String], positions: &[f64], q: &mut [f64]) {
-        if self.dofs.len() != names.len() {
-            let dof = |n: &String| self.dof_names.iter().position(|d| d == n);
-            self.dofs = names.iter().map(dof).collect();
-        }
-        for (dof, &p) in self.dofs.iter().zip(positions) {
-            if let Some(slot) = dof.and_then(|d| q.get_mut(d))
-                && p.is_finite()
-            {
-                *slot = p;
-            }
-        }
-    }
-}
-
 fn bad(message: String, help: &str) -> Diagnostic {
     Diagnostic::error(BAD_CONFIG, message).with_help(help.to_string())
 }

@@ -122,8 +122,6 @@ pub struct JointStateMapper {
     ignore_unknown: bool,
     /// Distinct names skipped so far (grows only when a new name shows up).
     skipped: Vec<String>,
-    /// The newest position of each of `skipped` (NaN or infinite as it came: not checked).
-    skipped_q: Vec<f64>,
     /// Joint values skipped so far, over all messages.
     num_skipped_values: u64,
 }
@@ -139,7 +137,6 @@ impl JointStateMapper {
             seen: vec![false; n],
             ignore_unknown: false,
             skipped: Vec::new(),
-            skipped_q: Vec::new(),
             num_skipped_values: 0,
         }
     }
@@ -154,11 +151,6 @@ impl JointStateMapper {
     /// The distinct non-driven joint names skipped so far, in the order they first appeared.
     pub fn skipped_joints(&self) -> &[String] {
         &self.skipped
-    }
-
-    /// The newest position of each of [`skipped_joints`](Self::skipped_joints), as it came.
-    pub fn skipped_positions(&self) -> &[f64] {
-        &self.skipped_q
     }
 
     /// How many joint values were skipped so far (one per skipped name per message).
@@ -209,15 +201,9 @@ impl JointStateMapper {
             let Some(i) = self.joint_names.iter().position(|j| j == name) else {
                 if self.ignore_unknown || self.ignored.iter().any(|j| j == name) {
                     self.num_skipped_values += 1;
-                    let at = match self.skipped.iter().position(|j| j == name) {
-                        Some(at) => at,
-                        None => {
-                            self.skipped.push(name.clone());
-                            self.skipped_q.push(f64::NAN);
-                            self.skipped.len() - 1
-                        }
-                    };
-                    self.skipped_q[at] = msg.position[k];
+                    if !self.skipped.iter().any(|j| j == name) {
+                        self.skipped.push(name.clone());
+                    }
                     continue;
                 }
                 return Err(JointStateError::UnknownJoint { name: name.clone() });
@@ -296,17 +282,7 @@ mod tests {
         assert_eq!(s.effort, [0.0; 3]);
         assert_eq!(s.stamp_ns, 2_000_000_005);
         assert_eq!(m.skipped_joints(), ["head_pan"]);
-        assert_eq!(m.skipped_positions(), [9.0]);
         assert_eq!(m.num_skipped_values(), 1);
-        // The skipped joint's newest position is kept for the trace.
-        let next = msg(
-            &["head_pan", "a", "b", "c"],
-            &[-4.0, 1.0, 2.0, 3.0],
-            &[0.0; 4],
-            &[],
-        );
-        m.calc_sample(&next, &mut s).expect("valid");
-        assert_eq!(m.skipped_positions(), [-4.0]);
     }
 
     #[test]
