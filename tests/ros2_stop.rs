@@ -6,8 +6,8 @@
 //! a lost robot (the states stop for good). Each must exit with its code and message, write
 //! its report, and, with the script's `hold_controller`, hand the arm over to the robot's own
 //! hold (the peer serves ros2_control's switch service) and leave the tool still: it moves less
-//! than 3 cm in the 2 s after the last command the robot received (on the paths whose final
-//! stop has states to damp with; the two without print it). One run without the
+//! than 3 cm in the 2 s after the last command the robot received (the two paths without
+//! states damp the model's prediction of the arm). One run without the
 //! hand-over prints how far g(q) alone lets the arm drift; a refused and an unanswered switch
 //! must fall back to g(q) and say so.
 #![cfg(all(feature = "sim", feature = "ros2"))]
@@ -335,12 +335,14 @@ fn run_path(py: &Path, p: &Path_, domain: u16, reply: &str) -> (Seen, String, se
         if served["hold_reason"] != "switch" {
             problems.push(format!("the robot did not hold: {}", served["hold_reason"]));
         }
-        // Without states (a watchdog trip while they are paused, a lost robot) imp cannot
-        // damp: the hold catches an arm that fell for the watchdog's time, and how far it goes
-        // is printed, not bounded (docs/robots.md, *The final stop*).
-        // Likewise when the damping ended after 1.5 s without reaching rest (a loaded
-        // machine): the hold then catches a moving arm.
-        let blind = matches!(p.trigger, Trigger::Mute(_));
+        // Without states (a watchdog trip while they are paused, a lost robot) imp damps the
+        // model's prediction of the arm from the last state and the commands sent since: the
+        // stop must say so, and the bound holds as on the other paths.
+        // When the damping ended after 1.5 s without reaching rest (a loaded machine), the
+        // hold catches a moving arm: printed, not bounded.
+        if matches!(p.trigger, Trigger::Mute(_)) && !stderr.contains("the model's prediction") {
+            problems.push("the stop without states did not damp the prediction".into());
+        }
         let summary: serde_json::Value = std::fs::read_to_string(report.join("summary.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
@@ -352,7 +354,7 @@ fn run_path(py: &Path, p: &Path_, domain: u16, reply: &str) -> (Seen, String, se
                 p.name
             );
         }
-        if !blind && at_rest && (drift_m.is_nan() || drift_m >= MAX_DRIFT_M) {
+        if at_rest && (drift_m.is_nan() || drift_m >= MAX_DRIFT_M) {
             problems.push(format!("the tool moved {:.1} mm", drift_m * 1e3));
         }
     }
@@ -424,7 +426,7 @@ print(json.dumps({"counts": counts, "events": events}))
         .map(|a| a.iter().filter_map(|e| e.as_str()).collect())
         .unwrap_or_default();
     let want: &[&str] = match name {
-        // The states are still paused when the final stop starts: it hands over at once.
+        // The states are still paused when the final stop starts: it damps the prediction.
         "watchdog trip" => &["watchdog trip", "stop: ", "final stop: no fresh state"],
         _ => &["write error", "stop: cannot publish", "final stop: damped"],
     };

@@ -1,19 +1,15 @@
 //! The ROS 2 bridge as a tick-loop backend: joins DDS in `bind`, reads the newest joint state, publishes limited torques and paces the loop on the wall clock.
 
 use crate::backends::ros2::bridge::{BAD_COMMAND, DDS_SETUP, PUBLISH_FAILED, WATCHDOG_TRIPPED};
-use crate::backends::ros2::driven::effort_mapping;
 use crate::backends::ros2::fault::{self, TestFault, write_fails};
 use crate::backends::ros2::final_stop::{StopPlan, run_final_stop};
-use crate::backends::ros2::gripper_action::{
-    GRIP_NEEDS_WIDTH, GRIPPER_FAILED, GripperActionConfig, GripperActions, GripperOptions,
-};
+use crate::backends::ros2::gripper_action::{GRIP_NEEDS_WIDTH, GRIPPER_FAILED, GripperActions};
 use crate::backends::ros2::handover::Handover;
 use crate::backends::ros2::inputs::{Inputs, Kinematics};
-use crate::backends::ros2::security::resolve_security_from_env;
+use crate::backends::ros2::predict::Predictor;
 use crate::backends::ros2::wrench::{BAD_WRENCH, calc_base_wrench};
-use crate::backends::ros2::{Bridge, BridgeConfig, CommandMapping, Driven, SafeMode};
+use crate::backends::ros2::{Bridge, Driven};
 use crate::compile::schedule::Schedule;
-use crate::control::saturation::TorqueLimits;
 use crate::diagnostics::Diagnostic;
 use crate::model::{
     Data, FrameId, Model, calc_frame_placement, calc_gravity, calc_joint_kinematics,
@@ -43,269 +39,8 @@ pub const MISSING_JOINT: &str = "imp::ros2-missing-joint";
 /// Diagnostic code when the measured first state is far from the script's `start`.
 pub const START_MISMATCH: &str = "imp::ros2-start-mismatch";
 
-/// Which command mapping the bridge publishes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum CommandKind {
-    /// ros2_control forward effort controllers, the arms' joints in script order by default.
-    #[default]
-    Effort,
-    /// Baxter `JointCommand` per limb (`left_*` / `right_*` joints).
-    Baxter,
-}
-
-/// Everything about the ROS 2 connection except the joints (those come from the model).
-#[derive(Clone, Debug)]
-pub struct Ros2Settings {
-    /// DDS domain; `None` takes `ROS_DOMAIN_ID` (or 0).
-    pub domain_id: Option<u16>,
-    /// Bind DDS to 127.0.0.1 only.
-    pub loopback_only: bool,
-    pub state_topic: String,
-    pub commands: CommandKind,
-    /// Effort controller topics (used with [`CommandKind::Effort`]): empty for the default
-    /// topic, one `TOPIC` for the whole robot, or `ARM=TOPIC` once per arm.
-    pub effort_topics: Vec<String>,
-    /// The single effort command's joint order (the controller's `joints`); `None`: the arms'
-    /// joints in script order.
-    pub effort_joints: Option<Vec<String>>,
-    /// Largest distance, rad, between the script's `start` and the first measured state.
-    pub start_tolerance: f64,
-    /// `ARM=TOPIC` of each force/torque sensor (`geometry_msgs/WrenchStamped`).
-    pub wrench_topics: Vec<String>,
-    /// Gripper command topics, indexed by arm (the script's arm order).
-    pub gripper_topics: Vec<String>,
-    /// Arms whose gripper is a ROS 2 action, and the settings the actions share.
-    pub gripper_actions: Vec<GripperActionConfig>,
-    pub gripper_options: GripperOptions,
-    pub watchdog: Duration,
-    /// States older than this are rejected; `None` disables the check.
-    pub max_state_age: Option<Duration>,
-    /// Damping of the bridge's latched hold, N·m·s/rad per joint (0: zero torque).
-    pub hold_damping: f64,
-    /// How long `bind` waits for the robot to appear and send its first state.
-    pub connect_timeout: Duration,
-    pub node_name: String,
-    /// Joints the first state must carry (besides the driven ones, which it always must).
-    pub require_joints: Vec<String>,
-    /// SROS2 keystore for DDS Security; `None`: `ROS_SECURITY_KEYSTORE` when
-    /// `ROS_SECURITY_ENABLE=true`, else no security.
-    pub keystore: Option<std::path::PathBuf>,
-    /// The keystore's enclave; `None`: `ROS_SECURITY_ENCLAVE_OVERRIDE`, else `/imp`.
-    pub enclave: Option<String>,
-    /// Simulation time: `/clock` is the run's clock and the loop ticks once per new state.
-    pub sim_time: bool,
-    /// Under simulation time, the longest wall-clock silence of `/clock`.
-    pub clock_timeout: Duration,
-    /// The robot's own hold controller the final stop switches to after the damping.
-    pub hold_controller: Option<String>,
-    /// How long the final stop waits for the controller manager to answer that switch.
-    pub switch_timeout: Duration,
-}
-
-impl Default for Ros2Settings {
-    fn default() -> Self {
-        Ros2Settings {
-            domain_id: None,
-            loopback_only: false,
-            state_topic: "/joint_states".into(),
-            commands: CommandKind::Effort,
-            effort_topics: Vec::new(),
-            effort_joints: None,
-            start_tolerance: 0.1,
-            wrench_topics: Vec::new(),
-            gripper_topics: Vec::new(),
-            gripper_actions: Vec::new(),
-            gripper_options: GripperOptions::default(),
-            watchdog: Duration::from_millis(20),
-            max_state_age: Some(Duration::from_millis(20)),
-            hold_damping: 5.0,
-            connect_timeout: Duration::from_secs(10),
-            node_name: "imp_bridge".into(),
-            require_joints: Vec::new(),
-            keystore: None,
-            enclave: None,
-            sim_time: false,
-            clock_timeout: crate::backends::ros2::sim_clock::DEFAULT_CLOCK_TIMEOUT,
-            hold_controller: None,
-            switch_timeout: crate::backends::ros2::handover::DEFAULT_SWITCH_TIMEOUT,
-        }
-    }
-}
-
-impl Ros2Settings {
-    /// The command mapping for `driven`.
-    pub fn command_mapping(&self, driven: &Driven) -> Result<CommandMapping, Diagnostic> {
-        match self.commands {
-            CommandKind::Effort => {
-                effort_mapping(driven, &self.effort_topics, self.effort_joints.as_deref())
-            }
-            CommandKind::Baxter => {
-                if self.effort_joints.is_some() || !self.effort_topics.is_empty() {
-                    return Err(Diagnostic::error(
-                        crate::backends::ros2::config::BAD_CONFIG,
-                        "--effort-joints and --effort-topic apply to `--commands effort` only",
-                    )
-                    .with_help("Baxter's limbs are commanded on /robot/limb/<side>/joint_command by joint name"));
-                }
-                Ok(CommandMapping::baxter_from_joint_names(&driven.names))
-            }
-        }
-    }
-
-    /// The bridge configuration for the `driven` joints at `period`.
-    pub fn bridge_config(
-        &self,
-        driven: &Driven,
-        period: Duration,
-    ) -> Result<BridgeConfig, Diagnostic> {
-        let joints = &driven.names;
-        let mut c = BridgeConfig::new(joints.to_vec());
-        self.fill_common(&mut c)?;
-        c.commands = self.command_mapping(driven)?;
-        c.wrench_topics = self.wrench_mapping(driven)?;
-        c.safe_mode = if self.hold_damping > 0.0 {
-            SafeMode::Damping(vec![self.hold_damping; joints.len()])
-        } else {
-            SafeMode::Zero
-        };
-        c.control_period = period;
-        Ok(c)
-    }
-
-    /// The robot's side of the same configuration (`imp sim-serve`): it publishes every joint
-    /// of `all` and applies the commands `driven` maps.
-    pub fn robot_config(
-        &self,
-        all: &[String],
-        driven: &Driven,
-        period: Duration,
-    ) -> Result<BridgeConfig, Diagnostic> {
-        let mut c = BridgeConfig::new(all.to_vec());
-        self.fill_common(&mut c)?;
-        c.commands = self.command_mapping(driven)?;
-        c.limits = TorqueLimits::unlimited(all.len());
-        c.control_period = period;
-        Ok(c)
-    }
-
-    /// The wrench topic of each of `driven`'s arms, from the `ARM=TOPIC` values.
-    pub fn wrench_mapping(&self, driven: &Driven) -> Result<Vec<Option<String>>, Diagnostic> {
-        let mut out = vec![None; driven.arms.len()];
-        for item in &self.wrench_topics {
-            let bad = |m: String| {
-                Diagnostic::error(crate::backends::ros2::config::BAD_CONFIG, m).with_help(format!(
-                    "give --wrench-topic ARM=TOPIC, ARM one of the script's arms: {}",
-                    driven
-                        .arms
-                        .iter()
-                        .map(|(a, _)| a.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            };
-            let Some((arm, topic)) = item.split_once('=') else {
-                return Err(bad(format!("--wrench-topic `{item}` names no arm")));
-            };
-            let Some(k) = driven.arms.iter().position(|(a, _)| a == arm.trim()) else {
-                return Err(bad(format!(
-                    "--wrench-topic names arm `{}`, which the script does not have",
-                    arm.trim()
-                )));
-            };
-            if out[k].is_some() {
-                return Err(bad(format!(
-                    "--wrench-topic gives arm `{}` two topics",
-                    arm.trim()
-                )));
-            }
-            out[k] = Some(topic.trim().to_string());
-        }
-        Ok(out)
-    }
-
-    fn fill_common(&self, c: &mut BridgeConfig) -> Result<(), Diagnostic> {
-        c.security = resolve_security_from_env(self.keystore.as_deref(), self.enclave.as_deref())?;
-        c.domain_id = self.domain_id;
-        c.loopback_only = self.loopback_only;
-        c.node_name = self.node_name.clone();
-        c.state_topic = self.state_topic.clone();
-        c.gripper_topics = self.gripper_topics.clone();
-        c.watchdog.timeout = self.watchdog;
-        c.max_state_age = self.max_state_age;
-        c.sim_clock = self
-            .sim_time
-            .then(|| crate::backends::ros2::sim_clock::SimClockConfig {
-                wall_timeout: self.clock_timeout,
-                ..Default::default()
-            });
-        Ok(())
-    }
-}
-
-/// Every joint of `required` was on the wire in the states received so far: a driven joint
-/// always is (a state without one is refused), another one must be among the joints skipped.
-pub fn check_required_joints(
-    required: &[String],
-    driven: &Driven,
-    stats: &BridgeStats,
-    topic: &str,
-) -> Result<(), Diagnostic> {
-    let missing: Vec<String> = required
-        .iter()
-        .filter(|j| !driven.names.contains(j) && !stats.ignored_joints.contains(j))
-        .map(|j| format!("`{j}`"))
-        .collect();
-    if missing.is_empty() {
-        return Ok(());
-    }
-    let seen: Vec<&str> = driven
-        .names
-        .iter()
-        .chain(&stats.ignored_joints)
-        .map(String::as_str)
-        .collect();
-    Err(Diagnostic::error(
-        MISSING_JOINT,
-        format!(
-            "the robot's first state on `{topic}` lacks required joint {}; no torque was sent (it carries {})",
-            missing.join(", "),
-            seen.join(", ")
-        ),
-    )
-    .with_help("check the robot's joint_state_broadcaster (or the gripper driver) publishes that joint, or drop --require-joint / `require_joint`"))
-}
-
-/// The first joint of `driven` whose measured position `q` (driven order) is more than `tol`
-/// from the script's `start`, as an error; joints no `start` sets are not compared.
-pub fn check_start(
-    schedule: &Schedule,
-    driven: &Driven,
-    q: &[f64],
-    tol: f64,
-) -> Result<(), Diagnostic> {
-    let Some(start) = &schedule.robot.start_q else {
-        return Ok(());
-    };
-    for ((name, &dof), &measured) in driven.names.iter().zip(&driven.dofs).zip(q) {
-        if !schedule.robot.start_dofs.contains(&dof) {
-            continue;
-        }
-        let Some(&want) = start.get(dof) else {
-            continue;
-        };
-        if (measured - want).abs() > tol {
-            return Err(Diagnostic::error(
-                START_MISMATCH,
-                format!(
-                    "joint `{name}` is at {measured:.4} rad, {:.4} rad from the script's start {want:.4} rad (tolerance {tol} rad); no torque was sent",
-                    (measured - want).abs()
-                ),
-            )
-            .with_help("move the robot to the script's `start` configuration first (or fix `start`), or widen --start-tolerance"));
-        }
-    }
-    Ok(())
-}
+mod settings;
+pub use settings::{CommandKind, Ros2Settings, check_required_joints, check_start};
 
 fn code_of(d: &Diagnostic) -> &'static str {
     match &d.code {
@@ -354,6 +89,9 @@ pub struct Ros2Backend {
     gravity_hold: bool,
     /// g(q) of the driven joints at the newest state.
     g_driven: Vec<f64>,
+    /// The arm's state predicted since the last fresh one, for a final stop without states
+    /// (wall clock only; made at bind when there is a model).
+    predictor: Option<Predictor>,
     /// Simulation time: `/clock` at tick 0, ns.
     clock_origin_ns: u64,
     /// Simulation time: the read with which `advance` found the new state, for the next tick.
@@ -399,6 +137,7 @@ impl Ros2Backend {
             tips: Vec::new(),
             gravity_hold: false,
             g_driven: Vec::new(),
+            predictor: None,
             clock_origin_ns: 0,
             pending: None,
             test_fault: None,
@@ -507,6 +246,7 @@ impl Ros2Backend {
             task_time: &task_time,
             injected: &mut self.injected_failures,
             handover: self.handover.as_ref(),
+            predictor: self.predictor.as_mut(),
         };
         Some(run_final_stop(bridge, plan))
     }
@@ -667,6 +407,12 @@ impl Backend for Ros2Backend {
             .unwrap_or_else(|| vec![0.0; joints.len()]);
         self.rest_q.resize(joints.len(), 0.0);
         self.test_fault = fault::from_env()?;
+        // On simulation time the loop ticks once per state: there is no stale tick to predict.
+        self.predictor = self
+            .model
+            .as_ref()
+            .filter(|_| !self.settings.sim_time)
+            .and_then(|m| Predictor::new(m, &driven, self.gravity_hold));
         self.driven = Some(driven);
         self.period = period;
         self.origin = Instant::now();
@@ -693,6 +439,12 @@ impl Backend for Ros2Backend {
             Some(r) => r,
             None => bridge.read_state().map_err(fault)?,
         };
+        if !read.fresh
+            && let (Some(p), Some(model)) = (self.predictor.as_mut(), self.model.as_ref())
+        {
+            // The robot kept the last command since the previous tick.
+            p.advance_to(model, bridge.last_torque(), Instant::now());
+        }
         if let Some((topic, silence)) = bridge.silent_wrench(self.settings.watchdog) {
             // A stale force/torque sensor trips the watchdog like a stale state.
             let message = format!(
@@ -763,6 +515,11 @@ impl Backend for Ros2Backend {
             self.q_full.clear();
             self.q_full.extend_from_slice(q);
             self.kinematics_done = false;
+        }
+        if read.fresh
+            && let Some(p) = self.predictor.as_mut()
+        {
+            p.reset(q, &s.qd, Instant::now());
         }
         if self.gravity_hold
             && let (Some(model), Some(data)) = (self.model.as_ref(), self.mdata.as_mut())

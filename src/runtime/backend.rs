@@ -110,7 +110,11 @@ pub struct FinalStop {
     pub description: String,
     /// Seconds spent damping to rest (0 when there was no fresh state to damp with).
     pub damped_s: f64,
-    /// Whether the joint speeds fell below the rest threshold before the sequence ended.
+    /// Seconds spent damping the arm's predicted state (no fresh state: the model's forward
+    /// dynamics from the last one and the commands sent since).
+    pub predicted_s: f64,
+    /// Whether the joint speeds fell below the rest threshold before the sequence ended
+    /// (measured, or predicted when `damped_s` is 0 and `predicted_s` is not).
     pub at_rest: bool,
     /// Commands of the sequence that could not be published (each was retried next period).
     pub write_errors: u64,

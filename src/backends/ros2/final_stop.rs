@@ -3,12 +3,16 @@
 //! it there, g(q) at the rest pose for a robot that does not cancel gravity itself, zero torque
 //! for one that does. A forward effort controller keeps that last command. With the bridge
 //! block's `hold_controller`, the damping goes on until ros2_control's controller manager has
-//! switched to that controller instead (the robot's own hold); g(q) is the fallback.
+//! switched to that controller instead (the robot's own hold); g(q) is the fallback. Without
+//! fresh states (a watchdog trip, a lost robot) the damping acts on the model's prediction of
+//! the arm from the last state and the commands sent since ([`super::predict`]), for as long
+//! as that prediction may be used.
 
 use super::bridge::Bridge;
 use super::driven::Driven;
 use super::fault::{TestFault, write_fails};
 use super::handover::{HOLD_SWITCH, Handover};
+use super::predict::Predictor;
 use crate::model::{Data, Model, calc_gravity, calc_joint_kinematics, calc_mass_matrix};
 use crate::runtime::backend::FinalStop;
 use std::time::{Duration, Instant};
@@ -21,6 +25,9 @@ pub const REST_FOR: Duration = Duration::from_millis(100);
 pub const DAMP_MIN: Duration = Duration::from_millis(200);
 /// The damping ends after this long even if the arm is not at rest (or no state came).
 pub const DAMP_MAX: Duration = Duration::from_millis(1500);
+/// On a prediction the damping is at least M_ii / this (a time constant, s): the predicted
+/// arm is stopped soon, before its error grows, and no measurement delay bounds the gain.
+pub const PREDICTED_DAMPING_TIME: f64 = 0.1;
 /// Attempts at publishing the last command.
 pub const LAST_TRIES: u32 = 5;
 /// How long the participant stays up after the last command (no acknowledgement wait in
@@ -48,6 +55,9 @@ pub struct StopPlan<'a> {
     pub injected: &'a mut u64,
     /// The hand-over to the robot's own hold after the damping (`hold_controller`).
     pub handover: Option<&'a Handover>,
+    /// The loop's prediction of the arm since the last fresh state (with a model, on the
+    /// wall clock).
+    pub predictor: Option<&'a mut Predictor>,
 }
 
 /// Publishes the final stop's commands: counts failed publishes (injected or real).
@@ -102,10 +112,18 @@ struct Damper<'a> {
     at_rest: bool,
     /// The last step had a fresh state.
     fresh: bool,
+    predictor: Option<&'a mut Predictor>,
+    /// The predicted velocities of the driven joints, and whether the last step used them.
+    qd_pred: Vec<f64>,
+    predicted: bool,
+    /// Time since `start` of the last step on a prediction, and the longest the prediction
+    /// ran past the last fresh state.
+    predicted_for: Duration,
+    dead_reckoned: Duration,
 }
 
 impl<'a> Damper<'a> {
-    fn new(bridge: &Bridge, plan: &StopPlan<'a>) -> Damper<'a> {
+    fn new(bridge: &Bridge, plan: &mut StopPlan<'a>) -> Damper<'a> {
         let model = plan.model.filter(|m| m.num_dofs() == plan.q.len());
         let n = plan.driven.names.len();
         let now = Instant::now();
@@ -130,6 +148,11 @@ impl<'a> Damper<'a> {
             damped: Duration::ZERO,
             at_rest: false,
             fresh: false,
+            predictor: plan.predictor.take().filter(|_| model.is_some()),
+            qd_pred: vec![0.0; n],
+            predicted: false,
+            predicted_for: Duration::ZERO,
+            dead_reckoned: Duration::ZERO,
         }
     }
 
@@ -154,10 +177,29 @@ impl<'a> Damper<'a> {
                 }
             }
         }
+        self.predicted = false;
+        if let (Some(p), Some(model)) = (self.predictor.as_deref_mut(), self.model) {
+            match bridge.state().filter(|_| fresh) {
+                Some(s) => p.reset(&self.q, &s.qd, now),
+                None => {
+                    // The robot kept the last command sent since the previous step.
+                    p.advance_to(model, bridge.last_torque(), now);
+                    if let Some(q) = p.state(&mut self.qd_pred) {
+                        for &dof in &self.driven.dofs {
+                            self.q[dof] = q[dof];
+                        }
+                        self.predicted = true;
+                        self.dead_reckoned = self.dead_reckoned.max(p.horizon());
+                    }
+                }
+            }
+        }
         let iter = now - self.last_iter;
         self.last_iter = now;
+        // A prediction is of now: only the step's own lag delays its command.
+        let lag = if self.predicted { Duration::ZERO } else { age };
         self.delay = (0.95 * self.delay)
-            .max(iter.as_secs_f64() + age.as_secs_f64())
+            .max(iter.as_secs_f64() + lag.as_secs_f64())
             .max(self.period.as_secs_f64());
         let (driven, effort) = (self.driven, self.effort.as_deref());
         calc_hold(
@@ -177,24 +219,41 @@ impl<'a> Damper<'a> {
             self.delay,
             &mut self.gains,
         );
-        match bridge.state().filter(|_| fresh) {
-            Some(s) => {
-                self.damped = now - self.start;
-                let speed = s.qd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if self.predicted
+            && let Some(data) = self.data.as_ref()
+        {
+            // calc_gains left M(q) at this pose in `data`.
+            for (b, &dof) in self.gains.iter_mut().zip(&driven.dofs) {
+                let m = data.mass_matrix[(dof, dof)];
+                if m.is_finite() {
+                    *b = b.max(m / PREDICTED_DAMPING_TIME);
+                }
+            }
+        }
+        let measured = bridge.state().filter(|_| fresh).map(|s| s.qd.as_slice());
+        let velocity = measured.or(self.predicted.then_some(self.qd_pred.as_slice()));
+        match velocity {
+            Some(qd) => {
+                if measured.is_some() {
+                    self.damped = now - self.start;
+                } else {
+                    self.predicted_for = now - self.start;
+                }
+                let speed = qd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 self.rest_since = if speed < REST_SPEED {
                     Some(self.rest_since.unwrap_or(now))
                 } else {
                     None
                 };
                 self.at_rest = self.rest_since.is_some_and(|r| now - r >= REST_FOR);
-                let parts = self.g.iter().zip(&s.qd).zip(&self.gains);
+                let parts = self.g.iter().zip(qd).zip(&self.gains);
                 for (t, ((g, qd), b)) in self.tau.iter_mut().zip(parts) {
                     *t = g - b * qd;
                 }
                 clamp(&mut self.tau, driven, effort);
             }
-            // No damping on a velocity nobody updates: hold against gravity and wait for the
-            // states to come back.
+            // No damping on a velocity nobody updates or predicts: hold against gravity and
+            // wait for the states to come back.
             None => {
                 self.rest_since = None;
                 self.tau.copy_from_slice(&self.g);
@@ -214,8 +273,8 @@ impl<'a> Damper<'a> {
 /// again; the last command is tried up to [`LAST_TRIES`] times. With a hand-over, the damping
 /// goes on until the controller manager answers the switch; a refused or unanswered switch
 /// falls back to the last command.
-pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
-    let mut damper = Damper::new(bridge, &plan);
+pub fn run_final_stop(bridge: &mut Bridge, mut plan: StopPlan<'_>) -> FinalStop {
+    let mut damper = Damper::new(bridge, &mut plan);
     let StopPlan {
         fault,
         task_time,
@@ -232,10 +291,10 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
     loop {
         damper.step(bridge);
         let elapsed = damper.elapsed();
-        // Without states there is nothing to damp with: the robot's own hold, which reads its
-        // own encoders, takes over at once rather than a blind g(q) (the effort controller it
-        // replaces needs no superseding command).
-        let blind = handover.is_some() && !damper.fresh;
+        // Without states or a usable prediction there is nothing to damp with: the robot's own
+        // hold, which reads its own encoders, takes over at once rather than a blind g(q) (the
+        // effort controller it replaces needs no superseding command).
+        let blind = handover.is_some() && !damper.fresh && !damper.predicted;
         if blind || (elapsed >= DAMP_MIN && damper.at_rest) || elapsed >= DAMP_MAX {
             break;
         }
@@ -267,9 +326,26 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
     } else {
         "zero torque (the robot cancels gravity itself)"
     };
-    let damped = damper.damped;
-    let how = if damped.is_zero() {
+    let (damped, predicted) = (damper.damped, damper.predicted_for);
+    let horizon = damper.dead_reckoned.as_secs_f64() * 1e3;
+    let end = if damper.at_rest {
+        "to rest"
+    } else {
+        "without reaching rest"
+    };
+    let how = if damped.is_zero() && predicted.is_zero() {
         "no fresh state to damp with".to_string()
+    } else if damped > predicted && !predicted.is_zero() {
+        format!(
+            "no fresh state for {:.2} s: damped the model's prediction of the arm (dead reckoning {horizon:.0} ms past the last state), then the measured arm {end} in {:.2} s",
+            predicted.as_secs_f64(),
+            damped.as_secs_f64()
+        )
+    } else if !predicted.is_zero() {
+        format!(
+            "no fresh state: damped the model's prediction of the arm {end} in {:.2} s (dead reckoning {horizon:.0} ms past the last state)",
+            predicted.as_secs_f64()
+        )
     } else if damper.at_rest {
         format!("damped to rest in {:.2} s", damped.as_secs_f64())
     } else {
@@ -297,6 +373,7 @@ pub fn run_final_stop(bridge: &mut Bridge, plan: StopPlan<'_>) -> FinalStop {
     FinalStop {
         description: format!("{how}, then {left}{errors}{delivered}"),
         damped_s: damped.as_secs_f64(),
+        predicted_s: predicted.as_secs_f64(),
         at_rest: damper.at_rest,
         write_errors: sender.write_errors,
         last_delivered,

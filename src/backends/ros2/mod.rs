@@ -49,6 +49,7 @@ pub mod gripper_action;
 pub mod handover;
 pub mod inputs;
 pub mod msg;
+pub mod predict;
 pub mod robot;
 pub mod script_settings;
 pub mod security;

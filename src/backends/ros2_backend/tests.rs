@@ -1,6 +1,7 @@
 //! Unit tests of the ROS 2 backend: the settings' mapping onto the bridge, faults, an unbound
 //! backend.
 use super::*;
+use crate::backends::ros2::{CommandMapping, SafeMode};
 
 fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
