@@ -14,6 +14,7 @@ use std::sync::LazyLock;
 mod build;
 mod build_task;
 mod recover;
+mod slash_comments;
 
 use build::Builder;
 pub use recover::split_at_words;
@@ -35,7 +36,9 @@ static STMT_WORDS: LazyLock<Vec<&str>> = LazyLock::new(|| words::of(Category::St
 /// Parses a whole script. Never fails: syntax errors come back as diagnostics and the AST holds
 /// every item that parsed.
 pub fn parse(src: &str) -> (Ast, Vec<Diagnostic>) {
-    let mut diags = Vec::new();
+    // A `//` comment is reported and blanked first: its words must not start items.
+    let (masked, mut diags) = slash_comments::mask_slash_comments(src);
+    let src: &str = &masked;
     let mut items = Vec::new();
     let mut broken_names = Vec::new();
     let mut broken_kinds = Vec::new();
