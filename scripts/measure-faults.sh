@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The network-fault figures of docs/measurements.md: the step task against the MuJoCo Panda peer
 # (tests/peers/mujoco_robot.py) inside a network namespace, once without a fault and once per
-# fault: 1% and 5% loss and a 300 ms partition (nftables), a 2 Mbit/s rate limit (tc tbf), and
+# fault: 1% and 5% loss (5% also with the robot's Cyclone NackDelay at 2 ms) and a 300 ms
+# partition (nftables), a 2 Mbit/s rate limit (tc tbf), and
 # the peer's own 2 ms +- 1 ms delay, 10% reordering, 10% duplicates and a restarted writer.
 # Prints a Markdown table: commands the peer missed, state age p99, loop overruns, watchdog
 # trips, the stop (its diagnostic code) and the tool's largest distance from the fault-free

@@ -31,6 +31,10 @@ enum Fault {
     None,
     /// Random loss of this percentage of every UDP packet (nftables `numgen`).
     Loss(u32),
+    /// The same loss, the robot's Cyclone DDS asking again for a lost command after 2 ms
+    /// (`Internal/NackDelay`) instead of its default 100 ms: the setting docs/robots.md gives
+    /// for a lossy link.
+    LossQuickNack(u32),
     /// Every UDP packet dropped for this many ms, once the task runs.
     Partition(u64),
     /// `tc tbf` on lo at this many kbit/s.
@@ -50,6 +54,7 @@ impl Fault {
         match self {
             Fault::None => "none".into(),
             Fault::Loss(p) => format!("{p}% loss (nftables)"),
+            Fault::LossQuickNack(p) => format!("{p}% loss (nftables), robot NackDelay 2 ms"),
             Fault::Partition(ms) => format!("{ms} ms partition (nftables)"),
             Fault::Rate(k) => format!("{k} kbit/s rate limit (tc tbf)"),
             Fault::Delay => "2 ms ± 1 ms delay (peer)".into(),
@@ -67,6 +72,7 @@ impl Fault {
             Fault::Reorder => vec!["--reorder", "10"],
             Fault::Duplicate => vec!["--duplicate", "10"],
             Fault::Restart => vec!["--restart-after", "0.8"],
+            Fault::LossQuickNack(_) => vec!["--nack-delay-ms", "2"],
             _ => vec![],
         }
     }
@@ -159,7 +165,7 @@ fn run_with(fault: Fault, name: &str, sim: bool) -> Figures {
     let robot = start_robot(&py, DOMAIN, &dir, &peer);
     let report = dir.join("report");
     match fault {
-        Fault::Loss(p) => {
+        Fault::Loss(p) | Fault::LossQuickNack(p) => {
             nft_table();
             nft_rule(&format!(
                 "meta l4proto udp numgen random mod 100 < {p} drop"
@@ -247,12 +253,13 @@ fn deviation(f: &Figures, base: &Figures) -> f64 {
 }
 
 /// The bound every fault must keep: a run that was not stopped stayed within 1 cm of the
-/// fault-free path. 5 % loss misses that target at times (2.5-10.3 mm measured: a lost state
-/// waits for its repair while the peer steps on the old torque; docs/measurements.md), so it
-/// is held to 2 cm here and its figure printed.
+/// fault-free path. 5 % loss on a robot with Cyclone DDS's default NackDelay misses that target
+/// at times (2.5-10.3 mm measured: a lost command waits up to 100 ms at the robot's reader for
+/// its repair while the robot steps on the old torque; docs/measurements.md), so it is held to
+/// 2 cm here and its figure printed; with the robot's NackDelay at 2 ms it must keep 1 cm.
 fn assert_within_1_cm_or_stopped(f: &Figures, base: &Figures) {
     let dev = deviation(f, base);
-    let bound = if f.fault.starts_with("5% loss") {
+    let bound = if f.fault == Fault::Loss(5).label() {
         0.02
     } else {
         0.01
@@ -293,7 +300,12 @@ fn issue_26_loss_and_peer_faults_keep_the_tool_on_its_path() {
     }
     let base = run_with(Fault::None, "base", true);
     assert_eq!(base.exit, Some(0), "{}", base.stderr);
-    for fault in [Fault::Loss(5), Fault::Delay, Fault::Reorder] {
+    for fault in [
+        Fault::Loss(5),
+        Fault::LossQuickNack(5),
+        Fault::Delay,
+        Fault::Reorder,
+    ] {
         let f = run_with(fault, "fault", true);
         assert_within_1_cm_or_stopped(&f, &base);
         if let Fault::Reorder = fault {
@@ -381,6 +393,7 @@ fn issue_26_fault_figures() {
         Fault::None,
         Fault::Loss(1),
         Fault::Loss(5),
+        Fault::LossQuickNack(5),
         Fault::Delay,
         Fault::Reorder,
         Fault::Duplicate,

@@ -156,6 +156,9 @@ def main():
     if pick:
         import mujoco_gripper
         mujoco_gripper.add_arguments(ap)
+    ap.add_argument("--nack-delay-ms", type=float,
+                    help="Cyclone DDS's Internal/NackDelay for this robot (default 100 ms): how "
+                         "soon its readers ask again for a lost command")
     ap.add_argument("--mute-states-at", type=float,
                     help="stop publishing states this many seconds (wall) after the first "
                          "command, still applying commands: a robot whose states are lost")
@@ -192,7 +195,12 @@ def main():
 
     tip_start = tip_position()
 
-    domain = Domain(args.domain, LOOPBACK_CONFIG)
+    config = LOOPBACK_CONFIG
+    if args.nack_delay_ms is not None:
+        config = config.replace(
+            "</Domain>",
+            f"  <Internal><NackDelay>{args.nack_delay_ms}ms</NackDelay></Internal>\n</Domain>")
+    domain = Domain(args.domain, config)
     dp = DomainParticipant(args.domain)
     writer = faulty_writer.FaultyWriter(dp, Topic(dp, "rt" + args.state_topic, JointState_),
                                         reliable_qos(10), args)
