@@ -450,7 +450,7 @@ fn clamp(tau: &mut [f64], driven: &Driven, effort: Option<&[f64]>) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// One revolute joint about y carrying 2 kg at 0.5 m along x: g = m g l cos q.
@@ -464,7 +464,8 @@ mod tests {
     <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="12" velocity="2"/></joint>
 </robot>"#;
 
-    fn pendulum() -> (Model, Driven) {
+    /// The pendulum and its one driven joint (also the predictor's tests' robot).
+    pub(in crate::backends::ros2) fn pendulum() -> (Model, Driven) {
         let model = Model::from_urdf_str(PENDULUM, "pendulum.urdf").expect("urdf");
         let driven = Driven {
             names: vec!["j".into()],

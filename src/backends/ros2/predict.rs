@@ -189,26 +189,8 @@ fn solve_spd_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
 mod tests {
     use super::*;
 
-    /// One revolute joint about y carrying 2 kg at 0.5 m along x (a pendulum, horizontal at 0).
-    const PENDULUM: &str = r#"<robot name="pendulum">
-  <link name="base"/>
-  <link name="rod">
-    <inertial><origin xyz="0.5 0 0"/><mass value="2"/>
-      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
-  </link>
-  <joint name="j" type="revolute"><parent link="base"/><child link="rod"/>
-    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="12" velocity="2"/></joint>
-</robot>"#;
-
-    fn pendulum() -> (Model, Driven) {
-        let model = Model::from_urdf_str(PENDULUM, "pendulum.urdf").expect("urdf");
-        let driven = Driven {
-            names: vec!["j".into()],
-            dofs: vec![0],
-            arms: vec![],
-        };
-        (model, driven)
-    }
+    // One revolute joint about y carrying 2 kg at 0.5 m along x (horizontal at 0).
+    use super::super::final_stop::tests::pendulum;
 
     #[test]
     fn the_solve_inverts_a_spd_matrix() {
