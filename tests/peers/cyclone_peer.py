@@ -202,7 +202,10 @@ def cmd_robot(args):
     domain = Domain(args.domain, LOOPBACK_CONFIG)
     dp = DomainParticipant(args.domain)
     state_topic = Topic(dp, "rt/joint_states", JointState_)
-    writer = DataWriter(dp, state_topic, qos=reliable_qos(10))
+    # Every state of the run kept until acknowledged, as the bridge keeps every command: the
+    # test checks loss on the wire, not what a KeepLast(10) writer may drop while the bridge
+    # stalls on a loaded machine.
+    writer = DataWriter(dp, state_topic, qos=reliable_qos(max(10, args.count)))
     qos = reliable_qos(1000)
     if args.mapping == "effort":
         readers = {"effort": DataReader(
