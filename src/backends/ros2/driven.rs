@@ -18,6 +18,15 @@ pub struct Driven {
 }
 
 impl Driven {
+    /// The arms' names, comma-separated (for diagnostics that list them).
+    pub fn arm_list(&self) -> String {
+        self.arms
+            .iter()
+            .map(|(a, _)| a.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// The joints of `schedule`'s arms; `dof_names` is the model's DOF order. A script without
     /// arms drives every DOF.
     pub fn of_schedule(schedule: &Schedule, dof_names: &[String]) -> Driven {
@@ -108,20 +117,12 @@ pub fn effort_mapping(
             "with --effort-topic ARM=TOPIC each arm's command holds its joints in chain order; drop --effort-joints",
         ));
     }
-    let arm_names = || {
-        driven
-            .arms
-            .iter()
-            .map(|(a, _)| a.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let mut controllers = Vec::with_capacity(per_arm.len());
     for (arm, topic) in &per_arm {
         let Some((_, joints)) = driven.arms.iter().find(|(a, _)| a == arm) else {
             return Err(bad(
                 format!("--effort-topic names arm `{arm}`, which the script does not have"),
-                &format!("the script's arms are: {}", arm_names()),
+                &format!("the script's arms are: {}", driven.arm_list()),
             ));
         };
         if per_arm.iter().filter(|(a, _)| a == arm).count() > 1 {

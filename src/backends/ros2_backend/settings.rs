@@ -164,12 +164,7 @@ impl Ros2Settings {
             let bad = |m: String| {
                 Diagnostic::error(crate::backends::ros2::config::BAD_CONFIG, m).with_help(format!(
                     "give --wrench-topic ARM=TOPIC, ARM one of the script's arms: {}",
-                    driven
-                        .arms
-                        .iter()
-                        .map(|(a, _)| a.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    driven.arm_list()
                 ))
             };
             let Some((arm, topic)) = item.split_once('=') else {
