@@ -13,6 +13,7 @@ use super::driven::Driven;
 use crate::model::{
     Data, Model, calc_coriolis, calc_joint_kinematics, calc_mass_matrix, calc_rnea,
 };
+use nalgebra::{DMatrix, DVector};
 use std::time::{Duration, Instant};
 
 /// The longest a prediction is used, from the last fresh state. Beyond it the final stop is
@@ -32,9 +33,10 @@ pub struct Predictor {
     q: Vec<f64>,
     v: Vec<f64>,
     zeros: Vec<f64>,
-    /// The driven block of M and the right-hand side, row-major n × n and n.
-    m: Vec<f64>,
-    rhs: Vec<f64>,
+    /// The driven block of M (its buffer reused by the Cholesky factorisation) and the
+    /// right-hand side.
+    m: DMatrix<f64>,
+    rhs: DVector<f64>,
     /// Time of the last fresh state, and of the prediction.
     origin: Option<Instant>,
     at: Instant,
@@ -58,8 +60,8 @@ impl Predictor {
             q: vec![0.0; n],
             v: vec![0.0; n],
             zeros: vec![0.0; n],
-            m: vec![0.0; k * k],
-            rhs: vec![0.0; k],
+            m: DMatrix::zeros(k, k),
+            rhs: DVector::zeros(k),
             origin: None,
             at: Instant::now(),
             failed: false,
@@ -104,7 +106,7 @@ impl Predictor {
         let mm = calc_mass_matrix(model, &mut self.data);
         for (r, &i) in self.dofs.iter().enumerate() {
             for (c, &j) in self.dofs.iter().enumerate() {
-                self.m[r * k + c] = mm[(i, j)];
+                self.m[(r, c)] = mm[(i, j)];
             }
         }
         let bias = if self.gravity {
@@ -115,10 +117,14 @@ impl Predictor {
         for (r, &i) in self.dofs.iter().enumerate() {
             self.rhs[r] = tau[r] - bias[i];
         }
-        if !solve_spd_in_place(&mut self.m, &mut self.rhs, k) {
+        // As model::linalg's task inverses: nalgebra's Cholesky on the taken buffer, given back.
+        let Some(chol) = nalgebra::Cholesky::new(std::mem::take(&mut self.m)) else {
+            self.m = DMatrix::zeros(k, k);
             self.failed = true;
             return;
-        }
+        };
+        chol.solve_mut(&mut self.rhs);
+        self.m = chol.unpack_dirty();
         for (r, &i) in self.dofs.iter().enumerate() {
             self.v[i] += dt * self.rhs[r];
             self.q[i] += dt * self.v[i];
@@ -147,61 +153,12 @@ impl Predictor {
     }
 }
 
-/// Solves `a x = b` for symmetric positive-definite `a` (row-major n × n, overwritten by its
-/// Cholesky factor), `b` overwritten by `x`. `false` if `a` is not positive definite.
-fn solve_spd_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[i * n + k] * b[k];
-        }
-        b[i] = s / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
-        }
-        b[i] = s / a[i * n + i];
-    }
-    true
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     // One revolute joint about y carrying 2 kg at 0.5 m along x (horizontal at 0).
     use super::super::final_stop::tests::pendulum;
-
-    #[test]
-    fn the_solve_inverts_a_spd_matrix() {
-        let mut a = [4.0, 2.0, 2.0, 3.0];
-        let mut b = [2.0, 1.0];
-        assert!(solve_spd_in_place(&mut a, &mut b, 2));
-        // [4 2; 2 3] x = [2 1]: x = [0.5, 0].
-        assert!((b[0] - 0.5).abs() < 1e-12 && b[1].abs() < 1e-12, "{b:?}");
-        let mut a = [1.0, 2.0, 2.0, 1.0];
-        assert!(!solve_spd_in_place(&mut a, &mut [1.0, 1.0], 2));
-    }
 
     #[test]
     fn a_coasting_arm_keeps_its_speed_and_a_torque_accelerates_it() {
