@@ -134,7 +134,17 @@ fn answer(c: Child) -> Value {
         "foxglove_client.py failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The server refused none of the client's requests (an error status, level 2: a
+    // subscription to a channel it did not know yet, say).
+    let errors: Vec<&Value> = v["status"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|s| s[0] == 2)
+        .collect();
+    assert!(errors.is_empty(), "the server sent errors: {errors:?}");
+    v
 }
 
 fn summary(dir: &Path) -> Value {

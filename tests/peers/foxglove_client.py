@@ -16,7 +16,8 @@ Output (JSON on stdout):
   subprotocol, server_info, advertised topics, counts per topic,
   joint_states: [[t_ns, stamp_ns, [q...]], ...], phases: [[t_ns, text], ...],
   probes: {topic: [[t_ns, value], ...]}, tf_static_frames, robot_description_len,
-  asset: {uri, status, size, error}; garbage: what the server did with each bad client.
+  asset: {uri, status, size, error}; status: [[level, message], ...] the server sent;
+  garbage: what the server did with each bad client.
 """
 
 import asyncio
@@ -75,6 +76,7 @@ async def subscribe(req):
         "tf_static_frames": 0,
         "robot_description_len": 0,
         "binary_other": 0,
+        "status": [],
     }
     want = set(req.get("topics", []))
     # Topics subscribed to only once a /joint_states message stamped `later_after_s` arrived:
@@ -94,7 +96,10 @@ async def subscribe(req):
                 break
             if isinstance(frame, str):
                 msg = json.loads(frame)
-                if msg["op"] == "serverInfo":
+                if msg["op"] == "status":
+                    # level 0 info, 1 warning, 2 error ("Unknown channel ID" and the like)
+                    out["status"].append([msg.get("level"), msg.get("message")])
+                elif msg["op"] == "serverInfo":
                     out["server_info"] = {k: msg.get(k) for k in ("name", "capabilities", "supportedEncodings")}
                 elif msg["op"] == "advertise":
                     subs = []

@@ -11,8 +11,12 @@
 //! full, the next message-data frame is dropped and counted. Other frames (advertisements,
 //! status, assets) are never dropped. A request that is not one (garbage, too long, cut short)
 //! closes that connection only.
+//!
+//! A subscription is passed on only once its channel is registered: the SDK sends a channel's
+//! advertisement before it records the channel as advertised to that client, and a quick
+//! client's subscription that arrives in between is refused as "unknown channel".
 
-use std::collections::VecDeque;
+use std::collections::{HashSet, VecDeque};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
@@ -36,13 +40,47 @@ const QUEUE_BYTES: usize = 2 * 1024 * 1024;
 /// closed (it has stopped reading for good).
 const HARD_LIMIT: usize = 8 * QUEUE_BYTES;
 
-/// What the front counts over all its connections.
+/// How long a subscription waits for its channel to be registered; past that it is passed on
+/// (and the SDK answers an unknown channel with an error status).
+const REGISTER_WAIT: Duration = Duration::from_secs(1);
+
+/// What the front counts over all its connections, and the channels it may subscribe to.
 #[derive(Default)]
 pub struct Counts {
     /// Message frames dropped because a client read too slowly.
     pub dropped: AtomicU64,
     /// Bytes queued for clients and not yet written.
     pub queued: AtomicUsize,
+    /// The SDK's ids of the channels whose creation has returned: advertised, and recorded as
+    /// advertised, to every client connected.
+    pub registered: Mutex<HashSet<u64>>,
+}
+
+impl Counts {
+    /// Records that channel `id` is ready for subscriptions.
+    pub fn register(&self, id: u64) {
+        self.registered
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(id);
+    }
+
+    fn is_registered(&self, id: u64) -> bool {
+        self.registered
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .contains(&id)
+    }
+
+    /// Waits (up to [`REGISTER_WAIT`]) until every channel of `ids` is registered.
+    async fn wait_registered(&self, ids: &[u64]) {
+        let deadline = tokio::time::Instant::now() + REGISTER_WAIT;
+        while !ids.iter().all(|&id| self.is_registered(id))
+            && tokio::time::Instant::now() < deadline
+        {
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+    }
 }
 
 /// Accepts on `listener` forever, passing each connection to the server at `inner`.
@@ -111,9 +149,10 @@ pub fn frame(buf: &[u8]) -> Option<(usize, bool)> {
 /// The largest frame a client may send (its fetch and subscribe requests are small).
 const MAX_CLIENT_FRAME: usize = 1024 * 1024;
 
-/// Whether a whole client frame is one the protocol has: a text frame the SDK parses as a JSON
-/// request, a binary one it parses as a binary request; fragments and control frames pass.
-pub fn client_frame_ok(buf: &[u8], f: &Frame) -> bool {
+/// A whole client frame, when it is one the protocol has (a text frame the SDK parses as a JSON
+/// request, a binary one it parses as a binary request; fragments and control frames pass):
+/// the channels it subscribes to (none for any other request). `None` when it is not.
+pub fn client_frame(buf: &[u8], f: &Frame) -> Option<Vec<u64>> {
     use foxglove::ws_protocol::client::ClientMessage;
     let mut payload = buf[f.head..f.len].to_vec();
     if let Some(m) = f.mask {
@@ -122,17 +161,25 @@ pub fn client_frame_ok(buf: &[u8], f: &Frame) -> bool {
         }
     }
     match f.b0 {
-        0x81 => std::str::from_utf8(&payload).is_ok_and(|t| ClientMessage::parse_json(t).is_ok()),
-        0x82 => ClientMessage::parse_binary(&payload).is_ok(),
-        _ => true,
+        0x81 => match ClientMessage::parse_json(std::str::from_utf8(&payload).ok()?).ok()? {
+            ClientMessage::Subscribe(s) => {
+                Some(s.subscriptions.iter().map(|s| s.channel_id).collect())
+            }
+            _ => Some(Vec::new()),
+        },
+        0x82 => ClientMessage::parse_binary(&payload)
+            .ok()
+            .map(|_| Vec::new()),
+        _ => Some(Vec::new()),
     }
 }
 
-/// Passes the client's frames to the server, and ends the connection at the first one that is
-/// not the protocol (or too large).
+/// Passes the client's frames to the server (a subscription once its channels are registered),
+/// and ends the connection at the first one that is not the protocol (or too large).
 async fn check_up(
     mut from: tokio::net::tcp::OwnedReadHalf,
     mut to: tokio::net::tcp::OwnedWriteHalf,
+    counts: &Counts,
 ) -> std::io::Result<()> {
     let mut pending = Vec::new();
     let mut chunk = vec![0u8; 16 * 1024];
@@ -140,10 +187,13 @@ async fn check_up(
         let mut start = 0;
         while let Some(f) = parse_frame(&pending[start..]) {
             let buf = &pending[start..];
-            if !client_frame_ok(buf, &f) {
+            let Some(channels) = client_frame(buf, &f) else {
                 return Err(std::io::Error::other(
                     "the client sent something not the protocol",
                 ));
+            };
+            if !channels.is_empty() {
+                counts.wait_registered(&channels).await;
             }
             to.write_all(&buf[..f.len]).await?;
             start += f.len;
@@ -336,7 +386,7 @@ async fn forward(mut client: TcpStream, inner: SocketAddr, counts: &Counts) -> s
     let (server_rx, server_tx) = server.into_split();
     let queue = Mutex::new(Queue::default());
     let ready = Notify::new();
-    let up = check_up(client_rx, server_tx);
+    let up = check_up(client_rx, server_tx, counts);
     let down = async {
         let r = pump(server_rx, rest, &queue, &ready, counts).await;
         queue.lock().unwrap_or_else(PoisonError::into_inner).closed = true;
@@ -390,13 +440,25 @@ mod tests {
         let ok = masked(0x81, br#"{"op":"unsubscribe","subscriptionIds":[1]}"#);
         let f = parse_frame(&ok).unwrap();
         assert_eq!((f.head, f.len, f.mask), (6, ok.len(), Some([1, 2, 3, 4])));
-        assert!(client_frame_ok(&ok, &f));
+        assert_eq!(client_frame(&ok, &f), Some(vec![]));
         for bad in [masked(0x81, b"{not json"), masked(0x82, b"\x63garbage")] {
-            assert!(!client_frame_ok(&bad, &parse_frame(&bad).unwrap()));
+            assert_eq!(client_frame(&bad, &parse_frame(&bad).unwrap()), None);
         }
+        // A subscription names its channels.
+        let sub = masked(
+            0x81,
+            br#"{"op":"subscribe","subscriptions":[{"id":1,"channelId":7},{"id":2,"channelId":9}]}"#,
+        );
+        assert_eq!(
+            client_frame(&sub, &parse_frame(&sub).unwrap()),
+            Some(vec![7, 9])
+        );
         // A ping passes; a frame cut short is not complete yet.
         let ping = masked(0x89, b"");
-        assert!(client_frame_ok(&ping, &parse_frame(&ping).unwrap()));
+        assert_eq!(
+            client_frame(&ping, &parse_frame(&ping).unwrap()),
+            Some(vec![])
+        );
         assert_eq!(parse_frame(&ok[..ok.len() - 1]), None);
     }
 
@@ -418,5 +480,53 @@ mod tests {
         assert!(!legacy_only(
             "GET / HTTP/1.1\r\nSec-WebSocket-Protocol: other\r\n\r\n"
         ));
+    }
+
+    /// Two ends of a loopback connection.
+    async fn pair() -> (TcpStream, TcpStream) {
+        let l = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let a = TcpStream::connect(l.local_addr().unwrap()).await.unwrap();
+        let (b, _) = l.accept().await.unwrap();
+        (a, b)
+    }
+
+    #[test]
+    fn a_subscription_waits_for_its_channels_to_be_registered() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async {
+            let (mut client, front_in) = pair().await;
+            let (front_out, mut server) = pair().await;
+            let counts = Arc::new(Counts::default());
+            counts.register(7);
+            let c = counts.clone();
+            tokio::spawn(async move {
+                let (rx, _) = front_in.into_split();
+                let (_, tx) = front_out.into_split();
+                let _ = check_up(rx, tx, &c).await;
+            });
+            let sub = masked(
+                0x81,
+                br#"{"op":"subscribe","subscriptions":[{"id":1,"channelId":7},{"id":2,"channelId":9}]}"#,
+            );
+            client.write_all(&sub).await.unwrap();
+            // Channel 9 is not registered: nothing reaches the server.
+            let mut buf = vec![0u8; sub.len()];
+            let early = tokio::time::timeout(Duration::from_millis(200), server.read(&mut buf));
+            assert!(early.await.is_err(), "passed on before channel 9 was registered");
+            counts.register(9);
+            let got = tokio::time::timeout(Duration::from_millis(500), server.read_exact(&mut buf));
+            got.await.unwrap().unwrap();
+            assert_eq!(buf, sub);
+            // A request that subscribes to nothing passes at once.
+            let other = masked(0x81, br#"{"op":"unsubscribe","subscriptionIds":[1]}"#);
+            client.write_all(&other).await.unwrap();
+            let mut buf = vec![0u8; other.len()];
+            let got = tokio::time::timeout(Duration::from_millis(100), server.read_exact(&mut buf));
+            got.await.unwrap().unwrap();
+            assert_eq!(buf, other);
+        });
     }
 }

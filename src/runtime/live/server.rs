@@ -191,9 +191,14 @@ impl LiveServer {
             .map_err(|e| super::server_error(&self.addr, &e))
     }
 
-    /// The context new channels are made in (`imp view`).
-    pub(super) fn context(&self) -> &Arc<Context> {
-        &self.context
+    /// A new channel of the server (`imp view`): see [`make_channel`].
+    pub(super) fn channel(
+        &self,
+        topic: &str,
+        encoding: &str,
+        schema: Option<Schema>,
+    ) -> Result<Arc<RawChannel>, String> {
+        make_channel(&self.context, &self.latch.counts, topic, encoding, schema)
     }
 
     /// Sends `data` to a client when it subscribes to `ch` (and now to those subscribed).
@@ -256,19 +261,23 @@ struct LiveOut {
     channels: Vec<(Arc<RawChannel>, bool)>,
 }
 
-/// A channel of messages in `encoding` (`cdr` for ROS 2) with an optional schema.
-pub(super) fn make_channel(
+/// A channel of messages in `encoding` (`cdr` for ROS 2) with an optional schema, registered
+/// with the front once the SDK has advertised it to every client connected.
+fn make_channel(
     context: &Arc<Context>,
+    front: &super::proxy::Counts,
     topic: &str,
     encoding: &str,
     schema: Option<Schema>,
 ) -> Result<Arc<RawChannel>, String> {
-    ChannelBuilder::new(topic)
+    let ch = ChannelBuilder::new(topic)
         .context(context)
         .message_encoding(encoding)
         .schema(schema)
         .build_raw()
-        .map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())?;
+    front.register(ch.id().into());
+    Ok(ch)
 }
 
 impl Out for LiveOut {
@@ -280,7 +289,13 @@ impl Out for LiveOut {
     ) -> Result<u16, String> {
         // As `ros2 bag` and `foxglove_bridge` declare a ROS 2 topic.
         let schema = Schema::new(def.schema_name(), "ros2msg", def.full_text().into_bytes());
-        let ch = make_channel(&self.context, topic, "cdr", Some(schema))?;
+        let ch = make_channel(
+            &self.context,
+            &self.latch.counts,
+            topic,
+            "cdr",
+            Some(schema),
+        )?;
         let id = u16::try_from(self.channels.len()).map_err(|e| e.to_string())?;
         // A late client also gets the phase being run.
         self.channels.push((ch, latched || topic == "/imp/phase"));

@@ -6,7 +6,7 @@
 //! calling thread then sends every message whose log time the playback clock has passed, and
 //! Foxglove's playback requests move that clock.
 
-use super::server::{LiveServer, Playback, make_channel};
+use super::server::{LiveServer, Playback};
 use crate::diagnostics::Diagnostic;
 use foxglove::websocket::{PlaybackCommand, PlaybackState, PlaybackStatus};
 use foxglove::{PartialMetadata, RawChannel, Schema};
@@ -226,7 +226,8 @@ pub fn view(opts: &ViewOptions, interrupt: &AtomicBool) -> Result<u64, Diagnosti
         .channels
         .iter()
         .map(|c| {
-            make_channel(server.context(), &c.topic, &c.encoding, c.schema.clone())
+            server
+                .channel(&c.topic, &c.encoding, c.schema.clone())
                 .map_err(|e| view_error(&opts.path, &e))
         })
         .collect::<Result<Vec<Arc<RawChannel>>, _>>()?;
