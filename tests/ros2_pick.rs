@@ -221,6 +221,21 @@ fn panda_pick_over_dds_grasps_the_mujoco_block_and_places_it() {
     }
     assert_eq!(trace.at("probe.held", end), 0.0);
     assert!((trace.at("probe.width", end) - 0.08).abs() < 0.002);
+    // The finger's own column is the robot's finger state (not driven, but read), not the start
+    // pose: the gap it holds the block with, then open (panda_finger_joint2 mimics it).
+    let gap = |t: f64| 2.0 * trace.at("q.panda_finger_joint1", t);
+    for t in [lifted, carried] {
+        assert!(
+            (gap(t) - grasped_width).abs() < 0.002,
+            "finger gap {} at {t} s",
+            gap(t)
+        );
+    }
+    assert!(
+        (gap(end) - 0.08).abs() < 0.003,
+        "finger gap {} at the end",
+        gap(end)
+    );
 
     // MuJoCo's block: lifted off the table, then at rest and upright on it where the task puts
     // it down (the table's top is at 5 cm: the block's centre at 7.5 cm).

@@ -73,6 +73,9 @@ pub struct Ros2Backend {
     driven: Option<Driven>,
     /// The loop's state for joints the bridge does not drive (their start, else 0).
     rest_q: Vec<f64>,
+    /// The joints not driven (fingers): model DOF and the newest position and velocity a state
+    /// carried (at first the start, at rest).
+    observed: Vec<(usize, f64, f64)>,
     /// The driven joints' torques, gathered from the loop's model-order vector.
     tau_driven: Vec<f64>,
     /// Ticks since bind, for the periodic writer check.
@@ -128,6 +131,7 @@ impl Ros2Backend {
             zeros: Vec::new(),
             driven: None,
             rest_q: Vec::new(),
+            observed: Vec::new(),
             tau_driven: Vec::new(),
             num_ticks: 0,
             model: None,
@@ -323,7 +327,11 @@ impl Backend for Ros2Backend {
         let period = Duration::from_secs_f64(schedule.dt());
         let driven = Driven::of_schedule(schedule, joints);
         self.sim_only = crate::runtime::backend::sim_only_probe_warnings(schedule);
-        let config = self.settings.bridge_config(&driven, period)?;
+        let mut config = self.settings.bridge_config(&driven, period)?;
+        let observed: Vec<usize> = (0..joints.len())
+            .filter(|d| !driven.dofs.contains(d))
+            .collect();
+        config.observed_joints = observed.iter().map(|&d| joints[d].clone()).collect();
         let mut bridge = Bridge::new(config)?;
         let depth = bridge.config().history_depth;
         self.inputs = Inputs::new(bridge.node_mut(), &schedule.inputs, depth)?;
@@ -406,6 +414,7 @@ impl Backend for Ros2Backend {
             .clone()
             .unwrap_or_else(|| vec![0.0; joints.len()]);
         self.rest_q.resize(joints.len(), 0.0);
+        self.observed = observed.iter().map(|&d| (d, self.rest_q[d], 0.0)).collect();
         self.test_fault = fault::from_env()?;
         // On simulation time the loop ticks once per state: there is no stale tick to predict.
         self.predictor = self
@@ -507,6 +516,14 @@ impl Backend for Ros2Backend {
         }
         q.copy_from_slice(&self.rest_q);
         qd.fill(0.0);
+        // A finger keeps its newest value when a state lacks it.
+        for (slot, &(sq, sqd)) in self.observed.iter_mut().zip(&s.observed) {
+            if sq.is_finite() {
+                (slot.1, slot.2) = (sq, if sqd.is_finite() { sqd } else { 0.0 });
+            }
+            q[slot.0] = slot.1;
+            qd[slot.0] = slot.2;
+        }
         for (k, &dof) in driven.dofs.iter().enumerate() {
             q[dof] = s.q[k];
             qd[dof] = s.qd[k];

@@ -310,13 +310,14 @@ impl Bridge {
                 config.joint_names.clone(),
                 config.ignored_joints.clone(),
             )
-            .with_ignore_unknown(config.ignore_other_joints),
+            .with_ignore_unknown(config.ignore_other_joints)
+            .with_observed(config.observed_joints.clone()),
             state_writer: None,
             wrenches,
             clock,
             final_override: false,
-            sample: JointSample::zeros(n),
-            scratch: JointSample::zeros(n),
+            sample: JointSample::with_observed(n, config.observed_joints.len()),
+            scratch: JointSample::with_observed(n, config.observed_joints.len()),
             has_sample: false,
             watchdog: Watchdog::new(config.watchdog, 0),
             origin,

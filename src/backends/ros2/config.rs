@@ -122,6 +122,9 @@ pub struct BridgeConfig {
     pub ignored_joints: Vec<String>,
     /// Skip (and count) every other joint on the wire too: fingers, mimic joints, a head.
     pub ignore_other_joints: bool,
+    /// Joints of the model that are not driven but whose position and velocity are read when
+    /// a state carries them (fingers): they reach the trace, never a command.
+    pub observed_joints: Vec<String>,
     /// `sensor_msgs/JointState` topic.
     pub state_topic: String,
     pub commands: CommandMapping,
@@ -161,6 +164,7 @@ impl BridgeConfig {
             joint_names,
             ignored_joints: Vec::new(),
             ignore_other_joints: true,
+            observed_joints: Vec::new(),
             state_topic: "/joint_states".into(),
             gripper_topics: Vec::new(),
             wrench_topics: Vec::new(),

@@ -99,15 +99,23 @@ pub struct JointSample {
     pub effort: Vec<f64>,
     /// Header stamp, nanoseconds since the Unix epoch.
     pub stamp_ns: i64,
+    /// Position and velocity of each observed (not driven) joint, NaN when this state lacks it.
+    pub observed: Vec<(f64, f64)>,
 }
 
 impl JointSample {
     pub fn zeros(num_joints: usize) -> JointSample {
+        JointSample::with_observed(num_joints, 0)
+    }
+
+    /// A sample of `num_joints` driven joints and `num_observed` observed ones.
+    pub fn with_observed(num_joints: usize, num_observed: usize) -> JointSample {
         JointSample {
             q: vec![0.0; num_joints],
             qd: vec![0.0; num_joints],
             effort: vec![0.0; num_joints],
             stamp_ns: 0,
+            observed: vec![(f64::NAN, f64::NAN); num_observed],
         }
     }
 }
@@ -124,6 +132,8 @@ pub struct JointStateMapper {
     skipped: Vec<String>,
     /// Joint values skipped so far, over all messages.
     num_skipped_values: u64,
+    /// Joints not driven whose values are read into [`JointSample::observed`].
+    observed: Vec<String>,
 }
 
 impl JointStateMapper {
@@ -138,7 +148,15 @@ impl JointStateMapper {
             ignore_unknown: false,
             skipped: Vec::new(),
             num_skipped_values: 0,
+            observed: Vec::new(),
         }
+    }
+
+    /// Reads the joints of `names` (not driven) into [`JointSample::observed`] when a state
+    /// carries them; they are skipped as any other joint not driven.
+    pub fn with_observed(mut self, names: Vec<String>) -> JointStateMapper {
+        self.observed = names;
+        self
     }
 
     /// With `on`, a name on the wire that is not driven is skipped and counted instead of being
@@ -197,9 +215,19 @@ impl JointStateMapper {
             });
         }
         self.seen.iter_mut().for_each(|s| *s = false);
+        out.observed.fill((f64::NAN, f64::NAN));
         for (k, name) in msg.name.iter().enumerate() {
             let Some(i) = self.joint_names.iter().position(|j| j == name) else {
-                if self.ignore_unknown || self.ignored.iter().any(|j| j == name) {
+                let observed = self.observed.iter().position(|j| j == name);
+                if let Some(slot) = observed.and_then(|o| out.observed.get_mut(o)) {
+                    // A finger's value that is not finite is left out, not an error.
+                    let (q, qd) = (msg.position[k], msg.velocity[k]);
+                    *slot = (q, if q.is_finite() { qd } else { f64::NAN });
+                }
+                if observed.is_some()
+                    || self.ignore_unknown
+                    || self.ignored.iter().any(|j| j == name)
+                {
                     self.num_skipped_values += 1;
                     if !self.skipped.iter().any(|j| j == name) {
                         self.skipped.push(name.clone());
@@ -309,6 +337,40 @@ mod tests {
         assert_eq!(err, JointStateError::MissingJoint { name: "b".into() });
         let d = err.to_diagnostic("/robot/joint_states");
         assert!(d.message.contains("`b`") && d.message.contains("`/robot/joint_states`"));
+    }
+
+    #[test]
+    fn observed_joints_are_read_and_are_nan_when_a_state_lacks_them() {
+        // Not even with unknown names refused: an observed joint is the model's.
+        let mut m = JointStateMapper::new(names(&["a"]), vec![])
+            .with_ignore_unknown(false)
+            .with_observed(names(&["finger1", "finger2"]));
+        let mut s = JointSample::with_observed(1, 2);
+        let wire = msg(
+            &["finger2", "a", "finger1"],
+            &[0.03, 1.0, 0.02],
+            &[0.1, 0.0, -0.1],
+            &[],
+        );
+        m.calc_sample(&wire, &mut s).expect("fingers are read");
+        assert_eq!(s.q, [1.0]);
+        assert_eq!(s.observed, [(0.02, -0.1), (0.03, 0.1)]);
+        assert_eq!(m.skipped_joints(), ["finger2", "finger1"]);
+        // A state without finger2, and a finger1 that is not a number.
+        let wire = msg(&["a", "finger1"], &[1.5, f64::NAN], &[0.0, 0.2], &[]);
+        m.calc_sample(&wire, &mut s)
+            .expect("a finger's NaN is no error");
+        assert_eq!(s.q, [1.5]);
+        assert!(s.observed.iter().all(|(q, qd)| q.is_nan() && qd.is_nan()));
+        // Another joint not driven is still refused.
+        let wire = msg(&["a", "head"], &[1.0, 0.0], &[0.0, 0.0], &[]);
+        let err = m.calc_sample(&wire, &mut s).expect_err("head is unknown");
+        assert_eq!(
+            err,
+            JointStateError::UnknownJoint {
+                name: "head".into()
+            }
+        );
     }
 
     #[test]
