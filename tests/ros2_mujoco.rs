@@ -432,21 +432,27 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
     let served = stop_robot(robot, &dir);
     println!("{stderr}\nMuJoCo robot: {served}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    let mujoco_z = served["contact_force_world"][2]
+    let mujoco_z = served["contact_force_world_median"][2]
         .as_f64()
         .unwrap_or_else(|| panic!("no contact force: {served}"));
     let rows = press_rows(&report.join("trace.csv"));
     let end = rows.last().expect("rows").0;
     // The peer's window: 0.5 s ending 0.1 s before the task's end (0.3 s before its last
-    // command, which comes after imp's 0.2 s end-of-run hold).
-    let last: Vec<f64> = rows
+    // command, which comes after imp's 0.2 s end-of-run hold). Medians: on a loaded machine
+    // the contact chatters for a few steps now and then (0 N, then 50 N), and two means over
+    // windows a few steps apart differ by more than the sensor's error.
+    let mut last: Vec<f64> = rows
         .iter()
         .filter(|(t, _)| *t > end - 0.6 && *t <= end - 0.1)
         .map(|r| r.1)
         .collect();
-    let imp_z = last.iter().sum::<f64>() / last.len() as f64;
+    last.sort_by(f64::total_cmp);
+    let imp_z = last[last.len() / 2];
     println!(
-        "table force on the tool, 0.5 s before the end: MuJoCo {mujoco_z:.3} N, imp tip_force {imp_z:.3} N"
+        "table force on the tool, median over 0.5 s before the end: MuJoCo {mujoco_z:.3} N (mean {:.3} N), imp tip_force {imp_z:.3} N",
+        served["contact_force_world"][2]
+            .as_f64()
+            .unwrap_or(f64::NAN)
     );
     // The spring pushes 3 cm past the table top at 800 N/m: about 24 N, less what the posture
     // and the contact's give take.

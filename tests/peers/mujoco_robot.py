@@ -21,7 +21,8 @@ force and torque the world exerts on the tip sphere, about and in the frame of
 stops publishing --wrench-for seconds (wall time) after the first command, if given. The stats then hold the
 mean world-frame contact force over the 0.5 s of simulation that end 0.3 s before the last
 command arrived (`contact_force_world`: while the task still ran, before imp's 0.2 s
-end-of-run hold and after which the arm is left to itself).
+end-of-run hold and after which the arm is left to itself; `contact_force_world_median` the
+median of the same window).
 
 With --publish-clock it publishes `rosgraph_msgs/Clock` on /clock (the simulation time, before
 each state) and steps once per state (behind its pace it runs slower, as a simulator's real-time
@@ -354,6 +355,8 @@ def main():
               if last_command_sim - 0.8 <= t <= last_command_sim - 0.3]
     if window:
         counts["contact_force_world"] = [float(v) for v in np.mean(window, axis=0)]
+        # Robust to a contact that chatters for a few steps (a loaded machine's late commands).
+        counts["contact_force_world_median"] = [float(v) for v in np.median(window, axis=0)]
     with open(args.stats, "w") as f:
         json.dump(counts, f)
     brief = {k: v for k, v in counts.items() if k not in ("path", "block_path")}
