@@ -425,8 +425,13 @@ fn issue_2_every_construct_is_evaluated_to_si() {
     else {
         panic!("any")
     };
+    // `time > 4 s and settled(...) or time > 10 s`: `and` binds tighter.
+    let Condition::All(first) = &c[0].node else {
+        panic!("all")
+    };
+    assert!(matches!(first[0].node, Condition::Time(t) if close(t, 4.0)));
     assert!(
-        matches!(c[0].node, Condition::Settled { within, speed, .. } if close(within, 0.005) && close(speed, 0.01))
+        matches!(first[1].node, Condition::Settled { within, speed, .. } if close(within, 0.005) && close(speed, 0.01))
     );
     assert!(matches!(c[1].node, Condition::Time(t) if close(t, 10.0)));
     assert_eq!(route.timeout, Some(12.0));

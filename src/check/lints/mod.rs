@@ -11,6 +11,7 @@ pub mod bad_include;
 pub mod bar_misfit;
 pub mod capture_before_set;
 pub mod duplicate_name;
+pub mod early_arrival;
 pub mod endless_phase;
 pub mod force_condition_without_source;
 pub mod force_loop;
@@ -73,6 +74,7 @@ pub const ALL: &[&Lint] = &[
     &indefinite_stiffness::LINT,
     &negative_damping::LINT,
     &endless_phase::LINT,
+    &early_arrival::LINT,
     &unreachable_phase::LINT,
     &force_condition_without_source::LINT,
     &oscillation_exceeds_saturation::LINT,
@@ -105,6 +107,7 @@ pub struct LintContext<'a> {
 /// Runs every lint that works on the whole resolved program.
 pub fn run_program_lints(cx: &LintContext, out: &mut Vec<Diagnostic>) {
     endless_phase::run(cx, out);
+    early_arrival::run(cx, out);
     unreachable_phase::run(cx, out);
     oscillation_exceeds_saturation::run(cx, out);
     gain_jump::run(cx, out);
@@ -174,7 +177,7 @@ mod tests {
                 l.code
             );
         }
-        assert_eq!(ALL.len(), 35);
+        assert_eq!(ALL.len(), 36);
     }
 
     #[test]
