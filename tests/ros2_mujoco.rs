@@ -447,7 +447,8 @@ fn issue_13_mujoco_table_force_reaches_tip_force_and_a_stale_sensor_trips_the_wa
         .map(|r| r.1)
         .collect();
     last.sort_by(f64::total_cmp);
-    let imp_z = last[last.len() / 2];
+    // An empty window is NaN, which the bound below rejects.
+    let imp_z = last.get(last.len() / 2).copied().unwrap_or(f64::NAN);
     println!(
         "table force on the tool, median over 0.5 s before the end: MuJoCo {mujoco_z:.3} N (mean {:.3} N), imp tip_force {imp_z:.3} N",
         served["contact_force_world"][2]

@@ -827,6 +827,16 @@ impl Action {
 }
 
 impl Phase {
+    /// Every condition checked while the phase runs: its `until`, then each `when`'s.
+    pub fn conditions(&self) -> impl Iterator<Item = &Spanned<Condition>> {
+        self.until
+            .iter()
+            .chain(self.reactions.iter().filter_map(|r| match &r.trigger {
+                Trigger::When(c) => Some(c),
+                _ => None,
+            }))
+    }
+
     /// The outcome when the phase ends by itself (`timed_out`: by its timeout): its `on timeout`
     /// or `on done`, else its `then`; `None` goes on to the next phase.
     pub fn end_outcome(&self, timed_out: bool) -> Option<(&Outcome, Span)> {

@@ -38,9 +38,7 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::program::{
-    Action, CaptureId, Condition, MoveTarget, Phase, PoseRef, RefBase, Trigger,
-};
+use crate::check::program::{Action, CaptureId, Condition, MoveTarget, Phase, PoseRef, RefBase};
 use crate::diagnostics::Diagnostic;
 use crate::span::Span;
 
@@ -90,13 +88,8 @@ fn uses(phase: &Phase) -> Vec<(CaptureId, Span)> {
             in_ref(r, a.span, &mut out);
         }
     }
-    if let Some(u) = &phase.until {
-        in_condition(&u.node, u.span, &mut out);
-    }
-    for r in &phase.reactions {
-        if let Trigger::When(c) = &r.trigger {
-            in_condition(&c.node, c.span, &mut out);
-        }
+    for c in phase.conditions() {
+        in_condition(&c.node, c.span, &mut out);
     }
     if let Some(x) = &phase.loop_exit {
         in_condition(&x.until.node, x.until.span, &mut out);

@@ -31,7 +31,7 @@ pub const LINT: Lint = Lint {
 // ---- checks ----
 
 use super::LintContext;
-use crate::check::program::{Action, Condition, ElementId, Timing, Trigger};
+use crate::check::program::{Action, Condition, ElementId, Timing};
 use crate::diagnostics::Diagnostic;
 use crate::span::Spanned;
 
@@ -86,14 +86,7 @@ pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
         if moved.is_empty() {
             continue;
         }
-        let conditions =
-            ph.until
-                .iter()
-                .chain(ph.reactions.iter().filter_map(|r| match &r.trigger {
-                    Trigger::When(c) => Some(c),
-                    _ => None,
-                }));
-        for c in conditions {
+        for c in ph.conditions() {
             if let Some(e) = at_once(&c.node, &moved) {
                 out.push(flag(cx, &ph.name.node, c, e));
             }

@@ -57,14 +57,7 @@ pub fn can_end(phase: &Phase, active: &[bool]) -> bool {
             }
         }
     }
-    phase
-        .until
-        .as_ref()
-        .is_some_and(|c| possible(&c.node, &during))
-        || phase.reactions.iter().any(|r| match &r.trigger {
-            crate::check::program::Trigger::When(c) => possible(&c.node, &during),
-            _ => false,
-        })
+    phase.conditions().any(|c| possible(&c.node, &during))
 }
 
 pub fn run(cx: &LintContext, out: &mut Vec<Diagnostic>) {
